@@ -1,0 +1,329 @@
+"""Certified state, segment and distance queries with python-fcl.
+
+Three facts about FCL shape this module:
+
+* FCL treats a triangle mesh as a surface. Obstacles are solid, so after the surface query each
+  closed mesh gets an exact inside test of one point per connected part of the robot (and, for a
+  closed mesh robot, of one point per part of each obstacle, the reverse case).
+* A segment is certified, never sampled: a translating point or sphere sweeps a capsule, which is
+  one exact query; a mesh robot is moved by conservative advancement, stepping by the clearance
+  divided by a bound on how fast any of its points moves.
+* FCL's nearest points are in local frames and in swapped order for some geometry pairs, so
+  :meth:`FCLChecker.nearest` identifies each point by testing it against the obstacle.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import fcl
+import numpy as np
+
+from oirrt3d.geometry import Solid, component_points
+from oirrt3d.obstacles import Obstacle
+from oirrt3d.problem import CheckStats
+from oirrt3d.robot import Robot
+from oirrt3d.space import ConfigurationSpace
+
+MOTION_MODES = ("certified", "discrete")
+
+
+@dataclass(frozen=True)
+class Contact:
+    """The closest pair of points between the robot and the obstacles, in world coordinates.
+
+    Attributes
+    ----------
+    distance : float
+        Clearance (> 0 when the configuration is collision-free).
+    robot_point, obstacle_point : (3,) float
+        Closest points on the robot and on the obstacle.
+    normal : (3,) float
+        Unit vector from ``obstacle_point`` to ``robot_point``: the direction that increases
+        clearance.
+    obstacle : int
+        Index of the obstacle in the checker's obstacle list.
+    """
+
+    distance: float
+    robot_point: np.ndarray
+    obstacle_point: np.ndarray
+    normal: np.ndarray
+    obstacle: int
+
+
+def _bvh(vertices: np.ndarray, faces: np.ndarray) -> fcl.BVHModel:
+    model = fcl.BVHModel()
+    model.beginModel(len(vertices), len(faces))
+    model.addSubModel(np.ascontiguousarray(vertices, dtype=float), np.ascontiguousarray(faces, dtype=np.int32))
+    model.endModel()
+    return model
+
+
+def _fcl_geometry(ob: Obstacle):
+    if ob.kind == "box":
+        return fcl.Box(*ob.size)
+    if ob.kind == "sphere":
+        return fcl.Sphere(ob.size[0])
+    if ob.kind == "cylinder":
+        return fcl.Cylinder(ob.size[0], ob.size[1])
+    return _bvh(ob.mesh.vertices, ob.mesh.faces)
+
+
+def _z_to(u: np.ndarray) -> np.ndarray:
+    """A rotation whose third column is the unit vector ``u`` (capsules lie along local z)."""
+    a = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(a, u)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(u, x), u])
+
+
+class FCLChecker:
+    """State, segment and clearance queries for a robot among obstacles.
+
+    Parameters
+    ----------
+    space : ConfigurationSpace
+    robot : Robot
+    obstacles : list of Obstacle
+    motion : {"certified", "discrete"}
+        ``"certified"`` (default) never calls a segment valid when it touches an obstacle.
+        ``"discrete"`` checks states spaced ``resolution`` apart: faster, approximate, and only
+        used when asked for.
+    resolution : float, optional
+        State spacing (weighted distance) of the discrete mode; default 0.5 % of the extent.
+    contact_tolerance : float, optional
+        Conservative advancement (mesh robots) reports a collision when the robot comes closer than
+        this to an obstacle; default 1e-4 of the world's bounding-box diagonal. States are
+        checked exactly.
+    """
+
+    def __init__(
+        self,
+        space: ConfigurationSpace,
+        robot: Robot,
+        obstacles: list[Obstacle],
+        motion: str = "certified",
+        resolution: float | None = None,
+        contact_tolerance: float | None = None,
+    ) -> None:
+        if motion not in MOTION_MODES:
+            raise ValueError(f"motion: expected one of {MOTION_MODES}, got {motion!r}")
+        self.space, self.robot, self.obstacles = space, robot, list(obstacles)
+        self.motion = motion
+        self.resolution = float(resolution) if resolution else 0.005 * space.extent
+        self.stats = CheckStats()
+
+        corners = np.vstack([robot.translation(space.lower), robot.translation(space.upper)])
+        diagonal = float(np.linalg.norm(np.ptp(corners, axis=0))) + 2.0 * robot.radius
+        self.contact_tolerance = float(contact_tolerance) if contact_tolerance else 1e-4 * max(diagonal, 1e-9)
+
+        self._objects = [fcl.CollisionObject(_fcl_geometry(o), fcl.Transform(o.rotation, o.position)) for o in self.obstacles]
+        self._manager = fcl.DynamicAABBTreeCollisionManager()
+        if self._objects:
+            self._manager.registerObjects(self._objects)
+            self._manager.setup()
+
+        if robot.shape == "mesh":
+            self._robot_geom = _bvh(robot.mesh.vertices, robot.mesh.faces)
+            self._robot_refs = component_points(robot.mesh)
+            self._robot_solid = Solid(robot.mesh) if robot.solid else None
+        else:
+            # Radius 0 is fine for FCL spheres and capsules: a point, or a line segment.
+            self._robot_geom = fcl.Sphere(robot.radius)
+            self._robot_refs = np.zeros((1, 3))
+            self._robot_solid = None
+        self._robot_obj = fcl.CollisionObject(self._robot_geom, fcl.Transform())
+        # Capsule of length 0: a sphere, but on FCL's GJK path, whose nearest points are reliable.
+        self._probe = fcl.CollisionObject(fcl.Capsule(robot.radius if robot.shape == "sphere" else 0.0, 0.0), fcl.Transform())
+
+        solid_meshes = [i for i, o in enumerate(self.obstacles) if o.kind == "mesh" and o.solid]
+        self._solids = [Solid(self.obstacles[i].mesh) for i in solid_meshes]
+        self._solid_bounds = np.array([s_.lower.tolist() + s_.upper.tolist() for s_ in self._solids]).reshape(-1, 6)
+        if self._robot_solid is not None and self.obstacles:
+            refs = [o.reference_points() for o in self.obstacles]
+            self._obstacle_refs = np.vstack(refs)
+        else:
+            self._obstacle_refs = np.zeros((0, 3))
+
+    # ------------------------------------------------------------------ state checks
+    def is_valid(self, q: np.ndarray) -> bool:
+        """True when ``q`` is inside the bounds and the robot there touches no obstacle."""
+        t0 = time.perf_counter()
+        self.stats.state_checks += 1
+        try:
+            if not self.space.contains(q):
+                return False
+            R, t = self.robot.pose(q)
+            return not self._surface_collides(R, t) and not self._inside_solid(R, t)
+        finally:
+            self.stats.check_time += time.perf_counter() - t0
+
+    def is_valid_many(self, qs: np.ndarray) -> np.ndarray:
+        """``(m, n) -> (m,) bool``, the state check of every row."""
+        return np.array([self.is_valid(q) for q in np.atleast_2d(qs)], dtype=bool)
+
+    def _collide(self, obj: fcl.CollisionObject) -> bool:
+        t0 = time.perf_counter()
+        data = fcl.CollisionData()
+        self._manager.collide(obj, data, fcl.defaultCollisionCallback)
+        self.stats.backend_time += time.perf_counter() - t0
+        return bool(data.result.is_collision)
+
+    def _surface_collides(self, R: np.ndarray, t: np.ndarray) -> bool:
+        if not self._objects:
+            return False
+        self._robot_obj.setRotation(R)
+        self._robot_obj.setTranslation(t)
+        return self._collide(self._robot_obj)
+
+    def _inside_solid(self, R: np.ndarray, t: np.ndarray) -> bool:
+        """Is a robot part wholly inside a solid mesh obstacle, or an obstacle inside the robot?
+
+        Only meaningful once the surface query found no contact.
+        """
+        if self._solids:
+            pts = self._robot_refs @ R.T + t
+            lo, hi = pts.min(axis=0), pts.max(axis=0)
+            near = np.flatnonzero(np.all(self._solid_bounds[:, :3] <= hi, axis=1) & np.all(self._solid_bounds[:, 3:] >= lo, axis=1))
+            for i in near:
+                if self._solids[i].contains(pts).any():
+                    return True
+        if self._robot_solid is not None and len(self._obstacle_refs):
+            local = (self._obstacle_refs - t) @ R
+            if self._robot_solid.contains(local).any():
+                return True
+        return False
+
+    # ------------------------------------------------------------------ segment checks
+    def check_motion(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """True only when every configuration on the segment ``a -> b`` is valid."""
+        t0 = time.perf_counter()
+        self.stats.motion_checks += 1
+        try:
+            if not (self.space.contains(a) and self.space.contains(b)):
+                return False
+            if self.motion == "discrete":
+                return self._discrete_motion(a, b)
+            Ra, ta = self.robot.pose(a)
+            # One inside test suffices: with no surface contact along the motion, every part of
+            # the robot stays on the side of each surface where it starts.
+            if self._inside_solid(Ra, ta):
+                return False
+            if not self._objects:
+                return True
+            if self.robot.shape == "mesh":
+                return self._advance(a, b)
+            return not self._capsule_collides(ta, self.robot.translation(b)[0])
+        finally:
+            self.stats.check_time += time.perf_counter() - t0
+
+    def _discrete_motion(self, a: np.ndarray, b: np.ndarray) -> bool:
+        steps = max(1, int(np.ceil(self.space.distance(a, b) / self.resolution)))
+        for s in (1.0, 0.0, *(np.arange(1, steps) / steps)):
+            R, t = self.robot.pose(a + s * (b - a))
+            if self._surface_collides(R, t) or self._inside_solid(R, t):
+                return False
+        return True
+
+    def _capsule_collides(self, pa: np.ndarray, pb: np.ndarray) -> bool:
+        d = pb - pa
+        length = float(np.linalg.norm(d))
+        R = _z_to(d / length) if length > 0 else np.eye(3)
+        capsule = fcl.CollisionObject(fcl.Capsule(self.robot.radius, length), fcl.Transform(R, 0.5 * (pa + pb)))
+        return self._collide(capsule)
+
+    def _clearance_at(self, R: np.ndarray, t: np.ndarray) -> float:
+        self._robot_obj.setRotation(R)
+        self._robot_obj.setTranslation(t)
+        t0 = time.perf_counter()
+        data = fcl.DistanceData()
+        self._manager.distance(self._robot_obj, data, fcl.defaultDistanceCallback)
+        self.stats.backend_time += time.perf_counter() - t0
+        return float(data.result.min_distance)
+
+    def _advance(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Conservative advancement of a mesh robot along ``a -> b``."""
+        speed = self.robot.motion_bound(a, b)  # largest displacement of any point over s in [0, 1]
+        tol = self.contact_tolerance
+        s = 0.0
+        while True:
+            R, t = self.robot.pose(a + s * (b - a))
+            d = self._clearance_at(R, t)
+            if d <= tol:
+                return False
+            if speed == 0.0:
+                return True
+            # No point moves further than (d - tol/2) before s advances by that over speed, so
+            # nothing can be touched in between; the half tolerance absorbs FCL's rounding.
+            s += (d - 0.5 * tol) / speed
+            if s >= 1.0:
+                R, t = self.robot.pose(b)
+                return self._clearance_at(R, t) > tol
+
+    # ------------------------------------------------------------------ distance queries
+    def clearance(self, q: np.ndarray) -> float:
+        """Distance from the robot at ``q`` to the nearest obstacle (0 when in collision)."""
+        t0 = time.perf_counter()
+        self.stats.distance_queries += 1
+        try:
+            R, t = self.robot.pose(q)
+            if not self._objects:
+                return float("inf")
+            if self._surface_collides(R, t) or self._inside_solid(R, t):
+                return 0.0
+            return max(self._clearance_at(R, t), 0.0)
+        finally:
+            self.stats.check_time += time.perf_counter() - t0
+
+    def nearest(self, q: np.ndarray) -> Contact | None:
+        """Closest points and separating normal at a collision-free ``q``, world frame.
+
+        Returns None when the robot is in collision (FCL's points are meaningless then) or there
+        are no obstacles.
+        """
+        t0 = time.perf_counter()
+        self.stats.distance_queries += 1
+        try:
+            R, t = self.robot.pose(q)
+            if not self._objects or self._surface_collides(R, t) or self._inside_solid(R, t):
+                return None
+            robot_obj = self._robot_obj if self.robot.shape == "mesh" else self._probe
+            robot_obj.setRotation(R)
+            robot_obj.setTranslation(t)
+            best = None
+            for i, obj in enumerate(self._objects):
+                req = fcl.DistanceRequest(enable_nearest_points=True)
+                res = fcl.DistanceResult()
+                t1 = time.perf_counter()
+                d = fcl.distance(robot_obj, obj, req, res)
+                self.stats.backend_time += time.perf_counter() - t1
+                if best is None or d < best[0]:
+                    best = (d, i, [np.array(p, dtype=float) for p in res.nearest_points])
+            d, i, (p0, p1) = best
+            p_robot, p_obstacle = self._assign(i, p0, p1, robot_obj, R, t)
+            n = p_robot - p_obstacle
+            norm = np.linalg.norm(n)
+            n = n / norm if norm > 0 else np.zeros(3)
+            return Contact(float(d), p_robot, p_obstacle, n, int(i))
+        finally:
+            self.stats.check_time += time.perf_counter() - t0
+
+    def _point_distance(self, p: np.ndarray, obj: fcl.CollisionObject) -> float:
+        probe = fcl.CollisionObject(fcl.Capsule(0.0, 0.0), fcl.Transform(p))
+        return float(fcl.distance(probe, obj, fcl.DistanceRequest(), fcl.DistanceResult()))
+
+    def _assign(self, i, p0, p1, robot_obj, R, t) -> tuple[np.ndarray, np.ndarray]:
+        """Decide which returned point lies on the obstacle and which on the robot, and in which
+        frame, by measuring each candidate against the obstacle."""
+        ob = self.obstacles[i]
+        obj = self._objects[i]
+        candidates = []
+        for p_ob, p_rb in ((p1, p0), (p0, p1)):
+            for world in (p_ob, ob.rotation @ p_ob + ob.position):
+                candidates.append((abs(self._point_distance(world, obj)), world, p_rb))
+        _, p_obstacle, p_rb = min(candidates, key=lambda c: c[0])
+        candidates = [(abs(self._point_distance(w, robot_obj)), w) for w in (p_rb, R @ p_rb + t)]
+        _, p_robot = min(candidates, key=lambda c: c[0])
+        return p_robot, p_obstacle

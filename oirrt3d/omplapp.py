@@ -1,0 +1,131 @@
+"""OMPL.app rigid-body problems (``.cfg`` + COLLADA meshes) as 6-dof ``xyz-rpy`` scenes.
+
+Conventions (checked against the cfg volumes and OMPL.app's sample ``.path`` files):
+
+* The meshes declare Z-up and OMPL.app loads them Y-up, so a vertex that trimesh reads at
+  ``(x, y, z)`` is at ``(x, z, -y)`` in OMPL.app's frame.
+* The robot is re-centred on the mean of its vertices; poses are poses of that centred robot.
+* Rotations in the cfg are axis-angle; in ``.path`` files quaternions ``x y z qx qy qz qw``.
+* The meshes are triangle soups, so they are surfaces (``solid = false``), not solids.
+
+Rotation weights: each angle is weighted by the robot's radius (the largest distance of a vertex
+from its centre), so one radian costs as much as the largest displacement it can cause.
+"""
+
+from __future__ import annotations
+
+import configparser
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from oirrt3d.collision import FCLChecker
+from oirrt3d.geometry import axis_angle_matrix, matrix_to_rpy, quaternion_matrix
+from oirrt3d.obstacles import make_mesh
+from oirrt3d.robot import Robot
+from oirrt3d.scene import Scene, SceneError, load_mesh
+from oirrt3d.space import ConfigurationSpace
+
+# OMPL.app's own descriptions of the problems shipped in scenes/omplapp.
+DESCRIPTIONS = {
+    "Abstract": "OMPL.app: abstract world with several homotopy classes, for optimising planners",
+    "Apartment": "OMPL.app: piano mover's problem in a detailed apartment (37k triangles)",
+    "Easy": "OMPL.app: Twistycool with a widened passage",
+    "Home": "OMPL.app: home with several homotopy classes, for optimising planners",
+    "Twistycool": "OMPL.app: the standard narrow-passage problem",
+    "alpha-1.5": "OMPL.app: the alpha puzzle with the passage widened 50 %",
+    "bugtrap": "OMPL.app: take a rod out of a trap through a narrow opening",
+    "cubicles": "OMPL.app: an office of cubicles",
+    "cubicles_opt": "OMPL.app: cubicles, set up for optimising planners",
+}
+
+_Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+"""Maps trimesh's (x, y, z) to OMPL.app's (x, z, -y)."""
+
+ROTATION_BOUNDS = (np.array([-np.pi, -np.pi / 2, -np.pi]), np.array([np.pi, np.pi / 2, np.pi]))
+
+
+def _to_ompl_frame(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
+    T = np.eye(4)
+    T[:3, :3] = _Y_UP
+    mesh = mesh.copy()
+    mesh.apply_transform(T)
+    return mesh
+
+
+def load_cfg(path: Path, **checker_options) -> Scene:
+    """Load an OMPL.app ``.cfg`` problem; see the module docstring for the conventions."""
+    parser = configparser.ConfigParser(strict=False, interpolation=None)
+    try:
+        with open(path, encoding="utf-8") as f:
+            parser.read_file(f)
+    except (OSError, UnicodeDecodeError, configparser.Error) as exc:
+        raise SceneError(f"{path}: cannot read OMPL.app cfg: {exc}") from None
+    if not parser.has_section("problem"):
+        raise SceneError(f"{path}: [problem]: missing section")
+    prob = parser["problem"]
+
+    def field(key: str) -> str:
+        if key not in prob:
+            raise SceneError(f"{path}: problem.{key}: missing required field")
+        return prob[key]
+
+    def number(key: str) -> float:
+        try:
+            value = float(field(key))
+        except ValueError:
+            raise SceneError(f"{path}: problem.{key}: expected a number, got {prob[key]!r}") from None
+        if not np.isfinite(value):
+            raise SceneError(f"{path}: problem.{key}: expected a finite number, got {prob[key]!r}")
+        return value
+
+    def pose(prefix: str) -> np.ndarray:
+        xyz = [number(f"{prefix}.{a}") for a in "xyz"]
+        axis = [number(f"{prefix}.axis.{a}") for a in "xyz"]
+        theta = number(f"{prefix}.theta")
+        try:
+            R = axis_angle_matrix(axis, theta)
+        except ValueError:
+            raise SceneError(f"{path}: problem.{prefix}.axis: expected a non-zero axis") from None
+        return np.concatenate([xyz, matrix_to_rpy(R)])
+
+    robot_mesh = _to_ompl_frame(load_mesh(path.parent / field("robot"), "problem.robot", path))
+    robot_mesh.apply_translation(-robot_mesh.vertices.mean(axis=0))
+    world_mesh = _to_ompl_frame(load_mesh(path.parent / field("world"), "problem.world", path))
+    radius = float(np.max(np.linalg.norm(robot_mesh.vertices, axis=1)))
+    robot = Robot("mesh", "xyz-rpy", radius, robot_mesh, solid=False)
+
+    vmin = np.array([number(f"volume.min.{a}") for a in "xyz"])
+    vmax = np.array([number(f"volume.max.{a}") for a in "xyz"])
+    if np.any(vmin >= vmax):
+        raise SceneError(f"{path}: problem.volume: expected volume.min < volume.max on every axis")
+    lower = np.concatenate([vmin, ROTATION_BOUNDS[0]])
+    upper = np.concatenate([vmax, ROTATION_BOUNDS[1]])
+    weights = np.array([1.0, 1.0, 1.0, radius, radius, radius])
+    space = ConfigurationSpace(lower, upper, weights)
+
+    start, goal = pose("start"), pose("goal")
+    for key, q in (("start", start), ("goal", goal)):
+        if not space.contains(q):
+            raise SceneError(f"{path}: problem.{key}: position {q[:3].tolist()} is outside the volume")
+    world = make_mesh(world_mesh, np.eye(3), np.zeros(3), 1.0, False, f"world ({field('world')})")
+    checker = FCLChecker(space, robot, [world], **checker_options)
+    name = prob.get("name", path.stem)
+    return Scene(name, DESCRIPTIONS.get(path.stem, "OMPL.app problem"), path, robot, space, start, goal, 0.0, [world], checker)
+
+
+def load_path(path: str | Path) -> np.ndarray:
+    """An OMPL.app ``.path`` file (rows ``x y z qx qy qz qw``) as ``(m, 6)`` xyz-rpy rows."""
+    rows = []
+    for lineno, line in enumerate(Path(path).read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            values = [float(v) for v in line.split()]
+        except ValueError:
+            raise ValueError(f"{path}:{lineno}: expected 7 numbers") from None
+        if len(values) != 7:
+            raise ValueError(f"{path}:{lineno}: expected 7 numbers, got {len(values)}")
+        rows.append(np.concatenate([values[:3], matrix_to_rpy(quaternion_matrix(values[3:]))]))
+    return np.array(rows)

@@ -1,0 +1,113 @@
+"""Robots: a shape (point, sphere or mesh) and the dofs that place its frame in the world."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from oirrt3d.geometry import rpy_matrix, yaw_matrix
+
+DOFS = {"xy": 2, "xyz": 3, "xy-yaw": 3, "xyz-yaw": 4, "xyz-rpy": 6}
+"""Each dof string and its configuration dimension n."""
+
+SHAPES = ("point", "sphere", "mesh")
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """A rigid robot.
+
+    Attributes
+    ----------
+    shape : {"point", "sphere", "mesh"}
+    dofs : {"xy", "xyz", "xy-yaw", "xyz-yaw", "xyz-rpy"}
+    radius : float
+        Sphere radius; for a mesh, the largest distance of a vertex from the robot frame's
+        origin (so a rotation by one radian moves no point of the robot further than this).
+    mesh : trimesh.Trimesh or None
+        Vertices in the robot frame (shape "mesh" only).
+    z : float
+        Fixed height of the frame for the planar dofs "xy" and "xy-yaw".
+    solid : bool
+        Whether the robot body is solid (a closed mesh, a sphere) rather than a surface.
+    """
+
+    shape: str
+    dofs: str
+    radius: float = 0.0
+    mesh: trimesh.Trimesh | None = None
+    z: float = 0.0
+    solid: bool = True
+
+    @property
+    def dimension(self) -> int:
+        return DOFS[self.dofs]
+
+    @property
+    def rotation_dofs(self) -> np.ndarray:
+        """Indices of the configuration entries that are angles."""
+        return {"xy-yaw": np.array([2]), "xyz-yaw": np.array([3]), "xyz-rpy": np.array([3, 4, 5])}.get(
+            self.dofs, np.array([], dtype=int)
+        )
+
+    @property
+    def rotates(self) -> bool:
+        """True when the robot's body changes with its orientation (a rotating mesh)."""
+        return self.shape == "mesh" and self.rotation_dofs.size > 0
+
+    def pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World pose of the robot frame at configuration ``q``: ``(R (3, 3), t (3,))``."""
+        d = self.dofs
+        if d == "xyz":
+            return _EYE, np.array(q[:3], dtype=float)
+        if d == "xy":
+            return _EYE, np.array([q[0], q[1], self.z], dtype=float)
+        if d == "xy-yaw":
+            return yaw_matrix(q[2]), np.array([q[0], q[1], self.z], dtype=float)
+        if d == "xyz-yaw":
+            return yaw_matrix(q[3]), np.array(q[:3], dtype=float)
+        return rpy_matrix(q[3:6]), np.array(q[:3], dtype=float)
+
+    def translation(self, qs: np.ndarray) -> np.ndarray:
+        """Frame origins for a stack of configurations: ``(m, n) -> (m, 3)``."""
+        qs = np.atleast_2d(qs)
+        if self.dofs in ("xy", "xy-yaw"):
+            return np.column_stack([qs[:, 0], qs[:, 1], np.full(len(qs), self.z)])
+        return qs[:, :3].copy()
+
+    def motion_bound(self, a: np.ndarray, b: np.ndarray) -> float:
+        """Upper bound on how far any point of the robot moves along the segment ``a -> b``.
+
+        The translation moves every point by ``|dt|``; the rpy (or yaw) interpolation rotates by at
+        most the sum of the angle changes (the rotation metric is bi-invariant and each factor
+        turns by its own change), which moves a point at most ``radius`` per radian.
+        """
+        dt = np.linalg.norm(self.translation(b)[0] - self.translation(a)[0])
+        rot = self.rotation_dofs
+        dtheta = float(np.sum(np.abs(b[rot] - a[rot]))) if rot.size else 0.0
+        return float(dt + self.radius * dtheta)
+
+    def world_mesh(self, q: np.ndarray) -> trimesh.Trimesh:
+        """The robot's body placed at ``q`` (an icosphere for spheres, a tiny one for points)."""
+        R, t = self.pose(q)
+        if self.shape == "mesh":
+            body = self.mesh.copy()
+        else:
+            body = trimesh.creation.icosphere(subdivisions=2, radius=max(self.radius, 1e-3))
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = R, t
+        body.apply_transform(T)
+        return body
+
+    def describe(self) -> str:
+        if self.shape == "mesh":
+            return f"mesh ({len(self.mesh.faces)} triangles, radius {self.radius:.3g}), dofs {self.dofs}"
+        if self.shape == "sphere":
+            return f"sphere (radius {self.radius:.3g}), dofs {self.dofs}"
+        return f"point, dofs {self.dofs}"
+
+
+_EYE = np.eye(3)
+_EYE.setflags(write=False)
