@@ -1,7 +1,7 @@
 """oirrt3d: optimised informed RRTs for path planning in 3-D mesh worlds."""
 
 from oirrt3d.collision import Contact, FCLChecker
-from oirrt3d.problem import CheckStats, Checker, FunctionChecker, Problem
+from oirrt3d.problem import Checker, CheckStats, FunctionChecker, Problem
 from oirrt3d.robot import Robot
 from oirrt3d.scene import Scene, SceneError, load_scene, shipped_scenes
 from oirrt3d.space import ConfigurationSpace

@@ -8,8 +8,9 @@ Three facts about FCL shape this module:
 * A segment is certified, never sampled: a translating point or sphere sweeps a capsule, which is
   one exact query; a mesh robot is moved by conservative advancement, stepping by the clearance
   divided by a bound on how fast any of its points moves.
-* FCL's nearest points are in local frames and in swapped order for some geometry pairs, so
-  :meth:`FCLChecker.nearest` identifies each point by testing it against the obstacle.
+* FCL's nearest points are in local frames or in swapped order for some geometry pairs, so
+  :meth:`FCLChecker.nearest` takes only FCL's distances, and its points only for the pairs where
+  the tests show them right.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from dataclasses import dataclass
 
 import fcl
 import numpy as np
+import trimesh
 
 from oirrt3d.geometry import Solid, component_points
 from oirrt3d.obstacles import Obstacle
@@ -119,7 +121,9 @@ class FCLChecker:
         diagonal = float(np.linalg.norm(np.ptp(corners, axis=0))) + 2.0 * robot.radius
         self.contact_tolerance = float(contact_tolerance) if contact_tolerance else 1e-4 * max(diagonal, 1e-9)
 
-        self._objects = [fcl.CollisionObject(_fcl_geometry(o), fcl.Transform(o.rotation, o.position)) for o in self.obstacles]
+        self._objects = [
+            fcl.CollisionObject(_fcl_geometry(o), fcl.Transform(o.rotation, o.position)) for o in self.obstacles
+        ]
         self._manager = fcl.DynamicAABBTreeCollisionManager()
         if self._objects:
             self._manager.registerObjects(self._objects)
@@ -135,8 +139,6 @@ class FCLChecker:
             self._robot_refs = np.zeros((1, 3))
             self._robot_solid = None
         self._robot_obj = fcl.CollisionObject(self._robot_geom, fcl.Transform())
-        # Capsule of length 0: a sphere, but on FCL's GJK path, whose nearest points are reliable.
-        self._probe = fcl.CollisionObject(fcl.Capsule(robot.radius if robot.shape == "sphere" else 0.0, 0.0), fcl.Transform())
 
         solid_meshes = [i for i, o in enumerate(self.obstacles) if o.kind == "mesh" and o.solid]
         self._solids = [Solid(self.obstacles[i].mesh) for i in solid_meshes]
@@ -186,7 +188,9 @@ class FCLChecker:
         if self._solids:
             pts = self._robot_refs @ R.T + t
             lo, hi = pts.min(axis=0), pts.max(axis=0)
-            near = np.flatnonzero(np.all(self._solid_bounds[:, :3] <= hi, axis=1) & np.all(self._solid_bounds[:, 3:] >= lo, axis=1))
+            near = np.flatnonzero(
+                np.all(self._solid_bounds[:, :3] <= hi, axis=1) & np.all(self._solid_bounds[:, 3:] >= lo, axis=1)
+            )
             for i in near:
                 if self._solids[i].contains(pts).any():
                     return True
@@ -280,8 +284,8 @@ class FCLChecker:
     def nearest(self, q: np.ndarray) -> Contact | None:
         """Closest points and separating normal at a collision-free ``q``, world frame.
 
-        Returns None when the robot is in collision (FCL's points are meaningless then) or there
-        are no obstacles.
+        Returns None when the robot is in collision (closest points are meaningless then) or
+        there are no obstacles.
         """
         t0 = time.perf_counter()
         self.stats.distance_queries += 1
@@ -289,41 +293,58 @@ class FCLChecker:
             R, t = self.robot.pose(q)
             if not self._objects or self._surface_collides(R, t) or self._inside_solid(R, t):
                 return None
-            robot_obj = self._robot_obj if self.robot.shape == "mesh" else self._probe
-            robot_obj.setRotation(R)
-            robot_obj.setTranslation(t)
-            best = None
-            for i, obj in enumerate(self._objects):
-                req = fcl.DistanceRequest(enable_nearest_points=True)
+            # FCL's distances are right for every pair; its points are not (local frames for
+            # mesh-sphere pairs, swapped for shape-mesh pairs), so only mesh-robot pairs other than
+            # spheres take FCL's points, and the rest are computed exactly here.
+            distances = []
+            for obj in self._objects:
                 res = fcl.DistanceResult()
                 t1 = time.perf_counter()
-                d = fcl.distance(robot_obj, obj, req, res)
+                distances.append(
+                    fcl.distance(self._robot_obj, obj, fcl.DistanceRequest(enable_nearest_points=True), res)
+                )
                 self.stats.backend_time += time.perf_counter() - t1
-                if best is None or d < best[0]:
-                    best = (d, i, [np.array(p, dtype=float) for p in res.nearest_points])
-            d, i, (p0, p1) = best
-            p_robot, p_obstacle = self._assign(i, p0, p1, robot_obj, R, t)
-            n = p_robot - p_obstacle
-            norm = np.linalg.norm(n)
-            n = n / norm if norm > 0 else np.zeros(3)
-            return Contact(float(d), p_robot, p_obstacle, n, int(i))
+                if distances[-1] == min(distances):
+                    fcl_points = [np.array(p, dtype=float) for p in res.nearest_points]
+            i = int(np.argmin(distances))
+            ob = self.obstacles[i]
+            if self.robot.shape != "mesh":
+                p_obstacle = closest_point_on(ob, t)
+                p_robot = t + self.robot.radius * _unit(p_obstacle - t)
+            elif ob.kind == "sphere":
+                body = self.robot.world_mesh(q)
+                p_robot = _closest_on_triangles(body.triangles, ob.position)
+                p_obstacle = ob.position + ob.size[0] * _unit(p_robot - ob.position)
+            else:
+                p_robot, p_obstacle = fcl_points
+            d = float(np.linalg.norm(p_robot - p_obstacle))
+            return Contact(d, p_robot, p_obstacle, _unit(p_robot - p_obstacle), i)
         finally:
             self.stats.check_time += time.perf_counter() - t0
 
-    def _point_distance(self, p: np.ndarray, obj: fcl.CollisionObject) -> float:
-        probe = fcl.CollisionObject(fcl.Capsule(0.0, 0.0), fcl.Transform(p))
-        return float(fcl.distance(probe, obj, fcl.DistanceRequest(), fcl.DistanceResult()))
 
-    def _assign(self, i, p0, p1, robot_obj, R, t) -> tuple[np.ndarray, np.ndarray]:
-        """Decide which returned point lies on the obstacle and which on the robot, and in which
-        frame, by measuring each candidate against the obstacle."""
-        ob = self.obstacles[i]
-        obj = self._objects[i]
-        candidates = []
-        for p_ob, p_rb in ((p1, p0), (p0, p1)):
-            for world in (p_ob, ob.rotation @ p_ob + ob.position):
-                candidates.append((abs(self._point_distance(world, obj)), world, p_rb))
-        _, p_obstacle, p_rb = min(candidates, key=lambda c: c[0])
-        candidates = [(abs(self._point_distance(w, robot_obj)), w) for w in (p_rb, R @ p_rb + t)]
-        _, p_robot = min(candidates, key=lambda c: c[0])
-        return p_robot, p_obstacle
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v)
+    return v / n if n > 0 else np.zeros_like(v)
+
+
+def _closest_on_triangles(triangles: np.ndarray, p: np.ndarray) -> np.ndarray:
+    candidates = trimesh.triangles.closest_point(triangles, np.repeat(p[None], len(triangles), axis=0))
+    return candidates[np.argmin(np.linalg.norm(candidates - p, axis=1))]
+
+
+def closest_point_on(ob: Obstacle, p: np.ndarray) -> np.ndarray:
+    """The point of obstacle ``ob``'s surface closest to a point ``p`` outside it, world frame."""
+    if ob.kind == "mesh":
+        return _closest_on_triangles(ob.mesh.triangles, p)
+    local = ob.rotation.T @ (p - ob.position)
+    if ob.kind == "box":
+        local = np.clip(local, -0.5 * np.array(ob.size), 0.5 * np.array(ob.size))
+    elif ob.kind == "sphere":
+        local = ob.size[0] * _unit(local)
+    else:  # cylinder along local z
+        radius, height = ob.size
+        radial = np.hypot(local[0], local[1])
+        scale = min(1.0, radius / radial) if radial > 0 else 1.0
+        local = np.array([local[0] * scale, local[1] * scale, np.clip(local[2], -0.5 * height, 0.5 * height)])
+    return ob.rotation @ local + ob.position

@@ -37,7 +37,7 @@ def matrix_to_rpy(R: np.ndarray) -> np.ndarray:
         yaw = np.arctan2(R[1, 0], R[0, 0])
     else:  # gimbal lock: only roll - yaw (or roll + yaw) is defined; put it all in roll
         yaw = 0.0
-        roll = np.arctan2(-R[0, 1], R[1, 1])
+        roll = np.arctan2(np.sign(-R[2, 0]) * R[0, 1], R[1, 1])
     return np.array([roll, pitch, yaw])
 
 

@@ -83,7 +83,9 @@ def make_primitive(kind: str, size, rotation: np.ndarray, position: np.ndarray, 
     return Obstacle(kind, mesh, rotation.copy(), position.copy(), size, True, label)
 
 
-def make_mesh(mesh: trimesh.Trimesh, rotation: np.ndarray, position: np.ndarray, scale, solid: bool, label: str) -> Obstacle:
+def make_mesh(
+    mesh: trimesh.Trimesh, rotation: np.ndarray, position: np.ndarray, scale, solid: bool, label: str
+) -> Obstacle:
     """A mesh obstacle: vertices scaled, then rotated, then moved, into world coordinates."""
     mesh = mesh.copy()
     mesh.apply_scale(scale)

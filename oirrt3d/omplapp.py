@@ -72,12 +72,13 @@ def load_cfg(path: Path, **checker_options) -> Scene:
         return prob[key]
 
     def number(key: str) -> float:
+        raw = field(key)
         try:
-            value = float(field(key))
+            value = float(raw)
         except ValueError:
-            raise SceneError(f"{path}: problem.{key}: expected a number, got {prob[key]!r}") from None
+            raise SceneError(f"{path}: problem.{key}: expected a number, got {raw!r}") from None
         if not np.isfinite(value):
-            raise SceneError(f"{path}: problem.{key}: expected a finite number, got {prob[key]!r}")
+            raise SceneError(f"{path}: problem.{key}: expected a finite number, got {raw!r}")
         return value
 
     def pose(prefix: str) -> np.ndarray:
@@ -90,29 +91,33 @@ def load_cfg(path: Path, **checker_options) -> Scene:
             raise SceneError(f"{path}: problem.{prefix}.axis: expected a non-zero axis") from None
         return np.concatenate([xyz, matrix_to_rpy(R)])
 
-    robot_mesh = _to_ompl_frame(load_mesh(path.parent / field("robot"), "problem.robot", path))
-    robot_mesh.apply_translation(-robot_mesh.vertices.mean(axis=0))
-    world_mesh = _to_ompl_frame(load_mesh(path.parent / field("world"), "problem.world", path))
-    radius = float(np.max(np.linalg.norm(robot_mesh.vertices, axis=1)))
-    robot = Robot("mesh", "xyz-rpy", radius, robot_mesh, solid=False)
-
     vmin = np.array([number(f"volume.min.{a}") for a in "xyz"])
     vmax = np.array([number(f"volume.max.{a}") for a in "xyz"])
     if np.any(vmin >= vmax):
         raise SceneError(f"{path}: problem.volume: expected volume.min < volume.max on every axis")
+    start, goal = pose("start"), pose("goal")
+    robot_file, world_file = field("robot"), field("world")
+
+    robot_mesh = _to_ompl_frame(load_mesh(path.parent / robot_file, "problem.robot", path))
+    robot_mesh.apply_translation(-robot_mesh.vertices.mean(axis=0))
+    world_mesh = _to_ompl_frame(load_mesh(path.parent / world_file, "problem.world", path))
+    radius = float(np.max(np.linalg.norm(robot_mesh.vertices, axis=1)))
+    robot = Robot("mesh", "xyz-rpy", radius, robot_mesh, solid=False)
+
     lower = np.concatenate([vmin, ROTATION_BOUNDS[0]])
     upper = np.concatenate([vmax, ROTATION_BOUNDS[1]])
     weights = np.array([1.0, 1.0, 1.0, radius, radius, radius])
     space = ConfigurationSpace(lower, upper, weights)
 
-    start, goal = pose("start"), pose("goal")
     for key, q in (("start", start), ("goal", goal)):
         if not space.contains(q):
             raise SceneError(f"{path}: problem.{key}: position {q[:3].tolist()} is outside the volume")
-    world = make_mesh(world_mesh, np.eye(3), np.zeros(3), 1.0, False, f"world ({field('world')})")
+    world = make_mesh(world_mesh, np.eye(3), np.zeros(3), 1.0, False, f"world ({world_file})")
     checker = FCLChecker(space, robot, [world], **checker_options)
     name = prob.get("name", path.stem)
-    return Scene(name, DESCRIPTIONS.get(path.stem, "OMPL.app problem"), path, robot, space, start, goal, 0.0, [world], checker)
+    return Scene(
+        name, DESCRIPTIONS.get(path.stem, "OMPL.app problem"), path, robot, space, start, goal, 0.0, [world], checker
+    )
 
 
 def load_path(path: str | Path) -> np.ndarray:

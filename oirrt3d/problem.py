@@ -145,9 +145,7 @@ class Problem:
         if not (isinstance(tol, (int, float)) and np.isfinite(tol) and tol >= 0):
             raise ValueError(f"goal_tolerance: expected a number >= 0, got {tol!r}")
         if not isinstance(self.checker, Checker):
-            raise ValueError(
-                "checker: expected an object with is_valid(q), check_motion(a, b) and stats"
-            )
+            raise ValueError("checker: expected an object with is_valid(q), check_motion(a, b) and stats")
         assert self.start.shape == (n,)
 
     @property

@@ -95,7 +95,8 @@ class Scene:
             f"bounds     lower {_fmt(self.lower)} upper {_fmt(self.upper)}",
             f"weights    {_fmt(self.space.weights)}",
             f"robot      {self.robot.describe()}",
-            "obstacles  " + (", ".join(f"{v} {k}" for k, v in sorted(kinds.items())) or "none")
+            "obstacles  "
+            + (", ".join(f"{v} {k}" for k, v in sorted(kinds.items())) or "none")
             + f" ({self.triangles} mesh triangles)",
             f"start      {_fmt(self.start)} {'valid' if self.is_valid(self.start) else 'INVALID'}",
             f"goal       {_fmt(self.goal)} {'valid' if self.is_valid(self.goal) else 'INVALID'}"
@@ -203,7 +204,9 @@ class _Reader:
             raise self.error(key, f"expected one of {', '.join(map(repr, choices))}, got {value!r}")
         return value
 
-    def number(self, key: str, default: float | None = None, positive: bool = False, minimum: float | None = None) -> float:
+    def number(
+        self, key: str, default: float | None = None, positive: bool = False, minimum: float | None = None
+    ) -> float:
         value = self.table.get(key, default) if default is not None else self.required(key)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise self.error(key, f"expected a finite number, got {value!r}")
@@ -284,7 +287,9 @@ def _load_toml(path: Path, **checker_options) -> Scene:
     bad = np.flatnonzero(lower >= upper)
     if bad.size:
         i = int(bad[0])
-        raise sp.error("upper", f"expected upper > lower in every dimension, dimension {i} has {upper[i]} <= {lower[i]}")
+        raise sp.error(
+            "upper", f"expected upper > lower in every dimension, dimension {i} has {upper[i]} <= {lower[i]}"
+        )
     weights = sp.vector("weights", n, positive=True) if sp.has("weights") else None
     space = ConfigurationSpace(lower, upper, weights)
 

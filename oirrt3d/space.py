@@ -52,8 +52,7 @@ class ConfigurationSpace:
         if np.any(lower >= upper):
             i = int(np.argmax(lower >= upper))
             raise ValueError(
-                f"lower/upper: expected lower < upper in every dimension, "
-                f"dimension {i} has {lower[i]} >= {upper[i]}"
+                f"lower/upper: expected lower < upper in every dimension, dimension {i} has {lower[i]} >= {upper[i]}"
             )
         w = np.ones(n) if self.weights is None else as_vector(self.weights, n, "weights")
         if np.any(w <= 0):

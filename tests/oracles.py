@@ -1,0 +1,36 @@
+"""Independent geometric oracles for the tests (no oirrt3d code)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+REPO = Path(__file__).resolve().parent.parent
+SCENES = REPO / "scenes"
+
+
+def ray_parity_inside(triangles: np.ndarray, point: np.ndarray, rng: np.random.Generator) -> bool:
+    """Independent point-in-closed-mesh test: odd number of crossings of a random ray."""
+    d = rng.normal(size=3)
+    d /= np.linalg.norm(d)
+    v0, v1, v2 = triangles[:, 0], triangles[:, 1], triangles[:, 2]
+    e1, e2 = v1 - v0, v2 - v0
+    h = np.cross(d, e2)
+    a = np.einsum("ij,ij->i", e1, h)
+    ok = np.abs(a) > 1e-12
+    f = np.where(ok, 1.0 / np.where(ok, a, 1.0), 0.0)
+    s = point - v0
+    u = f * np.einsum("ij,ij->i", s, h)
+    q = np.cross(s, e1)
+    v = f * (q @ d)
+    t = f * np.einsum("ij,ij->i", e2, q)
+    hits = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
+    return bool(np.count_nonzero(hits) % 2)
+
+
+def point_mesh_distance(triangles: np.ndarray, point: np.ndarray) -> float:
+    """Brute-force distance from a point to a triangle soup."""
+    closest = trimesh.triangles.closest_point(triangles, np.repeat(point[None], len(triangles), axis=0))
+    return float(np.min(np.linalg.norm(closest - point, axis=1)))

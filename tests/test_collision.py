@@ -1,0 +1,319 @@
+import numpy as np
+import pytest
+import trimesh
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from oracles import SCENES, point_mesh_distance, ray_parity_inside
+
+from oirrt3d import load_scene
+from oirrt3d.geometry import Solid, winding_numbers
+
+PROPERTY = settings(
+    derandomize=True, deadline=None, max_examples=60, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+
+ROOM = """
+[robot]
+shape = "{shape}"
+{robot_extra}
+dofs = "{dofs}"
+
+[space]
+lower = {lower}
+upper = {upper}
+
+[problem]
+start = {start}
+goal = {goal}
+"""
+
+
+def room(
+    write_scene,
+    obstacles: str,
+    shape="sphere",
+    robot_extra="radius = 0.05",
+    dofs="xyz",
+    lower=None,
+    upper=None,
+    start=None,
+    goal=None,
+    **kw,
+):
+    n = {"xyz": 3, "xyz-yaw": 4, "xyz-rpy": 6, "xy": 2}[dofs]
+    lower = lower or [0.0] * 3 + [-3.2] * (n - 3)
+    upper = upper or [10.0] * 3 + [3.2] * (n - 3)
+    start = start or [0.5] * 3 + [0.0] * (n - 3)
+    goal = goal or [9.5] * 3 + [0.0] * (n - 3)
+    text = ROOM.format(
+        shape=shape, robot_extra=robot_extra, dofs=dofs, lower=lower, upper=upper, start=start, goal=goal
+    )
+    return load_scene(write_scene(text + obstacles), **kw)
+
+
+SOLIDS = """
+[[obstacles]]
+mesh = "meshes/lblock.obj"
+position = [1.0, 1.0, 1.0]
+scale = 2.0
+[[obstacles]]
+mesh = "meshes/pillar.stl"
+position = [7.0, 2.0, 0.0]
+scale = [3.0, 3.0, 5.0]
+[[obstacles]]
+box = [2.0, 2.0, 2.0]
+position = [2.0, 7.0, 5.0]
+rpy = [0.3, 0.2, 0.1]
+[[obstacles]]
+sphere = 1.0
+position = [7.0, 7.0, 7.0]
+[[obstacles]]
+cylinder = [1.0, 3.0]
+position = [5.0, 5.0, 5.0]
+rpy = [1.5707963, 0.0, 0.0]
+[[obstacles]]
+mesh = "meshes/torus.off"
+position = [8.0, 5.0, 2.0]
+scale = 1.5
+"""
+
+
+@pytest.mark.parametrize("shape, extra", [("sphere", "radius = 0.05"), ("point", "")])
+def test_a_small_robot_inside_any_solid_obstacle_is_in_collision(write_scene, shape, extra):
+    scene = room(write_scene, SOLIDS, shape=shape, robot_extra=extra)
+    inside = {
+        "lblock (non-convex mesh)": [1.6, 1.6, 2.0],
+        "lblock far arm": [4.6, 1.6, 2.0],
+        "pillar (convex mesh)": [7.0, 2.0, 2.5],
+        "rotated box": [2.0, 7.0, 5.0],
+        "sphere": [7.0, 7.0, 7.2],
+        "cylinder": [5.0, 6.0, 5.0],
+        "torus tube": [8.0 + 1.2, 5.0, 2.0],
+    }
+    for label, q in inside.items():
+        assert not scene.is_valid(q), label
+    outside = {"lblock notch": [3.5, 3.5, 2.0], "torus hole": [8.0, 5.0, 2.0], "open space": [5.0, 1.0, 8.0]}
+    for label, q in outside.items():
+        assert scene.is_valid(q), label
+
+
+def test_a_small_obstacle_inside_a_large_mesh_robot_is_in_collision(write_scene, tmp_path):
+    trimesh.creation.box(extents=[3.0, 3.0, 3.0]).export(tmp_path / "bigbox.stl")
+    for obstacle in (
+        "sphere = 0.2\nposition = [5.0, 5.0, 5.0]",
+        "box = [0.3, 0.3, 0.3]\nposition = [5.0, 5.0, 5.0]",
+        'mesh = "meshes/rock.glb"\nposition = [5.0, 5.0, 5.0]\nscale = 0.2',
+    ):
+        scene = room(
+            write_scene,
+            "[[obstacles]]\n" + obstacle + "\n",
+            shape="mesh",
+            robot_extra='mesh = "bigbox.stl"',
+            dofs="xyz-yaw",
+            start=[2.0, 2.0, 2.0, 0.0],
+            goal=[8.0, 8.0, 8.0, 0.0],
+        )
+        assert scene.robot.solid
+        assert not scene.is_valid([5.0, 5.0, 5.0, 0.3]), obstacle
+        assert not scene.is_valid([5.5, 4.6, 5.2, 1.0]), obstacle
+        assert scene.is_valid([5.0, 5.0, 8.0, 0.0]), obstacle
+        # moving the robot over the obstacle is a collision even though no surface is touched at the ends
+        assert not scene.check_motion([5.0, 5.0, 8.0, 0.0], [5.0, 5.0, 2.0, 0.0])
+
+
+def test_capsule_segment_check_catches_a_thin_wall(write_scene):
+    wall = "[[obstacles]]\nbox = [0.01, 10.0, 10.0]\nposition = [5.0, 5.0, 5.0]\n"
+    scene = room(write_scene, wall, robot_extra="radius = 0.1")
+    a, b = np.array([4.0, 5.0, 5.0]), np.array([6.0, 5.0, 5.0])
+    assert scene.is_valid(a) and scene.is_valid(b)
+    assert not scene.check_motion(a, b)
+    assert scene.check_motion(a, [4.85, 5.0, 5.0])
+    assert not scene.check_motion(a, [4.9, 5.0, 5.0])  # touching at the end
+    # The approximate mode, explicitly chosen with a coarse resolution, steps over the wall.
+    coarse = room(write_scene, wall, robot_extra="radius = 0.1", motion="discrete", resolution=1.0)
+    assert coarse.check_motion(a, [6.4, 5.0, 5.0])
+
+
+def test_capsule_grazing_a_corner(write_scene):
+    box = "[[obstacles]]\nbox = [2.0, 2.0, 2.0]\nposition = [5.0, 5.0, 5.0]\n"
+    scene = room(write_scene, box, robot_extra="radius = 0.5")
+    # passes the edge (x=6, y=6) at distance 0.5 * sqrt(2) * ... diagonal line x + y = 12 + d
+    for d, ok in ((0.501, True), (0.499, False)):
+        off = d * np.sqrt(2)
+        a = np.array([6.0 + off - 2.5, 6.0 + 2.5, 5.0])
+        b = np.array([6.0 + off + 2.5, 6.0 - 2.5, 5.0])
+        assert scene.check_motion(a, b) is ok, d
+
+
+def test_conservative_advancement_for_translating_and_turning_mesh_robots(write_scene, tmp_path):
+    # The plank (3 m long) turning in place by 90 degrees sweeps a pole that neither end pose touches.
+    pole = "[[obstacles]]\ncylinder = [0.05, 10.0]\nposition = [6.0, 6.0, 5.0]\n"
+    scene = room(
+        write_scene,
+        pole,
+        shape="mesh",
+        robot_extra='mesh = "meshes/plank.stl"',
+        dofs="xyz-yaw",
+        start=[1.0, 1.0, 1.0, 0.0],
+        goal=[9.0, 9.0, 9.0, 0.0],
+    )
+    a, b = np.array([5.0, 5.0, 5.0, 0.0]), np.array([5.0, 5.0, 5.0, np.pi / 2])
+    assert scene.is_valid(a) and scene.is_valid(b)
+    assert not scene.check_motion(a, b)
+    assert scene.check_motion(a, [5.0, 5.0, 5.0, -np.pi / 2])  # turning the other way misses it
+    # translating the plank through a thin wall
+    wall = "[[obstacles]]\nbox = [0.01, 10.0, 10.0]\nposition = [5.0, 5.0, 5.0]\n"
+    scene = room(write_scene, wall, shape="mesh", robot_extra='mesh = "meshes/plank.stl"', dofs="xyz-rpy")
+    a, b = np.array([2.0, 5.0, 5.0, 0, 0, 0]), np.array([8.0, 5.0, 5.0, 0, 0, 0])
+    assert scene.is_valid(a) and scene.is_valid(b) and not scene.check_motion(a, b)
+    assert scene.check_motion(a, [2.0, 8.0, 5.0, 0.5, 0.2, 0.1])
+
+
+def test_winding_numbers_and_solid_agree_with_ray_parity():
+    rng = np.random.default_rng(1)
+    mesh = trimesh.load(SCENES / "meshes" / "torus.off", force="mesh")
+    solid = Solid(mesh)
+    pts = rng.uniform(mesh.bounds[0] - 0.2, mesh.bounds[1] + 0.2, size=(400, 3))
+    oracle = np.array([ray_parity_inside(mesh.triangles, p, rng) for p in pts])
+    assert 20 < oracle.sum() < 380
+    assert np.array_equal(solid.contains(pts), oracle)
+    assert np.array_equal(np.abs(winding_numbers(mesh.triangles, pts)) > 0.5, oracle)
+    with pytest.raises(ValueError, match="watertight"):
+        Solid(trimesh.load(SCENES / "meshes" / "sheet.stl", force="mesh"))
+
+
+def test_distance_and_nearest_points_in_world_frame(write_scene):
+    scene = room(write_scene, SOLIDS, robot_extra="radius = 0.3")
+    rng = np.random.default_rng(5)
+    checked = 0
+    while checked < 40:
+        q = scene.space.sample_uniform(rng)
+        if not scene.is_valid(q):
+            assert scene.clearance(q) == 0.0 and scene.nearest(q) is None
+            continue
+        checked += 1
+        c = scene.nearest(q)
+        d = scene.clearance(q)
+        assert c.distance == pytest.approx(d, abs=1e-6)
+        assert np.linalg.norm(c.robot_point - c.obstacle_point) == pytest.approx(d, abs=1e-6)
+        assert np.linalg.norm(c.robot_point - q) == pytest.approx(0.3, abs=1e-6)  # on the sphere
+        assert np.linalg.norm(c.normal) == pytest.approx(1.0)
+        assert np.dot(c.normal, c.robot_point - c.obstacle_point) > 0
+        ob = scene.obstacles[c.obstacle]
+        if ob.kind in ("mesh", "box"):
+            assert point_mesh_distance(ob.mesh.triangles, c.obstacle_point) < 1e-6
+
+
+def test_nearest_points_for_a_mesh_robot(write_scene):
+    scene = room(
+        write_scene,
+        SOLIDS,
+        shape="mesh",
+        robot_extra='mesh = "meshes/plank.stl"',
+        dofs="xyz-rpy",
+        start=[5.0, 1.0, 8.0, 0, 0, 0],
+        goal=[5.0, 9.0, 9.0, 0, 0, 0],
+    )
+    rng = np.random.default_rng(2)
+    checked = 0
+    while checked < 15:
+        q = scene.space.sample_uniform(rng)
+        if not scene.is_valid(q):
+            continue
+        checked += 1
+        c = scene.nearest(q)
+        body = scene.robot.world_mesh(q)
+        assert point_mesh_distance(body.triangles, c.robot_point) < 1e-6
+        assert np.linalg.norm(c.robot_point - c.obstacle_point) == pytest.approx(c.distance, abs=1e-6)
+        ob = scene.obstacles[c.obstacle]
+        if ob.kind in ("mesh", "box"):
+            assert point_mesh_distance(ob.mesh.triangles, c.obstacle_point) < 1e-6
+
+
+def _analytic_distance(ob, p):
+    """Distance from a point to a solid obstacle (0 inside), from geometry alone."""
+    local = ob.rotation.T @ (p - ob.position)
+    if ob.kind == "box":
+        return float(np.linalg.norm(np.maximum(np.abs(local) - np.array(ob.size) / 2, 0.0)))
+    if ob.kind == "sphere":
+        return max(float(np.linalg.norm(local)) - ob.size[0], 0.0)
+    if ob.kind == "cylinder":
+        r, h = ob.size
+        dr = max(np.hypot(local[0], local[1]) - r, 0.0)
+        dz = max(abs(local[2]) - h / 2, 0.0)
+        return float(np.hypot(dr, dz))
+    rng = np.random.default_rng(0)
+    if ob.solid and ray_parity_inside(ob.mesh.triangles, p, rng):
+        return 0.0
+    return point_mesh_distance(ob.mesh.triangles, p)
+
+
+@pytest.fixture(scope="module")
+def solids_scene(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("solids")
+    (folder / "meshes").symlink_to(SCENES / "meshes")
+    text = ROOM.format(
+        shape="sphere",
+        robot_extra="radius = 0.2",
+        dofs="xyz",
+        lower=[0.0] * 3,
+        upper=[10.0] * 3,
+        start=[0.5] * 3,
+        goal=[9.5] * 3,
+    )
+    (folder / "s.toml").write_text(text + SOLIDS)
+    return load_scene(folder / "s.toml")
+
+
+@PROPERTY
+@given(st.lists(st.floats(0.0, 10.0), min_size=3, max_size=3))
+def test_clearance_matches_brute_force(solids_scene, xyz):
+    q = np.array(xyz)
+    expected = min(_analytic_distance(ob, q) for ob in solids_scene.obstacles) - 0.2
+    assert solids_scene.is_valid(q) == (expected > 1e-9) or abs(expected) < 1e-6
+    if expected > 1e-6:
+        assert solids_scene.clearance(q) == pytest.approx(expected, abs=1e-5)
+    elif expected < -1e-6:
+        assert solids_scene.clearance(q) == 0.0
+
+
+@PROPERTY
+@given(st.lists(st.floats(0.0, 10.0), min_size=3, max_size=3))
+def test_is_valid_false_inside_every_solid_obstacle(solids_scene, xyz):
+    q = np.array(xyz)
+    if any(_analytic_distance(ob, q) == 0.0 for ob in solids_scene.obstacles):
+        assert not solids_scene.is_valid(q)
+
+
+def _fine_check(scene, a, b, steps=400):
+    return all(scene.is_valid(a + t * (b - a)) for t in np.linspace(0.0, 1.0, steps))
+
+
+@pytest.mark.parametrize("name", ["default", "clutter", "trap", "piano", "ground", "Easy"])
+def test_certified_motion_agrees_with_fine_sampling(scene_cache, name):
+    scene = scene_cache(name)
+    rng = np.random.default_rng(11)
+    valid = invalid = 0
+    for _ in range(120):
+        a = scene.space.sample_uniform(rng)
+        if not scene.is_valid(a):
+            continue
+        step = rng.uniform(0.02, 0.3) * (scene.space.upper - scene.space.lower)
+        b = scene.space.clip(a + rng.uniform(-1, 1, scene.dimension) * step)
+        certified, fine = scene.check_motion(a, b), _fine_check(scene, a, b)
+        assert not (certified and not fine), (a, b)
+        valid += certified
+        invalid += fine and not certified
+    assert valid > 10, "too few valid segments for the test to mean anything"
+
+
+@PROPERTY
+@given(st.data())
+def test_certified_motion_property(scene_cache, data):
+    name = data.draw(st.sampled_from(["default", "clutter", "piano", "windows"]))
+    scene = scene_cache(name)
+    lo, hi = scene.space.lower, scene.space.upper
+    a = np.array([data.draw(st.floats(float(low), float(high))) for low, high in zip(lo, hi, strict=True)])
+    b = np.array([data.draw(st.floats(float(low), float(high))) for low, high in zip(lo, hi, strict=True)])
+    if scene.check_motion(a, b):
+        assert _fine_check(scene, a, b, steps=600)
