@@ -15,6 +15,7 @@ Three facts about FCL shape this module:
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -74,11 +75,19 @@ def _fcl_geometry(ob: Obstacle):
 
 
 def _z_to(u: np.ndarray) -> np.ndarray:
-    """A rotation whose third column is the unit vector ``u`` (capsules lie along local z)."""
-    a = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(a, u)
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(u, x), u])
+    """A rotation whose third column is the unit vector ``u`` (capsules lie along local z).
+
+    Written out in scalars: ``np.cross`` on 3-vectors costs more than the FCL query it feeds.
+    """
+    ux, uy, uz = float(u[0]), float(u[1]), float(u[2])
+    if abs(ux) < 0.9:  # x = e_x cross u, normalised
+        x0, x1, x2 = 0.0, -uz, uy
+    else:  # x = e_y cross u
+        x0, x1, x2 = uz, 0.0, -ux
+    norm = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+    x0, x1, x2 = x0 / norm, x1 / norm, x2 / norm
+    y0, y1, y2 = uy * x2 - uz * x1, uz * x0 - ux * x2, ux * x1 - uy * x0
+    return np.array([[x0, y0, ux], [x1, y1, uy], [x2, y2, uz]])
 
 
 class FCLChecker:

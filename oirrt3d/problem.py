@@ -188,3 +188,26 @@ def as_problem(obj) -> Problem:
     if isinstance(problem, Problem):
         return problem
     raise ValueError(f"expected a Problem or a Scene, got {type(obj).__name__}")
+
+
+def verify_path(problem: Problem, path, resolution: float | None = None) -> bool:
+    """Independent re-check of a path: it must start at the start, end in the goal region, and
+    every state along every segment, spaced at most ``resolution`` apart (default 1/2000 of the
+    extent), must pass the state check. It never calls ``check_motion``.
+    """
+    space = problem.space
+    path = np.asarray(path, dtype=float)
+    if path.ndim != 2 or path.shape[1] != space.dimension or len(path) < 1:
+        return False
+    if not np.allclose(path[0], problem.start, rtol=0.0, atol=1e-9):
+        return False
+    if space.distance(path[-1], problem.goal) > problem.goal_tolerance + 1e-9:
+        return False
+    step = resolution or space.extent / 2000.0
+    checker = problem.checker
+    for a, b in zip(path[:-1], path[1:], strict=True):
+        count = max(1, int(np.ceil(space.distance(a, b) / step)))
+        for t in np.linspace(0.0, 1.0, count + 1):
+            if not checker.is_valid(a + t * (b - a)):
+                return False
+    return bool(path.shape[0] > 1 or checker.is_valid(path[0]))

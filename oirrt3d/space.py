@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -95,8 +96,10 @@ class ConfigurationSpace:
 
     def distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray | float:
         """Weighted distance; broadcasts, so ``distance(q, Q)`` gives ``(m,)``."""
-        d = np.sqrt(np.sum(np.square(self.weights * (np.asarray(b) - np.asarray(a))), axis=-1))
-        return float(d) if np.ndim(d) == 0 else d
+        v = self.weights * (np.asarray(b) - np.asarray(a))
+        if v.ndim == 1:  # the planners' hot path: one pair
+            return math.sqrt(float(v @ v))
+        return np.sqrt(np.einsum("...i,...i->...", v, v))
 
     def path_length(self, path: np.ndarray) -> float:
         """Cost of a ``(m, n)`` piecewise-linear path: the sum of its weighted segment lengths."""

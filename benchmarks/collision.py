@@ -1,0 +1,56 @@
+"""Collision-query throughput on the shipped scenes.
+
+Prints, per scene, state checks, certified segment checks and distance queries per second, and the
+share of each call spent inside FCL. Segments are random, 5 % of the space's extent long (about a
+planner's step). Run: ``python benchmarks/collision.py [--seconds S] [scene ...]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from oirrt3d import load_scene, shipped_scenes
+
+
+def rate(fn, items, budget: float) -> float:
+    """Calls per second of ``fn`` over ``items`` (cycled) for about ``budget`` seconds."""
+    done, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < budget:
+        for item in items:
+            fn(*item)
+        done += len(items)
+    return done / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("scenes", nargs="*", help="scene names (default: all shipped)")
+    parser.add_argument("--seconds", type=float, default=0.5, help="time per measurement")
+    args = parser.parse_args()
+    names = args.scenes or list(shipped_scenes())
+    print(
+        f"{'scene':13s} {'n':>2s} {'tris':>6s} {'states/s':>10s} {'segments/s':>11s} {'distance/s':>11s} {'FCL share':>9s}"
+    )
+    for name in names:
+        scene = load_scene(name)
+        space, checker = scene.space, scene.checker
+        rng = np.random.default_rng(0)
+        states = [(q,) for q in space.sample_uniform(rng, 500)]
+        free = [q for (q,) in states if checker.is_valid(q)]
+        step = 0.05 * (space.upper - space.lower)
+        segments = [(a, space.clip(a + rng.uniform(-1, 1, space.dimension) * step)) for a in free[:200]]
+        checker.stats.reset()
+        s_rate = rate(checker.is_valid, states, args.seconds)
+        m_rate = rate(checker.check_motion, segments, args.seconds)
+        d_rate = rate(checker.clearance, [(q,) for q in free[:200]], args.seconds)
+        share = checker.stats.backend_time / checker.stats.check_time
+        print(
+            f"{name:13s} {scene.dimension:2d} {scene.triangles:6d} {s_rate:10.0f} {m_rate:11.0f} {d_rate:11.0f} {share:9.0%}"
+        )
+
+
+if __name__ == "__main__":
+    main()

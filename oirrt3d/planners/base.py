@@ -1,0 +1,309 @@
+"""What every planner shares: limits, stopping, progress reports, the incumbent and the result."""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from oirrt3d.problem import Problem
+from oirrt3d.sampling import InformedSampler
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """The outcome of one planning run.
+
+    Attributes
+    ----------
+    planner : str
+        Display name, e.g. ``"IB-RRT"`` or ``"RS OIB-RRT"``.
+    solved : bool
+    path : (m, n) float or None
+        The best path, start to goal; every segment passed the checker's ``check_motion``.
+    cost : float
+        Its weighted length (inf when unsolved).
+    trace : tuple of (seconds, cost)
+        The incumbent's cost at every improvement; the first entry is the first solution and the
+        costs never increase.
+    raw_trace : tuple of (seconds, cost)
+        The planner's own path cost at each of its improvements, before any path optimiser.
+    stats : dict
+        ``iterations``, ``trees``, ``nodes``, ``state_checks``, ``motion_checks``,
+        ``distance_queries``, ``check_time``, ``backend_time`` (seconds inside FCL) and ``time``.
+    seed : int or None
+    """
+
+    planner: str
+    solved: bool
+    path: np.ndarray | None
+    cost: float
+    trace: tuple[tuple[float, float], ...]
+    raw_trace: tuple[tuple[float, float], ...]
+    stats: dict[str, float]
+    seed: int | None
+
+    @property
+    def first_solution_time(self) -> float:
+        return self.trace[0][0] if self.trace else math.inf
+
+
+@dataclass(frozen=True)
+class Progress:
+    """A progress report, sent at a bounded rate to the ``progress`` callback.
+
+    Attributes
+    ----------
+    elapsed : float
+        Seconds since planning started.
+    iterations, trees, nodes : int
+        Counters so far (``nodes`` in the current tree).
+    best_cost : float
+    new_edges : (k, 2, n) float
+        Edges added to the current tree since the last report (append-only).
+    tree_edges : (k, 2, n) float or None
+        Every edge of the current tree, replacing what was shown: sent at once after the tree
+        was restarted or pruned, and at most once per ``snapshot_interval`` after rewiring.
+    best_path : (m, n) float or None
+        The incumbent path when it changed since the last report.
+    raw_path : (m, n) float or None
+        The planner's own path behind that incumbent (before optimisation).
+    stats : dict
+        The checker's counters.
+    """
+
+    elapsed: float
+    iterations: int
+    trees: int
+    nodes: int
+    best_cost: float
+    new_edges: np.ndarray
+    tree_edges: np.ndarray | None
+    best_path: np.ndarray | None
+    raw_path: np.ndarray | None
+    stats: dict[str, float]
+
+
+ProgressCallback = Callable[[Progress], None]
+
+
+def default_step(problem: Problem) -> float:
+    """The default steering step: 10 % of the weighted diagonal of the bounds."""
+    return 0.1 * problem.space.extent
+
+
+@dataclass
+class _Incumbent:
+    path: np.ndarray | None = None
+    cost: float = math.inf
+    changed: bool = False
+    raw_path: np.ndarray | None = None
+
+
+@dataclass
+class _Run:
+    """Mutable state of one ``solve`` call."""
+
+    start: float
+    deadline: float
+    max_iterations: float
+    iterations: int = 0
+    trees: int = 0
+    trace: list[tuple[float, float]] = field(default_factory=list)
+    raw_trace: list[tuple[float, float]] = field(default_factory=list)
+
+
+class Planner:
+    """Base of the planners: subclasses implement :meth:`_search`.
+
+    Parameters
+    ----------
+    problem : Problem
+    optimiser : callable, optional
+        ``optimiser(path, deadline, rng) -> path``: applied to every new or better path before
+        its cost becomes the best cost (the optimised informed framework).
+    """
+
+    name = "planner"
+
+    def __init__(self, problem: Problem, optimiser=None, display_name: str | None = None) -> None:
+        self.problem = problem
+        self.space = problem.space
+        self.checker = problem.checker
+        self.optimiser = optimiser
+        self.display_name = display_name or self.name
+        self.sampler = InformedSampler(self.space, problem.start, problem.goal, problem.goal_tolerance)
+        self._stop = threading.Event()
+        self._incumbent = _Incumbent()
+        self._run: _Run | None = None
+
+    # ----------------------------------------------------------------- public
+    def stop(self) -> None:
+        """Ask a running :meth:`solve` (in another thread) to return as soon as it can."""
+        self._stop.set()
+
+    def solve(
+        self,
+        time_limit: float | None = None,
+        max_iterations: int | None = None,
+        seed: int | None = None,
+        progress: ProgressCallback | None = None,
+        progress_interval: float = 0.1,
+        snapshot_interval: float = 1.0,
+    ) -> PlanResult:
+        """Plan until the time limit, the iteration limit or :meth:`stop`, whichever comes first.
+
+        With ``max_iterations`` and a ``seed`` (and no time limit) the run is reproducible bit
+        for bit. Without either limit the time limit defaults to 5 s.
+        """
+        if time_limit is not None and not (time_limit > 0 and math.isfinite(time_limit)):
+            raise ValueError(f"time_limit: expected a positive number of seconds, got {time_limit!r}")
+        if max_iterations is not None and (not isinstance(max_iterations, (int, np.integer)) or max_iterations < 1):
+            raise ValueError(f"max_iterations: expected a positive integer, got {max_iterations!r}")
+        if time_limit is None and max_iterations is None:
+            time_limit = 5.0
+        self._stop.clear()
+        self._incumbent = _Incumbent()
+        self.rng = np.random.default_rng(seed)
+        self._progress = progress
+        self._progress_interval = progress_interval
+        self._snapshot_interval = snapshot_interval
+        self._last_report = -math.inf
+        self._last_snapshot = -math.inf
+        self._pending_edges: list[int] = []
+        self._reset_due, self._rewired = True, False
+        before = self.checker.stats.snapshot()
+        t0 = time.perf_counter()
+        self._run = _Run(
+            start=t0,
+            deadline=t0 + time_limit if time_limit is not None else math.inf,
+            max_iterations=max_iterations if max_iterations is not None else math.inf,
+        )
+        self._search()
+        elapsed = time.perf_counter() - t0
+        self._report(force=True)
+        after = self.checker.stats.snapshot()
+        stats = {k: after[k] - before[k] for k in after}
+        stats.update(iterations=self._run.iterations, trees=self._run.trees, nodes=self._node_count(), time=elapsed)
+        inc = self._incumbent
+        return PlanResult(
+            planner=self.display_name,
+            solved=inc.path is not None,
+            path=None if inc.path is None else inc.path.copy(),
+            cost=inc.cost,
+            trace=tuple(self._run.trace),
+            raw_trace=tuple(self._run.raw_trace),
+            stats=stats,
+            seed=seed,
+        )
+
+    # ----------------------------------------------------------------- for subclasses
+    def _search(self) -> None:
+        raise NotImplementedError
+
+    def _node_count(self) -> int:
+        return 0
+
+    def _tree_for_report(self):
+        return None
+
+    @property
+    def best_cost(self) -> float:
+        return self._incumbent.cost
+
+    def _elapsed(self) -> float:
+        return time.perf_counter() - self._run.start
+
+    def _done(self) -> bool:
+        """Checked once per iteration: limits, stop requests, and a provably optimal path."""
+        run = self._run
+        if run.iterations >= run.max_iterations or self._stop.is_set():
+            return True
+        now = time.perf_counter()
+        if now >= run.deadline:
+            return True
+        if self._progress is not None and now - self._last_report >= self._progress_interval:
+            self._report()
+        # The straight start-goal segment is the best possible path: nothing left to improve.
+        return self._incumbent.cost <= self.sampler.c_min * (1.0 + 1e-9) + self.problem.goal_tolerance
+
+    def _solution(self, path: np.ndarray, cost: float) -> bool:
+        """Offer a new planner path; returns True when it (optimised) became the incumbent."""
+        inc = self._incumbent
+        if cost >= inc.cost:
+            return False
+        self._run.raw_trace.append((self._elapsed(), cost))
+        raw = path
+        if self.optimiser is not None:
+            optimised = self.optimiser(path, self._run.deadline, self.rng)
+            opt_cost = self.space.path_length(optimised)
+            if opt_cost < cost:
+                path, cost = optimised, opt_cost
+        if cost >= inc.cost:
+            return False
+        inc.path, inc.cost, inc.raw_path, inc.changed = path, cost, raw, True
+        self._run.trace.append((self._elapsed(), cost))
+        return True
+
+    def _edge_added(self, child: int) -> None:
+        if self._progress is not None:
+            self._pending_edges.append(child)
+
+    def _tree_reset(self) -> None:
+        """The current tree was restarted or pruned: the next report sends all of it."""
+        self._reset_due = True
+        self._pending_edges.clear()
+
+    def _tree_rewired(self) -> None:
+        """Edges of the current tree changed: a full snapshot follows, at a bounded rate."""
+        self._rewired = True
+
+    def _report(self, force: bool = False) -> None:
+        if self._progress is None:
+            return
+        now = time.perf_counter()
+        tree = self._tree_for_report()
+        tree_edges = None
+        new_edges = np.empty((0, 2, self.space.dimension))
+        if tree is not None:
+            snapshot = self._reset_due or (
+                self._rewired and (force or now - self._last_snapshot >= self._snapshot_interval)
+            )
+            if snapshot:
+                tree_edges = tree.edges()
+                self._reset_due = self._rewired = False
+                self._last_snapshot = now
+            elif self._pending_edges:
+                new_edges = tree.edges_of(self._pending_edges)
+            self._pending_edges.clear()
+        inc = self._incumbent
+        changed, inc.changed = inc.changed, False
+        self._last_report = now
+        self._progress(
+            Progress(
+                elapsed=now - self._run.start,
+                iterations=self._run.iterations,
+                trees=self._run.trees,
+                nodes=self._node_count(),
+                best_cost=inc.cost,
+                new_edges=new_edges,
+                tree_edges=tree_edges,
+                best_path=inc.path.copy() if changed and inc.path is not None else None,
+                raw_path=inc.raw_path.copy() if changed and inc.raw_path is not None else None,
+                stats=self.checker.stats.snapshot(),
+            )
+        )
+
+    def _steer(self, a: np.ndarray, b: np.ndarray, step: float) -> np.ndarray:
+        d = self.space.distance(a, b)
+        return b.copy() if d <= step else a + (step / d) * (b - a)
+
+    def _reaches_goal(self, q: np.ndarray) -> bool:
+        tol = self.problem.goal_tolerance
+        if tol > 0:
+            return self.space.distance(q, self.problem.goal) <= tol
+        return bool(np.array_equal(q, self.problem.goal))

@@ -1,0 +1,152 @@
+"""The informed RRT of the paper (Alg. 3): IB-RRT (k = 1) and IKN-RRT (k > 1).
+
+Each tree is grown from scratch, sampling the informed set of the best cost so far. Among the k
+nearest nodes to a sample the parent giving the cheapest cost-to-come is tried first, as in the
+anytime RRT the paper adapts (Ferguson & Stentz 2006); with k = 1 that is the basic RRT's nearest
+node. Also as in the anytime RRT, a new node is kept only if it could still lead to a better path
+(cost-to-come + straight distance to the goal < best cost), which is checked before the motion.
+
+When a tree ends: a new tree starts as soon as the current one has improved the solution (the
+anytime RRT's rule: the informed set has just shrunk, and a tree grown for the old, larger set
+mostly lies outside the new one), or when it has gone ``tree_iterations`` iterations (or
+``max_time_per_tree`` seconds, the paper's limit) without improving. The first tree grows until it
+finds a solution.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from oirrt3d.planners.base import Planner, default_step
+from oirrt3d.planners.tree import Tree
+from oirrt3d.problem import Problem
+
+
+@dataclass(frozen=True)
+class InformedRRTOptions:
+    """Options of IB-RRT and IKN-RRT; None means derived from the problem.
+
+    Attributes
+    ----------
+    k : int
+        Neighbours considered as parents: 1 is IB-RRT, more is IKN-RRT (default 10 there).
+    step_size : float or None
+        Longest edge (weighted distance); default 10 % of the bounds' weighted diagonal.
+    goal_bias : float
+        Probability of sampling the goal.
+    tree_iterations : int or None
+        Iterations a tree may go without improving the solution; default twice the iterations
+        the first tree needed, and at least 500.
+    max_time_per_tree : float or None
+        The paper's limit, in seconds, on the same (off by default: a time limit makes runs with
+        an iteration limit depend on the machine's speed).
+    restart_on_improvement : bool
+        Start a new tree as soon as a tree improves the solution (default True); False follows
+        Alg. 3 literally and grows the same tree until its limit.
+    """
+
+    k: int = 1
+    step_size: float | None = None
+    goal_bias: float = 0.05
+    tree_iterations: int | None = None
+    max_time_per_tree: float | None = None
+    restart_on_improvement: bool = True
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.k, int) or self.k < 1:
+            raise ValueError(f"k: expected an integer >= 1, got {self.k!r}")
+        if self.step_size is not None and not (self.step_size > 0 and math.isfinite(self.step_size)):
+            raise ValueError(f"step_size: expected a positive number, got {self.step_size!r}")
+        if not 0.0 <= self.goal_bias < 1.0:
+            raise ValueError(f"goal_bias: expected a number in [0, 1), got {self.goal_bias!r}")
+        if self.tree_iterations is not None and (not isinstance(self.tree_iterations, int) or self.tree_iterations < 1):
+            raise ValueError(f"tree_iterations: expected a positive integer, got {self.tree_iterations!r}")
+        if self.max_time_per_tree is not None and not self.max_time_per_tree > 0:
+            raise ValueError(f"max_time_per_tree: expected a positive number, got {self.max_time_per_tree!r}")
+
+
+class InformedRRT(Planner):
+    """IB-RRT / IKN-RRT; see the module docstring."""
+
+    def __init__(self, problem: Problem, options: InformedRRTOptions | None = None, **kwargs) -> None:
+        self.options = options or InformedRRTOptions()
+        self.name = "IB-RRT" if self.options.k == 1 else "IKN-RRT"
+        super().__init__(problem, **kwargs)
+        self.step = self.options.step_size or default_step(problem)
+        self.tree: Tree | None = None
+
+    def _node_count(self) -> int:
+        return 0 if self.tree is None else len(self.tree)
+
+    def _tree_for_report(self):
+        return self.tree
+
+    def _search(self) -> None:
+        opts, run = self.options, self._run
+        tree_iterations = opts.tree_iterations
+        while not self._done():
+            self.tree = Tree(self.space, self.problem.start)
+            run.trees += 1
+            self._tree_reset()
+            born_iteration, born_time = run.iterations, self._elapsed()
+            solved_before = self.best_cost < math.inf
+            while not self._done():
+                improved = self._iterate()
+                if improved and not solved_before and tree_iterations is None:
+                    tree_iterations = max(500, 2 * (run.iterations - born_iteration))
+                if improved and opts.restart_on_improvement:
+                    break
+                if self.best_cost < math.inf:
+                    age = run.iterations - born_iteration
+                    if tree_iterations is not None and age >= tree_iterations and not improved:
+                        break
+                    if opts.max_time_per_tree is not None and self._elapsed() - born_time >= opts.max_time_per_tree:
+                        break
+
+    def _iterate(self) -> bool:
+        """One sample and extension; True when it improved the solution."""
+        self._run.iterations += 1
+        rng, goal = self.rng, self.problem.goal
+        if rng.random() < self.options.goal_bias:
+            target = goal
+        else:
+            target = self.sampler.sample(rng, self.best_cost)
+            if target is None:
+                return False
+        tree, space = self.tree, self.space
+        idx, _ = tree.nn.nearest(target, self.options.k)
+        if len(idx) > 1:
+            # The cheapest resulting cost-to-come first (anytime RRT's cost-biased selection).
+            news = [self._steer(tree.points[i], target, self.step) for i in idx]
+            costs = [tree.cost[i] + space.distance(tree.points[i], q) for i, q in zip(idx, news, strict=True)]
+            order = np.argsort(costs, kind="stable")
+            candidates = [(int(idx[j]), news[j], costs[j]) for j in order]
+        else:
+            i = int(idx[0])
+            q = self._steer(tree.points[i], target, self.step)
+            candidates = [(i, q, tree.cost[i] + space.distance(tree.points[i], q))]
+        bound = self.best_cost + self.problem.goal_tolerance
+        for parent, q_new, cost in candidates:
+            if cost + space.distance(q_new, goal) >= bound:
+                continue  # cannot lead to a better path: skip the collision check
+            if not self.checker.check_motion(tree.points[parent], q_new):
+                continue
+            child = tree.add(q_new, parent, cost)
+            self._edge_added(child)
+            return self._try_goal(child)
+        return False
+
+    def _try_goal(self, i: int) -> bool:
+        tree, goal = self.tree, self.problem.goal
+        q = tree.points[i]
+        if self._reaches_goal(q):
+            return self._solution(tree.path_to(i), float(tree.cost[i]))
+        d = self.space.distance(q, goal)
+        if d <= self.step and tree.cost[i] + d < self.best_cost and self.checker.check_motion(q, goal):
+            j = tree.add(goal, i, float(tree.cost[i] + d))
+            self._edge_added(j)
+            return self._solution(tree.path_to(j), float(tree.cost[j]))
+        return False

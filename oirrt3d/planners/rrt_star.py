@@ -1,0 +1,177 @@
+"""The informed RRT* (Gammell et al. 2014; the paper's Alg. 2 with Alg. 4's informed sampling).
+
+One tree for the whole run: steer toward an informed sample from the nearest node, choose the
+cheapest collision-free parent among the neighbours (cheapest first, so usually one check), rewire
+the neighbours through the new node, and prune the tree each time the best cost has dropped by
+``prune_threshold``: nodes whose admissible estimate ``d(start, v) + d(v, goal)`` exceeds the best
+cost are removed unless a descendant is kept.
+
+Neighbourhood: the r-disc of Karaman & Frazzoli (2011), as OMPL writes it,
+``r = min(step, rewire_factor * (2 (1 + 1/d) mu / zeta_d)^(1/d) * (log n / n)^(1/d))``, with ``mu``
+the measure of the informed set (weighted coordinates) rather than of the whole space once a
+solution exists. The r-disc shrinks with the informed set, which is what makes it the natural
+companion of informed sampling; the k-nearest alternative
+(``k = ceil(rewire_factor * e * (1 + 1/d) * log n)``, the RRG constant) is available as
+``neighbourhood = "k-nearest"``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from oirrt3d.planners.base import Planner, default_step
+from oirrt3d.planners.tree import Tree
+from oirrt3d.problem import Problem
+from oirrt3d.sampling import unit_ball_volume
+
+
+@dataclass(frozen=True)
+class InformedRRTStarOptions:
+    """Options of I-RRT*; None means derived from the problem.
+
+    Attributes
+    ----------
+    step_size : float or None
+        Longest edge; default 10 % of the bounds' weighted diagonal.
+    goal_bias : float
+    rewire_factor : float
+        Multiplies the neighbourhood constant (1.1 as in OMPL).
+    neighbourhood : {"radius", "k-nearest"}
+    prune_threshold : float
+        Prune when the best cost fell by this fraction since the last prune (0.05 as in OMPL).
+    """
+
+    step_size: float | None = None
+    goal_bias: float = 0.05
+    rewire_factor: float = 1.1
+    neighbourhood: str = "radius"
+    prune_threshold: float = 0.05
+
+    def __post_init__(self) -> None:
+        if self.step_size is not None and not (self.step_size > 0 and math.isfinite(self.step_size)):
+            raise ValueError(f"step_size: expected a positive number, got {self.step_size!r}")
+        if not 0.0 <= self.goal_bias < 1.0:
+            raise ValueError(f"goal_bias: expected a number in [0, 1), got {self.goal_bias!r}")
+        if not self.rewire_factor > 0:
+            raise ValueError(f"rewire_factor: expected a positive number, got {self.rewire_factor!r}")
+        if self.neighbourhood not in ("radius", "k-nearest"):
+            raise ValueError(f"neighbourhood: expected 'radius' or 'k-nearest', got {self.neighbourhood!r}")
+        if not 0.0 <= self.prune_threshold < 1.0:
+            raise ValueError(f"prune_threshold: expected a number in [0, 1), got {self.prune_threshold!r}")
+
+
+class InformedRRTStar(Planner):
+    """I-RRT*; see the module docstring."""
+
+    name = "I-RRT*"
+
+    def __init__(self, problem: Problem, options: InformedRRTStarOptions | None = None, **kwargs) -> None:
+        self.options = options or InformedRRTStarOptions()
+        super().__init__(problem, **kwargs)
+        self.step = self.options.step_size or default_step(problem)
+        self.tree: Tree | None = None
+        d = self.space.dimension
+        self._k_rrg = self.options.rewire_factor * math.e * (1.0 + 1.0 / d)
+        self._set_measure(self.space.measure)
+
+    def _set_measure(self, measure: float) -> None:
+        d = self.space.dimension
+        self._r_rrt = self.options.rewire_factor * (2.0 * (1.0 + 1.0 / d) * measure / unit_ball_volume(d)) ** (1.0 / d)
+
+    def _node_count(self) -> int:
+        return 0 if self.tree is None else len(self.tree)
+
+    def _tree_for_report(self):
+        return self.tree
+
+    def _near(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        n = len(self.tree) + 1
+        if self.options.neighbourhood == "k-nearest":
+            return self.tree.nn.nearest(q, int(math.ceil(self._k_rrg * math.log(n))))
+        radius = min(self.step, self._r_rrt * (math.log(n) / n) ** (1.0 / self.space.dimension))
+        return self.tree.nn.within(q, radius)
+
+    def _search(self) -> None:
+        self.tree = Tree(self.space, self.problem.start)
+        self._run.trees = 1
+        self._tree_reset()
+        self._goal_nodes: list[int] = []
+        self._pruned_at = math.inf
+        while not self._done():
+            self._iterate()
+
+    def _iterate(self) -> None:
+        run, rng, tree, space, checker = self._run, self.rng, self.tree, self.space, self.checker
+        run.iterations += 1
+        goal = self.problem.goal
+        if rng.random() < self.options.goal_bias:
+            target = goal
+        else:
+            target = self.sampler.sample(rng, self.best_cost)
+            if target is None:
+                return
+        (nearest,), _ = tree.nn.nearest(target, 1)
+        nearest = int(nearest)
+        q_new = self._steer(tree.points[nearest], target, self.step)
+        is_goal = self._reaches_goal(q_new)
+        if is_goal and self.problem.goal_tolerance == 0 and self._goal_nodes:
+            return  # the goal is in the tree already; rewiring improves it
+        if not checker.check_motion(tree.points[nearest], q_new):
+            return
+        near, dist = self._near(q_new)
+        # Choose the parent: cheapest cost-to-come through each neighbour, checked in that order.
+        parent = nearest
+        parent_cost = tree.cost[nearest] + space.distance(tree.points[nearest], q_new)
+        if len(near):
+            through = tree.cost[near] + dist
+            for j in np.argsort(through, kind="stable"):
+                if through[j] >= parent_cost:
+                    break
+                cand = int(near[j])
+                if checker.check_motion(tree.points[cand], q_new):
+                    parent, parent_cost = cand, float(through[j])
+                    break
+        new = tree.add(q_new, parent, float(parent_cost))
+        self._edge_added(new)
+        # Rewire: neighbours that are cheaper to reach through the new node.
+        rewired = False
+        for i, d in zip(near, dist, strict=True):
+            i = int(i)
+            if i == parent:
+                continue
+            c = parent_cost + d
+            if c < tree.cost[i] - 1e-12 and checker.check_motion(q_new, tree.points[i]):
+                tree.rewire(i, new, float(c))
+                rewired = True
+        if rewired:
+            self._tree_rewired()
+        if is_goal:
+            self._goal_nodes.append(new)
+        elif not self._goal_nodes or self.problem.goal_tolerance > 0:
+            d = space.distance(q_new, goal)
+            if d <= self.step and parent_cost + d < self.best_cost and checker.check_motion(q_new, goal):
+                g = tree.add(goal, new, float(parent_cost + d))
+                self._edge_added(g)
+                self._goal_nodes.append(g)
+        if self._goal_nodes:
+            costs = tree.cost[self._goal_nodes]
+            best = int(np.argmin(costs))
+            if costs[best] < self.best_cost:
+                self._solution(tree.path_to(self._goal_nodes[best]), float(costs[best]))
+                self._maybe_prune()
+
+    def _maybe_prune(self) -> None:
+        c = self.best_cost
+        if c > (1.0 - self.options.prune_threshold) * self._pruned_at:
+            return
+        self._pruned_at = c
+        tree = self.tree
+        # Goal nodes always pass (their estimate is at most c_min), so the best path survives.
+        keep = self.sampler.heuristic(tree.points) <= c + self.problem.goal_tolerance
+        remap = tree.prune(keep)
+        self._goal_nodes = [int(remap[g]) for g in self._goal_nodes if remap[g] >= 0]
+        self._set_measure(self.sampler.informed_measure(c))
+        self._tree_reset()

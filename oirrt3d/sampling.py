@@ -1,0 +1,123 @@
+"""Informed sampling: uniform samples of the set of states that could improve a path.
+
+The informed set for a best cost ``c`` is ``{q : d(start, q) + d(q, goal) <= c}`` inside the bounds,
+a prolate hyperspheroid (PHS) in the weighted coordinates ``y = w * q``. Samples of the PHS are drawn
+directly (Gammell et al. 2014) and mapped back with ``q = y / w``, a linear map, so they stay
+uniform. When the PHS is larger than the box, the box is sampled and the PHS test rejects instead,
+whichever wastes fewer draws.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from oirrt3d.space import ConfigurationSpace
+
+
+def unit_ball_volume(n: int) -> float:
+    """Volume of the unit n-ball, ``pi^(n/2) / Gamma(n/2 + 1)``."""
+    return math.pi ** (n / 2) / math.gamma(n / 2 + 1)
+
+
+def _frame(axis: np.ndarray) -> np.ndarray:
+    """An orthogonal matrix whose first column is the unit vector ``axis`` (a Householder
+    reflection; the PHS's conjugate radii are all equal, so any such matrix serves)."""
+    n = axis.shape[0]
+    e1 = np.zeros(n)
+    e1[0] = 1.0
+    v = e1 - axis
+    norm = np.linalg.norm(v)
+    if norm < 1e-12:
+        return np.eye(n)
+    v /= norm
+    return np.eye(n) - 2.0 * np.outer(v, v)
+
+
+class InformedSampler:
+    """Uniform samples of the informed set of a start-goal pair.
+
+    Parameters
+    ----------
+    space : ConfigurationSpace
+    start, goal : (n,) float
+    goal_tolerance : float
+        With a goal region of this radius the admissible set uses ``c + goal_tolerance``.
+    max_attempts : int
+        Rejection draws per sample before giving up (the caller skips that iteration).
+    """
+
+    def __init__(
+        self,
+        space: ConfigurationSpace,
+        start: np.ndarray,
+        goal: np.ndarray,
+        goal_tolerance: float = 0.0,
+        max_attempts: int = 100,
+    ) -> None:
+        self.space = space
+        self.n = space.dimension
+        self.w = space.weights
+        self.start, self.goal = np.asarray(start, float), np.asarray(goal, float)
+        self.tolerance = float(goal_tolerance)
+        self.max_attempts = int(max_attempts)
+        ys, yg = self.w * self.start, self.w * self.goal
+        self.c_min = float(np.linalg.norm(yg - ys))
+        self._centre = 0.5 * (ys + yg)
+        axis = (yg - ys) / self.c_min if self.c_min > 1e-12 else np.eye(self.n)[0]
+        self._C = _frame(axis)
+        self._y_lower, self._y_upper = self.w * space.lower, self.w * space.upper
+        self._box_measure = float(np.prod(self._y_upper - self._y_lower))
+        self._radii: np.ndarray | None = None
+        self._cost = math.inf
+
+    def heuristic(self, q: np.ndarray) -> np.ndarray | float:
+        """Admissible estimate of the best path cost through ``q``: ``d(start, q) + d(q, goal)``."""
+        return self.space.distance(self.start, q) + self.space.distance(q, self.goal)
+
+    def phs_measure(self, cost: float) -> float:
+        """Volume of the PHS for ``cost`` in weighted coordinates (inf for an infinite cost)."""
+        c = cost + self.tolerance
+        if not math.isfinite(c):
+            return math.inf
+        if c <= self.c_min:
+            return 0.0
+        conj = math.sqrt(c * c - self.c_min * self.c_min) / 2.0
+        return unit_ball_volume(self.n) * (c / 2.0) * conj ** (self.n - 1)
+
+    def informed_measure(self, cost: float) -> float:
+        """Measure of the set that sampling draws from: ``min(PHS, box)``."""
+        return min(self.phs_measure(cost), self._box_measure)
+
+    def _set_cost(self, c: float) -> None:
+        if c != self._cost:
+            conj = math.sqrt(max(c * c - self.c_min * self.c_min, 0.0)) / 2.0
+            self._radii = np.full(self.n, conj)
+            self._radii[0] = c / 2.0
+            self._cost = c
+
+    def sample(self, rng: np.random.Generator, cost: float = math.inf) -> np.ndarray | None:
+        """One uniform sample of the informed set for best cost ``cost`` (the whole box for inf).
+
+        Returns None when ``max_attempts`` draws found no sample (the set is tiny or empty).
+        """
+        c = cost + self.tolerance
+        if not math.isfinite(c):
+            return self.space.sample_uniform(rng)
+        if c <= self.c_min:
+            return None
+        self._set_cost(c)
+        if self.phs_measure(cost) < self._box_measure:
+            for _ in range(self.max_attempts):
+                g = rng.standard_normal(self.n)
+                ball = g * (rng.random() ** (1.0 / self.n) / np.linalg.norm(g))
+                y = self._C @ (self._radii * ball) + self._centre
+                if np.all(y >= self._y_lower) and np.all(y <= self._y_upper):
+                    return y / self.w
+            return None
+        for _ in range(self.max_attempts):
+            q = self.space.sample_uniform(rng)
+            if self.heuristic(q) <= c:
+                return q
+        return None
