@@ -31,9 +31,8 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=0.5, help="time per measurement")
     args = parser.parse_args()
     names = args.scenes or list(shipped_scenes())
-    print(
-        f"{'scene':13s} {'n':>2s} {'tris':>6s} {'states/s':>10s} {'segments/s':>11s} {'distance/s':>11s} {'FCL share':>9s}"
-    )
+    columns = ("states/s", "segments/s", "distance/s", "FCL share")
+    print(f"{'scene':13s} {'n':>2s} {'tris':>6s} " + " ".join(f"{c:>11s}" for c in columns))
     for name in names:
         scene = load_scene(name)
         space, checker = scene.space, scene.checker
@@ -47,9 +46,8 @@ def main() -> None:
         m_rate = rate(checker.check_motion, segments, args.seconds)
         d_rate = rate(checker.clearance, [(q,) for q in free[:200]], args.seconds)
         share = checker.stats.backend_time / checker.stats.check_time
-        print(
-            f"{name:13s} {scene.dimension:2d} {scene.triangles:6d} {s_rate:10.0f} {m_rate:11.0f} {d_rate:11.0f} {share:9.0%}"
-        )
+        rates = " ".join(f"{r:11.0f}" for r in (s_rate, m_rate, d_rate))
+        print(f"{name:13s} {scene.dimension:2d} {scene.triangles:6d} {rates} {share:11.0%}")
 
 
 if __name__ == "__main__":

@@ -1,16 +1,32 @@
-"""The ``oirrt3d`` command line."""
+"""The ``oirrt3d`` command line.
+
+Every error is one line on stderr and exit status 2; ``plan`` exits 1 when it found no path.
+"""
 
 from __future__ import annotations
 
 import argparse
+import ast
+import json
+import math
+import os
 import sys
+import tempfile
+import time
 from collections.abc import Sequence
+from pathlib import Path
 
+from oirrt3d.planners import PLANNERS, Progress, make_planner
 from oirrt3d.scene import SceneError, load_scene, shipped_scenes
 
 
 class UsageError(Exception):
-    """Bad command-line input: printed as one line, exit status 2."""
+    """Bad command-line input."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit 2, no usage dump
+        raise UsageError(message)
 
 
 def _cmd_scenes(args: argparse.Namespace) -> int:
@@ -29,9 +45,122 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def _parse_option(text: str) -> tuple[str, object]:
+    key, sep, raw = text.partition("=")
+    if not sep or not key:
+        raise UsageError(f"--option: expected KEY=VALUE, got {text!r}")
+    try:
+        value = ast.literal_eval(raw)
+    except (ValueError, SyntaxError):
+        value = raw  # a bare word such as k-nearest
+    return key.replace("-", "_"), value
+
+
+def _writable(path: str | None, flag: str) -> Path | None:
+    if path is None:
+        return None
+    p = Path(path)
+    if not p.parent.is_dir():
+        raise UsageError(f"{flag}: folder {p.parent} does not exist")
+    if p.is_dir():
+        raise UsageError(f"{flag}: {p} is a folder, expected a file name")
+    return p
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write a file whole or not at all: a crash never leaves half a file in its place."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _finite(x: float) -> float | None:
+    return x if math.isfinite(x) else None
+
+
+def result_json(scene_name: str, result, optimiser, seed, time_limit, max_iterations) -> dict:
+    """The JSON form of a plan result (``oirrt3d plan --out``)."""
+    return {
+        "scene": scene_name,
+        "planner": result.planner,
+        "optimiser": optimiser,
+        "seed": seed,
+        "time_limit": time_limit,
+        "max_iterations": max_iterations,
+        "solved": result.solved,
+        "cost": _finite(result.cost),
+        "path": None if result.path is None else result.path.tolist(),
+        "trace": [list(p) for p in result.trace],
+        "raw_trace": [list(p) for p in result.raw_trace],
+        "stats": result.stats,
+    }
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    out, png = _writable(args.out, "--out"), _writable(args.png, "--png")
+    if args.time is not None and not (args.time > 0 and math.isfinite(args.time)):
+        raise UsageError(f"--time: expected a positive number of seconds, got {args.time}")
+    if args.max_iterations is not None and args.max_iterations < 1:
+        raise UsageError(f"--max-iterations: expected a positive integer, got {args.max_iterations}")
+    options = dict(_parse_option(o) for o in args.option)
+    scene = load_scene(args.scene)
+    time_limit = args.time if args.time is not None or args.max_iterations is not None else 5.0
+    planner = make_planner(scene, args.planner, **options)
+
+    live = sys.stderr.isatty()
+    last = [0.0]
+
+    def progress(p: Progress) -> None:
+        if p.elapsed - last[0] < (0.25 if live else 1.0):
+            return
+        last[0] = p.elapsed
+        best = f"{p.best_cost:.4g}" if math.isfinite(p.best_cost) else "none"
+        line = f"  {p.elapsed:6.1f}s  iterations {p.iterations:8d}  trees {p.trees:5d}  nodes {p.nodes:7d}  best {best}"
+        print(("\r" + line) if live else line, end="" if live else "\n", file=sys.stderr, flush=True)
+
+    limit = f"{time_limit:g} s" if time_limit else f"{args.max_iterations} iterations"
+    print(f"planning on {scene.name} with {planner.display_name} for {limit} (seed {args.seed})", file=sys.stderr)
+    t0 = time.perf_counter()
+    result = planner.solve(time_limit=time_limit, max_iterations=args.max_iterations, seed=args.seed, progress=progress)
+    if live:
+        print(file=sys.stderr)
+    s = result.stats
+    share = s["backend_time"] / s["time"] if s["time"] > 0 else 0.0
+    print(f"planner     {result.planner} on {scene.name}")
+    if result.solved:
+        print(f"cost        {result.cost:.6g} (straight-line bound {planner.sampler.c_min:.6g})")
+        print(f"first path  {result.first_solution_time:.3f} s, then {len(result.trace) - 1} improvements")
+        print(f"path        {len(result.path)} waypoints")
+    else:
+        print("cost        none: no path found")
+    print(f"search      {s['iterations']} iterations, {s['trees']} trees, {s['nodes']} nodes in the last tree")
+    print(
+        f"checks      {s['state_checks']} states, {s['motion_checks']} segments, "
+        f"{share:.0%} of {time.perf_counter() - t0:.2f} s inside FCL"
+    )
+    if out is not None:
+        data = result_json(scene.name, result, None, args.seed, time_limit, args.max_iterations)
+        write_atomic(out, json.dumps(data, indent=1) + "\n")
+        print(f"wrote       {out}")
+    if png is not None:
+        from oirrt3d.render import save_picture
+
+        save_picture(scene, result.path, png, f"{result.planner} on {scene.name}: cost {result.cost:.4g}")
+        print(f"wrote       {png}")
+    if not result.solved:
+        print(f"oirrt3d plan: no path found on {scene.name} within {limit}", file=sys.stderr)
+        return 1
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="oirrt3d", description="Optimised informed RRTs in 3-D mesh worlds.")
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = _Parser(prog="oirrt3d", description="Optimised informed RRTs in 3-D mesh worlds.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("scenes", help="list the shipped scenes")
     p.set_defaults(func=_cmd_scenes)
@@ -39,19 +168,32 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("check", help="load a scene and print a summary")
     p.add_argument("scene", help="a TOML scene, an OMPL.app .cfg, or a shipped scene's name")
     p.set_defaults(func=_cmd_check)
+
+    p = sub.add_parser("plan", help="plan a path on a scene")
+    p.add_argument("scene", help="a TOML scene, an OMPL.app .cfg, or a shipped scene's name")
+    p.add_argument("--planner", default="ib-rrt", choices=list(PLANNERS), help="default ib-rrt")
+    p.add_argument("--time", type=float, default=None, help="time limit in seconds (default 5)")
+    p.add_argument("--max-iterations", type=int, default=None, help="iteration limit")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE", help="a planner option, repeatable")
+    p.add_argument("--out", help="write the result as JSON to this file")
+    p.add_argument("--png", help="save a picture of the scene and path to this PNG file")
+    p.set_defaults(func=_cmd_plan)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    command = "oirrt3d"
     try:
+        args = parser.parse_args(argv)
+        command = f"oirrt3d {args.command}"
         return args.func(args)
     except (SceneError, UsageError, ValueError) as exc:
-        print(f"oirrt3d {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"oirrt3d {args.command}: interrupted", file=sys.stderr)
+        print(f"{command}: interrupted", file=sys.stderr)
         return 130
 
 

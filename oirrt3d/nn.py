@@ -29,7 +29,7 @@ class NearestNeighbours:
         ... or at least this many points (below that a scan is cheaper than a rebuild).
     """
 
-    def __init__(self, weights: np.ndarray, capacity: int = 1024, rebuild_fraction: float = 0.25, min_tail: int = 64):
+    def __init__(self, weights: np.ndarray, capacity: int = 1024, rebuild_fraction: float = 0.05, min_tail: int = 128):
         self.w = np.asarray(weights, dtype=float)
         self._pts = np.empty((capacity, self.w.shape[0]))
         self.size = 0

@@ -1,0 +1,62 @@
+"""Pictures of a scene and a path, saved with matplotlib (no display needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from oirrt3d.scene import Scene
+
+_MAX_TRIANGLES = 20000  # beyond this, draw a subsample: the picture is a sketch, not the geometry
+
+
+def save_picture(scene: Scene, path: np.ndarray | None, out: str | Path, title: str = "") -> None:
+    """Save a PNG of the obstacles, start, goal and the path of the robot frame's origin.
+
+    Parameters
+    ----------
+    scene : Scene
+    path : (m, n) float or None
+    out : path of the PNG to write
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    robot = scene.robot
+    fig = plt.figure(figsize=(8, 7), dpi=110)
+    ax = fig.add_subplot(projection="3d")
+    tris = [o.mesh.triangles for o in scene.obstacles]
+    if tris:
+        tris = np.concatenate(tris)
+        if len(tris) > _MAX_TRIANGLES:
+            tris = tris[np.random.default_rng(0).choice(len(tris), _MAX_TRIANGLES, replace=False)]
+        faces = Poly3DCollection(tris, facecolor=(0.55, 0.6, 0.7, 0.35), edgecolor=(0.3, 0.3, 0.4, 0.15), linewidth=0.2)
+        ax.add_collection3d(faces)
+    ends = robot.translation(np.array([scene.start, scene.goal]))
+    ax.scatter(*ends[0], color="tab:green", s=60, label="start", depthshade=False)
+    ax.scatter(*ends[1], color="tab:red", s=60, label="goal", depthshade=False)
+    if path is not None:
+        xyz = robot.translation(path)
+        ax.plot(*xyz.T, color="tab:orange", linewidth=2.5, label="path")
+        ax.scatter(*xyz[1:-1].T, color="tab:orange", s=8, depthshade=False)
+    corners = robot.translation(np.array([scene.lower, scene.upper]))
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    if robot.dofs in ("xy", "xy-yaw"):  # planar: show the obstacles' height too
+        lo[2] = min(lo[2], min((o.bounds[0, 2] for o in scene.obstacles), default=lo[2]))
+        hi[2] = max(hi[2], max((o.bounds[1, 2] for o in scene.obstacles), default=hi[2]))
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_zlim(lo[2], hi[2])
+    ax.set_box_aspect(np.maximum(hi - lo, 1e-3 * np.max(hi - lo)))
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_zlabel("z")
+    ax.legend(loc="upper left")
+    ax.set_title(title or scene.name)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)

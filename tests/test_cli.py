@@ -1,0 +1,77 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+
+from oirrt3d import load_scene
+from oirrt3d.problem import verify_path
+
+
+def cli(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "oirrt3d", *args], capture_output=True, text=True, timeout=timeout)
+
+
+def test_plan_writes_json_and_picture(tmp_path):
+    out, png = tmp_path / "result.json", tmp_path / "path.png"
+    r = cli(
+        "plan",
+        "default",
+        "--planner",
+        "ikn-rrt",
+        "--max-iterations",
+        "400",
+        "--seed",
+        "3",
+        "--out",
+        str(out),
+        "--png",
+        str(png),
+        "--option",
+        "k=4",
+    )
+    assert r.returncode == 0, r.stderr
+    assert "cost" in r.stdout and "IKN-RRT" in r.stdout
+    data = json.loads(out.read_text())
+    for key in ("scene", "planner", "optimiser", "seed", "time_limit", "solved", "cost", "path", "trace", "stats"):
+        assert key in data
+    assert data["solved"] and data["optimiser"] is None and data["seed"] == 3 and data["scene"] == "default"
+    scene = load_scene("default")
+    path = np.array(data["path"])
+    assert verify_path(scene.problem, path)
+    assert abs(scene.space.path_length(path) - data["cost"]) < 1e-9
+    assert data["trace"][-1][1] == data["cost"] and data["stats"]["iterations"] == 400
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10000
+
+
+def test_plan_unsolved_exits_1_and_still_writes(tmp_path):
+    out = tmp_path / "r.json"
+    r = cli("plan", "windows", "--max-iterations", "20", "--out", str(out))
+    assert r.returncode == 1
+    assert "no path found" in r.stderr
+    data = json.loads(out.read_text())
+    assert data["solved"] is False and data["cost"] is None and data["path"] is None
+
+
+def test_plan_bad_arguments_exit_2_one_line(tmp_path):
+    keep = tmp_path / "keep.json"
+    keep.write_text("precious")
+    for args, word in [
+        (["plan", "default", "--planner", "rrt"], "--planner"),
+        (["plan", "default", "--time", "-1"], "--time"),
+        (["plan", "default", "--max-iterations", "0"], "--max-iterations"),
+        (["plan", "default", "--option", "k"], "--option"),
+        (["plan", "default", "--option", "bogus=1"], "bogus"),
+        (["plan", "default", "--out", str(tmp_path / "no" / "x.json")], "--out"),
+        (["plan", "default", "--out", str(tmp_path)], "--out"),
+        (["plan", "nowhere"], "nowhere"),
+        (["plan", "default", "--time", "abc"], "--time"),
+        (["frobnicate"], "frobnicate"),
+        ([], "command"),
+    ]:
+        r = cli(*args)
+        assert r.returncode == 2, (args, r.stderr)
+        assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr, (args, r.stderr)
+        assert word in r.stderr, (args, r.stderr)
+    r = cli("plan", "default", "--option", "bogus=1", "--out", str(keep))
+    assert r.returncode == 2 and keep.read_text() == "precious"

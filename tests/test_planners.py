@@ -1,0 +1,216 @@
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from oirrt3d import Problem
+from oirrt3d.planners import PLANNERS, make_planner, plan
+from oirrt3d.problem import verify_path
+
+# scene -> (seed, iteration cap): the cap is several times what the seed needs for a first path
+SCENES = {
+    "default": (1, 3000),
+    "forest": (1, 3000),
+    "windows": (1, 15000),
+    "trap": (2, 15000),
+    "maze": (1, 20000),
+    "clutter": (1, 2000),
+    "ground": (1, 3000),
+    "piano": (1, 5000),
+    "Easy": (1, 2000),
+}
+
+
+def check_result(problem, result):
+    assert result.solved, result.planner
+    path = result.path
+    assert path.shape[1] == problem.dimension
+    assert np.array_equal(path[0], problem.start)
+    assert problem.space.distance(path[-1], problem.goal) <= problem.goal_tolerance + 1e-9
+    assert result.cost == pytest.approx(problem.space.path_length(path))
+    assert all(problem.checker.check_motion(a, b) for a, b in zip(path[:-1], path[1:], strict=True))
+    assert verify_path(problem, path)
+    costs = [c for _, c in result.trace]
+    times = [t for t, _ in result.trace]
+    assert costs and all(b <= a for a, b in zip(costs, costs[1:], strict=False))
+    assert all(b >= a for a, b in zip(times, times[1:], strict=False))
+    assert costs[-1] == pytest.approx(result.cost)
+    assert result.cost >= problem.space.distance(problem.start, problem.goal) - 1e-9
+
+
+@pytest.mark.parametrize("planner", list(PLANNERS))
+@pytest.mark.parametrize("name", list(SCENES))
+def test_every_planner_solves_every_scene(scene_cache, name, planner):
+    seed, cap = SCENES[name]
+    if planner == "ikn-rrt":
+        cap //= 3  # it tries up to k parents an iteration, and needs fewer iterations
+    scene = scene_cache(name)
+    result = plan(scene, planner, max_iterations=cap, seed=seed)
+    check_result(scene.problem, result)
+    stats = result.stats
+    assert stats["iterations"] == cap
+    assert stats["motion_checks"] > 0 and stats["check_time"] > 0 and stats["backend_time"] > 0
+    assert stats["trees"] >= 1 and stats["nodes"] >= 2
+
+
+@pytest.mark.parametrize("planner", list(PLANNERS))
+def test_runs_are_reproducible_bit_for_bit(scene_cache, planner):
+    scene = scene_cache("default")
+    a = plan(scene, planner, max_iterations=1500, seed=7)
+    b = plan(scene, planner, max_iterations=1500, seed=7)
+    assert np.array_equal(a.path, b.path) and a.cost == b.cost
+    assert [c for _, c in a.trace] == [c for _, c in b.trace]
+    assert a.stats["motion_checks"] == b.stats["motion_checks"] and a.stats["nodes"] == b.stats["nodes"]
+    c = plan(scene, planner, max_iterations=1500, seed=8)
+    assert not np.array_equal(a.path, c.path)
+
+
+def _segment_hits_box(a, b, lo, hi):
+    """Slab test: does the segment a -> b meet the closed box [lo, hi]?"""
+    t0, t1 = 0.0, 1.0
+    for ai, bi, low, high in zip(a, b, lo, hi, strict=True):
+        d = bi - ai
+        if abs(d) < 1e-15:
+            if ai < low or ai > high:
+                return False
+            continue
+        ta, tb = sorted(((low - ai) / d, (high - ai) / d))
+        t0, t1 = max(t0, ta), min(t1, tb)
+        if t0 > t1:
+            return False
+    return True
+
+
+def hyperbox_problem(n):
+    """[0, 10]^n with a wall across axis 0 (a slot at 7 < q1 < 9.5 goes through) and a hyper-cube
+    near the start, as boxes with the user's own exact state and segment checks."""
+    big = 1e9
+    boxes = [
+        (np.r_[4.5, -big, [-big] * (n - 2)], np.r_[5.5, 7.0, [big] * (n - 2)]),
+        (np.r_[4.5, 9.5, [-big] * (n - 2)], np.r_[5.5, big, [big] * (n - 2)]),
+        (np.full(n, 1.5), np.full(n, 3.5)),
+    ]
+
+    def valid(q):
+        return not any(np.all((q >= lo) & (q <= hi)) for lo, hi in boxes)
+
+    def motion(a, b):
+        return not any(_segment_hits_box(a, b, lo, hi) for lo, hi in boxes)
+
+    start, goal = np.full(n, 1.0), np.full(n, 9.0)
+    return Problem.from_functions(np.zeros(n), np.full(n, 10.0), start, goal, valid, motion)
+
+
+@pytest.mark.parametrize("n", [2, 5, 10])
+@pytest.mark.parametrize("planner", list(PLANNERS))
+def test_dimension_generic_with_user_checks(n, planner):
+    problem = hyperbox_problem(n)
+    assert not problem.checker.check_motion(problem.start, problem.goal)
+    result = plan(problem, planner, max_iterations=3000, seed=3)
+    check_result(problem, result)
+
+
+def test_goal_tolerance_region():
+    problem = Problem.from_functions(
+        [0, 0], [10, 10], [1, 1], [9, 9], lambda q: not (4 < q[0] < 6 and q[1] < 8), goal_tolerance=0.5
+    )
+    for planner in PLANNERS:
+        result = plan(problem, planner, max_iterations=3000, seed=1)
+        assert result.solved
+        assert problem.space.distance(result.path[-1], problem.goal) <= 0.5 + 1e-9
+        assert verify_path(problem, result.path)
+
+
+def test_an_obvious_problem_stops_at_the_optimum():
+    problem = Problem.from_functions([0, 0], [10, 10], [1, 1], [9, 9], lambda q: True)
+    result = plan(problem, "ib-rrt", max_iterations=100000, seed=0)
+    assert result.cost == pytest.approx(8 * math.sqrt(2))
+    assert result.stats["iterations"] < 10000  # stopped early: nothing left to improve
+
+
+def test_irrt_star_converges_and_beats_ib_rrt(scene_cache):
+    scene = scene_cache("default")
+    star = plan(scene, "i-rrt-star", max_iterations=6000, seed=1)
+    assert len(star.trace) >= 5
+    assert star.cost < 1.1 * scene.space.distance(scene.start, scene.goal) * 1.2
+    rrt = plan(scene, "ib-rrt", max_iterations=6000, seed=1)
+    assert star.cost < rrt.cost
+
+
+def test_tree_pruning_shrinks_the_tree(scene_cache):
+    scene = scene_cache("forest")
+    planner = make_planner(scene, "i-rrt-star")
+    sizes = []
+    planner.solve(max_iterations=4000, seed=2, progress=lambda p: sizes.append(p.nodes), progress_interval=0.0)
+    assert any(b < a for a, b in zip(sizes, sizes[1:], strict=False)), "the tree never shrank"
+    unpruned = make_planner(scene, "i-rrt-star", prune_threshold=0.0)
+    assert unpruned.options.prune_threshold == 0.0
+
+
+def test_stop_from_another_thread(scene_cache):
+    scene = scene_cache("maze")
+    planner = make_planner(scene, "i-rrt-star")
+    timer = threading.Timer(0.3, planner.stop)
+    t0 = time.perf_counter()
+    timer.start()
+    result = planner.solve(time_limit=30.0, seed=0)
+    assert time.perf_counter() - t0 < 2.0
+    assert result.stats["time"] < 2.0
+
+
+def test_time_limit_is_respected(scene_cache):
+    scene = scene_cache("windows")
+    t0 = time.perf_counter()
+    result = plan(scene, "ikn-rrt", time_limit=0.5, seed=0)
+    assert time.perf_counter() - t0 < 1.5
+    assert result.stats["time"] < 1.2
+
+
+def test_progress_reports_are_bounded_and_complete(scene_cache):
+    scene = scene_cache("default")
+    for planner in PLANNERS:
+        reports = []
+        p = make_planner(scene, planner)
+        result = p.solve(time_limit=1.0, seed=1, progress=reports.append)
+        assert 3 <= len(reports) <= 1.0 / 0.1 + 3
+        gaps = np.diff([r.elapsed for r in reports[:-1]])
+        assert np.all(gaps >= 0.09)
+        assert reports[-1].best_cost == result.cost
+        assert any(r.best_path is not None for r in reports)
+        # replaying the reports rebuilds the final tree's edges
+        edges = []
+        for r in reports:
+            if r.tree_edges is not None:
+                edges = list(r.tree_edges)
+            edges.extend(r.new_edges)
+        assert len(edges) == reports[-1].nodes - 1 or planner == "i-rrt-star"
+        assert r.stats["motion_checks"] > 0
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"planner": "rrt"}, "planner: expected one of"),
+        ({"planner": "ib-rrt", "k": 3}, "k: IB-RRT uses k = 1"),
+        ({"planner": "ikn-rrt", "k": 1}, "k: IKN-RRT needs k >= 2"),
+        ({"planner": "ib-rrt", "step_size": -1.0}, "step_size"),
+        ({"planner": "ib-rrt", "goal_bias": 1.5}, "goal_bias"),
+        ({"planner": "i-rrt-star", "neighbourhood": "all"}, "neighbourhood"),
+        ({"planner": "i-rrt-star", "bogus": 1}, "bogus: not an option of i-rrt-star"),
+        ({"planner": "ib-rrt", "time_limit": -1.0}, "time_limit"),
+        ({"planner": "ib-rrt", "max_iterations": 0}, "max_iterations"),
+    ],
+)
+def test_bad_planner_arguments(scene_cache, kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        plan(scene_cache("default"), **kwargs)
+
+
+def test_k_nearest_rewiring_and_literal_alg3(scene_cache):
+    scene = scene_cache("default")
+    check_result(scene.problem, plan(scene, "i-rrt-star", neighbourhood="k-nearest", max_iterations=2000, seed=1))
+    literal = plan(scene, "ib-rrt", restart_on_improvement=False, tree_iterations=400, max_iterations=3000, seed=1)
+    check_result(scene.problem, literal)
+    assert literal.stats["trees"] >= 3
