@@ -317,3 +317,23 @@ def test_certified_motion_property(scene_cache, data):
     b = np.array([data.draw(st.floats(float(low), float(high))) for low, high in zip(lo, hi, strict=True)])
     if scene.check_motion(a, b):
         assert _fine_check(scene, a, b, steps=600)
+
+
+def test_planar_turning_mesh_robot_and_point_robot_segments(write_scene):
+    # xy-yaw: the plank at fixed height z = 1 turns about z; a post at (5, 6.2) is hit only when
+    # the plank points along y.
+    post = "[[obstacles]]\ncylinder = [0.1, 4.0]\nposition = [5.0, 6.2, 1.0]\n"
+    text = ROOM.format(shape="mesh", robot_extra='mesh = "meshes/plank.stl"\nz = 1.0', dofs="xy-yaw",
+                       lower=[0.0, 0.0, -3.2], upper=[10.0, 10.0, 3.2], start=[2.0, 2.0, 0.0], goal=[8.0, 2.0, 0.0])
+    scene = load_scene(write_scene(text + post))
+    assert scene.dimension == 3
+    R, t = scene.robot.pose(np.array([5.0, 5.0, np.pi / 2]))
+    assert np.allclose(t, [5.0, 5.0, 1.0]) and np.allclose(R @ [1, 0, 0], [0, 1, 0])
+    assert scene.is_valid([5.0, 5.0, 0.0]) and not scene.is_valid([5.0, 5.0, np.pi / 2])
+    assert not scene.check_motion([5.0, 5.0, 0.0], [5.0, 5.0, 3.0])  # sweeps through the post
+    assert scene.check_motion([5.0, 5.0, 0.0], [5.0, 5.0, 0.6])
+    # a point robot's segment is a zero-radius capsule: exact against a thin wall
+    wall = "[[obstacles]]\nbox = [0.001, 10.0, 10.0]\nposition = [5.0, 5.0, 5.0]\n"
+    point = room(write_scene, wall, shape="point", robot_extra="")
+    assert not point.check_motion([4.0, 5.0, 5.0], [6.0, 5.0, 5.0])
+    assert point.check_motion([4.0, 5.0, 5.0], [4.999, 9.0, 1.0])
