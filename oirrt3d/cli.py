@@ -9,15 +9,17 @@ import argparse
 import ast
 import json
 import math
-import os
 import sys
-import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from oirrt3d.planners import PLANNERS, Progress, make_planner
+from oirrt3d.files import write_atomic
+from oirrt3d.optimisers import OPTIMISERS
+from oirrt3d.planners import PLANNERS, Progress, make_planner, planner_names
 from oirrt3d.scene import SceneError, load_scene, shipped_scenes
+
+CALIBRATION_SCENES = ["default", "forest", "windows", "clutter", "ground", "piano", "Easy"]
 
 
 class UsageError(Exception):
@@ -67,18 +69,6 @@ def _writable(path: str | None, flag: str) -> Path | None:
     return p
 
 
-def write_atomic(path: Path, text: str) -> None:
-    """Write a file whole or not at all: a crash never leaves half a file in its place."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _finite(x: float) -> float | None:
     return x if math.isfinite(x) else None
 
@@ -108,9 +98,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.max_iterations is not None and args.max_iterations < 1:
         raise UsageError(f"--max-iterations: expected a positive integer, got {args.max_iterations}")
     options = dict(_parse_option(o) for o in args.option)
+    optimiser_options = dict(_parse_option(o) for o in args.optimiser_option)
+    if optimiser_options and args.optimiser is None:
+        raise UsageError("--optimiser-option: given without --optimiser")
     scene = load_scene(args.scene)
     time_limit = args.time if args.time is not None or args.max_iterations is not None else 5.0
-    planner = make_planner(scene, args.planner, **options)
+    planner = make_planner(scene, args.planner, args.optimiser, optimiser_options, **options)
 
     live = sys.stderr.isatty()
     last = [0.0]
@@ -144,7 +137,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         f"{share:.0%} of {time.perf_counter() - t0:.2f} s inside FCL"
     )
     if out is not None:
-        data = result_json(scene.name, result, None, args.seed, time_limit, args.max_iterations)
+        data = result_json(scene.name, result, args.optimiser, args.seed, time_limit, args.max_iterations)
         write_atomic(out, json.dumps(data, indent=1) + "\n")
         print(f"wrote       {out}")
     if png is not None:
@@ -155,6 +148,25 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if not result.solved:
         print(f"oirrt3d plan: no path found on {scene.name} within {limit}", file=sys.stderr)
         return 1
+    return 0
+
+
+def _cmd_planners(args: argparse.Namespace) -> int:
+    for planner, optimiser, name in planner_names():
+        flags = f"--planner {planner}" + (f" --optimiser {optimiser}" if optimiser else "")
+        print(f"{name:12s} {flags}")
+    return 0
+
+
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    from oirrt3d.optimisers.calibration import MODEL_FILE, calibrate, save_model
+
+    out = _writable(args.out, "--out") or MODEL_FILE
+    if args.runs < 1:
+        raise UsageError(f"--runs: expected a positive integer, got {args.runs}")
+    model, rows = calibrate(args.scenes, runs=args.runs, seed=args.seed, iterations=args.iterations)
+    save_model(model, rows, out)
+    print(f"wrote       {out}")
     return 0
 
 
@@ -175,10 +187,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--time", type=float, default=None, help="time limit in seconds (default 5)")
     p.add_argument("--max-iterations", type=int, default=None, help="iteration limit")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument(
+        "--optimiser", choices=list(OPTIMISERS), help="optimise every new path (the optimised informed RRTs)"
+    )
     p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE", help="a planner option, repeatable")
+    p.add_argument(
+        "--optimiser-option", action="append", default=[], metavar="KEY=VALUE", help="an optimiser option, repeatable"
+    )
     p.add_argument("--out", help="write the result as JSON to this file")
     p.add_argument("--png", help="save a picture of the scene and path to this PNG file")
     p.set_defaults(func=_cmd_plan)
+
+    p = sub.add_parser("planners", help="list the fifteen planners")
+    p.set_defaults(func=_cmd_planners)
+
+    p = sub.add_parser("calibrate", help="refit the random shortcut's time-limit model")
+    p.add_argument("scenes", nargs="*", default=CALIBRATION_SCENES, help="scenes to fit on")
+    p.add_argument("--runs", type=int, default=3, help="seeded runs per planner and scene (default 3)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--iterations", type=int, default=1500, help="planner iterations per run")
+    p.add_argument("--out", help="model file to write (default: the package's)")
+    p.set_defaults(func=_cmd_calibrate)
     return parser
 
 

@@ -331,6 +331,38 @@ class FCLChecker:
         finally:
             self.stats.check_time += time.perf_counter() - t0
 
+    def clearance_gradient(self, q: np.ndarray) -> tuple[float, np.ndarray] | None:
+        """Clearance at a collision-free ``q`` and its gradient with respect to ``q``.
+
+        The gradient is ``n^T J_p``: the normal at the closest points (world frame) times the
+        Jacobian of the robot's closest point, which moves with the body (rotations included,
+        by central differences of the rotation). None in collision.
+
+        Returns
+        -------
+        (distance, gradient (n,) float) or None
+        """
+        contact = self.nearest(q)
+        if contact is None:
+            return None
+        robot, n = self.robot, contact.normal
+        g = np.zeros(self.space.dimension)
+        planar = robot.dofs in ("xy", "xy-yaw")
+        if planar:
+            g[:2] = n[:2]
+        else:
+            g[:3] = n
+        if robot.shape == "mesh":
+            R, t = robot.pose(q)
+            local = R.T @ (contact.robot_point - t)
+            h = 1e-6
+            for j in robot.rotation_dofs:
+                dq = np.zeros_like(q, dtype=float)
+                dq[j] = h
+                dR = (robot.pose(q + dq)[0] - robot.pose(q - dq)[0]) / (2 * h)
+                g[j] = float(n @ (dR @ local))
+        return contact.distance, g
+
 
 def _unit(v: np.ndarray) -> np.ndarray:
     n = np.linalg.norm(v)

@@ -34,3 +34,19 @@ def point_mesh_distance(triangles: np.ndarray, point: np.ndarray) -> float:
     """Brute-force distance from a point to a triangle soup."""
     closest = trimesh.triangles.closest_point(triangles, np.repeat(point[None], len(triangles), axis=0))
     return float(np.min(np.linalg.norm(closest - point, axis=1)))
+
+
+def segment_hits_box(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
+    """Slab test: does the segment a -> b meet the closed box [lo, hi]?"""
+    t0, t1 = 0.0, 1.0
+    for ai, bi, low, high in zip(a, b, lo, hi, strict=True):
+        d = bi - ai
+        if abs(d) < 1e-15:
+            if ai < low or ai > high:
+                return False
+            continue
+        ta, tb = sorted(((low - ai) / d, (high - ai) / d))
+        t0, t1 = max(t0, ta), min(t1, tb)
+        if t0 > t1:
+            return False
+    return True

@@ -323,8 +323,15 @@ def test_planar_turning_mesh_robot_and_point_robot_segments(write_scene):
     # xy-yaw: the plank at fixed height z = 1 turns about z; a post at (5, 6.2) is hit only when
     # the plank points along y.
     post = "[[obstacles]]\ncylinder = [0.1, 4.0]\nposition = [5.0, 6.2, 1.0]\n"
-    text = ROOM.format(shape="mesh", robot_extra='mesh = "meshes/plank.stl"\nz = 1.0', dofs="xy-yaw",
-                       lower=[0.0, 0.0, -3.2], upper=[10.0, 10.0, 3.2], start=[2.0, 2.0, 0.0], goal=[8.0, 2.0, 0.0])
+    text = ROOM.format(
+        shape="mesh",
+        robot_extra='mesh = "meshes/plank.stl"\nz = 1.0',
+        dofs="xy-yaw",
+        lower=[0.0, 0.0, -3.2],
+        upper=[10.0, 10.0, 3.2],
+        start=[2.0, 2.0, 0.0],
+        goal=[8.0, 2.0, 0.0],
+    )
     scene = load_scene(write_scene(text + post))
     assert scene.dimension == 3
     R, t = scene.robot.pose(np.array([5.0, 5.0, np.pi / 2]))

@@ -4,6 +4,7 @@ import time
 
 import numpy as np
 import pytest
+from oracles import segment_hits_box
 
 from oirrt3d import Problem
 from oirrt3d.planners import PLANNERS, make_planner, plan
@@ -67,22 +68,6 @@ def test_runs_are_reproducible_bit_for_bit(scene_cache, planner):
     assert not np.array_equal(a.path, c.path)
 
 
-def _segment_hits_box(a, b, lo, hi):
-    """Slab test: does the segment a -> b meet the closed box [lo, hi]?"""
-    t0, t1 = 0.0, 1.0
-    for ai, bi, low, high in zip(a, b, lo, hi, strict=True):
-        d = bi - ai
-        if abs(d) < 1e-15:
-            if ai < low or ai > high:
-                return False
-            continue
-        ta, tb = sorted(((low - ai) / d, (high - ai) / d))
-        t0, t1 = max(t0, ta), min(t1, tb)
-        if t0 > t1:
-            return False
-    return True
-
-
 def hyperbox_problem(n):
     """[0, 10]^n with a wall across axis 0 (a slot at 7 < q1 < 9.5 goes through) and a hyper-cube
     near the start, as boxes with the user's own exact state and segment checks."""
@@ -97,7 +82,7 @@ def hyperbox_problem(n):
         return not any(np.all((q >= lo) & (q <= hi)) for lo, hi in boxes)
 
     def motion(a, b):
-        return not any(_segment_hits_box(a, b, lo, hi) for lo, hi in boxes)
+        return not any(segment_hits_box(a, b, lo, hi) for lo, hi in boxes)
 
     start, goal = np.full(n, 1.0), np.full(n, 9.0)
     return Problem.from_functions(np.zeros(n), np.full(n, 10.0), start, goal, valid, motion)

@@ -34,7 +34,8 @@ class PlanResult:
         The planner's own path cost at each of its improvements, before any path optimiser.
     stats : dict
         ``iterations``, ``trees``, ``nodes``, ``state_checks``, ``motion_checks``,
-        ``distance_queries``, ``check_time``, ``backend_time`` (seconds inside FCL) and ``time``.
+        ``distance_queries``, ``check_time``, ``backend_time`` (seconds inside FCL), ``time``,
+        ``optimiser_calls`` and ``optimiser_time``.
     seed : int or None
     """
 
@@ -113,6 +114,8 @@ class _Run:
     max_iterations: float
     iterations: int = 0
     trees: int = 0
+    optimiser_calls: int = 0
+    optimiser_time: float = 0.0
     trace: list[tuple[float, float]] = field(default_factory=list)
     raw_trace: list[tuple[float, float]] = field(default_factory=list)
 
@@ -123,19 +126,22 @@ class Planner:
     Parameters
     ----------
     problem : Problem
-    optimiser : callable, optional
-        ``optimiser(path, deadline, rng) -> path``: applied to every new or better path before
-        its cost becomes the best cost (the optimised informed framework).
+    optimiser : PathOptimiser, optional
+        Called as ``optimiser(path, deadline, rng) -> OptimiseResult`` on every new or better
+        path; the optimised path, when shorter, becomes the incumbent and its cost the best cost
+        for informed sampling (the optimised informed framework). Its time counts inside the
+        planner's time limit, and the planning deadline interrupts it.
     """
 
     name = "planner"
 
-    def __init__(self, problem: Problem, optimiser=None, display_name: str | None = None) -> None:
+    def __init__(self, problem: Problem, optimiser=None) -> None:
         self.problem = problem
         self.space = problem.space
         self.checker = problem.checker
         self.optimiser = optimiser
-        self.display_name = display_name or self.name
+        # The paper's names: "RS OIB-RRT", "GB OI-RRT*", ...
+        self.display_name = f"{optimiser.short} O{self.name}" if optimiser is not None else self.name
         self.sampler = InformedSampler(self.space, problem.start, problem.goal, problem.goal_tolerance)
         self._stop = threading.Event()
         self._incumbent = _Incumbent()
@@ -188,7 +194,15 @@ class Planner:
         self._report(force=True)
         after = self.checker.stats.snapshot()
         stats = {k: after[k] - before[k] for k in after}
-        stats.update(iterations=self._run.iterations, trees=self._run.trees, nodes=self._node_count(), time=elapsed)
+        run = self._run
+        stats.update(
+            iterations=run.iterations,
+            trees=run.trees,
+            nodes=self._node_count(),
+            time=elapsed,
+            optimiser_calls=run.optimiser_calls,
+            optimiser_time=run.optimiser_time,
+        )
         inc = self._incumbent
         return PlanResult(
             planner=self.display_name,
@@ -239,10 +253,11 @@ class Planner:
         self._run.raw_trace.append((self._elapsed(), cost))
         raw = path
         if self.optimiser is not None:
-            optimised = self.optimiser(path, self._run.deadline, self.rng)
-            opt_cost = self.space.path_length(optimised)
-            if opt_cost < cost:
-                path, cost = optimised, opt_cost
+            result = self.optimiser(path, self._run.deadline, self.rng)
+            self._run.optimiser_calls += 1
+            self._run.optimiser_time += result.time
+            if result.cost < cost:
+                path, cost = result.path, result.cost
         if cost >= inc.cost:
             return False
         inc.path, inc.cost, inc.raw_path, inc.changed = path, cost, raw, True

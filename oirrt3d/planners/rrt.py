@@ -71,10 +71,10 @@ class InformedRRTOptions:
 class InformedRRT(Planner):
     """IB-RRT / IKN-RRT; see the module docstring."""
 
-    def __init__(self, problem: Problem, options: InformedRRTOptions | None = None, **kwargs) -> None:
+    def __init__(self, problem: Problem, options: InformedRRTOptions | None = None, optimiser=None) -> None:
         self.options = options or InformedRRTOptions()
-        self.name = "IB-RRT" if self.options.k == 1 else "IKN-RRT"
-        super().__init__(problem, **kwargs)
+        self.name = "IB-RRT" if self.options.k == 1 else "IKN-RRT"  # before the base builds display_name
+        super().__init__(problem, optimiser)
         self.step = self.options.step_size or default_step(problem)
         self.tree: Tree | None = None
 

@@ -68,9 +68,9 @@ class InformedRRTStar(Planner):
 
     name = "I-RRT*"
 
-    def __init__(self, problem: Problem, options: InformedRRTStarOptions | None = None, **kwargs) -> None:
+    def __init__(self, problem: Problem, options: InformedRRTStarOptions | None = None, optimiser=None) -> None:
         self.options = options or InformedRRTStarOptions()
-        super().__init__(problem, **kwargs)
+        super().__init__(problem, optimiser)
         self.step = self.options.step_size or default_step(problem)
         self.tree: Tree | None = None
         d = self.space.dimension

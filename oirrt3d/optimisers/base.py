@@ -1,0 +1,114 @@
+"""What the path optimisers share: their result, deadlines and the never-worse guarantee."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from oirrt3d.problem import Problem
+
+
+@dataclass(frozen=True)
+class OptimiseResult:
+    """The outcome of one optimiser call.
+
+    Attributes
+    ----------
+    path : (m, n) float
+        Valid under the checker's ``check_motion``, same endpoints as the input, and never
+        longer than it (the input itself when nothing shorter was found).
+    cost, input_cost : float
+        Weighted lengths of ``path`` and of the input.
+    time : float
+        Seconds spent.
+    motion_checks, state_checks, distance_queries : int
+        Checker calls made.
+    iterations : int
+        The optimiser's own loop count (passes, attempts or gradient steps).
+    interrupted : bool
+        True when the deadline stopped it before it finished.
+    """
+
+    path: np.ndarray
+    cost: float
+    input_cost: float
+    time: float
+    motion_checks: int
+    state_checks: int
+    distance_queries: int
+    iterations: int
+    interrupted: bool
+
+
+class Deadline:
+    """A wall-clock deadline (``math.inf`` for none), checked between checker calls."""
+
+    def __init__(self, deadline: float = math.inf) -> None:
+        self.at = deadline
+        self.hit = False
+
+    def passed(self) -> bool:
+        if self.at != math.inf and time.perf_counter() >= self.at:
+            self.hit = True
+        return self.hit
+
+
+def as_path(problem: Problem, path) -> np.ndarray:
+    path = np.array(path, dtype=float)
+    if path.ndim != 2 or path.shape[1] != problem.dimension or len(path) < 2:
+        raise ValueError(f"path: expected shape (m >= 2, {problem.dimension}), got {path.shape}")
+    if not np.all(np.isfinite(path)):
+        raise ValueError("path: expected finite numbers")
+    return path
+
+
+def run(
+    problem: Problem, path, body: Callable[[np.ndarray, Deadline], tuple[np.ndarray, int]], deadline: float
+) -> OptimiseResult:
+    """Run ``body(path, deadline) -> (new_path, iterations)``, time it, count its checks, and keep
+    the input when the output is not shorter."""
+    path = as_path(problem, path)
+    stats = problem.checker.stats
+    before = (stats.motion_checks, stats.state_checks, stats.distance_queries)
+    t0 = time.perf_counter()
+    clock = Deadline(deadline)
+    out, iterations = body(path.copy(), clock)
+    space = problem.space
+    cost_in, cost_out = space.path_length(path), space.path_length(out)
+    if not cost_out < cost_in:
+        out, cost_out = path, cost_in
+    return OptimiseResult(
+        path=out,
+        cost=cost_out,
+        input_cost=cost_in,
+        time=time.perf_counter() - t0,
+        motion_checks=stats.motion_checks - before[0],
+        state_checks=stats.state_checks - before[1],
+        distance_queries=stats.distance_queries - before[2],
+        iterations=iterations,
+        interrupted=clock.hit,
+    )
+
+
+def segment_lengths(problem: Problem, path: np.ndarray) -> np.ndarray:
+    return problem.space.distance(path[:-1], path[1:])
+
+
+def drop_collinear(problem: Problem, path: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """Remove interior points that lie on the segment between their neighbours (the path's shape
+    does not change; each merged segment is still re-checked, since "on the segment" is only
+    true to rounding)."""
+    space, checker = problem.space, problem.checker
+    out = [path[0]]
+    for i in range(1, len(path) - 1):
+        a, b, c = out[-1], path[i], path[i + 1]
+        detour = space.distance(a, b) + space.distance(b, c) - space.distance(a, c)
+        if detour <= tol * max(space.distance(a, c), 1e-12) and checker.check_motion(a, c):
+            continue
+        out.append(b)
+    out.append(path[-1])
+    return np.array(out)

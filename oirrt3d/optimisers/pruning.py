@@ -1,0 +1,37 @@
+"""Path pruning (Geraerts & Overmars 2007): drop a node whenever its neighbours connect directly."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from oirrt3d.optimisers.base import Deadline, OptimiseResult, run
+from oirrt3d.problem import Problem
+
+
+def prune(problem: Problem, path, deadline: float = math.inf) -> OptimiseResult:
+    """Walk the path from the start; remove node i+1 when node i connects to node i+2, and step
+    back one node after a removal so that chains collapse. Ends at the fixed point: no node's
+    neighbours connect directly (or at ``deadline``, a ``time.perf_counter()`` value).
+
+    Parameters
+    ----------
+    problem : Problem
+    path : (m, n) float
+    """
+
+    def body(P: np.ndarray, clock: Deadline) -> tuple[np.ndarray, int]:
+        nodes = list(P)
+        check = problem.checker.check_motion
+        i = steps = 0
+        while i + 2 < len(nodes) and not clock.passed():
+            steps += 1
+            if check(nodes[i], nodes[i + 2]):
+                del nodes[i + 1]
+                i = max(i - 1, 0)
+            else:
+                i += 1
+        return np.array(nodes), steps
+
+    return run(problem, path, body, deadline)

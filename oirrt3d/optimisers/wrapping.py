@@ -1,0 +1,98 @@
+"""The wrapping process (Kim & Song 2015): prune redundant nodes and pull the others onto the
+obstacles, so that the path wraps around them like a taut string.
+
+Each pass walks the path from the start. At node i: if node i connects directly to node i+2,
+node i+1 is redundant and removed. Otherwise node b = i+1, between a and c, is moved toward the
+obstacles in three ways, each as far as its segments stay free (found by bisection to within
+``tolerance``):
+
+1. toward its chord, its closest point on the segment a-c (weighted metric): the sum of distances
+   to two fixed points is convex, so the path shortens all the way;
+2. along b-c toward c: b-c keeps its line (a sub-segment of a free segment is free) and by the
+   triangle inequality a-b' + b'-c <= a-b + b-c;
+3. along b-a toward a, the same way.
+
+Pulling alone stalls once a segment rests on an obstacle's corner away from its nodes; sliding
+then carries the node onto the corner, which is what wraps the path tightly around it. Passes
+repeat until one shortens the path by less than ``rel_tol``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from oirrt3d.optimisers.base import Deadline, OptimiseResult, run
+from oirrt3d.problem import Problem
+
+
+def wrap(
+    problem: Problem,
+    path,
+    deadline: float = math.inf,
+    tolerance: float | None = None,
+    rel_tol: float = 1e-3,
+    max_passes: int = 10,
+) -> OptimiseResult:
+    """Wrap a path onto the obstacles; see the module docstring.
+
+    Parameters
+    ----------
+    problem : Problem
+    path : (m, n) float
+    deadline : float
+        A ``time.perf_counter()`` value; the path so far is returned when it passes.
+    tolerance : float, optional
+        Bisection resolution, weighted distance; default 0.1 % of the bounds' diagonal. A moved
+        node ends within this distance of the farthest free position the bisection can find.
+    rel_tol : float
+        Stop when a pass shortens the path by less than this fraction.
+    max_passes : int
+    """
+    space, check = problem.space, problem.checker.check_motion
+    delta = tolerance if tolerance is not None else 1e-3 * space.extent
+    if not delta > 0:
+        raise ValueError(f"tolerance: expected a positive number, got {tolerance!r}")
+    w2 = space.weights**2
+
+    def farthest(b: np.ndarray, m: np.ndarray, free, clock: Deadline) -> np.ndarray:
+        """The point of b -> m farthest from b that ``free`` accepts, to within ``delta``
+        (bisection; b itself when none)."""
+        span = space.distance(b, m)
+        lo, hi = 0.0, 1.0
+        while (hi - lo) * span > delta and not clock.passed():
+            mid = 0.5 * (lo + hi)
+            if free(b + mid * (m - b)):
+                lo = mid
+            else:
+                hi = mid
+        return b + lo * (m - b) if lo > 0 else b
+
+    def move(a: np.ndarray, b: np.ndarray, c: np.ndarray, clock: Deadline) -> np.ndarray:
+        ac = c - a
+        t = float(np.clip(np.dot(w2 * (b - a), ac) / max(np.dot(w2 * ac, ac), 1e-300), 0.0, 1.0))
+        b = farthest(b, a + t * ac, lambda y: check(a, y) and check(y, c), clock)
+        b = farthest(b, c, lambda y: check(a, y), clock)
+        return farthest(b, a, lambda y: check(y, c), clock)
+
+    def body(P: np.ndarray, clock: Deadline) -> tuple[np.ndarray, int]:
+        nodes = list(P)
+        passes = 0
+        while passes < max_passes:
+            passes += 1
+            before = space.path_length(np.array(nodes))
+            i = 0
+            while i + 2 < len(nodes) and not clock.passed():
+                a, b, c = nodes[i], nodes[i + 1], nodes[i + 2]
+                if check(a, c):
+                    del nodes[i + 1]
+                    continue
+                nodes[i + 1] = move(a, b, c, clock)
+                i += 1
+            after = space.path_length(np.array(nodes))
+            if clock.passed() or before - after < rel_tol * before:
+                break
+        return np.array(nodes), passes
+
+    return run(problem, path, body, deadline)
