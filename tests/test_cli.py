@@ -75,3 +75,44 @@ def test_plan_bad_arguments_exit_2_one_line(tmp_path):
         assert word in r.stderr, (args, r.stderr)
     r = cli("plan", "default", "--option", "bogus=1", "--out", str(keep))
     assert r.returncode == 2 and keep.read_text() == "precious"
+
+
+def test_plan_with_an_optimiser_and_list_planners(tmp_path):
+    out = tmp_path / "r.json"
+    r = cli(
+        "plan",
+        "default",
+        "--planner",
+        "i-rrt-star",
+        "--optimiser",
+        "gradient",
+        "--max-iterations",
+        "600",
+        "--optimiser-option",
+        "alpha_init=0.1",
+        "--out",
+        str(out),
+    )
+    assert r.returncode == 0, r.stderr
+    data = json.loads(out.read_text())
+    assert data["planner"] == "GB OI-RRT*" and data["optimiser"] == "gradient"
+    assert data["raw_trace"] and data["stats"]["optimiser_calls"] >= 1
+    r = cli("plan", "default", "--optimiser-option", "eps=1")
+    assert r.returncode == 2 and "--optimiser-option" in r.stderr
+    r = cli("plan", "default", "--optimiser", "gradient", "--optimiser-option", "bogus=1")
+    assert r.returncode == 2 and "bogus" in r.stderr
+    r = cli("planners")
+    lines = r.stdout.strip().splitlines()
+    assert r.returncode == 0 and len(lines) == 15 and any(line.startswith("RS OIB-RRT") for line in lines)
+
+
+def test_calibrate_writes_a_model(tmp_path):
+    out = tmp_path / "model.json"
+    r = cli("calibrate", "default", "ground", "--runs", "1", "--iterations", "400", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "R^2" in r.stdout
+    data = json.loads(out.read_text())
+    assert len(data["rows"]) >= 4 and len(data["model"]["time_coef"]) == 4
+    from oirrt3d.optimisers.calibration import load_model
+
+    assert load_model(out).t_max > 0

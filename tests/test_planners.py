@@ -7,7 +7,8 @@ import pytest
 from oracles import segment_hits_box
 
 from oirrt3d import Problem
-from oirrt3d.planners import PLANNERS, make_planner, plan
+from oirrt3d.optimisers import OPTIMISERS
+from oirrt3d.planners import PLANNERS, make_planner, plan, planner_names
 from oirrt3d.problem import verify_path
 
 # scene -> (seed, iteration cap): the cap is several times what the seed needs for a first path
@@ -199,3 +200,57 @@ def test_k_nearest_rewiring_and_literal_alg3(scene_cache):
     literal = plan(scene, "ib-rrt", restart_on_improvement=False, tree_iterations=400, max_iterations=3000, seed=1)
     check_result(scene.problem, literal)
     assert literal.stats["trees"] >= 3
+
+
+OPTIMISED = [(p, o) for p in PLANNERS for o in OPTIMISERS]
+
+
+@pytest.mark.parametrize("planner, optimiser", OPTIMISED)
+@pytest.mark.parametrize("name", list(SCENES))
+def test_every_optimised_planner_solves_every_scene(scene_cache, name, planner, optimiser):
+    seed, cap = SCENES[name]
+    if planner == "ikn-rrt":
+        cap //= 3
+    scene = scene_cache(name)
+    result = plan(scene, planner, max_iterations=cap, seed=seed, optimiser=optimiser)
+    check_result(scene.problem, result)
+    assert result.planner == f"{OPTIMISERS[optimiser]} O{PLANNERS[planner]}"
+    assert result.stats["optimiser_calls"] >= 1 and result.stats["optimiser_time"] > 0
+    # the incumbent is never worse than the planner's own path at the same moment
+    raw = dict(result.raw_trace)
+    assert raw and result.trace[0][1] <= result.raw_trace[0][1] + 1e-12
+    assert len(raw) >= len(result.trace)
+
+
+def test_optimised_runs_are_reproducible(scene_cache):
+    scene = scene_cache("forest")
+    for optimiser in OPTIMISERS:
+        a = plan(scene, "ib-rrt", max_iterations=800, seed=5, optimiser=optimiser)
+        b = plan(scene, "ib-rrt", max_iterations=800, seed=5, optimiser=optimiser)
+        assert np.array_equal(a.path, b.path) and [c for _, c in a.trace] == [c for _, c in b.trace], optimiser
+
+
+def test_optimiser_time_counts_inside_the_time_limit(scene_cache):
+    scene = scene_cache("Easy")
+    t0 = time.perf_counter()
+    result = plan(scene, "i-rrt-star", time_limit=1.0, seed=0, optimiser="gradient")
+    assert time.perf_counter() - t0 < 1.6
+    assert result.stats["optimiser_time"] <= result.stats["time"]
+
+
+def test_optimised_planners_converge_faster(scene_cache):
+    scene = scene_cache("default")
+    base = plan(scene, "ib-rrt", max_iterations=2000, seed=3)
+    for optimiser in ("shortcut", "wrapping", "gradient"):
+        opt = plan(scene, "ib-rrt", max_iterations=2000, seed=3, optimiser=optimiser)
+        assert opt.cost < base.cost, optimiser
+
+
+def test_optimiser_arguments(scene_cache):
+    with pytest.raises(ValueError, match="optimiser: expected one of"):
+        plan(scene_cache("default"), "ib-rrt", max_iterations=10, optimiser="smooth")
+    with pytest.raises(ValueError, match="optimiser_options: given without an optimiser"):
+        plan(scene_cache("default"), "ib-rrt", max_iterations=10, optimiser_options={"eps": 1.0})
+    names = planner_names()
+    assert len(names) == 15 and len({n for _, _, n in names}) == 15
+    assert ("i-rrt-star", "gradient", "GB OI-RRT*") in names and ("ib-rrt", "shortcut", "RS OIB-RRT") in names

@@ -12,9 +12,9 @@ it, take the same fraction of the last valid path's segment, ``q_free``, and lin
 clearance gradient ``g = n^T J_p(q_free)`` (closest points and normal in the world frame, through
 the robot's pose Jacobian, rotations included) gives a constraint row on the two waypoints of the
 segment, weights ``1 - tau`` and ``tau``. Then try ``alpha = 1``: the full step to the minimum under
-all constraints; if that collides, back to ``alpha_init``. Stop when a full or negligible step is
-collision-free, or at the iteration cap, the deadline, or when no independent constraint can be
-added.
+all constraints; if that collides, back to ``alpha_init``. When no new row is independent of the
+old ones, halve alpha instead (down to ``alpha_init / 4``). Stop when a full or negligible step is
+collision-free, or at the iteration cap, the deadline, or the smallest alpha.
 
 The constrained step is a **quadratic program with equality constraints**, ``min 1/2 p^T H p +
 g^T p`` subject to ``J p = b``, solved exactly by the null-space method: an SVD of J gives the
@@ -22,7 +22,7 @@ particular solution ``p0 = J^+ b`` and a basis V of its null space, then ``p = p
 ``(V^T H V) z = -V^T (g + H p0)`` (the same solution as the KKT system). Equalities, as in Campana
 et al. and HPP: the constrained point may move neither toward nor away from the obstacle along the
 normal. A new row that is linearly dependent on the rows already there is dropped (a rank test on
-its residual), so J always has full row rank; when every new row is dependent the optimiser stops.
+its residual), so J always has full row rank.
 Without a checker that offers ``clearance_gradient``, the row is the direction from the colliding
 to the free configuration.
 """
@@ -213,9 +213,14 @@ def gradient(
                             rows.append(row)
                             rhs.append(float(row @ X0.ravel()) - slack)
                             added += 1
-                    if not added:
-                        break  # nothing new can be constrained: the current path is the answer
-                    alpha = 1.0
+                    if added:
+                        alpha = 1.0
+                    else:
+                        # Every new row depends on the old ones: smaller steps find contacts
+                        # elsewhere (as HPP's spline version does), up to a point.
+                        alpha /= 2.0
+                        if alpha < alpha_init / 4.0:
+                            break
                 else:
                     alpha = alpha_init
             else:
