@@ -170,6 +170,41 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from oirrt3d.benchmark.config import load_config
+    from oirrt3d.benchmark.runner import run_benchmark
+
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers: expected a positive integer, got {args.workers}")
+    _writable(args.db, "--db")
+    config = load_config(args.config, runs=args.runs, time_limit=args.time)
+    counts = run_benchmark(config, args.db, workers=args.workers, scheduler=args.scheduler)
+    total = len(config.scenes) * len(config.planners) * config.runs
+    print(
+        f"{config.name}: {counts['done']} runs done now ({counts['failed']} failed), "
+        f"{total - counts['runs']} were already in {args.db}; {total} in all"
+    )
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from oirrt3d.benchmark.report import write_report
+
+    if not Path(args.db).is_file():
+        raise UsageError(f"{args.db}: no such results database")
+    times = None
+    if args.times:
+        try:
+            times = [float(t) for t in args.times.split(",")]
+        except ValueError:
+            raise UsageError(f"--times: expected numbers separated by commas, got {args.times!r}") from None
+        if any(not (t > 0 and math.isfinite(t)) for t in times):
+            raise UsageError(f"--times: expected positive numbers, got {args.times!r}")
+    for path in write_report(args.db, args.out, times):
+        print(f"wrote       {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="oirrt3d", description="Optimised informed RRTs in 3-D mesh worlds.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -208,6 +243,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--iterations", type=int, default=1500, help="planner iterations per run")
     p.add_argument("--out", help="model file to write (default: the package's)")
     p.set_defaults(func=_cmd_calibrate)
+
+    p = sub.add_parser("bench", help="run a benchmark (resumable) into a Planner Arena database")
+    p.add_argument("config", help="benchmark TOML file")
+    p.add_argument("--db", required=True, help="results database (SQLite, Planner Arena schema)")
+    p.add_argument("--workers", type=int, help="local processes (default: one per core)")
+    p.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
+    p.add_argument("--runs", type=int, help="runs per planner and scene (overrides the file)")
+    p.add_argument("--time", type=float, help="seconds per run (overrides the file)")
+    p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("report", help="plots and tables of a results database")
+    p.add_argument("db", help="results database")
+    p.add_argument("--out", required=True, help="folder for the plots and tables")
+    p.add_argument("--times", help="times (s) for the tables, e.g. 10,30 (default: T/3 and T)")
+    p.set_defaults(func=_cmd_report)
     return parser
 
 
@@ -218,7 +268,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
         command = f"oirrt3d {args.command}"
         return args.func(args)
-    except (SceneError, UsageError, ValueError) as exc:
+    except (SceneError, UsageError, ValueError, OSError) as exc:
         print(f"{command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

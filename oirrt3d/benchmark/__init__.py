@@ -1,0 +1,1 @@
+"""Scripted scene benchmarks: configuration, runs, the results database and reports."""

@@ -1,0 +1,243 @@
+"""Benchmark results in SQLite, in OMPL's Planner Arena schema.
+
+The tables ``experiments``, ``plannerConfigs``, ``enums``, ``runs`` and ``progress`` follow the
+schema OMPL's ``ompl_benchmark_statistics`` writes, so Planner Arena opens our results next to
+OMPL's own: one experiment per scene, one planner configuration per planner entry, one run row per
+run (``id, experimentid, plannerid`` first, then the attributes Planner Arena plots), and progress
+rows (``runid, time`` first) sampled at the benchmark's interval. One extra table, ``paths``,
+keeps each run's path and exact cost traces for reports and replay; Planner Arena ignores it.
+
+Each run is written in one transaction, together with its progress rows and path, so a benchmark
+killed at any moment leaves only whole runs; a unique index on (experiment, planner, run index)
+makes a resumed benchmark skip what is there.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import socket
+import sqlite3
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+STATUS = [
+    "Unknown status",
+    "Invalid start",
+    "Invalid goal",
+    "Unrecognized goal type",
+    "Timeout",
+    "Approximate solution",
+    "Exact solution",
+    "Crash",
+    "Abort",
+    "Infeasible",
+]
+TIMEOUT, EXACT, CRASH = 4, 6, 7
+
+RUN_COLUMNS = [
+    ("run_index", "INTEGER"),
+    ("seed", "INTEGER"),
+    ("time", "REAL"),
+    ("memory", "REAL"),
+    ("status", "ENUM"),
+    ("solved", "BOOLEAN"),
+    ("approximate_solution", "BOOLEAN"),
+    ("correct_solution", "BOOLEAN"),
+    ("solution_length", "REAL"),
+    ("solution_segments", "INTEGER"),
+    ("best_cost", "REAL"),
+    ("first_solution_time", "REAL"),
+    ("iterations", "INTEGER"),
+    ("graph_states", "INTEGER"),
+    ("trees", "INTEGER"),
+    ("state_collision_checks", "INTEGER"),
+    ("edge_collision_checks", "INTEGER"),
+    ("collision_checking_time", "REAL"),
+    ("fcl_time", "REAL"),
+    ("optimiser_calls", "INTEGER"),
+    ("optimiser_time", "REAL"),
+    ("simplification_time", "REAL"),
+]
+PROGRESS_COLUMNS = [("best_cost", "REAL"), ("raw_cost", "REAL"), ("iterations", "INTEGER")]
+
+SCHEMA = f"""
+CREATE TABLE IF NOT EXISTS experiments (id INTEGER PRIMARY KEY AUTOINCREMENT, name VARCHAR(512),
+  totaltime REAL, timelimit REAL, memorylimit REAL, runcount INTEGER, version VARCHAR(128),
+  hostname VARCHAR(1024), cpuinfo TEXT, date DATETIME, seed VARCHAR(24), setup TEXT,
+  scene VARCHAR(512), dimension INTEGER);
+CREATE TABLE IF NOT EXISTS plannerConfigs (id INTEGER PRIMARY KEY AUTOINCREMENT,
+  name VARCHAR(512) NOT NULL, settings TEXT);
+CREATE TABLE IF NOT EXISTS enums (name VARCHAR(512), value INTEGER, description TEXT,
+  PRIMARY KEY (name, value));
+CREATE TABLE IF NOT EXISTS runs (id INTEGER PRIMARY KEY AUTOINCREMENT, experimentid INTEGER,
+  plannerid INTEGER, {", ".join(f"{n} {t}" for n, t in RUN_COLUMNS)},
+  FOREIGN KEY (experimentid) REFERENCES experiments(id) ON DELETE CASCADE,
+  FOREIGN KEY (plannerid) REFERENCES plannerConfigs(id) ON DELETE CASCADE);
+CREATE UNIQUE INDEX IF NOT EXISTS runs_unique ON runs (experimentid, plannerid, run_index);
+CREATE TABLE IF NOT EXISTS progress (runid INTEGER, time REAL, {", ".join(f"{n} {t}" for n, t in PROGRESS_COLUMNS)},
+  PRIMARY KEY (runid, time), FOREIGN KEY (runid) REFERENCES runs(id) ON DELETE CASCADE);
+CREATE TABLE IF NOT EXISTS paths (runid INTEGER PRIMARY KEY, path TEXT, trace TEXT, raw_trace TEXT,
+  error TEXT, FOREIGN KEY (runid) REFERENCES runs(id) ON DELETE CASCADE);
+"""
+
+
+class DatabaseError(ValueError):
+    """A results file that cannot be used; the message names the file."""
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """One finished run, as the workers return it.
+
+    Attributes
+    ----------
+    experiment, planner : str
+        Scene label and planner display name.
+    run_index, seed : int
+    status : int
+        Index into :data:`STATUS` (6 exact solution, 4 timeout, 7 crash).
+    values : dict
+        Run attributes by :data:`RUN_COLUMNS` name (missing ones are NULL).
+    progress : list of (time, best_cost, raw_cost, iterations)
+    path : list of n-lists or None
+    trace, raw_trace : list of [seconds, cost]
+    error : str or None
+    """
+
+    experiment: str
+    planner: str
+    run_index: int
+    seed: int
+    status: int
+    values: dict
+    progress: list
+    path: list | None
+    trace: list
+    raw_trace: list
+    error: str | None = None
+
+
+def _finite(x):
+    return None if isinstance(x, float) and not math.isfinite(x) else x
+
+
+def open_database(path: str | Path) -> sqlite3.Connection:
+    """Open (or create) a results database; raises DatabaseError for a file that is not one."""
+    path = Path(path)
+    if path.exists() and path.is_dir():
+        raise DatabaseError(f"{path}: is a folder, expected a database file")
+    try:
+        conn = sqlite3.connect(path, timeout=30.0)
+        conn.execute("PRAGMA foreign_keys = ON")
+        tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+    except sqlite3.DatabaseError as exc:
+        raise DatabaseError(f"{path}: not an SQLite database ({exc})") from None
+    if tables and not {"experiments", "plannerConfigs", "runs", "progress"} <= tables:
+        raise DatabaseError(f"{path}: an SQLite database, but not a Planner Arena results database")
+    if "runs" in tables:
+        have = {r[1] for r in conn.execute("PRAGMA table_info(runs)")}
+        missing = [n for n, _ in RUN_COLUMNS if n not in have]
+        if missing:
+            raise DatabaseError(f"{path}: a results database from another tool (runs lacks {missing[0]})")
+    with conn:
+        conn.executescript(SCHEMA)
+        conn.executemany(
+            "INSERT OR IGNORE INTO enums (name, value, description) VALUES ('status', ?, ?)", list(enumerate(STATUS))
+        )
+    return conn
+
+
+def ensure_experiment(conn: sqlite3.Connection, config, scene: str, label: str, dimension: int, version: str) -> int:
+    """The experiment row of a scene, created on first use; a resumed benchmark must match it."""
+    name = f"{config.name}: {label}"
+    setup = json.dumps({"benchmark": config.source, "fingerprint": config.fingerprint()})
+    row = conn.execute("SELECT id, setup FROM experiments WHERE name = ?", (name,)).fetchone()
+    if row is not None:
+        stored = json.loads(row[1] or "{}").get("fingerprint")
+        if stored != config.fingerprint():
+            raise DatabaseError(
+                f"experiment {name!r} in the database was run with another time limit, seed or progress "
+                "interval; use a new database file"
+            )
+        return int(row[0])
+    with conn:
+        cur = conn.execute(
+            "INSERT INTO experiments (name, totaltime, timelimit, memorylimit, runcount, version, hostname, cpuinfo,"
+            " date, seed, setup, scene, dimension) VALUES (?, 0, ?, 0, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            (
+                name,
+                config.time_limit,
+                config.runs,
+                version,
+                socket.gethostname(),
+                f"{platform.processor() or platform.machine()}",
+                time.strftime("%Y-%m-%d %H:%M:%S"),
+                str(config.seed),
+                setup,
+                scene,
+                dimension,
+            ),
+        )
+    return int(cur.lastrowid)
+
+
+def ensure_planner(conn: sqlite3.Connection, name: str, settings: str) -> int:
+    row = conn.execute("SELECT id FROM plannerConfigs WHERE name = ? AND settings = ?", (name, settings)).fetchone()
+    if row is not None:
+        return int(row[0])
+    with conn:
+        cur = conn.execute("INSERT INTO plannerConfigs (name, settings) VALUES (?, ?)", (name, settings))
+    return int(cur.lastrowid)
+
+
+def done_runs(conn: sqlite3.Connection, experiment_id: int, planner_id: int) -> set[int]:
+    rows = conn.execute(
+        "SELECT run_index FROM runs WHERE experimentid = ? AND plannerid = ?", (experiment_id, planner_id)
+    )
+    return {int(r[0]) for r in rows}
+
+
+def insert_run(conn: sqlite3.Connection, experiment_id: int, planner_id: int, record: RunRecord) -> int:
+    """Write one run with its progress and path in a single transaction."""
+    values = {**record.values, "run_index": record.run_index, "seed": record.seed, "status": record.status}
+    names = [n for n, _ in RUN_COLUMNS if n in values]
+    with conn:
+        cur = conn.execute(
+            f"INSERT INTO runs (experimentid, plannerid, {', '.join(names)}) VALUES (?, ?, {', '.join('?' * len(names))})",
+            (experiment_id, planner_id, *[_finite(values[n]) for n in names]),
+        )
+        run_id = int(cur.lastrowid)
+        conn.executemany(
+            "INSERT OR IGNORE INTO progress (runid, time, best_cost, raw_cost, iterations) VALUES (?, ?, ?, ?, ?)",
+            [(run_id, t, _finite(c), _finite(r), i) for t, c, r, i in record.progress],
+        )
+        conn.execute(
+            "INSERT INTO paths (runid, path, trace, raw_trace, error) VALUES (?, ?, ?, ?, ?)",
+            (run_id, json.dumps(record.path), json.dumps(record.trace), json.dumps(record.raw_trace), record.error),
+        )
+        conn.execute(
+            "UPDATE experiments SET totaltime = totaltime + ?, runcount = (SELECT COUNT(*) FROM runs WHERE experimentid = ?)"
+            " WHERE id = ?",
+            (float(values.get("time") or 0.0), experiment_id, experiment_id),
+        )
+    return run_id
+
+
+def load_run(conn: sqlite3.Connection, run_id: int) -> dict:
+    """One run's experiment, planner, path and traces (for replay)."""
+    row = conn.execute(
+        "SELECT e.name, e.scene, c.name, r.seed, r.solved, r.best_cost, p.path, p.trace, p.raw_trace"
+        " FROM runs r JOIN experiments e ON r.experimentid = e.id JOIN plannerConfigs c ON r.plannerid = c.id"
+        " LEFT JOIN paths p ON p.runid = r.id WHERE r.id = ?",
+        (run_id,),
+    ).fetchone()
+    if row is None:
+        raise DatabaseError(f"run {run_id}: not in the database")
+    keys = ("experiment", "scene", "planner", "seed", "solved", "cost", "path", "trace", "raw_trace")
+    out = dict(zip(keys, row, strict=True))
+    for k in ("path", "trace", "raw_trace"):
+        out[k] = json.loads(out[k]) if out[k] else None
+    return out

@@ -1,0 +1,206 @@
+"""Reports of a results database: convergence plots like the paper's Fig. 3 and summary tables."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import re
+import sqlite3
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from oirrt3d.benchmark.database import open_database
+from oirrt3d.benchmark.runner import cost_at
+from oirrt3d.files import write_atomic
+
+
+@dataclass(frozen=True)
+class PlannerRuns:
+    """One planner's runs on one experiment.
+
+    Attributes
+    ----------
+    name : str
+    traces : list of [(seconds, cost), ...]
+    first : (r,) float
+        Time of each run's first path (inf when it found none).
+    """
+
+    name: str
+    traces: list
+    first: np.ndarray
+
+    def costs(self, times: np.ndarray) -> np.ndarray:
+        """``(runs, len(times))`` best cost of each run by each time (inf before a path)."""
+        return np.array([[cost_at(tr, t) for t in times] for tr in self.traces])
+
+
+def _experiments(conn: sqlite3.Connection) -> list[tuple[int, str, float]]:
+    return [
+        (int(i), n, float(t)) for i, n, t in conn.execute("SELECT id, name, timelimit FROM experiments ORDER BY id")
+    ]
+
+
+def read_experiment(conn: sqlite3.Connection, experiment_id: int) -> list[PlannerRuns]:
+    rows = conn.execute(
+        "SELECT c.name, p.trace, r.first_solution_time FROM runs r JOIN plannerConfigs c ON c.id = r.plannerid"
+        " LEFT JOIN paths p ON p.runid = r.id WHERE r.experimentid = ? ORDER BY c.id, r.run_index",
+        (experiment_id,),
+    ).fetchall()
+    by: dict[str, tuple[list, list]] = {}
+    for name, trace, first in rows:
+        traces, firsts = by.setdefault(name, ([], []))
+        traces.append([tuple(p) for p in json.loads(trace or "[]")])
+        firsts.append(math.inf if first is None else float(first))
+    return [PlannerRuns(n, t, np.array(f)) for n, (t, f) in by.items()]
+
+
+def _quantiles(C: np.ndarray) -> dict[str, np.ndarray]:
+    """min, 25/50/75th percentiles and max over runs; "higher" keeps inf (no path yet) exact."""
+    q = np.quantile(C, [0.0, 0.25, 0.5, 0.75, 1.0], axis=0, method="higher")
+    return dict(zip(("min", "p25", "median", "p75", "max"), q, strict=True))
+
+
+def _slug(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9]+", "-", name).strip("-").lower()
+
+
+def _fmt(x: float) -> str:
+    return "-" if not math.isfinite(x) else f"{x:.4g}"
+
+
+def summarise(planners: list[PlannerRuns], times: list[float]) -> list[dict]:
+    """The paper's measures for each planner (see :func:`write_report`)."""
+    out = []
+    for p in planners:
+        all_solved = float(np.max(p.first)) if len(p.first) else math.inf
+        worst = float(np.max(p.costs(np.array([all_solved]))[:, 0])) if math.isfinite(all_solved) else math.inf
+        row = {"planner": p.name, "runs": len(p.traces), "all solved at": all_solved, "worst cost then": worst}
+        C = p.costs(np.array(times))
+        for j, t in enumerate(times):
+            q = _quantiles(C[:, j : j + 1])
+            row[f"solved@{t:g}"] = float(np.mean(np.isfinite(C[:, j])))
+            for k, v in q.items():
+                row[f"{k}@{t:g}"] = float(v[0])
+        out.append(row)
+    return out
+
+
+def rankings(summary: list[dict], times: list[float]) -> dict[float, list[str]]:
+    """Planners ordered by median cost at each time (then by 75th percentile, then worst)."""
+    return {
+        t: [r["planner"] for r in sorted(summary, key=lambda r: (r[f"median@{t:g}"], r[f"p75@{t:g}"], r[f"max@{t:g}"]))]
+        for t in times
+    }
+
+
+def plot_experiment(name: str, planners: list[PlannerRuns], time_limit: float, out: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    grid = np.linspace(0.0, time_limit, 241)[1:]
+    stats = {p.name: _quantiles(p.costs(grid)) for p in planners}
+    finite = [v for s in stats.values() for v in s["max"] if math.isfinite(v)]
+    finite += [v for s in stats.values() for v in s["min"] if math.isfinite(v)]
+    lo, hi = (min(finite), max(finite)) if finite else (0.0, 1.0)
+    cols = min(3, len(planners))
+    rows = math.ceil(len(planners) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.0 * rows), sharex=True, sharey=True, squeeze=False)
+    for ax, p in zip(axes.flat, planners, strict=False):
+        s = stats[p.name]
+        ax.fill_between(grid, s["min"], s["max"], color="tab:blue", alpha=0.15, label="min-max")
+        ax.fill_between(grid, s["p25"], s["p75"], color="tab:blue", alpha=0.35, label="25-75 %")
+        ax.plot(grid, s["median"], color="tab:blue", linewidth=1.8, label="median")
+        ax.set_ylim(lo - 0.02 * (hi - lo), hi + 0.05 * (hi - lo))
+        ax.set_title(p.name, fontsize=10)
+        ax.grid(alpha=0.3)
+        solved = ax.twinx()
+        solved.plot(grid, np.mean(np.isfinite(p.costs(grid)), axis=0), color="tab:green", linewidth=1.0)
+        solved.set_ylim(0, 1.05)
+        solved.tick_params(labelsize=7, colors="tab:green")
+    for ax in axes.flat[len(planners) :]:
+        ax.axis("off")
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("path cost")
+    axes.flat[0].legend(fontsize=7, loc="upper right")
+    fig.suptitle(f"{name}: cost over time over {len(planners[0].traces)} runs (green: fraction solved)", fontsize=11)
+    fig.tight_layout()
+    panels = out / f"{_slug(name)}-convergence.png"
+    fig.savefig(panels, dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    for p in planners:
+        ax.plot(grid, stats[p.name]["median"], linewidth=1.6, label=p.name)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("median path cost")
+    ax.set_ylim(lo - 0.02 * (hi - lo), hi + 0.05 * (hi - lo))
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title(f"{name}: median cost over time")
+    fig.tight_layout()
+    median = out / f"{_slug(name)}-median.png"
+    fig.savefig(median, dpi=110)
+    plt.close(fig)
+    return [panels, median]
+
+
+def write_report(db_path: str | Path, out_dir: str | Path, times: list[float] | None = None) -> list[Path]:
+    """Plots and tables for every experiment in a results database.
+
+    Per experiment: ``<name>-convergence.png`` (one panel per planner: min, 25/50/75th percentile
+    and max cost over runs, and the fraction of runs solved, over time) and ``<name>-median.png``
+    (every planner's median). ``summary.md`` and ``summary.csv``: per planner the time by which
+    every run has a path, the worst cost at that time, and min / percentiles / max cost at the
+    chosen ``times`` (default: a third of the time limit and the time limit), with a ranking of
+    the planners at each time.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    conn = open_database(db_path)
+    written: list[Path] = []
+    md = ["# Benchmark report", ""]
+    table_rows = []
+    for exp_id, name, limit in _experiments(conn):
+        planners = read_experiment(conn, exp_id)
+        if not planners:
+            continue
+        at = times or [round(limit / 3, 3), limit]
+        summary = summarise(planners, at)
+        written += plot_experiment(name, planners, limit, out)
+        md += [f"## {name}", "", f"![convergence]({_slug(name)}-convergence.png)", ""]
+        head = ["planner", "runs", "all solved at (s)", "worst cost then"]
+        for t in at:
+            head += [f"solved @{t:g}s", f"min / p25 / median / p75 / max @{t:g}s"]
+        md += ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
+        for r in summary:
+            cells = [r["planner"], str(r["runs"]), _fmt(r["all solved at"]), _fmt(r["worst cost then"])]
+            for t in at:
+                cells.append(f"{r[f'solved@{t:g}']:.0%}")
+                cells.append(" / ".join(_fmt(r[f"{k}@{t:g}"]) for k in ("min", "p25", "median", "p75", "max")))
+            md.append("| " + " | ".join(cells) + " |")
+            table_rows.append({"experiment": name, **r})
+        md.append("")
+        for t, order in rankings(summary, at).items():
+            md.append(f"Ranking by median cost at {t:g} s: " + ", ".join(f"{i + 1}. {n}" for i, n in enumerate(order)))
+            md.append("")
+    conn.close()
+    summary_md = out / "summary.md"
+    write_atomic(summary_md, "\n".join(md) + "\n")
+    buf = io.StringIO()
+    if table_rows:
+        keys = list(dict.fromkeys(k for r in table_rows for k in r))
+        writer = csv.DictWriter(buf, fieldnames=keys)
+        writer.writeheader()
+        writer.writerows(table_rows)
+    summary_csv = out / "summary.csv"
+    write_atomic(summary_csv, buf.getvalue())
+    return [*written, summary_md, summary_csv]

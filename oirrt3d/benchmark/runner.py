@@ -1,0 +1,287 @@
+"""Running a benchmark: one fresh, seeded planner per run, on local processes or a Dask cluster."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import resource
+import subprocess
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from oirrt3d.benchmark.config import BenchmarkConfig, PlannerEntry
+from oirrt3d.benchmark.database import (
+    CRASH,
+    EXACT,
+    TIMEOUT,
+    RunRecord,
+    done_runs,
+    ensure_experiment,
+    ensure_planner,
+    insert_run,
+    open_database,
+)
+
+_SCENES: dict[str, object] = {}  # per worker process: loading a big mesh once is enough
+
+
+def scene_for(path: str):
+    from oirrt3d.scene import load_scene
+
+    if path not in _SCENES:
+        _SCENES[path] = load_scene(path)
+    return _SCENES[path]
+
+
+@dataclass(frozen=True)
+class Job:
+    """One run to do; small and picklable, for process pools and Dask alike."""
+
+    scene: str
+    label: str
+    entry: PlannerEntry
+    run_index: int
+    seed: int
+    time_limit: float
+    progress_interval: float
+
+
+def cost_at(trace, t: float) -> float:
+    """The best cost reached by time ``t`` in a ``[(time, cost), ...]`` trace (inf before)."""
+    best = math.inf
+    for when, cost in trace:
+        if when > t:
+            break
+        best = cost
+    return best
+
+
+def sample_progress(trace, raw_trace, iteration_samples, time_limit: float, interval: float) -> list:
+    """Progress rows ``(time, best_cost, raw_cost, iterations)`` at every ``interval`` and at every
+    improvement, as OMPL's benchmark samples them."""
+    times = set(np.round(np.arange(interval, time_limit + 1e-9, interval), 9).tolist())
+    times.update(round(t, 9) for t, _ in trace)
+    rows = []
+    it_times = [t for t, _ in iteration_samples]
+    for t in sorted(times):
+        k = int(np.searchsorted(it_times, t, side="right")) - 1
+        iterations = iteration_samples[k][1] if k >= 0 else 0
+        rows.append((t, cost_at(trace, t), cost_at(raw_trace, t), iterations))
+    return rows
+
+
+def _memory_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def execute(job: Job) -> RunRecord:
+    """Run one job in this process (ours) or in a child process (OMPL's, which may crash)."""
+    if job.entry.is_ompl:
+        return execute_isolated(job)
+    from oirrt3d.planners import make_planner
+    from oirrt3d.problem import verify_path
+
+    scene = scene_for(job.scene)
+    e = job.entry
+    planner = make_planner(scene, e.planner, e.optimiser, e.optimiser_options or None, **e.options)
+    samples: list[tuple[float, int]] = []
+    result = planner.solve(
+        time_limit=job.time_limit,
+        seed=job.seed,
+        progress=lambda p: samples.append((p.elapsed, p.iterations)),
+        progress_interval=job.progress_interval,
+    )
+    s = result.stats
+    correct = bool(result.solved and verify_path(scene.problem, result.path))
+    values = {
+        "time": s["time"],
+        "memory": _memory_mb(),
+        "solved": result.solved,
+        "approximate_solution": False,
+        "correct_solution": correct,
+        "solution_length": result.cost if result.solved else None,
+        "solution_segments": len(result.path) - 1 if result.solved else None,
+        "best_cost": result.cost,
+        "first_solution_time": result.first_solution_time,
+        "iterations": s["iterations"],
+        "graph_states": s["nodes"],
+        "trees": s["trees"],
+        "state_collision_checks": s["state_checks"],
+        "edge_collision_checks": s["motion_checks"],
+        "collision_checking_time": s["check_time"],
+        "fcl_time": s["backend_time"],
+        "optimiser_calls": s["optimiser_calls"],
+        "optimiser_time": s["optimiser_time"],
+    }
+    trace, raw = [list(p) for p in result.trace], [list(p) for p in result.raw_trace]
+    return RunRecord(
+        job.label,
+        e.name,
+        job.run_index,
+        job.seed,
+        EXACT if result.solved else TIMEOUT,
+        values,
+        sample_progress(trace, raw, samples, job.time_limit, job.progress_interval),
+        result.path.tolist() if result.solved else None,
+        trace,
+        raw,
+    )
+
+
+def execute_isolated(job: Job) -> RunRecord:
+    """Run an OMPL job in a fresh Python process: a segfault there is recorded as a crash."""
+    payload = json.dumps({"job": asdict(job)})
+    budget = 3.0 * job.time_limit + 60.0
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-m", "oirrt3d.benchmark.ompl_harness"],
+            input=payload,
+            capture_output=True,
+            text=True,
+            timeout=budget,
+        )
+        if proc.returncode == 0:
+            for line in reversed(proc.stdout.splitlines()):
+                if line.startswith("{"):
+                    return RunRecord(**json.loads(line))
+        error = f"exit status {proc.returncode}: {proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else ''}"
+    except subprocess.TimeoutExpired:
+        error = f"no answer within {budget:.0f} s"
+    return RunRecord(
+        job.label, job.entry.name, job.run_index, job.seed, CRASH, {"solved": False}, [], None, [], [], error
+    )
+
+
+def plan_jobs(config: BenchmarkConfig, conn, version: str) -> tuple[list[Job], dict]:
+    """Every run the database does not hold yet, interleaved (run 0 of everything first), and the
+    (experiment id, planner id) of each (scene, planner)."""
+    from oirrt3d.scene import load_scene
+
+    ids = {}
+    jobs = []
+    for scene in config.scenes:
+        label = config.scene_label(scene)
+        dimension = load_scene(scene, validate=False).dimension
+        exp = ensure_experiment(conn, config, scene, label, dimension, version)
+        for entry in config.planners:
+            pid = ensure_planner(conn, entry.name, entry.settings())
+            ids[(label, entry.name)] = (exp, pid)
+            have = done_runs(conn, exp, pid)
+            for i in range(config.runs):
+                if i not in have:
+                    jobs.append(
+                        Job(
+                            scene,
+                            label,
+                            entry,
+                            i,
+                            config.run_seed(scene, entry.name, i),
+                            config.time_limit,
+                            config.progress_interval,
+                        )
+                    )
+    jobs.sort(key=lambda j: (j.run_index, config.scenes.index(j.scene), config.planners.index(j.entry)))
+    return jobs, ids
+
+
+class ProgressBar:
+    """Runs done, failed and the time left, on one line (or a line every few seconds when not a
+    terminal)."""
+
+    def __init__(self, total: int, workers: int, time_limit: float, stream=sys.stderr) -> None:
+        self.total, self.workers, self.time_limit, self.stream = total, workers, time_limit, stream
+        self.done = self.failed = 0
+        self.t0 = time.perf_counter()
+        self.live = stream.isatty()
+        self._last = -math.inf
+
+    def update(self, failed: bool = False, final: bool = False) -> None:
+        self.done += 1
+        self.failed += failed
+        now = time.perf_counter()
+        if not (final or self.live or now - self._last >= 5.0):
+            return
+        self._last = now
+        left = (self.total - self.done) * self.time_limit / max(self.workers, 1)
+        width = 30
+        filled = int(width * self.done / max(self.total, 1))
+        line = (
+            f"[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} runs, {self.failed} failed, "
+            f"about {left / 60:.1f} min left"
+        )
+        print(
+            ("\r" + line) if self.live else line,
+            end="" if self.live and not final else "\n",
+            file=self.stream,
+            flush=True,
+        )
+
+
+def run_benchmark(
+    config: BenchmarkConfig,
+    db_path: str,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    quiet: bool = False,
+) -> dict:
+    """Run every run the database at ``db_path`` does not hold yet; return counts.
+
+    Local execution uses ``workers`` processes (default: one per core, never more, since runs are
+    timed). ``scheduler`` (``tcp://host:8786``) sends the runs to a Dask distributed cluster
+    instead; results are written here as they arrive, either way.
+    """
+    from oirrt3d import __version__
+
+    conn = open_database(db_path)
+    jobs, ids = plan_jobs(config, conn, f"oirrt3d {__version__}")
+    cores = os.cpu_count() or 1
+    workers = min(workers or cores, cores)
+    bar = ProgressBar(len(jobs), workers, config.time_limit, open(os.devnull, "w") if quiet else sys.stderr)
+    counts = {"runs": len(jobs), "done": 0, "failed": 0}
+    if not jobs:
+        return counts
+
+    def store(record: RunRecord) -> None:
+        exp, pid = ids[(record.experiment, record.planner)]
+        insert_run(conn, exp, pid, record)
+        failed = record.status == CRASH
+        counts["done"] += 1
+        counts["failed"] += failed
+        bar.update(failed, final=counts["done"] == len(jobs))
+
+    try:
+        if scheduler:
+            _run_dask(jobs, scheduler, store)
+        elif workers == 1:
+            for job in jobs:
+                store(execute(job))
+        else:
+            with ProcessPoolExecutor(workers) as pool:
+                pending = {pool.submit(execute, job) for job in jobs[: 2 * workers]}
+                queue = iter(jobs[2 * workers :])
+                while pending:
+                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for fut in finished:
+                        store(fut.result())
+                        nxt = next(queue, None)
+                        if nxt is not None:
+                            pending.add(pool.submit(execute, nxt))
+    finally:
+        conn.close()
+    return counts
+
+
+def _run_dask(jobs: list[Job], scheduler: str, store) -> None:
+    try:
+        from dask.distributed import Client, as_completed
+    except ImportError:
+        raise ValueError("--scheduler: needs dask[distributed] (pip install 'oirrt3d[bench]')") from None
+    with Client(scheduler) as client:
+        futures = client.map(execute, jobs, pure=False)
+        for fut in as_completed(futures):
+            store(fut.result())

@@ -1,0 +1,221 @@
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import pytest
+
+from oirrt3d.benchmark.config import ConfigError, load_config
+from oirrt3d.benchmark.database import RUN_COLUMNS, DatabaseError, load_run, open_database
+from oirrt3d.benchmark.report import write_report
+from oirrt3d.benchmark.runner import run_benchmark
+from oirrt3d.problem import verify_path
+from oirrt3d.scene import load_scene
+
+SMALL = """
+name = "small"
+time_limit = 1.0
+runs = 3
+seed = 1
+progress_interval = 0.05
+scenes = ["default", "ground.toml"]
+[[planners]]
+planner = "ib-rrt"
+optimiser = "shortcut"
+[[planners]]
+planner = "i-rrt-star"
+name = "I-RRT* (radius)"
+[[planners]]
+planner = "ompl:InformedRRTstar"
+"""
+
+
+@pytest.fixture
+def small(tmp_path):
+    (tmp_path / "ground.toml").write_text((load_scene("ground").path).read_text())
+    (tmp_path / "meshes").symlink_to(load_scene("ground").path.parent / "meshes")
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL)
+    return path
+
+
+def counts(db):
+    conn = sqlite3.connect(db)
+    try:
+        rows = conn.execute("SELECT experimentid, plannerid, run_index FROM runs").fetchall()
+        orphans = conn.execute("SELECT COUNT(*) FROM progress WHERE runid NOT IN (SELECT id FROM runs)").fetchone()[0]
+        return rows, orphans
+    finally:
+        conn.close()
+
+
+def test_small_benchmark_end_to_end(small, tmp_path):
+    config = load_config(small)
+    assert [p.name for p in config.planners] == ["RS OIB-RRT", "I-RRT* (radius)", "InformedRRTstar"]
+    db = tmp_path / "results.db"
+    result = run_benchmark(config, str(db), workers=2, quiet=True)
+    assert result == {"runs": 18, "done": 18, "failed": 0}
+    rows, orphans = counts(db)
+    assert len(rows) == 18 and len(set(rows)) == 18 and orphans == 0
+    conn = open_database(db)
+    cols = [r[1] for r in conn.execute("PRAGMA table_info(runs)")]
+    assert cols[:3] == ["id", "experimentid", "plannerid"] and all(n in cols for n, _ in RUN_COLUMNS)
+    assert [r[1] for r in conn.execute("PRAGMA table_info(progress)")][:2] == ["runid", "time"]
+    assert conn.execute("SELECT COUNT(*) FROM enums WHERE name = 'status'").fetchone()[0] == 10
+    assert conn.execute("SELECT COUNT(*) FROM experiments").fetchone()[0] == 2
+    # every run solved, was re-checked, and its stored path really is valid and of its stored cost
+    for run_id, solved, correct, cost in conn.execute("SELECT id, solved, correct_solution, best_cost FROM runs"):
+        assert solved == 1 and correct == 1
+        run = load_run(conn, run_id)
+        scene = load_scene("default") if run["scene"] == "default" else load_scene(run["scene"])
+        assert verify_path(scene.problem, run["path"])
+        assert abs(scene.space.path_length(run["path"]) - cost) < 1e-9
+        assert run["trace"][-1][1] == pytest.approx(cost)
+    # seeds are derived per run and stored
+    seeds = [r[0] for r in conn.execute("SELECT seed FROM runs")]
+    assert len(set(seeds)) == 18
+    # progress is sampled at the interval
+    times = [r[0] for r in conn.execute("SELECT time FROM progress WHERE runid = 1 ORDER BY time")]
+    assert len(times) >= 19 and times[0] == pytest.approx(0.05, abs=0.02)
+    conn.close()
+    # Planner Arena's own reader sees the experiments, planners, attributes and progress
+    from plannerarena.database import load_database
+
+    pa = load_database(str(db))
+    assert pa["problem_names"] == ["small: default", "small: ground"]
+    assert {"time", "best cost", "solved", "status", "correct solution"} <= set(pa["attributes"])
+    assert pa["runs"].height == 18 and pa["progress"].height > 18 * 19
+    assert set(pa["runs"]["planner"].cast(str).to_list()) == {"RS OIB-RRT", "I-RRT* (radius)", "InformedRRTstar"}
+    # a second run of the same command finds everything done
+    assert run_benchmark(config, str(db), workers=2, quiet=True)["runs"] == 0
+    # the report
+    out = tmp_path / "report"
+    files = write_report(db, out)
+    names = {f.name for f in files}
+    assert {"small-default-convergence.png", "small-ground-median.png", "summary.md", "summary.csv"} <= names
+    text = (out / "summary.md").read_text()
+    assert "Ranking by median cost at 1 s" in text and "InformedRRTstar" in text
+    assert (out / "small-default-convergence.png").stat().st_size > 20000
+
+
+def test_a_killed_benchmark_resumes_exactly(small, tmp_path):
+    db = tmp_path / "r.db"
+    cmd = [sys.executable, "-m", "oirrt3d", "bench", str(small), "--db", str(db), "--workers", "2", "--runs", "4"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        time.sleep(0.3)
+        if db.exists():
+            try:
+                if len(counts(db)[0]) >= 5:
+                    break
+            except sqlite3.OperationalError:
+                pass
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done, orphans = counts(db)
+    assert 5 <= len(done) < 24 and orphans == 0
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    rows, orphans = counts(db)
+    assert len(rows) == 24 and len(set(rows)) == 24 and orphans == 0
+    assert f"{24 - len(done)} runs done now" in out.stdout
+
+
+def test_dask_local_cluster(small, tmp_path):
+    pytest.importorskip("dask.distributed")
+    from dask.distributed import LocalCluster
+
+    config = load_config(small, runs=1, time_limit=0.5)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        result = run_benchmark(config, str(tmp_path / "d.db"), scheduler=cluster.scheduler_address, quiet=True)
+    assert result["done"] == 6 and result["failed"] == 0
+    rows, _ = counts(tmp_path / "d.db")
+    assert len(rows) == 6
+
+
+def test_an_ompl_crash_is_recorded(small, tmp_path, monkeypatch):
+    config = load_config(small, runs=1, time_limit=0.3)
+    bad = type(config.planners[2])("ompl:RRTstar", None, "broken", {"no_such_option": 1.0})
+    config = type(config)(config.name, 0.3, 1, 1, 0.05, config.scenes[:1], (bad,), config.source)
+    result = run_benchmark(config, str(tmp_path / "c.db"), workers=1, quiet=True)
+    assert result["failed"] == 1
+    conn = sqlite3.connect(tmp_path / "c.db")
+    status, error = conn.execute("SELECT r.status, p.error FROM runs r JOIN paths p ON p.runid = r.id").fetchone()
+    assert status == 7 and "no_such_option" in error
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("runs = 1\nscenes = ['default']\n[[planners]]\nplanner = 'ib-rrt'\n", "time_limit: missing required key"),
+        (
+            "time_limit = -1\nruns = 1\nscenes = ['default']\n[[planners]]\nplanner = 'ib-rrt'\n",
+            "time_limit: expected a positive",
+        ),
+        (
+            "time_limit = 1\nruns = 1.5\nscenes = ['default']\n[[planners]]\nplanner = 'ib-rrt'\n",
+            "runs: expected a positive integer",
+        ),
+        ("time_limit = 1\nruns = 1\nscenes = ['nowhere']\n[[planners]]\nplanner = 'ib-rrt'\n", r"scenes\[0\]"),
+        ("time_limit = 1\nruns = 1\nscenes = ['default']\n[[planners]]\nplanner = 'rrt'\n", r"planners\[0\]\.planner"),
+        (
+            "time_limit = 1\nruns = 1\nscenes = ['default']\n[[planners]]\nplanner = 'ompl:Nope'\n",
+            r"planners\[0\]\.planner: expected ompl",
+        ),
+        (
+            "time_limit = 1\nruns = 1\nscenes = ['default']\n[[planners]]\nplanner = 'ib-rrt'\noptimiser = 'x'\n",
+            r"planners\[0\]\.optimiser",
+        ),
+        (
+            "time_limit = 1\nruns = 1\nscenes = ['default']\n[[planners]]\nplanner = 'ib-rrt'\n[[planners]]\nplanner = 'ib-rrt'\n",
+            "two planners are named",
+        ),
+        (
+            "time_limit = 1\nruns = 1\nscenes = ['default']\n[[planners]]\nplanner = 'ib-rrt'\noptions = { k = 3 }\n",
+            r"planners\[0\]: k: IB-RRT",
+        ),
+        (
+            "time_limit = 1\nruns = 1\nscenes = ['default']\nextra = 1\n[[planners]]\nplanner = 'ib-rrt'\n",
+            "extra: unknown key",
+        ),
+        ("time_limit = [1\n", "malformed TOML"),
+    ],
+)
+def test_bad_benchmark_files(tmp_path, text, message):
+    path = tmp_path / "b.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=message) as info:
+        load_config(path)
+    assert str(path) in str(info.value)
+
+
+def test_bad_databases_and_cli_errors(small, tmp_path):
+    junk = tmp_path / "junk.db"
+    junk.write_text("this is not sqlite" * 100)
+    with pytest.raises(DatabaseError, match="not an SQLite database"):
+        open_database(junk)
+    other = tmp_path / "other.db"
+    sqlite3.connect(other).execute("CREATE TABLE stuff (x)").connection.commit()
+    with pytest.raises(DatabaseError, match="not a Planner Arena results database"):
+        open_database(other)
+    # a resumed benchmark with another time limit is refused, and the database is left as it was
+    db = tmp_path / "r.db"
+    run_benchmark(load_config(small, runs=1, time_limit=0.3), str(db), workers=2, quiet=True)
+    before = db.read_bytes()
+    with pytest.raises(DatabaseError, match="another time limit"):
+        run_benchmark(load_config(small, runs=1, time_limit=0.6), str(db), workers=2, quiet=True)
+    assert db.read_bytes() == before
+    for args, word in [
+        (["bench", str(tmp_path / "none.toml"), "--db", str(db)], "no such benchmark file"),
+        (["bench", str(small), "--db", str(junk)], "not an SQLite database"),
+        (["bench", str(small), "--db", str(db), "--workers", "0"], "--workers"),
+        (["report", str(tmp_path / "none.db"), "--out", str(tmp_path / "o")], "no such results database"),
+        (["report", str(db), "--out", str(tmp_path / "o"), "--times", "x"], "--times"),
+    ]:
+        r = subprocess.run([sys.executable, "-m", "oirrt3d", *args], capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and word in r.stderr and r.stderr.count("\n") == 1, (args, r.stderr)
+    assert json.loads(json.dumps(load_run(open_database(db), 1)))["solved"] == 1
