@@ -148,40 +148,23 @@ def test_an_ompl_crash_is_recorded(small, tmp_path, monkeypatch):
     assert status == 7 and "no_such_option" in error
 
 
+HEAD = "time_limit = 1\nruns = 1\nscenes = ['default']\n"
+ONE = "[[planners]]\nplanner = 'ib-rrt'\n"
+
+
 @pytest.mark.parametrize(
     "text, message",
     [
-        ("runs = 1\nscenes = ['default']\n[[planners]]\nplanner = 'ib-rrt'\n", "time_limit: missing required key"),
-        (
-            "time_limit = -1\nruns = 1\nscenes = ['default']\n[[planners]]\nplanner = 'ib-rrt'\n",
-            "time_limit: expected a positive",
-        ),
-        (
-            "time_limit = 1\nruns = 1.5\nscenes = ['default']\n[[planners]]\nplanner = 'ib-rrt'\n",
-            "runs: expected a positive integer",
-        ),
-        ("time_limit = 1\nruns = 1\nscenes = ['nowhere']\n[[planners]]\nplanner = 'ib-rrt'\n", r"scenes\[0\]"),
-        ("time_limit = 1\nruns = 1\nscenes = ['default']\n[[planners]]\nplanner = 'rrt'\n", r"planners\[0\]\.planner"),
-        (
-            "time_limit = 1\nruns = 1\nscenes = ['default']\n[[planners]]\nplanner = 'ompl:Nope'\n",
-            r"planners\[0\]\.planner: expected ompl",
-        ),
-        (
-            "time_limit = 1\nruns = 1\nscenes = ['default']\n[[planners]]\nplanner = 'ib-rrt'\noptimiser = 'x'\n",
-            r"planners\[0\]\.optimiser",
-        ),
-        (
-            "time_limit = 1\nruns = 1\nscenes = ['default']\n[[planners]]\nplanner = 'ib-rrt'\n[[planners]]\nplanner = 'ib-rrt'\n",
-            "two planners are named",
-        ),
-        (
-            "time_limit = 1\nruns = 1\nscenes = ['default']\n[[planners]]\nplanner = 'ib-rrt'\noptions = { k = 3 }\n",
-            r"planners\[0\]: k: IB-RRT",
-        ),
-        (
-            "time_limit = 1\nruns = 1\nscenes = ['default']\nextra = 1\n[[planners]]\nplanner = 'ib-rrt'\n",
-            "extra: unknown key",
-        ),
+        ("runs = 1\nscenes = ['default']\n" + ONE, "time_limit: missing required key"),
+        (HEAD.replace("= 1\n", "= -1\n", 1) + ONE, "time_limit: expected a positive"),
+        (HEAD.replace("runs = 1", "runs = 1.5") + ONE, "runs: expected a positive integer"),
+        (HEAD.replace("default", "nowhere") + ONE, r"scenes\[0\]"),
+        (HEAD + ONE.replace("ib-rrt", "rrt"), r"planners\[0\]\.planner"),
+        (HEAD + ONE.replace("ib-rrt", "ompl:Nope"), r"planners\[0\]\.planner: expected ompl"),
+        (HEAD + ONE + "optimiser = 'x'\n", r"planners\[0\]\.optimiser"),
+        (HEAD + ONE + ONE, "two planners are named"),
+        (HEAD + ONE + "options = { k = 3 }\n", r"planners\[0\]: k: IB-RRT"),
+        (HEAD + "extra = 1\n" + ONE, "extra: unknown key"),
         ("time_limit = [1\n", "malformed TOML"),
     ],
 )

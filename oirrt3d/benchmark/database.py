@@ -205,8 +205,9 @@ def insert_run(conn: sqlite3.Connection, experiment_id: int, planner_id: int, re
     values = {**record.values, "run_index": record.run_index, "seed": record.seed, "status": record.status}
     names = [n for n, _ in RUN_COLUMNS if n in values]
     with conn:
+        marks = ", ".join("?" * len(names))
         cur = conn.execute(
-            f"INSERT INTO runs (experimentid, plannerid, {', '.join(names)}) VALUES (?, ?, {', '.join('?' * len(names))})",
+            f"INSERT INTO runs (experimentid, plannerid, {', '.join(names)}) VALUES (?, ?, {marks})",
             (experiment_id, planner_id, *[_finite(values[n]) for n in names]),
         )
         run_id = int(cur.lastrowid)
@@ -219,8 +220,8 @@ def insert_run(conn: sqlite3.Connection, experiment_id: int, planner_id: int, re
             (run_id, json.dumps(record.path), json.dumps(record.trace), json.dumps(record.raw_trace), record.error),
         )
         conn.execute(
-            "UPDATE experiments SET totaltime = totaltime + ?, runcount = (SELECT COUNT(*) FROM runs WHERE experimentid = ?)"
-            " WHERE id = ?",
+            "UPDATE experiments SET totaltime = totaltime + ?,"
+            " runcount = (SELECT COUNT(*) FROM runs WHERE experimentid = ?) WHERE id = ?",
             (float(values.get("time") or 0.0), experiment_id, experiment_id),
         )
     return run_id

@@ -27,8 +27,8 @@ from dataclasses import asdict
 import numpy as np
 
 from oirrt3d.benchmark.config import PlannerEntry
-from oirrt3d.benchmark.database import CRASH, EXACT, TIMEOUT, RunRecord
-from oirrt3d.benchmark.runner import Job, _memory_mb, sample_progress, scene_for
+from oirrt3d.benchmark.database import EXACT, TIMEOUT, RunRecord
+from oirrt3d.benchmark.runner import Job, _memory_mb, crash_record, sample_progress, scene_for
 
 _KEEP_ALIVE: list = []  # AORRTC segfaults when destroyed in some states: keep every planner
 
@@ -186,33 +186,9 @@ def main() -> None:
     try:
         record = run_ompl(job)
     except ImportError:
-        record = RunRecord(
-            job.label,
-            job.entry.name,
-            job.run_index,
-            job.seed,
-            CRASH,
-            {"solved": False},
-            [],
-            None,
-            [],
-            [],
-            "OMPL is not installed (pip install ompl==2.0.1)",
-        )
+        record = crash_record(job, "OMPL is not installed (pip install ompl==2.0.1)")
     except Exception as exc:  # recorded with the run, not lost
-        record = RunRecord(
-            job.label,
-            job.entry.name,
-            job.run_index,
-            job.seed,
-            CRASH,
-            {"solved": False},
-            [],
-            None,
-            [],
-            [],
-            f"{type(exc).__name__}: {exc}",
-        )
+        record = crash_record(job, f"{type(exc).__name__}: {exc}")
     sys.stdout.write(json.dumps(asdict(record)) + "\n")
     sys.stdout.flush()
 

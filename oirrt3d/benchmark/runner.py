@@ -152,6 +152,11 @@ def execute_isolated(job: Job) -> RunRecord:
         error = f"exit status {proc.returncode}: {proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else ''}"
     except subprocess.TimeoutExpired:
         error = f"no answer within {budget:.0f} s"
+    return crash_record(job, error)
+
+
+def crash_record(job: Job, error: str) -> RunRecord:
+    """A run that ended without a result: status Crash, with the reason."""
     return RunRecord(
         job.label, job.entry.name, job.run_index, job.seed, CRASH, {"solved": False}, [], None, [], [], error
     )
