@@ -205,6 +205,36 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_view(args: argparse.Namespace) -> int:
+    try:
+        from viewer import Replay, ViewerApp
+    except ImportError:
+        raise UsageError("the viewer needs viser: pip install 'oirrt3d[viewer]'") from None
+    replay = None
+    if (args.db is None) != (args.run is None):
+        raise UsageError("--db and --run go together")
+    if args.db is not None:
+        import numpy as np
+
+        from oirrt3d.benchmark.database import load_run, open_database
+
+        if not Path(args.db).is_file():
+            raise UsageError(f"{args.db}: no such results database")
+        run = load_run(open_database(args.db), args.run)
+        path = None if run["path"] is None else np.array(run["path"])
+        replay = Replay(run["scene"], run["planner"], path, run["trace"] or [], run["raw_trace"] or [])
+    app = ViewerApp(args.scene, host=args.host, port=args.port, replay=replay)
+    print(f"oirrt3d viewer on http://{args.host}:{app.port} (Ctrl-C to stop)", flush=True)
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        app.stop()
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="oirrt3d", description="Optimised informed RRTs in 3-D mesh worlds.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -258,6 +288,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="folder for the plots and tables")
     p.add_argument("--times", help="times (s) for the tables, e.g. 10,30 (default: T/3 and T)")
     p.set_defaults(func=_cmd_report)
+
+    p = sub.add_parser("view", help="open the browser viewer")
+    p.add_argument("scene", nargs="?", default=None, help="scene to open (default: default)")
+    p.add_argument("--port", type=int, default=8080)
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)")
+    p.add_argument("--db", help="results database, with --run: replay a stored benchmark run")
+    p.add_argument("--run", type=int, help="run id in the database")
+    p.set_defaults(func=_cmd_view)
     return parser
 
 

@@ -1,0 +1,208 @@
+"""The viewer: session logic without a browser, then end-to-end in headless Chromium."""
+
+import os
+import shutil
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from oirrt3d import load_scene
+from oirrt3d.planners import PLANNERS
+
+viser = pytest.importorskip("viser")
+
+from viewer import Replay, ViewerApp  # noqa: E402
+from viewer.session import CHUNK, EdgeChunker, PlanningJob, edges_to_world, ellipsoid_mesh  # noqa: E402
+
+ARTIFACTS = Path(__file__).resolve().parent.parent / "artifacts"
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def test_edge_chunks_are_append_only_and_bounded():
+    chunker = EdgeChunker(size=100)
+    rng = np.random.default_rng(0)
+    sent = 0
+    for _ in range(30):
+        edges = rng.random((int(rng.integers(1, 40)), 2, 3))
+        updates = chunker.append(edges)
+        # only the hot chunk and chunks after it change; each stays within the size
+        assert all(u.index >= len(chunker.chunks) - len(updates) for u in updates)
+        assert all(len(u.points) <= 100 for u in updates)
+        sent += sum(len(u.points) for u in updates)
+    assert chunker.edges == sum(len(c) for c in chunker.chunks)
+    assert all(len(c) == 100 for c in chunker.chunks[:-1])
+    assert sent < 5 * chunker.edges  # traffic follows new edges, not the tree's size
+    old, updates = chunker.reset(rng.random((250, 2, 3)))
+    assert old > 0 and [len(u.points) for u in updates] == [100, 100, 50]
+    assert CHUNK >= 1000
+
+
+def test_world_mapping_and_ellipsoid():
+    scene = load_scene("ground")  # planar: the robot frame is at height z
+    edges = np.array([[[1.0, 2.0], [3.0, 4.0]]])
+    assert np.allclose(edges_to_world(scene.robot, edges), [[[1, 2, 0.4], [3, 4, 0.4]]])
+    default = load_scene("default")
+    from oirrt3d.sampling import InformedSampler
+
+    sampler = InformedSampler(default.space, default.start, default.goal)
+    vertices, faces = ellipsoid_mesh(sampler, 1.2 * sampler.c_min)
+    h = sampler.heuristic(vertices.astype(float))
+    assert np.allclose(h, 1.2 * sampler.c_min, rtol=1e-4)
+    assert ellipsoid_mesh(sampler, np.inf) is None
+    assert ellipsoid_mesh(InformedSampler(scene.space, scene.start, scene.goal), 30.0) is None  # 2-D
+
+
+def test_planning_job_runs_off_thread_is_throttled_and_stops():
+    scene = load_scene("maze")
+    reports, done = [], threading.Event()
+    job = PlanningJob(scene, "i-rrt-star", None, 30.0, 0, reports.append, lambda r, e: done.set(), interval=0.1)
+    t0 = time.perf_counter()
+    job.start()
+    time.sleep(0.8)
+    assert job.running and time.perf_counter() - t0 < 1.5  # the caller was not blocked
+    job.stop()
+    assert done.wait(5.0) and not job.running
+    elapsed = [r.elapsed for r in reports]
+    assert len(reports) >= 4 and all(b - a >= 0.09 for a, b in zip(elapsed[:-2], elapsed[1:-1], strict=False))
+    assert job.result is not None and job.result.stats["time"] < 3.0
+
+
+def _need_browser():
+    if CHROMIUM is None:
+        if os.environ.get("CI") == "true":
+            pytest.fail("Chromium is missing in CI: .ci/run must install Debian's chromium package")
+        pytest.skip("browser tests need Chromium (apt-get install chromium); skipped locally")
+    return pytest.importorskip("playwright.sync_api")
+
+
+ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--disable-background-networking", "--disable-component-update",
+        "--disable-sync", "--no-first-run", "--disable-quic"]
+
+
+@pytest.fixture(scope="module")
+def browser():
+    api = _need_browser()
+    with api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def app():
+    a = ViewerApp("default", port=0)
+    yield a
+    a.stop()
+
+
+def open_page(browser, app):
+    page = browser.new_page(viewport={"width": 1280, "height": 800})
+    before = set(app.sessions)
+    page.goto(f"http://127.0.0.1:{app.port}/")
+    page.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=60000)
+    page.wait_for_selector("canvas", timeout=60000)
+    deadline = time.time() + 30
+    while time.time() < deadline and not (set(app.sessions) - before):
+        time.sleep(0.1)
+    session = app.sessions[(set(app.sessions) - before).pop()]
+    page.add_style_tag(content=".mantine-Notifications-root{display:none !important}")
+    return page, session
+
+
+def nodes(page):
+    return set(page.evaluate("() => Object.keys(window.__viserMutable.nodeRefFromName)"))
+
+
+def wait_for(condition, timeout=60.0):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if condition():
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def test_plan_from_the_page_and_screenshot(browser, app):
+    page, session = open_page(browser, app)
+    assert {"/obstacles/0", "/start", "/goal", "/bounds"} <= nodes(page)
+    session.planner_pick.value = "I-RRT*"
+    session.time_limit.value = 3.0
+    page.get_by_role("button", name="Plan").click()
+    assert wait_for(lambda: session.best_path is not None), "no path shown"
+    assert wait_for(lambda: {"/tree/00000", "/path/best", "/path/raw"} <= nodes(page), 20)
+    time.sleep(1.0)
+    ARTIFACTS.mkdir(exist_ok=True)
+    shot = ARTIFACTS / "viewer-planning.png"
+    page.screenshot(path=str(shot))
+    from PIL import Image
+
+    pixels = np.asarray(Image.open(shot).convert("L"), dtype=float)[:, :900]  # the 3-D view, left of the panel
+    assert pixels.std() > 10 and (pixels < 200).mean() > 0.02, "the 3-D view looks blank"
+    assert wait_for(lambda: not session.job.running, 10)
+    assert "done" in session.status.content
+    html = session.snapshot_html()
+    assert "<html" in html.lower() and len(html) > 100000
+    data = session.result_json()
+    assert data["solved"] and data["planner"] == "I-RRT*" and len(data["path"]) >= 2
+    page.close()
+
+
+def test_two_pages_plan_independently_and_closing_one_stops_it(browser, app):
+    a, sa = open_page(browser, app)
+    b, sb = open_page(browser, app)
+    assert sa is not sb
+    sb.open_scene("forest")
+    sa.planner_pick.value, sa.time_limit.value = "I-RRT*", 30.0
+    sb.planner_pick.value, sb.time_limit.value = "RS OIB-RRT", 2.0
+    a.get_by_role("button", name="Plan").click()
+    b.get_by_role("button", name="Plan").click()
+    assert wait_for(lambda: sa.best_path is not None and sb.best_path is not None)
+    assert sa.scene.name == "default" and sb.scene.name == "forest"
+    assert not np.array_equal(sa.best_path[-1], sb.best_path[-1])
+    job_a = sa.job
+    assert job_a.running
+    a.close()  # mid-plan
+    assert wait_for(lambda: not job_a.running, 10), "closing the tab did not stop its planner"
+    assert wait_for(lambda: sa.closed and sa.scene is None, 10)
+    assert wait_for(lambda: not sb.job.running, 20)
+    assert "done" in sb.status.content and sb.best_path is not None
+    b.close()
+
+
+def test_errors_invalid_placements_and_replay(browser, app, tmp_path):
+    page, session = open_page(browser, app)
+    session.scene_file.value = str(tmp_path / "missing.toml")
+    page.get_by_role("button", name="Open scene").click()
+    assert wait_for(lambda: "cannot open" in session.status.content, 10)
+    assert wait_for(lambda: "cannot open" in page.inner_text("body"), 10)
+    assert session.scene.name == "default"  # the old scene stays
+    # a start dragged into an obstacle is shown as such and not planned
+    session.replan.value = True
+    session.markers["start"].position = (5.0, 4.25, 2.0)  # inside the dividing wall
+    session._moved("start", type("Event", (), {"phase": "end"})())
+    assert "in collision" in session.status.content and session.job is None
+    page.close()
+    # replay of a stored run
+    scene = load_scene("default")
+    from oirrt3d.planners import plan
+
+    result = plan(scene, "ib-rrt", max_iterations=500, seed=1)
+    replay = Replay("default", "IB-RRT", result.path, list(result.trace), list(result.raw_trace))
+    other = ViewerApp(port=0, replay=replay)
+    try:
+        page, session = open_page(browser, other)
+        assert np.array_equal(session.best_path, result.path)
+        assert wait_for(lambda: "/path/best" in nodes(page), 20)
+        assert "replay" in session.status.content
+        page.close()
+    finally:
+        other.stop()
+
+
+def test_every_planner_name_is_offered():
+    from viewer.app import NAMES
+
+    assert len(NAMES) == 15 and {p for p, _ in NAMES.values()} == set(PLANNERS)

@@ -1,0 +1,11 @@
+"""The oirrt3d browser viewer (viser): live planning sessions, one per browser tab.
+
+Start it with ``oirrt3d view SCENE`` or::
+
+    from viewer import ViewerApp
+    app = ViewerApp("forest", port=8080)   # http://127.0.0.1:8080
+"""
+
+from viewer.app import Replay, Session, ViewerApp
+
+__all__ = ["Replay", "Session", "ViewerApp"]

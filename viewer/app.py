@@ -1,0 +1,523 @@
+"""The browser viewer: a viser server where each tab is its own planning session."""
+
+from __future__ import annotations
+
+import json
+import math
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import viser
+import viser.uplot
+
+from oirrt3d.planners import planner_names
+from oirrt3d.scene import SceneError, load_scene, shipped_scenes
+from viewer.session import EdgeChunker, PlanningJob, edges_to_world, ellipsoid_mesh, path_segments, to_world
+
+COLOURS = {
+    "obstacle": (150, 160, 180),
+    "tree": (70, 130, 220),
+    "raw": (240, 150, 40),
+    "best": (220, 40, 120),
+    "start": (40, 180, 80),
+    "goal": (220, 60, 60),
+    "invalid": (255, 0, 0),
+    "samples": (120, 120, 120),
+}
+NAMES = {name: (planner, optimiser) for planner, optimiser, name in planner_names()}
+
+
+def _wxyz(R: np.ndarray) -> tuple[float, float, float, float]:
+    return tuple(float(v) for v in viser.transforms.SO3.from_matrix(R).wxyz)
+
+
+@dataclass
+class Replay:
+    """A stored benchmark run to show: its scene, path and convergence curve."""
+
+    scene: str
+    planner: str
+    path: np.ndarray | None
+    trace: list
+    raw_trace: list
+
+
+class Session:
+    """One browser tab: its own scene nodes, GUI, planner thread, tree and path."""
+
+    def __init__(self, app: ViewerApp, client: viser.ClientHandle) -> None:
+        self.app, self.client = app, client
+        self.scene = None
+        self.job: PlanningJob | None = None
+        self.chunker = EdgeChunker()
+        self.tree_nodes: list = []
+        self.trace: list = []
+        self.raw_trace: list = []
+        self.best_path = self.raw_path = None
+        self.lock = threading.Lock()
+        self.closed = False
+        self.nodes: dict = {}
+        self._last_counts = (0.0, 0)
+        self._build_gui()
+
+    # ----------------------------------------------------------------- GUI
+    def _build_gui(self) -> None:
+        gui = self.client.gui
+        shipped = list(shipped_scenes())
+        with gui.add_folder("Scene"):
+            self.scene_pick = gui.add_dropdown("Shipped", shipped, initial_value=self.app.scene_name or shipped[0])
+            self.scene_file = gui.add_text("Or a file", "")
+            open_button = gui.add_button("Open scene")
+        with gui.add_folder("Planner"):
+            self.planner_pick = gui.add_dropdown("Planner", list(NAMES), initial_value="RS OIB-RRT")
+            self.time_limit = gui.add_number("Time limit (s)", 10.0, min=0.1, max=600.0, step=0.5)
+            self.seed = gui.add_number("Seed", 0, min=0, step=1)
+            self.plan_button = gui.add_button("Plan", color="blue")
+            self.stop_button = gui.add_button("Stop", disabled=True)
+            self.replan = gui.add_checkbox("Replan when start or goal moves", True)
+        with gui.add_folder("Show"):
+            self.show_tree = gui.add_checkbox("Tree", True)
+            self.show_samples = gui.add_checkbox("Informed samples", False)
+            self.show_ellipsoid = gui.add_checkbox("Informed ellipsoid", False)
+            self.show_raw = gui.add_checkbox("Planner's path", True)
+            self.show_best = gui.add_checkbox("Optimised path", True)
+        self.status = gui.add_markdown("**Status:** idle")
+        self.counters = gui.add_markdown("")
+        self.plot = gui.add_uplot(
+            data=(np.zeros(1), np.full(1, np.nan), np.full(1, np.nan)),
+            series=(
+                viser.uplot.Series(label="seconds"),
+                viser.uplot.Series(label="optimised cost", stroke="#dc2878", width=2),
+                viser.uplot.Series(label="planner cost", stroke="#f09628", width=1),
+            ),
+            scales={"x": viser.uplot.Scale(time=False, auto=True), "y": viser.uplot.Scale(auto=True)},
+            title="Convergence",
+            aspect=1.6,
+        )
+        with gui.add_folder("Export"):
+            html_button = gui.add_button("Snapshot (HTML)")
+            json_button = gui.add_button("Path (JSON)")
+
+        open_button.on_click(lambda _: self.open_scene(self.scene_file.value.strip() or self.scene_pick.value))
+        self.plan_button.on_click(lambda _: self.plan())
+        self.stop_button.on_click(lambda _: self.stop())
+        for box in (self.show_tree, self.show_samples, self.show_ellipsoid, self.show_raw, self.show_best):
+            box.on_update(lambda _: self._apply_visibility())
+        html_button.on_click(lambda _: self.export_html())
+        json_button.on_click(lambda _: self.export_json())
+
+    def set_status(self, text: str) -> None:
+        self.status.content = f"**Status:** {text}"
+
+    # ----------------------------------------------------------------- scene
+    def open_scene(self, name: str) -> bool:
+        """Load and draw a scene; an error is shown in the page and the old scene stays."""
+        self.stop()
+        try:
+            scene = load_scene(name, validate=False)
+        except (SceneError, ValueError, OSError) as exc:
+            self.set_status(f"cannot open **{name}**: {exc}")
+            self.client.add_notification("Scene not loaded", str(exc), color="red", auto_close_seconds=10.0)
+            return False
+        self.scene = scene
+        self.start, self.goal = scene.start.copy(), scene.goal.copy()
+        s = self.client.scene
+        s.reset()
+        self.nodes = {}
+        for i, ob in enumerate(scene.obstacles):
+            m = ob.mesh
+            s.add_mesh_simple(
+                f"/obstacles/{i}",
+                m.vertices.astype(np.float32),
+                m.faces.astype(np.int32),
+                color=COLOURS["obstacle"],
+                flat_shading=True,
+                side="double",
+                opacity=0.9,
+            )
+        corners = to_world(scene.robot, np.array([scene.lower, scene.upper]))
+        lo, hi = corners.min(axis=0), corners.max(axis=0)
+        import trimesh
+
+        box = trimesh.creation.box(bounds=np.array([lo, hi + 1e-3]))
+        s.add_mesh_simple(
+            "/bounds", box.vertices.astype(np.float32), box.faces.astype(np.int32), color=(90, 90, 90), wireframe=True
+        )
+        extent = float(np.max(hi - lo))
+        self.handle_scale = 0.12 * extent
+        self.markers = {}
+        for key in ("start", "goal"):
+            q = getattr(self, key)
+            R, t = scene.robot.pose(q)
+            gizmo = s.add_transform_controls(
+                f"/{key}", scale=self.handle_scale, disable_rotations=True, position=tuple(t), depth_test=False
+            )
+            gizmo.on_update(lambda ev, key=key: self._moved(key, ev))
+            self.markers[key] = gizmo
+            self._draw_robot(key, valid=scene.is_valid(q))
+        self.view = (tuple(0.5 * (lo + hi) + np.array([0.6, -1.0, 0.8]) * extent), tuple(0.5 * (lo + hi)))
+        self.look()
+        self.chunker = EdgeChunker()
+        self.tree_nodes = []
+        self.trace, self.raw_trace, self.best_path, self.raw_path = [], [], None, None
+        self.plot.data = (np.zeros(1), np.full(1, np.nan), np.full(1, np.nan))
+        self.set_status(f"scene **{scene.name}** ({scene.dimension}-D, {scene.robot.describe()})")
+        return True
+
+    def look(self) -> None:
+        """Point this tab's camera at the scene, from above one corner."""
+        position, target = self.view
+        self.client.camera.position = position
+        self.client.camera.look_at = target
+
+    def _draw_robot(self, key: str, valid: bool) -> None:
+        scene = self.scene
+        q = getattr(self, key)
+        R, t = scene.robot.pose(q)
+        colour = COLOURS[key] if valid else COLOURS["invalid"]
+        # A child of the gizmo follows it; the body's own turn is relative to the gizmo's frame.
+        name = f"/{key}/robot"
+        if scene.robot.shape == "mesh":
+            m = scene.robot.mesh
+            self.client.scene.add_mesh_simple(
+                name, m.vertices.astype(np.float32), m.faces.astype(np.int32), color=colour, wxyz=_wxyz(R)
+            )
+        else:
+            radius = max(scene.robot.radius, 0.01 * self.handle_scale / 0.12)
+            self.client.scene.add_icosphere(name, radius=radius, color=colour)
+
+    def _moved(self, key: str, event) -> None:
+        if getattr(event, "phase", "end") != "end" or self.scene is None:
+            return
+        position = np.array(self.markers[key].position, dtype=float)
+        q = getattr(self, key).copy()
+        robot = self.scene.robot
+        if robot.dofs in ("xy", "xy-yaw"):
+            q[:2] = position[:2]
+        else:
+            q[:3] = position
+        q = self.scene.space.clip(q)
+        setattr(self, key, q)
+        valid = self.scene.is_valid(q)
+        self._draw_robot(key, valid)
+        if not valid:
+            self.stop()
+            self.set_status(f"the {key} is **in collision** (or outside the bounds): move it to plan")
+            return
+        if self.replan.value and self.scene.is_valid(self.start if key == "goal" else self.goal):
+            self.plan()
+
+    # ----------------------------------------------------------------- planning
+    def problem(self):
+        from oirrt3d.problem import Problem
+
+        s = self.scene
+        return Problem(s.space, self.start, self.goal, s.checker, s.goal_tolerance, s.name)
+
+    def plan(self) -> None:
+        if self.scene is None:
+            return
+        self.stop()
+        for key in ("start", "goal"):
+            if not self.scene.is_valid(getattr(self, key)):
+                self.set_status(f"the {key} is **in collision**: not planning")
+                return
+        planner, optimiser = NAMES[self.planner_pick.value]
+        self._clear_tree()
+        self.trace, self.raw_trace, self.best_path, self.raw_path = [], [], None, None
+        self._draw_paths()
+        self._last_counts = (time.perf_counter(), 0)
+        self.job = PlanningJob(
+            self.problem(),
+            planner,
+            optimiser,
+            float(self.time_limit.value),
+            int(self.seed.value),
+            self._progress,
+            self._done,
+        )
+        self.plan_button.disabled, self.stop_button.disabled = True, False
+        self.set_status(f"planning with **{self.planner_pick.value}** ...")
+        self.job.start()
+
+    def stop(self) -> None:
+        job = self.job
+        if job is not None and job.running:
+            job.stop()
+
+    def _clear_tree(self) -> None:
+        for handle in self.tree_nodes:
+            handle.remove()
+        self.tree_nodes = []
+        self.chunker = EdgeChunker()
+
+    def _progress(self, p) -> None:
+        """From the planning thread, at most every 0.1 s."""
+        if self.closed:
+            return
+        robot = self.scene.robot
+        with self.lock, self.client.atomic():
+            if p.tree_edges is not None:
+                old, updates = self.chunker.reset(edges_to_world(robot, p.tree_edges))
+                self._draw_chunks(updates, drop_from=len(self.chunker.chunks))
+            if len(p.new_edges):
+                self._draw_chunks(self.chunker.append(edges_to_world(robot, p.new_edges)))
+            if p.best_path is not None:
+                self.best_path, self.raw_path = p.best_path, p.raw_path
+                self.trace.append((p.elapsed, p.best_cost))
+                self._draw_paths()
+                self._draw_informed(p.best_cost)
+            now = time.perf_counter()
+            checks = p.stats.get("motion_checks", 0) + p.stats.get("state_checks", 0)
+            t_prev, c_prev = self._last_counts
+            rate = (checks - c_prev) / max(now - t_prev, 1e-9)
+            self._last_counts = (now, checks)
+            best = f"{p.best_cost:.4g}" if math.isfinite(p.best_cost) else "none yet"
+            self.counters.content = (
+                f"t = {p.elapsed:.1f} s · iterations {p.iterations} · trees {p.trees} · nodes {p.nodes} · "
+                f"checks/s {rate:,.0f} · best {best}"
+            )
+            self._draw_plot(p.elapsed)
+
+    def _draw_chunks(self, updates, drop_from: int | None = None) -> None:
+        if drop_from is not None:
+            for handle in self.tree_nodes[drop_from:]:
+                handle.remove()
+            self.tree_nodes = self.tree_nodes[:drop_from]
+        for u in updates:
+            if u.index < len(self.tree_nodes):
+                self.tree_nodes[u.index].points = u.points
+            else:
+                self.tree_nodes.append(
+                    self.client.scene.add_line_segments(
+                        f"/tree/{u.index:05d}",
+                        u.points,
+                        COLOURS["tree"],
+                        thickness=1.0,
+                        thickness_units="screen",
+                        visible=self.show_tree.value,
+                    )
+                )
+
+    def _draw_paths(self) -> None:
+        robot = self.scene.robot
+        self.nodes["raw"] = self.client.scene.add_line_segments(
+            "/path/raw",
+            path_segments(robot, self.raw_path),
+            COLOURS["raw"],
+            thickness=3.0,
+            thickness_units="screen",
+            visible=self.show_raw.value,
+        )
+        self.nodes["best"] = self.client.scene.add_line_segments(
+            "/path/best",
+            path_segments(robot, self.best_path),
+            COLOURS["best"],
+            thickness=5.0,
+            thickness_units="screen",
+            visible=self.show_best.value,
+        )
+
+    def _draw_informed(self, cost: float) -> None:
+        if self.job is None:
+            return
+        sampler = self.job.planner.sampler
+        mesh = ellipsoid_mesh(sampler, cost)
+        if mesh is not None:
+            self.nodes["ellipsoid"] = self.client.scene.add_mesh_simple(
+                "/informed/ellipsoid",
+                mesh[0],
+                mesh[1],
+                color=(120, 200, 120),
+                opacity=0.15,
+                side="double",
+                visible=self.show_ellipsoid.value,
+            )
+        rng = np.random.default_rng(0)
+        pts = [sampler.sample(rng, cost) for _ in range(400)]
+        pts = np.array([p for p in pts if p is not None])
+        if len(pts):
+            self.nodes["samples"] = self.client.scene.add_point_cloud(
+                "/informed/samples",
+                to_world(self.scene.robot, pts),
+                COLOURS["samples"],
+                point_size=0.15 * self.handle_scale,
+                precision="float32",
+                visible=self.show_samples.value,
+            )
+
+    def _draw_plot(self, now: float) -> None:
+        if not self.trace:
+            return
+        xs = [t for t, _ in self.trace] + [now]
+        ys = [c for _, c in self.trace] + [self.trace[-1][1]]
+        raw = [self._cost_at(self.raw_trace, t) for t in xs]
+        self.plot.data = (np.array(xs), np.array(ys), np.array(raw))
+
+    @staticmethod
+    def _cost_at(trace, t):
+        best = np.nan
+        for when, cost in trace:
+            if when <= t:
+                best = cost
+        return best
+
+    def _done(self, result, error) -> None:
+        if self.closed:
+            return
+        self.plan_button.disabled, self.stop_button.disabled = False, True
+        if error is not None:
+            self.set_status(f"planning failed: {error}")
+            return
+        self.result = result
+        self.trace = [tuple(x) for x in result.trace]
+        self.raw_trace = [tuple(x) for x in result.raw_trace]
+        if result.solved:
+            self.best_path = result.path
+            self._draw_paths()
+            self._draw_plot(result.stats["time"])
+            self.set_status(
+                f"done: **{result.planner}** cost {result.cost:.5g}, first path after "
+                f"{result.first_solution_time:.2f} s, {len(result.trace)} improvements"
+            )
+        else:
+            self.set_status(f"done: **{result.planner}** found no path within the time limit")
+
+    def _apply_visibility(self) -> None:
+        for handle in self.tree_nodes:
+            handle.visible = self.show_tree.value
+        boxes = {
+            "raw": self.show_raw,
+            "best": self.show_best,
+            "ellipsoid": self.show_ellipsoid,
+            "samples": self.show_samples,
+        }
+        for key, box in boxes.items():
+            if key in self.nodes:
+                self.nodes[key].visible = box.value
+
+    # ----------------------------------------------------------------- replay and export
+    def show_replay(self, replay: Replay) -> None:
+        if not self.open_scene(replay.scene):
+            return
+        self.trace, self.raw_trace = [tuple(x) for x in replay.trace], [tuple(x) for x in replay.raw_trace]
+        self.best_path = self.raw_path = replay.path
+        if replay.path is not None:
+            self._draw_paths()
+        if self.trace:
+            self._draw_plot(self.trace[-1][0])
+        self.set_status(f"replay: **{replay.planner}** on {self.scene.name}")
+
+    def result_json(self) -> dict:
+        from oirrt3d.cli import result_json
+
+        result = getattr(self, "result", None)
+        if result is None:
+            return {
+                "scene": self.scene.name if self.scene else None,
+                "solved": self.best_path is not None,
+                "path": None if self.best_path is None else np.asarray(self.best_path).tolist(),
+                "trace": [list(x) for x in self.trace],
+            }
+        planner, optimiser = NAMES.get(self.planner_pick.value, (None, None))
+        return result_json(self.scene.name, result, optimiser, int(self.seed.value), float(self.time_limit.value), None)
+
+    def export_json(self) -> None:
+        if self.scene is None:
+            return
+        self.client.send_file_download("path.json", (json.dumps(self.result_json(), indent=1) + "\n").encode())
+
+    def snapshot_html(self) -> str:
+        """A standalone HTML page of the current view (obstacles, tree, paths, start and goal)."""
+        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+        try:
+            ser = server.get_scene_serializer()
+            s = server.scene
+            for i, ob in enumerate(self.scene.obstacles):
+                s.add_mesh_simple(
+                    f"/obstacles/{i}",
+                    ob.mesh.vertices.astype(np.float32),
+                    ob.mesh.faces.astype(np.int32),
+                    color=COLOURS["obstacle"],
+                    flat_shading=True,
+                )
+            for i, chunk in enumerate(self.chunker.chunks):
+                s.add_line_segments(f"/tree/{i:05d}", chunk, COLOURS["tree"], thickness=1.0, thickness_units="screen")
+            robot = self.scene.robot
+            s.add_line_segments(
+                "/path/raw",
+                path_segments(robot, self.raw_path),
+                COLOURS["raw"],
+                thickness=3.0,
+                thickness_units="screen",
+            )
+            s.add_line_segments(
+                "/path/best",
+                path_segments(robot, self.best_path),
+                COLOURS["best"],
+                thickness=5.0,
+                thickness_units="screen",
+            )
+            for key in ("start", "goal"):
+                s.add_icosphere(
+                    f"/{key}",
+                    radius=max(robot.radius, 0.02 * self.handle_scale / 0.12),
+                    color=COLOURS[key],
+                    position=tuple(to_world(robot, getattr(self, key))[0]),
+                )
+            return ser.as_html()
+        finally:
+            server.stop()
+
+    def export_html(self) -> None:
+        if self.scene is not None:
+            self.client.send_file_download("snapshot.html", self.snapshot_html().encode())
+
+    def close(self) -> None:
+        """The tab closed: stop its planner and drop its state."""
+        self.closed = True
+        self.stop()
+        self.job = None
+        self.chunker = EdgeChunker()
+        self.tree_nodes = []
+        self.scene = None
+
+
+class ViewerApp:
+    """The viewer server. Binds 127.0.0.1 unless another host is asked for."""
+
+    def __init__(
+        self, scene: str | None = None, host: str = "127.0.0.1", port: int = 8080, replay: Replay | None = None
+    ) -> None:
+        self.scene_name, self.replay = scene, replay
+        if scene is not None:
+            load_scene(scene, validate=False)  # fail now, on the command line, for a bad scene
+        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.sessions: dict[int, Session] = {}
+        self.server.on_client_connect(self._connect)
+        self.server.on_client_disconnect(self._disconnect)
+
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    def _connect(self, client: viser.ClientHandle) -> None:
+        session = Session(self, client)
+        self.sessions[client.client_id] = session
+        if self.replay is not None:
+            session.show_replay(self.replay)
+        else:
+            session.open_scene(self.scene_name or "default")
+
+    def _disconnect(self, client: viser.ClientHandle) -> None:
+        session = self.sessions.pop(client.client_id, None)
+        if session is not None:
+            session.close()
+
+    def stop(self) -> None:
+        for session in list(self.sessions.values()):
+            session.close()
+        self.sessions.clear()
+        self.server.stop()

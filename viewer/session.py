@@ -1,0 +1,150 @@
+"""A viewer session's logic, apart from the browser: planning off the event loop, tree chunks,
+and what to draw where. The viser wiring in :mod:`viewer.app` calls these."""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from oirrt3d.planners import Progress, make_planner
+from oirrt3d.planners.base import PlanResult
+
+CHUNK = 2000
+"""Edges per tree chunk: a growing ("hot") chunk is resent while it fills, then frozen, so the
+traffic follows the new edges, not the tree's size."""
+
+
+@dataclass(frozen=True)
+class ChunkUpdate:
+    """Draw ``points`` ``(k, 2, 3)`` as chunk ``index`` (replacing that chunk's old points)."""
+
+    index: int
+    points: np.ndarray
+
+
+class EdgeChunker:
+    """Splits a stream of tree edges into append-only chunks of at most ``size`` edges."""
+
+    def __init__(self, size: int = CHUNK) -> None:
+        self.size = size
+        self.chunks: list[np.ndarray] = []
+
+    @property
+    def edges(self) -> int:
+        return sum(len(c) for c in self.chunks)
+
+    def reset(self, edges: np.ndarray) -> tuple[int, list[ChunkUpdate]]:
+        """Replace everything with ``edges``; returns (old chunk count, updates to draw)."""
+        old = len(self.chunks)
+        self.chunks = []
+        return old, self.append(edges)
+
+    def append(self, edges: np.ndarray) -> list[ChunkUpdate]:
+        """Add edges; returns the chunks that changed (the hot one and any new ones)."""
+        updates = []
+        edges = np.asarray(edges, dtype=np.float32).reshape(-1, 2, 3)
+        while len(edges):
+            if not self.chunks or len(self.chunks[-1]) >= self.size:
+                self.chunks.append(np.empty((0, 2, 3), dtype=np.float32))
+            room = self.size - len(self.chunks[-1])
+            self.chunks[-1] = np.concatenate([self.chunks[-1], edges[:room]])
+            edges = edges[room:]
+            index = len(self.chunks) - 1
+            if updates and updates[-1].index == index:
+                updates[-1] = ChunkUpdate(index, self.chunks[-1])
+            else:
+                updates.append(ChunkUpdate(index, self.chunks[-1]))
+        return updates
+
+
+def to_world(robot, qs: np.ndarray) -> np.ndarray:
+    """Where the robot frame is for each configuration: ``(m, n) -> (m, 3)``."""
+    return robot.translation(np.atleast_2d(qs)).astype(np.float32)
+
+
+def edges_to_world(robot, edges: np.ndarray) -> np.ndarray:
+    """Configuration-space edges ``(k, 2, n)`` as world segments ``(k, 2, 3)``."""
+    if len(edges) == 0:
+        return np.empty((0, 2, 3), dtype=np.float32)
+    flat = to_world(robot, edges.reshape(-1, edges.shape[-1]))
+    return flat.reshape(-1, 2, 3)
+
+
+def path_segments(robot, path: np.ndarray | None) -> np.ndarray:
+    if path is None or len(path) < 2:
+        return np.empty((0, 2, 3), dtype=np.float32)
+    xyz = to_world(robot, path)
+    return np.stack([xyz[:-1], xyz[1:]], axis=1)
+
+
+def ellipsoid_mesh(sampler, cost: float, subdivisions: int = 2) -> tuple[np.ndarray, np.ndarray] | None:
+    """The informed set's boundary for ``cost`` as a mesh (vertices, faces), 3-D problems only."""
+    import trimesh
+
+    if sampler.n != 3 or not math.isfinite(cost) or cost + sampler.tolerance <= sampler.c_min:
+        return None
+    sphere = trimesh.creation.icosphere(subdivisions=subdivisions)
+    c = cost + sampler.tolerance
+    radii = np.full(3, math.sqrt(c * c - sampler.c_min**2) / 2.0)
+    radii[0] = c / 2.0
+    y = (sampler._C @ (radii * sphere.vertices).T).T + sampler._centre
+    return (y / sampler.w).astype(np.float32), sphere.faces.astype(np.int32)
+
+
+class PlanningJob:
+    """One planning run in its own thread (the page stays responsive), stoppable at any time.
+
+    Parameters
+    ----------
+    problem : Scene or Problem
+    planner, optimiser : str, str or None
+    time_limit : float
+    seed : int
+    on_progress : callable(Progress)
+        Called from the planning thread at most every ``interval`` seconds.
+    on_done : callable(PlanResult or None, Exception or None)
+    """
+
+    def __init__(
+        self,
+        problem,
+        planner: str,
+        optimiser: str | None,
+        time_limit: float,
+        seed: int,
+        on_progress: Callable[[Progress], None],
+        on_done: Callable[[PlanResult | None, Exception | None], None],
+        interval: float = 0.1,
+    ) -> None:
+        self.planner = make_planner(problem, planner, optimiser)
+        self.result: PlanResult | None = None
+        self._args = (time_limit, seed, on_progress, on_done, interval)
+        self.thread = threading.Thread(target=self._run, daemon=True, name="oirrt3d-plan")
+
+    def start(self) -> PlanningJob:
+        self.thread.start()
+        return self
+
+    def _run(self) -> None:
+        time_limit, seed, on_progress, on_done, interval = self._args
+        try:
+            self.result = self.planner.solve(
+                time_limit=time_limit, seed=seed, progress=on_progress, progress_interval=interval
+            )
+        except Exception as exc:  # shown in the page, never lost in a thread
+            on_done(None, exc)
+            return
+        on_done(self.result, None)
+
+    def stop(self, wait: float | None = 5.0) -> None:
+        self.planner.stop()
+        if wait is not None and self.thread.is_alive() and threading.current_thread() is not self.thread:
+            self.thread.join(wait)
+
+    @property
+    def running(self) -> bool:
+        return self.thread.is_alive()
