@@ -79,7 +79,8 @@ def test_small_benchmark_end_to_end(small, tmp_path):
     assert len(set(seeds)) == 18
     # progress is sampled at the interval
     times = [r[0] for r in conn.execute("SELECT time FROM progress WHERE runid = 1 ORDER BY time")]
-    assert len(times) >= 19 and times[0] == pytest.approx(0.05, abs=0.02)
+    grid = [round(0.05 * k, 9) for k in range(1, 21)]
+    assert set(grid) <= set(round(t, 9) for t in times)
     conn.close()
     # Planner Arena's own reader sees the experiments, planners, attributes and progress
     from plannerarena.database import load_database

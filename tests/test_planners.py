@@ -180,7 +180,7 @@ def test_progress_reports_are_bounded_and_complete(scene_cache):
     [
         ({"planner": "rrt"}, "planner: expected one of"),
         ({"planner": "ib-rrt", "k": 3}, "k: IB-RRT uses k = 1"),
-        ({"planner": "ikn-rrt", "k": 1}, "k: IKN-RRT needs k >= 2"),
+        ({"planner": "ikn-rrt", "k": 1}, "k: IKN-RRT needs an integer k >= 2"),
         ({"planner": "ib-rrt", "step_size": -1.0}, "step_size"),
         ({"planner": "ib-rrt", "goal_bias": 1.5}, "goal_bias"),
         ({"planner": "i-rrt-star", "neighbourhood": "all"}, "neighbourhood"),
