@@ -203,3 +203,23 @@ def test_bad_databases_and_cli_errors(small, tmp_path):
         r = subprocess.run([sys.executable, "-m", "oirrt3d", *args], capture_output=True, text=True, timeout=120)
         assert r.returncode == 2 and word in r.stderr and r.stderr.count("\n") == 1, (args, r.stderr)
     assert json.loads(json.dumps(load_run(open_database(db), 1)))["solved"] == 1
+
+
+def test_each_ompl_planner_solves_and_is_rechecked(tmp_path):
+    pytest.importorskip("ompl")
+    text = "time_limit = 0.5\nruns = 1\nscenes = ['default']\n"
+    for cls in ("InformedRRTstar", "RRTstar", "BITstar", "AORRTC", "RRTConnect", "RRT"):
+        text += f"[[planners]]\nplanner = 'ompl:{cls}'\n"
+    path = tmp_path / "o.toml"
+    path.write_text(text)
+    db = tmp_path / "o.db"
+    result = run_benchmark(load_config(path), str(db), workers=2, quiet=True)
+    assert result == {"runs": 6, "done": 6, "failed": 0}
+    conn = sqlite3.connect(db)
+    rows = conn.execute(
+        "SELECT c.name, r.solved, r.correct_solution, r.edge_collision_checks FROM runs r"
+        " JOIN plannerConfigs c ON c.id = r.plannerid"
+    ).fetchall()
+    assert len(rows) == 6
+    for name, solved, correct, checks in rows:
+        assert solved == 1 and correct == 1 and checks > 0, name

@@ -78,8 +78,15 @@ def _need_browser():
     return pytest.importorskip("playwright.sync_api")
 
 
-ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--disable-background-networking", "--disable-component-update",
-        "--disable-sync", "--no-first-run", "--disable-quic"]
+ARGS = [
+    "--no-sandbox",
+    "--enable-unsafe-swiftshader",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-quic",
+]
 
 
 @pytest.fixture(scope="module")
@@ -184,6 +191,17 @@ def test_errors_invalid_placements_and_replay(browser, app, tmp_path):
     session.markers["start"].position = (5.0, 4.25, 2.0)  # inside the dividing wall
     session._moved("start", type("Event", (), {"phase": "end"})())
     assert "in collision" in session.status.content and session.job is None
+    # optimiser options from the page: a bad one is reported, a good one is used
+    session.markers["start"].position = (1.5, 8.0, 1.0)
+    session.replan.value = False
+    session._moved("start", type("Event", (), {"phase": "end"})())
+    session.planner_pick.value, session.optimiser_options.value = "GB OIB-RRT", "bogus=1"
+    session.plan()
+    assert "cannot plan" in session.status.content and "bogus" in session.status.content
+    session.optimiser_options.value, session.time_limit.value = "alpha_init=0.1, constraints=equality", 1.0
+    session.plan()
+    assert session.job.planner.optimiser.options == {"alpha_init": 0.1, "constraints": "equality"}
+    assert wait_for(lambda: not session.job.running, 10)
     page.close()
     # replay of a stored run
     scene = load_scene("default")
@@ -202,7 +220,37 @@ def test_errors_invalid_placements_and_replay(browser, app, tmp_path):
         other.stop()
 
 
-def test_every_planner_name_is_offered():
-    from viewer.app import NAMES
+def test_every_planner_name_is_offered_and_options_parse():
+    from viewer.app import NAMES, parse_options
 
     assert len(NAMES) == 15 and {p for p, _ in NAMES.values()} == set(PLANNERS)
+    assert parse_options(" eps=1e-4, constraints = equality ") == {"eps": 1e-4, "constraints": "equality"}
+    assert parse_options("") == {}
+    with pytest.raises(ValueError, match="KEY=VALUE"):
+        parse_options("alpha")
+
+
+def test_view_command_serves_a_replay(tmp_path):
+    import subprocess
+    import sys
+    import urllib.request
+
+    from oirrt3d.benchmark.config import load_config
+    from oirrt3d.benchmark.runner import run_benchmark
+
+    config = tmp_path / "b.toml"
+    config.write_text("time_limit = 0.3\nruns = 1\nscenes = ['default']\n[[planners]]\nplanner = 'ib-rrt'\n")
+    db = tmp_path / "r.db"
+    run_benchmark(load_config(config), str(db), workers=1, quiet=True)
+    cmd = [sys.executable, "-m", "oirrt3d", "view", "--db", str(db), "--run", "1", "--port", "0"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stdout.readline()
+        assert "http://127.0.0.1:" in line, proc.stderr.read()
+        url = line.split()[3]
+        assert b'<div id="root">' in urllib.request.urlopen(url, timeout=30).read()
+    finally:
+        proc.terminate()
+        proc.wait(10)
+    bad = subprocess.run([sys.executable, "-m", "oirrt3d", "view", "--db", str(db)], capture_output=True, text=True)
+    assert bad.returncode == 2 and "--db and --run go together" in bad.stderr

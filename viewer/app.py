@@ -29,6 +29,22 @@ COLOURS = {
 NAMES = {name: (planner, optimiser) for planner, optimiser, name in planner_names()}
 
 
+def parse_options(text: str) -> dict:
+    """``"alpha_init=0.1, constraints=equality"`` -> ``{"alpha_init": 0.1, "constraints": "equality"}``."""
+    import ast
+
+    out = {}
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        key, sep, raw = item.partition("=")
+        if not sep or not key.strip():
+            raise ValueError(f"optimiser options: expected KEY=VALUE, got {item!r}")
+        try:
+            out[key.strip()] = ast.literal_eval(raw.strip())
+        except (ValueError, SyntaxError):
+            out[key.strip()] = raw.strip()
+    return out
+
+
 def _wxyz(R: np.ndarray) -> tuple[float, float, float, float]:
     return tuple(float(v) for v in viser.transforms.SO3.from_matrix(R).wxyz)
 
@@ -72,6 +88,9 @@ class Session:
             open_button = gui.add_button("Open scene")
         with gui.add_folder("Planner"):
             self.planner_pick = gui.add_dropdown("Planner", list(NAMES), initial_value="RS OIB-RRT")
+            self.optimiser_options = gui.add_text(
+                "Optimiser options", "", hint="KEY=VALUE, comma-separated, e.g. alpha_init=0.1 (see the README)"
+            )
             self.time_limit = gui.add_number("Time limit (s)", 10.0, min=0.1, max=600.0, step=0.5)
             self.seed = gui.add_number("Seed", 0, min=0, step=1)
             self.plan_button = gui.add_button("Plan", color="blue")
@@ -225,19 +244,28 @@ class Session:
                 self.set_status(f"the {key} is **in collision**: not planning")
                 return
         planner, optimiser = NAMES[self.planner_pick.value]
+        try:
+            options = parse_options(self.optimiser_options.value)
+            if options and optimiser is None:
+                raise ValueError(f"{self.planner_pick.value} has no optimiser to take options")
+            job = PlanningJob(
+                self.problem(),
+                planner,
+                optimiser,
+                float(self.time_limit.value),
+                int(self.seed.value),
+                self._progress,
+                self._done,
+                optimiser_options=options,
+            )
+        except ValueError as exc:
+            self.set_status(f"cannot plan: {exc}")
+            return
         self._clear_tree()
         self.trace, self.raw_trace, self.best_path, self.raw_path = [], [], None, None
         self._draw_paths()
         self._last_counts = (time.perf_counter(), 0)
-        self.job = PlanningJob(
-            self.problem(),
-            planner,
-            optimiser,
-            float(self.time_limit.value),
-            int(self.seed.value),
-            self._progress,
-            self._done,
-        )
+        self.job = job
         self.plan_button.disabled, self.stop_button.disabled = True, False
         self.set_status(f"planning with **{self.planner_pick.value}** ...")
         self.job.start()

@@ -10,7 +10,8 @@ in OMPL's bindings is recorded as a crash and loses nothing else.
 
 Traps of OMPL 2.0.1's Python bindings handled here: cost over time cannot be reported by callback,
 so ``bestCost()`` is polled from a thread; solution paths are copied before anything is cleared;
-AORRTC is set up explicitly before ``solve`` and kept alive to the end of the process, and the
+every planner is set up exactly once before ``solve`` (AORRTC crashes without it, BIT* returns at
+once with no solution after a second ``setup()``) and kept alive to the end of the process; the
 straight start-goal segment is checked first (AORRTC reports "Invalid goal" when it is free);
 states are indexed, never iterated.
 """
@@ -100,8 +101,9 @@ def run_ompl(job: Job) -> RunRecord:
             raise ValueError(f"option {key!r} is not settable on OMPL's {cls}")
         getattr(planner, _SETTERS[key])(value)
     setup.setPlanner(planner)
-    setup.setup()
-    planner.setup()
+    setup.setup()  # sets the planner up once: a second setup() leaves BIT* unable to plan
+    if not planner.isSetup():
+        planner.setup()  # AORRTC must be set up before solve (and before it is destroyed)
 
     trace: list[list[float]] = []
     samples: list[tuple[float, int]] = []

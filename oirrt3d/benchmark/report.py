@@ -104,11 +104,12 @@ def plot_experiment(name: str, planners: list[PlannerRuns], time_limit: float, o
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    grid = np.linspace(0.0, time_limit, 241)[1:]
+    # Log time: the first paths and the early convergence matter most, and they come early.
+    grid = np.geomspace(time_limit / 1000.0, time_limit, 241)
     stats = {p.name: _quantiles(p.costs(grid)) for p in planners}
-    finite = [v for s in stats.values() for v in s["max"] if math.isfinite(v)]
-    finite += [v for s in stats.values() for v in s["min"] if math.isfinite(v)]
-    lo, hi = (min(finite), max(finite)) if finite else (0.0, 1.0)
+    lows = [v for s in stats.values() for v in s["min"] if math.isfinite(v)]
+    highs = [v for s in stats.values() for v in s["p75"] if math.isfinite(v)]
+    lo, hi = (min(lows), float(np.percentile(highs, 90))) if highs else (0.0, 1.0)
     cols = min(3, len(planners))
     rows = math.ceil(len(planners) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.0 * rows), sharex=True, sharey=True, squeeze=False)
@@ -119,6 +120,7 @@ def plot_experiment(name: str, planners: list[PlannerRuns], time_limit: float, o
         ax.plot(grid, s["median"], color="tab:blue", linewidth=1.8, label="median")
         ax.set_ylim(lo - 0.02 * (hi - lo), hi + 0.05 * (hi - lo))
         ax.set_title(p.name, fontsize=10)
+        ax.set_xscale("log")
         ax.grid(alpha=0.3)
         solved = ax.twinx()
         solved.plot(grid, np.mean(np.isfinite(p.costs(grid)), axis=0), color="tab:green", linewidth=1.0)
@@ -138,8 +140,10 @@ def plot_experiment(name: str, planners: list[PlannerRuns], time_limit: float, o
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
-    for p in planners:
-        ax.plot(grid, stats[p.name]["median"], linewidth=1.6, label=p.name)
+    colours = plt.get_cmap("tab20").colors
+    for i, p in enumerate(planners):
+        ax.plot(grid, stats[p.name]["median"], linewidth=1.6, label=p.name, color=colours[(2 * i) % 20 + (2 * i) // 20])
+    ax.set_xscale("log")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("median path cost")
     ax.set_ylim(lo - 0.02 * (hi - lo), hi + 0.05 * (hi - lo))

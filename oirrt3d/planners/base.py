@@ -149,7 +149,8 @@ class Planner:
 
     # ----------------------------------------------------------------- public
     def stop(self) -> None:
-        """Ask a running :meth:`solve` (in another thread) to return as soon as it can."""
+        """Ask :meth:`solve` (running in another thread, or about to start) to return as soon as
+        it can. The request is used up by the solve it ends."""
         self._stop.set()
 
     def solve(
@@ -172,7 +173,6 @@ class Planner:
             raise ValueError(f"max_iterations: expected a positive integer, got {max_iterations!r}")
         if time_limit is None and max_iterations is None:
             time_limit = 5.0
-        self._stop.clear()
         self._incumbent = _Incumbent()
         self.rng = np.random.default_rng(seed)
         self._progress = progress
@@ -189,7 +189,10 @@ class Planner:
             deadline=t0 + time_limit if time_limit is not None else math.inf,
             max_iterations=max_iterations if max_iterations is not None else math.inf,
         )
-        self._search()
+        try:
+            self._search()
+        finally:
+            self._stop.clear()
         elapsed = time.perf_counter() - t0
         self._report(force=True)
         after = self.checker.stats.snapshot()
