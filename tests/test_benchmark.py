@@ -98,7 +98,7 @@ def test_small_benchmark_end_to_end(small, tmp_path):
     names = {f.name for f in files}
     assert {"small-default-convergence.png", "small-ground-median.png", "summary.md", "summary.csv"} <= names
     text = (out / "summary.md").read_text()
-    assert "Ranking by median cost at 1 s" in text and "InformedRRTstar" in text
+    assert "Ranking at 1 s (most runs solved, then median cost)" in text and "InformedRRTstar" in text
     assert (out / "small-default-convergence.png").stat().st_size > 20000
 
 

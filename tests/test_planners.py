@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from oracles import segment_hits_box
 
+import oirrt3d
 from oirrt3d import Problem
 from oirrt3d.optimisers import OPTIMISERS
 from oirrt3d.planners import PLANNERS, make_planner, plan, planner_names
@@ -103,7 +104,7 @@ def test_goal_tolerance_region():
         [0, 0], [10, 10], [1, 1], [9, 9], lambda q: not (4 < q[0] < 6 and q[1] < 8), goal_tolerance=0.5
     )
     for planner in PLANNERS:
-        result = plan(problem, planner, max_iterations=3000, seed=1)
+        result = oirrt3d.plan(problem, planner, max_iterations=3000, seed=1)  # the top-level API
         assert result.solved
         assert problem.space.distance(result.path[-1], problem.goal) <= 0.5 + 1e-9
         assert verify_path(problem, result.path)

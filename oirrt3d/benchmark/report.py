@@ -91,11 +91,15 @@ def summarise(planners: list[PlannerRuns], times: list[float]) -> list[dict]:
 
 
 def rankings(summary: list[dict], times: list[float]) -> dict[float, list[str]]:
-    """Planners ordered by median cost at each time (then by 75th percentile, then worst)."""
-    return {
-        t: [r["planner"] for r in sorted(summary, key=lambda r: (r[f"median@{t:g}"], r[f"p75@{t:g}"], r[f"max@{t:g}"]))]
-        for t in times
-    }
+    """Planners ordered at each time: more runs with a path first, then by median cost, then
+    75th percentile, then worst. Planners with no path in any run are left out."""
+    out = {}
+    for t in times:
+        key = f"{t:g}"
+        ranked = [r for r in summary if r[f"solved@{key}"] > 0]
+        ranked.sort(key=lambda r: (-r[f"solved@{key}"], r[f"median@{key}"], r[f"p75@{key}"], r[f"max@{key}"]))
+        out[t] = [r["planner"] for r in ranked]
+    return out
 
 
 def plot_experiment(name: str, planners: list[PlannerRuns], time_limit: float, out: Path) -> list[Path]:
@@ -165,7 +169,7 @@ def write_report(db_path: str | Path, out_dir: str | Path, times: list[float] | 
     (every planner's median). ``summary.md`` and ``summary.csv``: per planner the time by which
     every run has a path, the worst cost at that time, and min / percentiles / max cost at the
     chosen ``times`` (default: a third of the time limit and the time limit), with a ranking of
-    the planners at each time.
+    the planners at each time (share of runs with a path first, then median cost).
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -194,7 +198,8 @@ def write_report(db_path: str | Path, out_dir: str | Path, times: list[float] | 
             table_rows.append({"experiment": name, **r})
         md.append("")
         for t, order in rankings(summary, at).items():
-            md.append(f"Ranking by median cost at {t:g} s: " + ", ".join(f"{i + 1}. {n}" for i, n in enumerate(order)))
+            ranked = ", ".join(f"{i + 1}. {n}" for i, n in enumerate(order)) or "no planner has a path yet"
+            md.append(f"Ranking at {t:g} s (most runs solved, then median cost): {ranked}")
             md.append("")
     conn.close()
     summary_md = out / "summary.md"
