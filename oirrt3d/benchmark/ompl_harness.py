@@ -101,9 +101,9 @@ def run_ompl(job: Job) -> RunRecord:
             raise ValueError(f"option {key!r} is not settable on OMPL's {cls}")
         getattr(planner, _SETTERS[key])(value)
     setup.setPlanner(planner)
-    setup.setup()  # sets the planner up once: a second setup() leaves BIT* unable to plan
-    if not planner.isSetup():
-        planner.setup()  # AORRTC must be set up before solve (and before it is destroyed)
+    # This sets the planner up, once: AORRTC crashes without it, and BIT* cannot plan after a
+    # second setup().
+    setup.setup()
 
     trace: list[list[float]] = []
     samples: list[tuple[float, int]] = []
