@@ -243,11 +243,17 @@ def test_view_command_serves_a_replay(tmp_path):
     db = tmp_path / "r.db"
     run_benchmark(load_config(config), str(db), workers=1, quiet=True)
     cmd = [sys.executable, "-m", "oirrt3d", "view", "--db", str(db), "--run", "1", "--port", "0"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
-        line = proc.stdout.readline()
-        assert "http://127.0.0.1:" in line, proc.stderr.read()
-        url = line.split()[3]
+        url = None
+        deadline = time.time() + 60
+        while url is None and time.time() < deadline:  # viser prints its own banner first
+            line = proc.stdout.readline()
+            if not line:
+                break
+            if line.startswith("oirrt3d viewer on "):
+                url = line.split()[3]
+        assert url is not None and url.startswith("http://127.0.0.1:"), "the viewer did not say where it listens"
         assert b'<div id="root">' in urllib.request.urlopen(url, timeout=30).read()
     finally:
         proc.terminate()
