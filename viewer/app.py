@@ -331,22 +331,18 @@ class Session:
 
     def _draw_paths(self) -> None:
         robot = self.scene.robot
-        self.nodes["raw"] = self.client.scene.add_line_segments(
-            "/path/raw",
-            path_segments(robot, self.raw_path),
-            COLOURS["raw"],
-            thickness=3.0,
-            thickness_units="screen",
-            visible=self.show_raw.value,
-        )
-        self.nodes["best"] = self.client.scene.add_line_segments(
-            "/path/best",
-            path_segments(robot, self.best_path),
-            COLOURS["best"],
-            thickness=5.0,
-            thickness_units="screen",
-            visible=self.show_best.value,
-        )
+        for key, path, width, box in (
+            ("raw", self.raw_path, 3.0, self.show_raw),
+            ("best", self.best_path, 5.0, self.show_best),
+        ):
+            self.nodes[key] = self.client.scene.add_line_segments(
+                f"/path/{key}",
+                path_segments(robot, path),
+                COLOURS[key],
+                thickness=width,
+                thickness_units="screen",
+                visible=box.value,
+            )
 
     def _draw_informed(self, cost: float) -> None:
         if self.job is None:
