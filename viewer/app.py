@@ -12,6 +12,7 @@ import numpy as np
 import viser
 import viser.uplot
 
+from oirrt3d.benchmark.runner import cost_at
 from oirrt3d.planners import planner_names
 from oirrt3d.scene import SceneError, load_scene, shipped_scenes
 from viewer.session import EdgeChunker, PlanningJob, edges_to_world, ellipsoid_mesh, path_segments, to_world
@@ -329,20 +330,26 @@ class Session:
                     )
                 )
 
-    def _draw_paths(self) -> None:
+    def _add_paths(self, scene_api, visible: bool = True) -> dict:
+        """The planner's path and the optimised path as line segments in ``scene_api``."""
         robot = self.scene.robot
+        handles = {}
         for key, path, width, box in (
             ("raw", self.raw_path, 3.0, self.show_raw),
             ("best", self.best_path, 5.0, self.show_best),
         ):
-            self.nodes[key] = self.client.scene.add_line_segments(
+            handles[key] = scene_api.add_line_segments(
                 f"/path/{key}",
                 path_segments(robot, path),
                 COLOURS[key],
                 thickness=width,
                 thickness_units="screen",
-                visible=box.value,
+                visible=box.value if visible else True,
             )
+        return handles
+
+    def _draw_paths(self) -> None:
+        self.nodes.update(self._add_paths(self.client.scene))
 
     def _draw_informed(self, cost: float) -> None:
         if self.job is None:
@@ -377,16 +384,9 @@ class Session:
             return
         xs = [t for t, _ in self.trace] + [now]
         ys = [c for _, c in self.trace] + [self.trace[-1][1]]
-        raw = [self._cost_at(self.raw_trace, t) for t in xs]
+        raw = [cost_at(self.raw_trace, t) for t in xs]
+        raw = [c if math.isfinite(c) else np.nan for c in raw]  # uPlot leaves gaps for NaN, not inf
         self.plot.data = (np.array(xs), np.array(ys), np.array(raw))
-
-    @staticmethod
-    def _cost_at(trace, t):
-        best = np.nan
-        for when, cost in trace:
-            if when <= t:
-                best = cost
-        return best
 
     def _done(self, result, error) -> None:
         if self.closed:
@@ -470,20 +470,7 @@ class Session:
             for i, chunk in enumerate(self.chunker.chunks):
                 s.add_line_segments(f"/tree/{i:05d}", chunk, COLOURS["tree"], thickness=1.0, thickness_units="screen")
             robot = self.scene.robot
-            s.add_line_segments(
-                "/path/raw",
-                path_segments(robot, self.raw_path),
-                COLOURS["raw"],
-                thickness=3.0,
-                thickness_units="screen",
-            )
-            s.add_line_segments(
-                "/path/best",
-                path_segments(robot, self.best_path),
-                COLOURS["best"],
-                thickness=5.0,
-                thickness_units="screen",
-            )
+            self._add_paths(s, visible=False)
             for key in ("start", "goal"):
                 s.add_icosphere(
                     f"/{key}",
