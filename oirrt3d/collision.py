@@ -30,6 +30,7 @@ from oirrt3d.robot import Robot
 from oirrt3d.space import ConfigurationSpace
 
 MOTION_MODES = ("certified", "discrete")
+_EYE = np.eye(3)
 
 
 @dataclass(frozen=True)
@@ -74,12 +75,11 @@ def _fcl_geometry(ob: Obstacle):
     return _bvh(ob.mesh.vertices, ob.mesh.faces)
 
 
-def _z_to(u: np.ndarray) -> np.ndarray:
-    """A rotation whose third column is the unit vector ``u`` (capsules lie along local z).
+def _z_to(ux: float, uy: float, uz: float) -> np.ndarray:
+    """A rotation whose third column is the unit vector ``(ux, uy, uz)`` (capsules lie along local z).
 
     Written out in scalars: ``np.cross`` on 3-vectors costs more than the FCL query it feeds.
     """
-    ux, uy, uz = float(u[0]), float(u[1]), float(u[2])
     if abs(ux) < 0.9:  # x = e_x cross u, normalised
         x0, x1, x2 = 0.0, -uz, uy
     else:  # x = e_y cross u
@@ -148,10 +148,15 @@ class FCLChecker:
             self._robot_refs = np.zeros((1, 3))
             self._robot_solid = None
         self._robot_obj = fcl.CollisionObject(self._robot_geom, fcl.Transform())
+        # One capsule, resized per segment: building FCL objects costs more than the query.
+        self._capsule = fcl.Capsule(robot.radius, 1.0)
+        self._capsule_obj = fcl.CollisionObject(self._capsule, fcl.Transform())
+        self._lower, self._upper = space.lower.tolist(), space.upper.tolist()
 
         solid_meshes = [i for i, o in enumerate(self.obstacles) if o.kind == "mesh" and o.solid]
         self._solids = [Solid(self.obstacles[i].mesh) for i in solid_meshes]
         self._solid_bounds = np.array([s_.lower.tolist() + s_.upper.tolist() for s_ in self._solids]).reshape(-1, 6)
+        self._solid_boxes = [(s_.lower.tolist(), s_.upper.tolist()) for s_ in self._solids]
         if self._robot_solid is not None and self.obstacles:
             refs = [o.reference_points() for o in self.obstacles]
             self._obstacle_refs = np.vstack(refs)
@@ -164,7 +169,7 @@ class FCLChecker:
         t0 = time.perf_counter()
         self.stats.state_checks += 1
         try:
-            if not self.space.contains(q):
+            if not self._in_bounds(q):
                 return False
             R, t = self.robot.pose(q)
             return not self._surface_collides(R, t) and not self._inside_solid(R, t)
@@ -174,6 +179,13 @@ class FCLChecker:
     def is_valid_many(self, qs: np.ndarray) -> np.ndarray:
         """``(m, n) -> (m,) bool``, the state check of every row."""
         return np.array([self.is_valid(q) for q in np.atleast_2d(qs)], dtype=bool)
+
+    def _in_bounds(self, q: np.ndarray) -> bool:
+        # Python floats: numpy's per-call overhead on a 3-vector is several times this loop.
+        for x, lo, hi in zip(q.tolist(), self._lower, self._upper, strict=True):
+            if not lo <= x <= hi:  # also False for NaN
+                return False
+        return True
 
     def _collide(self, obj: fcl.CollisionObject) -> bool:
         t0 = time.perf_counter()
@@ -194,6 +206,8 @@ class FCLChecker:
 
         Only meaningful once the surface query found no contact.
         """
+        if self._robot_solid is None and len(self._robot_refs) == 1:
+            return self._point_in_solid(t)
         if self._solids:
             pts = self._robot_refs @ R.T + t
             lo, hi = pts.min(axis=0), pts.max(axis=0)
@@ -209,13 +223,24 @@ class FCLChecker:
                 return True
         return False
 
+    def _point_in_solid(self, p: np.ndarray) -> bool:
+        """The point or sphere robot's case: its centre inside a solid mesh (box test first)."""
+        if not self._solids:
+            return False
+        x = p.tolist()
+        for solid, (lo, hi) in zip(self._solids, self._solid_boxes, strict=True):
+            if lo[0] <= x[0] <= hi[0] and lo[1] <= x[1] <= hi[1] and lo[2] <= x[2] <= hi[2]:
+                if solid.contains(p[None])[0]:
+                    return True
+        return False
+
     # ------------------------------------------------------------------ segment checks
     def check_motion(self, a: np.ndarray, b: np.ndarray) -> bool:
         """True only when every configuration on the segment ``a -> b`` is valid."""
         t0 = time.perf_counter()
         self.stats.motion_checks += 1
         try:
-            if not (self.space.contains(a) and self.space.contains(b)):
+            if not (self._in_bounds(a) and self._in_bounds(b)):
                 return False
             if self.motion == "discrete":
                 return self._discrete_motion(a, b)
@@ -241,11 +266,15 @@ class FCLChecker:
         return True
 
     def _capsule_collides(self, pa: np.ndarray, pb: np.ndarray) -> bool:
-        d = pb - pa
-        length = float(np.linalg.norm(d))
-        R = _z_to(d / length) if length > 0 else np.eye(3)
-        capsule = fcl.CollisionObject(fcl.Capsule(self.robot.radius, length), fcl.Transform(R, 0.5 * (pa + pb)))
-        return self._collide(capsule)
+        (ax, ay, az), (bx, by, bz) = pa.tolist(), pb.tolist()
+        dx, dy, dz = bx - ax, by - ay, bz - az
+        length = math.sqrt(dx * dx + dy * dy + dz * dz)
+        R = _z_to(dx / length, dy / length, dz / length) if length > 0 else _EYE
+        self._capsule.lz = length
+        self._capsule.computeLocalAABB()
+        centre = np.array([0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)])
+        self._capsule_obj.setTransform(fcl.Transform(R, centre))
+        return self._collide(self._capsule_obj)
 
     def _clearance_at(self, R: np.ndarray, t: np.ndarray) -> float:
         self._robot_obj.setRotation(R)

@@ -90,6 +90,33 @@ class NearestNeighbours:
         order = np.argsort(dist, kind="stable")
         return idx[order], dist[order]
 
+    def nearest_many(self, qs: np.ndarray, k: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """The ``k`` nearest points of each row of ``qs`` ``(m, n)``: ``(indices (m, k') int,
+        distances (m, k') float)``, nearest first, ``k' = min(k, size)``."""
+        ys = np.atleast_2d(qs) * self.w
+        k = min(k, self.size)
+        m = len(ys)
+        idx_parts, dist_parts = [], []
+        if self._tree is not None:
+            d, i = self._tree.query(ys, k=min(k, self._indexed))
+            idx_parts.append(np.reshape(i, (m, -1)))
+            dist_parts.append(np.reshape(d, (m, -1)))
+        if self._indexed < self.size:
+            tail = self._pts[self._indexed : self.size]
+            diff = ys[:, None, :] - tail[None, :, :]
+            idx_parts.append(np.broadcast_to(np.arange(self._indexed, self.size), (m, len(tail))))
+            dist_parts.append(np.sqrt(np.einsum("ijk,ijk->ij", diff, diff)))
+        idx, dist = np.concatenate(idx_parts, axis=1), np.concatenate(dist_parts, axis=1)
+        if idx.shape[1] > k:
+            part = np.argpartition(dist, k - 1, axis=1)[:, :k]
+            idx, dist = np.take_along_axis(idx, part, 1), np.take_along_axis(dist, part, 1)
+        order = np.argsort(dist, axis=1, kind="stable")
+        return np.take_along_axis(idx, order, 1), np.take_along_axis(dist, order, 1)
+
+    def weighted(self, first: int = 0) -> np.ndarray:
+        """The points ``first, ..., size - 1`` in weighted coordinates (a view): ``(size - first, n)``."""
+        return self._pts[first : self.size]
+
     def _nearest_one(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         best_i, best_d = -1, np.inf
         if self._tree is not None:

@@ -102,22 +102,35 @@ class InformedSampler:
 
         Returns None when ``max_attempts`` draws found no sample (the set is tiny or empty).
         """
+        q = self.sample_many(rng, cost, 1)
+        return q[0] if len(q) else None
+
+    def sample_many(self, rng: np.random.Generator, cost: float, count: int) -> np.ndarray:
+        """Up to ``count`` independent uniform samples of the informed set: ``(k, n) float``, ``k <= count``.
+
+        Each sample gets up to ``max_attempts`` rejection draws; the ones that found none are left
+        out, so ``k < count`` only when the set is a tiny part of what is drawn from.
+        """
         c = cost + self.tolerance
         if not math.isfinite(c):
-            return self.space.sample_uniform(rng)
+            return self.space.sample_uniform(rng, count)
         if c <= self.c_min:
-            return None
+            return np.empty((0, self.n))
         self._set_cost(c)
-        if self.phs_measure(cost) < self._box_measure:
-            for _ in range(self.max_attempts):
-                g = rng.standard_normal(self.n)
-                ball = g * (rng.random() ** (1.0 / self.n) / np.linalg.norm(g))
-                y = self._C @ (self._radii * ball) + self._centre
-                if np.all(y >= self._y_lower) and np.all(y <= self._y_upper):
-                    return y / self.w
-            return None
+        direct = self.phs_measure(cost) < self._box_measure
+        found: list[np.ndarray] = []
+        missing = count
         for _ in range(self.max_attempts):
-            q = self.space.sample_uniform(rng)
-            if self.heuristic(q) <= c:
-                return q
-        return None
+            if direct:
+                g = rng.standard_normal((missing, self.n))
+                scale = rng.random(missing) ** (1.0 / self.n) / np.linalg.norm(g, axis=1)
+                y = (g * (scale[:, None] * self._radii)) @ self._C.T + self._centre
+                q = y[np.all((y >= self._y_lower) & (y <= self._y_upper), axis=1)] / self.w
+            else:
+                q = self.space.sample_uniform(rng, missing)
+                q = q[self.heuristic(q) <= c]
+            found.append(q)
+            missing -= len(q)
+            if missing == 0:
+                break
+        return np.concatenate(found)

@@ -17,7 +17,7 @@ SCENES = {
     "default": (1, 3000),
     "forest": (1, 3000),
     "windows": (1, 15000),
-    "trap": (2, 15000),
+    "trap": (3, 15000),
     "maze": (1, 20000),
     "clutter": (1, 2000),
     "ground": (1, 3000),
@@ -100,8 +100,16 @@ def test_dimension_generic_with_user_checks(n, planner):
 
 
 def test_goal_tolerance_region():
+    # An exact segment test: a sampled one may clip the wall's corner, which verify_path would catch.
+    wall_lo, wall_hi = np.array([4.0, -1.0]), np.array([6.0, 8.0])
     problem = Problem.from_functions(
-        [0, 0], [10, 10], [1, 1], [9, 9], lambda q: not (4 < q[0] < 6 and q[1] < 8), goal_tolerance=0.5
+        [0, 0],
+        [10, 10],
+        [1, 1],
+        [9, 9],
+        lambda q: not (4 <= q[0] <= 6 and q[1] <= 8),
+        lambda a, b: not segment_hits_box(a, b, wall_lo, wall_hi),
+        goal_tolerance=0.5,
     )
     for planner in PLANNERS:
         result = oirrt3d.plan(problem, planner, max_iterations=3000, seed=1)  # the top-level API
@@ -255,3 +263,38 @@ def test_optimiser_arguments(scene_cache):
     names = planner_names()
     assert len(names) == 15 and len({n for _, _, n in names}) == 15
     assert ("i-rrt-star", "gradient", "GB OI-RRT*") in names and ("ib-rrt", "shortcut", "RS OIB-RRT") in names
+
+
+@pytest.mark.parametrize("planner", list(PLANNERS))
+def test_batched_targets_match_a_fresh_computation_every_iteration(scene_cache, planner):
+    """The target stream draws ahead; every target it hands out must be what computing it afresh
+    against the current tree and best cost gives: the k nearest nodes, the steered points, their
+    costs, and (for samples) membership of the current informed set."""
+    scene = scene_cache("windows")
+    p = make_planner(scene, planner)
+    stream, space, checked = p.targets, scene.space, []
+    original = stream.next
+
+    def next_checked(tree, rng, cost):
+        t = original(tree, rng, cost)
+        if t is None:
+            return t
+        d = space.distance(tree.points, t.point)
+        k = min(stream.k, len(tree))
+        assert sorted(d[t.parents].tolist()) == pytest.approx(np.sort(d)[:k].tolist())
+        for c, i in enumerate(t.parents):
+            expected = p._steer(tree.points[i], t.point, p.step)
+            assert np.allclose(t.new[c], expected)
+            assert t.length[c] == pytest.approx(space.distance(tree.points[i], expected))
+            assert t.to_goal[c] == pytest.approx(space.distance(expected, scene.goal))
+            assert t.from_start[c] == pytest.approx(space.distance(expected, scene.start))
+        costs = tree.cost[t.parents] + np.array(t.length)
+        assert np.all(np.diff(costs) >= -1e-12)
+        if not np.array_equal(t.point, scene.goal):
+            assert p.sampler.heuristic(t.point) <= cost + 1e-9
+        checked.append(len(tree))
+        return t
+
+    stream.next = next_checked
+    result = p.solve(max_iterations=4000, seed=3)
+    assert result.solved and len(checked) > 3000 and max(checked) > 100

@@ -72,9 +72,14 @@ def wrap(
     def move(a: np.ndarray, b: np.ndarray, c: np.ndarray, clock: Deadline) -> np.ndarray:
         ac = c - a
         t = float(np.clip(np.dot(w2 * (b - a), ac) / max(np.dot(w2 * ac, ac), 1e-300), 0.0, 1.0))
-        b = farthest(b, a + t * ac, lambda y: check(a, y) and check(y, c), clock)
-        b = farthest(b, c, lambda y: check(a, y), clock)
-        return farthest(b, a, lambda y: check(y, c), clock)
+        # Both segments are checked at every step: a point moved along b -> c is on that segment
+        # only up to rounding, and at grazing contact rounding decides.
+        def both(y: np.ndarray) -> bool:
+            return check(a, y) and check(y, c)
+
+        b = farthest(b, a + t * ac, both, clock)
+        b = farthest(b, c, both, clock)
+        return farthest(b, a, both, clock)
 
     def body(P: np.ndarray, clock: Deadline) -> tuple[np.ndarray, int]:
         nodes = list(P)

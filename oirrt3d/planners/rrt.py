@@ -18,9 +18,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from oirrt3d.planners.base import Planner, default_step
+from oirrt3d.planners.targets import TargetStream
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 
@@ -77,6 +76,9 @@ class InformedRRT(Planner):
         super().__init__(problem, optimiser)
         self.step = self.options.step_size or default_step(problem)
         self.tree: Tree | None = None
+        self.targets = TargetStream(
+            self.space, self.sampler, problem.goal, self.options.goal_bias, self.step, self.options.k
+        )
 
     def _node_count(self) -> int:
         return 0 if self.tree is None else len(self.tree)
@@ -107,46 +109,33 @@ class InformedRRT(Planner):
                         break
 
     def _iterate(self) -> bool:
-        """One sample and extension; True when it improved the solution."""
+        """One target and extension; True when it improved the solution."""
         self._run.iterations += 1
-        rng, goal = self.rng, self.problem.goal
-        if rng.random() < self.options.goal_bias:
-            target = goal
-        else:
-            target = self.sampler.sample(rng, self.best_cost)
-            if target is None:
-                return False
-        tree, space = self.tree, self.space
-        idx, _ = tree.nn.nearest(target, self.options.k)
-        if len(idx) > 1:
-            # The cheapest resulting cost-to-come first (anytime RRT's cost-biased selection).
-            news = [self._steer(tree.points[i], target, self.step) for i in idx]
-            costs = [tree.cost[i] + space.distance(tree.points[i], q) for i, q in zip(idx, news, strict=True)]
-            order = np.argsort(costs, kind="stable")
-            candidates = [(int(idx[j]), news[j], costs[j]) for j in order]
-        else:
-            i = int(idx[0])
-            q = self._steer(tree.points[i], target, self.step)
-            candidates = [(i, q, tree.cost[i] + space.distance(tree.points[i], q))]
+        tree = self.tree
+        target = self.targets.next(tree, self.rng, self.best_cost)
+        if target is None:
+            return False
         bound = self.best_cost + self.problem.goal_tolerance
-        for parent, q_new, cost in candidates:
-            if cost + space.distance(q_new, goal) >= bound:
-                continue  # cannot lead to a better path: skip the collision check
+        for c, parent in enumerate(target.parents):
+            cost = float(tree.cost[parent]) + target.length[c]
+            # A node that cannot lead to a better path is not worth its collision check.
+            if cost + target.to_goal[c] >= bound:
+                continue
+            q_new = target.new[c]
             if not self.checker.check_motion(tree.points[parent], q_new):
                 continue
             child = tree.add(q_new, parent, cost)
             self._edge_added(child)
-            return self._try_goal(child)
+            return self._try_goal(child, target.to_goal[c])
         return False
 
-    def _try_goal(self, i: int) -> bool:
+    def _try_goal(self, i: int, to_goal: float) -> bool:
         tree, goal = self.tree, self.problem.goal
-        q = tree.points[i]
-        if self._reaches_goal(q):
-            return self._solution(tree.path_to(i), float(tree.cost[i]))
-        d = self.space.distance(q, goal)
-        if d <= self.step and tree.cost[i] + d < self.best_cost and self.checker.check_motion(q, goal):
-            j = tree.add(goal, i, float(tree.cost[i] + d))
+        cost = float(tree.cost[i])
+        if to_goal <= self.problem.goal_tolerance:
+            return self._solution(tree.path_to(i), cost)
+        if to_goal <= self.step and cost + to_goal < self.best_cost and self.checker.check_motion(tree.points[i], goal):
+            j = tree.add(goal, i, cost + to_goal)
             self._edge_added(j)
-            return self._solution(tree.path_to(j), float(tree.cost[j]))
+            return self._solution(tree.path_to(j), cost + to_goal)
         return False

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from oirrt3d.planners.base import Planner, default_step
+from oirrt3d.planners.targets import TargetStream
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 from oirrt3d.sampling import unit_ball_volume
@@ -73,6 +74,7 @@ class InformedRRTStar(Planner):
         super().__init__(problem, optimiser)
         self.step = self.options.step_size or default_step(problem)
         self.tree: Tree | None = None
+        self.targets = TargetStream(self.space, self.sampler, problem.goal, self.options.goal_bias, self.step)
         d = self.space.dimension
         self._k_rrg = self.options.rewire_factor * math.e * (1.0 + 1.0 / d)
         self._set_measure(self.space.measure)
@@ -104,27 +106,23 @@ class InformedRRTStar(Planner):
             self._iterate()
 
     def _iterate(self) -> None:
-        run, rng, tree, space, checker = self._run, self.rng, self.tree, self.space, self.checker
+        run, tree, checker = self._run, self.tree, self.checker
         run.iterations += 1
-        goal = self.problem.goal
-        if rng.random() < self.options.goal_bias:
-            target = goal
-        else:
-            target = self.sampler.sample(rng, self.best_cost)
-            if target is None:
-                return
-        (nearest,), _ = tree.nn.nearest(target, 1)
-        nearest = int(nearest)
-        q_new = self._steer(tree.points[nearest], target, self.step)
-        is_goal = self._reaches_goal(q_new)
-        if is_goal and self.problem.goal_tolerance == 0 and self._goal_nodes:
+        goal, tol = self.problem.goal, self.problem.goal_tolerance
+        target = self.targets.next(tree, self.rng, self.best_cost)
+        if target is None:
+            return
+        nearest, q_new, to_goal = target.parents[0], target.new[0], target.to_goal[0]
+        is_goal = to_goal <= tol
+        if is_goal and tol == 0 and self._goal_nodes:
             return  # the goal is in the tree already; rewiring improves it
+        if target.from_start[0] + to_goal >= self.best_cost + tol:
+            return  # outside the informed set: no path through it can be better
         if not checker.check_motion(tree.points[nearest], q_new):
             return
         near, dist = self._near(q_new)
         # Choose the parent: cheapest cost-to-come through each neighbour, checked in that order.
-        parent = nearest
-        parent_cost = tree.cost[nearest] + space.distance(tree.points[nearest], q_new)
+        parent, parent_cost = nearest, float(tree.cost[nearest]) + target.length[0]
         if len(near):
             through = tree.cost[near] + dist
             for j in np.argsort(through, kind="stable"):
@@ -138,20 +136,20 @@ class InformedRRTStar(Planner):
         self._edge_added(new)
         # Rewire: neighbours that are cheaper to reach through the new node.
         rewired = False
-        for i, d in zip(near, dist, strict=True):
-            i = int(i)
-            if i == parent:
-                continue
-            c = parent_cost + d
-            if c < tree.cost[i] - 1e-12 and checker.check_motion(q_new, tree.points[i]):
-                tree.rewire(i, new, float(c))
+        through_new = parent_cost + dist
+        better = np.flatnonzero((through_new < tree.cost[near] - 1e-12) & (near != parent))
+        for j in better.tolist():
+            i = int(near[j])
+            # An earlier rewire in this loop may have lowered this node's cost already.
+            if through_new[j] < tree.cost[i] - 1e-12 and checker.check_motion(q_new, tree.points[i]):
+                tree.rewire(i, new, float(through_new[j]))
                 rewired = True
         if rewired:
             self._tree_rewired()
         if is_goal:
             self._goal_nodes.append(new)
-        elif not self._goal_nodes or self.problem.goal_tolerance > 0:
-            d = space.distance(q_new, goal)
+        elif not self._goal_nodes or tol > 0:
+            d = to_goal
             if d <= self.step and parent_cost + d < self.best_cost and checker.check_motion(q_new, goal):
                 g = tree.add(goal, new, float(parent_cost + d))
                 self._edge_added(g)

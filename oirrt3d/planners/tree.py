@@ -29,6 +29,7 @@ class Tree:
         self.children: list[list[int]] = []
         self.nn = NearestNeighbours(space.weights, capacity)
         self.size = 0
+        self.generation = 0  # counts prunes, which renumber the nodes
         self.add(root, -1, 0.0)
 
     @property
@@ -123,4 +124,5 @@ class Tree:
         for j in range(1, m):
             self.children[parent[j]].append(j)
         self.nn.reset(points)
+        self.generation += 1
         return remap
