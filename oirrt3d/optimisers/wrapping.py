@@ -72,6 +72,7 @@ def wrap(
     def move(a: np.ndarray, b: np.ndarray, c: np.ndarray, clock: Deadline) -> np.ndarray:
         ac = c - a
         t = float(np.clip(np.dot(w2 * (b - a), ac) / max(np.dot(w2 * ac, ac), 1e-300), 0.0, 1.0))
+
         # Both segments are checked at every step: a point moved along b -> c is on that segment
         # only up to rounding, and at grazing contact rounding decides.
         def both(y: np.ndarray) -> bool:
