@@ -1,14 +1,15 @@
 """Nearest-neighbour queries on a growing set of configurations under the weighted metric.
 
-Points are stored scaled by the weights, so the weighted distance is the Euclidean one. A
-``scipy.spatial.cKDTree`` covers all but the newest points; those are scanned directly, and the
-kd-tree is rebuilt once they reach a fraction of the whole. Each point is rebuilt O(log n) times
-in all, so insertion is amortised O(log n) and a query costs a kd-tree search plus a short scan.
+Points are stored scaled by the weights, so the weighted distance is the Euclidean one. Three
+parts cover them, oldest first: a large ``scipy.spatial.cKDTree``, a small kd-tree over the points
+added since the large one was built, and a short tail of the newest points, scanned directly. The
+small kd-tree is rebuilt whenever the tail reaches ``min_tail`` points, and the large one once the
+points outside it reach ``rebuild_fraction`` of it. A query is two kd-tree searches and a scan of
+at most ``min_tail`` points whatever the size, and insertion stays amortised O(log n): without the
+middle part the scan would grow with the set (5 % of 100k points is a 5,000-point scan).
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -24,19 +25,25 @@ class NearestNeighbours:
     capacity : int
         Initial storage; it doubles as needed.
     rebuild_fraction : float
-        Rebuild the kd-tree when the unindexed tail exceeds this fraction of the indexed points.
+        Rebuild the large kd-tree when the points outside it exceed this fraction of those inside.
     min_tail : int
-        ... or at least this many points (below that a scan is cheaper than a rebuild).
+        Rebuild the small kd-tree when this many points are outside both (below that a scan is
+        cheaper than a rebuild).
     """
 
-    def __init__(self, weights: np.ndarray, capacity: int = 1024, rebuild_fraction: float = 0.05, min_tail: int = 128):
+    def __init__(self, weights: np.ndarray, capacity: int = 1024, rebuild_fraction: float = 0.1, min_tail: int = 128):
         self.w = np.asarray(weights, dtype=float)
         self._pts = np.empty((capacity, self.w.shape[0]))
         self.size = 0
-        self._tree: cKDTree | None = None
-        self._indexed = 0
         self._fraction = rebuild_fraction
         self._min_tail = min_tail
+        self._clear_index()
+
+    def _clear_index(self) -> None:
+        self._large: cKDTree | None = None
+        self._small: cKDTree | None = None
+        self._indexed = 0  # the large kd-tree covers [0, _indexed)
+        self._scanned = 0  # the small one covers [_indexed, _scanned); the tail is [_scanned, size)
 
     def __len__(self) -> int:
         return self.size
@@ -47,48 +54,60 @@ class NearestNeighbours:
             self._pts = np.concatenate([self._pts, np.empty_like(self._pts)])
         self._pts[self.size] = self.w * q
         self.size += 1
-        if self.size - self._indexed > max(self._min_tail, self._fraction * self._indexed):
+        if self.size - self._scanned > self._min_tail:
             self._rebuild()
         return self.size - 1
 
+    def _kd(self, first: int, last: int) -> cKDTree:
+        # A view, not a copy: rows below ``size`` are never written while a kd-tree is in use
+        # (``reset`` drops them first), and a grown array leaves the old one to the kd-trees.
+        # Sliding-midpoint splits build in half the time of median splits, with the same queries.
+        return cKDTree(self._pts[first:last], copy_data=False, balanced_tree=False)
+
     def _rebuild(self) -> None:
-        self._tree = cKDTree(self._pts[: self.size].copy())
-        self._indexed = self.size
+        if self.size - self._indexed > self._fraction * self._indexed:
+            self._large, self._small = self._kd(0, self.size), None
+            self._indexed = self.size
+        else:
+            self._small = self._kd(self._indexed, self.size)
+        self._scanned = self.size
+
+    def _parts(self) -> list[tuple[cKDTree, int]]:
+        """The kd-trees with the index of their first point."""
+        parts = []
+        if self._large is not None:
+            parts.append((self._large, 0))
+        if self._small is not None:
+            parts.append((self._small, self._indexed))
+        return parts
+
+    def nbytes(self) -> int:
+        """Bytes of the stored points and the kd-trees (their index arrays and nodes: scipy's node
+        struct is nine 8-byte fields)."""
+        kd = sum(t.indices.nbytes + 72 * t.size for t, _ in self._parts())
+        return self._pts.nbytes + kd
 
     def reset(self, points: np.ndarray) -> None:
         """Replace the contents with ``points`` ``(m, n)``, indexed 0..m-1 in that order."""
         self.size = 0
-        self._tree, self._indexed = None, 0
-        if len(self._pts) < len(points):
-            self._pts = np.empty((2 * len(points), self.w.shape[0]))
+        self._clear_index()
+        if len(self._pts) < len(points) or np.shares_memory(self._pts, points):
+            self._pts = np.empty((max(2 * len(points), 16), self.w.shape[0]))
         self._pts[: len(points)] = self.w * points
         self.size = len(points)
         if self.size > self._min_tail:
             self._rebuild()
 
+    def weighted(self, first: int = 0) -> np.ndarray:
+        """The points ``first, ..., size - 1`` in weighted coordinates (a view): ``(size - first, n)``."""
+        return self._pts[first : self.size]
+
+    # ------------------------------------------------------------------ queries
     def nearest(self, q: np.ndarray, k: int = 1) -> tuple[np.ndarray, np.ndarray]:
         """The ``k`` nearest points: ``(indices (k',) int, distances (k',) float)``, nearest first,
         ``k' = min(k, size)``."""
-        y = self.w * q
-        k = min(k, self.size)
-        if k == 1:
-            return self._nearest_one(y)
-        idx_parts, dist_parts = [], []
-        if self._tree is not None:
-            d, i = self._tree.query(y, k=min(k, self._indexed))
-            idx_parts.append(np.atleast_1d(i))
-            dist_parts.append(np.atleast_1d(d))
-        if self._indexed < self.size:
-            tail = self._pts[self._indexed : self.size]
-            d = np.sqrt(np.sum((tail - y) ** 2, axis=1))
-            idx_parts.append(np.arange(self._indexed, self.size))
-            dist_parts.append(d)
-        idx, dist = np.concatenate(idx_parts), np.concatenate(dist_parts)
-        if len(idx) > k:
-            part = np.argpartition(dist, k - 1)[:k]
-            idx, dist = idx[part], dist[part]
-        order = np.argsort(dist, kind="stable")
-        return idx[order], dist[order]
+        idx, dist = self.nearest_many(np.asarray(q, dtype=float)[None], k)
+        return idx[0], dist[0]
 
     def nearest_many(self, qs: np.ndarray, k: int = 1) -> tuple[np.ndarray, np.ndarray]:
         """The ``k`` nearest points of each row of ``qs`` ``(m, n)``: ``(indices (m, k') int,
@@ -97,14 +116,17 @@ class NearestNeighbours:
         k = min(k, self.size)
         m = len(ys)
         idx_parts, dist_parts = [], []
-        if self._tree is not None:
-            d, i = self._tree.query(ys, k=min(k, self._indexed))
-            idx_parts.append(np.reshape(i, (m, -1)))
+        parts = self._parts()
+        for tree, first in parts:
+            d, i = tree.query(ys, k=min(k, tree.n))
+            idx_parts.append(np.reshape(i, (m, -1)) + first)
             dist_parts.append(np.reshape(d, (m, -1)))
-        if self._indexed < self.size:
-            tail = self._pts[self._indexed : self.size]
+        if len(parts) == 1 and self._scanned == self.size and idx_parts[0].shape[1] == k:
+            return idx_parts[0], dist_parts[0]  # one kd-tree's answer, sorted already
+        if self._scanned < self.size:
+            tail = self._pts[self._scanned : self.size]
             diff = ys[:, None, :] - tail[None, :, :]
-            idx_parts.append(np.broadcast_to(np.arange(self._indexed, self.size), (m, len(tail))))
+            idx_parts.append(np.broadcast_to(np.arange(self._scanned, self.size), (m, len(tail))))
             dist_parts.append(np.sqrt(np.einsum("ijk,ijk->ij", diff, diff)))
         idx, dist = np.concatenate(idx_parts, axis=1), np.concatenate(dist_parts, axis=1)
         if idx.shape[1] > k:
@@ -113,40 +135,20 @@ class NearestNeighbours:
         order = np.argsort(dist, axis=1, kind="stable")
         return np.take_along_axis(idx, order, 1), np.take_along_axis(dist, order, 1)
 
-    def weighted(self, first: int = 0) -> np.ndarray:
-        """The points ``first, ..., size - 1`` in weighted coordinates (a view): ``(size - first, n)``."""
-        return self._pts[first : self.size]
-
-    def _nearest_one(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        best_i, best_d = -1, np.inf
-        if self._tree is not None:
-            best_d, best_i = self._tree.query(y)
-        if self._indexed < self.size:
-            diff = self._pts[self._indexed : self.size] - y
-            d2 = np.einsum("ij,ij->i", diff, diff)
-            j = int(np.argmin(d2))
-            d = math.sqrt(d2[j])
-            if d < best_d:
-                best_i, best_d = self._indexed + j, d
-        return np.array([best_i]), np.array([best_d])
-
     def within(self, q: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
         """All points within ``radius``: ``(indices, distances)``, nearest first."""
         y = self.w * q
-        idx_parts, dist_parts = [], []
-        if self._tree is not None:
-            i = np.array(self._tree.query_ball_point(y, radius), dtype=int)
-            if i.size:
-                idx_parts.append(i)
-                dist_parts.append(np.sqrt(np.sum((self._pts[i] - y) ** 2, axis=1)))
-        if self._indexed < self.size:
-            tail = self._pts[self._indexed : self.size]
-            d = np.sqrt(np.sum((tail - y) ** 2, axis=1))
-            keep = np.flatnonzero(d <= radius)
-            idx_parts.append(keep + self._indexed)
-            dist_parts.append(d[keep])
+        idx_parts = [
+            np.asarray(tree.query_ball_point(y, radius), dtype=np.int64) + first for tree, first in self._parts()
+        ]
+        if self._scanned < self.size:
+            diff = self._pts[self._scanned : self.size] - y
+            d2 = np.einsum("ij,ij->i", diff, diff)
+            idx_parts.append(np.flatnonzero(d2 <= radius * radius) + self._scanned)
         if not idx_parts:
-            return np.empty(0, dtype=int), np.empty(0)
-        idx, dist = np.concatenate(idx_parts), np.concatenate(dist_parts)
+            return np.empty(0, dtype=np.int64), np.empty(0)
+        idx = np.concatenate(idx_parts)
+        diff = self._pts[idx] - y
+        dist = np.sqrt(np.einsum("ij,ij->i", diff, diff))
         order = np.argsort(dist, kind="stable")
         return idx[order], dist[order]

@@ -112,6 +112,13 @@ def test_nearest_neighbours_match_brute_force(n, weights):
                 idx, dist = nn.within(x, r)
                 assert set(idx.tolist()) == set(np.flatnonzero(d <= r).tolist())
                 assert np.all(np.diff(dist) >= 0)
+            X = rng.random((7, n))
+            D = np.sqrt((((P[None] - X[:, None]) * w) ** 2).sum(axis=2))
+            for k in (1, 4):
+                idx, dist = nn.nearest_many(X, k)
+                assert idx.shape == (7, min(k, len(P)))
+                assert np.allclose(dist, np.sort(D, axis=1)[:, : min(k, len(P))])
+                assert np.allclose(np.take_along_axis(D, idx, 1), dist)
     nn.reset(np.array(pts[:10]))
     assert len(nn) == 10
     idx, _ = nn.nearest(pts[3], 1)

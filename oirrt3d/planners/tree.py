@@ -1,4 +1,9 @@
-"""A search tree: configurations, parents, costs-to-come and a nearest-neighbour index."""
+"""A search tree: configurations, parents, costs-to-come and a nearest-neighbour index.
+
+Everything is in flat numpy arrays, children included (each node's first child and next sibling,
+a linked list threaded through two int32 arrays), so a node costs a few dozen bytes whatever the
+tree's size, and nothing per node is a Python object.
+"""
 
 from __future__ import annotations
 
@@ -15,21 +20,23 @@ class Tree:
     ----------
     points : (size, n) float
         View of the stored configurations.
-    parent : (size,) int
+    parent : (size,) int32
     cost : (size,) float
         Cost-to-come along the tree.
+    generation : int
+        Counts prunes, which renumber the nodes.
     """
 
     def __init__(self, space: ConfigurationSpace, root: np.ndarray, capacity: int = 1024) -> None:
         self.space = space
-        n = space.dimension
-        self._points = np.empty((capacity, n))
-        self._parent = np.empty(capacity, dtype=np.int64)
+        self._points = np.empty((capacity, space.dimension))
+        self._parent = np.empty(capacity, dtype=np.int32)
         self._cost = np.empty(capacity)
-        self.children: list[list[int]] = []
+        self._first_child = np.empty(capacity, dtype=np.int32)
+        self._next_sibling = np.empty(capacity, dtype=np.int32)
         self.nn = NearestNeighbours(space.weights, capacity)
         self.size = 0
-        self.generation = 0  # counts prunes, which renumber the nodes
+        self.generation = 0
         self.add(root, -1, 0.0)
 
     @property
@@ -47,22 +54,42 @@ class Tree:
     def __len__(self) -> int:
         return self.size
 
+    def nbytes(self) -> int:
+        """Bytes held by the tree's arrays and its nearest-neighbour index (allocated capacity)."""
+        arrays = (self._points, self._parent, self._cost, self._first_child, self._next_sibling)
+        return sum(a.nbytes for a in arrays) + self.nn.nbytes()
+
+    def _grow(self) -> None:
+        extra = len(self._points)
+        self._points = np.concatenate([self._points, np.empty_like(self._points[:extra])])
+        for name in ("_parent", "_cost", "_first_child", "_next_sibling"):
+            a = getattr(self, name)
+            setattr(self, name, np.concatenate([a, np.empty_like(a[:extra])]))
+
     def add(self, q: np.ndarray, parent: int, cost: float) -> int:
         if self.size == len(self._points):
-            grow = len(self._points)
-            self._points = np.concatenate([self._points, np.empty((grow, self._points.shape[1]))])
-            self._parent = np.concatenate([self._parent, np.empty(grow, dtype=np.int64)])
-            self._cost = np.concatenate([self._cost, np.empty(grow)])
+            self._grow()
         i = self.size
         self._points[i] = q
         self._parent[i] = parent
         self._cost[i] = cost
-        self.children.append([])
+        self._first_child[i] = -1
         if parent >= 0:
-            self.children[parent].append(i)
+            self._next_sibling[i] = self._first_child[parent]
+            self._first_child[parent] = i
+        else:
+            self._next_sibling[i] = -1
         self.nn.add(q)
         self.size += 1
         return i
+
+    def children(self, i: int) -> list[int]:
+        """The children of node ``i``."""
+        out, j = [], int(self._first_child[i])
+        while j >= 0:
+            out.append(j)
+            j = int(self._next_sibling[j])
+        return out
 
     def path_to(self, i: int) -> np.ndarray:
         """Configurations from the root to node ``i``: ``(m, n) float``."""
@@ -72,19 +99,37 @@ class Tree:
             i = int(self._parent[i])
         return self._points[chain[::-1]].copy()
 
+    def _unlink(self, i: int) -> None:
+        parent, nxt = int(self._parent[i]), int(self._next_sibling[i])
+        j = int(self._first_child[parent])
+        if j == i:
+            self._first_child[parent] = nxt
+            return
+        while True:
+            k = int(self._next_sibling[j])
+            if k == i:
+                self._next_sibling[j] = nxt
+                return
+            j = k
+
     def rewire(self, i: int, new_parent: int, new_cost: float) -> None:
         """Give node ``i`` a new parent and cost; its descendants' costs follow."""
-        old = int(self._parent[i])
-        self.children[old].remove(i)
-        self.children[new_parent].append(i)
+        self._unlink(i)
         self._parent[i] = new_parent
+        self._next_sibling[i] = self._first_child[new_parent]
+        self._first_child[new_parent] = i
         delta = self._cost[i] - new_cost
-        stack = [i]
+        first, sibling, cost = self._first_child, self._next_sibling, self._cost
+        stack = [int(first[i])]
         while stack:
             j = stack.pop()
-            self._cost[j] -= delta
-            stack.extend(self.children[j])
-        self._cost[i] = new_cost  # exact, not accumulated
+            while j >= 0:
+                cost[j] -= delta
+                c = int(first[j])
+                if c >= 0:
+                    stack.append(c)
+                j = int(sibling[j])
+        cost[i] = new_cost  # exact, not accumulated
 
     def edges(self) -> np.ndarray:
         """Every edge as ``(size - 1, 2, n) float``: parent point, child point."""
@@ -101,28 +146,43 @@ class Tree:
     def prune(self, keep: np.ndarray) -> np.ndarray:
         """Keep the nodes where ``keep`` is True, plus every ancestor of a kept node.
 
-        Returns the map old index -> new index (-1 for removed nodes). The root stays node 0.
+        Returns the map old index -> new index (-1 for removed nodes). The root stays node 0 and
+        the kept nodes keep their order.
         """
         keep = keep.copy()
         keep[0] = True
-        # Children before parents: a kept node keeps its whole ancestry.
-        order = [0]
-        for j in order:
-            order.extend(self.children[j])
-        for j in reversed(order):
-            if keep[j] and j:
-                keep[self._parent[j]] = True
-        old = np.array([j for j in order if keep[j]], dtype=np.int64)
+        parent = self.parent
+        # Close the kept set under "parent of": one vectorised step per level of the deepest gap.
+        frontier = np.flatnonzero(keep)
+        while len(frontier):
+            up = parent[frontier]
+            up = up[up >= 0]
+            frontier = up[~keep[up]]
+            keep[frontier] = True
+        old = np.flatnonzero(keep)
         remap = np.full(self.size, -1, dtype=np.int64)
         remap[old] = np.arange(len(old))
-        points, parent, cost = self._points[old].copy(), remap[self._parent[old]], self._cost[old].copy()
-        parent[0] = -1
         m = len(old)
-        self._points[:m], self._parent[:m], self._cost[:m] = points, parent, cost
+        points, new_parent, cost = self._points[old], remap[parent[old]], self._cost[old]
+        new_parent[0] = -1
+        self._points[:m], self._parent[:m], self._cost[:m] = points, new_parent, cost
         self.size = m
-        self.children = [[] for _ in range(m)]
-        for j in range(1, m):
-            self.children[parent[j]].append(j)
-        self.nn.reset(points)
+        self._relink()
+        self.nn.reset(self._points[:m])
         self.generation += 1
         return remap
+
+    def _relink(self) -> None:
+        """Rebuild the child lists from the parent array (vectorised: siblings are sorted by parent)."""
+        m = self.size
+        self._first_child[:m] = -1
+        self._next_sibling[:m] = -1
+        if m < 2:
+            return
+        child = np.arange(1, m)
+        order = child[np.argsort(self._parent[1:m], kind="stable")]
+        parents = self._parent[order]
+        same = parents[1:] == parents[:-1]
+        self._next_sibling[order[:-1][same]] = order[1:][same]
+        starts = np.concatenate([[True], ~same])
+        self._first_child[parents[starts]] = order[starts]
