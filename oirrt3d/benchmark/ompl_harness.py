@@ -105,6 +105,7 @@ def run_ompl(job: Job) -> RunRecord:
     # second setup().
     setup.setup()
 
+    before = checker.stats.snapshot()  # a worker may run several jobs on one cached scene
     trace: list[list[float]] = []
     samples: list[tuple[float, int]] = []
     stop = threading.Event()
@@ -149,7 +150,8 @@ def run_ompl(job: Job) -> RunRecord:
     if solved and (not trace or cost < trace[-1][1] - 1e-12):
         trace.append([min(elapsed, job.time_limit), cost])
     correct = bool(solved and verify_path(problem, path))
-    s = checker.stats
+    after = checker.stats.snapshot()
+    s = {k: after[k] - before[k] for k in after}
     values = {
         "time": elapsed,
         "memory": _memory_mb(),
@@ -161,10 +163,10 @@ def run_ompl(job: Job) -> RunRecord:
         "best_cost": cost,
         "first_solution_time": trace[0][0] if trace else math.inf,
         "iterations": samples[-1][1] if samples else 0,
-        "state_collision_checks": s.state_checks,
-        "edge_collision_checks": s.motion_checks,
-        "collision_checking_time": s.check_time,
-        "fcl_time": s.backend_time,
+        "state_collision_checks": s["state_checks"],
+        "edge_collision_checks": s["motion_checks"],
+        "collision_checking_time": s["check_time"],
+        "fcl_time": s["backend_time"],
         "simplification_time": simplification,
     }
     return RunRecord(

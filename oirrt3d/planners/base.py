@@ -161,8 +161,10 @@ class Planner:
         progress: ProgressCallback | None = None,
         progress_interval: float = 0.1,
         snapshot_interval: float = 1.0,
+        stop_when_solved: bool = False,
     ) -> PlanResult:
-        """Plan until the time limit, the iteration limit or :meth:`stop`, whichever comes first.
+        """Plan until the time limit, the iteration limit or :meth:`stop`, whichever comes first,
+        or with ``stop_when_solved`` until the first path (after its optimiser, if any).
 
         With ``max_iterations`` and a ``seed`` (and no time limit) the run is reproducible bit
         for bit. Without either limit the time limit defaults to 5 s.
@@ -178,6 +180,7 @@ class Planner:
         self._progress = progress
         self._progress_interval = progress_interval
         self._snapshot_interval = snapshot_interval
+        self._stop_when_solved = stop_when_solved
         self._last_report = -math.inf
         self._last_snapshot = -math.inf
         self._pending_edges: list[int] = []
@@ -239,6 +242,8 @@ class Planner:
         """Checked once per iteration: limits, stop requests, and a provably optimal path."""
         run = self._run
         if run.iterations >= run.max_iterations or self._stop.is_set():
+            return True
+        if self._stop_when_solved and self._incumbent.path is not None:
             return True
         now = time.perf_counter()
         if now >= run.deadline:

@@ -125,6 +125,7 @@ class TargetStream:
 
     def _set_rows(self, tree: Tree, points, is_goal, idx, dist) -> None:
         self._points, self._is_goal, self._idx, self._dist = points, is_goal, idx, dist
+        self._wpoints, self._kth2 = points * self.w, dist[:, -1] ** 2
         self._rows = self._candidates(tree, points, idx, dist)
 
     def _shrink(self, tree: Tree, cost: float) -> None:
@@ -139,32 +140,35 @@ class TargetStream:
         rows = self._rows[rest]
         self._points, self._is_goal = points[keep], is_goal[keep]
         self._idx, self._dist = self._idx[rest][keep], self._dist[rest][keep]
+        self._wpoints, self._kth2 = self._wpoints[rest][keep], self._kth2[rest][keep]
         self._rows = [rows[i] for i in keep]
         self._pos = 0
 
     def _absorb(self, tree: Tree) -> None:
         """Bring the unused targets up to date with the nodes added since they were computed."""
-        first, self._size = self._size, tree.size
-        rest = np.arange(self._pos, len(self._rows))
-        if not len(rest):
+        first, self._size, pos = self._size, tree.size, self._pos
+        if pos >= len(self._rows):
             return
-        added = tree.nn.weighted(first)  # (a, n)
-        diff = (self._points[rest] * self.w)[:, None, :] - added[None, :, :]
-        d_added = np.sqrt(np.einsum("ija,ija->ij", diff, diff))  # (r, a)
-        idx, dist = self._idx[rest], self._dist[rest]
-        if idx.shape[1] < self.k:  # the tree had fewer than k nodes: query afresh
-            self._idx, self._dist = tree.nn.nearest_many(self._points, self.k)
-            self._rows[self._pos :] = self._candidates(tree, self._points[rest], self._idx[rest], self._dist[rest])
+        if self._idx.shape[1] < self.k:  # the tree had fewer than k nodes: query afresh
+            self._set_rows(tree, self._points, self._is_goal, *tree.nn.nearest_many(self._points, self.k))
             return
-        changed = np.flatnonzero(d_added.min(axis=1) < dist[:, -1])
+        added = tree.nn.weighted(first)  # (a, n); usually a single node
+        if len(added) == 1:
+            diff = self._wpoints[pos:] - added[0]
+            d2 = np.einsum("ij,ij->i", diff, diff)[:, None]
+        else:
+            diff = self._wpoints[pos:, None, :] - added[None, :, :]
+            d2 = np.einsum("ija,ija->ij", diff, diff)  # (r, a)
+        changed = np.flatnonzero(d2.min(axis=1) < self._kth2[pos:])
         if not len(changed):
             return
-        idx = np.concatenate([idx[changed], np.broadcast_to(np.arange(first, tree.size), d_added[changed].shape)], 1)
-        dist = np.concatenate([dist[changed], d_added[changed]], 1)
+        rows = changed + pos
+        d_added = np.sqrt(d2[changed])
+        idx = np.concatenate([self._idx[rows], np.broadcast_to(np.arange(first, tree.size), d_added.shape)], 1)
+        dist = np.concatenate([self._dist[rows], d_added], 1)
         order = np.argsort(dist, axis=1, kind="stable")[:, : self.k]
         idx, dist = np.take_along_axis(idx, order, 1), np.take_along_axis(dist, order, 1)
-        rows = rest[changed]
-        self._idx[rows], self._dist[rows] = idx, dist
+        self._idx[rows], self._dist[rows], self._kth2[rows] = idx, dist, dist[:, -1] ** 2
         for r, t in zip(rows.tolist(), self._candidates(tree, self._points[rows], idx, dist), strict=True):
             self._rows[r] = t
 

@@ -1,0 +1,83 @@
+"""Time to the first solution: our IB-RRT against OMPL's RRT, side by side, same checker.
+
+For every scene, ``--seeds`` runs of each, each stopped at its first path: IB-RRT through
+``solve(stop_when_solved=True)``, OMPL's unidirectional ``RRT`` (whose ``solve`` returns at its
+first path) with the same goal bias (0.05) and range (our step: 10 % of the weighted diagonal,
+in OMPL's weighted coordinates), through the benchmark's OMPL harness and our certified checker.
+Both clocks start when planning starts (OMPL's setup excluded). Runs alternate between the two
+planners on ``--workers`` processes, so drift on a shared machine hits both alike.
+
+Prints per scene the median first-solution time of each, their ratio (target <= 1.0), the solved
+counts and the median per-run segment checks. Needs ``pip install ompl==2.0.1``.
+Run: ``python benchmarks/first_solution.py [--seeds 30] [--limit 10] [scene ...]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from oirrt3d.benchmark.config import PlannerEntry
+from oirrt3d.benchmark.ompl_harness import run_ompl
+from oirrt3d.benchmark.runner import Job, scene_for
+from oirrt3d.planners import make_planner
+from oirrt3d.planners.base import default_step
+from oirrt3d.scene import shipped_scenes
+
+GOAL_BIAS = 0.05
+
+
+def ours(scene_name: str, seed: int, limit: float) -> tuple[float, int]:
+    scene = scene_for(scene_name)
+    planner = make_planner(scene, "ib-rrt", goal_bias=GOAL_BIAS)
+    result = planner.solve(time_limit=limit, seed=seed, stop_when_solved=True)
+    return result.first_solution_time, int(result.stats["motion_checks"])
+
+
+def theirs(scene_name: str, seed: int, limit: float) -> tuple[float, int]:
+    scene = scene_for(scene_name)
+    entry = PlannerEntry(
+        "ompl:RRT", None, "RRT", options={"range": default_step(scene.problem), "goal_bias": GOAL_BIAS}
+    )
+    record = run_ompl(Job(scene_name, scene_name, entry, seed, seed, limit, 10.0))
+    return record.values["first_solution_time"], int(record.values["edge_collision_checks"])
+
+
+def one(job: tuple[str, str, int, float]) -> tuple[str, str, float, int]:
+    who, scene_name, seed, limit = job
+    first, checks = (ours if who == "IB-RRT" else theirs)(scene_name, seed + 1, limit)
+    return who, scene_name, first, checks
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("scenes", nargs="*", default=[s for s in shipped_scenes() if not s[0].isupper()])
+    parser.add_argument("--seeds", type=int, default=30)
+    parser.add_argument("--limit", type=float, default=10.0, help="seconds before a run counts as unsolved")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    args = parser.parse_args()
+    jobs = [(who, s, seed, args.limit) for s in args.scenes for seed in range(args.seeds) for who in ("IB-RRT", "RRT")]
+    results: dict[tuple[str, str], list[tuple[float, int]]] = {}
+    with ProcessPoolExecutor(args.workers) as pool:
+        for who, scene_name, first, checks in pool.map(one, jobs):
+            results.setdefault((scene_name, who), []).append((first, checks))
+    print(f"first-solution time, {args.seeds} seeds per scene, limit {args.limit:g} s (unsolved count as inf)")
+    print(f"{'scene':10s} {'IB-RRT s':>10s} {'RRT s':>10s} {'ratio':>7s} {'solved':>9s} {'checks':>13s}")
+    ratios = []
+    for s in args.scenes:
+        a, b = results[(s, "IB-RRT")], results[(s, "RRT")]
+        ta, tb = float(np.median([x for x, _ in a])), float(np.median([x for x, _ in b]))
+        ratio = ta / tb if math.isfinite(tb) and tb > 0 else math.nan
+        ratios.append(ratio)
+        solved = f"{sum(math.isfinite(x) for x, _ in a)}/{sum(math.isfinite(x) for x, _ in b)}"
+        checks = f"{np.median([c for _, c in a]):.0f}/{np.median([c for _, c in b]):.0f}"
+        print(f"{s:10s} {ta:10.4f} {tb:10.4f} {ratio:7.2f} {solved:>9s} {checks:>13s}")
+    print(f"worst ratio {max(ratios):.2f}, geometric mean {math.exp(np.mean(np.log(ratios))):.2f} (target <= 1.0)")
+
+
+if __name__ == "__main__":
+    main()
