@@ -223,3 +223,28 @@ def test_each_ompl_planner_solves_and_is_rechecked(tmp_path):
     assert len(rows) == 6
     for name, solved, correct, checks in rows:
         assert solved == 1 and correct == 1 and checks > 0, name
+
+
+def test_the_ompl_harness_counts_each_runs_own_checks(tmp_path):
+    """A worker may run several OMPL jobs on one cached scene (benchmarks/first_solution.py
+    does): each record must count its own checks, not the scene checker's running total."""
+    pytest.importorskip("ompl")
+    code = """
+import json
+from oirrt3d.benchmark.config import PlannerEntry
+from oirrt3d.benchmark.ompl_harness import run_ompl
+from oirrt3d.benchmark.runner import Job, scene_for
+entry = PlannerEntry("ompl:RRT", None, "RRT", options={"goal_bias": 0.05})
+stats = scene_for("windows").problem.checker.stats
+out = []
+for seed in (1, 2):
+    before = stats.motion_checks
+    record = run_ompl(Job("windows", "windows", entry, seed, seed, 5.0, 10.0))
+    out.append([record.values["edge_collision_checks"], stats.motion_checks - before, record.status])
+print(json.dumps(out))
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    runs = json.loads(r.stdout.strip().splitlines()[-1])
+    for own, delta, _ in runs:
+        assert own == delta > 0

@@ -298,3 +298,17 @@ def test_batched_targets_match_a_fresh_computation_every_iteration(scene_cache, 
     stream.next = next_checked
     result = p.solve(max_iterations=4000, seed=3)
     assert result.solved and len(checked) > 3000 and max(checked) > 100
+
+
+@pytest.mark.parametrize("optimiser", [None, "shortcut"])
+def test_stop_when_solved_returns_at_the_first_path(scene_cache, optimiser):
+    scene = scene_cache("windows")
+    first = plan(scene, "ib-rrt", max_iterations=20000, seed=1, optimiser=optimiser)
+    p = make_planner(scene, "ib-rrt", optimiser)
+    quick = p.solve(max_iterations=20000, seed=1, stop_when_solved=True)
+    check_result(scene.problem, quick)
+    assert len(quick.trace) == 1 and len(quick.raw_trace) == 1
+    # the same run up to its first path, then stopped there
+    assert quick.raw_trace[0][1] == first.raw_trace[0][1]
+    assert quick.stats["iterations"] < first.stats["iterations"]
+    assert p.solve(max_iterations=20000, seed=1).stats["iterations"] == first.stats["iterations"]
