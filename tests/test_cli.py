@@ -87,7 +87,7 @@ def test_plan_with_an_optimiser_and_list_planners(tmp_path):
         "--optimiser",
         "gradient",
         "--max-iterations",
-        "600",
+        "2000",
         "--optimiser-option",
         "alpha_init=0.1",
         "--out",
