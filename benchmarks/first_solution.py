@@ -55,7 +55,8 @@ def one(job: tuple[str, str, int, float]) -> tuple[str, str, float, int]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("scenes", nargs="*", default=[s for s in shipped_scenes() if not s[0].isupper()])
+    toml_scenes = [name for name, path in shipped_scenes().items() if path.suffix == ".toml"]
+    parser.add_argument("scenes", nargs="*", default=toml_scenes)
     parser.add_argument("--seeds", type=int, default=30)
     parser.add_argument("--limit", type=float, default=10.0, help="seconds before a run counts as unsolved")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)

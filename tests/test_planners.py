@@ -226,9 +226,10 @@ def test_every_optimised_planner_solves_every_scene(scene_cache, name, planner, 
     assert result.planner == f"{OPTIMISERS[optimiser]} O{PLANNERS[planner]}"
     assert result.stats["optimiser_calls"] >= 1 and result.stats["optimiser_time"] > 0
     # the incumbent is never worse than the planner's own path at the same moment
-    raw = dict(result.raw_trace)
-    assert raw and result.trace[0][1] <= result.raw_trace[0][1] + 1e-12
-    assert len(raw) >= len(result.trace)
+    # every planner path enters the incumbent trace when it is found, its optimised version later
+    assert result.raw_trace and result.trace[0] == result.raw_trace[0]
+    assert set(result.raw_trace) <= set(result.trace)
+    assert len(result.trace) <= 2 * len(result.raw_trace)
 
 
 def test_optimised_runs_are_reproducible(scene_cache):
@@ -307,7 +308,7 @@ def test_stop_when_solved_returns_at_the_first_path(scene_cache, optimiser):
     p = make_planner(scene, "ib-rrt", optimiser)
     quick = p.solve(max_iterations=20000, seed=1, stop_when_solved=True)
     check_result(scene.problem, quick)
-    assert len(quick.trace) == 1 and len(quick.raw_trace) == 1
+    assert len(quick.raw_trace) == 1 and len(quick.trace) == (1 if optimiser is None else 2)
     # the same run up to its first path, then stopped there
     assert quick.raw_trace[0][1] == first.raw_trace[0][1]
     assert quick.stats["iterations"] < first.stats["iterations"]

@@ -29,7 +29,8 @@ class PlanResult:
         Its weighted length (inf when unsolved).
     trace : tuple of (seconds, cost)
         The incumbent's cost at every improvement; the first entry is the first solution and the
-        costs never increase.
+        costs never increase. With an optimiser, each new planner path enters when it is found
+        and its optimised version when the optimiser is done.
     raw_trace : tuple of (seconds, cost)
         The planner's own path cost at each of its improvements, before any path optimiser.
     stats : dict
@@ -254,22 +255,26 @@ class Planner:
         return self._incumbent.cost <= self.sampler.c_min * (1.0 + 1e-9) + self.problem.goal_tolerance
 
     def _solution(self, path: np.ndarray, cost: float) -> bool:
-        """Offer a new planner path; returns True when it (optimised) became the incumbent."""
+        """Offer a new planner path; returns True when it became the incumbent.
+
+        The planner's path is the incumbent from the moment it is found, and its optimised version
+        replaces it when the optimiser is done: a slow optimiser never leaves the run without the
+        path it already has.
+        """
         inc = self._incumbent
         if cost >= inc.cost:
             return False
-        self._run.raw_trace.append((self._elapsed(), cost))
-        raw = path
+        now = self._elapsed()
+        self._run.raw_trace.append((now, cost))
+        inc.path, inc.cost, inc.raw_path, inc.changed = path, cost, path, True
+        self._run.trace.append((now, cost))
         if self.optimiser is not None:
             result = self.optimiser(path, self._run.deadline, self.rng)
             self._run.optimiser_calls += 1
             self._run.optimiser_time += result.time
             if result.cost < cost:
-                path, cost = result.path, result.cost
-        if cost >= inc.cost:
-            return False
-        inc.path, inc.cost, inc.raw_path, inc.changed = path, cost, raw, True
-        self._run.trace.append((self._elapsed(), cost))
+                inc.path, inc.cost, inc.changed = result.path, result.cost, True
+                self._run.trace.append((self._elapsed(), result.cost))
         return True
 
     def _edge_added(self, child: int) -> None:

@@ -1,0 +1,82 @@
+"""The side-by-side verdict of a vs-OMPL results database: our best against OMPL's best.
+
+For each problem and each time, the median cost over runs of every planner (a run without a path
+by then counts as infinite, so a median is finite only when more than half the runs have one), the
+best of our planners and the best of OMPL's, and their ratio (ours / OMPL's; at most 1.0 means
+ours is as good or better). Prints a Markdown table. Which planners are OMPL's comes from the
+benchmark file.
+
+Run: ``python benchmarks/vs_ompl.py vs-ompl.db [--config benchmarks/vs-ompl.toml] [--times 1 10]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+
+from oirrt3d.benchmark.config import load_config
+from oirrt3d.benchmark.database import open_database
+from oirrt3d.benchmark.report import read_experiment
+
+
+def median_at(runs, t: float) -> float:
+    return float(np.quantile(runs.costs(np.array([t]))[:, 0], 0.5, method="higher"))
+
+
+def best(planners, t: float) -> tuple[float, str]:
+    scored = sorted((median_at(p, t), p.name) for p in planners)
+    return scored[0] if scored else (math.inf, "-")
+
+
+def ratio_text(ours: float, theirs: float) -> str:
+    if math.isinf(ours) and math.isinf(theirs):
+        return "neither"
+    if math.isinf(theirs):
+        return "ours only"
+    if math.isinf(ours):
+        return "OMPL only"
+    return f"{ours / theirs:.3f}"
+
+
+def main() -> None:
+    here = Path(__file__).resolve().parent
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("db")
+    parser.add_argument("--config", default=str(here / "vs-ompl.toml"))
+    parser.add_argument("--times", type=float, nargs="+", default=[1.0, 10.0])
+    args = parser.parse_args()
+    ompl = {e.name for e in load_config(args.config).planners if e.is_ompl}
+    conn = open_database(args.db)
+    head = " | ".join(f"ours @{t:g} s | OMPL @{t:g} s | ratio" for t in args.times)
+    print(f"| problem | runs | {head} |")
+    print("| --- | --- | " + " | ".join("--- | --- | ---" for _ in args.times) + " |")
+    ratios = {t: [] for t in args.times}
+    for exp_id, name in conn.execute("SELECT id, name FROM experiments ORDER BY id").fetchall():
+        planners = read_experiment(conn, exp_id)
+        if not planners:
+            continue
+        runs = min(len(p.traces) for p in planners)
+        cells = []
+        for t in args.times:
+            (a, a_name), (b, b_name) = (
+                best([p for p in planners if p.name not in ompl], t),
+                best([p for p in planners if p.name in ompl], t),
+            )
+            cells += [
+                f"{a:.4g} ({a_name})" if math.isfinite(a) else "—",
+                f"{b:.4g} ({b_name})" if math.isfinite(b) else "—",
+            ]
+            cells.append(ratio_text(a, b))
+            ratios[t].append((a, b))
+        print(f"| {name.split(': ', 1)[-1]} | {runs} | " + " | ".join(cells) + " |")
+    for t in args.times:
+        met = sum(a <= b for a, b in ratios[t] if not (math.isinf(a) and math.isinf(b)))
+        decided = sum(not (math.isinf(a) and math.isinf(b)) for a, b in ratios[t])
+        print(f"\nat {t:g} s: ours as good or better on {met} of {decided} problems where anyone has a median")
+
+
+if __name__ == "__main__":
+    main()
