@@ -15,14 +15,21 @@ Run: ``python benchmarks/profile.py [--time 10] [--scenes default Easy] [--break
 from __future__ import annotations
 
 import argparse
-import cProfile
 import io
 import os
-import pstats
+import sys
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 from oirrt3d.benchmark.runner import scene_for
 from oirrt3d.planners import plan, planner_names
+
+# This file's name is the standard library's profile module's, which cProfile imports: take this
+# folder off the path first, so that the import finds the real one.
+_HERE = Path(__file__).resolve().parent
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
+import cProfile  # noqa: E402
+import pstats  # noqa: E402
 
 
 def one(job: tuple[str, str, str | None, float]) -> tuple[str, str, dict]:

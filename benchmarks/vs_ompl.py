@@ -38,7 +38,7 @@ def ratio_text(ours: float, theirs: float) -> str:
         return "ours only"
     if math.isinf(ours):
         return "OMPL only"
-    return f"{ours / theirs:.3f}"
+    return f"{ours / theirs:.4f}"
 
 
 def main() -> None:
@@ -66,8 +66,8 @@ def main() -> None:
                 best([p for p in planners if p.name in ompl], t),
             )
             cells += [
-                f"{a:.4g} ({a_name})" if math.isfinite(a) else "—",
-                f"{b:.4g} ({b_name})" if math.isfinite(b) else "—",
+                f"{a:.5g} ({a_name})" if math.isfinite(a) else "—",
+                f"{b:.5g} ({b_name})" if math.isfinite(b) else "—",
             ]
             cells.append(ratio_text(a, b))
             ratios[t].append((a, b))
