@@ -94,6 +94,8 @@ class TargetStream:
         self._is_goal = np.empty(0, dtype=bool)
         self._idx = np.empty((0, k), dtype=np.int64)
         self._dist = np.empty((0, k))
+        self._wpoints = np.empty((0, space.dimension))  # targets in weighted coordinates
+        self._kth2 = np.empty(0)  # squared distance to each target's k-th nearest node
         self._rows: list[Target] = []
 
     def next(self, tree: Tree, rng: np.random.Generator, cost: float) -> Target | None:
@@ -173,7 +175,7 @@ class TargetStream:
             self._rows[r] = t
 
     def _candidates(self, tree: Tree, points: np.ndarray, idx: np.ndarray, dist: np.ndarray) -> list[Target]:
-        """Steer every target toward from each of its nearest nodes: ``points (m, n)``, ``idx, dist (m, k)``."""
+        """Steer from each of its nearest nodes toward every target: ``points (m, n)``, ``idx, dist (m, k)``."""
         step = self.step
         parent_pts = tree.points[idx]  # (m, k, n)
         with np.errstate(divide="ignore", invalid="ignore"):
