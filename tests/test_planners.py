@@ -284,7 +284,8 @@ def test_batched_targets_match_a_fresh_computation_every_iteration(scene_cache, 
         k = min(stream.k, len(tree))
         assert sorted(d[t.parents].tolist()) == pytest.approx(np.sort(d)[:k].tolist())
         for c, i in enumerate(t.parents):
-            expected = p._steer(tree.points[i], t.point, p.step)
+            a, d = tree.points[i], space.distance(tree.points[i], t.point)
+            expected = t.point if d <= p.step else a + (p.step / d) * (t.point - a)
             assert np.allclose(t.new[c], expected)
             assert t.length[c] == pytest.approx(space.distance(tree.points[i], expected))
             assert t.to_goal[c] == pytest.approx(space.distance(expected, scene.goal))

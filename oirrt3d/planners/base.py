@@ -325,13 +325,3 @@ class Planner:
                 stats=self.checker.stats.snapshot(),
             )
         )
-
-    def _steer(self, a: np.ndarray, b: np.ndarray, step: float) -> np.ndarray:
-        d = self.space.distance(a, b)
-        return b.copy() if d <= step else a + (step / d) * (b - a)
-
-    def _reaches_goal(self, q: np.ndarray) -> bool:
-        tol = self.problem.goal_tolerance
-        if tol > 0:
-            return self.space.distance(q, self.problem.goal) <= tol
-        return bool(np.array_equal(q, self.problem.goal))
