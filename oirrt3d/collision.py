@@ -30,7 +30,6 @@ from oirrt3d.robot import Robot
 from oirrt3d.space import ConfigurationSpace
 
 MOTION_MODES = ("certified", "discrete")
-_EYE = np.eye(3)
 
 
 @dataclass(frozen=True)
@@ -75,19 +74,44 @@ def _fcl_geometry(ob: Obstacle):
     return _bvh(ob.mesh.vertices, ob.mesh.faces)
 
 
-def _z_to(ux: float, uy: float, uz: float) -> np.ndarray:
-    """A rotation whose third column is the unit vector ``(ux, uy, uz)`` (capsules lie along local z).
+def _world_box(ob: Obstacle) -> list[float]:
+    """Axis-aligned world bounds of the obstacle's exact geometry: ``[lower (3), upper (3)]``.
 
-    Written out in scalars: ``np.cross`` on 3-vectors costs more than the FCL query it feeds.
+    Primitives from their size (their drawing meshes are inscribed tessellations, smaller than the
+    shape), meshes from their vertices.
     """
-    if abs(ux) < 0.9:  # x = e_x cross u, normalised
-        x0, x1, x2 = 0.0, -uz, uy
-    else:  # x = e_y cross u
-        x0, x1, x2 = uz, 0.0, -ux
-    norm = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
-    x0, x1, x2 = x0 / norm, x1 / norm, x2 / norm
-    y0, y1, y2 = uy * x2 - uz * x1, uz * x0 - ux * x2, ux * x1 - uy * x0
-    return np.array([[x0, y0, ux], [x1, y1, uy], [x2, y2, uz]])
+    if ob.kind == "mesh":
+        return ob.mesh.bounds.ravel().tolist()
+    R, c = np.asarray(ob.rotation, dtype=float), np.asarray(ob.position, dtype=float)
+    if ob.kind == "box":
+        half = np.abs(R) @ (0.5 * np.asarray(ob.size))
+    elif ob.kind == "sphere":
+        half = np.full(3, ob.size[0])
+    else:  # cylinder: radius, height along local z
+        radius, h = ob.size[0], 0.5 * ob.size[1]
+        axis = R[:, 2]
+        half = np.abs(axis) * h + radius * np.sqrt(np.clip(1.0 - axis * axis, 0.0, None))
+    return (c - half).tolist() + (c + half).tolist()
+
+
+_IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])  # a quaternion (w, x, y, z)
+
+
+def _z_to_quaternions(d: np.ndarray, length: np.ndarray) -> np.ndarray:
+    """Unit quaternions ``(w, x, y, z)`` turning local z onto ``±d`` for the rows ``d (m, 3)`` of
+    lengths ``length (m,)`` (identity where the length is 0): ``(m, 4)``.
+
+    A capsule is symmetric end for end, so each row turns z onto whichever of ``d, -d`` points up:
+    that keeps ``1 + u_z >= 1`` and the half-angle formula free of cancellation.
+    """
+    signed = np.where(d[:, 2] < 0, -length, length)
+    u = np.divide(d, signed[:, None], out=np.zeros_like(d), where=signed[:, None] != 0)
+    w = 1.0 + u[:, 2]
+    q = np.zeros((len(d), 4))
+    q[:, 0], q[:, 1], q[:, 2] = w, -u[:, 1], u[:, 0]
+    q /= np.sqrt(2.0 * w)[:, None]
+    q[length == 0] = _IDENTITY
+    return q
 
 
 class FCLChecker:
@@ -137,6 +161,11 @@ class FCLChecker:
         if self._objects:
             self._manager.registerObjects(self._objects)
             self._manager.setup()
+        # World boxes of the obstacles (lower, upper), for the batched segment check's broad phase;
+        # the margin keeps them conservative under rounding.
+        self._object_boxes = np.array([_world_box(o) for o in self.obstacles]).reshape(-1, 6)
+        self._box_margin = 1e-9 * max(1.0, float(np.abs(self._object_boxes).max(initial=0.0)))
+        self._request = fcl.CollisionRequest()
 
         if robot.shape == "mesh":
             self._robot_geom = _bvh(robot.mesh.vertices, robot.mesh.faces)
@@ -152,6 +181,7 @@ class FCLChecker:
         self._capsule = fcl.Capsule(robot.radius, 1.0)
         self._capsule_obj = fcl.CollisionObject(self._capsule, fcl.Transform())
         self._lower, self._upper = space.lower.tolist(), space.upper.tolist()
+        self._bounds2 = np.array([np.tile(space.lower, 2), np.tile(space.upper, 2)])  # for rows (a | b)
 
         solid_meshes = [i for i, o in enumerate(self.obstacles) if o.kind == "mesh" and o.solid]
         self._solids = [Solid(self.obstacles[i].mesh) for i in solid_meshes]
@@ -162,6 +192,12 @@ class FCLChecker:
             self._obstacle_refs = np.vstack(refs)
         else:
             self._obstacle_refs = np.zeros((0, 3))
+
+    @property
+    def batched_motion_check(self) -> bool:
+        """True when :meth:`check_motions` is much cheaper per segment than :meth:`check_motion`
+        (point and sphere robots, certified mode), so planners may check segments in batches."""
+        return self.motion == "certified" and self.robot.shape != "mesh"
 
     # ------------------------------------------------------------------ state checks
     def is_valid(self, q: np.ndarray) -> bool:
@@ -234,6 +270,21 @@ class FCLChecker:
                     return True
         return False
 
+    def _points_in_solids(self, p: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """:meth:`_point_in_solid` of the rows of ``p`` ``(m, 3)`` where ``rows`` (``(m,) bool``)
+        is set: ``(m,) bool``, False elsewhere."""
+        inside = np.zeros(len(p), dtype=bool)
+        boxed = np.all(
+            (p[:, None, :] >= self._solid_bounds[None, :, :3]) & (p[:, None, :] <= self._solid_bounds[None, :, 3:]),
+            axis=2,
+        )
+        boxed &= rows[:, None]
+        for s_ in np.flatnonzero(boxed.any(axis=0)).tolist():
+            near = np.flatnonzero(boxed[:, s_] & ~inside)
+            if len(near):
+                inside[near] = self._solids[s_].contains(p[near])
+        return inside
+
     # ------------------------------------------------------------------ segment checks
     def check_motion(self, a: np.ndarray, b: np.ndarray) -> bool:
         """True only when every configuration on the segment ``a -> b`` is valid."""
@@ -266,15 +317,75 @@ class FCLChecker:
         return True
 
     def _capsule_collides(self, pa: np.ndarray, pb: np.ndarray) -> bool:
+        """The single-segment form of :meth:`check_motions`' capsule set-up, in Python floats
+        (numpy on 3-vectors costs more than the FCL query); the same operations, so the same pose."""
         (ax, ay, az), (bx, by, bz) = pa.tolist(), pb.tolist()
         dx, dy, dz = bx - ax, by - ay, bz - az
         length = math.sqrt(dx * dx + dy * dy + dz * dz)
-        R = _z_to(dx / length, dy / length, dz / length) if length > 0 else _EYE
+        if length > 0:
+            signed = -length if dz < 0 else length
+            ux, uy, w = dx / signed, dy / signed, 1.0 + dz / signed
+            norm = math.sqrt(2.0 * w)
+            quat = np.array([w / norm, -uy / norm, ux / norm, 0.0])
+        else:
+            quat = _IDENTITY
+        self._set_capsule(length, quat, np.array([0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)]))
+        return self._collide(self._capsule_obj)
+
+    def _set_capsule(self, length: float, quat: np.ndarray, centre: np.ndarray) -> None:
         self._capsule.lz = length
         self._capsule.computeLocalAABB()
-        centre = np.array([0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)])
-        self._capsule_obj.setTransform(fcl.Transform(R, centre))
-        return self._collide(self._capsule_obj)
+        self._capsule_obj.setTransform(fcl.Transform(quat, centre))
+
+    def _capsule_hits(self, candidates: list[int]) -> bool:
+        """Does the placed capsule touch any of these obstacles? (Direct pair queries.)"""
+        result = fcl.CollisionResult()
+        t0 = time.perf_counter()
+        try:
+            return any(fcl.collide(self._capsule_obj, self._objects[o], self._request, result) for o in candidates)
+        finally:
+            self.stats.backend_time += time.perf_counter() - t0
+
+    def check_motions(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """``(m, n), (m, n) -> (m,) bool``: :meth:`check_motion` of each pair of rows.
+
+        For point and sphere robots (certified mode) the bounds, inside tests and capsule poses of
+        all rows are computed at once, and a broad phase in numpy (capsule boxes against obstacle
+        boxes) leaves FCL only the pairs whose boxes overlap, one direct query each; otherwise the
+        rows are checked one by one. Same answers as :meth:`check_motion`, several times faster
+        per segment.
+        """
+        a, b = np.atleast_2d(a), np.atleast_2d(b)
+        if self.motion == "discrete" or self.robot.shape == "mesh":
+            return np.array([self.check_motion(x, y) for x, y in zip(a, b, strict=True)], dtype=bool)
+        t0 = time.perf_counter()
+        self.stats.motion_checks += len(a)
+        ab = np.concatenate([a, b], axis=1)
+        ok = np.all((ab >= self._bounds2[0]) & (ab <= self._bounds2[1]), axis=1)
+        pa, pb = self.robot.translation(a), self.robot.translation(b)
+        if self._solids:
+            ok &= ~self._points_in_solids(pa, ok)
+        if self._objects:
+            r = self.robot.radius + self._box_margin
+            low, high = np.minimum(pa, pb) - r, np.maximum(pa, pb) + r
+            overlap = np.all(low[:, None, :] <= self._object_boxes[None, :, 3:], axis=2) & np.all(
+                high[:, None, :] >= self._object_boxes[None, :, :3], axis=2
+            )
+            overlap &= ok[:, None]
+            rows = np.flatnonzero(overlap.any(axis=1))
+            if len(rows):
+                d = pb[rows] - pa[rows]
+                length = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2])
+                quat = _z_to_quaternions(d, length)
+                centre = 0.5 * (pa[rows] + pb[rows])
+                hits = overlap[rows]
+                per_row = np.split(np.nonzero(hits)[1], np.cumsum(hits.sum(axis=1))[:-1])
+                for j, (i, candidates) in enumerate(zip(rows.tolist(), per_row, strict=True)):
+                    self._set_capsule(float(length[j]), quat[j], centre[j])
+                    if self._capsule_hits(candidates.tolist()):
+                        ok[i] = False
+        self.stats.check_time += time.perf_counter() - t0
+        return ok
 
     def _clearance_at(self, R: np.ndarray, t: np.ndarray) -> float:
         self._robot_obj.setRotation(R)

@@ -344,3 +344,63 @@ def test_planar_turning_mesh_robot_and_point_robot_segments(write_scene):
     point = room(write_scene, wall, shape="point", robot_extra="")
     assert not point.check_motion([4.0, 5.0, 5.0], [6.0, 5.0, 5.0])
     assert point.check_motion([4.0, 5.0, 5.0], [4.999, 9.0, 1.0])
+
+
+def _segments(scene, rng, m=300):
+    """Random segments of all lengths, some leaving the bounds, some of length zero."""
+    lo, hi = scene.space.lower, scene.space.upper
+    a = rng.uniform(lo, hi, (m, scene.dimension))
+    b = a + rng.normal(0.0, 1.0, a.shape) * rng.uniform(0.0, 0.3, (m, 1)) * (hi - lo)
+    b[::17] = a[::17]  # zero length: the capsule is a sphere
+    b[5::23] = hi + 1.0  # leaves the bounds
+    return a, b
+
+
+@pytest.mark.parametrize("name", ["default", "forest", "clutter", "ground", "windows", "piano"])
+def test_batched_segment_checks_answer_as_single_checks(scene_cache, name):
+    scene = scene_cache(name)
+    checker = scene.checker
+    a, b = _segments(scene, np.random.default_rng(5))
+    single = np.array([checker.check_motion(x, y) for x, y in zip(a, b, strict=True)])
+    before = checker.stats.motion_checks
+    batched = checker.check_motions(a, b)
+    assert checker.stats.motion_checks - before == len(a)
+    assert batched.dtype == bool and np.array_equal(batched, single)
+    assert 0.1 < single.mean() < 0.95, "both outcomes must be well represented"
+    assert checker.batched_motion_check == (scene.robot.shape != "mesh")
+
+
+def test_batched_segment_checks_among_solids_and_rotated_primitives(solids_scene):
+    checker = solids_scene.checker
+    a, b = _segments(solids_scene, np.random.default_rng(6), m=600)
+    a[:40] = [1.6, 1.6, 2.0]  # starting inside the non-convex mesh
+    single = np.array([checker.check_motion(x, y) for x, y in zip(a, b, strict=True)])
+    assert np.array_equal(checker.check_motions(a, b), single)
+    assert not single[:40].any() and single.any()
+
+
+def test_world_boxes_hold_the_exact_primitives():
+    from oirrt3d.collision import _world_box
+    from oirrt3d.geometry import rpy_matrix
+    from oirrt3d.obstacles import make_primitive
+
+    rng = np.random.default_rng(2)
+    for kind, size in (("box", [2.0, 1.0, 0.5]), ("sphere", [1.5]), ("cylinder", [0.7, 3.0])):
+        R, c = rpy_matrix(rng.uniform(-np.pi, np.pi, 3)), rng.uniform(-5, 5, 3)
+        ob = make_primitive(kind, size, R, c, kind)
+        box = np.array(_world_box(ob))
+        # points on the exact surface, in the primitive's frame, then placed
+        u = rng.normal(size=(4000, 3))
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        if kind == "box":
+            local = u / np.abs(u).max(axis=1, keepdims=True) * (0.5 * np.array(size))
+        elif kind == "sphere":
+            local = size[0] * u
+        else:
+            ring = u[:, :2] / np.linalg.norm(u[:, :2], axis=1, keepdims=True)
+            local = np.column_stack([size[0] * ring, rng.uniform(-0.5, 0.5, len(u)) * size[1]])
+        world = local @ R.T + c
+        assert np.all(world >= box[:3] - 1e-9) and np.all(world <= box[3:] + 1e-9), kind
+        # and tight: the surface comes within 2 % of every face of the box
+        span = box[3:] - box[:3]
+        assert np.all(world.min(axis=0) - box[:3] < 0.02 * span) and np.all(box[3:] - world.max(axis=0) < 0.02 * span)

@@ -270,10 +270,11 @@ def test_optimiser_arguments(scene_cache):
 def test_batched_targets_match_a_fresh_computation_every_iteration(scene_cache, planner):
     """The target stream draws ahead; every target it hands out must be what computing it afresh
     against the current tree and best cost gives: the k nearest nodes, the steered points, their
-    costs, and (for samples) membership of the current informed set."""
+    costs, (for samples) membership of the current informed set, and the segment check it did
+    ahead of use, if any."""
     scene = scene_cache("windows")
     p = make_planner(scene, planner)
-    stream, space, checked = p.targets, scene.space, []
+    stream, space, checked, prechecked = p.targets, scene.space, [], []
     original = stream.next
 
     def next_checked(tree, rng, cost):
@@ -294,12 +295,16 @@ def test_batched_targets_match_a_fresh_computation_every_iteration(scene_cache, 
         assert np.all(np.diff(costs) >= -1e-12)
         if not np.array_equal(t.point, scene.goal):
             assert p.sampler.heuristic(t.point) <= cost + 1e-9
+        if t.checked is not None:  # checked ahead: the segment as it is now
+            assert t.checked == scene.checker.check_motion(tree.points[t.parents[0]], t.new[0])
+            prechecked.append(t.checked)
         checked.append(len(tree))
         return t
 
     stream.next = next_checked
     result = p.solve(max_iterations=4000, seed=3)
     assert result.solved and len(checked) > 3000 and max(checked) > 100
+    assert len(prechecked) > 1000 and 0 < np.mean(prechecked) < 1
 
 
 @pytest.mark.parametrize("optimiser", [None, "shortcut"])
@@ -314,3 +319,21 @@ def test_stop_when_solved_returns_at_the_first_path(scene_cache, optimiser):
     assert quick.raw_trace[0][1] == first.raw_trace[0][1]
     assert quick.stats["iterations"] < first.stats["iterations"]
     assert p.solve(max_iterations=20000, seed=1).stats["iterations"] == first.stats["iterations"]
+
+
+@pytest.mark.parametrize("planner", list(PLANNERS))
+def test_checking_segments_ahead_changes_nothing_but_speed(scene_cache, planner):
+    scene = scene_cache("windows")
+    ahead = make_planner(scene, planner)
+    alone = make_planner(scene, planner)
+    assert ahead.targets.check_motions is not None
+    alone.targets.check_motions = None
+    a, b = (p.solve(max_iterations=6000, seed=3) for p in (ahead, alone))
+    assert (
+        a.solved
+        and a.raw_trace[0][1] == b.raw_trace[0][1]
+        and [c for _, c in a.raw_trace] == [c for _, c in b.raw_trace]
+    )
+    assert np.array_equal(a.path, b.path) and a.stats["nodes"] == b.stats["nodes"]
+    # the checks done ahead and not used are the only extra ones
+    assert b.stats["motion_checks"] <= a.stats["motion_checks"] <= 1.2 * b.stats["motion_checks"]

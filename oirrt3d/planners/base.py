@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from oirrt3d.planners.targets import TargetStream
 from oirrt3d.problem import Problem
 from oirrt3d.sampling import InformedSampler
 
@@ -223,6 +224,13 @@ class Planner:
         )
 
     # ----------------------------------------------------------------- for subclasses
+    def _target_stream(self, goal_bias: float, step: float, k: int = 1) -> TargetStream:
+        """The batched targets of the planner's iterations. Segments are checked ahead in batches
+        when the checker says batches pay (``batched_motion_check``), else one by one."""
+        checker = self.checker
+        batch = checker.check_motions if getattr(checker, "batched_motion_check", False) else None
+        return TargetStream(self.space, self.sampler, self.problem.goal, goal_bias, step, k, check_motions=batch)
+
     def _search(self) -> None:
         raise NotImplementedError
 

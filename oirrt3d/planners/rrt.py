@@ -19,7 +19,6 @@ import math
 from dataclasses import dataclass
 
 from oirrt3d.planners.base import Planner, default_step
-from oirrt3d.planners.targets import TargetStream
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 
@@ -76,9 +75,7 @@ class InformedRRT(Planner):
         super().__init__(problem, optimiser)
         self.step = self.options.step_size or default_step(problem)
         self.tree: Tree | None = None
-        self.targets = TargetStream(
-            self.space, self.sampler, problem.goal, self.options.goal_bias, self.step, self.options.k
-        )
+        self.targets = self._target_stream(self.options.goal_bias, self.step, self.options.k)
 
     def _node_count(self) -> int:
         return 0 if self.tree is None else len(self.tree)
@@ -122,7 +119,10 @@ class InformedRRT(Planner):
             if cost + target.to_goal[c] >= bound:
                 continue
             q_new = target.new[c]
-            if not self.checker.check_motion(tree.points[parent], q_new):
+            ok = target.checked if c == 0 else None
+            if ok is None:
+                ok = self.checker.check_motion(tree.points[parent], q_new)
+            if not ok:
                 continue
             child = tree.add(q_new, parent, cost)
             self._edge_added(child)

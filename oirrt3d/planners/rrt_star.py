@@ -23,7 +23,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from oirrt3d.planners.base import Planner, default_step
-from oirrt3d.planners.targets import TargetStream
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 from oirrt3d.sampling import unit_ball_volume
@@ -74,7 +73,7 @@ class InformedRRTStar(Planner):
         super().__init__(problem, optimiser)
         self.step = self.options.step_size or default_step(problem)
         self.tree: Tree | None = None
-        self.targets = TargetStream(self.space, self.sampler, problem.goal, self.options.goal_bias, self.step)
+        self.targets = self._target_stream(self.options.goal_bias, self.step)
         d = self.space.dimension
         self._k_rrg = self.options.rewire_factor * math.e * (1.0 + 1.0 / d)
         self._set_measure(self.space.measure)
@@ -118,7 +117,10 @@ class InformedRRTStar(Planner):
             return  # the goal is in the tree already; rewiring improves it
         if target.from_start[0] + to_goal >= self.best_cost + tol:
             return  # outside the informed set: no path through it can be better
-        if not checker.check_motion(tree.points[nearest], q_new):
+        ok = target.checked
+        if ok is None:
+            ok = checker.check_motion(tree.points[nearest], q_new)
+        if not ok:
             return
         near, dist = self._near(q_new)
         # Choose the parent: cheapest cost-to-come through each neighbour, checked in that order.

@@ -1,21 +1,28 @@
 """Sampling targets drawn in batches, each with its nearest tree nodes and steered candidates.
 
 A planner's iteration draws a target (the goal with probability ``goal_bias``, else an informed
-sample), finds the nearest tree nodes, steers toward the target and bounds the cost of the result.
-Done one at a time, these are a dozen small numpy calls per iteration, which cost far more than the
-collision check that follows. Done for a batch they are a dozen calls per batch, and the results stay
-exact for the current tree:
+sample), finds the nearest tree nodes, steers toward the target, bounds the cost of the result and
+checks the segment to it. Done one at a time, the first four are a dozen small numpy calls per
+iteration and the check is a Python call around a short FCL query, all of which cost far more than
+the query itself. Done for a batch they are a dozen calls per batch, and the results stay exact
+for the current tree:
 
-* nodes added since the batch was drawn are compared with every unused target at once, and the
-  targets whose nearest set they change are recomputed;
+* nodes added since the batch was drawn are compared with every unused target at once; the
+  targets whose nearest set they change are recomputed (and re-checked) when they are next used;
 * when the best cost falls, the targets outside the new, smaller informed set are dropped: the rest
   are then uniform samples of the new set (rejection from a superset), as drawing afresh would give;
 * a new or pruned tree starts a new batch.
+
+With a checker whose batched segment check is cheaper per segment (``batched_motion_check``), the
+first candidate of the next ``window`` targets is checked in one call, ahead of use, once the tree
+has ``4 * window`` nodes. A check whose target changes before its use is spent for nothing; the
+window and the tree size bound that waste.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -23,6 +30,8 @@ import numpy as np
 from oirrt3d.planners.tree import Tree
 from oirrt3d.sampling import InformedSampler
 from oirrt3d.space import ConfigurationSpace
+
+MotionBatch = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
 class Target(NamedTuple):
@@ -43,6 +52,9 @@ class Target(NamedTuple):
         Weighted length of each extension: the cost-to-come of ``new`` is the parent's plus this.
     to_goal, from_start : list of float
         Weighted distance from each new configuration to the goal, and from the start.
+    checked : bool or None
+        The segment check of the first candidate (``parents[0] -> new[0]``) when the stream has
+        done it already, else None.
     """
 
     point: np.ndarray
@@ -51,6 +63,7 @@ class Target(NamedTuple):
     length: list[float]
     to_goal: list[float]
     from_start: list[float]
+    checked: bool | None = None
 
 
 class TargetStream:
@@ -72,6 +85,12 @@ class TargetStream:
         recompute more targets as the tree grows under them.
     """
 
+    _ROW_ARRAYS = (
+        "_points", "_is_goal", "_idx", "_dist", "_wpoints", "_kth2",
+        "_parents", "_new", "_length", "_to_goal", "_from_start", "_stale", "_checked",
+    )  # fmt: skip
+    """Arrays with one row per target of the batch."""
+
     def __init__(
         self,
         space: ConfigurationSpace,
@@ -81,78 +100,98 @@ class TargetStream:
         step: float,
         k: int = 1,
         batch: int = 64,
+        check_motions: MotionBatch | None = None,
+        window: int = 32,
     ) -> None:
         self.space, self.sampler, self.goal = space, sampler, np.asarray(goal, dtype=float)
         self.goal_bias, self.step, self.k, self.batch = goal_bias, step, k, batch
+        self.check_motions, self.window = check_motions, window
         self.w = space.weights
         self._tree: Tree | None = None
         self._generation = -1
         self._size = 0
         self._cost = math.inf
         self._pos = 0
-        self._points = np.empty((0, space.dimension))
+        self._ready = 0  # rows [_pos, _ready) are computed and, with a batched check, checked
+        n = space.dimension
+        self._points = np.empty((0, n))
         self._is_goal = np.empty(0, dtype=bool)
         self._idx = np.empty((0, k), dtype=np.int64)
         self._dist = np.empty((0, k))
-        self._wpoints = np.empty((0, space.dimension))  # targets in weighted coordinates
+        self._wpoints = np.empty((0, n))  # targets in weighted coordinates
         self._kth2 = np.empty(0)  # squared distance to each target's k-th nearest node
-        self._rows: list[Target] = []
+        self._parents = np.empty((0, k), dtype=np.int64)  # _idx in the order the candidates are tried
+        self._new = np.empty((0, k, n))
+        self._length = self._to_goal = self._from_start = np.empty((0, k))
+        self._stale = np.empty(0, dtype=bool)  # nearest set changed since the candidates were computed
+        self._checked = np.empty(0, dtype=np.int8)  # first candidate's check: -1 not done, 0 / 1
 
     def next(self, tree: Tree, rng: np.random.Generator, cost: float) -> Target | None:
         """The next target for ``tree`` under best cost ``cost``; None when sampling found nothing
         (the informed set is a tiny part of what it draws from)."""
-        if tree is not self._tree or tree.generation != self._generation or self._pos >= len(self._rows):
+        if tree is not self._tree or tree.generation != self._generation or self._pos >= len(self._points):
             self._draw(tree, rng, cost)
         elif cost < self._cost:
-            self._shrink(tree, cost)
-        if self._pos >= len(self._rows):
+            self._shrink(cost)
+        r = self._pos
+        if r >= len(self._points):
             return None
         if tree.size > self._size:
             self._absorb(tree)
+        if r >= self._ready or self._stale[r]:
+            self._prepare(tree, cost)
         self._pos += 1
-        return self._rows[self._pos - 1]
+        checked = int(self._checked[r])
+        return Target(
+            self._points[r],
+            self._parents[r].tolist(),
+            self._new[r],
+            self._length[r].tolist(),
+            self._to_goal[r].tolist(),
+            self._from_start[r].tolist(),
+            None if checked < 0 else bool(checked),
+        )
 
     # ------------------------------------------------------------------ internals
     def _draw(self, tree: Tree, rng: np.random.Generator, cost: float) -> None:
-        self._tree, self._generation, self._size, self._cost, self._pos = tree, tree.generation, tree.size, cost, 0
+        self._tree, self._generation, self._size, self._cost = tree, tree.generation, tree.size, cost
+        self._pos = self._ready = 0
         goal_slot = rng.random(self.batch) < self.goal_bias
         samples = self.sampler.sample_many(rng, cost, int(np.count_nonzero(~goal_slot)))
         # Slots whose sample was not found are left out, as a failed draw is.
         keep = goal_slot | (np.cumsum(~goal_slot) <= len(samples))
-        points = np.empty((int(np.count_nonzero(keep)), self.space.dimension))
+        m = int(np.count_nonzero(keep))
+        points = np.empty((m, self.space.dimension))
         is_goal = goal_slot[keep]
         points[is_goal] = self.goal
         points[~is_goal] = samples
-        self._set_rows(tree, points, is_goal, *tree.nn.nearest_many(points, self.k))
-
-    def _set_rows(self, tree: Tree, points, is_goal, idx, dist) -> None:
+        idx, dist = tree.nn.nearest_many(points, self.k)
         self._points, self._is_goal, self._idx, self._dist = points, is_goal, idx, dist
         self._wpoints, self._kth2 = points * self.w, dist[:, -1] ** 2
-        self._rows = self._candidates(tree, points, idx, dist)
+        self._stale = np.ones(m, dtype=bool)
+        self._checked = np.full(m, -1, dtype=np.int8)
+        self._resize_candidates()
 
-    def _shrink(self, tree: Tree, cost: float) -> None:
+    def _shrink(self, cost: float) -> None:
         """Drop the unused samples outside the informed set of the new best cost."""
         self._cost = cost
-        rest = slice(self._pos, len(self._rows))
-        points, is_goal = self._points[rest], self._is_goal[rest]
-        inside = is_goal | (self.sampler.heuristic(points) <= cost + self.sampler.tolerance)
+        rest = slice(self._pos, len(self._points))
+        inside = self._is_goal[rest] | (self.sampler.heuristic(self._points[rest]) <= cost + self.sampler.tolerance)
         if inside.all():
             return
-        keep = np.flatnonzero(inside)
-        rows = self._rows[rest]
-        self._points, self._is_goal = points[keep], is_goal[keep]
-        self._idx, self._dist = self._idx[rest][keep], self._dist[rest][keep]
-        self._wpoints, self._kth2 = self._wpoints[rest][keep], self._kth2[rest][keep]
-        self._rows = [rows[i] for i in keep]
+        keep = np.flatnonzero(inside) + self._pos
+        for name in self._ROW_ARRAYS:
+            setattr(self, name, getattr(self, name)[keep])
+        self._ready = int(np.searchsorted(keep, self._ready))
         self._pos = 0
 
     def _absorb(self, tree: Tree) -> None:
-        """Bring the unused targets up to date with the nodes added since they were computed."""
+        """Bring the unused targets' nearest sets up to date with the nodes added since."""
         first, self._size, pos = self._size, tree.size, self._pos
-        if pos >= len(self._rows):
-            return
         if self._idx.shape[1] < self.k:  # the tree had fewer than k nodes: query afresh
-            self._set_rows(tree, self._points, self._is_goal, *tree.nn.nearest_many(self._points, self.k))
+            self._idx, self._dist = tree.nn.nearest_many(self._points, self.k)
+            self._kth2 = self._dist[:, -1] ** 2
+            self._resize_candidates()
             return
         added = tree.nn.weighted(first)  # (a, n); usually a single node
         if len(added) == 1:
@@ -165,18 +204,52 @@ class TargetStream:
         if not len(changed):
             return
         rows = changed + pos
-        d_added = np.sqrt(d2[changed])
-        idx = np.concatenate([self._idx[rows], np.broadcast_to(np.arange(first, tree.size), d_added.shape)], 1)
-        dist = np.concatenate([self._dist[rows], d_added], 1)
-        order = np.argsort(dist, axis=1, kind="stable")[:, : self.k]
-        idx, dist = np.take_along_axis(idx, order, 1), np.take_along_axis(dist, order, 1)
+        if self.k == 1:
+            j = d2[changed].argmin(axis=1)
+            idx, dist = (first + j)[:, None], np.sqrt(d2[changed, j])[:, None]
+        else:
+            d_added = np.sqrt(d2[changed])
+            idx = np.concatenate([self._idx[rows], np.broadcast_to(np.arange(first, tree.size), d_added.shape)], 1)
+            dist = np.concatenate([self._dist[rows], d_added], 1)
+            order = np.argsort(dist, axis=1, kind="stable")[:, : self.k]
+            idx, dist = np.take_along_axis(idx, order, 1), np.take_along_axis(dist, order, 1)
         self._idx[rows], self._dist[rows], self._kth2[rows] = idx, dist, dist[:, -1] ** 2
-        for r, t in zip(rows.tolist(), self._candidates(tree, self._points[rows], idx, dist), strict=True):
-            self._rows[r] = t
+        self._stale[rows] = True
 
-    def _candidates(self, tree: Tree, points: np.ndarray, idx: np.ndarray, dist: np.ndarray) -> list[Target]:
-        """Steer from each of its nearest nodes toward every target: ``points (m, n)``, ``idx, dist (m, k)``."""
+    def _resize_candidates(self) -> None:
+        m, k = self._idx.shape
+        self._parents = np.empty((m, k), dtype=np.int64)
+        self._new = np.empty((m, k, self.space.dimension))
+        self._length, self._to_goal, self._from_start = np.empty((m, k)), np.empty((m, k)), np.empty((m, k))
+        self._stale[:] = True
+
+    def _prepare(self, tree: Tree, cost: float) -> None:
+        """Compute the stale targets of the next window and check their first candidates."""
+        window = np.arange(self._pos, min(self._pos + self.window, len(self._points)))
+        stale = window[self._stale[window]]
+        if len(stale):
+            self._candidates(tree, stale)
+        self._ready = int(window[-1]) + 1
+        # In a small tree most new nodes are nearer to some waiting target than its nearest node, which
+        # would waste a check done ahead; from ``4 * window`` nodes on, few are.
+        if self.check_motions is None or tree.size < 4 * self.window:
+            return
+        length, to_goal = self._length[window, 0], self._to_goal[window, 0]
+        parents = self._parents[window, 0]
+        # Only segments the planner would check: unchecked, within the cost bound, and not
+        # reaching the goal (the planners treat those separately).
+        bound = cost + self.sampler.tolerance
+        todo = (self._checked[window] < 0) & (tree.cost[parents] + length + to_goal < bound)
+        todo &= to_goal > self.sampler.tolerance
+        rows = window[todo]
+        if len(rows):
+            ok = self.check_motions(tree.points[self._parents[rows, 0]], self._new[rows, 0])
+            self._checked[rows] = ok
+
+    def _candidates(self, tree: Tree, rows: np.ndarray) -> None:
+        """Steer from each of their nearest nodes toward the targets ``rows``."""
         step = self.step
+        idx, dist, points = self._idx[rows], self._dist[rows], self._points[rows]
         parent_pts = tree.points[idx]  # (m, k, n)
         with np.errstate(divide="ignore", invalid="ignore"):
             frac = np.where(dist > step, step / dist, 1.0)
@@ -191,9 +264,7 @@ class TargetStream:
             idx, length = np.take_along_axis(idx, order, 1), np.take_along_axis(length, order, 1)
             new = np.take_along_axis(new, order[..., None], 1)
             to_goal, from_start = np.take_along_axis(to_goal, order, 1), np.take_along_axis(from_start, order, 1)
-        return [
-            Target(p, i, q, c, g, s)
-            for p, i, q, c, g, s in zip(
-                points, idx.tolist(), new, length.tolist(), to_goal.tolist(), from_start.tolist(), strict=True
-            )
-        ]
+        self._parents[rows], self._new[rows], self._length[rows] = idx, new, length
+        self._to_goal[rows], self._from_start[rows] = to_goal, from_start
+        self._stale[rows] = False
+        self._checked[rows] = -1
