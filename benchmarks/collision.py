@@ -2,7 +2,8 @@
 
 Prints, per scene, state checks, certified segment checks (one at a time, and in ``check_motions``
 batches of 64) and distance queries per second, and the share of the single calls spent inside
-FCL. Segments are random, 5 % of the space's extent long (about a planner's step). Run: ``python benchmarks/collision.py [--seconds S] [scene ...]``.
+FCL. Segments are random, 5 % of the space's extent long (about a planner's step).
+Run: ``python benchmarks/collision.py [--seconds S] [scene ...]``.
 """
 
 from __future__ import annotations

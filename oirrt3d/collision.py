@@ -30,6 +30,8 @@ from oirrt3d.robot import Robot
 from oirrt3d.space import ConfigurationSpace
 
 MOTION_MODES = ("certified", "discrete")
+# Where a mesh robot's segment is probed before advancement: the end, then bisection order.
+_PROBES = (1.0, 0.5, 0.25, 0.75)
 
 
 @dataclass(frozen=True)
@@ -303,10 +305,20 @@ class FCLChecker:
             if not self._objects:
                 return True
             if self.robot.shape == "mesh":
-                return self._advance(a, b)
+                return self._probes_free(a, b) and self._advance(a, b)
             return not self._capsule_collides(ta, self.robot.translation(b)[0])
         finally:
             self.stats.check_time += time.perf_counter() - t0
+
+    def _probes_free(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Are a few states along ``a -> b`` free? An early way out for conservative advancement:
+        a state check is one collision query, advancement several distance queries, and slowest
+        on the blocked segments (it creeps up to the contact), most of which these states catch."""
+        for s in _PROBES:
+            R, t = self.robot.pose(a + s * (b - a))
+            if self._surface_collides(R, t) or self._inside_solid(R, t):
+                return False
+        return True
 
     def _discrete_motion(self, a: np.ndarray, b: np.ndarray) -> bool:
         steps = max(1, int(np.ceil(self.space.distance(a, b) / self.resolution)))

@@ -404,3 +404,20 @@ def test_world_boxes_hold_the_exact_primitives():
         # and tight: the surface comes within 2 % of every face of the box
         span = box[3:] - box[:3]
         assert np.all(world.min(axis=0) - box[:3] < 0.02 * span) and np.all(box[3:] - world.max(axis=0) < 0.02 * span)
+
+
+def test_mesh_robot_segments_blocked_at_a_probe_need_no_advancement(scene_cache):
+    """A mesh robot's segment is first probed at its end and bisection points (one collision query
+    each); a segment blocked there is answered without conservative advancement."""
+    scene = scene_cache("Easy")
+    checker = scene.checker
+    rng = np.random.default_rng(3)
+    free = [q for q in scene.space.sample_uniform(rng, 400) if scene.is_valid(q)]
+    blocked = [(a, b) for a, b in zip(free[:-1], free[1:], strict=True) if not _fine_check(scene, a, b, steps=5)]
+    assert len(blocked) > 20
+    advance = checker._advance
+    checker._advance = lambda a, b: pytest.fail("conservative advancement on a probed-blocked segment")
+    try:
+        assert not any(checker.check_motion(a, b) for a, b in blocked)
+    finally:
+        checker._advance = advance

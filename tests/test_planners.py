@@ -193,6 +193,7 @@ def test_progress_reports_are_bounded_and_complete(scene_cache):
         ({"planner": "ib-rrt", "step_size": -1.0}, "step_size"),
         ({"planner": "ib-rrt", "goal_bias": 1.5}, "goal_bias"),
         ({"planner": "i-rrt-star", "neighbourhood": "all"}, "neighbourhood"),
+        ({"planner": "ib-rrt", "first_tree": "bidirectional"}, "first_tree: expected one of"),
         ({"planner": "i-rrt-star", "bogus": 1}, "bogus: not an option of i-rrt-star"),
         ({"planner": "ib-rrt", "time_limit": -1.0}, "time_limit"),
         ({"planner": "ib-rrt", "max_iterations": 0}, "max_iterations"),
@@ -337,3 +338,30 @@ def test_checking_segments_ahead_changes_nothing_but_speed(scene_cache, planner)
     assert np.array_equal(a.path, b.path) and a.stats["nodes"] == b.stats["nodes"]
     # the checks done ahead and not used are the only extra ones
     assert b.stats["motion_checks"] <= a.stats["motion_checks"] <= 1.2 * b.stats["motion_checks"]
+
+
+@pytest.mark.parametrize("planner", ["ib-rrt", "ikn-rrt"])
+def test_rrt_connect_first_tree(scene_cache, planner):
+    scene = scene_cache("trap")
+    p = make_planner(scene, planner, first_tree="connect")
+    grown = []
+    original = p._extend
+
+    def extend(tree, q, steps):  # which tree each extension grows
+        grown.append(tree.points[0].tolist())
+        return original(tree, q, steps)
+
+    p._extend = extend
+    first = p.solve(max_iterations=20000, seed=2, stop_when_solved=True)
+    check_result(scene.problem, first)
+    assert first.stats["trees"] == 1 and len(first.raw_trace) == 1
+    # both trees grew: one rooted at the start, one at the goal
+    assert {tuple(r) for r in grown} == {tuple(scene.start.tolist()), tuple(scene.goal.tolist())}
+    # after the first path the paper's informed trees take over and improve it
+    p._extend = original
+    longer = p.solve(max_iterations=first.stats["iterations"] + 6000, seed=2)
+    check_result(scene.problem, longer)
+    assert longer.raw_trace[0][1] == first.raw_trace[0][1] and longer.cost < first.cost
+    assert longer.stats["trees"] > 1
+    again = plan(scene, planner, first_tree="connect", max_iterations=first.stats["iterations"] + 6000, seed=2)
+    assert np.array_equal(again.path, longer.path)

@@ -11,6 +11,13 @@ anytime RRT's rule: the informed set has just shrunk, and a tree grown for the o
 mostly lies outside the new one), or when it has gone ``tree_iterations`` iterations (or
 ``max_time_per_tree`` seconds, the paper's limit) without improving. The first tree grows until it
 finds a solution.
+
+The first path may instead come from RRT-Connect (Kuffner & LaValle 2000; ``first_tree="connect"``):
+a tree from the start and one from the goal take turns to extend toward a sample, and after each
+extension the other tree is grown straight toward the new node until it reaches it or is blocked.
+That finds first paths in narrow, cluttered 6-dof problems many times sooner than one tree does.
+Before a path exists the informed set is the whole space, so nothing informed is lost; after it,
+every tree is the paper's.
 """
 
 from __future__ import annotations
@@ -18,9 +25,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from oirrt3d.planners.base import Planner, default_step
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
+
+FIRST_TREES = ("rrt", "connect")
 
 
 @dataclass(frozen=True)
@@ -44,6 +55,9 @@ class InformedRRTOptions:
     restart_on_improvement : bool
         Start a new tree as soon as a tree improves the solution (default True); False follows
         Alg. 3 literally and grows the same tree until its limit.
+    first_tree : {"rrt", "connect"}
+        How the first path is found: the paper's tree (``"rrt"``, default) or RRT-Connect's two
+        trees (``"connect"``).
     """
 
     k: int = 1
@@ -52,6 +66,7 @@ class InformedRRTOptions:
     tree_iterations: int | None = None
     max_time_per_tree: float | None = None
     restart_on_improvement: bool = True
+    first_tree: str = "rrt"
 
     def __post_init__(self) -> None:
         if not isinstance(self.k, int) or self.k < 1:
@@ -64,6 +79,8 @@ class InformedRRTOptions:
             raise ValueError(f"tree_iterations: expected a positive integer, got {self.tree_iterations!r}")
         if self.max_time_per_tree is not None and not self.max_time_per_tree > 0:
             raise ValueError(f"max_time_per_tree: expected a positive number, got {self.max_time_per_tree!r}")
+        if self.first_tree not in FIRST_TREES:
+            raise ValueError(f"first_tree: expected one of {FIRST_TREES}, got {self.first_tree!r}")
 
 
 class InformedRRT(Planner):
@@ -86,6 +103,10 @@ class InformedRRT(Planner):
     def _search(self) -> None:
         opts, run = self.options, self._run
         tree_iterations = opts.tree_iterations
+        if opts.first_tree == "connect":
+            self._connect()
+            if tree_iterations is None:
+                tree_iterations = max(500, 2 * run.iterations)
         while not self._done():
             self.tree = Tree(self.space, self.problem.start)
             run.trees += 1
@@ -139,3 +160,50 @@ class InformedRRT(Planner):
             self._edge_added(j)
             return self._solution(tree.path_to(j), cost + to_goal)
         return False
+
+    # ------------------------------------------------------------------ RRT-Connect's first path
+    def _connect(self) -> None:
+        """Grow a start tree and a goal tree in turns until they meet (or the run ends)."""
+        problem, run = self.problem, self._run
+        trees = (Tree(self.space, problem.start), Tree(self.space, problem.goal))
+        self.tree = trees[0]  # the one progress reports show
+        run.trees += 1
+        self._tree_reset()
+        samples = self.space.sample_uniform(self.rng, 0)
+        while not self._done():
+            if not len(samples):
+                samples = self.space.sample_uniform(self.rng, 64)
+            q, samples = samples[0], samples[1:]
+            grow, other = (trees[0], trees[1]) if run.iterations % 2 == 0 else (trees[1], trees[0])
+            run.iterations += 1
+            i = self._extend(grow, q, steps=1)
+            if i < 0:
+                continue
+            j = self._extend(other, grow.points[i], steps=None)
+            if j >= 0 and np.array_equal(other.points[j], grow.points[i]):
+                (a, ia), (b, ib) = ((grow, i), (other, j)) if grow is trees[0] else ((other, j), (grow, i))
+                path = np.vstack([a.path_to(ia), b.path_to(ib)[::-1][1:]])
+                self._solution(path, float(a.cost[ia] + b.cost[ib]))
+                return
+
+    def _extend(self, tree: Tree, q: np.ndarray, steps: int | None) -> int:
+        """Extend ``tree`` from its nearest node toward ``q`` by up to ``steps`` steps (None: until
+        ``q`` is reached or a segment is blocked). Returns the last node added (the nearest node
+        when ``q`` is in the tree already), or -1 when nothing was added."""
+        (i,), (d,) = tree.nn.nearest(q)
+        i, d, last = int(i), float(d), -1
+        if d == 0.0:
+            return i
+        while steps is None or steps > 0:
+            p = tree.points[i]
+            new = q if d <= self.step else p + (self.step / d) * (q - p)
+            if not self.checker.check_motion(p, new):
+                return last
+            i = last = tree.add(new, i, float(tree.cost[i]) + min(d, self.step))
+            if tree is self.tree:
+                self._edge_added(i)
+            if d <= self.step:
+                return last
+            d = self.space.distance(new, q)
+            steps = None if steps is None else steps - 1
+        return last
