@@ -15,9 +15,9 @@ finds a solution.
 The first path may instead come from RRT-Connect (Kuffner & LaValle 2000; ``first_tree="connect"``):
 a tree from the start and one from the goal take turns to extend toward a sample, and after each
 extension the other tree is grown straight toward the new node until it reaches it or is blocked.
-That finds first paths in narrow, cluttered 6-dof problems many times sooner than one tree does.
-Before a path exists the informed set is the whole space, so nothing informed is lost; after it,
-every tree is the paper's.
+Two trees find their way through narrow passages sooner than one (measured on OMPL.app's Easy and
+cubicles). Before a path exists the informed set is the whole space, so nothing informed is lost;
+after it, every tree is the paper's.
 """
 
 from __future__ import annotations
@@ -169,7 +169,7 @@ class InformedRRT(Planner):
         self.tree = trees[0]  # the one progress reports show
         run.trees += 1
         self._tree_reset()
-        samples = self.space.sample_uniform(self.rng, 0)
+        samples = np.empty((0, self.space.dimension))
         while not self._done():
             if not len(samples):
                 samples = self.space.sample_uniform(self.rng, 64)

@@ -83,6 +83,11 @@ class TargetStream:
     batch : int
         Targets drawn at a time. Larger batches spread the numpy calls over more iterations but
         recompute more targets as the tree grows under them.
+    check_motions : callable ``((m, n), (m, n)) -> (m,) bool``, optional
+        A batched segment check (``FCLChecker.check_motions``); without one nothing is checked
+        ahead and :attr:`Target.checked` is always None.
+    window : int
+        Targets prepared, and their first segments checked, at a time.
     """
 
     _ROW_ARRAYS = (
