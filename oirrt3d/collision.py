@@ -310,23 +310,23 @@ class FCLChecker:
         finally:
             self.stats.check_time += time.perf_counter() - t0
 
-    def _probes_free(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Are a few states along ``a -> b`` free? An early way out for conservative advancement:
-        a state check is one collision query, advancement several distance queries, and slowest
-        on the blocked segments (it creeps up to the contact), most of which these states catch."""
-        for s in _PROBES:
+    def _states_free(self, a: np.ndarray, b: np.ndarray, fractions) -> bool:
+        """Is the robot free at ``a + s (b - a)`` for every ``s`` in ``fractions``, in that order?"""
+        for s in fractions:
             R, t = self.robot.pose(a + s * (b - a))
             if self._surface_collides(R, t) or self._inside_solid(R, t):
                 return False
         return True
 
+    def _probes_free(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Are a few states along ``a -> b`` free? An early way out for conservative advancement:
+        a state check is one collision query, advancement several distance queries, and slowest
+        on the blocked segments (it creeps up to the contact), most of which these states catch."""
+        return self._states_free(a, b, _PROBES)
+
     def _discrete_motion(self, a: np.ndarray, b: np.ndarray) -> bool:
         steps = max(1, int(np.ceil(self.space.distance(a, b) / self.resolution)))
-        for s in (1.0, 0.0, *(np.arange(1, steps) / steps)):
-            R, t = self.robot.pose(a + s * (b - a))
-            if self._surface_collides(R, t) or self._inside_solid(R, t):
-                return False
-        return True
+        return self._states_free(a, b, (1.0, 0.0, *(np.arange(1, steps) / steps)))
 
     def _capsule_collides(self, pa: np.ndarray, pb: np.ndarray) -> bool:
         """The single-segment form of :meth:`check_motions`' capsule set-up, in Python floats
