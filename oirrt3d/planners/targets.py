@@ -248,8 +248,7 @@ class TargetStream:
         todo &= to_goal > self.sampler.tolerance
         rows = window[todo]
         if len(rows):
-            ok = self.check_motions(tree.points[self._parents[rows, 0]], self._new[rows, 0])
-            self._checked[rows] = ok
+            self._checked[rows] = self.check_motions(tree.points[parents[todo]], self._new[rows, 0])
 
     def _candidates(self, tree: Tree, rows: np.ndarray) -> None:
         """Steer from each of their nearest nodes toward the targets ``rows``."""
