@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 from oracles import segment_hits_box
 
 from oirrt3d import Problem, load_scene
+from oirrt3d.benchmark.runner import cost_at
 from oirrt3d.optimisers import OPTIMISERS, optimise
 from oirrt3d.optimisers.calibration import ShortcutModel, features, fit, load_model
 from oirrt3d.optimisers.shortcut import discretise
@@ -158,6 +159,48 @@ def test_deadline_interrupts_every_optimiser(scene_cache):
         assert r.interrupted or r.time < 0.05, name
         assert r.time < 0.5, name
         assert verify_path(scene.problem, r.path)
+
+
+def slow_box_2d(seconds_per_check: float) -> Problem:
+    """``box_2d`` with motion checks that take time, so an optimiser runs long enough to be seen
+    on its way (and to be interrupted)."""
+    lo, hi = np.array([4.0, 2.0]), np.array([6.0, 8.0])
+
+    def motion(a, b):
+        time.sleep(seconds_per_check)
+        return not segment_hits_box(a, b, lo, hi)
+
+    return Problem.from_functions([0, 0], [10, 10], [2, 5], [8, 5], lambda q: not np.all((q >= lo) & (q <= hi)), motion)
+
+
+@pytest.mark.parametrize("name", list(OPTIMISERS))
+def test_listener_sees_the_path_shorten_while_the_optimiser_runs(name):
+    problem = slow_box_2d(0.002)
+    path = discretise(problem, np.array(DETOUR_2D, float), 0.25)
+    offered = []
+    options = {"max_attempts": 150} if name == "shortcut" else {}
+    r = optimise(problem, path, name, seed=0, listener=lambda p, c: offered.append((p, c)), **options)
+    assert len(offered) >= 2, name
+    costs = [c for _, c in offered]
+    assert costs[0] < problem.space.path_length(path) and np.all(np.diff(costs) < 0)
+    assert r.cost <= costs[-1] * (1 + 1e-12)  # the end (dropping collinear points) may round
+    for p, c in offered:
+        assert c == pytest.approx(problem.space.path_length(p))
+        assert np.array_equal(p[0], path[0]) and np.array_equal(p[-1], path[-1])
+        assert all(not segment_hits_box(a, b, [4, 2], [6, 8]) for a, b in zip(p[:-1], p[1:], strict=True))
+
+
+def test_an_interrupted_optimiser_leaves_its_path_so_far_within_the_time_limit():
+    # The first path takes a few checks; wrapping it takes far longer than the limit, so the
+    # deadline interrupts it and its result comes back after the limit. What it had by then
+    # counts at the limit: the trace has it.
+    problem = slow_box_2d(0.002)
+    limit = 0.6
+    r = plan(problem, "ib-rrt", time_limit=limit, seed=3, optimiser="wrapping", step_size=0.5)
+    raw_first = r.raw_trace[0][1]
+    assert r.stats["optimiser_time"] > 0.3 * limit  # it was still optimising when time ran out
+    assert cost_at(r.trace, limit) < raw_first
+    assert r.trace[-1][1] == r.cost and verify_path(problem, r.path)
 
 
 def test_bad_optimiser_arguments(box_3d):

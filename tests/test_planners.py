@@ -227,10 +227,12 @@ def test_every_optimised_planner_solves_every_scene(scene_cache, name, planner, 
     assert result.planner == f"{OPTIMISERS[optimiser]} O{PLANNERS[planner]}"
     assert result.stats["optimiser_calls"] >= 1 and result.stats["optimiser_time"] > 0
     # the incumbent is never worse than the planner's own path at the same moment
-    # every planner path enters the incumbent trace when it is found, its optimised version later
+    # every planner path enters the incumbent trace when it is found, the optimiser's paths later
     assert result.raw_trace and result.trace[0] == result.raw_trace[0]
     assert set(result.raw_trace) <= set(result.trace)
-    assert len(result.trace) <= 2 * len(result.raw_trace)
+    times, costs = np.array(result.trace).T
+    assert np.all(np.diff(times) >= 0) and np.all(np.diff(costs) < 0)
+    assert costs[-1] == result.cost
 
 
 def test_optimised_runs_are_reproducible(scene_cache):

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from oirrt3d.optimisers.base import OptimiseResult
+from oirrt3d.optimisers.base import OptimiseResult, PathListener
 from oirrt3d.optimisers.calibration import ShortcutModel, load_model, seconds_per_check
 from oirrt3d.optimisers.gradient import gradient
 from oirrt3d.optimisers.pruning import prune
@@ -51,6 +51,7 @@ def optimise(
     seed: int | np.random.Generator | None = None,
     deadline: float = math.inf,
     model: ShortcutModel | None = None,
+    listener: PathListener | None = None,
     **options,
 ) -> OptimiseResult:
     """Run one optimiser on a path.
@@ -69,17 +70,20 @@ def optimise(
         Budget model of the random shortcut when no budget option is given (the shipped one
         by default); the budget is a time limit when ``deadline`` is finite and a number of
         motion checks otherwise, so that runs without a clock stay reproducible.
+    listener : callable, optional
+        Called as ``listener(path, cost)`` with each shorter valid path while the optimiser runs
+        (at most every 20 ms), so a caller with a deadline has the path of the moment it passes.
     **options
         The optimiser's own options (see each function).
     """
     problem = as_problem(scene_or_problem)
     _check(optimiser, options)
     if optimiser == "pruning":
-        return prune(problem, path, deadline)
+        return prune(problem, path, deadline, listener)
     if optimiser == "wrapping":
-        return wrap(problem, path, deadline, **options)
+        return wrap(problem, path, deadline, listener=listener, **options)
     if optimiser == "gradient":
-        return gradient(problem, path, deadline, **options)
+        return gradient(problem, path, deadline, listener=listener, **options)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     if not ({"time_budget", "max_attempts", "max_checks"} & set(options)):
         model = model or load_model()
@@ -88,7 +92,7 @@ def optimise(
             options["max_checks"] = model.check_budget(problem, arr)
         else:
             options["time_budget"] = model.time_budget(problem, arr, seconds_per_check(problem))
-    return shortcut(problem, path, rng, deadline, **options)
+    return shortcut(problem, path, rng, deadline, listener=listener, **options)
 
 
 class PathOptimiser:
@@ -100,13 +104,16 @@ class PathOptimiser:
         self.short = OPTIMISERS[name]
         self.model = load_model() if name == "shortcut" else None
 
-    def __call__(self, path: np.ndarray, deadline: float, rng: np.random.Generator) -> OptimiseResult:
-        return optimise(self.problem, path, self.name, rng, deadline, self.model, **self.options)
+    def __call__(
+        self, path: np.ndarray, deadline: float, rng: np.random.Generator, listener: PathListener | None = None
+    ) -> OptimiseResult:
+        return optimise(self.problem, path, self.name, rng, deadline, self.model, listener, **self.options)
 
 
 __all__ = [
     "OPTIMISERS",
     "OptimiseResult",
+    "PathListener",
     "PathOptimiser",
     "ShortcutModel",
     "gradient",

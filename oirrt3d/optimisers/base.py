@@ -44,17 +44,51 @@ class OptimiseResult:
     interrupted: bool
 
 
-class Deadline:
-    """A wall-clock deadline (``math.inf`` for none), checked between checker calls."""
+PathListener = Callable[[np.ndarray, float], None]
+"""Receives ``(path, cost)``: a valid path shorter than any offered before, found mid-run."""
 
-    def __init__(self, deadline: float = math.inf) -> None:
+
+class Deadline:
+    """A wall-clock deadline (``math.inf`` for none), checked between checker calls, and the way
+    an optimiser shows its path so far to a listener while it runs.
+
+    An optimiser interrupted by the deadline returns only after it (by up to one motion check,
+    which near contact can be long), too late for a planner's time limit; the path it had when
+    the clock ran out is the one offered last, at most ``interval`` seconds old.
+    """
+
+    def __init__(
+        self,
+        deadline: float = math.inf,
+        listener: PathListener | None = None,
+        length: Callable[[np.ndarray], float] | None = None,
+        cost: float = math.inf,
+        interval: float = 0.02,
+    ) -> None:
         self.at = deadline
         self.hit = False
+        self._listener, self._length, self._best, self._interval = listener, length, cost, interval
+        self._last = time.perf_counter()
 
     def passed(self) -> bool:
         if self.at != math.inf and time.perf_counter() >= self.at:
             self.hit = True
         return self.hit
+
+    def offer(self, current: Callable[[], np.ndarray]) -> None:
+        """Called where the optimiser's path is valid; ``current()`` builds it, and only when a
+        listener is set and ``interval`` has passed since the last offer."""
+        if self._listener is None:
+            return
+        now = time.perf_counter()
+        if now - self._last < self._interval:
+            return
+        self._last = now
+        path = current()
+        cost = self._length(path)
+        if cost < self._best:
+            self._best = cost
+            self._listener(path.copy(), cost)
 
 
 def as_path(problem: Problem, path) -> np.ndarray:
@@ -67,18 +101,24 @@ def as_path(problem: Problem, path) -> np.ndarray:
 
 
 def run(
-    problem: Problem, path, body: Callable[[np.ndarray, Deadline], tuple[np.ndarray, int]], deadline: float
+    problem: Problem,
+    path,
+    body: Callable[[np.ndarray, Deadline], tuple[np.ndarray, int]],
+    deadline: float,
+    listener: PathListener | None = None,
 ) -> OptimiseResult:
     """Run ``body(path, deadline) -> (new_path, iterations)``, time it, count its checks, and keep
-    the input when the output is not shorter."""
+    the input when the output is not shorter. ``listener`` gets the shorter paths the body offers
+    on the way (:meth:`Deadline.offer`)."""
     path = as_path(problem, path)
     stats = problem.checker.stats
     before = (stats.motion_checks, stats.state_checks, stats.distance_queries)
     t0 = time.perf_counter()
-    clock = Deadline(deadline)
-    out, iterations = body(path.copy(), clock)
     space = problem.space
-    cost_in, cost_out = space.path_length(path), space.path_length(out)
+    cost_in = space.path_length(path)
+    clock = Deadline(deadline, listener, space.path_length, cost_in)
+    out, iterations = body(path.copy(), clock)
+    cost_out = space.path_length(out)
     if not cost_out < cost_in:
         out, cost_out = path, cost_in
     return OptimiseResult(

@@ -35,7 +35,7 @@ import numpy as np
 from scipy.linalg import solveh_banded
 from scipy.optimize import lsq_linear
 
-from oirrt3d.optimisers.base import Deadline, OptimiseResult, run
+from oirrt3d.optimisers.base import Deadline, OptimiseResult, PathListener, run
 from oirrt3d.problem import Problem
 
 
@@ -48,6 +48,7 @@ def gradient(
     max_iterations: int = 200,
     bisections: int = 10,
     constraints: str = "inequality",
+    listener: PathListener | None = None,
 ) -> OptimiseResult:
     """Gradient-based optimisation under linearised collision constraints; see the module docstring.
 
@@ -69,6 +70,8 @@ def gradient(
         ``"inequality"`` (default): a constrained point may move away from the obstacle but not
         toward it, ``g . (q(tau) - q_free) >= 0``. ``"equality"``: HPP's original, it may move
         neither way along the normal.
+    listener : callable, optional
+        Gets ``(path, cost)`` for shorter paths along the way (:class:`~oirrt3d.optimisers.base.Deadline`).
     """
     if not 0 < alpha_init < 1:
         raise ValueError(f"alpha_init: expected a number in (0, 1), got {alpha_init!r}")
@@ -228,6 +231,7 @@ def gradient(
                 cost = space.path_length(Q1)
                 if cost < best_cost:
                     best, best_cost = X1.copy(), cost
+                    clock.offer(lambda b=best: full(b))
         return full(best), iterations
 
-    return run(problem, path, body, deadline)
+    return run(problem, path, body, deadline, listener)

@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 
-from oirrt3d.optimisers.base import Deadline, OptimiseResult, run
+from oirrt3d.optimisers.base import Deadline, OptimiseResult, PathListener, run
 from oirrt3d.problem import Problem
 
 
-def prune(problem: Problem, path, deadline: float = math.inf) -> OptimiseResult:
+def prune(problem: Problem, path, deadline: float = math.inf, listener: PathListener | None = None) -> OptimiseResult:
     """Walk the path from the start; remove node i+1 when node i connects to node i+2, and step
     back one node after a removal so that chains collapse. Ends at the fixed point: no node's
     neighbours connect directly (or at ``deadline``, a ``time.perf_counter()`` value).
@@ -19,6 +19,8 @@ def prune(problem: Problem, path, deadline: float = math.inf) -> OptimiseResult:
     ----------
     problem : Problem
     path : (m, n) float
+    listener : callable, optional
+        Gets ``(path, cost)`` for shorter paths along the way (:class:`~oirrt3d.optimisers.base.Deadline`).
     """
 
     def body(P: np.ndarray, clock: Deadline) -> tuple[np.ndarray, int]:
@@ -30,8 +32,9 @@ def prune(problem: Problem, path, deadline: float = math.inf) -> OptimiseResult:
             if check(nodes[i], nodes[i + 2]):
                 del nodes[i + 1]
                 i = max(i - 1, 0)
+                clock.offer(lambda: np.array(nodes))
             else:
                 i += 1
         return np.array(nodes), steps
 
-    return run(problem, path, body, deadline)
+    return run(problem, path, body, deadline, listener)

@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from oirrt3d.optimisers.base import Deadline, OptimiseResult, drop_collinear, run
+from oirrt3d.optimisers.base import Deadline, OptimiseResult, PathListener, drop_collinear, run
 from oirrt3d.problem import Problem
 
 
@@ -44,6 +44,7 @@ def shortcut(
     max_attempts: int | None = None,
     max_checks: int | None = None,
     resolution: float | None = None,
+    listener: PathListener | None = None,
 ) -> OptimiseResult:
     """Random shortcut; see the module docstring.
 
@@ -62,6 +63,8 @@ def shortcut(
         Stop after this many pairs tried, or this many motion checks.
     resolution : float, optional
         Spacing of the discretisation; default :func:`default_resolution`.
+    listener : callable, optional
+        Gets ``(path, cost)`` for shorter paths along the way (:class:`~oirrt3d.optimisers.base.Deadline`).
 
     At least one of ``time_budget``, ``max_attempts``, ``max_checks`` or a finite ``deadline``
     must be given.
@@ -97,6 +100,7 @@ def shortcut(
                 inner = space.interpolate(Q[i], Q[j], np.arange(1, k) / k)
                 Q = np.concatenate([Q[: i + 1], inner, Q[j:]])
                 seg = space.distance(Q[:-1], Q[1:])
+                clock.offer(lambda q=Q: q)
         return drop_collinear(problem, Q), attempts
 
-    return run(problem, path, body, deadline)
+    return run(problem, path, body, deadline, listener)

@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from oirrt3d.optimisers.base import Deadline, OptimiseResult, run
+from oirrt3d.optimisers.base import Deadline, OptimiseResult, PathListener, run
 from oirrt3d.problem import Problem
 
 
@@ -34,6 +34,7 @@ def wrap(
     tolerance: float | None = None,
     rel_tol: float = 1e-3,
     max_passes: int = 10,
+    listener: PathListener | None = None,
 ) -> OptimiseResult:
     """Wrap a path onto the obstacles; see the module docstring.
 
@@ -49,6 +50,8 @@ def wrap(
     rel_tol : float
         Stop when a pass shortens the path by less than this fraction.
     max_passes : int
+    listener : callable, optional
+        Gets ``(path, cost)`` for shorter paths along the way (:class:`~oirrt3d.optimisers.base.Deadline`).
     """
     space, check = problem.space, problem.checker.check_motion
     delta = tolerance if tolerance is not None else 1e-3 * space.extent
@@ -93,12 +96,13 @@ def wrap(
                 a, b, c = nodes[i], nodes[i + 1], nodes[i + 2]
                 if check(a, c):
                     del nodes[i + 1]
-                    continue
-                nodes[i + 1] = move(a, b, c, clock)
-                i += 1
+                else:
+                    nodes[i + 1] = move(a, b, c, clock)
+                    i += 1
+                clock.offer(lambda: np.array(nodes))
             after = space.path_length(np.array(nodes))
             if clock.passed() or before - after < rel_tol * before:
                 break
         return np.array(nodes), passes
 
-    return run(problem, path, body, deadline)
+    return run(problem, path, body, deadline, listener)

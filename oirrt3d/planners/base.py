@@ -30,8 +30,8 @@ class PlanResult:
         Its weighted length (inf when unsolved).
     trace : tuple of (seconds, cost)
         The incumbent's cost at every improvement; the first entry is the first solution and the
-        costs never increase. With an optimiser, each new planner path enters when it is found
-        and its optimised version when the optimiser is done.
+        costs never increase. With an optimiser, each new planner path enters when it is found,
+        then the optimiser's shorter paths as it finds them (at most every 20 ms) and its result.
     raw_trace : tuple of (seconds, cost)
         The planner's own path cost at each of its improvements, before any path optimiser.
     stats : dict
@@ -129,10 +129,11 @@ class Planner:
     ----------
     problem : Problem
     optimiser : PathOptimiser, optional
-        Called as ``optimiser(path, deadline, rng) -> OptimiseResult`` on every new or better
-        path; the optimised path, when shorter, becomes the incumbent and its cost the best cost
-        for informed sampling (the optimised informed framework). Its time counts inside the
-        planner's time limit, and the planning deadline interrupts it.
+        Called as ``optimiser(path, deadline, rng, listener) -> OptimiseResult`` on every new or
+        better path; the optimised path, when shorter, becomes the incumbent and its cost the best
+        cost for informed sampling (the optimised informed framework). Its time counts inside the
+        planner's time limit, and the planning deadline interrupts it. The paths it passes to
+        ``listener`` on the way become the incumbent as they come (progress reports show them).
     """
 
     name = "planner"
@@ -277,13 +278,22 @@ class Planner:
         inc.path, inc.cost, inc.raw_path, inc.changed = path, cost, path, True
         self._run.trace.append((now, cost))
         if self.optimiser is not None:
-            result = self.optimiser(path, self._run.deadline, self.rng)
+            result = self.optimiser(path, self._run.deadline, self.rng, self._optimised)
             self._run.optimiser_calls += 1
             self._run.optimiser_time += result.time
-            if result.cost < cost:
-                inc.path, inc.cost, inc.changed = result.path, result.cost, True
-                self._run.trace.append((self._elapsed(), result.cost))
+            self._optimised(result.path, result.cost)
         return True
+
+    def _optimised(self, path: np.ndarray, cost: float) -> None:
+        """The optimiser's path so far (while it runs) or its result: the incumbent when shorter.
+        Taken while it runs, a deadline that interrupts it finds the path it had then in the
+        trace, not only the one it returns just after."""
+        inc = self._incumbent
+        if cost < inc.cost:
+            inc.path, inc.cost, inc.changed = path, cost, True
+            self._run.trace.append((self._elapsed(), cost))
+            if self._progress is not None and time.perf_counter() - self._last_report >= self._progress_interval:
+                self._report()
 
     def _edge_added(self, child: int) -> None:
         if self._progress is not None:
