@@ -7,8 +7,10 @@ in OMPL's weighted coordinates), through the benchmark's OMPL harness and our ce
 Both clocks start when planning starts (OMPL's setup excluded). Runs alternate between the two
 planners on ``--workers`` processes, so drift on a shared machine hits both alike.
 
-Prints per scene the median first-solution time of each, their ratio (target <= 1.0), the solved
-counts and the median per-run segment checks. Needs ``pip install ompl==2.0.1``.
+Prints per scene the median first-solution time of each, their ratio (target <= 1.0) with a 95 %
+bootstrap interval (``oirrt3d.benchmark.report.median_ratio_interval``; first-solution times are
+heavy-tailed, so 30 seeds leave a wide interval), the solved counts and the median per-run
+segment checks. Needs ``pip install ompl==2.0.1``.
 Run: ``python benchmarks/first_solution.py [--seeds 30] [--limit 10] [scene ...]``.
 """
 
@@ -23,6 +25,7 @@ import numpy as np
 
 from oirrt3d.benchmark.config import PlannerEntry
 from oirrt3d.benchmark.ompl_harness import run_ompl
+from oirrt3d.benchmark.report import median_ratio_interval
 from oirrt3d.benchmark.runner import Job, scene_for
 from oirrt3d.planners import make_planner
 from oirrt3d.planners.base import default_step
@@ -67,16 +70,21 @@ def main() -> None:
         for who, scene_name, first, checks in pool.map(one, jobs):
             results.setdefault((scene_name, who), []).append((first, checks))
     print(f"first-solution time, {args.seeds} seeds per scene, limit {args.limit:g} s (unsolved count as inf)")
-    print(f"{'scene':10s} {'IB-RRT s':>10s} {'RRT s':>10s} {'ratio':>7s} {'solved':>9s} {'checks':>13s}")
+    print(
+        f"{'scene':10s} {'IB-RRT s':>10s} {'RRT s':>10s} {'ratio':>7s} {'95 % interval':>15s}"
+        f" {'solved':>9s} {'checks':>13s}"
+    )
     ratios = []
+    rng = np.random.default_rng(0)
     for s in args.scenes:
         a, b = results[(s, "IB-RRT")], results[(s, "RRT")]
-        ta, tb = float(np.median([x for x, _ in a])), float(np.median([x for x, _ in b]))
+        ta, tb = (float(np.quantile([x for x, _ in r], 0.5, method="higher")) for r in (a, b))
         ratio = ta / tb if math.isfinite(tb) and tb > 0 else math.nan
         ratios.append(ratio)
+        lo, hi = median_ratio_interval(np.array([x for x, _ in a]), np.array([x for x, _ in b]), rng)
         solved = f"{sum(math.isfinite(x) for x, _ in a)}/{sum(math.isfinite(x) for x, _ in b)}"
         checks = f"{np.median([c for _, c in a]):.0f}/{np.median([c for _, c in b]):.0f}"
-        print(f"{s:10s} {ta:10.4f} {tb:10.4f} {ratio:7.2f} {solved:>9s} {checks:>13s}")
+        print(f"{s:10s} {ta:10.4f} {tb:10.4f} {ratio:7.2f} {f'{lo:.2f}-{hi:.2f}':>15s} {solved:>9s} {checks:>13s}")
     print(f"worst ratio {max(ratios):.2f}, geometric mean {math.exp(np.mean(np.log(ratios))):.2f} (target <= 1.0)")
 
 

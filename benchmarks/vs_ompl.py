@@ -3,8 +3,11 @@
 For each problem and each time, the median cost over runs of every planner (a run without a path
 by then counts as infinite, so a median is finite only when more than half the runs have one), the
 best of our planners and the best of OMPL's, and their ratio (ours / OMPL's; at most 1.0 means
-ours is as good or better). Prints a Markdown table. Which planners are OMPL's comes from the
-benchmark file.
+ours is as good or better). Each ratio has a 95 % bootstrap interval (the runs of the two planners
+it compares resampled, ``oirrt3d.benchmark.report.median_ratio_interval``); it ignores that the two
+were picked as the best, so it is a little narrow.
+An interval that contains 1 means 20 runs cannot tell the two apart. Prints a Markdown table.
+Which planners are OMPL's comes from the benchmark file.
 
 Run: ``python benchmarks/vs_ompl.py vs-ompl.db [--config benchmarks/vs-ompl.toml] [--times 1 10]``.
 """
@@ -19,16 +22,19 @@ import numpy as np
 
 from oirrt3d.benchmark.config import load_config
 from oirrt3d.benchmark.database import open_database
-from oirrt3d.benchmark.report import read_experiment
+from oirrt3d.benchmark.report import median_ratio_interval, read_experiment
 
 
-def median_at(runs, t: float) -> float:
-    return float(np.quantile(runs.costs(np.array([t]))[:, 0], 0.5, method="higher"))
+def costs_at(runs, t: float) -> np.ndarray:
+    """``(runs,)`` cost of each run at ``t`` (inf without a path)."""
+    return runs.costs(np.array([t]))[:, 0]
 
 
-def best(planners, t: float) -> tuple[float, str]:
-    scored = sorted((median_at(p, t), p.name) for p in planners)
-    return scored[0] if scored else (math.inf, "-")
+def best(planners, t: float):
+    # "higher" median: finite only when more than half the runs have a path
+    scored = [(float(np.quantile(costs_at(p, t), 0.5, method="higher")), p.name, p) for p in planners]
+    scored.sort(key=lambda x: (x[0], x[1]))
+    return scored[0] if scored else (math.inf, "-", None)
 
 
 def ratio_text(ours: float, theirs: float) -> str:
@@ -50,10 +56,11 @@ def main() -> None:
     args = parser.parse_args()
     ompl = {e.name for e in load_config(args.config).planners if e.is_ompl}
     conn = open_database(args.db)
-    head = " | ".join(f"ours @{t:g} s | OMPL @{t:g} s | ratio" for t in args.times)
+    head = " | ".join(f"ours @{t:g} s | OMPL @{t:g} s | ratio (95 % interval)" for t in args.times)
     print(f"| problem | runs | {head} |")
     print("| --- | --- | " + " | ".join("--- | --- | ---" for _ in args.times) + " |")
     ratios = {t: [] for t in args.times}
+    rng = np.random.default_rng(0)
     for exp_id, name in conn.execute("SELECT id, name FROM experiments ORDER BY id").fetchall():
         planners = read_experiment(conn, exp_id)
         if not planners:
@@ -61,7 +68,7 @@ def main() -> None:
         runs = min(len(p.traces) for p in planners)
         cells = []
         for t in args.times:
-            (a, a_name), (b, b_name) = (
+            (a, a_name, a_runs), (b, b_name, b_runs) = (
                 best([p for p in planners if p.name not in ompl], t),
                 best([p for p in planners if p.name in ompl], t),
             )
@@ -69,13 +76,21 @@ def main() -> None:
                 f"{a:.5g} ({a_name})" if math.isfinite(a) else "—",
                 f"{b:.5g} ({b_name})" if math.isfinite(b) else "—",
             ]
-            cells.append(ratio_text(a, b))
-            ratios[t].append((a, b))
+            text, interval = ratio_text(a, b), (math.nan, math.nan)
+            if math.isfinite(a) and math.isfinite(b):
+                interval = median_ratio_interval(costs_at(a_runs, t), costs_at(b_runs, t), rng)
+                text += f" ({interval[0]:.4f}–{interval[1]:.4f})"
+            cells.append(text)
+            ratios[t].append((a, b, interval))
         print(f"| {name.split(': ', 1)[-1]} | {runs} | " + " | ".join(cells) + " |")
     for t in args.times:
-        met = sum(a <= b for a, b in ratios[t] if not (math.isinf(a) and math.isinf(b)))
-        decided = sum(not (math.isinf(a) and math.isinf(b)) for a, b in ratios[t])
-        print(f"\nat {t:g} s: ours as good or better on {met} of {decided} problems where anyone has a median")
+        decided = [(a, b, iv) for a, b, iv in ratios[t] if not (math.isinf(a) and math.isinf(b))]
+        met = sum(a <= b for a, b, _ in decided)
+        level = sum(a > b and iv[0] <= 1.0 for a, b, iv in decided)
+        print(
+            f"\nat {t:g} s: ours as good or better on {met} of {len(decided)} problems where anyone has a median;"
+            f" of the rest, {level} with 1 inside the interval (not told apart by these runs)"
+        )
 
 
 if __name__ == "__main__":

@@ -6,11 +6,12 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from oirrt3d.benchmark.config import ConfigError, load_config
 from oirrt3d.benchmark.database import RUN_COLUMNS, DatabaseError, load_run, open_database
-from oirrt3d.benchmark.report import write_report
+from oirrt3d.benchmark.report import median_ratio_interval, write_report
 from oirrt3d.benchmark.runner import run_benchmark
 from oirrt3d.problem import verify_path
 from oirrt3d.scene import load_scene
@@ -248,3 +249,17 @@ print(json.dumps(out))
     runs = json.loads(r.stdout.strip().splitlines()[-1])
     for own, delta, _ in runs:
         assert own == delta > 0
+
+
+def test_median_ratio_interval():
+    rng = np.random.default_rng(0)
+    b = rng.lognormal(0.0, 0.5, 30)
+    lo, hi = median_ratio_interval(2.0 * b, b, np.random.default_rng(1))
+    assert 1.0 < lo < 2.0 < hi  # resampled separately, so it spreads around the true 2
+    assert (lo, hi) == median_ratio_interval(2.0 * b, b, np.random.default_rng(1))  # seeded
+    lo, hi = median_ratio_interval(b, b.copy(), np.random.default_rng(2))
+    assert lo < 1.0 < hi  # the same runs cannot be told apart
+    # more than half without a path: the resampled median is often inf, so the interval is open above
+    a = np.where(np.arange(30) < 14, np.inf, b)
+    assert median_ratio_interval(a, b, np.random.default_rng(3))[1] == np.inf
+    assert all(np.isnan(median_ratio_interval(np.full(5, np.inf), np.full(5, np.inf), np.random.default_rng(4))))

@@ -65,6 +65,34 @@ def _quantiles(C: np.ndarray) -> dict[str, np.ndarray]:
     return dict(zip(("min", "p25", "median", "p75", "max"), q, strict=True))
 
 
+def median_ratio_interval(
+    a: np.ndarray, b: np.ndarray, rng: np.random.Generator, resamples: int = 2000, level: float = 0.95
+) -> tuple[float, float]:
+    """Bootstrap interval of ``median(a) / median(b)`` for two independent sets of runs.
+
+    Parameters
+    ----------
+    a, b : (r,) float
+        One value per run (a cost or a time; inf for a run without a path). Medians are the
+        "higher" kind, as in the tables, so a median is finite only when more than half are.
+    rng : numpy.random.Generator
+    resamples : int
+    level : float
+
+    Returns ``(low, high)``; resamples where both medians are inf are left out.
+    """
+    ma = np.quantile(a[rng.integers(0, len(a), (resamples, len(a)))], 0.5, axis=1, method="higher")
+    mb = np.quantile(b[rng.integers(0, len(b), (resamples, len(b)))], 0.5, axis=1, method="higher")
+    both_inf = np.isinf(ma) & np.isinf(mb)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r = ma[~both_inf] / mb[~both_inf]
+    if not len(r):
+        return math.nan, math.nan
+    tail = (1.0 - level) / 2.0
+    lo, hi = np.quantile(r, [tail, 1.0 - tail], method="inverted_cdf")
+    return float(lo), float(hi)
+
+
 def _slug(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "-", name).strip("-").lower()
 
