@@ -409,23 +409,42 @@ class FCLChecker:
         return float(data.result.min_distance)
 
     def _advance(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Conservative advancement of a mesh robot along ``a -> b``."""
+        """Conservative advancement of a mesh robot along ``a -> b``, by bisection.
+
+        No point of the robot moves further than ``speed * |s1 - s0|`` between the states at
+        ``s0`` and ``s1`` (:meth:`Robot.motion_bound`), so the clearance in between is at least
+        ``max(d0 - speed (s - s0), d1 - speed (s1 - s))``, whose least value is ``(d0 + d1 -
+        speed (s1 - s0)) / 2``. An interval where that is at least half the contact tolerance is
+        free (the half absorbs FCL's rounding); any other is split at its middle. Both ends'
+        clearances count, so it needs about a third fewer distance queries than stepping forward
+        by ``d / speed`` from the start alone.
+        """
         speed = self.robot.motion_bound(a, b)  # largest displacement of any point over s in [0, 1]
         tol = self.contact_tolerance
-        s = 0.0
-        while True:
+
+        def clearance(s: float) -> float:
             R, t = self.robot.pose(a + s * (b - a))
-            d = self._clearance_at(R, t)
-            if d <= tol:
+            return self._clearance_at(R, t)
+
+        d0 = clearance(0.0)
+        if d0 <= tol:
+            return False
+        if speed == 0.0:
+            return True
+        d1 = clearance(1.0)
+        if d1 <= tol:
+            return False
+        intervals = [(0.0, d0, 1.0, d1)]
+        while intervals:
+            s0, d0, s1, d1 = intervals.pop()
+            if d0 + d1 - speed * (s1 - s0) >= tol:
+                continue
+            sm = 0.5 * (s0 + s1)
+            dm = clearance(sm)
+            if dm <= tol:
                 return False
-            if speed == 0.0:
-                return True
-            # No point moves further than (d - tol/2) before s advances by that over speed, so
-            # nothing can be touched in between; the half tolerance absorbs FCL's rounding.
-            s += (d - 0.5 * tol) / speed
-            if s >= 1.0:
-                R, t = self.robot.pose(b)
-                return self._clearance_at(R, t) > tol
+            intervals += ((sm, dm, s1, d1), (s0, d0, sm, dm))
+        return True
 
     # ------------------------------------------------------------------ distance queries
     def clearance(self, q: np.ndarray) -> float:

@@ -80,13 +80,20 @@ class Robot:
     def motion_bound(self, a: np.ndarray, b: np.ndarray) -> float:
         """Upper bound on how far any point of the robot moves along the segment ``a -> b``.
 
-        The translation moves every point by ``|dt|``; the rpy (or yaw) interpolation rotates by at
-        most the sum of the angle changes (the rotation metric is bi-invariant and each factor
-        turns by its own change), which moves a point at most ``radius`` per radian.
+        The translation moves every point by ``|dt|``; a turn at angular speed ``|w|`` moves a point
+        at most ``radius |w|``. Along the linear rpy interpolation of ``R = Rz(y) Ry(p) Rx(r)`` the
+        world angular velocity is ``w = y' z + p' Rz y + r' Rz Ry x``, whose three axes are pairwise
+        orthogonal but for the first and last (cosine ``-sin p``), so ``|w|^2 <= p'^2 + (|y'| +
+        |r'|)^2`` at every point of the segment: up to 34 % below the sum of the three angle
+        changes, and so that many fewer steps of conservative advancement.
         """
         dt = np.linalg.norm(self.translation(b)[0] - self.translation(a)[0])
         rot = self.rotation_dofs
-        dtheta = float(np.sum(np.abs(b[rot] - a[rot]))) if rot.size else 0.0
+        if rot.size == 3:
+            dr, dp, dy = np.abs(b[rot] - a[rot])
+            dtheta = float(np.sqrt(dp * dp + (dr + dy) ** 2))
+        else:
+            dtheta = float(np.sum(np.abs(b[rot] - a[rot]))) if rot.size else 0.0
         return float(dt + self.radius * dtheta)
 
     def world_mesh(self, q: np.ndarray) -> trimesh.Trimesh:

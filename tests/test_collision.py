@@ -421,3 +421,33 @@ def test_mesh_robot_segments_blocked_at_a_probe_need_no_advancement(scene_cache)
         assert not any(checker.check_motion(a, b) for a, b in blocked)
     finally:
         checker._advance = advance
+
+
+def _vertex_path_length(robot, a, b, steps=2000):
+    """Longest path any vertex of the robot travels along ``a -> b`` (sampled: a lower bound)."""
+    total = np.zeros(len(robot.mesh.vertices))
+    last = None
+    for s in np.linspace(0.0, 1.0, steps):
+        R, t = robot.pose(a + s * (b - a))
+        world = robot.mesh.vertices @ R.T + t
+        if last is not None:
+            total += np.linalg.norm(world - last, axis=1)
+        last = world
+    return float(total.max())
+
+
+def test_the_rpy_motion_bound_holds_and_beats_the_sum_of_angle_changes(scene_cache):
+    robot = scene_cache("Easy").problem.checker.robot  # a mesh with xyz-rpy
+    rng = np.random.default_rng(4)
+    cases = [(rng.uniform(-3, 3, 6), rng.uniform(-3, 3, 6)) for _ in range(12)]
+    # near pitch -pi/2 roll and yaw turn about almost the same axis: |w| is nearly |r'| + |y'|,
+    # well above the norm of the three rates
+    cases.append((np.array([0, 0, 0, 0.0, -1.5, 0.0]), np.array([0, 0, 0, 0.6, -1.5, 0.6])))
+    for a, b in cases:
+        travelled, bound = _vertex_path_length(robot, a, b), robot.motion_bound(a, b)
+        assert travelled <= bound * (1 + 1e-9)
+        angle_sum = np.linalg.norm(b[:3] - a[:3]) + robot.radius * np.abs(b[3:] - a[3:]).sum()
+        assert bound <= angle_sum * (1 + 1e-12)
+    a, b = cases[-1]
+    norm_bound = robot.radius * np.linalg.norm(b[3:] - a[3:])
+    assert _vertex_path_length(robot, a, b) > norm_bound  # so the cross term cannot be dropped
