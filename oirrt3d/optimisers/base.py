@@ -52,9 +52,9 @@ class Deadline:
     """A wall-clock deadline (``math.inf`` for none), checked between checker calls, and the way
     an optimiser shows its path so far to a listener while it runs.
 
-    An optimiser interrupted by the deadline returns only after it (by up to one motion check,
-    which near contact can be long), too late for a planner's time limit; the path it had when
-    the clock ran out is the one offered last, at most ``interval`` seconds old.
+    An optimiser returns some time after its deadline passes (up to one motion check, which for
+    a mesh robot near contact can be long), too late for a planner's time limit; what a listener
+    was offered last is the path it had then, at most ``interval`` seconds old.
     """
 
     def __init__(
