@@ -266,9 +266,9 @@ class Planner:
     def _solution(self, path: np.ndarray, cost: float) -> bool:
         """Offer a new planner path; returns True when it became the incumbent.
 
-        The planner's path is the incumbent from the moment it is found, and its optimised version
-        replaces it when the optimiser is done: a slow optimiser never leaves the run without the
-        path it already has.
+        The planner's path is the incumbent from the moment it is found, and the optimiser's
+        shorter paths replace it as they come (:meth:`_optimised`): a slow optimiser never leaves
+        the run without the path it already has.
         """
         inc = self._incumbent
         if cost >= inc.cost:
