@@ -25,7 +25,7 @@ import numpy as np
 
 from oirrt3d.benchmark.config import PlannerEntry
 from oirrt3d.benchmark.ompl_harness import run_ompl
-from oirrt3d.benchmark.report import median_ratio_interval
+from oirrt3d.benchmark.report import median_ratio_interval, run_median
 from oirrt3d.benchmark.runner import Job, scene_for
 from oirrt3d.planners import make_planner
 from oirrt3d.planners.base import default_step
@@ -78,7 +78,7 @@ def main() -> None:
     rng = np.random.default_rng(0)
     for s in args.scenes:
         a, b = results[(s, "IB-RRT")], results[(s, "RRT")]
-        ta, tb = (float(np.quantile([x for x, _ in r], 0.5, method="higher")) for r in (a, b))
+        ta, tb = (float(run_median([x for x, _ in r])) for r in (a, b))
         ratio = ta / tb if math.isfinite(tb) and tb > 0 else math.nan
         ratios.append(ratio)
         lo, hi = median_ratio_interval(np.array([x for x, _ in a]), np.array([x for x, _ in b]), rng)

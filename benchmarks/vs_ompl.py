@@ -22,7 +22,7 @@ import numpy as np
 
 from oirrt3d.benchmark.config import load_config
 from oirrt3d.benchmark.database import open_database
-from oirrt3d.benchmark.report import median_ratio_interval, read_experiment
+from oirrt3d.benchmark.report import median_ratio_interval, read_experiment, run_median
 
 
 def costs_at(runs, t: float) -> np.ndarray:
@@ -31,8 +31,7 @@ def costs_at(runs, t: float) -> np.ndarray:
 
 
 def best(planners, t: float):
-    # "higher" median: finite only when more than half the runs have a path
-    scored = [(float(np.quantile(costs_at(p, t), 0.5, method="higher")), p.name, p) for p in planners]
+    scored = [(float(run_median(costs_at(p, t))), p.name, p) for p in planners]
     scored.sort(key=lambda x: (x[0], x[1]))
     return scored[0] if scored else (math.inf, "-", None)
 

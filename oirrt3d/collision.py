@@ -416,8 +416,8 @@ class FCLChecker:
         ``max(d0 - speed (s - s0), d1 - speed (s1 - s))``, whose least value is ``(d0 + d1 -
         speed (s1 - s0)) / 2``. An interval where that is at least half the contact tolerance is
         free (the half absorbs FCL's rounding); any other is split at its middle. Both ends'
-        clearances count, so it needs about a third fewer distance queries than stepping forward
-        by ``d / speed`` from the start alone.
+        clearances count, so it needs about 40 % fewer distance queries than stepping forward by
+        ``d / speed`` from the start alone (piano, yaw only).
         """
         speed = self.robot.motion_bound(a, b)  # largest displacement of any point over s in [0, 1]
         tol = self.contact_tolerance

@@ -89,11 +89,11 @@ class Robot:
         """
         dt = np.linalg.norm(self.translation(b)[0] - self.translation(a)[0])
         rot = self.rotation_dofs
-        if rot.size == 3:
-            dr, dp, dy = np.abs(b[rot] - a[rot])
-            dtheta = float(np.sqrt(dp * dp + (dr + dy) ** 2))
+        turns = np.abs(b[rot] - a[rot])  # (0,), (1,) yaw, or (3,) roll, pitch, yaw
+        if len(turns) == 3:
+            dtheta = float(np.sqrt(turns[1] ** 2 + (turns[0] + turns[2]) ** 2))
         else:
-            dtheta = float(np.sum(np.abs(b[rot] - a[rot]))) if rot.size else 0.0
+            dtheta = float(turns.sum())
         return float(dt + self.radius * dtheta)
 
     def world_mesh(self, q: np.ndarray) -> trimesh.Trimesh:

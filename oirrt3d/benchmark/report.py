@@ -65,6 +65,12 @@ def _quantiles(C: np.ndarray) -> dict[str, np.ndarray]:
     return dict(zip(("min", "p25", "median", "p75", "max"), q, strict=True))
 
 
+def run_median(values, axis=None):
+    """Median over runs, of the "higher" kind: always one run's value, so with inf for runs
+    without a path it is finite only when more than half the runs have one."""
+    return np.quantile(values, 0.5, axis=axis, method="higher")
+
+
 def median_ratio_interval(
     a: np.ndarray, b: np.ndarray, rng: np.random.Generator, resamples: int = 2000, level: float = 0.95
 ) -> tuple[float, float]:
@@ -73,16 +79,16 @@ def median_ratio_interval(
     Parameters
     ----------
     a, b : (r,) float
-        One value per run (a cost or a time; inf for a run without a path). Medians are the
-        "higher" kind, as in the tables, so a median is finite only when more than half are.
+        One value per run (a cost or a time; inf for a run without a path); medians are
+        :func:`run_median`.
     rng : numpy.random.Generator
     resamples : int
     level : float
 
     Returns ``(low, high)``; resamples where both medians are inf are left out.
     """
-    ma = np.quantile(a[rng.integers(0, len(a), (resamples, len(a)))], 0.5, axis=1, method="higher")
-    mb = np.quantile(b[rng.integers(0, len(b), (resamples, len(b)))], 0.5, axis=1, method="higher")
+    ma = run_median(a[rng.integers(0, len(a), (resamples, len(a)))], axis=1)
+    mb = run_median(b[rng.integers(0, len(b), (resamples, len(b)))], axis=1)
     both_inf = np.isinf(ma) & np.isinf(mb)
     with np.errstate(invalid="ignore", divide="ignore"):
         r = ma[~both_inf] / mb[~both_inf]
