@@ -96,7 +96,7 @@ def _world_box(ob: Obstacle) -> list[float]:
     return (c - half).tolist() + (c + half).tolist()
 
 
-_IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])  # a quaternion (w, x, y, z)
+_IDENTITY = (1.0, 0.0, 0.0, 0.0)  # a quaternion (w, x, y, z)
 
 
 def _z_to_quaternions(d: np.ndarray, length: np.ndarray) -> np.ndarray:
@@ -338,25 +338,45 @@ class FCLChecker:
             signed = -length if dz < 0 else length
             ux, uy, w = dx / signed, dy / signed, 1.0 + dz / signed
             norm = math.sqrt(2.0 * w)
-            quat = np.array([w / norm, -uy / norm, ux / norm, 0.0])
+            quat = [w / norm, -uy / norm, ux / norm, 0.0]
         else:
             quat = _IDENTITY
         self._set_capsule(length, quat, np.array([0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)]))
         return self._collide(self._capsule_obj)
 
-    def _set_capsule(self, length: float, quat: np.ndarray, centre: np.ndarray) -> None:
+    def _set_capsule(self, length: float, quat, centre: np.ndarray) -> None:
+        """Place the capsule: ``quat`` (w, x, y, z) as a sequence, ``centre`` a (3,) array. (A
+        quaternion and a translation set separately cost a third of building a Transform.)"""
         self._capsule.lz = length
         self._capsule.computeLocalAABB()
-        self._capsule_obj.setTransform(fcl.Transform(quat, centre))
+        self._capsule_obj.setQuatRotation(quat)
+        self._capsule_obj.setTranslation(centre)
 
-    def _capsule_hits(self, candidates: list[int]) -> bool:
-        """Does the placed capsule touch any of these obstacles? (Direct pair queries.)"""
+    def _capsules_hit(self, rows: list[int], length: list[float], quat: list, centre: np.ndarray, pairs, ok) -> None:
+        """Set ``ok[rows[j]] = False`` for each capsule ``j`` (its length, quaternion and centre)
+        that touches one of its candidate obstacles, given as the pairs ``(j, obstacle)`` in
+        order of ``j``. One loop over the pairs in Python floats and lists: per pair it is the
+        Python around the FCL call that costs, not the call."""
+        capsule, obj, objects, request = self._capsule, self._capsule_obj, self._objects, self._request
         result = fcl.CollisionResult()
-        t0 = time.perf_counter()
-        try:
-            return any(fcl.collide(self._capsule_obj, self._objects[o], self._request, result) for o in candidates)
-        finally:
-            self.stats.backend_time += time.perf_counter() - t0
+        clock, backend = time.perf_counter, 0.0
+        placed = blocked = -1
+        for j, o in zip(pairs[0].tolist(), pairs[1].tolist(), strict=True):
+            if j == blocked:
+                continue
+            if j != placed:  # _set_capsule, inlined
+                capsule.lz = length[j]
+                capsule.computeLocalAABB()
+                obj.setQuatRotation(quat[j])
+                obj.setTranslation(centre[j])
+                placed = j
+            t0 = clock()
+            hit = fcl.collide(obj, objects[o], request, result)
+            backend += clock() - t0
+            if hit:
+                blocked = j
+                ok[rows[j]] = False
+        self.stats.backend_time += backend
 
     def check_motions(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """``(m, n), (m, n) -> (m,) bool``: :meth:`check_motion` of each pair of rows.
@@ -390,12 +410,8 @@ class FCLChecker:
                 length = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2])
                 quat = _z_to_quaternions(d, length)
                 centre = 0.5 * (pa[rows] + pb[rows])
-                hits = overlap[rows]
-                per_row = np.split(np.nonzero(hits)[1], np.cumsum(hits.sum(axis=1))[:-1])
-                for j, (i, candidates) in enumerate(zip(rows.tolist(), per_row, strict=True)):
-                    self._set_capsule(float(length[j]), quat[j], centre[j])
-                    if self._capsule_hits(candidates.tolist()):
-                        ok[i] = False
+                pairs = np.nonzero(overlap[rows])  # (row of ``rows``, obstacle), row by row
+                self._capsules_hit(rows.tolist(), length.tolist(), quat.tolist(), centre, pairs, ok)
         self.stats.check_time += time.perf_counter() - t0
         return ok
 

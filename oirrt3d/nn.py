@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.spatial import cKDTree
+from scipy.spatial.distance import cdist
 
 
 class NearestNeighbours:
@@ -114,6 +115,8 @@ class NearestNeighbours:
         distances (m, k') float)``, nearest first, ``k' = min(k, size)``."""
         ys = np.atleast_2d(qs) * self.w
         k = min(k, self.size)
+        if k == 1:
+            return self._nearest_one(ys)
         m = len(ys)
         idx_parts, dist_parts = [], []
         parts = self._parts()
@@ -125,15 +128,37 @@ class NearestNeighbours:
             return idx_parts[0], dist_parts[0]  # one kd-tree's answer, sorted already
         if self._scanned < self.size:
             tail = self._pts[self._scanned : self.size]
-            diff = ys[:, None, :] - tail[None, :, :]
             idx_parts.append(np.broadcast_to(np.arange(self._scanned, self.size), (m, len(tail))))
-            dist_parts.append(np.sqrt(np.einsum("ijk,ijk->ij", diff, diff)))
+            dist_parts.append(cdist(ys, tail))
         idx, dist = np.concatenate(idx_parts, axis=1), np.concatenate(dist_parts, axis=1)
         if idx.shape[1] > k:
             part = np.argpartition(dist, k - 1, axis=1)[:, :k]
             idx, dist = np.take_along_axis(idx, part, 1), np.take_along_axis(dist, part, 1)
         order = np.argsort(dist, axis=1, kind="stable")
         return np.take_along_axis(idx, order, 1), np.take_along_axis(dist, order, 1)
+
+    def _nearest_one(self, ys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`nearest_many` with k = 1 for weighted ``ys``: the minimum over the parts, without
+        the general case's concatenation and sorts (which cost the RRTs' batches more than the
+        kd-tree searches). Ties go to the lowest index."""
+        best_d, best_i = None, None
+        for tree, first in self._parts():
+            d, i = tree.query(ys, k=1)
+            if best_d is None:
+                best_d, best_i = d, i + first
+            else:
+                closer = d < best_d
+                best_d, best_i = np.where(closer, d, best_d), np.where(closer, i + first, best_i)
+        if self._scanned < self.size:
+            d_tail = cdist(ys, self._pts[self._scanned : self.size])
+            j = d_tail.argmin(axis=1)
+            d = d_tail[np.arange(len(ys)), j]
+            if best_d is None:
+                best_d, best_i = d, j + self._scanned
+            else:
+                closer = d < best_d
+                best_d, best_i = np.where(closer, d, best_d), np.where(closer, j + self._scanned, best_i)
+        return best_i.astype(np.int64)[:, None], best_d[:, None]
 
     def within(self, q: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
         """All points within ``radius``: ``(indices, distances)``, nearest first."""
