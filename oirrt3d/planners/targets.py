@@ -26,6 +26,7 @@ from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
+from scipy.spatial.distance import cdist
 
 from oirrt3d.planners.tree import Tree
 from oirrt3d.sampling import InformedSampler
@@ -199,13 +200,12 @@ class TargetStream:
             self._resize_candidates()
             return
         added = tree.nn.weighted(first)  # (a, n); usually a single node
-        if len(added) == 1:
-            diff = self._wpoints[pos:] - added[0]
-            d2 = np.einsum("ij,ij->i", diff, diff)[:, None]
+        if len(added) == 1:  # the usual case, without a min over one column
+            d2 = cdist(added, self._wpoints[pos:], "sqeuclidean").T  # (r, 1)
+            changed = (d2[:, 0] < self._kth2[pos:]).nonzero()[0]
         else:
-            diff = self._wpoints[pos:, None, :] - added[None, :, :]
-            d2 = np.einsum("ija,ija->ij", diff, diff)  # (r, a)
-        changed = np.flatnonzero(d2.min(axis=1) < self._kth2[pos:])
+            d2 = cdist(self._wpoints[pos:], added, "sqeuclidean")  # (r, a)
+            changed = (d2.min(axis=1) < self._kth2[pos:]).nonzero()[0]
         if not len(changed):
             return
         rows = changed + pos
