@@ -113,6 +113,7 @@ class TargetStream:
         self.goal_bias, self.step, self.k, self.batch = goal_bias, step, k, batch
         self.check_motions, self.window = check_motions, window
         self.w = space.weights
+        self._ends = np.stack([self.goal, sampler.start]) * self.w  # weighted, for the candidates' distances
         self._tree: Tree | None = None
         self._generation = -1
         self._size = 0
@@ -203,6 +204,11 @@ class TargetStream:
         if len(added) == 1:  # the usual case, without a min over one column
             d2 = cdist(added, self._wpoints[pos:], "sqeuclidean").T  # (r, 1)
             changed = (d2[:, 0] < self._kth2[pos:]).nonzero()[0]
+            if self.k == 1 and len(changed):  # the added node is the new nearest
+                rows, d2_new = changed + pos, d2[changed, 0]
+                self._idx[rows, 0], self._dist[rows, 0], self._kth2[rows] = first, np.sqrt(d2_new), d2_new
+                self._stale[rows] = True
+                return
         else:
             d2 = cdist(self._wpoints[pos:], added, "sqeuclidean")  # (r, a)
             changed = (d2.min(axis=1) < self._kth2[pos:]).nonzero()[0]
@@ -251,18 +257,19 @@ class TargetStream:
             self._checked[rows] = self.check_motions(tree.points[parents[todo]], self._new[rows, 0])
 
     def _candidates(self, tree: Tree, rows: np.ndarray) -> None:
-        """Steer from each of their nearest nodes toward the targets ``rows``."""
-        step = self.step
-        idx, dist, points = self._idx[rows], self._dist[rows], self._points[rows]
+        """Steer from each of their nearest nodes toward the targets ``rows``.
+
+        In a small tree nearly every node added changes some waiting target, so this runs every
+        few iterations on a few rows: it is written for the fewest numpy calls."""
+        step, n = self.step, self.space.dimension
+        idx, dist = self._idx[rows], self._dist[rows]
         parent_pts = tree.points[idx]  # (m, k, n)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            frac = np.where(dist > step, step / dist, 1.0)
-        toward = points[:, None, :]
-        new = np.where((dist <= step)[..., None], toward, parent_pts + frac[..., None] * (toward - parent_pts))
+        toward = self._points[rows][:, None, :]
+        new = parent_pts + (step / np.maximum(dist, step))[..., None] * (toward - parent_pts)
+        np.copyto(new, toward, where=(dist <= step)[..., None])  # the target itself, not a rounding of it
         length = np.minimum(dist, step)
-        g, st = self.w * (new - self.goal), self.w * (new - self.sampler.start)
-        to_goal = np.sqrt(np.einsum("...i,...i->...", g, g))
-        from_start = np.sqrt(np.einsum("...i,...i->...", st, st))
+        ends = cdist((new * self.w).reshape(-1, n), self._ends).reshape(*idx.shape, 2)  # to goal, from start
+        to_goal, from_start = ends[..., 0], ends[..., 1]
         if idx.shape[1] > 1:  # the cheapest cost-to-come first
             order = np.argsort(tree.cost[idx] + length, axis=1, kind="stable")
             idx, length = np.take_along_axis(idx, order, 1), np.take_along_axis(length, order, 1)
