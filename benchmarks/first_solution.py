@@ -9,8 +9,10 @@ planners on ``--workers`` processes, so drift on a shared machine hits both alik
 
 Prints per scene the median first-solution time of each, their ratio (target <= 1.0) with a 95 %
 bootstrap interval (``oirrt3d.benchmark.report.median_ratio_interval``; first-solution times are
-heavy-tailed, so 30 seeds leave a wide interval), the solved counts and the median per-run
-segment checks. Needs ``pip install ompl==2.0.1``.
+heavy-tailed, so 30 seeds leave a wide interval), the solved counts, the median per-run
+segment checks, and the time per segment check (all solved runs' time over all their checks):
+the two run the same algorithm, so this is the cost per iteration, free of the spread in how many
+iterations a seed needs. Needs ``pip install ompl==2.0.1``.
 Run: ``python benchmarks/first_solution.py [--seeds 30] [--limit 10] [scene ...]``.
 """
 
@@ -56,6 +58,11 @@ def one(job: tuple[str, str, int, float]) -> tuple[str, str, float, int]:
     return who, scene_name, first, checks
 
 
+def _us_per_check(runs: list[tuple[float, int]]) -> float:
+    solved = [(t, c) for t, c in runs if math.isfinite(t)]
+    return 1e6 * sum(t for t, _ in solved) / max(1, sum(c for _, c in solved))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     toml_scenes = [name for name, path in shipped_scenes().items() if path.suffix == ".toml"]
@@ -72,7 +79,7 @@ def main() -> None:
     print(f"first-solution time, {args.seeds} seeds per scene, limit {args.limit:g} s (unsolved count as inf)")
     print(
         f"{'scene':10s} {'IB-RRT s':>10s} {'RRT s':>10s} {'ratio':>7s} {'95 % interval':>15s}"
-        f" {'solved':>9s} {'checks':>13s}"
+        f" {'solved':>9s} {'checks':>13s} {'us/chk':>7s} {'(OMPL)':>7s}"
     )
     ratios = []
     rng = np.random.default_rng(0)
@@ -84,7 +91,11 @@ def main() -> None:
         lo, hi = median_ratio_interval(np.array([x for x, _ in a]), np.array([x for x, _ in b]), rng)
         solved = f"{sum(math.isfinite(x) for x, _ in a)}/{sum(math.isfinite(x) for x, _ in b)}"
         checks = f"{np.median([c for _, c in a]):.0f}/{np.median([c for _, c in b]):.0f}"
-        print(f"{s:10s} {ta:10.4f} {tb:10.4f} {ratio:7.2f} {f'{lo:.2f}-{hi:.2f}':>15s} {solved:>9s} {checks:>13s}")
+        per_check = [_us_per_check(r) for r in (a, b)]
+        print(
+            f"{s:10s} {ta:10.4f} {tb:10.4f} {ratio:7.2f} {f'{lo:.2f}-{hi:.2f}':>15s} {solved:>9s} {checks:>13s}"
+            f" {per_check[0]:7.1f} {per_check[1]:7.1f}"
+        )
     print(f"worst ratio {max(ratios):.2f}, geometric mean {math.exp(np.mean(np.log(ratios))):.2f} (target <= 1.0)")
 
 
