@@ -163,17 +163,17 @@ class NearestNeighbours:
     def within(self, q: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
         """All points within ``radius``: ``(indices, distances)``, nearest first."""
         y = self.w * q
-        idx_parts = [
-            np.asarray(tree.query_ball_point(y, radius), dtype=np.int64) + first for tree, first in self._parts()
-        ]
+        # Python lists until the end: the hits are few, and numpy calls on them cost more.
+        hits: list[int] = []
+        for tree, first in self._parts():
+            found = tree.query_ball_point(y, radius, return_sorted=False)
+            hits.extend(found if first == 0 else [i + first for i in found])
         if self._scanned < self.size:
-            diff = self._pts[self._scanned : self.size] - y
-            d2 = np.einsum("ij,ij->i", diff, diff)
-            idx_parts.append(np.flatnonzero(d2 <= radius * radius) + self._scanned)
-        if not idx_parts:
+            d_tail = cdist(y[None], self._pts[self._scanned : self.size])[0]
+            hits.extend((np.flatnonzero(d_tail <= radius) + self._scanned).tolist())
+        if not hits:
             return np.empty(0, dtype=np.int64), np.empty(0)
-        idx = np.concatenate(idx_parts)
-        diff = self._pts[idx] - y
-        dist = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+        idx = np.array(hits, dtype=np.int64)
+        dist = cdist(y[None], self._pts[idx])[0]
         order = np.argsort(dist, kind="stable")
         return idx[order], dist[order]
