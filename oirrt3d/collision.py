@@ -352,7 +352,15 @@ class FCLChecker:
         self._capsule_obj.setQuatRotation(quat)
         self._capsule_obj.setTranslation(centre)
 
-    def _capsules_hit(self, rows: list[int], length: list[float], quat: list, centre: np.ndarray, pairs, ok) -> None:
+    def _capsules_hit(
+        self,
+        rows: list[int],
+        length: list[float],
+        quat: list[list[float]],
+        centre: np.ndarray,
+        pairs: tuple[np.ndarray, np.ndarray],
+        ok: np.ndarray,
+    ) -> None:
         """Set ``ok[rows[j]] = False`` for each capsule ``j`` (its length, quaternion and centre)
         that touches one of its candidate obstacles, given as the pairs ``(j, obstacle)`` in
         order of ``j``. One loop over the pairs in Python floats and lists: per pair it is the

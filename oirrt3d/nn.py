@@ -140,7 +140,7 @@ class NearestNeighbours:
     def _nearest_one(self, ys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`nearest_many` with k = 1 for weighted ``ys``: the minimum over the parts, without
         the general case's concatenation and sorts (which cost the RRTs' batches more than the
-        kd-tree searches). Ties go to the lowest index."""
+        kd-tree searches). A tie between parts goes to the earlier part."""
         best_d, best_i = None, None
         for tree, first in self._parts():
             d, i = tree.query(ys, k=1)
