@@ -365,18 +365,15 @@ class FCLChecker:
         that touches one of its candidate obstacles, given as the pairs ``(j, obstacle)`` in
         order of ``j``. One loop over the pairs in Python floats and lists: per pair it is the
         Python around the FCL call that costs, not the call."""
-        capsule, obj, objects, request = self._capsule, self._capsule_obj, self._objects, self._request
+        obj, objects, request = self._capsule_obj, self._objects, self._request
         result = fcl.CollisionResult()
         clock, backend = time.perf_counter, 0.0
         placed = blocked = -1
         for j, o in zip(pairs[0].tolist(), pairs[1].tolist(), strict=True):
             if j == blocked:
                 continue
-            if j != placed:  # _set_capsule, inlined
-                capsule.lz = length[j]
-                capsule.computeLocalAABB()
-                obj.setQuatRotation(quat[j])
-                obj.setTranslation(centre[j])
+            if j != placed:
+                self._set_capsule(length[j], quat[j], centre[j])
                 placed = j
             t0 = clock()
             hit = fcl.collide(obj, objects[o], request, result)

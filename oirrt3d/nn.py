@@ -141,23 +141,18 @@ class NearestNeighbours:
         """:meth:`nearest_many` with k = 1 for weighted ``ys``: the minimum over the parts, without
         the general case's concatenation and sorts (which cost the RRTs' batches more than the
         kd-tree searches). A tie between parts goes to the earlier part."""
-        best_d, best_i = None, None
+        found = []  # (distances, indices) of each part's nearest point
         for tree, first in self._parts():
             d, i = tree.query(ys, k=1)
-            if best_d is None:
-                best_d, best_i = d, i + first
-            else:
-                closer = d < best_d
-                best_d, best_i = np.where(closer, d, best_d), np.where(closer, i + first, best_i)
+            found.append((d, i + first))
         if self._scanned < self.size:
             d_tail = cdist(ys, self._pts[self._scanned : self.size])
             j = d_tail.argmin(axis=1)
-            d = d_tail[np.arange(len(ys)), j]
-            if best_d is None:
-                best_d, best_i = d, j + self._scanned
-            else:
-                closer = d < best_d
-                best_d, best_i = np.where(closer, d, best_d), np.where(closer, j + self._scanned, best_i)
+            found.append((d_tail[np.arange(len(ys)), j], j + self._scanned))
+        best_d, best_i = found[0]
+        for d, i in found[1:]:
+            closer = d < best_d
+            best_d, best_i = np.where(closer, d, best_d), np.where(closer, i, best_i)
         return best_i.astype(np.int64)[:, None], best_d[:, None]
 
     def within(self, q: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
