@@ -120,6 +120,7 @@ class TargetStream:
         self._cost = math.inf
         self._pos = 0
         self._ready = 0  # rows [_pos, _ready) are computed and, with a batched check, checked
+        self._win0, self._win = 0, ()  # rows [_win0, _ready) as lists (:meth:`_prepare`)
         n = space.dimension
         self._points = np.empty((0, n))
         self._is_goal = np.empty(0, dtype=bool)
@@ -148,15 +149,16 @@ class TargetStream:
         if r >= self._ready or self._stale[r]:
             self._prepare(tree, cost)
         self._pos += 1
-        checked = int(self._checked[r])
+        o = r - self._win0
+        parents, length, to_goal, from_start, checked = self._win
         return Target(
             self._points[r],
-            self._parents[r].tolist(),
+            parents[o],
             self._new[r],
-            self._length[r].tolist(),
-            self._to_goal[r].tolist(),
-            self._from_start[r].tolist(),
-            None if checked < 0 else bool(checked),
+            length[o],
+            to_goal[o],
+            from_start[o],
+            None if checked[o] < 0 else bool(checked[o]),
         )
 
     # ------------------------------------------------------------------ internals
@@ -189,8 +191,7 @@ class TargetStream:
         keep = np.flatnonzero(inside) + self._pos
         for name in self._ROW_ARRAYS:
             setattr(self, name, getattr(self, name)[keep])
-        self._ready = int(np.searchsorted(keep, self._ready))
-        self._pos = 0
+        self._ready = self._pos = 0  # the window's lists hold the old rows: prepare it afresh
 
     def _absorb(self, tree: Tree) -> None:
         """Bring the unused targets' nearest sets up to date with the nodes added since."""
@@ -243,8 +244,17 @@ class TargetStream:
         self._ready = int(window[-1]) + 1
         # In a small tree most new nodes are nearer to some waiting target than its nearest node, which
         # would waste a check done ahead; from ``4 * window`` nodes on, few are.
-        if self.check_motions is None or tree.size < 4 * self.window:
-            return
+        if self.check_motions is not None and tree.size >= 4 * self.window:
+            self._check_ahead(tree, cost, window)
+        # The window's rows as Python lists, for :meth:`next`: one conversion per window, not one
+        # per target (most targets end at the planner's cost bound a few microseconds later).
+        self._win0 = int(window[0])
+        self._win = tuple(
+            a[window].tolist() for a in (self._parents, self._length, self._to_goal, self._from_start, self._checked)
+        )
+
+    def _check_ahead(self, tree: Tree, cost: float, window: np.ndarray) -> None:
+        """Check the first candidate segment of the window's targets in one batched call."""
         length, to_goal = self._length[window, 0], self._to_goal[window, 0]
         parents = self._parents[window, 0]
         # Only segments the planner would check: unchecked, within the cost bound, and not
