@@ -194,6 +194,8 @@ def test_progress_reports_are_bounded_and_complete(scene_cache):
         ({"planner": "ib-rrt", "goal_bias": 1.5}, "goal_bias"),
         ({"planner": "i-rrt-star", "neighbourhood": "all"}, "neighbourhood"),
         ({"planner": "ib-rrt", "first_tree": "bidirectional"}, "first_tree: expected one of"),
+        ({"planner": "ikn-rrt", "informed_cost": "raw"}, "informed_cost: expected one of"),
+        ({"planner": "i-rrt-star", "informed_cost": "planner"}, "informed_cost: not an option of i-rrt-star"),
         ({"planner": "i-rrt-star", "bogus": 1}, "bogus: not an option of i-rrt-star"),
         ({"planner": "ib-rrt", "time_limit": -1.0}, "time_limit"),
         ({"planner": "ib-rrt", "max_iterations": 0}, "max_iterations"),
@@ -367,3 +369,32 @@ def test_rrt_connect_first_tree(scene_cache, planner):
     assert longer.stats["trees"] > 1
     again = plan(scene, planner, first_tree="connect", max_iterations=first.stats["iterations"] + 6000, seed=2)
     assert np.array_equal(again.path, longer.path)
+
+
+@pytest.mark.parametrize("planner, iterations", [("ib-rrt", 20000), ("ikn-rrt", 5000)])
+def test_informed_cost_of_the_planners_own_path(scene_cache, planner, iterations):
+    scene = scene_cache("forest")
+    space = scene.problem.space
+    kw = {"max_iterations": iterations, "seed": 1, "optimiser": "wrapping"}
+    paper = plan(scene, planner, **kw)
+    reports = []
+    own = plan(scene, planner, informed_cost="planner", progress=reports.append, **kw)
+    check_result(scene.problem, own)
+    assert own.raw_trace[0][1] == paper.raw_trace[0][1]  # the same first tree
+    raw = [c for _, c in own.raw_trace]
+    assert all(b < a for a, b in zip(raw, raw[1:], strict=False))
+    # every improvement on the planner's own best is optimised, including tree paths longer than
+    # the optimised incumbent when found, which the paper's bound would have cut off
+    assert own.stats["optimiser_calls"] == len(raw) > paper.stats["optimiser_calls"]
+    assert sum(c > min(ci for ti, ci in own.trace if ti <= t) for t, c in own.raw_trace[1:]) >= 2
+    assert own.cost < raw[-1]
+    # progress shows each incumbent with the planner path it was optimised from
+    shown = [(r.best_path, r.raw_path) for r in reports if r.best_path is not None]
+    assert shown
+    for best, raw_path in shown:
+        assert min(abs(space.path_length(raw_path) - c) for c in raw) < 1e-9
+        assert space.path_length(best) <= space.path_length(raw_path) + 1e-9
+    # without an optimiser the two bounds are one
+    a = plan(scene, planner, max_iterations=3000, seed=2)
+    b = plan(scene, planner, max_iterations=3000, seed=2, informed_cost="planner")
+    assert np.array_equal(a.path, b.path) and [c for _, c in a.trace] == [c for _, c in b.trace]

@@ -137,6 +137,7 @@ class Planner:
     """
 
     name = "planner"
+    informed_cost = "optimised"  # or "planner"; see best_cost
 
     def __init__(self, problem: Problem, optimiser=None) -> None:
         self.problem = problem
@@ -148,6 +149,7 @@ class Planner:
         self.sampler = InformedSampler(self.space, problem.start, problem.goal, problem.goal_tolerance)
         self._stop = threading.Event()
         self._incumbent = _Incumbent()
+        self._planner_best, self._planner_path = math.inf, None
         self._run: _Run | None = None
 
     # ----------------------------------------------------------------- public
@@ -179,6 +181,7 @@ class Planner:
         if time_limit is None and max_iterations is None:
             time_limit = 5.0
         self._incumbent = _Incumbent()
+        self._planner_best, self._planner_path = math.inf, None
         self.rng = np.random.default_rng(seed)
         self._progress = progress
         self._progress_interval = progress_interval
@@ -243,7 +246,10 @@ class Planner:
 
     @property
     def best_cost(self) -> float:
-        return self._incumbent.cost
+        """The cost that bounds the search (informed set, cost bounds, pruning): the incumbent's,
+        or with ``informed_cost = "planner"`` the planner's own best path's (see
+        :meth:`_solution`)."""
+        return self._planner_best if self.informed_cost == "planner" else self._incumbent.cost
 
     def _elapsed(self) -> float:
         return time.perf_counter() - self._run.start
@@ -264,19 +270,23 @@ class Planner:
         return self._incumbent.cost <= self.sampler.c_min * (1.0 + 1e-9) + self.problem.goal_tolerance
 
     def _solution(self, path: np.ndarray, cost: float) -> bool:
-        """Offer a new planner path; returns True when it became the incumbent.
+        """Offer a new planner path; returns True when it improved on :attr:`best_cost`.
 
-        The planner's path is the incumbent from the moment it is found, and the optimiser's
-        shorter paths replace it as they come (:meth:`_optimised`): a slow optimiser never leaves
-        the run without the path it already has.
+        The planner's path is the incumbent from the moment it is found, if shorter, and the
+        optimiser's shorter paths replace it as they come (:meth:`_optimised`): a slow optimiser
+        never leaves the run without the path it already has. With ``informed_cost = "planner"``
+        a path need only beat the planner's own best to be optimised: a tree that does not rewire
+        can rarely beat an optimised path with a raw one, but its raw paths in other homotopy
+        classes may optimise to shorter ones.
         """
-        inc = self._incumbent
-        if cost >= inc.cost:
+        if cost >= self.best_cost:
             return False
-        now = self._elapsed()
+        inc, now = self._incumbent, self._elapsed()
         self._run.raw_trace.append((now, cost))
-        inc.path, inc.cost, inc.raw_path, inc.changed = path, cost, path, True
-        self._run.trace.append((now, cost))
+        self._planner_best, self._planner_path = cost, path
+        if cost < inc.cost:
+            inc.path, inc.cost, inc.raw_path, inc.changed = path, cost, path, True
+            self._run.trace.append((now, cost))
         if self.optimiser is not None:
             result = self.optimiser(path, self._run.deadline, self.rng, self._optimised)
             self._run.optimiser_calls += 1
@@ -290,7 +300,7 @@ class Planner:
         trace, not only the one it returns just after."""
         inc = self._incumbent
         if cost < inc.cost:
-            inc.path, inc.cost, inc.changed = path, cost, True
+            inc.path, inc.cost, inc.raw_path, inc.changed = path, cost, self._planner_path, True
             self._run.trace.append((self._elapsed(), cost))
             if self._progress is not None and time.perf_counter() - self._last_report >= self._progress_interval:
                 self._report()

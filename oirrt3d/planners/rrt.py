@@ -18,6 +18,12 @@ extension the other tree is grown straight toward the new node until it reaches 
 Two trees find their way through narrow passages sooner than one (measured on OMPL.app's Easy and
 cubicles). Before a path exists the informed set is the whole space, so nothing informed is lost;
 after it, every tree is the paper's.
+
+With a path optimiser the paper bounds the informed set and the trees by the optimised path's
+cost. A tree that does not rewire rarely finds a raw path that short, so after the first
+optimisation its trees mostly come to nothing, and the run stays in the homotopy class of its
+first paths. ``informed_cost="planner"`` bounds them by the planner's own best path instead: every
+tree path shorter than that is optimised, and the shortest optimised path is kept.
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 
 FIRST_TREES = ("rrt", "connect")
+INFORMED_COSTS = ("optimised", "planner")
 
 
 @dataclass(frozen=True)
@@ -58,6 +65,11 @@ class InformedRRTOptions:
     first_tree : {"rrt", "connect"}
         How the first path is found: the paper's tree (``"rrt"``, default) or RRT-Connect's two
         trees (``"connect"``).
+    informed_cost : {"optimised", "planner"}
+        With a path optimiser, whose cost bounds the informed set and the trees: the best
+        optimised path's (``"optimised"``, the paper's framework, default) or the planner's own
+        best path's (``"planner"``), so that each tree path shorter than the planner's best is
+        optimised and the shortest optimised path is kept. The same without an optimiser.
     """
 
     k: int = 1
@@ -67,6 +79,7 @@ class InformedRRTOptions:
     max_time_per_tree: float | None = None
     restart_on_improvement: bool = True
     first_tree: str = "rrt"
+    informed_cost: str = "optimised"
 
     def __post_init__(self) -> None:
         if not isinstance(self.k, int) or self.k < 1:
@@ -81,6 +94,8 @@ class InformedRRTOptions:
             raise ValueError(f"max_time_per_tree: expected a positive number, got {self.max_time_per_tree!r}")
         if self.first_tree not in FIRST_TREES:
             raise ValueError(f"first_tree: expected one of {FIRST_TREES}, got {self.first_tree!r}")
+        if self.informed_cost not in INFORMED_COSTS:
+            raise ValueError(f"informed_cost: expected one of {INFORMED_COSTS}, got {self.informed_cost!r}")
 
 
 class InformedRRT(Planner):
@@ -90,6 +105,7 @@ class InformedRRT(Planner):
         self.options = options or InformedRRTOptions()
         self.name = "IB-RRT" if self.options.k == 1 else "IKN-RRT"  # before the base builds display_name
         super().__init__(problem, optimiser)
+        self.informed_cost = self.options.informed_cost
         self.step = self.options.step_size or default_step(problem)
         self.tree: Tree | None = None
         self.targets = self._target_stream(self.options.goal_bias, self.step, self.options.k)
