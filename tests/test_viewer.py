@@ -202,6 +202,15 @@ def test_errors_invalid_placements_and_replay(browser, app, tmp_path):
     session.plan()
     assert session.job.planner.optimiser.options == {"alpha_init": 0.1, "constraints": "equality"}
     assert wait_for(lambda: not session.job.running, 10)
+    # planner options likewise
+    session.planner_pick.value, session.optimiser_options.value = "WP OIB-RRT", ""
+    session.planner_options.value = "informed_cost=sometimes"
+    session.plan()
+    assert "cannot plan" in session.status.content and "informed_cost" in session.status.content
+    session.planner_options.value = "informed_cost=planner, first_tree=connect"
+    session.plan()
+    assert session.job.planner.informed_cost == "planner" and session.job.planner.options.first_tree == "connect"
+    assert wait_for(lambda: not session.job.running, 10)
     page.close()
     # replay of a stored run
     scene = load_scene("default")
@@ -226,8 +235,8 @@ def test_every_planner_name_is_offered_and_options_parse():
     assert len(NAMES) == 15 and {p for p, _ in NAMES.values()} == set(PLANNERS)
     assert parse_options(" eps=1e-4, constraints = equality ") == {"eps": 1e-4, "constraints": "equality"}
     assert parse_options("") == {}
-    with pytest.raises(ValueError, match="KEY=VALUE"):
-        parse_options("alpha")
+    with pytest.raises(ValueError, match="planner options: expected KEY=VALUE"):
+        parse_options("alpha", "planner options")
 
 
 def test_view_command_serves_a_replay(tmp_path):

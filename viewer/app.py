@@ -30,15 +30,16 @@ COLOURS = {
 NAMES = {name: (planner, optimiser) for planner, optimiser, name in planner_names()}
 
 
-def parse_options(text: str) -> dict:
-    """``"alpha_init=0.1, constraints=equality"`` -> ``{"alpha_init": 0.1, "constraints": "equality"}``."""
+def parse_options(text: str, what: str = "options") -> dict:
+    """``"alpha_init=0.1, constraints=equality"`` -> ``{"alpha_init": 0.1, "constraints": "equality"}``;
+    ``what`` names the field in the error."""
     import ast
 
     out = {}
     for item in filter(None, (part.strip() for part in text.split(","))):
         key, sep, raw = item.partition("=")
         if not sep or not key.strip():
-            raise ValueError(f"optimiser options: expected KEY=VALUE, got {item!r}")
+            raise ValueError(f"{what}: expected KEY=VALUE, got {item!r}")
         try:
             out[key.strip()] = ast.literal_eval(raw.strip())
         except (ValueError, SyntaxError):
@@ -89,6 +90,9 @@ class Session:
             open_button = gui.add_button("Open scene")
         with gui.add_folder("Planner"):
             self.planner_pick = gui.add_dropdown("Planner", list(NAMES), initial_value="RS OIB-RRT")
+            self.planner_options = gui.add_text(
+                "Planner options", "", hint="KEY=VALUE, comma-separated, e.g. informed_cost=planner (see the README)"
+            )
             self.optimiser_options = gui.add_text(
                 "Optimiser options", "", hint="KEY=VALUE, comma-separated, e.g. alpha_init=0.1 (see the README)"
             )
@@ -246,7 +250,8 @@ class Session:
                 return
         planner, optimiser = NAMES[self.planner_pick.value]
         try:
-            options = parse_options(self.optimiser_options.value)
+            planner_options = parse_options(self.planner_options.value, "planner options")
+            options = parse_options(self.optimiser_options.value, "optimiser options")
             if options and optimiser is None:
                 raise ValueError(f"{self.planner_pick.value} has no optimiser to take options")
             job = PlanningJob(
@@ -258,6 +263,7 @@ class Session:
                 self._progress,
                 self._done,
                 optimiser_options=options,
+                planner_options=planner_options,
             )
         except ValueError as exc:
             self.set_status(f"cannot plan: {exc}")

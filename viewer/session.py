@@ -107,8 +107,9 @@ class PlanningJob:
     on_progress : callable(Progress)
         Called from the planning thread at most every ``interval`` seconds.
     on_done : callable(PlanResult or None, Exception or None)
-    optimiser_options : dict, optional
-        A bad option raises ValueError here, before any thread starts.
+    optimiser_options, planner_options : dict, optional
+        The optimiser's and the planner's options (``make_planner``'s keywords). A bad option
+        raises ValueError here, before any thread starts.
     """
 
     def __init__(
@@ -122,8 +123,9 @@ class PlanningJob:
         on_done: Callable[[PlanResult | None, Exception | None], None],
         interval: float = 0.1,
         optimiser_options: dict | None = None,
+        planner_options: dict | None = None,
     ) -> None:
-        self.planner = make_planner(problem, planner, optimiser, optimiser_options or None)
+        self.planner = make_planner(problem, planner, optimiser, optimiser_options or None, **(planner_options or {}))
         self.result: PlanResult | None = None
         self._args = (time_limit, seed, on_progress, on_done, interval)
         self.thread = threading.Thread(target=self._run, daemon=True, name="oirrt3d-plan")
