@@ -32,6 +32,10 @@ from oirrt3d.space import ConfigurationSpace
 MOTION_MODES = ("certified", "discrete")
 # Where a mesh robot's segment is probed before advancement: the end, then bisection order.
 _PROBES = (1.0, 0.5, 0.25, 0.75)
+# Up to this many obstacles a single query tests the obstacles' boxes in Python floats and asks
+# FCL about each overlapping one; beyond it FCL's broad phase does, whose Python callback per
+# candidate pair costs more than a few dozen box tests.
+_DIRECT_MAX = 32
 
 
 @dataclass(frozen=True)
@@ -168,6 +172,15 @@ class FCLChecker:
         self._object_boxes = np.array([_world_box(o) for o in self.obstacles]).reshape(-1, 6)
         self._box_margin = 1e-9 * max(1.0, float(np.abs(self._object_boxes).max(initial=0.0)))
         self._request = fcl.CollisionRequest()
+        # Reused across queries: fcl.collide's return value is per call (the result's flag only
+        # accumulates), and a distance result already at -inf keeps python-fcl from copying each
+        # query's nearest points into it (fcl.distance returns the distance).
+        self._result = fcl.CollisionResult()
+        self._distance_request = fcl.DistanceRequest()
+        self._distance_result = fcl.DistanceResult(-math.inf)
+        boxes = [tuple(b) for b in self._object_boxes.tolist()]
+        self._direct = list(zip(boxes, self._objects, strict=True)) if len(self._objects) <= _DIRECT_MAX else None
+        self._single = self._objects[0] if len(self._objects) == 1 else None  # for distance queries
 
         if robot.shape == "mesh":
             self._robot_geom = _bvh(robot.mesh.vertices, robot.mesh.faces)
@@ -225,19 +238,39 @@ class FCLChecker:
                 return False
         return True
 
-    def _collide(self, obj: fcl.CollisionObject) -> bool:
-        t0 = time.perf_counter()
-        data = fcl.CollisionData()
-        self._manager.collide(obj, data, fcl.defaultCollisionCallback)
-        self.stats.backend_time += time.perf_counter() - t0
-        return bool(data.result.is_collision)
+    def _collide(self, obj: fcl.CollisionObject, lo: list[float], hi: list[float]) -> bool:
+        """Does ``obj``, placed inside the box from ``lo`` to ``hi``, touch an obstacle?"""
+        clock = time.perf_counter
+        if self._direct is None:
+            t0 = clock()
+            data = fcl.CollisionData()
+            self._manager.collide(obj, data, fcl.defaultCollisionCallback)
+            self.stats.backend_time += clock() - t0
+            return bool(data.result.is_collision)
+        (lx, ly, lz), (hx, hy, hz) = lo, hi
+        request, result, backend, hit = self._request, self._result, 0.0, False
+        for (x0, y0, z0, x1, y1, z1), other in self._direct:
+            if lx <= x1 and hx >= x0 and ly <= y1 and hy >= y0 and lz <= z1 and hz >= z0:
+                t0 = clock()
+                hit = fcl.collide(obj, other, request, result) > 0
+                backend += clock() - t0
+                if hit:
+                    break
+        self.stats.backend_time += backend
+        return hit
+
+    def _robot_box(self, t: np.ndarray) -> tuple[list[float], list[float]]:
+        """A box around the robot with its frame at ``t``: every point is within ``radius``."""
+        r = self.robot.radius + self._box_margin
+        x, y, z = t.tolist()
+        return [x - r, y - r, z - r], [x + r, y + r, z + r]
 
     def _surface_collides(self, R: np.ndarray, t: np.ndarray) -> bool:
         if not self._objects:
             return False
         self._robot_obj.setRotation(R)
         self._robot_obj.setTranslation(t)
-        return self._collide(self._robot_obj)
+        return self._collide(self._robot_obj, *self._robot_box(t))
 
     def _inside_solid(self, R: np.ndarray, t: np.ndarray) -> bool:
         """Is a robot part wholly inside a solid mesh obstacle, or an obstacle inside the robot?
@@ -342,7 +375,10 @@ class FCLChecker:
         else:
             quat = _IDENTITY
         self._set_capsule(length, quat, np.array([0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)]))
-        return self._collide(self._capsule_obj)
+        r = self.robot.radius + self._box_margin
+        lo = [min(ax, bx) - r, min(ay, by) - r, min(az, bz) - r]
+        hi = [max(ax, bx) + r, max(ay, by) + r, max(az, bz) + r]
+        return self._collide(self._capsule_obj, lo, hi)
 
     def _set_capsule(self, length: float, quat, centre: np.ndarray) -> None:
         """Place the capsule: ``quat`` (w, x, y, z) as a sequence, ``centre`` a (3,) array. (A
@@ -421,13 +457,23 @@ class FCLChecker:
         return ok
 
     def _clearance_at(self, R: np.ndarray, t: np.ndarray) -> float:
-        self._robot_obj.setRotation(R)
-        self._robot_obj.setTranslation(t)
-        t0 = time.perf_counter()
-        data = fcl.DistanceData()
-        self._manager.distance(self._robot_obj, data, fcl.defaultDistanceCallback)
-        self.stats.backend_time += time.perf_counter() - t0
-        return float(data.result.min_distance)
+        """FCL's distance from the robot at ``(R, t)`` to the nearest obstacle (<= 0 in contact).
+
+        Against one obstacle (an OMPL.app environment) a direct query; among several, FCL's
+        broad phase, whose ordering in C++ beats ordering the obstacles in Python.
+        """
+        obj, clock = self._robot_obj, time.perf_counter
+        obj.setRotation(R)
+        obj.setTranslation(t)
+        t0 = clock()
+        if self._single is not None:
+            d = fcl.distance(obj, self._single, self._distance_request, self._distance_result)
+        else:
+            data = fcl.DistanceData()
+            self._manager.distance(obj, data, fcl.defaultDistanceCallback)
+            d = data.result.min_distance
+        self.stats.backend_time += clock() - t0
+        return float(d)
 
     def _advance(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Conservative advancement of a mesh robot along ``a -> b``, by bisection.

@@ -379,6 +379,58 @@ def test_batched_segment_checks_among_solids_and_rotated_primitives(solids_scene
     assert not single[:40].any() and single.any()
 
 
+@pytest.mark.parametrize("name", ["default", "forest", "clutter", "piano", "Easy"])
+def test_single_queries_answer_as_fcls_broad_phase(scene_cache, name):
+    """Up to ``_DIRECT_MAX`` obstacles a single query tests their boxes itself and asks FCL pair
+    by pair, and a distance query against a single obstacle asks FCL directly; otherwise FCL's
+    broad phase does. Both give the same answers."""
+    scene = scene_cache(name)
+    checker = scene.checker
+    rng = np.random.default_rng(8)
+    qs = scene.space.sample_uniform(rng, 200)
+    a, b = _segments(scene, rng, m=60 if scene.robot.shape == "mesh" else 300)
+
+    def answers():
+        return (
+            [checker.is_valid(q) for q in qs],
+            [checker.check_motion(x, y) for x, y in zip(a, b, strict=True)],
+            np.array([checker.clearance(q) for q in qs[:80]]),
+        )
+
+    assert checker._direct is not None
+    direct = answers()
+    saved = checker._direct, checker._single
+    checker._direct = checker._single = None
+    try:
+        broad = answers()
+    finally:
+        checker._direct, checker._single = saved
+    assert direct[0] == broad[0] and direct[1] == broad[1]
+    assert np.allclose(direct[2], broad[2], rtol=1e-9, atol=1e-12)
+    assert 0.05 < np.mean(direct[0]) < 0.98 and 0.05 < np.mean(direct[1]) < 0.98, "both outcomes well represented"
+    assert (direct[2] > 0).any()
+
+
+def test_many_obstacles_go_through_fcls_broad_phase(write_scene):
+    from oirrt3d.collision import _DIRECT_MAX
+
+    rng = np.random.default_rng(4)
+    centres = rng.uniform(0.5, 9.5, (_DIRECT_MAX + 16, 3))
+    boxes = "".join(f"[[obstacles]]\nbox = [0.6, 0.6, 0.6]\nposition = {c.tolist()}\n" for c in centres)
+    scene = room(write_scene, boxes, robot_extra="radius = 0.1", start=[0.01] * 3, goal=[9.99] * 3)
+    assert scene.checker._direct is None
+    qs = rng.uniform(0.0, 10.0, (400, 3))
+    gap = np.linalg.norm(np.maximum(np.abs(qs[:, None, :] - centres[None]) - 0.3, 0.0), axis=2).min(axis=1) - 0.1
+    clear = np.abs(gap) > 1e-6
+    assert np.array_equal([scene.is_valid(q) for q in qs[clear]], gap[clear] > 0)
+    free = qs[gap > 1e-3]
+    assert np.allclose([scene.clearance(q) for q in free[:50]], gap[gap > 1e-3][:50], atol=1e-6)
+    ends = np.clip(free[:60] + rng.normal(0.0, 1.0, (60, 3)), 0.0, 10.0)
+    motions = [scene.check_motion(x, y) for x, y in zip(free[:60], ends, strict=True)]
+    assert motions == [_fine_check(scene, x, y, steps=2000) for x, y in zip(free[:60], ends, strict=True)]
+    assert 0 < sum(motions) < len(motions)
+
+
 def test_world_boxes_hold_the_exact_primitives():
     from oirrt3d.collision import _world_box
     from oirrt3d.geometry import rpy_matrix

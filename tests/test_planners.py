@@ -239,10 +239,16 @@ def test_every_optimised_planner_solves_every_scene(scene_cache, name, planner, 
 
 def test_optimised_runs_are_reproducible(scene_cache):
     scene = scene_cache("forest")
-    for optimiser in OPTIMISERS:
-        a = plan(scene, "ib-rrt", max_iterations=800, seed=5, optimiser=optimiser)
-        b = plan(scene, "ib-rrt", max_iterations=800, seed=5, optimiser=optimiser)
-        assert np.array_equal(a.path, b.path) and [c for _, c in a.trace] == [c for _, c in b.trace], optimiser
+    runs = [(optimiser, "optimised") for optimiser in OPTIMISERS] + [("wrapping", "planner")]
+    for optimiser, bound in runs:
+        a, b = (
+            plan(scene, "ib-rrt", max_iterations=800, seed=5, optimiser=optimiser, informed_cost=bound)
+            for _ in range(2)
+        )
+        assert np.array_equal(a.path, b.path) and a.cost == b.cost, optimiser
+        # the optimiser's paths on the way enter the trace at most every 20 ms of its running
+        # time, so only those entries may differ; the planner's own paths may not
+        assert [c for _, c in a.raw_trace] == [c for _, c in b.raw_trace], optimiser
 
 
 def test_optimiser_time_counts_inside_the_time_limit(scene_cache):

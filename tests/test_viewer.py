@@ -170,7 +170,7 @@ def test_two_pages_plan_independently_and_closing_one_stops_it(browser, app):
     assert sa.scene.name == "default" and sb.scene.name == "forest"
     assert not np.array_equal(sa.best_path[-1], sb.best_path[-1])
     job_a = sa.job
-    assert job_a.running
+    assert job_a.running, (sa.status.content, job_a.result, getattr(job_a, "error", None))
     a.close()  # mid-plan
     assert wait_for(lambda: not job_a.running, 10), "closing the tab did not stop its planner"
     assert wait_for(lambda: sa.closed and sa.scene is None, 10)
