@@ -171,6 +171,7 @@ class FCLChecker:
         # the margin keeps them conservative under rounding.
         self._object_boxes = np.array([_world_box(o) for o in self.obstacles]).reshape(-1, 6)
         self._box_margin = 1e-9 * max(1.0, float(np.abs(self._object_boxes).max(initial=0.0)))
+        self._reach = robot.radius + self._box_margin  # half the side of a box around the robot's frame
         self._request = fcl.CollisionRequest()
         # Reused across queries: fcl.collide's return value is per call (the result's flag only
         # accumulates), and a distance result already at -inf keeps python-fcl from copying each
@@ -261,7 +262,7 @@ class FCLChecker:
 
     def _robot_box(self, t: np.ndarray) -> tuple[list[float], list[float]]:
         """A box around the robot with its frame at ``t``: every point is within ``radius``."""
-        r = self.robot.radius + self._box_margin
+        r = self._reach
         x, y, z = t.tolist()
         return [x - r, y - r, z - r], [x + r, y + r, z + r]
 
@@ -375,7 +376,7 @@ class FCLChecker:
         else:
             quat = _IDENTITY
         self._set_capsule(length, quat, np.array([0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)]))
-        r = self.robot.radius + self._box_margin
+        r = self._reach
         lo = [min(ax, bx) - r, min(ay, by) - r, min(az, bz) - r]
         hi = [max(ax, bx) + r, max(ay, by) + r, max(az, bz) + r]
         return self._collide(self._capsule_obj, lo, hi)
@@ -401,8 +402,7 @@ class FCLChecker:
         that touches one of its candidate obstacles, given as the pairs ``(j, obstacle)`` in
         order of ``j``. One loop over the pairs in Python floats and lists: per pair it is the
         Python around the FCL call that costs, not the call."""
-        obj, objects, request = self._capsule_obj, self._objects, self._request
-        result = fcl.CollisionResult()
+        obj, objects, request, result = self._capsule_obj, self._objects, self._request, self._result
         clock, backend = time.perf_counter, 0.0
         placed = blocked = -1
         for j, o in zip(pairs[0].tolist(), pairs[1].tolist(), strict=True):
@@ -439,7 +439,7 @@ class FCLChecker:
         if self._solids:
             ok &= ~self._points_in_solids(pa, ok)
         if self._objects:
-            r = self.robot.radius + self._box_margin
+            r = self._reach
             low, high = np.minimum(pa, pb) - r, np.maximum(pa, pb) + r
             overlap = np.all(low[:, None, :] <= self._object_boxes[None, :, 3:], axis=2) & np.all(
                 high[:, None, :] >= self._object_boxes[None, :, :3], axis=2
