@@ -174,8 +174,9 @@ class FCLChecker:
         self._reach = robot.radius + self._box_margin  # half the side of a box around the robot's frame
         self._request = fcl.CollisionRequest()
         # Reused across queries: fcl.collide's return value is per call (the result's flag only
-        # accumulates), and a distance result already at -inf keeps python-fcl from copying each
-        # query's nearest points into it (fcl.distance returns the distance).
+        # accumulates, and its contact list grows by one per hit, so each hit clears it), and a
+        # distance result already at -inf keeps python-fcl from copying each query's nearest
+        # points into it (fcl.distance returns the distance).
         self._result = fcl.CollisionResult()
         self._distance_request = fcl.DistanceRequest()
         self._distance_result = fcl.DistanceResult(-math.inf)
@@ -256,6 +257,7 @@ class FCLChecker:
                 hit = fcl.collide(obj, other, request, result) > 0
                 backend += clock() - t0
                 if hit:
+                    result.contacts.clear()
                     break
         self.stats.backend_time += backend
         return hit
@@ -415,6 +417,7 @@ class FCLChecker:
             hit = fcl.collide(obj, objects[o], request, result)
             backend += clock() - t0
             if hit:
+                result.contacts.clear()
                 blocked = j
                 ok[rows[j]] = False
         self.stats.backend_time += backend

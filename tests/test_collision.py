@@ -411,6 +411,38 @@ def test_single_queries_answer_as_fcls_broad_phase(scene_cache, name):
     assert (direct[2] > 0).any()
 
 
+@pytest.mark.parametrize("name", ["default", "Easy"])
+def test_repeated_queries_keep_no_memory(scene_cache, name):
+    """The checker reuses one FCL collision result, whose contact list python-fcl extends on every
+    hit: thousands of blocked queries must not leave thousands of contacts behind."""
+    import tracemalloc
+
+    scene = scene_cache(name)
+    checker = scene.checker
+    a, b = _segments(scene, np.random.default_rng(9), m=40 if scene.robot.shape == "mesh" else 400)
+    qs = scene.space.sample_uniform(np.random.default_rng(10), 400)
+
+    def queries():
+        for _ in range(5):
+            blocked = [not checker.check_motion(x, y) for x, y in zip(a, b, strict=True)]
+            collided = [not checker.is_valid(q) for q in qs]
+            if checker.batched_motion_check:
+                checker.check_motions(a, b)
+        return sum(blocked) + sum(collided)
+
+    tracemalloc.start()
+    try:
+        queries()  # caches that numpy and python-fcl fill on first use
+        before = tracemalloc.get_traced_memory()[0]
+        hits = queries() + queries()
+        grown = tracemalloc.get_traced_memory()[0] - before
+    finally:
+        tracemalloc.stop()
+    # A kept contact is about 440 bytes; Python's free lists may keep a few bytes per query.
+    assert hits > 50
+    assert grown < 100 * 5 * hits, f"{grown} bytes kept after about {5 * hits} blocked queries"
+
+
 def test_many_obstacles_go_through_fcls_broad_phase(write_scene):
     from oirrt3d.collision import _DIRECT_MAX
 
