@@ -348,8 +348,9 @@ class FCLChecker:
 
     def _states_free(self, a: np.ndarray, b: np.ndarray, fractions) -> bool:
         """Is the robot free at ``a + s (b - a)`` for every ``s`` in ``fractions``, in that order?"""
+        d = b - a
         for s in fractions:
-            R, t = self.robot.pose(a + s * (b - a))
+            R, t = self.robot.pose(a + s * d)
             if self._surface_collides(R, t) or self._inside_solid(R, t):
                 return False
         return True
@@ -490,10 +491,10 @@ class FCLChecker:
         ``d / speed`` from the start alone (piano, yaw only).
         """
         speed = self.robot.motion_bound(a, b)  # largest displacement of any point over s in [0, 1]
-        tol = self.contact_tolerance
+        tol, d = self.contact_tolerance, b - a
 
         def clearance(s: float) -> float:
-            R, t = self.robot.pose(a + s * (b - a))
+            R, t = self.robot.pose(a + s * d)
             return self._clearance_at(R, t)
 
         d0 = clearance(0.0)

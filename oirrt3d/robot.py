@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -13,6 +14,7 @@ DOFS = {"xy": 2, "xyz": 3, "xy-yaw": 3, "xyz-yaw": 4, "xyz-rpy": 6}
 """Each dof string and its configuration dimension n."""
 
 SHAPES = ("point", "sphere", "mesh")
+_ROTATION_DOFS = {"xy": (), "xyz": (), "xy-yaw": (2,), "xyz-yaw": (3,), "xyz-rpy": (3, 4, 5)}
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,9 +50,7 @@ class Robot:
     @property
     def rotation_dofs(self) -> np.ndarray:
         """Indices of the configuration entries that are angles."""
-        return {"xy-yaw": np.array([2]), "xyz-yaw": np.array([3]), "xyz-rpy": np.array([3, 4, 5])}.get(
-            self.dofs, np.array([], dtype=int)
-        )
+        return np.array(_ROTATION_DOFS[self.dofs], dtype=int)
 
     @property
     def rotates(self) -> bool:
@@ -87,14 +87,18 @@ class Robot:
         |r'|)^2`` at every point of the segment: up to 34 % below the sum of the three angle
         changes, and so that many fewer steps of conservative advancement.
         """
-        dt = np.linalg.norm(self.translation(b)[0] - self.translation(a)[0])
-        rot = self.rotation_dofs
-        turns = np.abs(b[rot] - a[rot])  # (0,), (1,) yaw, or (3,) roll, pitch, yaw
-        if len(turns) == 3:
-            dtheta = float(np.sqrt(turns[1] ** 2 + (turns[0] + turns[2]) ** 2))
+        # Python floats: numpy on a few 6-vectors costs more than a mesh robot's probe query.
+        qa, qb = a.tolist(), b.tolist()
+        if self.dofs in ("xy", "xy-yaw"):
+            dt = math.hypot(qb[0] - qa[0], qb[1] - qa[1])
         else:
-            dtheta = float(turns.sum())
-        return float(dt + self.radius * dtheta)
+            dt = math.hypot(qb[0] - qa[0], qb[1] - qa[1], qb[2] - qa[2])
+        turns = [abs(qb[i] - qa[i]) for i in _ROTATION_DOFS[self.dofs]]  # none, yaw, or roll, pitch, yaw
+        if len(turns) == 3:
+            dtheta = math.sqrt(turns[1] ** 2 + (turns[0] + turns[2]) ** 2)
+        else:
+            dtheta = sum(turns)
+        return dt + self.radius * dtheta
 
     def world_mesh(self, q: np.ndarray) -> trimesh.Trimesh:
         """The robot's body placed at ``q`` (an icosphere for spheres, a tiny one for points)."""

@@ -288,8 +288,8 @@ def test_batched_targets_match_a_fresh_computation_every_iteration(scene_cache, 
     stream, space, checked, prechecked = p.targets, scene.space, [], []
     original = stream.next
 
-    def next_checked(tree, rng, cost):
-        t = original(tree, rng, cost)
+    def next_checked(tree, rng, cost, *bound_and_limit):
+        t = original(tree, rng, cost, *bound_and_limit)
         if t is None:
             return t
         d = space.distance(tree.points, t.point)
@@ -316,6 +316,35 @@ def test_batched_targets_match_a_fresh_computation_every_iteration(scene_cache, 
     result = p.solve(max_iterations=4000, seed=3)
     assert result.solved and len(checked) > 3000 and max(checked) > 100
     assert len(prechecked) > 1000 and 0 < np.mean(prechecked) < 1
+
+
+@pytest.mark.parametrize("planner, scene_name", [("ib-rrt", "Easy"), ("ikn-rrt", "Easy"), ("ib-rrt", "forest")])
+def test_targets_passed_over_at_the_cost_bound_change_nothing(scene_cache, planner, scene_name, monkeypatch):
+    """The RRTs let the target stream pass over targets whose every candidate ends at the cost
+    bound. The run must be the one that tries each of them, iteration for iteration: same paths,
+    checks, trees and iteration count, within the run's iteration limit and the trees'."""
+    import oirrt3d.planners.rrt as rrt
+
+    scene = scene_cache(scene_name)
+    iterations = 30000 if planner == "ib-rrt" else 4000
+    p = make_planner(scene, planner)
+    passed, original = [], p.targets.next
+
+    def counting(*args):
+        t = original(*args)
+        passed.append(p.targets.passed)
+        return t
+
+    p.targets.next = counting
+    fast = p.solve(max_iterations=iterations, seed=4)
+    monkeypatch.setattr(rrt, "_PASS_MAX", 0)
+    slow = plan(scene, planner, max_iterations=iterations, seed=4)
+    assert fast.solved and sum(passed) > iterations // 10, "targets must be passed over"
+    assert fast.stats["iterations"] == slow.stats["iterations"] == iterations
+    for key in ("motion_checks", "nodes", "trees"):
+        assert fast.stats[key] == slow.stats[key], key
+    assert np.array_equal(fast.path, slow.path) and fast.raw_trace[-1][1] == slow.raw_trace[-1][1]
+    assert [c for _, c in fast.raw_trace] == [c for _, c in slow.raw_trace]
 
 
 @pytest.mark.parametrize("optimiser", [None, "shortcut"])

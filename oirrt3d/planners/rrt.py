@@ -38,6 +38,9 @@ from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 
 FIRST_TREES = ("rrt", "connect")
+# Iterations passed over in one call at most: they skip the per-iteration checks of time, stop
+# requests and progress reports, a few hundred microseconds' worth at most.
+_PASS_MAX = 256
 INFORMED_COSTS = ("optimised", "planner")
 
 
@@ -130,7 +133,10 @@ class InformedRRT(Planner):
             born_iteration, born_time = run.iterations, self._elapsed()
             solved_before = self.best_cost < math.inf
             while not self._done():
-                improved = self._iterate()
+                limit = _PASS_MAX  # of iterations passed over at the cost bound; see _iterate
+                if tree_iterations is not None:
+                    limit = min(limit, tree_iterations - (run.iterations - born_iteration) - 1)
+                improved = self._iterate(limit)
                 if improved and not solved_before and tree_iterations is None:
                     tree_iterations = max(500, 2 * (run.iterations - born_iteration))
                 if improved and opts.restart_on_improvement:
@@ -142,14 +148,22 @@ class InformedRRT(Planner):
                     if opts.max_time_per_tree is not None and self._elapsed() - born_time >= opts.max_time_per_tree:
                         break
 
-    def _iterate(self) -> bool:
-        """One target and extension; True when it improved the solution."""
-        self._run.iterations += 1
-        tree = self.tree
-        target = self.targets.next(tree, self.rng, self.best_cost)
+    def _iterate(self, limit: int = 0) -> bool:
+        """One target and extension; True when it improved the solution.
+
+        Up to ``limit`` iterations before it whose every candidate ends at the cost bound are
+        passed over inside the target stream (after a first path, most of them on problems such
+        as OMPL.app's Easy): they would leave the tree as it is, so the run is the same, iteration
+        for iteration, only without a Target and a loop each. ``limit`` keeps within the run's
+        and the tree's iteration limits, so that runs capped by iterations stay bit for bit."""
+        run, tree = self._run, self.tree
+        run.iterations += 1
+        bound = self.best_cost + self.problem.goal_tolerance
+        limit = max(0, min(limit, run.max_iterations - run.iterations))
+        target = self.targets.next(tree, self.rng, self.best_cost, bound, int(limit))
+        run.iterations += self.targets.passed
         if target is None:
             return False
-        bound = self.best_cost + self.problem.goal_tolerance
         for c, parent in enumerate(target.parents):
             cost = float(tree.cost[parent]) + target.length[c]
             # A node that cannot lead to a better path is not worth its collision check.

@@ -93,7 +93,7 @@ class TargetStream:
 
     _ROW_ARRAYS = (
         "_points", "_is_goal", "_idx", "_dist", "_wpoints", "_kth2",
-        "_parents", "_new", "_length", "_to_goal", "_from_start", "_stale", "_checked",
+        "_parents", "_new", "_length", "_to_goal", "_from_start", "_least", "_stale", "_checked",
     )  # fmt: skip
     """Arrays with one row per target of the batch."""
 
@@ -131,35 +131,52 @@ class TargetStream:
         self._parents = np.empty((0, k), dtype=np.int64)  # _idx in the order the candidates are tried
         self._new = np.empty((0, k, n))
         self._length = self._to_goal = self._from_start = np.empty((0, k))
+        self._least = np.empty(0)  # least cost-to-come + distance to the goal over a target's candidates
+        self.passed = 0
         self._stale = np.empty(0, dtype=bool)  # nearest set changed since the candidates were computed
         self._checked = np.empty(0, dtype=np.int8)  # first candidate's check: -1 not done, 0 / 1
 
-    def next(self, tree: Tree, rng: np.random.Generator, cost: float) -> Target | None:
+    def next(
+        self, tree: Tree, rng: np.random.Generator, cost: float, bound: float = math.inf, limit: int = 0
+    ) -> Target | None:
         """The next target for ``tree`` under best cost ``cost``; None when sampling found nothing
-        (the informed set is a tiny part of what it draws from)."""
-        if tree is not self._tree or tree.generation != self._generation or self._pos >= len(self._points):
-            self._draw(tree, rng, cost)
-        elif cost < self._cost:
-            self._shrink(cost)
-        r = self._pos
-        if r >= len(self._points):
-            return None
-        if tree.size > self._size:
-            self._absorb(tree)
-        if r >= self._ready or self._stale[r]:
-            self._prepare(tree, cost)
-        self._pos += 1
-        o = r - self._win0
-        parents, length, to_goal, from_start, checked = self._win
-        return Target(
-            self._points[r],
-            parents[o],
-            self._new[r],
-            length[o],
-            to_goal[o],
-            from_start[o],
-            None if checked[o] < 0 else bool(checked[o]),
-        )
+        (the informed set is a tiny part of what it draws from).
+
+        With ``limit > 0``, up to ``limit`` targets none of whose candidates is within ``bound``
+        (cost-to-come + distance to the goal ``>= bound``) are passed over first, and
+        :attr:`passed` says how many: the RRTs' iterations that would end at their cost bound
+        without touching the tree, for a list lookup each instead of a Target and a loop.
+        """
+        passed = 0
+        while True:
+            if tree is not self._tree or tree.generation != self._generation or self._pos >= len(self._points):
+                self._draw(tree, rng, cost)
+            elif cost < self._cost:
+                self._shrink(cost)
+            r = self._pos
+            if r >= len(self._points):
+                self.passed = passed
+                return None
+            if tree.size > self._size:
+                self._absorb(tree)
+            if r >= self._ready or self._stale[r]:
+                self._prepare(tree, cost)
+            self._pos += 1
+            o = r - self._win0
+            parents, length, to_goal, from_start, checked, least = self._win
+            if passed < limit and least[o] >= bound:
+                passed += 1
+                continue
+            self.passed = passed
+            return Target(
+                self._points[r],
+                parents[o],
+                self._new[r],
+                length[o],
+                to_goal[o],
+                from_start[o],
+                None if checked[o] < 0 else bool(checked[o]),
+            )
 
     # ------------------------------------------------------------------ internals
     def _draw(self, tree: Tree, rng: np.random.Generator, cost: float) -> None:
@@ -233,6 +250,7 @@ class TargetStream:
         self._parents = np.empty((m, k), dtype=np.int64)
         self._new = np.empty((m, k, self.space.dimension))
         self._length, self._to_goal, self._from_start = np.empty((m, k)), np.empty((m, k)), np.empty((m, k))
+        self._least = np.empty(m)
         self._stale[:] = True
 
     def _prepare(self, tree: Tree, cost: float) -> None:
@@ -250,7 +268,8 @@ class TargetStream:
         # per target (most targets end at the planner's cost bound a few microseconds later).
         self._win0 = int(window[0])
         self._win = tuple(
-            a[window].tolist() for a in (self._parents, self._length, self._to_goal, self._from_start, self._checked)
+            a[window].tolist()
+            for a in (self._parents, self._length, self._to_goal, self._from_start, self._checked, self._least)
         )
 
     def _check_ahead(self, tree: Tree, cost: float, window: np.ndarray) -> None:
@@ -280,11 +299,14 @@ class TargetStream:
         length = np.minimum(dist, step)
         ends = cdist((new * self.w).reshape(-1, n), self._ends).reshape(*idx.shape, 2)  # to goal, from start
         to_goal, from_start = ends[..., 0], ends[..., 1]
+        come = tree.cost[idx] + length
         if idx.shape[1] > 1:  # the cheapest cost-to-come first
-            order = np.argsort(tree.cost[idx] + length, axis=1, kind="stable")
+            order = np.argsort(come, axis=1, kind="stable")
             idx, length = np.take_along_axis(idx, order, 1), np.take_along_axis(length, order, 1)
             new = np.take_along_axis(new, order[..., None], 1)
             to_goal, from_start = np.take_along_axis(to_goal, order, 1), np.take_along_axis(from_start, order, 1)
+            come = np.take_along_axis(come, order, 1)
+        self._least[rows] = (come + to_goal).min(axis=1)
         self._parents[rows], self._new[rows], self._length[rows] = idx, new, length
         self._to_goal[rows], self._from_start[rows] = to_goal, from_start
         self._stale[rows] = False
