@@ -12,7 +12,7 @@ from oirrt3d.benchmark.runner import cost_at
 from oirrt3d.optimisers import OPTIMISERS, optimise
 from oirrt3d.optimisers.calibration import ShortcutModel, features, fit, load_model
 from oirrt3d.optimisers.shortcut import discretise
-from oirrt3d.planners import plan
+from oirrt3d.planners import make_planner, plan
 from oirrt3d.problem import verify_path
 
 # The point robot's shortest way past the box [4, 6] x [1, 7] x [2, 8] from (2, 5, 5) to (8, 5, 5)
@@ -104,7 +104,8 @@ def test_gradient_with_user_checks_and_equality_constraints(box_3d):
 def test_gradient_handles_rotations(scene_cache):
     for name in ("piano", "Easy"):
         scene = scene_cache(name)
-        path = plan(scene, "ib-rrt", max_iterations=3000, seed=1).path
+        # The first path: longer ones leave the optimiser little to do on Easy.
+        path = make_planner(scene, "ib-rrt").solve(max_iterations=3000, seed=1, stop_when_solved=True).path
         result = optimise(scene, path, "gradient")
         check(scene.problem, path, result)
         assert result.cost < 0.97 * scene.space.path_length(path)

@@ -398,11 +398,11 @@ def test_rrt_connect_first_tree(scene_cache, planner):
     assert {tuple(r) for r in grown} == {tuple(scene.start.tolist()), tuple(scene.goal.tolist())}
     # after the first path the paper's informed trees take over and improve it
     p._extend = original
-    longer = p.solve(max_iterations=first.stats["iterations"] + 6000, seed=2)
+    longer = p.solve(max_iterations=first.stats["iterations"] + 16000, seed=2)
     check_result(scene.problem, longer)
     assert longer.raw_trace[0][1] == first.raw_trace[0][1] and longer.cost < first.cost
     assert longer.stats["trees"] > 1
-    again = plan(scene, planner, first_tree="connect", max_iterations=first.stats["iterations"] + 6000, seed=2)
+    again = plan(scene, planner, first_tree="connect", max_iterations=first.stats["iterations"] + 16000, seed=2)
     assert np.array_equal(again.path, longer.path)
 
 

@@ -81,9 +81,11 @@ class TargetStream:
         Longest extension (weighted distance).
     k : int
         Nearest nodes per target.
-    batch : int
-        Targets drawn at a time. Larger batches spread the numpy calls over more iterations but
-        recompute more targets as the tree grows under them.
+    batch, solved_batch : int
+        Targets drawn at a time before a path exists and after. Larger batches spread the numpy
+        calls over more iterations, but each node added is compared with every unused target:
+        before a first path nearly every iteration adds one, after it most targets end at the
+        cost bound and the trees grow slowly.
     check_motions : callable ``((m, n), (m, n)) -> (m,) bool``, optional
         A batched segment check (``FCLChecker.check_motions``); without one nothing is checked
         ahead and :attr:`Target.checked` is always None.
@@ -106,11 +108,13 @@ class TargetStream:
         step: float,
         k: int = 1,
         batch: int = 64,
+        solved_batch: int = 512,
         check_motions: MotionBatch | None = None,
         window: int = 32,
     ) -> None:
         self.space, self.sampler, self.goal = space, sampler, np.asarray(goal, dtype=float)
-        self.goal_bias, self.step, self.k, self.batch = goal_bias, step, k, batch
+        self.goal_bias, self.step, self.k = goal_bias, step, k
+        self.batch, self.solved_batch = batch, solved_batch
         self.check_motions, self.window = check_motions, window
         self.w = space.weights
         self._ends = np.stack([self.goal, sampler.start]) * self.w  # weighted, for the candidates' distances
@@ -182,7 +186,7 @@ class TargetStream:
     def _draw(self, tree: Tree, rng: np.random.Generator, cost: float) -> None:
         self._tree, self._generation, self._size, self._cost = tree, tree.generation, tree.size, cost
         self._pos = self._ready = 0
-        goal_slot = rng.random(self.batch) < self.goal_bias
+        goal_slot = rng.random(self.batch if cost == math.inf else self.solved_batch) < self.goal_bias
         samples = self.sampler.sample_many(rng, cost, int(np.count_nonzero(~goal_slot)))
         # Slots whose sample was not found are left out, as a failed draw is.
         keep = goal_slot | (np.cumsum(~goal_slot) <= len(samples))
