@@ -125,6 +125,7 @@ class TargetStream:
         self._pos = 0
         self._ready = 0  # rows [_pos, _ready) are computed and, with a batched check, checked
         self._win0, self._win = 0, ()  # rows [_win0, _ready) as lists (:meth:`_prepare`)
+        self._span, self._span_tree, self._span_size = window, None, 0  # rows computed, and the tree then
         n = space.dimension
         self._points = np.empty((0, n))
         self._is_goal = np.empty(0, dtype=bool)
@@ -165,12 +166,19 @@ class TargetStream:
                 self._absorb(tree)
             if r >= self._ready or self._stale[r]:
                 self._prepare(tree, cost)
-            self._pos += 1
             o = r - self._win0
             parents, length, to_goal, from_start, checked, least = self._win
             if passed < limit and least[o] >= bound:
-                passed += 1
+                # This row and the prepared rows after it that fail too: the tree and the cost
+                # stay as they are meanwhile, so only a row made stale on entry stops the run.
+                end, stale, win0 = min(self._ready, r + limit - passed), self._stale, self._win0
+                j = r + 1
+                while j < end and least[j - win0] >= bound and not stale[j]:
+                    j += 1
+                passed += j - r
+                self._pos = j
                 continue
+            self._pos += 1
             self.passed = passed
             return Target(
                 self._points[r],
@@ -258,11 +266,20 @@ class TargetStream:
         self._stale[:] = True
 
     def _prepare(self, tree: Tree, cost: float) -> None:
-        """Compute the stale targets of the next window and check their first candidates."""
-        window = np.arange(self._pos, min(self._pos + self.window, len(self._points)))
-        stale = window[self._stale[window]]
+        """Compute the stale targets of the next window and check their first candidates.
+
+        Each time the tree has not grown since the last window, twice as many rows as the time
+        before (up to the batch) are computed, from the window on: a tree that gains no node
+        makes no row stale, and where most targets end at the cost bound windows follow each other
+        every few dozen iterations, each a dozen numpy calls for a few rows."""
+        pos = self._pos
+        grown = tree is not self._span_tree or tree.size != self._span_size
+        self._span = self.window if grown else min(2 * self._span, self.solved_batch)
+        self._span_tree, self._span_size = tree, tree.size
+        stale = np.flatnonzero(self._stale[pos : pos + self._span]) + pos
         if len(stale):
             self._candidates(tree, stale)
+        window = np.arange(pos, min(pos + self.window, len(self._points)))
         self._ready = int(window[-1]) + 1
         # In a small tree most new nodes are nearer to some waiting target than its nearest node, which
         # would waste a check done ahead; from ``4 * window`` nodes on, few are.
