@@ -347,6 +347,32 @@ def test_targets_passed_over_at_the_cost_bound_change_nothing(scene_cache, plann
     assert [c for _, c in fast.raw_trace] == [c for _, c in slow.raw_trace]
 
 
+@pytest.mark.parametrize(
+    "planner, scene_name, iterations, seed",
+    [("ib-rrt", "forest", 3000, 6), ("i-rrt-star", "default", 3000, 6), ("ib-rrt", "windows", 20000, 3)],
+)
+def test_targets_computed_afresh_in_small_trees_change_nothing(scene_cache, planner, scene_name, iterations, seed):
+    """Before a first path, in trees under ``fresh_below`` nodes, the stream computes each target
+    from a scan of the tree instead of keeping a batch up to date. The runs must be those of the
+    batches: same samples, same nearest nodes, same paths (on windows the first tree outgrows
+    the scans before it finds a path)."""
+    scene = scene_cache(scene_name)
+    fresh, kept = make_planner(scene, planner), make_planner(scene, planner)
+    kept.targets.fresh_below = 0
+    scans = []
+    original = fresh.targets._fresh_target
+    fresh.targets._fresh_target = lambda tree, r: scans.append(len(tree)) or original(tree, r)
+    a, b = fresh.solve(max_iterations=iterations, seed=seed), kept.solve(max_iterations=iterations, seed=seed)
+    assert len(scans) > 20 and max(scans) < fresh.targets.fresh_below, "small trees must scan"
+    if scene_name == "windows":
+        assert max(scans) == fresh.targets.fresh_below - 1
+    assert a.solved and np.array_equal(a.path, b.path)
+    assert [c for _, c in a.raw_trace] == [c for _, c in b.raw_trace]
+    assert a.stats["nodes"] == b.stats["nodes"] and a.stats["iterations"] == b.stats["iterations"]
+    # checks done ahead of use may fall differently where the two part; no more than a few
+    assert abs(a.stats["motion_checks"] - b.stats["motion_checks"]) <= 5
+
+
 @pytest.mark.parametrize("optimiser", [None, "shortcut"])
 def test_stop_when_solved_returns_at_the_first_path(scene_cache, optimiser):
     scene = scene_cache("windows")

@@ -118,6 +118,9 @@ class TargetStream:
         self.check_motions, self.window = check_motions, window
         self.w = space.weights
         self._ends = np.stack([self.goal, sampler.start]) * self.w  # weighted, for the candidates' distances
+        self._goal_w, self._start_w = self._ends.tolist()
+        self.fresh_below = 4 * window
+        self._indexed = True  # the rows' nearest sets are kept (False while targets are computed afresh)
         self._tree: Tree | None = None
         self._generation = -1
         self._size = 0
@@ -162,6 +165,12 @@ class TargetStream:
             if r >= len(self._points):
                 self.passed = passed
                 return None
+            if self._fresh(tree, cost):
+                self._pos += 1
+                self.passed = passed
+                return self._fresh_target(tree, r)
+            if not self._indexed:
+                self._index(tree)
             if tree.size > self._size:
                 self._absorb(tree)
             if r >= self._ready or self._stale[r]:
@@ -203,12 +212,40 @@ class TargetStream:
         is_goal = goal_slot[keep]
         points[is_goal] = self.goal
         points[~is_goal] = samples
-        idx, dist = tree.nn.nearest_many(points, self.k)
-        self._points, self._is_goal, self._idx, self._dist = points, is_goal, idx, dist
-        self._wpoints, self._kth2 = points * self.w, dist[:, -1] ** 2
+        self._points, self._is_goal, self._wpoints = points, is_goal, points * self.w
         self._stale = np.ones(m, dtype=bool)
         self._checked = np.full(m, -1, dtype=np.int8)
+        if self._fresh(tree, cost):  # rows of the right length for :meth:`_shrink`, no nearest sets
+            self._idx, self._dist, self._kth2 = np.zeros((m, 1), dtype=np.int64), np.zeros((m, 1)), np.zeros(m)
+            self._indexed = False
+            self._resize_candidates()
+        else:
+            self._index(tree)
+
+    def _index(self, tree: Tree) -> None:
+        """Find every row's nearest nodes afresh, and mark the rows for recomputation."""
+        self._idx, self._dist = tree.nn.nearest_many(self._points, self.k)
+        self._kth2 = self._dist[:, -1] ** 2
+        self._size, self._indexed = tree.size, True
         self._resize_candidates()
+
+    def _fresh(self, tree: Tree, cost: float) -> bool:
+        """Compute targets one by one, from a scan of the tree? So for k = 1 before a first path
+        in a tree under ``fresh_below`` nodes: there nearly every iteration adds a node, which
+        would be compared with every waiting target and make some of them stale, and that upkeep
+        costs more than a scan of a few dozen nodes."""
+        return self.k == 1 and cost == math.inf and tree.size < self.fresh_below
+
+    def _fresh_target(self, tree: Tree, r: int) -> Target:
+        """Row ``r``'s target computed on its own against the whole tree (k = 1)."""
+        d2 = cdist(self._wpoints[r : r + 1], tree.nn.weighted(), "sqeuclidean")[0]
+        i = int(d2.argmin())
+        dist = math.sqrt(d2[i])
+        point, a = self._points[r], tree.points[i]
+        new = point if dist <= self.step else a + (self.step / dist) * (point - a)
+        w_new = (new * self.w).tolist()
+        to_goal, from_start = math.dist(w_new, self._goal_w), math.dist(w_new, self._start_w)
+        return Target(point, [i], new[None], [min(dist, self.step)], [to_goal], [from_start])
 
     def _shrink(self, cost: float) -> None:
         """Drop the unused samples outside the informed set of the new best cost."""
