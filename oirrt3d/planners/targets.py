@@ -15,8 +15,8 @@ for the current tree:
 
 With a checker whose batched segment check is cheaper per segment (``batched_motion_check``), the
 first candidate of the next ``window`` targets is checked in one call, ahead of use, once the tree
-has ``4 * window`` nodes. A check whose target changes before its use is spent for nothing; the
-window and the tree size bound that waste.
+has ``4 * window`` nodes (and of twice as many from ``8 * window`` nodes). A check whose target
+changes before its use is spent for nothing; the window and the tree size bound that waste.
 """
 
 from __future__ import annotations
@@ -90,7 +90,11 @@ class TargetStream:
         A batched segment check (``FCLChecker.check_motions``); without one nothing is checked
         ahead and :attr:`Target.checked` is always None.
     window : int
-        Targets prepared, and their first segments checked, at a time.
+        Targets prepared, and their first segments checked, at a time; twice as many once the
+        tree has ``8 * window`` nodes (each check ahead wasted on a target that changes before
+        its use is rarer in a larger tree, and each batched call's fixed cost is spread wider).
+    fresh_below : int
+        Tree size under which, for k = 1 before a first path, targets are computed one by one.
     """
 
     _ROW_ARRAYS = (
@@ -111,6 +115,7 @@ class TargetStream:
         solved_batch: int = 512,
         check_motions: MotionBatch | None = None,
         window: int = 32,
+        fresh_below: int = 128,
     ) -> None:
         self.space, self.sampler, self.goal = space, sampler, np.asarray(goal, dtype=float)
         self.goal_bias, self.step, self.k = goal_bias, step, k
@@ -119,7 +124,7 @@ class TargetStream:
         self.w = space.weights
         self._ends = np.stack([self.goal, sampler.start]) * self.w  # weighted, for the candidates' distances
         self._goal_w, self._start_w = self._ends.tolist()
-        self.fresh_below = 4 * window
+        self.fresh_below = fresh_below
         self._indexed = True  # the rows' nearest sets are kept (False while targets are computed afresh)
         self._tree: Tree | None = None
         self._generation = -1
@@ -310,13 +315,14 @@ class TargetStream:
         makes no row stale, and where most targets end at the cost bound windows follow each other
         every few dozen iterations, each a dozen numpy calls for a few rows."""
         pos = self._pos
+        width = self.window if tree.size < 8 * self.window else 2 * self.window
         grown = tree is not self._span_tree or tree.size != self._span_size
-        self._span = self.window if grown else min(2 * self._span, self.solved_batch)
+        self._span = width if grown else max(width, min(2 * self._span, self.solved_batch))
         self._span_tree, self._span_size = tree, tree.size
         stale = np.flatnonzero(self._stale[pos : pos + self._span]) + pos
         if len(stale):
             self._candidates(tree, stale)
-        window = np.arange(pos, min(pos + self.window, len(self._points)))
+        window = np.arange(pos, min(pos + width, len(self._points)))
         self._ready = int(window[-1]) + 1
         # In a small tree most new nodes are nearer to some waiting target than its nearest node, which
         # would waste a check done ahead; from ``4 * window`` nodes on, few are.
