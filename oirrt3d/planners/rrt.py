@@ -38,10 +38,10 @@ from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 
 FIRST_TREES = ("rrt", "connect")
+INFORMED_COSTS = ("optimised", "planner")
 # Iterations passed over in one call at most: they skip the per-iteration checks of time, stop
 # requests and progress reports, a few hundred microseconds' worth at most.
 _PASS_MAX = 256
-INFORMED_COSTS = ("optimised", "planner")
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,11 @@ for the current tree:
   are then uniform samples of the new set (rejection from a superset), as drawing afresh would give;
 * a new or pruned tree starts a new batch.
 
+Two exceptions to the batch's upkeep: before a first path, in a small tree (k = 1), nearly every
+iteration adds a node, and the targets are computed one by one from a scan of the tree, from the
+same samples; and a planner may let the stream pass over the targets that its cost bound would
+reject (:meth:`TargetStream.next`'s ``bound``), which leave the tree as it is.
+
 With a checker whose batched segment check is cheaper per segment (``batched_motion_check``), the
 first candidate of the next ``window`` targets is checked in one call, ahead of use, once the tree
 has ``4 * window`` nodes (and of twice as many from ``8 * window`` nodes). A check whose target
