@@ -359,9 +359,13 @@ def test_targets_computed_afresh_in_small_trees_change_nothing(scene_cache, plan
     scene = scene_cache(scene_name)
     fresh, kept = make_planner(scene, planner), make_planner(scene, planner)
     kept.targets.fresh_below = 0
-    scans = []
-    original = fresh.targets._fresh_target
-    fresh.targets._fresh_target = lambda tree, r: scans.append(len(tree)) or original(tree, r)
+    scans, original = [], fresh.targets._fresh_target
+
+    def scanning(tree, r):
+        scans.append(len(tree))
+        return original(tree, r)
+
+    fresh.targets._fresh_target = scanning
     a, b = fresh.solve(max_iterations=iterations, seed=seed), kept.solve(max_iterations=iterations, seed=seed)
     assert len(scans) > 20 and max(scans) < fresh.targets.fresh_below, "small trees must scan"
     if scene_name == "windows":
