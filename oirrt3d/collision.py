@@ -342,7 +342,7 @@ class FCLChecker:
                 return True
             if self.robot.shape == "mesh":
                 return self._probes_free(a, b) and self._advance(a, b)
-            return not self._capsule_collides(ta, self.robot.translation(b)[0])
+            return not self._capsule_collides(ta, self.robot.pose(b)[1])
         finally:
             self.stats.check_time += time.perf_counter() - t0
 
