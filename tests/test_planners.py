@@ -282,14 +282,15 @@ def test_batched_targets_match_a_fresh_computation_every_iteration(scene_cache, 
     """The target stream draws ahead; every target it hands out must be what computing it afresh
     against the current tree and best cost gives: the k nearest nodes, the steered points, their
     costs, (for samples) membership of the current informed set, and the segment check it did
-    ahead of use, if any."""
+    ahead of use, if any. (Targets passed over, see the test below, are never handed out.)"""
     scene = scene_cache("windows")
     p = make_planner(scene, planner)
-    stream, space, checked, prechecked = p.targets, scene.space, [], []
+    stream, space, checked, prechecked, passed, exhausted = p.targets, scene.space, [], [], [], []
     original = stream.next
 
     def next_checked(tree, rng, cost, *bound_and_limit):
         t = original(tree, rng, cost, *bound_and_limit)
+        passed.append(stream.passed)
         if t is None:
             return t
         d = space.distance(tree.points, t.point)
@@ -309,30 +310,40 @@ def test_batched_targets_match_a_fresh_computation_every_iteration(scene_cache, 
         if t.checked is not None:  # checked ahead: the segment as it is now
             assert t.checked == scene.checker.check_motion(tree.points[t.parents[0]], t.new[0])
             prechecked.append(t.checked)
+            if not t.checked:  # for IB-RRT, only when the pass-over limit was used up
+                exhausted.append(bound_and_limit[1:] == (stream.passed,))
         checked.append(len(tree))
         return t
 
     stream.next = next_checked
     result = p.solve(max_iterations=4000, seed=3)
-    assert result.solved and len(checked) > 3000 and max(checked) > 100
-    assert len(prechecked) > 1000 and 0 < np.mean(prechecked) < 1
+    assert result.solved and len(checked) + sum(passed) > 3000 and max(checked) > 100
+    if planner == "ib-rrt":  # a lone candidate checked ahead and found blocked is passed over
+        assert len(prechecked) > 500 and all(exhausted) and len(exhausted) < 5
+    else:
+        assert len(prechecked) > 1000 and 0 < np.mean(prechecked) < 1
 
 
-@pytest.mark.parametrize("planner, scene_name", [("ib-rrt", "Easy"), ("ikn-rrt", "Easy"), ("ib-rrt", "forest")])
+@pytest.mark.parametrize(
+    "planner, scene_name", [("ib-rrt", "Easy"), ("ikn-rrt", "Easy"), ("ib-rrt", "forest"), ("ib-rrt", "windows")]
+)
 def test_targets_passed_over_at_the_cost_bound_change_nothing(scene_cache, planner, scene_name, monkeypatch):
     """The RRTs let the target stream pass over targets whose every candidate ends at the cost
-    bound. The run must be the one that tries each of them, iteration for iteration: same paths,
-    checks, trees and iteration count, within the run's iteration limit and the trees'."""
+    bound, and (k = 1) those whose one segment it checked ahead and found blocked. The run must
+    be the one that tries each of them, iteration for iteration: same paths, checks, trees and
+    iteration count, within the run's iteration limit and the trees'. On windows the first tree
+    grows to thousands of nodes, most of whose targets' segments are blocked."""
     import oirrt3d.planners.rrt as rrt
 
     scene = scene_cache(scene_name)
     iterations = 30000 if planner == "ib-rrt" else 4000
     p = make_planner(scene, planner)
-    passed, original = [], p.targets.next
+    passed, unsolved, original = [], [], p.targets.next
 
-    def counting(*args):
-        t = original(*args)
+    def counting(tree, rng, cost, *args):
+        t = original(tree, rng, cost, *args)
         passed.append(p.targets.passed)
+        unsolved.append(cost == math.inf)
         return t
 
     p.targets.next = counting
@@ -340,6 +351,8 @@ def test_targets_passed_over_at_the_cost_bound_change_nothing(scene_cache, plann
     monkeypatch.setattr(rrt, "_PASS_MAX", 0)
     slow = plan(scene, planner, max_iterations=iterations, seed=4)
     assert fast.solved and sum(passed) > iterations // 10, "targets must be passed over"
+    if scene_name == "windows":
+        assert sum(n for n, u in zip(passed, unsolved, strict=True) if u) > 2000, "blocked ones before a path"
     assert fast.stats["iterations"] == slow.stats["iterations"] == iterations
     for key in ("motion_checks", "nodes", "trees"):
         assert fast.stats[key] == slow.stats[key], key

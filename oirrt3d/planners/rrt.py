@@ -133,7 +133,7 @@ class InformedRRT(Planner):
             born_iteration, born_time = run.iterations, self._elapsed()
             solved_before = self.best_cost < math.inf
             while not self._done():
-                limit = _PASS_MAX  # of iterations passed over at the cost bound; see _iterate
+                limit = _PASS_MAX  # of iterations passed over; see _iterate
                 if tree_iterations is not None:
                     limit = min(limit, tree_iterations - (run.iterations - born_iteration) - 1)
                 improved = self._iterate(limit)
@@ -151,10 +151,11 @@ class InformedRRT(Planner):
     def _iterate(self, limit: int = 0) -> bool:
         """One target and extension; True when it improved the solution.
 
-        Up to ``limit`` iterations before it whose every candidate ends at the cost bound are
-        passed over inside the target stream (after a first path, most of them on problems such
-        as OMPL.app's Easy): they would leave the tree as it is, so the run is the same, iteration
-        for iteration, only without a Target and a loop each. ``limit`` keeps within the run's
+        Up to ``limit`` iterations before it whose every candidate ends at the cost bound (after
+        a first path, most of them on problems such as OMPL.app's Easy), or whose one candidate
+        was checked ahead and found blocked (most of them in large trees among narrow passages),
+        are passed over inside the target stream: they would leave the tree as it is, so the run
+        is the same, iteration for iteration, only without a Target and a loop each. ``limit`` keeps within the run's
         and the tree's iteration limits, so that runs capped by iterations stay bit for bit."""
         run, tree = self._run, self.tree
         run.iterations += 1

@@ -15,8 +15,9 @@ for the current tree:
 
 Two exceptions to the batch's upkeep: before a first path, in a small tree (k = 1), nearly every
 iteration adds a node, and the targets are computed one by one from a scan of the tree, from the
-same samples; and a planner may let the stream pass over the targets that its cost bound would
-reject (:meth:`TargetStream.next`'s ``bound``), which leave the tree as it is.
+same samples; and a planner may let the stream pass over the targets that leave the tree as it
+is: those its cost bound would reject (:meth:`TargetStream.next`'s ``bound``) and, for k = 1,
+those whose segment was checked ahead and found blocked.
 
 With a checker whose batched segment check is cheaper per segment (``batched_motion_check``), the
 first candidate of the next ``window`` targets is checked in one call, ahead of use, once the tree
@@ -161,9 +162,10 @@ class TargetStream:
         (the informed set is a tiny part of what it draws from).
 
         With ``limit > 0``, up to ``limit`` targets none of whose candidates is within ``bound``
-        (cost-to-come + distance to the goal ``>= bound``) are passed over first, and
-        :attr:`passed` says how many: the RRTs' iterations that would end at their cost bound
-        without touching the tree, for a list lookup each instead of a Target and a loop.
+        (cost-to-come + distance to the goal ``>= bound``), or with k = 1 whose one segment was
+        checked ahead and found blocked, are passed over first, and :attr:`passed` says how many:
+        the RRTs' iterations that would end at their cost bound or at a blocked segment without
+        touching the tree, for a list lookup each instead of a Target and a loop.
         """
         passed = 0
         while True:
@@ -336,10 +338,11 @@ class TargetStream:
         # The window's rows as Python lists, for :meth:`next`: one conversion per window, not one
         # per target (most targets end at the planner's cost bound a few microseconds later).
         self._win0 = int(window[0])
-        self._win = tuple(
-            a[window].tolist()
-            for a in (self._parents, self._length, self._to_goal, self._from_start, self._checked, self._least)
-        )
+        least = self._least[window]
+        if self.k == 1:  # a lone candidate known to be blocked leaves the tree as it is, like one at the bound
+            least[self._checked[window] == 0] = math.inf
+        rows = (self._parents, self._length, self._to_goal, self._from_start, self._checked)
+        self._win = (*(a[window].tolist() for a in rows), least.tolist())
 
     def _check_ahead(self, tree: Tree, cost: float, window: np.ndarray) -> None:
         """Check the first candidate segment of the window's targets in one batched call."""
