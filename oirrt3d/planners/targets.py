@@ -108,6 +108,8 @@ class TargetStream:
         "_parents", "_new", "_length", "_to_goal", "_from_start", "_least", "_stale", "_checked",
     )  # fmt: skip
     """Arrays with one row per target of the batch."""
+    _WIN_ARRAYS = ("_parents", "_length", "_to_goal", "_from_start", "_checked")
+    """Those :meth:`next` reads as lists, a window at a time."""
 
     def __init__(
         self,
@@ -138,7 +140,9 @@ class TargetStream:
         self._cost = math.inf
         self._pos = 0
         self._ready = 0  # rows [_pos, _ready) are computed and, with a batched check, checked
-        self._win0, self._win = 0, ()  # rows [_win0, _ready) as lists (:meth:`_prepare`)
+        # Rows [_win0, _ready) as lists (:meth:`_prepare`): their least costs, and the rest once
+        # one of them is handed out (None until then).
+        self._win0, self._win_least, self._win = 0, [], None
         self._span, self._span_tree, self._span_size = window, None, 0  # rows computed, and the tree then
         n = space.dimension
         self._points = np.empty((0, n))
@@ -187,8 +191,7 @@ class TargetStream:
                 self._absorb(tree)
             if r >= self._ready or self._stale[r]:
                 self._prepare(tree, cost)
-            o = r - self._win0
-            parents, length, to_goal, from_start, checked, least = self._win
+            o, least = r - self._win0, self._win_least
             if passed < limit and least[o] >= bound:
                 # This row and the prepared rows after it that fail too: the tree and the cost
                 # stay as they are meanwhile, so only a row made stale on entry stops the run.
@@ -199,6 +202,10 @@ class TargetStream:
                 passed += j - r
                 self._pos = j
                 continue
+            if self._win is None:
+                rows = slice(self._win0, self._ready)
+                self._win = tuple(getattr(self, name)[rows].tolist() for name in self._WIN_ARRAYS)
+            parents, length, to_goal, from_start, checked = self._win
             self._pos += 1
             self.passed = passed
             return Target(
@@ -336,13 +343,13 @@ class TargetStream:
         if self.check_motions is not None and tree.size >= 4 * self.window:
             self._check_ahead(tree, cost, window)
         # The window's rows as Python lists, for :meth:`next`: one conversion per window, not one
-        # per target (most targets end at the planner's cost bound a few microseconds later).
+        # per target (most targets end at the planner's cost bound a few microseconds later), and
+        # none but the least costs for a window passed over whole.
         self._win0 = int(window[0])
         least = self._least[window]
         if self.k == 1:  # a lone candidate known to be blocked leaves the tree as it is, like one at the bound
             least[self._checked[window] == 0] = math.inf
-        rows = (self._parents, self._length, self._to_goal, self._from_start, self._checked)
-        self._win = (*(a[window].tolist() for a in rows), least.tolist())
+        self._win_least, self._win = least.tolist(), None
 
     def _check_ahead(self, tree: Tree, cost: float, window: np.ndarray) -> None:
         """Check the first candidate segment of the window's targets in one batched call."""
