@@ -280,7 +280,7 @@ class FCLChecker:
 
         Only meaningful once the surface query found no contact.
         """
-        if self._robot_solid is None and len(self._robot_refs) == 1:
+        if self.robot.shape != "mesh":  # a point or sphere: its centre is the frame's origin
             return self._point_in_solid(t)
         if self._solids:
             pts = self._robot_refs @ R.T + t

@@ -121,6 +121,26 @@ def test_a_small_obstacle_inside_a_large_mesh_robot_is_in_collision(write_scene,
         assert not scene.check_motion([5.0, 5.0, 8.0, 0.0], [5.0, 5.0, 2.0, 0.0])
 
 
+def test_a_surface_robot_away_from_its_frame_is_inside_where_its_body_is(write_scene, tmp_path):
+    """A mesh robot that is a surface (``solid = false``) of one piece, 3 m from its frame's
+    origin: whether it lies wholly inside a solid obstacle is decided at its body, not at the
+    origin, in state and segment checks alike."""
+    trimesh.creation.box(extents=[0.2, 0.2, 0.2]).apply_translation([3.0, 0.0, 0.0]).export(tmp_path / "cube.stl")
+    trimesh.creation.box(extents=[3.0, 3.0, 3.0]).export(tmp_path / "bigbox.stl")
+    scene = room(
+        write_scene,
+        '[[obstacles]]\nmesh = "bigbox.stl"\nposition = [5.0, 5.0, 5.0]\n',
+        shape="mesh",
+        robot_extra='mesh = "cube.stl"\nsolid = false',
+    )
+    assert not scene.robot.solid
+    body_inside, origin_inside = [2.0, 5.0, 5.0], [5.0, 5.0, 5.0]  # the body is at x + 3
+    assert not scene.is_valid(body_inside)
+    assert scene.is_valid(origin_inside)
+    assert scene.is_valid([2.0, 5.0, 8.0]) and not scene.check_motion([2.0, 5.0, 8.0], [2.0, 5.0, 5.0])
+    assert scene.check_motion([5.0, 5.0, 8.0], origin_inside)
+
+
 def test_capsule_segment_check_catches_a_thin_wall(write_scene):
     wall = "[[obstacles]]\nbox = [0.01, 10.0, 10.0]\nposition = [5.0, 5.0, 5.0]\n"
     scene = room(write_scene, wall, robot_extra="radius = 0.1")
