@@ -209,6 +209,9 @@ class FCLChecker:
             self._obstacle_refs = np.vstack(refs)
         else:
             self._obstacle_refs = np.zeros((0, 3))
+        # Whether :meth:`_inside_solid` can ever find anything: without it a state's check is
+        # its surface query alone, and needs no rotation matrix.
+        self._inside_tests = bool(self._solids) or len(self._obstacle_refs) > 0
 
     @property
     def batched_motion_check(self) -> bool:
@@ -222,10 +225,7 @@ class FCLChecker:
         t0 = time.perf_counter()
         self.stats.state_checks += 1
         try:
-            if not self._in_bounds(q):
-                return False
-            R, t = self.robot.pose(q)
-            return not self._surface_collides(R, t) and not self._inside_solid(R, t)
+            return self._in_bounds(q) and not self._state_collides(q)
         finally:
             self.stats.check_time += time.perf_counter() - t0
 
@@ -268,12 +268,22 @@ class FCLChecker:
         x, y, z = t.tolist()
         return [x - r, y - r, z - r], [x + r, y + r, z + r]
 
-    def _surface_collides(self, R: np.ndarray, t: np.ndarray) -> bool:
+    def _place_robot(self, q: np.ndarray) -> np.ndarray:
+        """Put the robot's FCL object at ``q``; returns the frame origin ``(3,)``."""
+        quat, t = self.robot.placement(q)
+        self._robot_obj.setQuatRotation(quat)
+        self._robot_obj.setTranslation(t)
+        return t
+
+    def _state_collides(self, q: np.ndarray) -> bool:
+        """Does the robot at ``q`` touch an obstacle's surface or lie inside a solid? (Leaves the
+        robot's FCL object at ``q``.)"""
         if not self._objects:
             return False
-        self._robot_obj.setRotation(R)
-        self._robot_obj.setTranslation(t)
-        return self._collide(self._robot_obj, *self._robot_box(t))
+        t = self._place_robot(q)
+        if self._collide(self._robot_obj, *self._robot_box(t)):
+            return True
+        return self._inside_tests and self._inside_solid(*self.robot.pose(q))
 
     def _inside_solid(self, R: np.ndarray, t: np.ndarray) -> bool:
         """Is a robot part wholly inside a solid mesh obstacle, or an obstacle inside the robot?
@@ -333,16 +343,16 @@ class FCLChecker:
                 return False
             if self.motion == "discrete":
                 return self._discrete_motion(a, b)
-            Ra, ta = self.robot.pose(a)
             # One inside test suffices: with no surface contact along the motion, every part of
             # the robot stays on the side of each surface where it starts.
-            if self._inside_solid(Ra, ta):
-                return False
-            if not self._objects:
-                return True
             if self.robot.shape == "mesh":
-                return self._probes_free(a, b) and self._advance(a, b)
-            return not self._capsule_collides(ta, self.robot.pose(b)[1])
+                if self._inside_tests and self._inside_solid(*self.robot.pose(a)):
+                    return False
+                return not self._objects or (self._probes_free(a, b) and self._advance(a, b))
+            ta = self.robot.pose(a)[1]
+            if self._point_in_solid(ta):
+                return False
+            return not self._objects or not self._capsule_collides(ta, self.robot.pose(b)[1])
         finally:
             self.stats.check_time += time.perf_counter() - t0
 
@@ -350,8 +360,7 @@ class FCLChecker:
         """Is the robot free at ``a + s (b - a)`` for every ``s`` in ``fractions``, in that order?"""
         d = b - a
         for s in fractions:
-            R, t = self.robot.pose(a + s * d)
-            if self._surface_collides(R, t) or self._inside_solid(R, t):
+            if self._state_collides(a + s * d):
                 return False
         return True
 
@@ -460,15 +469,14 @@ class FCLChecker:
         self.stats.check_time += time.perf_counter() - t0
         return ok
 
-    def _clearance_at(self, R: np.ndarray, t: np.ndarray) -> float:
-        """FCL's distance from the robot at ``(R, t)`` to the nearest obstacle (<= 0 in contact).
+    def _clearance_at(self, q: np.ndarray) -> float:
+        """FCL's distance from the robot at ``q`` to the nearest obstacle (<= 0 in contact).
 
         Against one obstacle (an OMPL.app environment) a direct query; among several, FCL's
         broad phase, whose ordering in C++ beats ordering the obstacles in Python.
         """
         obj, clock = self._robot_obj, time.perf_counter
-        obj.setRotation(R)
-        obj.setTranslation(t)
+        self._place_robot(q)
         t0 = clock()
         if self._single is not None:
             d = fcl.distance(obj, self._single, self._distance_request, self._distance_result)
@@ -494,8 +502,7 @@ class FCLChecker:
         tol, d = self.contact_tolerance, b - a
 
         def clearance(s: float) -> float:
-            R, t = self.robot.pose(a + s * d)
-            return self._clearance_at(R, t)
+            return self._clearance_at(a + s * d)
 
         d0 = clearance(0.0)
         if d0 <= tol:
@@ -523,12 +530,11 @@ class FCLChecker:
         t0 = time.perf_counter()
         self.stats.distance_queries += 1
         try:
-            R, t = self.robot.pose(q)
             if not self._objects:
                 return float("inf")
-            if self._surface_collides(R, t) or self._inside_solid(R, t):
+            if self._state_collides(q):
                 return 0.0
-            return max(self._clearance_at(R, t), 0.0)
+            return max(self._clearance_at(q), 0.0)
         finally:
             self.stats.check_time += time.perf_counter() - t0
 
@@ -541,9 +547,9 @@ class FCLChecker:
         t0 = time.perf_counter()
         self.stats.distance_queries += 1
         try:
-            R, t = self.robot.pose(q)
-            if not self._objects or self._surface_collides(R, t) or self._inside_solid(R, t):
+            if not self._objects or self._state_collides(q):
                 return None
+            R, t = self.robot.pose(q)
             # FCL's distances are right for every pair; its points are not (local frames for
             # mesh-sphere pairs, swapped for shape-mesh pairs), so only mesh-robot pairs other than
             # spheres take FCL's points, and the rest are computed exactly here.

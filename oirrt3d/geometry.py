@@ -28,6 +28,20 @@ def rpy_matrix(rpy) -> np.ndarray:
     )
 
 
+def rpy_quaternion(roll: float, pitch: float, yaw: float) -> list[float]:
+    """:func:`rpy_matrix`'s rotation as a unit quaternion ``[w, x, y, z]`` in Python floats: what
+    FCL takes directly (a rotation matrix costs a numpy array and more to hand over)."""
+    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
+    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
+    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
+    return [
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    ]
+
+
 def yaw_matrix(yaw: float) -> np.ndarray:
     c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

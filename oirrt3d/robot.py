@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-from oirrt3d.geometry import rpy_matrix, yaw_matrix
+from oirrt3d.geometry import rpy_matrix, rpy_quaternion, yaw_matrix
 
 DOFS = {"xy": 2, "xyz": 3, "xy-yaw": 3, "xyz-yaw": 4, "xyz-rpy": 6}
 """Each dof string and its configuration dimension n."""
@@ -70,6 +70,20 @@ class Robot:
             return yaw_matrix(q[3]), np.array(q[:3], dtype=float)
         return rpy_matrix(q[3:6]), np.array(q[:3], dtype=float)
 
+    def placement(self, q: np.ndarray) -> tuple[list[float], np.ndarray]:
+        """:meth:`pose` as FCL takes it most cheaply: the rotation as a unit quaternion ``[w, x,
+        y, z]`` (Python floats) and the frame origin ``(3,)``."""
+        d, x = self.dofs, q.tolist()
+        if d == "xyz":
+            return _IDENTITY, np.array(x[:3])
+        if d == "xy":
+            return _IDENTITY, np.array([x[0], x[1], self.z])
+        if d == "xy-yaw":
+            return [math.cos(0.5 * x[2]), 0.0, 0.0, math.sin(0.5 * x[2])], np.array([x[0], x[1], self.z])
+        if d == "xyz-yaw":
+            return [math.cos(0.5 * x[3]), 0.0, 0.0, math.sin(0.5 * x[3])], np.array(x[:3])
+        return rpy_quaternion(x[3], x[4], x[5]), np.array(x[:3])
+
     def translation(self, qs: np.ndarray) -> np.ndarray:
         """Frame origins for a stack of configurations: ``(m, n) -> (m, 3)``."""
         qs = np.atleast_2d(qs)
@@ -122,3 +136,4 @@ class Robot:
 
 _EYE = np.eye(3)
 _EYE.setflags(write=False)
+_IDENTITY = [1.0, 0.0, 0.0, 0.0]

@@ -6,6 +6,7 @@ from scipy.spatial.transform import Rotation
 from oirrt3d import SceneError, load_scene
 from oirrt3d.geometry import axis_angle_matrix, matrix_to_rpy, quaternion_matrix, rpy_matrix
 from oirrt3d.omplapp import load_path
+from oirrt3d.robot import Robot
 
 
 def test_rotation_conventions_match_scipy():
@@ -24,6 +25,24 @@ def test_rotation_conventions_match_scipy():
     # gimbal lock still round-trips
     R = rpy_matrix([0.4, np.pi / 2, -0.2])
     assert np.allclose(rpy_matrix(matrix_to_rpy(R)), R)
+
+
+@pytest.mark.parametrize("dofs", ["xy", "xyz", "xy-yaw", "xyz-yaw", "xyz-rpy"])
+def test_a_robot_is_placed_in_fcl_where_its_pose_says(dofs):
+    """The checker hands FCL a quaternion and an origin (``Robot.placement``); they must give the
+    rotation and translation of ``Robot.pose``, and FCL must take them so."""
+    import fcl
+
+    robot = Robot("mesh", dofs, radius=1.0, z=0.7)
+    obj, rng = fcl.CollisionObject(fcl.Sphere(1.0), fcl.Transform()), np.random.default_rng(1)
+    for _ in range(50):
+        q = rng.uniform(-4.0, 4.0, robot.dimension)
+        (w, x, y, z), t = robot.placement(q)
+        R, t_pose = robot.pose(q)
+        assert np.allclose(quaternion_matrix([x, y, z, w]), R, atol=1e-12) and np.array_equal(t, t_pose)
+        obj.setQuatRotation([w, x, y, z])
+        obj.setTranslation(t)
+        assert np.allclose(obj.getRotation(), R, atol=1e-12) and np.array_equal(obj.getTranslation(), t_pose)
 
 
 @pytest.mark.parametrize("name", ["Easy", "Twistycool", "cubicles", "Apartment"])
