@@ -204,11 +204,17 @@ class FCLChecker:
         self._solids = [Solid(self.obstacles[i].mesh) for i in solid_meshes]
         self._solid_bounds = np.array([s_.lower.tolist() + s_.upper.tolist() for s_ in self._solids]).reshape(-1, 6)
         self._solid_boxes = [(s_.lower.tolist(), s_.upper.tolist()) for s_ in self._solids]
-        if self._robot_solid is not None and self.obstacles:
-            refs = [o.reference_points() for o in self.obstacles]
-            self._obstacle_refs = np.vstack(refs)
-        else:
-            self._obstacle_refs = np.zeros((0, 3))
+        # Points of the obstacles that could lie wholly inside a solid robot: not those of a part
+        # wider along some axis than the robot can ever be (its boxes are exact, not padded).
+        refs = [np.zeros((0, 3))]
+        if self._robot_solid is not None:
+            widest = robot.widest() + self._box_margin
+            for o, box in zip(self.obstacles, self._object_boxes, strict=True):
+                points = o.reference_points()
+                if len(points) > 1 or np.all(box[3:] - box[:3] <= widest):
+                    refs.append(points)
+        self._obstacle_refs = np.vstack(refs)
+        self._obstacle_ref_list = self._obstacle_refs.tolist()
         # Whether :meth:`_inside_solid` can ever find anything: without it a state's check is
         # its surface query alone, and needs no rotation matrix.
         self._inside_tests = bool(self._solids) or len(self._obstacle_refs) > 0
@@ -302,8 +308,16 @@ class FCLChecker:
                 if self._solids[i].contains(pts).any():
                     return True
         if self._robot_solid is not None and len(self._obstacle_refs):
-            local = (self._obstacle_refs - t) @ R
-            if self._robot_solid.contains(local).any():
+            # Only a point within the robot's reach of its frame can be inside it; most states
+            # have none near, and skip the inside test's numpy.
+            tx, ty, tz = t.tolist()
+            reach2 = self._reach * self._reach
+            near = [
+                i
+                for i, (x, y, z) in enumerate(self._obstacle_ref_list)
+                if (x - tx) ** 2 + (y - ty) ** 2 + (z - tz) ** 2 <= reach2
+            ]
+            if near and self._robot_solid.contains((self._obstacle_refs[near] - t) @ R).any():
                 return True
         return False
 

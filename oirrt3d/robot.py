@@ -114,6 +114,20 @@ class Robot:
             dtheta = sum(turns)
         return dt + self.radius * dtheta
 
+    def widest(self) -> np.ndarray:
+        """How wide the robot can be along each world axis, over every orientation its dofs allow:
+        ``(3,) float``. Its exact extent for a robot that does not turn, the width of the cylinder
+        it sweeps for yaw, its diameter for roll, pitch and yaw."""
+        if self.shape != "mesh":
+            return np.full(3, 2.0 * self.radius)
+        v = self.mesh.vertices
+        if self.dofs in ("xy", "xyz"):
+            return v.max(axis=0) - v.min(axis=0)
+        if self.dofs in ("xy-yaw", "xyz-yaw"):
+            across = 2.0 * float(np.hypot(v[:, 0], v[:, 1]).max())
+            return np.array([across, across, v[:, 2].max() - v[:, 2].min()])
+        return np.full(3, 2.0 * self.radius)
+
     def world_mesh(self, q: np.ndarray) -> trimesh.Trimesh:
         """The robot's body placed at ``q`` (an icosphere for spheres, a tiny one for points)."""
         R, t = self.pose(q)

@@ -103,6 +103,8 @@ def test_a_small_obstacle_inside_a_large_mesh_robot_is_in_collision(write_scene,
         "sphere = 0.2\nposition = [5.0, 5.0, 5.0]",
         "box = [0.3, 0.3, 0.3]\nposition = [5.0, 5.0, 5.0]",
         'mesh = "meshes/rock.glb"\nposition = [5.0, 5.0, 5.0]\nscale = 0.2',
+        # nearly as tall as the robot (3 m, which yaw does not change): it still fits inside
+        "box = [0.2, 0.2, 2.9]\nposition = [5.0, 5.0, 5.0]",
     ):
         scene = room(
             write_scene,

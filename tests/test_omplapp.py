@@ -28,6 +28,22 @@ def test_rotation_conventions_match_scipy():
 
 
 @pytest.mark.parametrize("dofs", ["xy", "xyz", "xy-yaw", "xyz-yaw", "xyz-rpy"])
+def test_a_robot_is_never_wider_than_it_says(dofs):
+    """``Robot.widest`` bounds the placed body's extent along each world axis, at every pose,
+    and is reached for a robot that does not turn."""
+    import trimesh
+
+    mesh = trimesh.creation.box(extents=[3.0, 0.4, 1.0]).apply_translation([0.5, 0.2, -0.1])
+    robot = Robot("mesh", dofs, radius=float(np.linalg.norm(mesh.vertices, axis=1).max()), mesh=mesh)
+    widest, rng = robot.widest(), np.random.default_rng(2)
+    for _ in range(200):
+        extent = np.ptp(robot.world_mesh(rng.uniform(-3.2, 3.2, robot.dimension)).vertices, axis=0)
+        assert np.all(extent <= widest + 1e-9)
+        if dofs in ("xy", "xyz"):
+            assert np.allclose(extent, widest)
+
+
+@pytest.mark.parametrize("dofs", ["xy", "xyz", "xy-yaw", "xyz-yaw", "xyz-rpy"])
 def test_a_robot_is_placed_in_fcl_where_its_pose_says(dofs):
     """The checker hands FCL a quaternion and an origin (``Robot.placement``); they must give the
     rotation and translation of ``Robot.pose``, and FCL must take them so."""
