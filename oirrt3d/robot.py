@@ -75,9 +75,9 @@ class Robot:
         y, z]`` (Python floats) and the frame origin ``(3,)``."""
         d, x = self.dofs, q.tolist()
         if d == "xyz":
-            return _IDENTITY, np.array(x[:3])
+            return [1.0, 0.0, 0.0, 0.0], np.array(x[:3])
         if d == "xy":
-            return _IDENTITY, np.array([x[0], x[1], self.z])
+            return [1.0, 0.0, 0.0, 0.0], np.array([x[0], x[1], self.z])
         if d == "xy-yaw":
             return [math.cos(0.5 * x[2]), 0.0, 0.0, math.sin(0.5 * x[2])], np.array([x[0], x[1], self.z])
         if d == "xyz-yaw":
@@ -150,4 +150,3 @@ class Robot:
 
 _EYE = np.eye(3)
 _EYE.setflags(write=False)
-_IDENTITY = [1.0, 0.0, 0.0, 0.0]

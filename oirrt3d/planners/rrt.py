@@ -155,8 +155,9 @@ class InformedRRT(Planner):
         a first path, most of them on problems such as OMPL.app's Easy), or whose one candidate
         was checked ahead and found blocked (most of them in large trees among narrow passages),
         are passed over inside the target stream: they would leave the tree as it is, so the run
-        is the same, iteration for iteration, only without a Target and a loop each. ``limit`` keeps within the run's
-        and the tree's iteration limits, so that runs capped by iterations stay bit for bit."""
+        is the same, iteration for iteration, only without a Target and a loop each. ``limit``
+        keeps within the run's and the tree's iteration limits, so that runs capped by iterations
+        stay bit for bit."""
         run, tree = self._run, self.tree
         run.iterations += 1
         bound = self.best_cost + self.problem.goal_tolerance
