@@ -327,7 +327,7 @@ def test_batched_targets_match_a_fresh_computation_every_iteration(scene_cache, 
 @pytest.mark.parametrize(
     "planner, scene_name", [("ib-rrt", "Easy"), ("ikn-rrt", "Easy"), ("ib-rrt", "forest"), ("ib-rrt", "windows")]
 )
-def test_targets_passed_over_at_the_cost_bound_change_nothing(scene_cache, planner, scene_name, monkeypatch):
+def test_targets_passed_over_change_nothing(scene_cache, planner, scene_name, monkeypatch):
     """The RRTs let the target stream pass over targets whose every candidate ends at the cost
     bound, and (k = 1) those whose one segment it checked ahead and found blocked. The run must
     be the one that tries each of them, iteration for iteration: same paths, checks, trees and
