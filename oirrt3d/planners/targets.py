@@ -14,10 +14,11 @@ for the current tree:
 * a new or pruned tree starts a new batch.
 
 Two exceptions to the batch's upkeep: before a first path, in a small tree (k = 1), nearly every
-iteration adds a node, and the targets are computed one by one from a scan of the tree, from the
-same samples; and a planner may let the stream pass over the targets that leave the tree as it
-is: those its cost bound would reject (:meth:`TargetStream.next`'s ``bound``) and, for k = 1,
-those whose segment was checked ahead and found blocked.
+iteration adds a node, and the targets are computed one by one from scans of the tree (each for
+the next few targets, until the tree gains a node), from the same samples; and a planner may let
+the stream pass over the targets that leave the tree as it is: those its cost bound would reject
+(:meth:`TargetStream.next`'s ``bound``) and, for k = 1, those whose segment was checked ahead and
+found blocked.
 
 With a checker whose batched segment check is cheaper per segment (``batched_motion_check``), the
 first candidate of the next ``window`` targets is checked in one call, ahead of use, once the tree
@@ -39,6 +40,7 @@ from oirrt3d.sampling import InformedSampler
 from oirrt3d.space import ConfigurationSpace
 
 MotionBatch = Callable[[np.ndarray, np.ndarray], np.ndarray]
+_SCAN_AHEAD = 8  # rows scanned at once for targets computed afresh
 
 
 class Target(NamedTuple):
@@ -134,6 +136,7 @@ class TargetStream:
         self._goal_w, self._start_w = self._ends.tolist()
         self.fresh_below = fresh_below
         self._indexed = True  # the rows' nearest sets are kept (False while targets are computed afresh)
+        self._scan = None  # (tree, its size, first row, nearest nodes, squared distances) of rows scanned afresh
         self._tree: Tree | None = None
         self._generation = -1
         self._size = 0
@@ -221,6 +224,7 @@ class TargetStream:
     # ------------------------------------------------------------------ internals
     def _draw(self, tree: Tree, rng: np.random.Generator, cost: float) -> None:
         self._tree, self._generation, self._size, self._cost = tree, tree.generation, tree.size, cost
+        self._scan = None
         self._pos = self._ready = 0
         goal_slot = rng.random(self.batch if cost == math.inf else self.solved_batch) < self.goal_bias
         samples = self.sampler.sample_many(rng, cost, int(np.count_nonzero(~goal_slot)))
@@ -256,10 +260,17 @@ class TargetStream:
         return self.k == 1 and cost == math.inf and tree.size < self.fresh_below
 
     def _fresh_target(self, tree: Tree, r: int) -> Target:
-        """Row ``r``'s target computed on its own against the whole tree (k = 1)."""
-        d2 = cdist(self._wpoints[r : r + 1], tree.nn.weighted(), "sqeuclidean")[0]
-        i = int(d2.argmin())
-        dist = math.sqrt(d2[i])
+        """Row ``r``'s target computed on its own against the whole tree (k = 1).
+
+        Its nearest node comes from one scan of the tree for the next few rows, kept until the
+        tree gains a node: most iterations leave it as it is (their segments are blocked)."""
+        scan = self._scan
+        if scan is None or scan[0] is not tree or scan[1] != tree.size or not scan[2] <= r < scan[2] + len(scan[3]):
+            d2 = cdist(self._wpoints[r : r + _SCAN_AHEAD], tree.nn.weighted(), "sqeuclidean")
+            scan = self._scan = (tree, tree.size, r, d2.argmin(axis=1).tolist(), d2)
+        o = r - scan[2]
+        i = scan[3][o]
+        dist = math.sqrt(scan[4][o, i])
         point, a = self._points[r], tree.points[i]
         new = point if dist <= self.step else a + (self.step / dist) * (point - a)
         w_new = (new * self.w).tolist()
