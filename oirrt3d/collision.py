@@ -171,6 +171,8 @@ class FCLChecker:
         # the margin keeps them conservative under rounding.
         self._object_boxes = np.array([_world_box(o) for o in self.obstacles]).reshape(-1, 6)
         self._box_margin = 1e-9 * max(1.0, float(np.abs(self._object_boxes).max(initial=0.0)))
+        # (upper, -lower) of each box: a box (lo, hi) overlaps one when (lo, -hi) <= this, all six
+        self._box_signs = np.concatenate([self._object_boxes[:, 3:], -self._object_boxes[:, :3]], axis=1)
         self._reach = robot.radius + self._box_margin  # half the side of a box around the robot's frame
         self._request = fcl.CollisionRequest()
         # Reused across queries: fcl.collide's return value is per call (the result's flag only
@@ -462,15 +464,16 @@ class FCLChecker:
         self.stats.motion_checks += len(a)
         ab = np.concatenate([a, b], axis=1)
         ok = np.all((ab >= self._bounds2[0]) & (ab <= self._bounds2[1]), axis=1)
-        pa, pb = self.robot.translation(a), self.robot.translation(b)
+        if self.robot.dofs in ("xy", "xy-yaw"):
+            pa, pb = self.robot.translation(a), self.robot.translation(b)
+        else:
+            pa, pb = a[:, :3], b[:, :3]
         if self._solids:
             ok &= ~self._points_in_solids(pa, ok)
         if self._objects:
             r = self._reach
-            low, high = np.minimum(pa, pb) - r, np.maximum(pa, pb) + r
-            overlap = np.all(low[:, None, :] <= self._object_boxes[None, :, 3:], axis=2) & np.all(
-                high[:, None, :] >= self._object_boxes[None, :, :3], axis=2
-            )
+            low_neg_high = np.concatenate([np.minimum(pa, pb) - r, -r - np.maximum(pa, pb)], axis=1)
+            overlap = (low_neg_high[:, None, :] <= self._box_signs).all(axis=2)
             overlap &= ok[:, None]
             rows = np.flatnonzero(overlap.any(axis=1))
             if len(rows):
