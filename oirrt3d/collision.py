@@ -464,10 +464,7 @@ class FCLChecker:
         self.stats.motion_checks += len(a)
         ab = np.concatenate([a, b], axis=1)
         ok = np.all((ab >= self._bounds2[0]) & (ab <= self._bounds2[1]), axis=1)
-        if self.robot.dofs in ("xy", "xy-yaw"):
-            pa, pb = self.robot.translation(a), self.robot.translation(b)
-        else:
-            pa, pb = a[:, :3], b[:, :3]
+        pa, pb = self.robot.translation(a), self.robot.translation(b)
         if self._solids:
             ok &= ~self._points_in_solids(pa, ok)
         if self._objects:

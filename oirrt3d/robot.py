@@ -85,11 +85,12 @@ class Robot:
         return rpy_quaternion(x[3], x[4], x[5]), np.array(x[:3])
 
     def translation(self, qs: np.ndarray) -> np.ndarray:
-        """Frame origins for a stack of configurations: ``(m, n) -> (m, 3)``."""
+        """Frame origins for a stack of configurations: ``(m, n) -> (m, 3)``; for the spatial dofs
+        a view of the first three columns (read it, do not write it)."""
         qs = np.atleast_2d(qs)
         if self.dofs in ("xy", "xy-yaw"):
             return np.column_stack([qs[:, 0], qs[:, 1], np.full(len(qs), self.z)])
-        return qs[:, :3].copy()
+        return qs[:, :3]
 
     def motion_bound(self, a: np.ndarray, b: np.ndarray) -> float:
         """Upper bound on how far any point of the robot moves along the segment ``a -> b``.

@@ -255,8 +255,8 @@ class Planner:
         return time.perf_counter() - self._run.start
 
     def _done(self) -> bool:
-        """Checked before each iteration (the RRTs' targets passed over at the cost bound, up to a
-        few hundred, count as one): limits, stop requests, and a provably optimal path."""
+        """Checked before each iteration (the RRTs' targets passed over, up to a few hundred, count
+        as one): limits, stop requests, and a provably optimal path."""
         run = self._run
         if run.iterations >= run.max_iterations or self._stop.is_set():
             return True

@@ -136,7 +136,8 @@ class TargetStream:
         self._goal_w, self._start_w = self._ends.tolist()
         self.fresh_below = fresh_below
         self._indexed = True  # the rows' nearest sets are kept (False while targets are computed afresh)
-        self._scan = None  # (tree, its size, first row, nearest nodes, squared distances) of rows scanned afresh
+        # Rows scanned afresh: (the batch's points, tree, its size, first row, nearest nodes, squared distances)
+        self._scan = None
         self._tree: Tree | None = None
         self._generation = -1
         self._size = 0
@@ -224,7 +225,6 @@ class TargetStream:
     # ------------------------------------------------------------------ internals
     def _draw(self, tree: Tree, rng: np.random.Generator, cost: float) -> None:
         self._tree, self._generation, self._size, self._cost = tree, tree.generation, tree.size, cost
-        self._scan = None
         self._pos = self._ready = 0
         goal_slot = rng.random(self.batch if cost == math.inf else self.solved_batch) < self.goal_bias
         samples = self.sampler.sample_many(rng, cost, int(np.count_nonzero(~goal_slot)))
@@ -265,12 +265,18 @@ class TargetStream:
         Its nearest node comes from one scan of the tree for the next few rows, kept until the
         tree gains a node: most iterations leave it as it is (their segments are blocked)."""
         scan = self._scan
-        if scan is None or scan[0] is not tree or scan[1] != tree.size or not scan[2] <= r < scan[2] + len(scan[3]):
+        if (
+            scan is None
+            or scan[0] is not self._points  # a new batch, or rows dropped: other row numbers
+            or scan[1] is not tree
+            or scan[2] != tree.size
+            or not scan[3] <= r < scan[3] + len(scan[4])
+        ):
             d2 = cdist(self._wpoints[r : r + _SCAN_AHEAD], tree.nn.weighted(), "sqeuclidean")
-            scan = self._scan = (tree, tree.size, r, d2.argmin(axis=1).tolist(), d2)
-        o = r - scan[2]
-        i = scan[3][o]
-        dist = math.sqrt(scan[4][o, i])
+            scan = self._scan = (self._points, tree, tree.size, r, d2.argmin(axis=1).tolist(), d2)
+        o = r - scan[3]
+        i = scan[4][o]
+        dist = math.sqrt(scan[5][o, i])
         point, a = self._points[r], tree.points[i]
         new = point if dist <= self.step else a + (self.step / dist) * (point - a)
         w_new = (new * self.w).tolist()
