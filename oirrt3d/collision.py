@@ -609,7 +609,7 @@ class FCLChecker:
             return None
         robot, n = self.robot, contact.normal
         g = np.zeros(self.space.dimension)
-        planar = robot.dofs in ("xy", "xy-yaw")
+        planar = robot.planar
         if planar:
             g[:2] = n[:2]
         else:

@@ -12,6 +12,8 @@ from oirrt3d.geometry import rpy_matrix, rpy_quaternion, yaw_matrix
 
 DOFS = {"xy": 2, "xyz": 3, "xy-yaw": 3, "xyz-yaw": 4, "xyz-rpy": 6}
 """Each dof string and its configuration dimension n."""
+PLANAR_DOFS = ("xy", "xy-yaw")
+"""The dofs of a robot whose frame stays at the fixed height ``z``."""
 
 SHAPES = ("point", "sphere", "mesh")
 _ROTATION_DOFS = {"xy": (), "xyz": (), "xy-yaw": (2,), "xyz-yaw": (3,), "xyz-rpy": (3, 4, 5)}
@@ -46,6 +48,11 @@ class Robot:
     @property
     def dimension(self) -> int:
         return DOFS[self.dofs]
+
+    @property
+    def planar(self) -> bool:
+        """True when the frame moves in the plane at height ``z`` (:data:`PLANAR_DOFS`)."""
+        return self.dofs in PLANAR_DOFS
 
     @property
     def rotation_dofs(self) -> np.ndarray:
@@ -88,7 +95,7 @@ class Robot:
         """Frame origins for a stack of configurations: ``(m, n) -> (m, 3)``; for the spatial dofs
         a view of the first three columns (read it, do not write it)."""
         qs = np.atleast_2d(qs)
-        if self.dofs in ("xy", "xy-yaw"):
+        if self.dofs in PLANAR_DOFS:
             return np.column_stack([qs[:, 0], qs[:, 1], np.full(len(qs), self.z)])
         return qs[:, :3]
 
@@ -104,7 +111,7 @@ class Robot:
         """
         # Python floats: numpy on a few 6-vectors costs more than a mesh robot's probe query.
         qa, qb = a.tolist(), b.tolist()
-        if self.dofs in ("xy", "xy-yaw"):
+        if self.dofs in PLANAR_DOFS:
             dt = math.hypot(qb[0] - qa[0], qb[1] - qa[1])
         else:
             dt = math.hypot(qb[0] - qa[0], qb[1] - qa[1], qb[2] - qa[2])

@@ -18,7 +18,7 @@ from oirrt3d.collision import FCLChecker
 from oirrt3d.geometry import rpy_matrix
 from oirrt3d.obstacles import Obstacle, make_mesh, make_primitive
 from oirrt3d.problem import Problem
-from oirrt3d.robot import DOFS, SHAPES, Robot
+from oirrt3d.robot import DOFS, PLANAR_DOFS, SHAPES, Robot
 from oirrt3d.space import ConfigurationSpace
 
 
@@ -263,7 +263,7 @@ def _load_toml(path: Path, **checker_options) -> Scene:
     shape = rob.string("shape", choices=SHAPES)
     dofs = rob.string("dofs", choices=tuple(DOFS))
     z = rob.number("z", 0.0)
-    if rob.has("z") and dofs not in ("xy", "xy-yaw"):
+    if rob.has("z") and dofs not in PLANAR_DOFS:
         raise rob.error("z", "only used with dofs 'xy' or 'xy-yaw'")
     for key, needs in (("radius", "sphere"), ("mesh", "mesh"), ("solid", "mesh")):
         if rob.has(key) and shape != needs:

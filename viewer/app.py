@@ -218,7 +218,7 @@ class Session:
         position = np.array(self.markers[key].position, dtype=float)
         q = getattr(self, key).copy()
         robot = self.scene.robot
-        if robot.dofs in ("xy", "xy-yaw"):
+        if robot.planar:
             q[:2] = position[:2]
         else:
             q[:3] = position
