@@ -29,9 +29,9 @@ from oirrt3d.benchmark.config import PlannerEntry
 from oirrt3d.benchmark.ompl_harness import run_ompl
 from oirrt3d.benchmark.report import median_ratio_interval, run_median
 from oirrt3d.benchmark.runner import Job, scene_for
+from oirrt3d.loader import shipped_scenes
 from oirrt3d.planners import make_planner
 from oirrt3d.planners.base import default_step
-from oirrt3d.scene import shipped_scenes
 
 GOAL_BIAS = 0.05
 

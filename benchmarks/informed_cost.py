@@ -19,8 +19,8 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from oirrt3d.benchmark.runner import scene_for
+from oirrt3d.loader import shipped_scenes
 from oirrt3d.planners import plan
-from oirrt3d.scene import shipped_scenes
 
 BOUNDS = ("optimised", "planner")
 

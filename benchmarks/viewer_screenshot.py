@@ -10,7 +10,7 @@ from pathlib import Path
 
 from playwright.sync_api import sync_playwright
 
-from viewer import ViewerApp
+from oirrt3d.viewer import ViewerApp
 
 OUT = Path(__file__).resolve().parent.parent / "docs" / "viewer.png"
 ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--disable-background-networking", "--no-first-run"]

@@ -15,11 +15,11 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from oirrt3d.files import write_atomic
+from oirrt3d.loader import load_scene, shipped_scenes
 from oirrt3d.optimisers import OPTIMISERS
 from oirrt3d.planners import PLANNERS, Progress, make_planner, planner_names
-from oirrt3d.scene import SceneError, load_scene, shipped_scenes
-
-CALIBRATION_SCENES = ["default", "forest", "windows", "clutter", "ground", "piano", "Easy"]
+from oirrt3d.results import result_json
+from oirrt3d.scene import SceneError
 
 
 class UsageError(Exception):
@@ -67,28 +67,6 @@ def _writable(path: str | None, flag: str) -> Path | None:
     if p.is_dir():
         raise UsageError(f"{flag}: {p} is a folder, expected a file name")
     return p
-
-
-def _finite(x: float) -> float | None:
-    return x if math.isfinite(x) else None
-
-
-def result_json(scene_name: str, result, optimiser, seed, time_limit, max_iterations) -> dict:
-    """The JSON form of a plan result (``oirrt3d plan --out``)."""
-    return {
-        "scene": scene_name,
-        "planner": result.planner,
-        "optimiser": optimiser,
-        "seed": seed,
-        "time_limit": time_limit,
-        "max_iterations": max_iterations,
-        "solved": result.solved,
-        "cost": _finite(result.cost),
-        "path": None if result.path is None else result.path.tolist(),
-        "trace": [list(p) for p in result.trace],
-        "raw_trace": [list(p) for p in result.raw_trace],
-        "stats": result.stats,
-    }
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
@@ -159,12 +137,17 @@ def _cmd_planners(args: argparse.Namespace) -> int:
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
-    from oirrt3d.optimisers.calibration import MODEL_FILE, calibrate, save_model
+    from oirrt3d.calibration import calibrate
+    from oirrt3d.optimisers.shortcut_budget import save_model, user_model_file
 
-    out = _writable(args.out, "--out") or MODEL_FILE
+    out = _writable(args.out, "--out") or user_model_file()
     if args.runs < 1:
         raise UsageError(f"--runs: expected a positive integer, got {args.runs}")
-    model, rows = calibrate(args.scenes, runs=args.runs, seed=args.seed, iterations=args.iterations)
+    from oirrt3d.calibration import CALIBRATION_SCENES
+
+    model, rows = calibrate(
+        args.scenes or CALIBRATION_SCENES, runs=args.runs, seed=args.seed, iterations=args.iterations
+    )
     save_model(model, rows, out)
     print(f"wrote       {out}")
     return 0
@@ -207,7 +190,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 def _cmd_view(args: argparse.Namespace) -> int:
     try:
-        from viewer import Replay, ViewerApp
+        from oirrt3d.viewer import Replay, ViewerApp
     except ImportError:
         raise UsageError("the viewer needs viser: pip install 'oirrt3d[viewer]'") from None
     replay = None
@@ -267,11 +250,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_planners)
 
     p = sub.add_parser("calibrate", help="refit the random shortcut's time-limit model")
-    p.add_argument("scenes", nargs="*", default=CALIBRATION_SCENES, help="scenes to fit on")
+    p.add_argument("scenes", nargs="*", default=None, help="scenes to fit on (default: seven shipped ones)")
     p.add_argument("--runs", type=int, default=3, help="seeded runs per planner and scene (default 3)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--iterations", type=int, default=1500, help="planner iterations per run")
-    p.add_argument("--out", help="model file to write (default: the package's)")
+    p.add_argument("--out", help="model file to write (default: your user data folder, which plans then use)")
     p.set_defaults(func=_cmd_calibrate)
 
     p = sub.add_parser("bench", help="run a benchmark (resumable) into a Planner Arena database")

@@ -57,7 +57,7 @@ class Obstacle:
         """
         if self.kind != "mesh":
             return self.position[None, :].copy()
-        from oirrt3d.geometry import component_points
+        from oirrt3d.meshes import component_points
 
         return component_points(self.mesh)
 

@@ -16,15 +16,15 @@ from __future__ import annotations
 
 import configparser
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import trimesh
 
-from oirrt3d.collision import FCLChecker
 from oirrt3d.geometry import axis_angle_matrix, matrix_to_rpy, quaternion_matrix
 from oirrt3d.obstacles import make_mesh
 from oirrt3d.robot import Robot
-from oirrt3d.scene import Scene, SceneError, load_mesh
+from oirrt3d.scene import Scene, SceneError, build_scene, load_mesh
 from oirrt3d.space import ConfigurationSpace
 
 # OMPL.app's own descriptions of the problems shipped in scenes/omplapp.
@@ -54,8 +54,7 @@ def _to_ompl_frame(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
     return mesh
 
 
-def load_cfg(path: Path, **checker_options) -> Scene:
-    """Load an OMPL.app ``.cfg`` problem; see the module docstring for the conventions."""
+def _problem_section(path: Path) -> configparser.SectionProxy:
     parser = configparser.ConfigParser(strict=False, interpolation=None)
     try:
         with open(path, encoding="utf-8") as f:
@@ -64,7 +63,17 @@ def load_cfg(path: Path, **checker_options) -> Scene:
         raise SceneError(f"{path}: cannot read OMPL.app cfg: {exc}") from None
     if not parser.has_section("problem"):
         raise SceneError(f"{path}: [problem]: missing section")
-    prob = parser["problem"]
+    return parser["problem"]
+
+
+def cfg_scene_name(path: Path) -> str:
+    """An OMPL.app problem's ``name`` (default: the file's stem), read without its meshes."""
+    return _problem_section(path).get("name", path.stem)
+
+
+def load_cfg(path: Path, **checker_options: Any) -> Scene:
+    """Load an OMPL.app ``.cfg`` problem; see the module docstring for the conventions."""
+    prob = _problem_section(path)
 
     def field(key: str) -> str:
         if key not in prob:
@@ -113,11 +122,9 @@ def load_cfg(path: Path, **checker_options) -> Scene:
         if not space.contains(q):
             raise SceneError(f"{path}: problem.{key}: position {q[:3].tolist()} is outside the volume")
     world = make_mesh(world_mesh, np.eye(3), np.zeros(3), 1.0, False, f"world ({world_file})")
-    checker = FCLChecker(space, robot, [world], **checker_options)
     name = prob.get("name", path.stem)
-    return Scene(
-        name, DESCRIPTIONS.get(path.stem, "OMPL.app problem"), path, robot, space, start, goal, 0.0, [world], checker
-    )
+    description = DESCRIPTIONS.get(path.stem, "OMPL.app problem")
+    return build_scene(name, description, path, robot, space, start, goal, 0.0, [world], **checker_options)
 
 
 def load_path(path: str | Path) -> np.ndarray:

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-from oirrt3d.geometry import rpy_matrix, rpy_quaternion, yaw_matrix
+from oirrt3d.geometry import rpy_quaternion, wxyz_matrix
 
 DOFS = {"xy": 2, "xyz": 3, "xy-yaw": 3, "xyz-yaw": 4, "xyz-rpy": 6}
 """Each dof string and its configuration dimension n."""
@@ -65,21 +65,17 @@ class Robot:
         return self.shape == "mesh" and self.rotation_dofs.size > 0
 
     def pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """World pose of the robot frame at configuration ``q``: ``(R (3, 3), t (3,))``."""
-        d = self.dofs
-        if d == "xyz":
-            return _EYE, np.array(q[:3], dtype=float)
-        if d == "xy":
-            return _EYE, np.array([q[0], q[1], self.z], dtype=float)
-        if d == "xy-yaw":
-            return yaw_matrix(q[2]), np.array([q[0], q[1], self.z], dtype=float)
-        if d == "xyz-yaw":
-            return yaw_matrix(q[3]), np.array(q[:3], dtype=float)
-        return rpy_matrix(q[3:6]), np.array(q[:3], dtype=float)
+        """World pose of the robot frame at configuration ``q``: ``(R (3, 3), t (3,))``, the
+        rotation of :meth:`placement`'s quaternion."""
+        quat, t = self.placement(q)
+        return wxyz_matrix(quat), t
 
     def placement(self, q: np.ndarray) -> tuple[list[float], np.ndarray]:
-        """:meth:`pose` as FCL takes it most cheaply: the rotation as a unit quaternion ``[w, x,
-        y, z]`` (Python floats) and the frame origin ``(3,)``."""
+        """World pose of the robot frame at ``q`` as FCL takes it: the rotation as a unit
+        quaternion ``[w, x, y, z]`` (Python floats) and the frame origin ``(3,)``.
+
+        The one pose routine: :meth:`pose`, :meth:`origin` and every collision query derive from
+        it."""
         d, x = self.dofs, q.tolist()
         if d == "xyz":
             return [1.0, 0.0, 0.0, 0.0], np.array(x[:3])
@@ -90,6 +86,13 @@ class Robot:
         if d == "xyz-yaw":
             return [math.cos(0.5 * x[3]), 0.0, 0.0, math.sin(0.5 * x[3])], np.array(x[:3])
         return rpy_quaternion(x[3], x[4], x[5]), np.array(x[:3])
+
+    def origin(self, q: np.ndarray) -> list[float]:
+        """:meth:`placement`'s frame origin as three Python floats (what a sphere's segment check
+        works in)."""
+        if self.planar:
+            return [float(q[0]), float(q[1]), self.z]
+        return q[:3].tolist()
 
     def translation(self, qs: np.ndarray) -> np.ndarray:
         """Frame origins for a stack of configurations: ``(m, n) -> (m, 3)``; for the spatial dofs
@@ -154,7 +157,3 @@ class Robot:
         if self.shape == "sphere":
             return f"sphere (radius {self.radius:.3g}), dofs {self.dofs}"
         return f"point, dofs {self.dofs}"
-
-
-_EYE = np.eye(3)
-_EYE.setflags(write=False)

@@ -1,24 +1,22 @@
-"""Scenes: a robot, obstacles, bounds, a start and a goal, loaded from TOML or OMPL.app files.
+"""Scenes: a robot, obstacles, bounds, a start and a goal, with the checker built over them.
 
-The TOML format (version 1) is documented in the README. Unknown keys are errors, not warnings:
-a misspelt ``postion`` that silently put an obstacle at the origin would be worse.
+A scene is what a loader returns (:func:`oirrt3d.loader.load_scene`: TOML scene files and
+OMPL.app problems); it is usable wherever a :class:`~oirrt3d.problem.Problem` is wanted.
 """
 
 from __future__ import annotations
 
-import math
-import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import trimesh
 
-from oirrt3d.collision import FCLChecker
-from oirrt3d.geometry import rpy_matrix
-from oirrt3d.obstacles import Obstacle, make_mesh, make_primitive
+from oirrt3d.collision import Contact, FCLChecker
+from oirrt3d.obstacles import Obstacle
 from oirrt3d.problem import Problem
-from oirrt3d.robot import DOFS, PLANAR_DOFS, SHAPES, Robot
+from oirrt3d.robot import Robot
 from oirrt3d.space import ConfigurationSpace
 
 
@@ -34,12 +32,16 @@ class Scene:
     ----------
     name, description : str
     path : pathlib.Path or None
+        The file it was loaded from.
     robot : Robot
     space : ConfigurationSpace
     start, goal : (n,) float
     goal_tolerance : float
     obstacles : list of Obstacle
     checker : FCLChecker
+        For the thread that loaded the scene; another thread takes ``checker.clone()``.
+    problem : Problem
+        The scene as a planning problem (built once, with ``checker``).
     """
 
     name: str
@@ -52,289 +54,104 @@ class Scene:
     goal_tolerance: float
     obstacles: list[Obstacle]
     checker: FCLChecker
+    problem: Problem = field(init=False)
 
-    @property
-    def problem(self) -> Problem:
-        return Problem(self.space, self.start, self.goal, self.checker, self.goal_tolerance, self.name)
+    def __post_init__(self) -> None:
+        problem = Problem(self.space, self.start, self.goal, self.checker, self.goal_tolerance, self.name)
+        object.__setattr__(self, "problem", problem)
 
     @property
     def dimension(self) -> int:
+        """The configuration dimension n."""
         return self.space.dimension
 
     @property
     def lower(self) -> np.ndarray:
+        """Lower bounds ``(n,)``."""
         return self.space.lower
 
     @property
     def upper(self) -> np.ndarray:
+        """Upper bounds ``(n,)``."""
         return self.space.upper
 
-    def is_valid(self, q) -> bool:
+    def is_valid(self, q: Any) -> bool:
+        """Is the robot inside the bounds and collision-free at ``q``?"""
         return self.checker.is_valid(self.space.check(q, "q"))
 
-    def check_motion(self, a, b) -> bool:
+    def check_motion(self, a: Any, b: Any) -> bool:
+        """Is the straight segment from ``a`` to ``b`` collision-free (certified)?"""
         return self.checker.check_motion(self.space.check(a, "a"), self.space.check(b, "b"))
 
-    def clearance(self, q) -> float:
+    def clearance(self, q: Any) -> float:
+        """Distance from the robot at ``q`` to the nearest obstacle (0 in collision)."""
         return self.checker.clearance(self.space.check(q, "q"))
 
-    def nearest(self, q):
+    def nearest(self, q: Any) -> Contact | None:
+        """Closest points between robot and obstacles at a collision-free ``q`` (world frame)."""
         return self.checker.nearest(self.space.check(q, "q"))
 
     @property
     def triangles(self) -> int:
+        """Mesh triangles of the obstacles (primitives count none)."""
         return sum(o.triangles for o in self.obstacles)
 
     def summary(self) -> str:
+        """A few lines about the scene, as ``oirrt3d check`` prints them."""
         kinds: dict[str, int] = {}
         for o in self.obstacles:
             kinds[o.kind] = kinds.get(o.kind, 0) + 1
         lines = [
             f"scene      {self.name}" + (f" - {self.description}" if self.description else ""),
+            f"file       {self.path}" if self.path is not None else "file       (none)",
             f"dimension  {self.dimension} ({self.robot.dofs})",
-            f"bounds     lower {_fmt(self.lower)} upper {_fmt(self.upper)}",
-            f"weights    {_fmt(self.space.weights)}",
+            f"bounds     lower {fmt(self.lower)} upper {fmt(self.upper)}",
+            f"weights    {fmt(self.space.weights)}",
             f"robot      {self.robot.describe()}",
             "obstacles  "
             + (", ".join(f"{v} {k}" for k, v in sorted(kinds.items())) or "none")
             + f" ({self.triangles} mesh triangles)",
-            f"start      {_fmt(self.start)} {'valid' if self.is_valid(self.start) else 'INVALID'}",
-            f"goal       {_fmt(self.goal)} {'valid' if self.is_valid(self.goal) else 'INVALID'}"
+            f"start      {fmt(self.start)} {'valid' if self.is_valid(self.start) else 'INVALID'}",
+            f"goal       {fmt(self.goal)} {'valid' if self.is_valid(self.goal) else 'INVALID'}"
             + (f" (tolerance {self.goal_tolerance:g})" if self.goal_tolerance else ""),
         ]
         return "\n".join(lines)
 
 
-def _fmt(v) -> str:
+def fmt(v: Any) -> str:
+    """A vector for messages: ``[1, 2.5, 3]``."""
     return "[" + ", ".join(f"{x:.4g}" for x in v) + "]"
 
 
-# ---------------------------------------------------------------------------------------- lookup
-def scenes_dir() -> Path:
-    """The shipped scenes: inside the installed package, or the repository's ``scenes/``."""
-    here = Path(__file__).resolve().parent
-    for candidate in (here / "scenes", here.parent / "scenes"):
-        if candidate.is_dir():
-            return candidate
-    raise FileNotFoundError("the shipped scenes folder is missing from this installation")
+def load_mesh(path: Path, field_name: str, source: Path) -> trimesh.Trimesh:
+    """Read any mesh format trimesh knows (COLLADA needs pycollada) as one triangle mesh.
 
-
-def shipped_scenes() -> dict[str, Path]:
-    """Name -> file of every shipped scene: the TOML scenes, then the OMPL.app problems."""
-    root = scenes_dir()
-    found = {p.stem: p for p in sorted(root.glob("*.toml"))}
-    found.update({p.stem: p for p in sorted((root / "omplapp").glob("*.cfg"))})
-    return found
-
-
-def resolve_scene(name_or_path: str | Path) -> Path:
-    """A path to an existing file, or the file of a shipped scene named without its path."""
-    p = Path(name_or_path)
-    if p.is_file():
-        return p
-    shipped = shipped_scenes()
-    if str(name_or_path) in shipped:
-        return shipped[str(name_or_path)]
-    raise SceneError(f"{name_or_path}: no such file or shipped scene (see 'oirrt3d scenes')")
-
-
-def load_scene(name_or_path: str | Path, *, validate: bool = True, **checker_options) -> Scene:
-    """Load a TOML scene or an OMPL.app ``.cfg`` problem, by path or by shipped name.
-
-    Parameters
-    ----------
-    name_or_path : str or Path
-    validate : bool
-        Raise :class:`SceneError` when the start or goal is in collision (default True).
-    **checker_options
-        Passed to :class:`~oirrt3d.collision.FCLChecker` (``motion``, ``resolution``,
-        ``contact_tolerance``).
+    Errors name the scene file ``source`` and the field that gave the mesh's path.
     """
-    path = resolve_scene(name_or_path)
-    if path.suffix.lower() == ".cfg":
-        from oirrt3d.omplapp import load_cfg
-
-        scene = load_cfg(path, **checker_options)
-    else:
-        scene = _load_toml(path, **checker_options)
-    if validate:
-        for key, q in (("start", scene.start), ("goal", scene.goal)):
-            if not scene.is_valid(q):
-                raise SceneError(f"{path}: problem.{key}: {_fmt(q)} is in collision")
-    return scene
-
-
-# ------------------------------------------------------------------------------------ TOML reader
-_TOP = {"name", "description", "robot", "space", "problem", "obstacles"}
-_ROBOT = {"shape", "radius", "mesh", "dofs", "z", "solid"}
-_SPACE = {"lower", "upper", "weights"}
-_PROBLEM = {"start", "goal", "goal_tolerance"}
-_GEOMETRY = ("mesh", "box", "sphere", "cylinder")
-_OBSTACLE = set(_GEOMETRY) | {"position", "rpy", "scale", "solid"}
-
-
-class _Reader:
-    """Typed access to one TOML table, with errors that name the file and the field."""
-
-    def __init__(self, path: Path, table: dict, prefix: str, allowed: set[str]) -> None:
-        if not isinstance(table, dict):
-            raise SceneError(f"{path}: {prefix}: expected a table")
-        self.path, self.table, self.prefix = path, table, prefix
-        unknown = sorted(set(table) - allowed)
-        if unknown:
-            raise self.error(unknown[0], f"unknown key (expected one of {', '.join(sorted(allowed))})")
-
-    def error(self, key: str, message: str) -> SceneError:
-        field = f"{self.prefix}.{key}" if self.prefix else key
-        return SceneError(f"{self.path}: {field}: {message}")
-
-    def has(self, key: str) -> bool:
-        return key in self.table
-
-    def required(self, key: str):
-        if key not in self.table:
-            raise self.error(key, "missing required key")
-        return self.table[key]
-
-    def string(self, key: str, default: str | None = None, choices=None) -> str:
-        value = self.table.get(key, default) if default is not None else self.required(key)
-        if not isinstance(value, str):
-            raise self.error(key, f"expected a string, got {value!r}")
-        if choices is not None and value not in choices:
-            raise self.error(key, f"expected one of {', '.join(map(repr, choices))}, got {value!r}")
-        return value
-
-    def number(
-        self, key: str, default: float | None = None, positive: bool = False, minimum: float | None = None
-    ) -> float:
-        value = self.table.get(key, default) if default is not None else self.required(key)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise self.error(key, f"expected a finite number, got {value!r}")
-        if positive and value <= 0:
-            raise self.error(key, f"expected a positive number, got {value!r}")
-        if minimum is not None and value < minimum:
-            raise self.error(key, f"expected a number >= {minimum}, got {value!r}")
-        return float(value)
-
-    def vector(self, key: str, n: int, default=None, positive: bool = False) -> np.ndarray:
-        value = self.table.get(key, default) if default is not None else self.required(key)
-        if not isinstance(value, list) or len(value) != n:
-            raise self.error(key, f"expected a list of {n} numbers, got {value!r}")
-        for v in value:
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise self.error(key, f"expected {n} finite numbers, got {value!r}")
-        arr = np.array(value, dtype=float)
-        if positive and np.any(arr <= 0):
-            raise self.error(key, f"expected {n} positive numbers, got {value!r}")
-        return arr
-
-    def boolean(self, key: str, default: bool) -> bool:
-        value = self.table.get(key, default)
-        if not isinstance(value, bool):
-            raise self.error(key, f"expected true or false, got {value!r}")
-        return value
-
-
-def load_mesh(path: Path, field: str, source: Path) -> trimesh.Trimesh:
-    """Read any mesh format trimesh knows (COLLADA needs pycollada) as one triangle mesh."""
     if not path.is_file():
-        raise SceneError(f"{source}: {field}: mesh file {path} does not exist")
+        raise SceneError(f"{source}: {field_name}: mesh file {path} does not exist")
     try:
         mesh = trimesh.load(path, force="mesh")
     except Exception as exc:  # trimesh raises many types for unreadable files
-        raise SceneError(f"{source}: {field}: cannot read mesh {path}: {exc}") from None
+        raise SceneError(f"{source}: {field_name}: cannot read mesh {path}: {exc}") from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise SceneError(f"{source}: {field}: {path} holds no triangles")
+        raise SceneError(f"{source}: {field_name}: {path} holds no triangles")
     return mesh
 
 
-def _load_toml(path: Path, **checker_options) -> Scene:
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"{path}: malformed TOML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(f"{path}: cannot read: {exc}") from None
-    top = _Reader(path, data, "", _TOP)
-    name = top.string("name", path.stem)
-    description = top.string("description", "")
-
-    rob = _Reader(path, top.required("robot"), "robot", _ROBOT)
-    shape = rob.string("shape", choices=SHAPES)
-    dofs = rob.string("dofs", choices=tuple(DOFS))
-    z = rob.number("z", 0.0)
-    if rob.has("z") and dofs not in PLANAR_DOFS:
-        raise rob.error("z", "only used with dofs 'xy' or 'xy-yaw'")
-    for key, needs in (("radius", "sphere"), ("mesh", "mesh"), ("solid", "mesh")):
-        if rob.has(key) and shape != needs:
-            raise rob.error(key, f"only used with shape = {needs!r}")
-    if shape == "sphere":
-        robot = Robot("sphere", dofs, rob.number("radius", positive=True), z=z)
-    elif shape == "point":
-        robot = Robot("point", dofs, 0.0, z=z)
-    else:
-        mesh = load_mesh(path.parent / rob.string("mesh"), "robot.mesh", path)
-        # A closed robot mesh is solid; an open one is a surface unless declared solid.
-        solid = rob.boolean("solid", bool(mesh.is_watertight))
-        if solid and not mesh.is_watertight:
-            raise rob.error("solid", "the robot mesh is not closed (watertight), so it cannot be solid")
-        radius = float(np.max(np.linalg.norm(mesh.vertices, axis=1)))
-        robot = Robot("mesh", dofs, radius, mesh, z, solid)
-    n = robot.dimension
-
-    sp = _Reader(path, top.required("space"), "space", _SPACE)
-    lower, upper = sp.vector("lower", n), sp.vector("upper", n)
-    bad = np.flatnonzero(lower >= upper)
-    if bad.size:
-        i = int(bad[0])
-        raise sp.error(
-            "upper", f"expected upper > lower in every dimension, dimension {i} has {upper[i]} <= {lower[i]}"
-        )
-    weights = sp.vector("weights", n, positive=True) if sp.has("weights") else None
-    space = ConfigurationSpace(lower, upper, weights)
-
-    pr = _Reader(path, top.required("problem"), "problem", _PROBLEM)
-    start, goal = pr.vector("start", n), pr.vector("goal", n)
-    tol = pr.number("goal_tolerance", 0.0, minimum=0.0)
-    for key, q in (("start", start), ("goal", goal)):
-        if not space.contains(q):
-            raise pr.error(key, f"{_fmt(q)} is outside the bounds {_fmt(lower)} .. {_fmt(upper)}")
-
-    tables = top.table.get("obstacles", [])
-    if not isinstance(tables, list):
-        raise top.error("obstacles", "expected an array of tables ([[obstacles]])")
-    obstacles = [_obstacle(path, i, t) for i, t in enumerate(tables)]
-
+def build_scene(
+    name: str,
+    description: str,
+    path: Path | None,
+    robot: Robot,
+    space: ConfigurationSpace,
+    start: np.ndarray,
+    goal: np.ndarray,
+    goal_tolerance: float,
+    obstacles: list[Obstacle],
+    **checker_options: Any,
+) -> Scene:
+    """A scene with its FCL checker (``checker_options``: ``motion``, ``resolution``,
+    ``contact_tolerance``; see :class:`~oirrt3d.collision.FCLChecker`)."""
     checker = FCLChecker(space, robot, obstacles, **checker_options)
-    return Scene(name, description, path, robot, space, start, goal, tol, obstacles, checker)
-
-
-def _obstacle(path: Path, index: int, table: dict) -> Obstacle:
-    r = _Reader(path, table, f"obstacles[{index}]", _OBSTACLE)
-    kinds = [k for k in _GEOMETRY if r.has(k)]
-    if len(kinds) != 1:
-        raise SceneError(
-            f"{path}: obstacles[{index}]: expected exactly one of mesh, box, sphere, cylinder, got {kinds or 'none'}"
-        )
-    kind = kinds[0]
-    position = r.vector("position", 3, [0.0, 0.0, 0.0])
-    rotation = rpy_matrix(r.vector("rpy", 3, [0.0, 0.0, 0.0]))
-    if kind != "mesh":
-        for key in ("scale", "solid"):
-            if r.has(key):
-                raise r.error(key, "only used with mesh obstacles")
-        if kind == "box":
-            size = r.vector("box", 3, positive=True)
-        elif kind == "sphere":
-            size = np.array([r.number("sphere", positive=True)])
-        else:
-            size = r.vector("cylinder", 2, positive=True)
-        return make_primitive(kind, size, rotation, position, f"obstacles[{index}] ({kind})")
-    file = r.string("mesh")
-    raw = r.table.get("scale", 1.0)
-    scale = r.vector("scale", 3, positive=True) if isinstance(raw, list) else r.number("scale", 1.0, positive=True)
-    mesh = load_mesh(path.parent / file, f"obstacles[{index}].mesh", path)
-    solid = r.boolean("solid", True)
-    if solid and not mesh.is_watertight:
-        raise r.error("mesh", f"{file} is not a closed (watertight) mesh; add solid = false to use it as a surface")
-    return make_mesh(mesh, rotation, position, scale, solid, f"obstacles[{index}] ({file})")
+    return Scene(name, description, path, robot, space, start, goal, goal_tolerance, obstacles, checker)

@@ -110,6 +110,8 @@ class ConfigurationSpace:
 
     def interpolate(self, a: np.ndarray, b: np.ndarray, t) -> np.ndarray:
         """Points ``a + t (b - a)``; ``t`` a scalar or ``(k,)`` array gives ``(n,)`` or ``(k, n)``."""
+        if isinstance(t, float):  # also numpy's float64: the hot case, one point
+            return a + t * (b - a)
         t = np.asarray(t, dtype=float)
         return a + t[..., None] * (b - a) if t.ndim else a + float(t) * (b - a)
 

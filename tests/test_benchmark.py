@@ -13,8 +13,8 @@ from oirrt3d.benchmark.config import ConfigError, load_config
 from oirrt3d.benchmark.database import RUN_COLUMNS, DatabaseError, load_run, open_database
 from oirrt3d.benchmark.report import median_ratio_interval, write_report
 from oirrt3d.benchmark.runner import run_benchmark
+from oirrt3d.loader import load_scene
 from oirrt3d.problem import verify_path
-from oirrt3d.scene import load_scene
 
 SMALL = """
 name = "small"

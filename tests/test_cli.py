@@ -113,6 +113,6 @@ def test_calibrate_writes_a_model(tmp_path):
     assert "R^2" in r.stdout
     data = json.loads(out.read_text())
     assert len(data["rows"]) >= 4 and len(data["model"]["time_coef"]) == 4
-    from oirrt3d.optimisers.calibration import load_model
+    from oirrt3d.optimisers.shortcut_budget import load_model
 
     assert load_model(out).t_max > 0

@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 from oracles import SCENES, point_mesh_distance, ray_parity_inside
 
 from oirrt3d import load_scene
-from oirrt3d.geometry import Solid, winding_numbers
+from oirrt3d.meshes import Solid, winding_numbers
 
 PROPERTY = settings(
     derandomize=True, deadline=None, max_examples=60, suppress_health_check=[HealthCheck.function_scoped_fixture]
@@ -389,7 +389,7 @@ def test_batched_segment_checks_answer_as_single_checks(scene_cache, name):
     assert checker.stats.motion_checks - before == len(a)
     assert batched.dtype == bool and np.array_equal(batched, single)
     assert 0.1 < single.mean() < 0.95, "both outcomes must be well represented"
-    assert checker.batched_motion_check == (scene.robot.shape != "mesh")
+    assert checker.specs.batched_motions == (scene.robot.shape != "mesh")
 
 
 def test_batched_segment_checks_among_solids_and_rotated_primitives(solids_scene):
@@ -419,14 +419,14 @@ def test_single_queries_answer_as_fcls_broad_phase(scene_cache, name):
             np.array([checker.clearance(q) for q in qs[:80]]),
         )
 
-    assert checker._direct is not None
+    from oirrt3d.collision import CollisionWorld, FCLChecker
+
+    assert not checker.world.obstacles.broad_phase
     direct = answers()
-    saved = checker._direct, checker._single
-    checker._direct = checker._single = None
-    try:
-        broad = answers()
-    finally:
-        checker._direct, checker._single = saved
+    world = CollisionWorld.build(scene.robot, scene.obstacles, direct_max=0)
+    checker = FCLChecker(scene.space, scene.robot, scene.obstacles, world=world)
+    assert checker.world.obstacles.broad_phase
+    broad = answers()
     assert direct[0] == broad[0] and direct[1] == broad[1]
     assert np.allclose(direct[2], broad[2], rtol=1e-9, atol=1e-12)
     assert 0.05 < np.mean(direct[0]) < 0.98 and 0.05 < np.mean(direct[1]) < 0.98, "both outcomes well represented"
@@ -448,7 +448,7 @@ def test_repeated_queries_keep_no_memory(scene_cache, name):
         for _ in range(5):
             blocked = [not checker.check_motion(x, y) for x, y in zip(a, b, strict=True)]
             collided = [not checker.is_valid(q) for q in qs]
-            if checker.batched_motion_check:
+            if checker.specs.batched_motions:
                 checker.check_motions(a, b)
         return sum(blocked) + sum(collided)
 
@@ -466,13 +466,13 @@ def test_repeated_queries_keep_no_memory(scene_cache, name):
 
 
 def test_many_obstacles_go_through_fcls_broad_phase(write_scene):
-    from oirrt3d.collision import _DIRECT_MAX
+    from oirrt3d.collision.world import DIRECT_MAX as _DIRECT_MAX
 
     rng = np.random.default_rng(4)
     centres = rng.uniform(0.5, 9.5, (_DIRECT_MAX + 16, 3))
     boxes = "".join(f"[[obstacles]]\nbox = [0.6, 0.6, 0.6]\nposition = {c.tolist()}\n" for c in centres)
     scene = room(write_scene, boxes, robot_extra="radius = 0.1", start=[0.01] * 3, goal=[9.99] * 3)
-    assert scene.checker._direct is None
+    assert scene.checker.world.obstacles.broad_phase
     qs = rng.uniform(0.0, 10.0, (400, 3))
     gap = np.linalg.norm(np.maximum(np.abs(qs[:, None, :] - centres[None]) - 0.3, 0.0), axis=2).min(axis=1) - 0.1
     clear = np.abs(gap) > 1e-6
@@ -486,7 +486,7 @@ def test_many_obstacles_go_through_fcls_broad_phase(write_scene):
 
 
 def test_world_boxes_hold_the_exact_primitives():
-    from oirrt3d.collision import _world_box
+    from oirrt3d.collision.world import world_box as _world_box
     from oirrt3d.geometry import rpy_matrix
     from oirrt3d.obstacles import make_primitive
 
@@ -521,12 +521,13 @@ def test_mesh_robot_segments_blocked_at_a_probe_need_no_advancement(scene_cache)
     free = [q for q in scene.space.sample_uniform(rng, 400) if scene.is_valid(q)]
     blocked = [(a, b) for a, b in zip(free[:-1], free[1:], strict=True) if not _fine_check(scene, a, b, steps=5)]
     assert len(blocked) > 20
-    advance = checker._advance
-    checker._advance = lambda a, b: pytest.fail("conservative advancement on a probed-blocked segment")
-    try:
-        assert not any(checker.check_motion(a, b) for a, b in blocked)
-    finally:
-        checker._advance = advance
+    before = checker.stats.backend_distances
+    assert not any(checker.check_motion(a, b) for a, b in blocked)
+    assert checker.stats.backend_distances == before, "conservative advancement on a probed-blocked segment"
+    # a free segment is certified by advancement, made of distance queries
+    free_pair = next((a, b) for a, b in zip(free[:-1], free[1:], strict=True) if checker.check_motion(a, b))
+    before = checker.stats.backend_distances
+    assert checker.check_motion(*free_pair) and checker.stats.backend_distances >= before + 2
 
 
 def _vertex_path_length(robot, a, b, steps=2000):

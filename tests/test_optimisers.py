@@ -10,8 +10,8 @@ from oracles import segment_hits_box
 from oirrt3d import Problem, load_scene
 from oirrt3d.benchmark.runner import cost_at
 from oirrt3d.optimisers import OPTIMISERS, optimise
-from oirrt3d.optimisers.calibration import ShortcutModel, features, fit, load_model
 from oirrt3d.optimisers.shortcut import discretise
+from oirrt3d.optimisers.shortcut_budget import ShortcutModel, features, fit, load_model
 from oirrt3d.planners import make_planner, plan
 from oirrt3d.problem import verify_path
 
@@ -223,7 +223,7 @@ def test_shortcut_budget_model_is_stored_and_refits():
     assert model.time_r2 > 0.5
     import json
 
-    from oirrt3d.optimisers.calibration import MODEL_FILE
+    from oirrt3d.optimisers.shortcut_budget import MODEL_FILE
 
     data = json.loads(MODEL_FILE.read_text())
     assert len(data["rows"]) >= 20 and "features" in data

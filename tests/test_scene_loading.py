@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from oirrt3d import SceneError, load_scene
-from oirrt3d.scene import shipped_scenes
+from oirrt3d.loader import shipped_scenes
 
 TOML_SCENES = ["default", "forest", "windows", "trap", "maze", "clutter", "ground", "piano"]
 

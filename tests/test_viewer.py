@@ -14,8 +14,8 @@ from oirrt3d.planners import PLANNERS
 
 viser = pytest.importorskip("viser")
 
-from viewer import Replay, ViewerApp  # noqa: E402
-from viewer.session import CHUNK, EdgeChunker, PlanningJob, edges_to_world, ellipsoid_mesh  # noqa: E402
+from oirrt3d.viewer import Replay, ViewerApp  # noqa: E402
+from oirrt3d.viewer.session import CHUNK, EdgeChunker, PlanningJob, edges_to_world, ellipsoid_mesh  # noqa: E402
 
 ARTIFACTS = Path(__file__).resolve().parent.parent / "artifacts"
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -230,7 +230,7 @@ def test_errors_invalid_placements_and_replay(browser, app, tmp_path):
 
 
 def test_every_planner_name_is_offered_and_options_parse():
-    from viewer.app import NAMES, parse_options
+    from oirrt3d.viewer.app import NAMES, parse_options
 
     assert len(NAMES) == 15 and {p for p, _ in NAMES.values()} == set(PLANNERS)
     assert parse_options(" eps=1e-4, constraints = equality ") == {"eps": 1e-4, "constraints": "equality"}

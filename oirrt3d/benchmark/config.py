@@ -30,9 +30,10 @@ import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from oirrt3d.loader import resolve_scene
 from oirrt3d.optimisers import OPTIMISERS
 from oirrt3d.planners import PLANNERS
-from oirrt3d.scene import SceneError, resolve_scene
+from oirrt3d.scene import SceneError
 
 OMPL_PLANNERS = ("InformedRRTstar", "RRTstar", "BITstar", "AORRTC", "RRTConnect", "RRT", "SORRTstar", "PRMstar", "FMT")
 """OMPL planner classes the harness runs (those OMPL 2.0.1's Python bindings expose)."""

@@ -29,7 +29,7 @@ import numpy as np
 
 from oirrt3d.benchmark.config import PlannerEntry
 from oirrt3d.benchmark.database import EXACT, TIMEOUT, RunRecord
-from oirrt3d.benchmark.runner import Job, _memory_mb, crash_record, sample_progress, scene_for
+from oirrt3d.benchmark.runner import Job, crash_record, peak_memory_mb, sample_progress, scene_for
 
 _KEEP_ALIVE: list = []  # AORRTC segfaults when destroyed in some states: keep every planner
 
@@ -154,7 +154,7 @@ def run_ompl(job: Job) -> RunRecord:
     s = {k: after[k] - before[k] for k in after}
     values = {
         "time": elapsed,
-        "memory": _memory_mb(),
+        "memory": peak_memory_mb(),
         "solved": solved,
         "approximate_solution": False,
         "correct_solution": correct,

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from oirrt3d.benchmark.database import open_database
-from oirrt3d.benchmark.runner import cost_at
 from oirrt3d.files import write_atomic
+from oirrt3d.results import cost_at
 
 
 @dataclass(frozen=True)

@@ -26,12 +26,13 @@ from oirrt3d.benchmark.database import (
     insert_run,
     open_database,
 )
+from oirrt3d.results import cost_at
 
 _SCENES: dict[str, object] = {}  # per worker process: loading a big mesh once is enough
 
 
 def scene_for(path: str):
-    from oirrt3d.scene import load_scene
+    from oirrt3d.loader import load_scene
 
     if path not in _SCENES:
         _SCENES[path] = load_scene(path)
@@ -51,16 +52,6 @@ class Job:
     progress_interval: float
 
 
-def cost_at(trace, t: float) -> float:
-    """The best cost reached by time ``t`` in a ``[(time, cost), ...]`` trace (inf before)."""
-    best = math.inf
-    for when, cost in trace:
-        if when > t:
-            break
-        best = cost
-    return best
-
-
 def sample_progress(trace, raw_trace, iteration_samples, time_limit: float, interval: float) -> list:
     """Progress rows ``(time, best_cost, raw_cost, iterations)`` at every ``interval`` and at every
     improvement, as OMPL's benchmark samples them."""
@@ -75,7 +66,8 @@ def sample_progress(trace, raw_trace, iteration_samples, time_limit: float, inte
     return rows
 
 
-def _memory_mb() -> float:
+def peak_memory_mb() -> float:
+    """This process's peak resident memory, MB."""
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
@@ -100,7 +92,7 @@ def execute(job: Job) -> RunRecord:
     correct = bool(result.solved and verify_path(scene.problem, result.path))
     values = {
         "time": s["time"],
-        "memory": _memory_mb(),
+        "memory": peak_memory_mb(),
         "solved": result.solved,
         "approximate_solution": False,
         "correct_solution": correct,
@@ -165,7 +157,7 @@ def crash_record(job: Job, error: str) -> RunRecord:
 def plan_jobs(config: BenchmarkConfig, conn, version: str) -> tuple[list[Job], dict]:
     """Every run the database does not hold yet, interleaved (run 0 of everything first), and the
     (experiment id, planner id) of each (scene, planner)."""
-    from oirrt3d.scene import load_scene
+    from oirrt3d.loader import load_scene
 
     ids = {}
     jobs = []

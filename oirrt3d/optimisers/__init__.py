@@ -17,10 +17,10 @@ import math
 import numpy as np
 
 from oirrt3d.optimisers.base import OptimiseResult, PathListener
-from oirrt3d.optimisers.calibration import ShortcutModel, load_model, seconds_per_check
 from oirrt3d.optimisers.gradient import gradient
 from oirrt3d.optimisers.pruning import prune
 from oirrt3d.optimisers.shortcut import shortcut
+from oirrt3d.optimisers.shortcut_budget import ShortcutModel, load_model, seconds_per_check
 from oirrt3d.optimisers.wrapping import wrap
 from oirrt3d.problem import Problem, as_problem
 

@@ -167,8 +167,7 @@ def gradient(
             tau, tau_coll = first_collision(Q1[k], Q1[k + 1])
             q_free = Q0[k] + tau * (Q0[k + 1] - Q0[k])
             q_coll = Q1[k] + tau_coll * (Q1[k + 1] - Q1[k])
-            lin = getattr(checker, "clearance_gradient", None)
-            found = lin(q_free) if lin is not None else None
+            found = checker.clearance_gradient(q_free) if checker.specs.clearance_gradient else None
             if found is not None:
                 clearance, g = found
             else:

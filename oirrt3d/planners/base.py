@@ -12,47 +12,8 @@ import numpy as np
 
 from oirrt3d.planners.targets import TargetStream
 from oirrt3d.problem import Problem
+from oirrt3d.results import PlanResult
 from oirrt3d.sampling import InformedSampler
-
-
-@dataclass(frozen=True)
-class PlanResult:
-    """The outcome of one planning run.
-
-    Attributes
-    ----------
-    planner : str
-        Display name, e.g. ``"IB-RRT"`` or ``"RS OIB-RRT"``.
-    solved : bool
-    path : (m, n) float or None
-        The best path, start to goal; every segment passed the checker's ``check_motion``.
-    cost : float
-        Its weighted length (inf when unsolved).
-    trace : tuple of (seconds, cost)
-        The incumbent's cost at every improvement; the first entry is the first solution and the
-        costs never increase. With an optimiser, each new planner path enters when it is found,
-        then the optimiser's shorter paths as it finds them (at most every 20 ms) and its result.
-    raw_trace : tuple of (seconds, cost)
-        The planner's own path cost at each of its improvements, before any path optimiser.
-    stats : dict
-        ``iterations``, ``trees``, ``nodes``, ``state_checks``, ``motion_checks``,
-        ``distance_queries``, ``check_time``, ``backend_time`` (seconds inside FCL), ``time``,
-        ``optimiser_calls`` and ``optimiser_time``.
-    seed : int or None
-    """
-
-    planner: str
-    solved: bool
-    path: np.ndarray | None
-    cost: float
-    trace: tuple[tuple[float, float], ...]
-    raw_trace: tuple[tuple[float, float], ...]
-    stats: dict[str, float]
-    seed: int | None
-
-    @property
-    def first_solution_time(self) -> float:
-        return self.trace[0][0] if self.trace else math.inf
 
 
 @dataclass(frozen=True)
@@ -230,9 +191,9 @@ class Planner:
     # ----------------------------------------------------------------- for subclasses
     def _target_stream(self, goal_bias: float, step: float, k: int = 1) -> TargetStream:
         """The batched targets of the planner's iterations. Segments are checked ahead in batches
-        when the checker says batches pay (``batched_motion_check``), else one by one."""
+        when the checker says batches pay (``specs.batched_motions``), else one by one."""
         checker = self.checker
-        batch = checker.check_motions if getattr(checker, "batched_motion_check", False) else None
+        batch = checker.check_motions if checker.specs.batched_motions else None
         return TargetStream(self.space, self.sampler, self.problem.goal, goal_bias, step, k, check_motions=batch)
 
     def _search(self) -> None:

@@ -20,7 +20,7 @@ the stream pass over the targets that leave the tree as it is: those its cost bo
 (:meth:`TargetStream.next`'s ``bound``) and, for k = 1, those whose segment was checked ahead and
 found blocked.
 
-With a checker whose batched segment check is cheaper per segment (``batched_motion_check``), the
+With a checker whose batched segment check is cheaper per segment (``specs.batched_motions``), the
 first candidate of the next ``window`` targets is checked in one call, ahead of use, once the tree
 has ``4 * window`` nodes (and of twice as many from ``8 * window`` nodes). A check whose target
 changes before its use is spent for nothing; the window and the tree size bound that waste.

@@ -12,10 +12,11 @@ import numpy as np
 import viser
 import viser.uplot
 
-from oirrt3d.benchmark.runner import cost_at
+from oirrt3d.loader import load_scene, shipped_scenes
 from oirrt3d.planners import planner_names
-from oirrt3d.scene import SceneError, load_scene, shipped_scenes
-from viewer.session import EdgeChunker, PlanningJob, edges_to_world, ellipsoid_mesh, path_segments, to_world
+from oirrt3d.results import cost_at, result_json
+from oirrt3d.scene import SceneError
+from oirrt3d.viewer.session import EdgeChunker, PlanningJob, edges_to_world, ellipsoid_mesh, path_segments, to_world
 
 COLOURS = {
     "obstacle": (150, 160, 180),
@@ -441,8 +442,6 @@ class Session:
         self.set_status(f"replay: **{replay.planner}** on {self.scene.name}")
 
     def result_json(self) -> dict:
-        from oirrt3d.cli import result_json
-
         result = getattr(self, "result", None)
         if result is None:
             return {

@@ -14,13 +14,15 @@ sphere's capsule query and a mesh robot's conservative advancement by a factor o
 mean time of the three optimisers. A second model without c predicts their mean number of motion
 checks, the budget used when a run must not depend on the clock. The coefficients are stored in
 ``shortcut_model.json`` beside this file with the rows they were fitted on and each fit's R^2 (in
-log space); ``oirrt3d calibrate`` (or :func:`calibrate`) refits them.
+log space); ``oirrt3d calibrate`` (:func:`oirrt3d.calibration.calibrate`) refits them into
+:func:`user_model_file`, which :func:`load_model` then prefers to the shipped file.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import platform
 import time
 from dataclasses import dataclass
@@ -32,6 +34,14 @@ from oirrt3d.files import write_atomic
 from oirrt3d.problem import Problem
 
 MODEL_FILE = Path(__file__).with_name("shortcut_model.json")
+"""The shipped model."""
+
+
+def user_model_file() -> Path:
+    """Where ``oirrt3d calibrate`` writes a refitted model by default: ``$XDG_DATA_HOME/oirrt3d``
+    (``~/.local/share/oirrt3d`` when unset)."""
+    root = os.environ.get("XDG_DATA_HOME") or str(Path.home() / ".local" / "share")
+    return Path(root) / "oirrt3d" / "shortcut_model.json"
 
 
 def features(problem: Problem, path: np.ndarray, seconds_per_check: float) -> np.ndarray:
@@ -110,7 +120,12 @@ def fit(rows: list[dict]) -> ShortcutModel:
     )
 
 
-def load_model(path: str | Path = MODEL_FILE) -> ShortcutModel:
+def load_model(path: str | Path | None = None) -> ShortcutModel:
+    """The model in ``path``; by default the user's calibrated one if there is one
+    (:func:`user_model_file`), else the shipped one."""
+    if path is None:
+        user = user_model_file()
+        path = user if user.is_file() else MODEL_FILE
     data = json.loads(Path(path).read_text())
     m = data["model"]
     return ShortcutModel(
@@ -125,65 +140,11 @@ def load_model(path: str | Path = MODEL_FILE) -> ShortcutModel:
     )
 
 
-def calibrate(
-    scenes: list[str],
-    runs: int = 3,
-    seed: int = 0,
-    iterations: int = 1500,
-    log=print,
-) -> tuple[ShortcutModel, list[dict]]:
-    """Fit the shortcut model on paths from the three planners on ``scenes``.
-
-    Each run plans with IB-RRT, IKN-RRT and I-RRT* (``iterations`` each, seeded) and runs
-    pruning, wrapping and the gradient-based optimiser on every path found, recording their
-    times and motion checks.
-    """
-    from oirrt3d.optimisers import optimise
-    from oirrt3d.planners import PLANNERS, plan
-    from oirrt3d.scene import load_scene
-
-    rows = []
-    for name in scenes:
-        scene = load_scene(name)
-        problem = scene.problem
-        for planner in PLANNERS:
-            for run in range(runs):
-                result = plan(scene, planner, max_iterations=iterations, seed=seed + run)
-                if not result.solved:
-                    continue
-                spc = result.stats["check_time"] / max(result.stats["motion_checks"], 1)
-                times, checks = {}, {}
-                for opt in ("pruning", "wrapping", "gradient"):
-                    r = optimise(problem, result.path, opt, seed=seed)
-                    times[opt], checks[opt] = r.time, r.motion_checks
-                rows.append(
-                    {
-                        "scene": name,
-                        "planner": planner,
-                        "seed": seed + run,
-                        "seconds_per_check": spc,
-                        "features": features(problem, result.path, spc).tolist(),
-                        "times": times,
-                        "checks": checks,
-                    }
-                )
-                log(
-                    f"  {name:10s} {planner:11s} seed {seed + run}: N={len(result.path):3d} "
-                    + " ".join(f"{k} {v * 1e3:7.1f} ms" for k, v in times.items())
-                )
-    model = fit(rows)
-    b, g = model.time_coef, model.checks_coef
-    log(
-        f"log t      = {b[0]:.3f} + {b[1]:.3f} log N + {b[2]:.3f} log(L/delta) + {b[3]:.3f} log c"
-        f"   (R^2 {model.time_r2:.3f}, {len(rows)} paths)"
-    )
-    log(f"log checks = {g[0]:.3f} + {g[1]:.3f} log N + {g[2]:.3f} log(L/delta)   (R^2 {model.checks_r2:.3f})")
-    return model, rows
-
-
-def save_model(model: ShortcutModel, rows: list[dict], path: str | Path = MODEL_FILE) -> None:
+def save_model(model: ShortcutModel, rows: list[dict], path: str | Path) -> None:
+    """Write a model and the rows it was fitted on (whole or not at all)."""
     data = {
-        "about": "Random shortcut budget model; refit with `oirrt3d calibrate`. See oirrt3d/optimisers/calibration.py.",
+        "about": "Random shortcut budget model; refit with `oirrt3d calibrate`. See oirrt3d/optimisers/"
+        "shortcut_budget.py.",
         "features": ["1", "log N (nodes)", "log L/delta (length over 0.1% of the diagonal)", "log seconds per check"],
         "targets": ["log mean seconds of pruning, wrapping, gradient", "log mean motion checks of the same"],
         "fitted": time.strftime("%Y-%m-%d"),
@@ -200,4 +161,5 @@ def save_model(model: ShortcutModel, rows: list[dict], path: str | Path = MODEL_
         },
         "rows": rows,
     }
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
     write_atomic(Path(path), json.dumps(data, indent=1, allow_nan=False) + "\n")

@@ -2,10 +2,10 @@
 
 Start it with ``oirrt3d view SCENE`` or::
 
-    from viewer import ViewerApp
+    from oirrt3d.viewer import ViewerApp
     app = ViewerApp("forest", port=8080)   # http://127.0.0.1:8080
 """
 
-from viewer.app import Replay, Session, ViewerApp
+from oirrt3d.viewer.app import Replay, Session, ViewerApp
 
 __all__ = ["Replay", "Session", "ViewerApp"]

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from oirrt3d.planners import Progress, make_planner
-from oirrt3d.planners.base import PlanResult
+from oirrt3d.results import PlanResult
 
 CHUNK = 2000
 """Edges per tree chunk: a growing ("hot") chunk is resent while it fills, then frozen, so the

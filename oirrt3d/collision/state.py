@@ -1,0 +1,81 @@
+"""State validity: is the robot at one configuration inside the bounds and touching nothing?"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from oirrt3d.collision.world import CollisionWorld, QueryObjects
+from oirrt3d.geometry import wxyz_matrix
+from oirrt3d.space import ConfigurationSpace
+from oirrt3d.validity import CheckStats
+
+
+class StateValidity:
+    """The state check of a robot among obstacles: FCL's surface query, then the inside tests.
+
+    Parameters
+    ----------
+    space : ConfigurationSpace
+    world : CollisionWorld
+    queries : QueryObjects
+        This checker's own FCL objects (the robot's is left placed at the last state checked).
+    stats : CheckStats
+        Receives the time spent inside FCL.
+    """
+
+    def __init__(self, space: ConfigurationSpace, world: CollisionWorld, queries: QueryObjects, stats: CheckStats):
+        self.space, self.world, self.queries, self.stats = space, world, queries, stats
+        self.robot = world.robot
+        self._lower, self._upper = space.lower.tolist(), space.upper.tolist()
+        self._inside_tests = world.inside_tests
+
+    def in_bounds(self, q: np.ndarray) -> bool:
+        """Is ``q`` inside the closed bounds (False for NaN)?"""
+        # Python floats: numpy's per-call overhead on a short vector is several times this loop.
+        for x, lo, hi in zip(q.tolist(), self._lower, self._upper, strict=True):
+            if not lo <= x <= hi:
+                return False
+        return True
+
+    def place(self, q: np.ndarray) -> tuple[list[float], np.ndarray]:
+        """Put the robot's FCL object at ``q``; returns :meth:`~oirrt3d.robot.Robot.placement`."""
+        quat, t = placement = self.robot.placement(q)
+        obj = self.queries.robot
+        obj.setQuatRotation(quat)
+        obj.setTranslation(t)
+        return placement
+
+    def robot_box(self, t: np.ndarray) -> tuple[list[float], list[float]]:
+        """A box around the robot with its frame at ``t``: every point is within ``reach``."""
+        r = self.world.body.reach
+        x, y, z = t.tolist()
+        return [x - r, y - r, z - r], [x + r, y + r, z + r]
+
+    def collides(self, q: np.ndarray) -> bool:
+        """Does the robot at ``q`` (inside the bounds) touch an obstacle's surface or lie inside a
+        solid? Leaves the robot's FCL object at ``q``."""
+        obstacles = self.world.obstacles
+        if not len(obstacles):
+            return False
+        placement = self.place(q)
+        if obstacles.collide(self.queries.robot, *self.robot_box(placement[1]), self.queries, self.stats):
+            return True
+        return self._inside_tests and self.inside_solid(q, placement)
+
+    def inside_solid(self, q: np.ndarray, placement: tuple[list[float], np.ndarray] | None = None) -> bool:
+        """Is a part of the robot at ``q`` wholly inside a solid obstacle, or an obstacle part
+        wholly inside the robot? Only meaningful where the surface query found no contact.
+        ``placement`` is ``robot.placement(q)`` when the caller has it."""
+        world = self.world
+        if self.robot.shape != "mesh":  # a point or sphere: its centre is the frame's origin
+            return bool(world.solids) and world.solids.contain_point(self.robot.origin(q))
+        quat, t = placement or self.robot.placement(q)
+        R = wxyz_matrix(quat)
+        if world.solids and world.solids.contain_any(world.body.parts @ R.T + t):
+            return True
+        body = world.body
+        if body.solid is not None and len(body.inner_points):
+            near = body.inner_points_near(t)
+            if near and body.solid.contains((body.inner_points[near] - t) @ R).any():
+                return True
+        return False

@@ -1,0 +1,312 @@
+"""The FCL layer: obstacles and the robot's body as FCL geometry, their world boxes, the solid
+parts that need inside tests, and the query objects one thread reuses.
+
+Everything in :class:`CollisionWorld` is built once per scene and never written afterwards, so
+the checkers of several threads share it (:meth:`oirrt3d.collision.FCLChecker.clone`); what a
+query writes (the robot's FCL object, the capsule, FCL's request and result) lives in
+:class:`QueryObjects`, one per checker.
+
+FCL treats a triangle mesh as a surface. Obstacles are solid, so after the surface query each
+closed mesh gets an exact inside test of one point per connected part of the robot (and, for a
+closed mesh robot, of one point per part of each obstacle, the reverse case): with no surface
+contact a part is wholly inside or wholly outside, so one point decides.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import fcl
+import numpy as np
+
+from oirrt3d.meshes import Solid, component_points
+from oirrt3d.obstacles import Obstacle
+from oirrt3d.robot import Robot
+from oirrt3d.validity import CheckStats
+
+DIRECT_MAX = 32
+"""Up to this many obstacles a query tests their boxes itself and asks FCL about each overlapping
+one; beyond it FCL's broad phase does (its Python callback per candidate pair costs more than a
+few dozen box tests)."""
+
+
+def bvh(vertices: np.ndarray, faces: np.ndarray) -> fcl.BVHModel:
+    """An FCL triangle-mesh model of ``vertices (v, 3)`` and ``faces (f, 3)``."""
+    model = fcl.BVHModel()
+    model.beginModel(len(vertices), len(faces))
+    model.addSubModel(np.ascontiguousarray(vertices, dtype=float), np.ascontiguousarray(faces, dtype=np.int32))
+    model.endModel()
+    return model
+
+
+def fcl_geometry(ob: Obstacle) -> fcl.CollisionGeometry:
+    """The obstacle's exact FCL geometry (primitives as FCL's solid primitives)."""
+    if ob.kind == "box":
+        return fcl.Box(*ob.size)
+    if ob.kind == "sphere":
+        return fcl.Sphere(ob.size[0])
+    if ob.kind == "cylinder":
+        return fcl.Cylinder(ob.size[0], ob.size[1])
+    return bvh(ob.mesh.vertices, ob.mesh.faces)
+
+
+def world_box(ob: Obstacle) -> list[float]:
+    """Axis-aligned world bounds of the obstacle's exact geometry: ``[lower (3), upper (3)]``.
+
+    Primitives from their size (their drawing meshes are inscribed tessellations, smaller than the
+    shape), meshes from their vertices.
+    """
+    if ob.kind == "mesh":
+        return ob.mesh.bounds.ravel().tolist()
+    R, c = np.asarray(ob.rotation, dtype=float), np.asarray(ob.position, dtype=float)
+    if ob.kind == "box":
+        half = np.abs(R) @ (0.5 * np.asarray(ob.size))
+    elif ob.kind == "sphere":
+        half = np.full(3, ob.size[0])
+    else:  # cylinder: radius, height along local z
+        radius, h = ob.size[0], 0.5 * ob.size[1]
+        axis = R[:, 2]
+        half = np.abs(axis) * h + radius * np.sqrt(np.clip(1.0 - axis * axis, 0.0, None))
+    return (c - half).tolist() + (c + half).tolist()
+
+
+class QueryObjects:
+    """The FCL objects one checker's queries write: never shared between threads."""
+
+    def __init__(self, robot_geometry: fcl.CollisionGeometry, radius: float) -> None:
+        self.robot = fcl.CollisionObject(robot_geometry, fcl.Transform())
+        # One capsule, resized per segment: building FCL objects costs more than the query.
+        self.capsule = fcl.Capsule(radius, 1.0)
+        self.capsule_object = fcl.CollisionObject(self.capsule, fcl.Transform())
+        self.request = fcl.CollisionRequest()
+        # fcl.collide's return value is per call (the result's flag only accumulates, and its
+        # contact list grows by one per hit, so each hit clears it); a distance result already
+        # at -inf keeps python-fcl from copying each query's nearest points into it.
+        self.result = fcl.CollisionResult()
+        self.distance_request = fcl.DistanceRequest()
+        self.distance_result = fcl.DistanceResult(-math.inf)
+
+
+class Obstacles:
+    """The obstacles in FCL, their exact world boxes, and the two ways of finding which of them a
+    query box meets: with up to ``direct_max`` obstacles the query's own box tests, else FCL's
+    broad phase (both give the same answers; ``direct_max = 0`` forces the broad phase).
+
+    Attributes
+    ----------
+    objects : list of fcl.CollisionObject
+    boxes : (k, 6) float
+        ``[lower, upper]`` of each obstacle (read-only). The per-query loop reads it as Python
+        floats and the batched broad phase as ``(upper, -lower)``; both are built from it here.
+    margin : float
+        Added around query boxes so that rounding never makes them miss a touching obstacle.
+    """
+
+    def __init__(self, obstacles: list[Obstacle], direct_max: int = DIRECT_MAX) -> None:
+        self.objects = [fcl.CollisionObject(fcl_geometry(o), fcl.Transform(o.rotation, o.position)) for o in obstacles]
+        self.manager = fcl.DynamicAABBTreeCollisionManager()
+        if self.objects:
+            self.manager.registerObjects(self.objects)
+            self.manager.setup()
+        self.boxes = np.array([world_box(o) for o in obstacles]).reshape(-1, 6)
+        self.boxes.setflags(write=False)
+        self.margin = 1e-9 * max(1.0, float(np.abs(self.boxes).max(initial=0.0)))
+        few = len(self.objects) <= direct_max
+        self._direct = list(zip(map(tuple, self.boxes.tolist()), self.objects, strict=True)) if few else None
+        # A box (lo, hi) overlaps obstacle i when (lo, -hi) <= (upper_i, -lower_i) in all six.
+        self._signs = np.concatenate([self.boxes[:, 3:], -self.boxes[:, :3]], axis=1)
+        self.single = self.objects[0] if len(self.objects) == 1 and direct_max > 0 else None
+
+    def __len__(self) -> int:
+        return len(self.objects)
+
+    @property
+    def broad_phase(self) -> bool:
+        """True when FCL's broad phase picks the obstacles a query meets."""
+        return self._direct is None
+
+    def collide(
+        self, obj: fcl.CollisionObject, lo: list[float], hi: list[float], queries: QueryObjects, stats: CheckStats
+    ) -> bool:
+        """Does ``obj``, placed inside the box from ``lo`` to ``hi``, touch an obstacle?"""
+        clock = time.perf_counter
+        if self._direct is None:
+            t0 = clock()
+            data = fcl.CollisionData()
+            self.manager.collide(obj, data, fcl.defaultCollisionCallback)
+            stats.backend_time += clock() - t0
+            return bool(data.result.is_collision)
+        (lx, ly, lz), (hx, hy, hz) = lo, hi
+        request, result, backend, hit = queries.request, queries.result, 0.0, False
+        for (x0, y0, z0, x1, y1, z1), other in self._direct:
+            if lx <= x1 and hx >= x0 and ly <= y1 and hy >= y0 and lz <= z1 and hz >= z0:
+                t0 = clock()
+                hit = fcl.collide(obj, other, request, result) > 0
+                backend += clock() - t0
+                if hit:
+                    result.contacts.clear()
+                    break
+        stats.backend_time += backend
+        return hit
+
+    def overlapping(self, low_neg_high: np.ndarray) -> np.ndarray:
+        """``(m, 6)`` query boxes as ``(lower, -upper)`` rows -> ``(m, k) bool``: which obstacle
+        boxes each meets (one comparison, exact under negation)."""
+        return (low_neg_high[:, None, :] <= self._signs).all(axis=2)
+
+    def distance(self, obj: fcl.CollisionObject, queries: QueryObjects, stats: CheckStats) -> float:
+        """FCL's distance from ``obj`` to the nearest obstacle (<= 0 in contact).
+
+        Against one obstacle (an OMPL.app environment) a direct query; among several, FCL's
+        broad phase, whose ordering in C++ beats ordering the obstacles in Python.
+        """
+        t0 = time.perf_counter()
+        if self.single is not None:
+            d = fcl.distance(obj, self.single, queries.distance_request, queries.distance_result)
+        else:
+            data = fcl.DistanceData()
+            self.manager.distance(obj, data, fcl.defaultDistanceCallback)
+            d = data.result.min_distance
+        stats.backend_time += time.perf_counter() - t0
+        stats.backend_distances += 1
+        return float(d)
+
+
+class SolidObstacles:
+    """The closed mesh obstacles, for the test of a robot part lying wholly inside one.
+
+    Attributes
+    ----------
+    solids : list of Solid
+    bounds : (s, 6) float
+        ``[lower, upper]`` of each (read-only); the single-point test reads it as Python floats.
+    """
+
+    def __init__(self, obstacles: list[Obstacle]) -> None:
+        self.solids = [Solid(o.mesh) for o in obstacles if o.kind == "mesh" and o.solid]
+        self.bounds = np.array([s.lower.tolist() + s.upper.tolist() for s in self.solids]).reshape(-1, 6)
+        self.bounds.setflags(write=False)
+        self._bounds_floats = self.bounds.tolist()
+
+    def __bool__(self) -> bool:
+        return bool(self.solids)
+
+    def contain_point(self, p: list[float]) -> bool:
+        """Is the point ``p`` (three Python floats) inside a solid?"""
+        x, y, z = p
+        for solid, (x0, y0, z0, x1, y1, z1) in zip(self.solids, self._bounds_floats, strict=True):
+            if x0 <= x <= x1 and y0 <= y <= y1 and z0 <= z <= z1 and solid.contains(np.array([p]))[0]:
+                return True
+        return False
+
+    def contain_any(self, points: np.ndarray) -> bool:
+        """Is any of ``points (k, 3)`` inside a solid?"""
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        near = np.flatnonzero(np.all(self.bounds[:, :3] <= hi, axis=1) & np.all(self.bounds[:, 3:] >= lo, axis=1))
+        return any(self.solids[i].contains(points).any() for i in near.tolist())
+
+    def contain_points(self, p: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """:meth:`contain_point` of the rows of ``p (m, 3)`` where ``rows ((m,) bool)`` is set:
+        ``(m,) bool``, False elsewhere."""
+        inside = np.zeros(len(p), dtype=bool)
+        boxed = np.all(
+            (p[:, None, :] >= self.bounds[None, :, :3]) & (p[:, None, :] <= self.bounds[None, :, 3:]), axis=2
+        )
+        boxed &= rows[:, None]
+        for s in np.flatnonzero(boxed.any(axis=0)).tolist():
+            near = np.flatnonzero(boxed[:, s] & ~inside)
+            if len(near):
+                inside[near] = self.solids[s].contains(p[near])
+        return inside
+
+
+class RobotBody:
+    """The robot's FCL geometry and what its inside tests need.
+
+    Attributes
+    ----------
+    geometry : fcl.CollisionGeometry
+        A BVH of the mesh, or a sphere (radius 0 for a point).
+    parts : (c, 3) float
+        One point of each connected part of a mesh robot, robot frame.
+    solid : Solid or None
+        A closed mesh robot's inside test, robot frame.
+    inner_points : (r, 3) float
+        Points of the obstacle parts that could lie wholly inside a solid robot (none of a part
+        wider along some axis than the robot can ever be), world frame.
+    reach : float
+        Half the side of a box around the robot's frame that holds the whole robot.
+    """
+
+    def __init__(self, robot: Robot, obstacles: list[Obstacle], boxes: np.ndarray, margin: float) -> None:
+        if robot.shape == "mesh":
+            self.geometry = bvh(robot.mesh.vertices, robot.mesh.faces)
+            self.parts = component_points(robot.mesh)
+            self.solid = Solid(robot.mesh) if robot.solid else None
+        else:
+            # Radius 0 is fine for FCL spheres and capsules: a point, or a line segment.
+            self.geometry = fcl.Sphere(robot.radius)
+            self.parts = np.zeros((1, 3))
+            self.solid = None
+        self.reach = robot.radius + margin
+        inner = [np.zeros((0, 3))]
+        if self.solid is not None:
+            widest = robot.widest() + margin
+            for o, box in zip(obstacles, boxes, strict=True):
+                points = o.reference_points()
+                if len(points) > 1 or np.all(box[3:] - box[:3] <= widest):
+                    inner.append(points)
+        self.inner_points = np.vstack(inner)
+        self.inner_points.setflags(write=False)
+        self._inner_floats = self.inner_points.tolist()
+
+    def inner_points_near(self, t: np.ndarray) -> list[int]:
+        """Indices of :attr:`inner_points` within :attr:`reach` of the frame origin ``t``: the
+        only ones that can be inside the robot (most states have none, and skip the numpy)."""
+        tx, ty, tz = t.tolist()
+        reach2 = self.reach * self.reach
+        return [
+            i
+            for i, (x, y, z) in enumerate(self._inner_floats)
+            if (x - tx) ** 2 + (y - ty) ** 2 + (z - tz) ** 2 <= reach2
+        ]
+
+
+@dataclass(frozen=True, eq=False)
+class CollisionWorld:
+    """A robot among obstacles, in FCL: built once, read-only, shared by every clone of a checker.
+
+    Attributes
+    ----------
+    robot : Robot
+    obstacle_list : list of Obstacle
+    obstacles : Obstacles
+    solids : SolidObstacles
+    body : RobotBody
+    """
+
+    robot: Robot
+    obstacle_list: list[Obstacle]
+    obstacles: Obstacles
+    solids: SolidObstacles
+    body: RobotBody
+
+    @classmethod
+    def build(cls, robot: Robot, obstacles: list[Obstacle], direct_max: int = DIRECT_MAX) -> CollisionWorld:
+        """Build the FCL geometry and inside-test data of a robot among obstacles (``direct_max``:
+        see :class:`Obstacles`)."""
+        fcl_obstacles = Obstacles(obstacles, direct_max)
+        body = RobotBody(robot, obstacles, fcl_obstacles.boxes, fcl_obstacles.margin)
+        return cls(robot, list(obstacles), fcl_obstacles, SolidObstacles(obstacles), body)
+
+    @property
+    def inside_tests(self) -> bool:
+        """Can a part lie wholly inside something (a solid obstacle, or an obstacle inside a solid
+        robot)? Without it a state's check is its surface query alone."""
+        return bool(self.solids) or len(self.body.inner_points) > 0
+
+    def queries(self) -> QueryObjects:
+        """Fresh query objects for one checker."""
+        return QueryObjects(self.body.geometry, self.robot.radius)

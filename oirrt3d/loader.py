@@ -1,0 +1,70 @@
+"""Finding and loading scenes: shipped names, TOML scene files and OMPL.app ``.cfg`` problems."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from oirrt3d.omplapp import cfg_scene_name, load_cfg
+from oirrt3d.scene import Scene, SceneError, fmt
+from oirrt3d.scene_toml import load_toml, toml_scene_name
+
+
+def scenes_dir() -> Path:
+    """The shipped scenes: inside the installed package, or the repository's ``scenes/``."""
+    here = Path(__file__).resolve().parent
+    for candidate in (here / "scenes", here.parent / "scenes"):
+        if candidate.is_dir():
+            return candidate
+    raise FileNotFoundError("the shipped scenes folder is missing from this installation")
+
+
+def shipped_scenes() -> dict[str, Path]:
+    """Name -> file of every shipped scene: the TOML scenes, then the OMPL.app problems."""
+    root = scenes_dir()
+    found = {p.stem: p for p in sorted(root.glob("*.toml"))}
+    found.update({p.stem: p for p in sorted((root / "omplapp").glob("*.cfg"))})
+    return found
+
+
+def resolve_scene(name_or_path: str | Path) -> Path:
+    """A path to an existing file, or the file of a shipped scene named without its path."""
+    p = Path(name_or_path)
+    if p.is_file():
+        return p
+    shipped = shipped_scenes()
+    if str(name_or_path) in shipped:
+        return shipped[str(name_or_path)]
+    raise SceneError(f"{name_or_path}: no such file or shipped scene (see 'oirrt3d scenes')")
+
+
+def scene_name(name_or_path: str | Path) -> str:
+    """The name a scene calls itself (its ``name`` key, else its file's stem), without loading
+    its meshes: what benchmarks label it by."""
+    path = resolve_scene(name_or_path)
+    return cfg_scene_name(path) if path.suffix.lower() == ".cfg" else toml_scene_name(path)
+
+
+def load_scene(name_or_path: str | Path, *, validate: bool = True, **checker_options: Any) -> Scene:
+    """Load a TOML scene or an OMPL.app ``.cfg`` problem, by path or by shipped name.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+    validate : bool
+        Raise :class:`~oirrt3d.scene.SceneError` when the start or goal is in collision
+        (default True).
+    **checker_options
+        Passed to :class:`~oirrt3d.collision.FCLChecker` (``motion``, ``resolution``,
+        ``contact_tolerance``).
+    """
+    path = resolve_scene(name_or_path)
+    if path.suffix.lower() == ".cfg":
+        scene = load_cfg(path, **checker_options)
+    else:
+        scene = load_toml(path, **checker_options)
+    if validate:
+        for key, q in (("start", scene.start), ("goal", scene.goal)):
+            if not scene.is_valid(q):
+                raise SceneError(f"{path}: problem.{key}: {fmt(q)} is in collision")
+    return scene

@@ -1,0 +1,94 @@
+"""Planning results and their traces: what a run returns, how its cost evolves, its JSON form."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+Trace = tuple[tuple[float, float], ...]
+"""``((seconds, cost), ...)``: a cost at every improvement, times rising, costs falling."""
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """The outcome of one planning run.
+
+    Attributes
+    ----------
+    planner : str
+        Display name, e.g. ``"IB-RRT"`` or ``"RS OIB-RRT"``.
+    solved : bool
+    path : (m, n) float or None
+        The best path, start to goal; every segment passed the checker's ``check_motion``.
+    cost : float
+        Its weighted length (inf when unsolved).
+    trace : tuple of (seconds, cost)
+        The incumbent's cost at every improvement; the first entry is the first solution and the
+        costs never increase. With an optimiser, each new planner path enters when it is found,
+        then the optimiser's shorter paths as it finds them (at most every 20 ms) and its result.
+    raw_trace : tuple of (seconds, cost)
+        The planner's own path cost at each of its improvements, before any path optimiser.
+    stats : dict
+        ``iterations``, ``passed_over``, ``trees``, ``nodes``, ``state_checks``,
+        ``motion_checks``, ``distance_queries``, ``check_time``, ``backend_time`` (seconds inside
+        FCL), ``time``, ``optimiser_calls`` and ``optimiser_time``.
+    seed : int or None
+    """
+
+    planner: str
+    solved: bool
+    path: np.ndarray | None
+    cost: float
+    trace: Trace
+    raw_trace: Trace
+    stats: dict[str, float]
+    seed: int | None
+
+    @property
+    def first_solution_time(self) -> float:
+        """Seconds to the first path (inf when unsolved)."""
+        return self.trace[0][0] if self.trace else math.inf
+
+
+def cost_at(trace: Iterable[tuple[float, float]] | Iterable[list[float]], t: float) -> float:
+    """The best cost reached by time ``t`` in a ``[(time, cost), ...]`` trace (inf before)."""
+    best = math.inf
+    for when, cost in trace:
+        if when > t:
+            break
+        best = cost
+    return best
+
+
+def finite_or_none(x: float) -> float | None:
+    """``x``, or None for inf and NaN (JSON has no infinity)."""
+    return x if math.isfinite(x) else None
+
+
+def result_json(
+    scene_name: str,
+    result: PlanResult,
+    optimiser: str | None,
+    seed: int | None,
+    time_limit: float | None,
+    max_iterations: int | None,
+) -> dict[str, Any]:
+    """The JSON form of a plan result (``oirrt3d plan --out``, the viewer's "Path (JSON)")."""
+    return {
+        "scene": scene_name,
+        "planner": result.planner,
+        "optimiser": optimiser,
+        "seed": seed,
+        "time_limit": time_limit,
+        "max_iterations": max_iterations,
+        "solved": result.solved,
+        "cost": finite_or_none(result.cost),
+        "path": None if result.path is None else result.path.tolist(),
+        "trace": [list(p) for p in result.trace],
+        "raw_trace": [list(p) for p in result.raw_trace],
+        "stats": result.stats,
+    }

@@ -1,0 +1,148 @@
+"""The package's layers: every import points down, and no module imports itself round a cycle.
+
+The layers are in docs/architecture.md. Every import statement counts, those inside functions
+included (a lazy import is still a dependency).
+"""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parent.parent / "oirrt3d"
+
+# Each layer and the layers it may import (its own is always allowed).
+LAYERS: dict[str, set[str]] = {
+    "base": set(),
+    "problem": {"base"},
+    "search": {"base", "problem"},
+    "optimisers": {"base", "problem"},
+    "planners": {"base", "problem", "search", "optimisers"},
+    "world": {"base"},
+    "collision": {"base", "problem", "world"},
+    "scenes": {"base", "problem", "world", "collision"},
+    "app": {"base", "problem", "search", "optimisers", "planners", "world", "collision", "scenes"},
+    "cli": {"base", "problem", "search", "optimisers", "planners", "world", "collision", "scenes", "app"},
+}
+MODULES = {
+    "oirrt3d.files": "base",
+    "oirrt3d.space": "base",
+    "oirrt3d.geometry": "base",
+    "oirrt3d.validity": "problem",
+    "oirrt3d.problem": "problem",
+    "oirrt3d.results": "problem",
+    "oirrt3d.sampling": "search",
+    "oirrt3d.nn": "search",
+    "oirrt3d.optimisers": "optimisers",
+    "oirrt3d.planners": "planners",
+    "oirrt3d.meshes": "world",
+    "oirrt3d.robot": "world",
+    "oirrt3d.obstacles": "world",
+    "oirrt3d.collision": "collision",
+    "oirrt3d.scene": "scenes",
+    "oirrt3d.scene_toml": "scenes",
+    "oirrt3d.omplapp": "scenes",
+    "oirrt3d.loader": "scenes",
+    "oirrt3d.render": "app",
+    "oirrt3d.calibration": "app",
+    "oirrt3d.benchmark": "app",
+    "oirrt3d.viewer": "app",
+    "oirrt3d.cli": "cli",
+    "oirrt3d.__main__": "cli",
+}
+
+
+def module_name(path: Path) -> str:
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def layer_of(module: str) -> str:
+    best = max((m for m in MODULES if module == m or module.startswith(m + ".")), key=len, default=None)
+    assert best is not None, f"{module}: no layer; add it to MODULES (and to docs/architecture.md)"
+    return MODULES[best]
+
+
+def imports_of(path: Path) -> set[str]:
+    """The oirrt3d modules a file imports (``from a.b import c`` counts as ``a.b.c`` when that is
+    a module, else ``a.b``)."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    found = set()
+    for node in ast.walk(tree):
+        names: list[str] = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names = [f"{node.module}.{a.name}" for a in node.names]
+            names = [n if n in ALL else node.module for n in names]
+        found.update(n for n in names if n == "oirrt3d" or n.startswith("oirrt3d."))
+    return found
+
+
+ALL = {module_name(p) for p in PACKAGE.rglob("*.py")}
+
+
+def graph() -> dict[str, set[str]]:
+    edges = {}
+    for path in PACKAGE.rglob("*.py"):
+        name = module_name(path)
+        edges[name] = {m for m in imports_of(path) if m != name}
+    return edges
+
+
+def test_every_import_points_down():
+    upward = []
+    for source, targets in graph().items():
+        if source == "oirrt3d":  # the lazy re-exports of the package's front door
+            continue
+        for target in targets:
+            if target == "oirrt3d":
+                if source.endswith("runner"):  # __version__ only
+                    continue
+                upward.append(f"{source} -> {target}")
+                continue
+            a, b = layer_of(source), layer_of(target)
+            if a != b and b not in LAYERS[a]:
+                upward.append(f"{source} ({a}) -> {target} ({b})")
+    assert not upward, "imports against the layers:\n" + "\n".join(sorted(upward))
+
+
+def test_no_import_cycles():
+    edges = {k: {t for t in v if t in ALL and t != "oirrt3d"} for k, v in graph().items() if k != "oirrt3d"}
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(node: str) -> list[str] | None:
+        state[node] = 1
+        stack.append(node)
+        for nxt in sorted(edges.get(node, ())):
+            if state.get(nxt) == 1:
+                return [*stack[stack.index(nxt) :], nxt]
+            if nxt not in state and (cycle := visit(nxt)):
+                return cycle
+        stack.pop()
+        state[node] = 2
+        return None
+
+    for node in sorted(edges):
+        if node not in state and (cycle := visit(node)):
+            pytest.fail("import cycle: " + " -> ".join(cycle))
+
+
+@pytest.mark.parametrize(
+    "module", ["oirrt3d", "oirrt3d.planners", "oirrt3d.optimisers", "oirrt3d.problem", "oirrt3d.results"]
+)
+def test_planning_without_a_collision_library(module):
+    """Planning on your own checker never loads FCL, trimesh or the viewer."""
+    code = (
+        f"import sys, {module}\n"
+        "heavy = sorted(m for m in ('fcl', 'trimesh', 'viser', 'matplotlib') if m in sys.modules)\n"
+        "print(','.join(heavy))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "", f"import {module} loaded {out.stdout.strip()}"
