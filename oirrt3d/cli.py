@@ -17,7 +17,7 @@ from pathlib import Path
 from oirrt3d.files import write_atomic
 from oirrt3d.loader import load_scene, shipped_scenes
 from oirrt3d.optimisers import OPTIMISERS
-from oirrt3d.planners import PLANNERS, Progress, make_planner, planner_names
+from oirrt3d.planners import DEFAULT, PLANNERS, Progress, make_planner, planner_names
 from oirrt3d.results import result_json
 from oirrt3d.scene import SceneError
 
@@ -95,7 +95,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(("\r" + line) if live else line, end="" if live else "\n", file=sys.stderr, flush=True)
 
     limit = f"{time_limit:g} s" if time_limit else f"{args.max_iterations} iterations"
-    print(f"planning on {scene.name} with {planner.display_name} for {limit} (seed {args.seed})", file=sys.stderr)
+    name = DEFAULT.name if args.planner is None and args.optimiser is None and not options else planner.display_name
+    print(f"planning on {scene.name} with {name} for {limit} (seed {args.seed})", file=sys.stderr)
     t0 = time.perf_counter()
     result = planner.solve(time_limit=time_limit, max_iterations=args.max_iterations, seed=args.seed, progress=progress)
     if live:
@@ -115,7 +116,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         f"{share:.0%} of {time.perf_counter() - t0:.2f} s inside FCL"
     )
     if out is not None:
-        data = result_json(scene.name, result, args.optimiser, args.seed, time_limit, args.max_iterations)
+        optimiser = None if planner.optimiser is None else planner.optimiser.name
+        data = result_json(scene.name, result, optimiser, args.seed, time_limit, args.max_iterations)
         write_atomic(out, json.dumps(data, indent=1) + "\n")
         print(f"wrote       {out}")
     if png is not None:
@@ -130,6 +132,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _cmd_planners(args: argparse.Namespace) -> int:
+    options = " ".join(f"--option {k}={v}" for k, v in DEFAULT.options.items())
+    print(f"default: {DEFAULT.name} = --planner {DEFAULT.planner} --optimiser {DEFAULT.optimiser} {options}")
     for planner, optimiser, name in planner_names():
         flags = f"--planner {planner}" + (f" --optimiser {optimiser}" if optimiser else "")
         print(f"{name:12s} {flags}")
@@ -206,7 +210,10 @@ def _cmd_view(args: argparse.Namespace) -> int:
         run = load_run(open_database(args.db), args.run)
         path = None if run["path"] is None else np.array(run["path"])
         replay = Replay(run["scene"], run["planner"], path, run["trace"] or [], run["raw_trace"] or [])
-    app = ViewerApp(args.scene, host=args.host, port=args.port, replay=replay)
+    root = Path(args.scene_root) if args.scene_root is not None else Path.cwd()
+    if not root.is_dir():
+        raise UsageError(f"--scene-root: {root} is not a folder")
+    app = ViewerApp(args.scene, host=args.host, port=args.port, replay=replay, scene_root=root)
     print(f"oirrt3d viewer on http://{args.host}:{app.port} (Ctrl-C to stop)", flush=True)
     try:
         while True:
@@ -231,12 +238,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("plan", help="plan a path on a scene")
     p.add_argument("scene", help="a TOML scene, an OMPL.app .cfg, or a shipped scene's name")
-    p.add_argument("--planner", default="ib-rrt", choices=list(PLANNERS), help="default ib-rrt")
+    p.add_argument(
+        "--planner",
+        choices=list(PLANNERS),
+        help=f"default: {DEFAULT.name}, the best in the study with OMPL; ib-rrt alone is the paper's IB-RRT",
+    )
     p.add_argument("--time", type=float, default=None, help="time limit in seconds (default 5)")
     p.add_argument("--max-iterations", type=int, default=None, help="iteration limit")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument(
-        "--optimiser", choices=list(OPTIMISERS), help="optimise every new path (the optimised informed RRTs)"
+        "--optimiser",
+        choices=list(OPTIMISERS),
+        help="optimise every new path (the optimised informed RRTs); without --planner it replaces the default's",
     )
     p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE", help="a planner option, repeatable")
     p.add_argument(
@@ -278,6 +291,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)")
     p.add_argument("--db", help="results database, with --run: replay a stored benchmark run")
     p.add_argument("--run", type=int, help="run id in the database")
+    p.add_argument(
+        "--scene-root",
+        help="folder whose scene files the page may open, besides the shipped ones (default: this directory)",
+    )
     p.set_defaults(func=_cmd_view)
     return parser
 

@@ -34,3 +34,57 @@ def scene_cache():
         return cache[name]
 
     return get
+
+
+OWN_SCENE = """
+{name_line}
+description = "a user's own scene, outside scenes/"
+[robot]
+shape = "sphere"
+radius = 0.2
+dofs = "xyz"
+[space]
+lower = [0.0, 0.0, 0.0]
+upper = [10.0, 10.0, 4.0]
+[problem]
+start = [1.0, 1.0, 1.0]
+goal = [9.0, 9.0, 1.0]
+[[obstacles]]  # a wall at x = 5 with a doorway at 7 < y < 9
+box = [0.3, 7.0, 4.0]
+position = [5.0, 3.5, 2.0]
+[[obstacles]]
+box = [0.3, 1.0, 4.0]
+position = [5.0, 9.5, 2.0]
+[[obstacles]]
+mesh = "meshes/block.stl"
+position = [2.5, 6.0, 0.0]
+"""
+
+
+@pytest.fixture
+def own_scenes(tmp_path):
+    """Scene files laid out as users lay them out: one folder per scene, each a ``scene.toml``
+    with its ``meshes/`` beside it, the same file names in every folder but other meshes (a
+    pillar in ``a``, a plank in ``b``). ``c`` and ``d`` have no name key, so both are called
+    "scene". Returns the folder and, per scene, its path and triangle count."""
+    import shutil
+
+    import trimesh
+
+    out = {"root": tmp_path}
+    for folder, name, mesh in (("a", "alpha", "pillar.stl"), ("b", "beta", "plank.stl"), ("c", None, "pillar.stl"),
+                               ("d", None, "plank.stl")):  # fmt: skip
+        (tmp_path / folder / "meshes").mkdir(parents=True)
+        shutil.copy(SCENES / "meshes" / mesh, tmp_path / folder / "meshes" / "block.stl")
+        text = OWN_SCENE.format(name_line=f'name = "{name}"' if name else "")
+        (tmp_path / folder / "scene.toml").write_text(text)
+        triangles = len(trimesh.load(SCENES / "meshes" / mesh, force="mesh").faces)
+        out[folder] = (tmp_path / folder / "scene.toml", triangles)
+    return out
+
+
+@pytest.fixture(autouse=True)
+def _user_data_folder(tmp_path_factory, monkeypatch):
+    """Each test sees an empty user data folder: a model refitted by the developer's own
+    ``oirrt3d calibrate`` must not change what the tests plan."""
+    monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path_factory.mktemp("data")))

@@ -103,7 +103,8 @@ def test_plan_with_an_optimiser_and_list_planners(tmp_path):
     assert r.returncode == 2 and "bogus" in r.stderr
     r = cli("planners")
     lines = r.stdout.strip().splitlines()
-    assert r.returncode == 0 and len(lines) == 15 and any(line.startswith("RS OIB-RRT") for line in lines)
+    assert r.returncode == 0 and len(lines) == 16 and any(line.startswith("RS OIB-RRT") for line in lines)
+    assert lines[0].startswith("default: WP OIB-RRT (connect, planner cost) = --planner ib-rrt --optimiser wrapping")
 
 
 def test_calibrate_writes_a_model(tmp_path):

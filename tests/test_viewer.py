@@ -230,9 +230,11 @@ def test_errors_invalid_placements_and_replay(browser, app, tmp_path):
 
 
 def test_every_planner_name_is_offered_and_options_parse():
+    from oirrt3d.planners import DEFAULT
     from oirrt3d.viewer.app import NAMES, parse_options
 
-    assert len(NAMES) == 15 and {p for p, _ in NAMES.values()} == set(PLANNERS)
+    assert len(NAMES) == 16 and {p for p, _, _ in NAMES.values()} == set(PLANNERS)
+    assert next(iter(NAMES)) == DEFAULT.name and NAMES[DEFAULT.name] == ("ib-rrt", "wrapping", DEFAULT.options)
     assert parse_options(" eps=1e-4, constraints = equality ") == {"eps": 1e-4, "constraints": "equality"}
     assert parse_options("") == {}
     with pytest.raises(ValueError, match="planner options: expected KEY=VALUE"):
@@ -269,3 +271,69 @@ def test_view_command_serves_a_replay(tmp_path):
         proc.wait(10)
     bad = subprocess.run([sys.executable, "-m", "oirrt3d", "view", "--db", str(db)], capture_output=True, text=True)
     assert bad.returncode == 2 and "--db and --run go together" in bad.stderr
+
+
+def test_a_scene_file_from_the_command_line_plans_in_the_page(browser, own_scenes):
+    """`oirrt3d view a/scene.toml`: the page builds its GUI with the file in the picker, and Plan
+    plans on it."""
+    import subprocess
+    import sys
+
+    root = own_scenes["root"]
+    cmd = [sys.executable, "-m", "oirrt3d", "view", "a/scene.toml", "--port", "0"]
+    proc = subprocess.Popen(cmd, cwd=root, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        url = None
+        deadline = time.time() + 60
+        while url is None and time.time() < deadline:
+            line = proc.stdout.readline()
+            if not line:
+                break
+            if line.startswith("oirrt3d viewer on "):
+                url = line.split()[3]
+        assert url is not None, proc.stderr.read() if proc.poll() is not None else "no banner"
+        page = browser.new_page(viewport={"width": 1280, "height": 800})
+        page.goto(url)
+        page.wait_for_selector("canvas", timeout=60000)
+        plan_button = page.get_by_role("button", name="Plan")
+        plan_button.wait_for(timeout=60000)
+        inputs = "() => [...document.querySelectorAll('input')].map(i => i.value)"
+        assert wait_for(lambda: "alpha (a/scene.toml)" in page.evaluate(inputs), 30), page.evaluate(inputs)
+        assert wait_for(lambda: {"/obstacles/2", "/start", "/goal"} <= nodes(page), 30)
+        plan_button.click()
+        assert wait_for(lambda: "/path/best" in nodes(page), 60), page.inner_text("body")
+        assert wait_for(lambda: "done" in page.inner_text("body"), 60)
+        page.close()
+    finally:
+        proc.terminate()
+        try:
+            _, err = proc.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            err = ""
+    assert "Traceback" not in err and "ValueError" not in err, err
+
+
+def test_the_file_box_opens_files_under_the_scene_root_only(browser, own_scenes):
+    root = own_scenes["root"]
+    app = ViewerApp("forest", port=0, scene_root=root / "a")
+    try:
+        page, session = open_page(browser, app)
+        assert session.scene.name == "forest"
+        session.scene_file.value = "scene.toml"  # relative to the root
+        page.get_by_role("button", name="Open scene").click()
+        assert wait_for(lambda: session.scene is not None and session.scene.name == "alpha", 20)
+        assert session.scene_pick.value == "alpha (scene.toml)" and "alpha (scene.toml)" in session.scene_pick.options
+        for text in ("../b/scene.toml", str(root / "b" / "scene.toml"), "/etc/hostname"):
+            session.scene_file.value = text
+            page.get_by_role("button", name="Open scene").click()
+            assert wait_for(lambda: "outside the scene root" in session.status.content, 10), session.status.content
+            assert session.scene.name == "alpha"  # the old scene stays
+        assert wait_for(lambda: "outside the scene root" in page.inner_text("body"), 10)
+        session.scene_file.value = ""
+        session.scene_pick.value = "forest"
+        page.get_by_role("button", name="Open scene").click()
+        assert wait_for(lambda: session.scene.name == "forest", 20)
+        page.close()
+    finally:
+        app.stop()

@@ -7,6 +7,7 @@ runs = 3                         # runs per planner and scene
 seed = 1                         # base seed
 progress_interval = 0.05         # seconds between cost samples
 scenes = ["forest", "path/to/scene.toml", "path/to/Easy.cfg"]   # shipped names or paths (relative to this file)
+                                 # each scene is labelled by its own name key (else its file's stem)
 [[planners]]
 planner = "ib-rrt"               # ours: ib-rrt | ikn-rrt | i-rrt-star ...
 optimiser = "shortcut"           # optional
@@ -30,7 +31,7 @@ import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from oirrt3d.loader import resolve_scene
+from oirrt3d.loader import resolve_scene, scene_name
 from oirrt3d.optimisers import OPTIMISERS
 from oirrt3d.planners import PLANNERS
 from oirrt3d.scene import SceneError
@@ -93,11 +94,22 @@ class BenchmarkConfig:
     seed: int
     progress_interval: float
     scenes: tuple[str, ...]
+    """Shipped names, or absolute paths (resolved against the benchmark file on the client, so
+    that workers started anywhere find the same files)."""
     planners: tuple[PlannerEntry, ...]
     source: str = ""
+    labels: tuple[str, ...] = ()
+    """Each scene's label: its ``name`` key, else its file's stem (default: derived)."""
+
+    def __post_init__(self) -> None:
+        if not self.labels:
+            object.__setattr__(self, "labels", tuple(scene_name(s) for s in self.scenes))
+        if len(self.labels) != len(self.scenes):
+            raise ValueError("labels: expected one per scene")
 
     def scene_label(self, scene: str) -> str:
-        return Path(scene).stem if Path(scene).suffix else scene
+        """The label of one of :attr:`scenes` (the experiment's name in the database)."""
+        return self.labels[self.scenes.index(scene)]
 
     def run_seed(self, scene: str, planner: str, run: int) -> int:
         """The seed of run ``run`` of a planner on a scene: derived from the base seed and the
@@ -157,20 +169,26 @@ def load_config(path: str | Path, runs: int | None = None, time_limit: float | N
     scenes = data["scenes"]
     if not isinstance(scenes, list) or not scenes or not all(isinstance(s, str) for s in scenes):
         raise err("scenes", "expected a non-empty list of scene names or paths")
-    resolved = []
+    resolved: list[str] = []
+    labels: list[str] = []
     for i, s in enumerate(scenes):
-        candidate = (path.parent / s) if not Path(s).is_absolute() else Path(s)
-        target = str(candidate) if candidate.is_file() else s
+        candidate = path.parent / s  # an absolute s stays itself
+        target = str(candidate.resolve()) if candidate.is_file() else s
         try:
             resolve_scene(target)
+            label = scene_name(target)
         except SceneError:
-            raise err(
-                f"scenes[{i}]", f"{s!r} is neither a file (relative to the benchmark) nor a shipped scene"
-            ) from None
+            if not candidate.is_file():
+                exc = SceneError(f"{s!r} is neither a file (relative to the benchmark) nor a shipped scene")
+            raise err(f"scenes[{i}]", str(exc)) from None
+        if label in labels:
+            j = labels.index(label)
+            if target == resolved[j]:
+                raise err(f"scenes[{i}]", f"{target} is the same scene as scenes[{j}]")
+            clash = f"{target} and scenes[{j}] ({resolved[j]}) are both named {label!r}"
+            raise err(f"scenes[{i}]", f"{clash}; give one a different name key")
         resolved.append(target)
-    labels = [Path(s).stem if Path(s).suffix else s for s in resolved]
-    if len(set(labels)) != len(labels):
-        raise err("scenes", "two scenes have the same name")
+        labels.append(label)
 
     entries = data["planners"]
     if not isinstance(entries, list) or not entries:
@@ -231,4 +249,6 @@ def load_config(path: str | Path, runs: int | None = None, time_limit: float | N
                 make_planner(probe, p.planner, p.optimiser, p.optimiser_options or None, **p.options)
             except ValueError as exc:
                 raise err(f"planners[{i}]", str(exc)) from None
-    return BenchmarkConfig(name, limit, count, seed, interval, tuple(resolved), tuple(planners), str(path))
+    return BenchmarkConfig(
+        name, limit, count, seed, interval, tuple(resolved), tuple(planners), str(path.resolve()), tuple(labels)
+    )

@@ -6,6 +6,7 @@ import json
 import math
 import os
 import resource
+import socket
 import subprocess
 import sys
 import time
@@ -27,16 +28,36 @@ from oirrt3d.benchmark.database import (
     open_database,
 )
 from oirrt3d.results import cost_at
+from oirrt3d.scene import SceneError
 
 _SCENES: dict[str, object] = {}  # per worker process: loading a big mesh once is enough
 
 
 def scene_for(path: str):
-    from oirrt3d.loader import load_scene
+    """The scene of a job, loaded once per process. A scene this process cannot find is an error
+    that names the worker and the path it looked for."""
+    from oirrt3d.loader import load_scene, resolve_scene
 
     if path not in _SCENES:
+        try:
+            resolve_scene(path)
+        except SceneError:
+            raise SceneError(
+                f"worker {worker_name()}: scene {path}: no such file here (a benchmark's scene files must exist"
+                " at the same absolute path on every worker)"
+            ) from None
         _SCENES[path] = load_scene(path)
     return _SCENES[path]
+
+
+def worker_name() -> str:
+    """This process, for messages: its Dask worker address, else host and process id."""
+    try:
+        from dask.distributed import get_worker
+
+        return get_worker().address
+    except (ImportError, ValueError):
+        return f"{socket.gethostname()} (pid {os.getpid()})"
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,16 @@
-"""The planners and :func:`plan`, the one call that runs any of them."""
+"""The planners and :func:`plan`, the one call that runs any of them.
+
+Without a planner named, :func:`plan`, :func:`make_planner`, ``oirrt3d plan`` and the viewer
+run :data:`DEFAULT`: WP OIB-RRT with RRT-Connect's first path and the planner's own cost as the
+informed bound, the best of our configurations in the side-by-side study with OMPL (ahead of
+OMPL's best on all eleven problems at 10 s; docs/performance.md). The paper's plain IB-RRT is
+``planner="ib-rrt"``.
+"""
 
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 from oirrt3d.optimisers import OPTIMISERS, PathOptimiser
 from oirrt3d.planners.base import Planner, PlanResult, Progress, ProgressCallback
@@ -20,6 +28,44 @@ PLANNERS = {
 IKN_DEFAULT_K = 10
 
 
+@dataclasses.dataclass(frozen=True)
+class Recommended:
+    """The configuration run when no planner is named.
+
+    Attributes
+    ----------
+    planner, optimiser : str
+    options : dict
+        Planner options; any given alongside take precedence.
+    name : str
+        How lists and pickers show it.
+    """
+
+    planner: str
+    optimiser: str
+    options: dict
+    name: str
+
+
+DEFAULT = Recommended(
+    "ib-rrt",
+    "wrapping",
+    {"first_tree": "connect", "informed_cost": "planner"},
+    "WP OIB-RRT (connect, planner cost)",
+)
+"""What runs when no planner is named (see the module docstring)."""
+
+
+def resolve_default(
+    planner: str | None, optimiser: str | None, options: dict[str, Any]
+) -> tuple[str, str | None, dict[str, Any]]:
+    """``(planner, optimiser, options)`` with :data:`DEFAULT` filled in when ``planner`` is None:
+    its optimiser unless another is given, its options under those given."""
+    if planner is not None:
+        return planner, optimiser, options
+    return DEFAULT.planner, optimiser or DEFAULT.optimiser, {**DEFAULT.options, **options}
+
+
 def _options(cls, name: str, options: dict):
     fields = {f.name for f in dataclasses.fields(cls)}
     unknown = sorted(set(options) - fields)
@@ -29,13 +75,24 @@ def _options(cls, name: str, options: dict):
 
 
 def make_planner(
-    problem, planner: str = "ib-rrt", optimiser: str | None = None, optimiser_options: dict | None = None, **options
+    problem: Any,
+    planner: str | None = None,
+    optimiser: str | None = None,
+    optimiser_options: dict | None = None,
+    **options: Any,
 ) -> Planner:
-    """Build a planner by name (see :data:`PLANNERS`), optionally with a path optimiser (see
-    :data:`oirrt3d.optimisers.OPTIMISERS`), with the planner's options as keywords."""
+    """Build a planner by name (see :data:`PLANNERS`; None: :data:`DEFAULT`), optionally with a
+    path optimiser (see :data:`oirrt3d.optimisers.OPTIMISERS`), with the planner's options as
+    keywords.
+
+    The planner works on its own clone of the problem's checker (``checker.clone()``), so a scene
+    may be queried, or planned on by other planners, from other threads meanwhile.
+    """
     problem = as_problem(problem)
+    planner, optimiser, options = resolve_default(planner, optimiser, options)
     if planner not in PLANNERS:
         raise ValueError(f"planner: expected one of {', '.join(PLANNERS)}, got {planner!r}")
+    problem = problem.with_checker(problem.checker.clone())
     hook = None
     if optimiser is not None:
         hook = PathOptimiser(problem, optimiser, **(optimiser_options or {}))
@@ -63,22 +120,25 @@ def planner_names() -> list[tuple[str, str | None, str]]:
 
 
 def plan(
-    scene_or_problem,
-    planner: str = "ib-rrt",
+    scene_or_problem: Any,
+    planner: str | None = None,
     time_limit: float | None = None,
     max_iterations: int | None = None,
     seed: int | None = None,
     progress: ProgressCallback | None = None,
     optimiser: str | None = None,
     optimiser_options: dict | None = None,
-    **options,
+    **options: Any,
 ) -> PlanResult:
     """Plan on a scene or problem with one of the planners.
 
     Parameters
     ----------
     scene_or_problem : Scene or Problem
-    planner : {"ib-rrt", "ikn-rrt", "i-rrt-star"}
+    planner : {"ib-rrt", "ikn-rrt", "i-rrt-star"}, optional
+        Default: :data:`DEFAULT` (WP OIB-RRT, ``first_tree="connect"``,
+        ``informed_cost="planner"``; ``optimiser`` and ``options`` given with it replace its
+        parts).
     time_limit : float, optional
         Seconds; default 5 when no ``max_iterations`` is given.
     max_iterations : int, optional
@@ -99,6 +159,7 @@ def plan(
 
 
 __all__ = [
+    "DEFAULT",
     "PLANNERS",
     "InformedRRT",
     "InformedRRTOptions",

@@ -7,16 +7,25 @@ import math
 import threading
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import viser
 import viser.uplot
 
-from oirrt3d.loader import load_scene, shipped_scenes
-from oirrt3d.planners import planner_names
+from oirrt3d.loader import load_scene, scene_name, shipped_scenes
+from oirrt3d.planners import DEFAULT, planner_names
 from oirrt3d.results import cost_at, result_json
 from oirrt3d.scene import SceneError
-from oirrt3d.viewer.session import EdgeChunker, PlanningJob, edges_to_world, ellipsoid_mesh, path_segments, to_world
+from oirrt3d.viewer.session import (
+    EdgeChunker,
+    PlanningJob,
+    SceneRoot,
+    edges_to_world,
+    ellipsoid_mesh,
+    path_segments,
+    to_world,
+)
 
 COLOURS = {
     "obstacle": (150, 160, 180),
@@ -28,7 +37,10 @@ COLOURS = {
     "invalid": (255, 0, 0),
     "samples": (120, 120, 120),
 }
-NAMES = {name: (planner, optimiser) for planner, optimiser, name in planner_names()}
+NAMES: dict[str, tuple[str, str | None, dict]] = {DEFAULT.name: (DEFAULT.planner, DEFAULT.optimiser, DEFAULT.options)}
+NAMES.update({name: (planner, optimiser, {}) for planner, optimiser, name in planner_names()})
+"""What the planner picker offers: the default first, then the fifteen, each ``(planner,
+optimiser, options)``."""
 
 
 def parse_options(text: str, what: str = "options") -> dict:
@@ -76,6 +88,7 @@ class Session:
         self.raw_trace: list = []
         self.best_path = self.raw_path = None
         self.lock = threading.Lock()
+        self.check_lock = threading.Lock()
         self.closed = False
         self.nodes: dict = {}
         self._last_counts = (0.0, 0)
@@ -84,13 +97,14 @@ class Session:
     # ----------------------------------------------------------------- GUI
     def _build_gui(self) -> None:
         gui = self.client.gui
-        shipped = list(shipped_scenes())
         with gui.add_folder("Scene"):
-            self.scene_pick = gui.add_dropdown("Shipped", shipped, initial_value=self.app.scene_name or shipped[0])
-            self.scene_file = gui.add_text("Or a file", "")
+            self.scene_pick = gui.add_dropdown("Scene", list(self.app.catalogue()), initial_value=self.app.initial)
+            self.scene_file = gui.add_text(
+                "Or a file", "", hint=f"a scene file under {self.app.scene_root.root} (relative to it), or a name"
+            )
             open_button = gui.add_button("Open scene")
         with gui.add_folder("Planner"):
-            self.planner_pick = gui.add_dropdown("Planner", list(NAMES), initial_value="RS OIB-RRT")
+            self.planner_pick = gui.add_dropdown("Planner", list(NAMES), initial_value=DEFAULT.name)
             self.planner_options = gui.add_text(
                 "Planner options", "", hint="KEY=VALUE, comma-separated, e.g. informed_cost=planner (see the README)"
             )
@@ -125,7 +139,7 @@ class Session:
             html_button = gui.add_button("Snapshot (HTML)")
             json_button = gui.add_button("Path (JSON)")
 
-        open_button.on_click(lambda _: self.open_scene(self.scene_file.value.strip() or self.scene_pick.value))
+        open_button.on_click(lambda _: self.open_from_page())
         self.plan_button.on_click(lambda _: self.plan())
         self.stop_button.on_click(lambda _: self.stop())
         for box in (self.show_tree, self.show_samples, self.show_ellipsoid, self.show_raw, self.show_best):
@@ -137,15 +151,36 @@ class Session:
         self.status.content = f"**Status:** {text}"
 
     # ----------------------------------------------------------------- scene
+    def _not_opened(self, what: str, reason: Exception | str) -> bool:
+        self.set_status(f"cannot open **{what}**: {reason}")
+        self.client.add_notification("Scene not loaded", str(reason), color="red", auto_close_seconds=10.0)
+        return False
+
+    def open_from_page(self) -> bool:
+        """The "Open scene" button: the file typed in the box (only under the scene root), or else
+        the scene picked. A file opened joins the picker."""
+        text = self.scene_file.value.strip()
+        if not text:
+            return self.open_scene(self.app.catalogue()[self.scene_pick.value])
+        try:
+            target = self.app.scene_root.resolve(text)
+        except ValueError as exc:
+            return self._not_opened(text, exc)
+        label = self.app.add_scene(target)
+        if not self.open_scene(self.app.catalogue()[label]):
+            return False
+        self.scene_pick.options = tuple(self.app.catalogue())
+        self.scene_pick.value = label
+        return True
+
     def open_scene(self, name: str) -> bool:
-        """Load and draw a scene; an error is shown in the page and the old scene stays."""
+        """Load and draw a scene (a shipped name or a path; the caller has checked where it may
+        come from); an error is shown in the page and the old scene stays."""
         self.stop()
         try:
             scene = load_scene(name, validate=False)
         except (SceneError, ValueError, OSError) as exc:
-            self.set_status(f"cannot open **{name}**: {exc}")
-            self.client.add_notification("Scene not loaded", str(exc), color="red", auto_close_seconds=10.0)
-            return False
+            return self._not_opened(str(name), exc)
         self.scene = scene
         self.start, self.goal = scene.start.copy(), scene.goal.copy()
         s = self.client.scene
@@ -181,7 +216,7 @@ class Session:
             )
             gizmo.on_update(lambda ev, key=key: self._moved(key, ev))
             self.markers[key] = gizmo
-            self._draw_robot(key, valid=scene.is_valid(q))
+            self._draw_robot(key, valid=self._valid(q))
         self.view = (tuple(0.5 * (lo + hi) + np.array([0.6, -1.0, 0.8]) * extent), tuple(0.5 * (lo + hi)))
         self.look()
         self.chunker = EdgeChunker()
@@ -225,33 +260,37 @@ class Session:
             q[:3] = position
         q = self.scene.space.clip(q)
         setattr(self, key, q)
-        valid = self.scene.is_valid(q)
+        valid = self._valid(q)
         self._draw_robot(key, valid)
         if not valid:
             self.stop()
             self.set_status(f"the {key} is **in collision** (or outside the bounds): move it to plan")
             return
-        if self.replan.value and self.scene.is_valid(self.start if key == "goal" else self.goal):
+        if self.replan.value and self._valid(self.start if key == "goal" else self.goal):
             self.plan()
+
+    def _valid(self, q: np.ndarray) -> bool:
+        """The scene's state check, from any of viser's callback threads (one at a time: the
+        scene's checker serves one thread; planning works on its own clone)."""
+        with self.check_lock:
+            return self.scene is not None and self.scene.is_valid(q)
 
     # ----------------------------------------------------------------- planning
     def problem(self):
-        from oirrt3d.problem import Problem
-
-        s = self.scene
-        return Problem(s.space, self.start, self.goal, s.checker, s.goal_tolerance, s.name)
+        """The scene's problem between the start and goal shown (which may have been dragged)."""
+        return self.scene.problem.with_ends(self.start, self.goal)
 
     def plan(self) -> None:
         if self.scene is None:
             return
         self.stop()
         for key in ("start", "goal"):
-            if not self.scene.is_valid(getattr(self, key)):
+            if not self._valid(getattr(self, key)):
                 self.set_status(f"the {key} is **in collision**: not planning")
                 return
-        planner, optimiser = NAMES[self.planner_pick.value]
+        planner, optimiser, preset = NAMES[self.planner_pick.value]
         try:
-            planner_options = parse_options(self.planner_options.value, "planner options")
+            planner_options = {**preset, **parse_options(self.planner_options.value, "planner options")}
             options = parse_options(self.optimiser_options.value, "optimiser options")
             if options and optimiser is None:
                 raise ValueError(f"{self.planner_pick.value} has no optimiser to take options")
@@ -450,8 +489,9 @@ class Session:
                 "path": None if self.best_path is None else np.asarray(self.best_path).tolist(),
                 "trace": [list(x) for x in self.trace],
             }
-        planner, optimiser = NAMES.get(self.planner_pick.value, (None, None))
-        return result_json(self.scene.name, result, optimiser, int(self.seed.value), float(self.time_limit.value), None)
+        job = self.job  # the run behind the result, whatever the GUI shows now
+        optimiser = None if job.planner.optimiser is None else job.planner.optimiser.name
+        return result_json(self.scene.name, result, optimiser, job.seed, job.time_limit, None)
 
     def export_json(self) -> None:
         if self.scene is None:
@@ -502,14 +542,42 @@ class Session:
 
 
 class ViewerApp:
-    """The viewer server. Binds 127.0.0.1 unless another host is asked for."""
+    """The viewer server: every browser tab is its own :class:`Session`.
+
+    Parameters
+    ----------
+    scene : str or path, optional
+        The scene each new tab opens (a shipped name or any file; default ``"default"``).
+    host, port
+        Where to listen; 127.0.0.1 (this machine only) unless another host is asked for.
+    replay : Replay, optional
+        A stored benchmark run that each new tab shows instead.
+    scene_root : path, optional
+        The folder whose scene files the page's file box may open (and the shipped scenes);
+        default the current directory. Scenes given here in Python or on the command line may be
+        anywhere.
+
+    Threads: viser calls each session's callbacks from its own threads; planning runs in one more
+    thread per session on a clone of the scene's checker, and the session's own queries (a dragged
+    start or goal) hold the session's lock.
+    """
 
     def __init__(
-        self, scene: str | None = None, host: str = "127.0.0.1", port: int = 8080, replay: Replay | None = None
+        self,
+        scene: str | Path | None = None,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        replay: Replay | None = None,
+        scene_root: str | Path | None = None,
     ) -> None:
-        self.scene_name, self.replay = scene, replay
-        if scene is not None:
-            load_scene(scene, validate=False)  # fail now, on the command line, for a bad scene
+        self.replay = replay
+        self.scene_root = SceneRoot(Path.cwd() if scene_root is None else scene_root)
+        self._lock = threading.Lock()
+        self._catalogue = {name: str(path) for name, path in shipped_scenes().items()}
+        first = replay.scene if replay is not None else (scene or "default")
+        load_scene(first, validate=False)  # fail now, on the command line, for a bad scene
+        self.initial = self.add_scene(first)
+        """The picker's label of the scene each new tab opens."""
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.sessions: dict[int, Session] = {}
         self.server.on_client_connect(self._connect)
@@ -517,7 +585,29 @@ class ViewerApp:
 
     @property
     def port(self) -> int:
+        """The port the server listens on."""
         return self.server.get_port()
+
+    def add_scene(self, name_or_path: str | Path) -> str:
+        """The picker's label of a scene, added to the picker if new: a shipped scene's name, or
+        ``"NAME (path)"`` for a file (its path relative to the scene root where it lies there)."""
+        text = str(name_or_path)
+        if text in self._catalogue and not Path(text).is_file():
+            return text
+        path = Path(text).resolve()
+        shipped = {Path(p): name for name, p in self._catalogue.items()}
+        if path in shipped:
+            return shipped[path]
+        shown = path.relative_to(self.scene_root.root) if path.is_relative_to(self.scene_root.root) else path
+        label = f"{scene_name(path)} ({shown})"
+        with self._lock:
+            self._catalogue.setdefault(label, str(path))
+        return label
+
+    def catalogue(self) -> dict[str, str]:
+        """Picker label -> scene (shipped name's file, or path), in the order added."""
+        with self._lock:
+            return dict(self._catalogue)
 
     def _connect(self, client: viser.ClientHandle) -> None:
         session = Session(self, client)
@@ -525,7 +615,7 @@ class ViewerApp:
         if self.replay is not None:
             session.show_replay(self.replay)
         else:
-            session.open_scene(self.scene_name or "default")
+            session.open_scene(self.catalogue()[self.initial])
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
         session = self.sessions.pop(client.client_id, None)

@@ -7,9 +7,11 @@ import math
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
+from oirrt3d.loader import scenes_dir, shipped_scenes
 from oirrt3d.planners import Progress, make_planner
 from oirrt3d.results import PlanResult
 
@@ -127,6 +129,7 @@ class PlanningJob:
     ) -> None:
         self.planner = make_planner(problem, planner, optimiser, optimiser_options or None, **(planner_options or {}))
         self.result: PlanResult | None = None
+        self.time_limit, self.seed = time_limit, seed
         self._args = (time_limit, seed, on_progress, on_done, interval)
         self.thread = threading.Thread(target=self._run, daemon=True, name="oirrt3d-plan")
 
@@ -153,3 +156,44 @@ class PlanningJob:
     @property
     def running(self) -> bool:
         return self.thread.is_alive()
+
+
+class SceneRoot:
+    """The folders whose scene files the page's file box may open: ``root`` (after resolving
+    ``..`` and links) and the shipped scenes. Anything else is refused with the same message
+    whether or not it exists, so the page learns nothing about the rest of the server.
+
+    Parameters
+    ----------
+    root : path
+        The folder served (``oirrt3d view --scene-root``; default the directory ``view`` was
+        started in).
+    """
+
+    def __init__(self, root: str | Path) -> None:
+        root = Path(root).expanduser()
+        if not root.is_dir():
+            raise ValueError(f"--scene-root: {root} is not a folder")
+        self.root = root.resolve()
+        self.shipped = scenes_dir().resolve()
+
+    def resolve(self, text: str) -> Path | str:
+        """The scene a user typed: a shipped scene's name, or a file under the root (relative
+        paths are relative to it). Raises ValueError with the reason otherwise."""
+        text = text.strip()
+        if not text:
+            raise ValueError("no file given")
+        shipped = shipped_scenes()
+        candidate = Path(text).expanduser()
+        if not candidate.is_absolute():
+            candidate = self.root / candidate
+        real = candidate.resolve()
+        if not (real.is_relative_to(self.root) or real.is_relative_to(self.shipped)):
+            if text in shipped:
+                return text
+            raise ValueError(f"{text}: outside the scene root {self.root}; the viewer opens files only there")
+        if not real.is_file():
+            if text in shipped:
+                return text
+            raise ValueError(f"{text}: no such scene file under {self.root}")
+        return real
