@@ -166,6 +166,34 @@ class Checker(StateValidityChecker, MotionValidator, Protocol):
         ...
 
 
+def bisect_last_valid(
+    check_motion: Callable[[np.ndarray, np.ndarray], bool],
+    space: ConfigurationSpace,
+    a: np.ndarray,
+    b: np.ndarray,
+    tolerance: float,
+) -> LastValid:
+    """How far along ``a -> b`` the segment stays valid, by bisection with ``check_motion``.
+
+    The bracket ``[lo, hi]`` around the first invalid fraction halves until it is at most
+    ``tolerance`` (weighted distance) long. Each step checks only the part not yet known free,
+    ``q(lo) -> q(mid)``: the prefix up to ``lo`` passed already, so the prefix up to ``mid`` is
+    free exactly when that part is, and each check is shorter than the one before.
+    """
+    if check_motion(a, b):
+        return LastValid(True, 1.0)
+    span = space.distance(a, b)
+    lo, hi, q_lo = 0.0, 1.0, a
+    while (hi - lo) * span > tolerance:
+        mid = 0.5 * (lo + hi)
+        q_mid = space.interpolate(a, b, mid)
+        if check_motion(q_lo, q_mid):
+            lo, q_lo = mid, q_mid
+        else:
+            hi = mid
+    return LastValid(False, lo)
+
+
 class CheckerBase:
     """Defaults for the optional parts of :class:`Checker`; subclass it for your own checker.
 
@@ -194,20 +222,10 @@ class CheckerBase:
         return np.array([self.check_motion(x, y) for x, y in zip(a, b, strict=True)], dtype=bool)
 
     def last_valid(self, a: np.ndarray, b: np.ndarray, tolerance: float | None = None) -> LastValid:
-        """Bisection on the sub-segments ``a -> a + s (b - a)`` until the bracket around the first
-        invalid state is at most ``tolerance`` long (default: the checker's ``resolution``)."""
-        if self.check_motion(a, b):
-            return LastValid(True, 1.0)
-        span = self.space.distance(a, b)
+        """:func:`bisect_last_valid` with this checker's ``check_motion`` (default tolerance: its
+        ``resolution``)."""
         tol = self.resolution if tolerance is None else tolerance
-        lo, hi = 0.0, 1.0
-        while (hi - lo) * span > tol:
-            mid = 0.5 * (lo + hi)
-            if self.check_motion(a, self.space.interpolate(a, b, mid)):
-                lo = mid
-            else:
-                hi = mid
-        return LastValid(False, lo)
+        return bisect_last_valid(self.check_motion, self.space, a, b, tol)
 
     def clearance(self, q: np.ndarray) -> float:
         """Not offered by this checker (``specs.clearance`` is False)."""

@@ -558,3 +558,124 @@ def test_the_rpy_motion_bound_holds_and_beats_the_sum_of_angle_changes(scene_cac
     a, b = cases[-1]
     norm_bound = robot.radius * np.linalg.norm(b[3:] - a[3:])
     assert _vertex_path_length(robot, a, b) > norm_bound  # so the cross term cannot be dropped
+
+
+def _first_blocked(checker, space, a, b, steps=60):
+    """The first invalid fraction of ``a -> b`` under ``check_motion`` of its prefixes, by a
+    fine bisection (the reference for last_valid)."""
+    lo, hi = 0.0, 1.0
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        if checker.check_motion(a, space.interpolate(a, b, mid)):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@pytest.mark.parametrize(
+    "name, motion",
+    [
+        ("default", "certified"),
+        ("clutter", "certified"),
+        ("piano", "certified"),
+        ("Easy", "certified"),
+        ("default", "discrete"),
+    ],  # fmt: skip
+)
+def test_last_valid_is_free_up_to_its_fraction_and_tight(scene_cache, name, motion):
+    """``last_valid(a, b)``: the prefix up to the fraction returned passes ``check_motion``, and
+    the first blocked fraction lies within the tolerance after it (the discrete mode: within one
+    of its states)."""
+    scene = scene_cache(name) if motion == "certified" else load_scene(name, motion="discrete")
+    checker, space = scene.checker, scene.space
+    rng = np.random.default_rng(21)
+    a_s, b_s = _segments(scene, rng, m=600)
+    blocked = 0
+    for a, b in zip(a_s, b_s, strict=True):
+        if not (checker.is_valid(a) and space.contains(b)) or checker.check_motion(a, b):
+            continue
+        span = space.distance(a, b)
+        tol = 0.002 * space.extent
+        answer = checker.last_valid(a, b, tolerance=tol)
+        assert not answer.valid and 0.0 <= answer.fraction < 1.0
+        assert checker.check_motion(a, space.interpolate(a, b, answer.fraction)), "the prefix must be free"
+        first = _first_blocked(checker, space, a, b)
+        slack = checker.resolution / span if motion == "discrete" else tol / span
+        assert first - slack - 1e-9 <= answer.fraction <= first + 1e-9
+        blocked += 1
+        if blocked == 25:
+            break
+    assert blocked >= 10
+    free_a = next(q for q in a_s if checker.is_valid(q))
+    assert checker.last_valid(free_a, free_a) == (True, 1.0)
+
+
+def test_last_valid_of_the_users_own_checker():
+    from oracles import segment_hits_box
+
+    from oirrt3d import Problem
+
+    lo, hi = np.array([4.0, 0.0]), np.array([6.0, 8.0])
+    problem = Problem.from_functions(
+        [0, 0], [10, 10], [1, 1], [9, 1], lambda q: not np.all((q >= lo) & (q <= hi)),
+        lambda a, b: not segment_hits_box(a, b, lo, hi),
+    )  # fmt: skip
+    answer = problem.checker.last_valid(np.array([1.0, 1.0]), np.array([9.0, 1.0]), tolerance=1e-3)
+    assert not answer.valid and abs(1.0 + 8.0 * answer.fraction - 4.0) <= 1e-3  # the wall's face at x = 4
+
+
+def test_clones_share_the_world_and_count_their_own_checks(scene_cache):
+    scene = scene_cache("forest")
+    twin = scene.checker.clone()
+    assert twin.world is scene.checker.world and twin is not scene.checker
+    rng = np.random.default_rng(3)
+    a, b = _segments(scene, rng, m=80)
+    before = scene.checker.stats.snapshot()
+    assert [twin.check_motion(x, y) for x, y in zip(a, b, strict=True)] == [
+        scene.checker.check_motion(x, y) for x, y in zip(a, b, strict=True)
+    ]
+    assert twin.stats.motion_checks == 80
+    assert scene.checker.stats.motion_checks - before["motion_checks"] == 80
+    assert twin.specs == scene.checker.specs
+
+
+@pytest.mark.parametrize("name", ["forest", "piano"])
+def test_planning_while_another_thread_hammers_the_scene(scene_cache, name):
+    """Threads: a planner works on a clone of the scene's checker, so another thread may query the
+    scene meanwhile; every path returned passes an independent re-check."""
+    import threading
+
+    from oirrt3d.planners import make_planner
+    from oirrt3d.problem import verify_path
+
+    scene = scene_cache(name)
+    stop, answers = threading.Event(), []
+    rng = np.random.default_rng(5)
+    qs = scene.space.sample_uniform(rng, 300)
+    expected = [scene.is_valid(q) for q in qs]
+
+    def hammer():
+        i = 0
+        while not stop.is_set():
+            q = qs[i % len(qs)]
+            answers.append(scene.is_valid(q) == expected[i % len(qs)])
+            scene.check_motion(q, qs[(i + 1) % len(qs)])
+            i += 1
+
+    paths = []
+    thread = threading.Thread(target=hammer)
+    thread.start()
+    try:
+        for seed in range(3):
+            planner = make_planner(scene, "ib-rrt", optimiser="wrapping")
+            assert planner.checker is not scene.checker
+            result = planner.solve(max_iterations=1500 if name == "forest" else 3000, seed=seed)
+            if result.solved:
+                paths.append(result.path)
+    finally:
+        stop.set()
+        thread.join()
+    fresh = load_scene(scene.path)
+    assert paths and all(verify_path(fresh.problem, p) for p in paths)
+    assert len(answers) > 100 and all(answers), "the scene's own answers stayed right"

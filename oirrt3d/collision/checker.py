@@ -14,7 +14,7 @@ from oirrt3d.collision.world import CollisionWorld
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robot import Robot
 from oirrt3d.space import ConfigurationSpace
-from oirrt3d.validity import CheckerSpecs, CheckStats, LastValid
+from oirrt3d.validity import CheckerSpecs, CheckStats, LastValid, bisect_last_valid
 
 MOTION_MODES = ("certified", "discrete")
 
@@ -129,18 +129,11 @@ class FCLChecker:
             self.stats.check_time += time.perf_counter() - t0
 
     def last_valid(self, a: np.ndarray, b: np.ndarray, tolerance: float | None = None) -> LastValid:
-        """How far along ``a -> b`` the robot stays free (see :class:`~oirrt3d.validity.LastValid`):
-        capsule sweeps bisected to within ``tolerance`` (weighted distance, default
-        ``resolution``), or forward conservative advancement for mesh robots."""
-        t0 = time.perf_counter()
-        self.stats.motion_checks += 1
-        try:
-            if not (self._state.in_bounds(a) and self._state.in_bounds(b)):
-                return LastValid(False, 0.0)
-            tol = self.resolution if tolerance is None else float(tolerance)
-            return self._motion.last_valid(a, b, tol)
-        finally:
-            self.stats.check_time += time.perf_counter() - t0
+        """How far along ``a -> b`` the robot stays free (see :class:`~oirrt3d.validity.LastValid`),
+        to within ``tolerance`` (weighted distance, default ``resolution``): bisection with
+        :meth:`check_motion` on the part not yet known free (each counts as a motion check)."""
+        tol = self.resolution if tolerance is None else float(tolerance)
+        return bisect_last_valid(self.check_motion, self.space, a, b, tol)
 
     # ------------------------------------------------------------------ distances
     def clearance(self, q: np.ndarray) -> float:

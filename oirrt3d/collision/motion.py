@@ -9,6 +9,8 @@ A segment is certified, never sampled, unless the approximate mode is asked for:
   any of its points moves (:meth:`~oirrt3d.robot.Robot.motion_bound`) against the clearance;
 * :class:`DiscreteMotion`: states ``resolution`` apart (approximate; it can step over thin walls).
 
+(The last-valid query is a bisection over these checks: :func:`oirrt3d.validity.bisect_last_valid`.)
+
 Each assumes both ends inside the bounds (:class:`~oirrt3d.collision.FCLChecker` tests that) and
 needs one inside test only, at the start: with no surface contact along the motion, every part of
 the robot stays on the side of each surface where it starts.
@@ -24,7 +26,6 @@ import numpy as np
 
 from oirrt3d.collision.distance import Clearance
 from oirrt3d.collision.state import StateValidity
-from oirrt3d.validity import LastValid
 
 PROBES = (1.0, 0.5, 0.25, 0.75)
 """Where a mesh robot's segment is probed before advancement: the end, then bisection order."""
@@ -136,23 +137,6 @@ class CapsuleMotion:
                 ok[rows[j]] = False
         stats.backend_time += backend
 
-    def last_valid(self, a: np.ndarray, b: np.ndarray, tolerance: float) -> LastValid:
-        """Bisection with capsule sweeps from ``a``, to within ``tolerance`` of the first contact."""
-        if self.check(a, b):
-            return LastValid(True, 1.0)
-        if self.state.collides(a):
-            return LastValid(False, 0.0)
-        space = self.state.space
-        pa, span = self._origin(a), space.distance(a, b)
-        lo, hi = 0.0, 1.0
-        while (hi - lo) * span > tolerance:
-            mid = 0.5 * (lo + hi)
-            if self._sweep_hits(pa, self._origin(space.interpolate(a, b, mid))):
-                hi = mid
-            else:
-                lo = mid
-        return LastValid(False, lo)
-
 
 class AdvancementMotion:
     """Segments of a mesh robot, certified by conservative advancement.
@@ -218,31 +202,6 @@ class AdvancementMotion:
             intervals += ((sm, dm, s1, d1), (s0, d0, sm, dm))
         return True
 
-    def last_valid(self, a: np.ndarray, b: np.ndarray, tolerance: float) -> LastValid:
-        """Forward conservative advancement from ``a``: step by what the clearance allows until
-        the robot is within the contact tolerance of an obstacle, or the segment ends.
-
-        Each step ``(d - tol / 2) / speed`` keeps the clearance above half the tolerance, so the
-        fraction returned is free; it stops within ``tolerance`` (weighted distance) of the
-        contact or where the clearance falls to the contact tolerance, whichever comes first.
-        """
-        if self.check(a, b):
-            return LastValid(True, 1.0)
-        state, space = self.state, self.state.space
-        if state.collides(a) or state.inside_solid(a):
-            return LastValid(False, 0.0)
-        speed = self.robot.motion_bound(a, b)
-        tol, span = self.tolerance, space.distance(a, b)
-        s = 0.0
-        while s < 1.0:
-            d = self.clearance.raw(space.interpolate(a, b, s))
-            step = (d - 0.5 * tol) / speed
-            if d <= tol or step * span <= tolerance:
-                break
-            s = min(1.0, s + step)
-        # s = 1 only if rounding made the check and the advancement disagree at the end.
-        return LastValid(False, s)
-
 
 class DiscreteMotion:
     """The approximate mode: the end, the start, then states ``resolution`` apart in order."""
@@ -265,13 +224,3 @@ class DiscreteMotion:
         """:meth:`check` of every row, bounds included."""
         in_bounds = self.state.in_bounds
         return np.array([in_bounds(x) and in_bounds(y) and self.check(x, y) for x, y in zip(a, b, strict=True)])
-
-    def last_valid(self, a: np.ndarray, b: np.ndarray, tolerance: float) -> LastValid:
-        """The last of the states ``resolution`` apart before the first that collides."""
-        space, collides, steps = self.state.space, self.state.collides, self._steps(a, b)
-        if collides(a):
-            return LastValid(False, 0.0)
-        for i in range(1, steps + 1):
-            if collides(space.interpolate(a, b, i / steps)):
-                return LastValid(False, (i - 1) / steps)
-        return LastValid(True, 1.0)
