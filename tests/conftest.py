@@ -2,13 +2,21 @@
 
 from __future__ import annotations
 
+import os
 import textwrap
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 from oracles import SCENES
 
 import oirrt3d
+
+# Property tests draw the same examples on every run (the suite is deterministic); set
+# HYPOTHESIS_PROFILE=explore to search with fresh random examples, many more of them.
+settings.register_profile("repeatable", derandomize=True, deadline=None, print_blob=True)
+settings.register_profile("explore", deadline=None, max_examples=1000, print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
 
 
 @pytest.fixture

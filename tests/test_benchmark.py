@@ -53,6 +53,7 @@ def counts(db):
         conn.close()
 
 
+@pytest.mark.slow
 def test_small_benchmark_end_to_end(small, tmp_path):
     config = load_config(small)
     assert [p.name for p in config.planners] == ["RS OIB-RRT", "I-RRT* (radius)", "InformedRRTstar"]
@@ -103,6 +104,7 @@ def test_small_benchmark_end_to_end(small, tmp_path):
     assert (out / "small-default-convergence.png").stat().st_size > 20000
 
 
+@pytest.mark.slow
 def test_a_killed_benchmark_resumes_exactly(small, tmp_path):
     db = tmp_path / "r.db"
     cmd = [sys.executable, "-m", "oirrt3d", "bench", str(small), "--db", str(db), "--workers", "2", "--runs", "4"]
@@ -127,6 +129,7 @@ def test_a_killed_benchmark_resumes_exactly(small, tmp_path):
     assert f"{24 - len(done)} runs done now" in out.stdout
 
 
+@pytest.mark.slow
 def test_dask_local_cluster(small, tmp_path):
     pytest.importorskip("dask.distributed")
     from dask.distributed import LocalCluster
@@ -206,6 +209,7 @@ def test_bad_databases_and_cli_errors(small, tmp_path):
     assert json.loads(json.dumps(load_run(open_database(db), 1)))["solved"] == 1
 
 
+@pytest.mark.slow
 def test_each_ompl_planner_solves_and_is_rechecked(tmp_path):
     pytest.importorskip("ompl")
     text = "time_limit = 0.5\nruns = 1\nscenes = ['default']\n"

@@ -1,16 +1,14 @@
 import numpy as np
 import pytest
 import trimesh
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from oracles import SCENES, point_mesh_distance, ray_parity_inside
 
 from oirrt3d import load_scene
 from oirrt3d.meshes import Solid, winding_numbers
 
-PROPERTY = settings(
-    derandomize=True, deadline=None, max_examples=60, suppress_health_check=[HealthCheck.function_scoped_fixture]
-)
+PROPERTY = settings(max_examples=60)
 
 ROOM = """
 [robot]

@@ -3,7 +3,7 @@ import time
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from oracles import segment_hits_box
 
@@ -243,7 +243,7 @@ def test_shortcut_budget_model_is_stored_and_refits():
     assert fake.check_budget(problem, long_path) == 77
 
 
-PROPERTY = settings(derandomize=True, deadline=None, max_examples=12, suppress_health_check=list(HealthCheck))
+PROPERTY = settings(max_examples=12)
 
 
 @pytest.fixture(scope="module")

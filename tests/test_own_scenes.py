@@ -88,6 +88,7 @@ def test_bench_labels_scenes_by_their_names_and_resolves_paths(own_scenes, tmp_p
         load_config(config_file)
 
 
+@pytest.mark.slow
 def test_dask_workers_started_elsewhere_find_the_scenes(own_scenes, tmp_path, monkeypatch):
     pytest.importorskip("dask.distributed")
     from dask.distributed import Client, LocalCluster
@@ -115,6 +116,7 @@ def test_dask_workers_started_elsewhere_find_the_scenes(own_scenes, tmp_path, mo
         execute(job)
 
 
+@pytest.mark.slow
 def test_calibrate_on_own_scenes_writes_where_asked_and_to_the_user_folder(own_scenes, tmp_path):
     root = own_scenes["root"]
     out = root / "model.json"

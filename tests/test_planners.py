@@ -1,6 +1,5 @@
 import math
 import threading
-import time
 
 import numpy as np
 import pytest
@@ -11,6 +10,7 @@ from oirrt3d import Problem
 from oirrt3d.optimisers import OPTIMISERS
 from oirrt3d.planners import PLANNERS, make_planner, plan, planner_names
 from oirrt3d.problem import verify_path
+from oirrt3d.results import cost_at
 
 # scene -> (seed, iteration cap): the cap is several times what the seed needs for a first path
 SCENES = {
@@ -70,9 +70,9 @@ def test_runs_are_reproducible_bit_for_bit(scene_cache, planner):
     assert not np.array_equal(a.path, c.path)
 
 
-def hyperbox_problem(n):
+def hyperbox_checks(n):
     """[0, 10]^n with a wall across axis 0 (a slot at 7 < q1 < 9.5 goes through) and a hyper-cube
-    near the start, as boxes with the user's own exact state and segment checks."""
+    near the start, as boxes: the user's own exact state and segment checks."""
     big = 1e9
     boxes = [
         (np.r_[4.5, -big, [-big] * (n - 2)], np.r_[5.5, 7.0, [big] * (n - 2)]),
@@ -86,8 +86,13 @@ def hyperbox_problem(n):
     def motion(a, b):
         return not any(segment_hits_box(a, b, lo, hi) for lo, hi in boxes)
 
+    return valid, motion
+
+
+def hyperbox_problem(n, motion=None):
+    valid, exact = hyperbox_checks(n)
     start, goal = np.full(n, 1.0), np.full(n, 9.0)
-    return Problem.from_functions(np.zeros(n), np.full(n, 10.0), start, goal, valid, motion)
+    return Problem.from_functions(np.zeros(n), np.full(n, 10.0), start, goal, valid, motion or exact)
 
 
 @pytest.mark.parametrize("n", [2, 5, 10])
@@ -125,42 +130,65 @@ def test_an_obvious_problem_stops_at_the_optimum():
     assert result.stats["iterations"] < 10000  # stopped early: nothing left to improve
 
 
-def test_irrt_star_converges_and_beats_ib_rrt(scene_cache):
+@pytest.mark.slow
+def test_irrt_star_converges_where_ib_rrt_does_not(scene_cache):
+    """Over ten seeds: I-RRT*'s cost keeps falling with more iterations and ends below IB-RRT's
+    (the paper's non-converging benchmark) at the same iteration count, at the median."""
     scene = scene_cache("default")
-    star = plan(scene, "i-rrt-star", max_iterations=6000, seed=1)
-    assert len(star.trace) >= 5
-    assert star.cost < 1.1 * scene.space.distance(scene.start, scene.goal) * 1.2
-    rrt = plan(scene, "ib-rrt", max_iterations=6000, seed=1)
-    assert star.cost < rrt.cost
+    star = [plan(scene, "i-rrt-star", max_iterations=3000, seed=s) for s in range(10)]
+    rrt = [plan(scene, "ib-rrt", max_iterations=3000, seed=s) for s in range(10)]
+    assert all(r.solved for r in star + rrt)
+    assert np.median([len(r.trace) for r in star]) >= 5, "I-RRT* improves its path many times"
+    assert np.median([r.cost for r in star]) < np.median([r.cost for r in rrt])
+    early = [cost_at(r.trace, r.trace[0][0]) for r in star]
+    assert np.median([r.cost for r in star]) < np.median(early)
 
 
-def test_tree_pruning_shrinks_the_tree(scene_cache):
+def test_tree_pruning_removes_what_cannot_improve(scene_cache):
+    """Pruning removes the nodes whose d(start, v) + d(v, goal) exceeds the best cost (unless a
+    descendant is kept). A prune follows whenever the best cost falls by ``prune_threshold``, so at
+    the end few nodes lie outside final cost / (1 - prune_threshold); with a threshold that prunes
+    only at the first path, many more do."""
     scene = scene_cache("forest")
-    planner = make_planner(scene, "i-rrt-star")
-    sizes = []
-    planner.solve(max_iterations=4000, seed=2, progress=lambda p: sizes.append(p.nodes), progress_interval=0.0)
-    assert any(b < a for a, b in zip(sizes, sizes[1:], strict=False)), "the tree never shrank"
-    unpruned = make_planner(scene, "i-rrt-star", prune_threshold=0.0)
-    assert unpruned.options.prune_threshold == 0.0
+
+    def outside(threshold: float, seed: int) -> tuple[float, list[int]]:
+        planner = make_planner(scene, "i-rrt-star", prune_threshold=threshold)
+        sizes: list[int] = []
+        result = planner.solve(
+            max_iterations=4000, seed=seed, progress=lambda p: sizes.append(p.nodes), progress_interval=0.0
+        )
+        assert result.solved
+        h = planner.sampler.heuristic(planner.tree.points)
+        return float(np.mean(h > result.cost / (1.0 - 0.05) + 1e-9)), sizes
+
+    for seed in range(3):
+        pruned, sizes = outside(0.05, seed)
+        assert any(b < a for a, b in zip(sizes, sizes[1:], strict=False)), "the tree never shrank"
+        once, _ = outside(0.999, seed)
+        assert pruned < 0.5 * once, (pruned, once)
 
 
 def test_stop_from_another_thread(scene_cache):
+    """stop() from another thread ends a solve that would otherwise run for an hour, and the
+    request is used up by it: the next solve runs to its own limit."""
     scene = scene_cache("maze")
     planner = make_planner(scene, "i-rrt-star")
-    timer = threading.Timer(0.3, planner.stop)
-    t0 = time.perf_counter()
-    timer.start()
-    result = planner.solve(time_limit=30.0, seed=0)
-    assert time.perf_counter() - t0 < 2.0
-    assert result.stats["time"] < 2.0
+    started = threading.Event()
+    stopper = threading.Thread(target=lambda: (started.wait(60), planner.stop()))
+    stopper.start()
+    result = planner.solve(time_limit=3600.0, seed=0, progress=lambda p: started.set(), progress_interval=0.0)
+    stopper.join()
+    assert result.stats["time"] < 3600.0
+    again = planner.solve(max_iterations=300, seed=0)
+    assert again.stats["iterations"] == 300
 
 
-def test_time_limit_is_respected(scene_cache):
+def test_time_limit_ends_the_run(scene_cache):
+    """A run with only a time limit ends by it (how promptly is measured by
+    benchmarks/deadlines.py, not here)."""
     scene = scene_cache("windows")
-    t0 = time.perf_counter()
-    result = plan(scene, "ikn-rrt", time_limit=0.5, seed=0)
-    assert time.perf_counter() - t0 < 1.5
-    assert result.stats["time"] < 1.2
+    result = plan(scene, "ikn-rrt", time_limit=0.3, seed=0)
+    assert result.stats["time"] >= 0.3 and result.stats["iterations"] > 0
 
 
 def test_progress_reports_are_bounded_and_complete(scene_cache):
@@ -217,6 +245,7 @@ def test_k_nearest_rewiring_and_literal_alg3(scene_cache):
 OPTIMISED = [(p, o) for p in PLANNERS for o in OPTIMISERS]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("planner, optimiser", OPTIMISED)
 @pytest.mark.parametrize("name", list(SCENES))
 def test_every_optimised_planner_solves_every_scene(scene_cache, name, planner, optimiser):
@@ -253,18 +282,20 @@ def test_optimised_runs_are_reproducible(scene_cache):
 
 def test_optimiser_time_counts_inside_the_time_limit(scene_cache):
     scene = scene_cache("Easy")
-    t0 = time.perf_counter()
-    result = plan(scene, "i-rrt-star", time_limit=1.0, seed=0, optimiser="gradient")
-    assert time.perf_counter() - t0 < 1.6
-    assert result.stats["optimiser_time"] <= result.stats["time"]
+    result = plan(scene, "ib-rrt", time_limit=1.0, seed=0, optimiser="gradient", first_tree="connect")
+    assert result.solved and 0 < result.stats["optimiser_time"] <= result.stats["time"]
 
 
+@pytest.mark.slow
 def test_optimised_planners_converge_faster(scene_cache):
+    """The paper's claim at small scale: over eight seeds each optimised IB-RRT ends below the
+    plain IB-RRT at the median, at the same iteration count."""
     scene = scene_cache("default")
-    base = plan(scene, "ib-rrt", max_iterations=2000, seed=3)
+    seeds = range(8)
+    base = np.median([plan(scene, "ib-rrt", max_iterations=2000, seed=s).cost for s in seeds])
     for optimiser in ("shortcut", "wrapping", "gradient"):
-        opt = plan(scene, "ib-rrt", max_iterations=2000, seed=3, optimiser=optimiser)
-        assert opt.cost < base.cost, optimiser
+        costs = [plan(scene, "ib-rrt", max_iterations=2000, seed=s, optimiser=optimiser).cost for s in seeds]
+        assert np.median(costs) < base, optimiser
 
 
 def test_optimiser_arguments(scene_cache):
@@ -275,119 +306,6 @@ def test_optimiser_arguments(scene_cache):
     names = planner_names()
     assert len(names) == 15 and len({n for _, _, n in names}) == 15
     assert ("i-rrt-star", "gradient", "GB OI-RRT*") in names and ("ib-rrt", "shortcut", "RS OIB-RRT") in names
-
-
-@pytest.mark.parametrize("planner", list(PLANNERS))
-def test_batched_targets_match_a_fresh_computation_every_iteration(scene_cache, planner):
-    """The target stream draws ahead; every target it hands out must be what computing it afresh
-    against the current tree and best cost gives: the k nearest nodes, the steered points, their
-    costs, (for samples) membership of the current informed set, and the segment check it did
-    ahead of use, if any. (Targets passed over, see the test below, are never handed out.)"""
-    scene = scene_cache("windows")
-    p = make_planner(scene, planner)
-    stream, space, checked, prechecked, passed, exhausted = p.targets, scene.space, [], [], [], []
-    original = stream.next
-
-    def next_checked(tree, rng, cost, *bound_and_limit):
-        t = original(tree, rng, cost, *bound_and_limit)
-        passed.append(stream.passed)
-        if t is None:
-            return t
-        d = space.distance(tree.points, t.point)
-        k = min(stream.k, len(tree))
-        assert sorted(d[t.parents].tolist()) == pytest.approx(np.sort(d)[:k].tolist())
-        for c, i in enumerate(t.parents):
-            a, d = tree.points[i], space.distance(tree.points[i], t.point)
-            expected = t.point if d <= p.step else a + (p.step / d) * (t.point - a)
-            assert np.allclose(t.new[c], expected)
-            assert t.length[c] == pytest.approx(space.distance(tree.points[i], expected))
-            assert t.to_goal[c] == pytest.approx(space.distance(expected, scene.goal))
-            assert t.from_start[c] == pytest.approx(space.distance(expected, scene.start))
-        costs = tree.cost[t.parents] + np.array(t.length)
-        assert np.all(np.diff(costs) >= -1e-12)
-        if not np.array_equal(t.point, scene.goal):
-            assert p.sampler.heuristic(t.point) <= cost + 1e-9
-        if t.checked is not None:  # checked ahead: the segment as it is now
-            assert t.checked == scene.checker.check_motion(tree.points[t.parents[0]], t.new[0])
-            prechecked.append(t.checked)
-            if not t.checked:  # for IB-RRT, only when the pass-over limit was used up
-                exhausted.append(bound_and_limit[1:] == (stream.passed,))
-        checked.append(len(tree))
-        return t
-
-    stream.next = next_checked
-    result = p.solve(max_iterations=4000, seed=3)
-    assert result.solved and len(checked) + sum(passed) > 3000 and max(checked) > 100
-    if planner == "ib-rrt":  # a lone candidate checked ahead and found blocked is passed over
-        assert len(prechecked) > 500 and all(exhausted) and len(exhausted) < 5
-    else:
-        assert len(prechecked) > 1000 and 0 < np.mean(prechecked) < 1
-
-
-@pytest.mark.parametrize(
-    "planner, scene_name", [("ib-rrt", "Easy"), ("ikn-rrt", "Easy"), ("ib-rrt", "forest"), ("ib-rrt", "windows")]
-)
-def test_targets_passed_over_change_nothing(scene_cache, planner, scene_name, monkeypatch):
-    """The RRTs let the target stream pass over targets whose every candidate ends at the cost
-    bound, and (k = 1) those whose one segment it checked ahead and found blocked. The run must
-    be the one that tries each of them, iteration for iteration: same paths, checks, trees and
-    iteration count, within the run's iteration limit and the trees'. On windows the first tree
-    grows to thousands of nodes, most of whose targets' segments are blocked."""
-    import oirrt3d.planners.rrt as rrt
-
-    scene = scene_cache(scene_name)
-    iterations = 30000 if planner == "ib-rrt" else 4000
-    p = make_planner(scene, planner)
-    passed, unsolved, original = [], [], p.targets.next
-
-    def counting(tree, rng, cost, *args):
-        t = original(tree, rng, cost, *args)
-        passed.append(p.targets.passed)
-        unsolved.append(cost == math.inf)
-        return t
-
-    p.targets.next = counting
-    fast = p.solve(max_iterations=iterations, seed=4)
-    monkeypatch.setattr(rrt, "_PASS_MAX", 0)
-    slow = plan(scene, planner, max_iterations=iterations, seed=4)
-    assert fast.solved and sum(passed) > iterations // 10, "targets must be passed over"
-    if scene_name == "windows":
-        assert sum(n for n, u in zip(passed, unsolved, strict=True) if u) > 2000, "blocked ones before a path"
-    assert fast.stats["iterations"] == slow.stats["iterations"] == iterations
-    for key in ("motion_checks", "nodes", "trees"):
-        assert fast.stats[key] == slow.stats[key], key
-    assert np.array_equal(fast.path, slow.path) and fast.raw_trace[-1][1] == slow.raw_trace[-1][1]
-    assert [c for _, c in fast.raw_trace] == [c for _, c in slow.raw_trace]
-
-
-@pytest.mark.parametrize(
-    "planner, scene_name, iterations, seed",
-    [("ib-rrt", "forest", 3000, 6), ("i-rrt-star", "default", 3000, 6), ("ib-rrt", "windows", 20000, 3)],
-)
-def test_targets_computed_afresh_in_small_trees_change_nothing(scene_cache, planner, scene_name, iterations, seed):
-    """Before a first path, in trees under ``fresh_below`` nodes, the stream computes each target
-    from a scan of the tree instead of keeping a batch up to date. The runs must be those of the
-    batches: same samples, same nearest nodes, same paths (on windows the first tree outgrows
-    the scans before it finds a path)."""
-    scene = scene_cache(scene_name)
-    fresh, kept = make_planner(scene, planner), make_planner(scene, planner)
-    kept.targets.fresh_below = 0
-    scans, original = [], fresh.targets._fresh_target
-
-    def scanning(tree, r):
-        scans.append(len(tree))
-        return original(tree, r)
-
-    fresh.targets._fresh_target = scanning
-    a, b = fresh.solve(max_iterations=iterations, seed=seed), kept.solve(max_iterations=iterations, seed=seed)
-    assert len(scans) > 20 and max(scans) < fresh.targets.fresh_below, "small trees must scan"
-    if scene_name == "windows":
-        assert max(scans) == fresh.targets.fresh_below - 1
-    assert a.solved and np.array_equal(a.path, b.path)
-    assert [c for _, c in a.raw_trace] == [c for _, c in b.raw_trace]
-    assert a.stats["nodes"] == b.stats["nodes"] and a.stats["iterations"] == b.stats["iterations"]
-    # checks done ahead of use may fall differently where the two part; no more than a few
-    assert abs(a.stats["motion_checks"] - b.stats["motion_checks"]) <= 5
 
 
 @pytest.mark.parametrize("optimiser", [None, "shortcut"])
@@ -404,43 +322,77 @@ def test_stop_when_solved_returns_at_the_first_path(scene_cache, optimiser):
     assert p.solve(max_iterations=20000, seed=1).stats["iterations"] == first.stats["iterations"]
 
 
-@pytest.mark.parametrize("planner", list(PLANNERS))
-def test_checking_segments_ahead_changes_nothing_but_speed(scene_cache, planner):
-    scene = scene_cache("windows")
-    ahead = make_planner(scene, planner)
-    alone = make_planner(scene, planner)
-    assert ahead.targets.check_motions is not None
-    alone.targets.check_motions = None
-    a, b = (p.solve(max_iterations=6000, seed=3) for p in (ahead, alone))
-    assert (
-        a.solved
-        and a.raw_trace[0][1] == b.raw_trace[0][1]
-        and [c for _, c in a.raw_trace] == [c for _, c in b.raw_trace]
+# (planner, scene, iterations, seed, options): each exercises part of the batched stream: targets
+# scanned afresh in small trees (every IB-RRT run starts so), trees that outgrow the scans before
+# a path (windows), targets passed over at the cost bound (Easy: most iterations after a first
+# path) or blocked when checked ahead (windows, trap), checks ahead in batches (sphere robots),
+# k = 10, I-RRT*'s pruning, an optimiser, RRT-Connect's first path, and a user's own 10-D checks.
+EQUAL_RUNS = [
+    ("ib-rrt", "default", 3000, 1, {}),
+    ("ib-rrt", "windows", 20000, 3, {}),
+    ("ib-rrt", "trap", 15000, 3, {}),
+    ("ib-rrt", "Easy", 30000, 4, {}),
+    ("ikn-rrt", "windows", 4000, 3, {}),
+    ("ikn-rrt", "Easy", 4000, 4, {}),
+    ("i-rrt-star", "default", 3000, 6, {}),
+    ("i-rrt-star", "piano", 3000, 1, {}),
+    ("ib-rrt", "forest", 3000, 1, {"optimiser": "wrapping", "first_tree": "connect", "informed_cost": "planner"}),
+    ("ikn-rrt", "hyperbox-10", 3000, 3, {}),
+]
+
+
+@pytest.mark.parametrize("planner, name, iterations, seed, options", EQUAL_RUNS)
+def test_batched_targets_run_as_the_plain_iteration(scene_cache, planner, name, iterations, seed, options):
+    """The batched target stream is an accelerator of the plain iteration (sample, k nearest,
+    steer, bound, check): an iteration-capped run is the same with ``batched_targets=False``:
+    the same paths, costs, trees and iterations, and the same segment checks but for those the
+    stream checked ahead for targets that changed before their use."""
+    problem = hyperbox_problem(10) if name == "hyperbox-10" else scene_cache(name)
+    kw = {"max_iterations": iterations, "seed": seed, **options}
+    fast, plain = plan(problem, planner, **kw), plan(problem, planner, batched_targets=False, **kw)
+    assert fast.solved and plain.solved
+    assert np.array_equal(fast.path, plain.path) and fast.cost == plain.cost
+    assert [c for _, c in fast.raw_trace] == [c for _, c in plain.raw_trace]
+    for key in ("iterations", "nodes", "trees", "state_checks"):
+        assert fast.stats[key] == plain.stats[key], key
+    assert plain.stats["passed_over"] == 0
+    checker = problem.problem.checker if hasattr(problem, "problem") else problem.checker
+    if checker.specs.batched_motions:
+        assert plain.stats["motion_checks"] <= fast.stats["motion_checks"] <= 1.2 * plain.stats["motion_checks"]
+    else:
+        assert fast.stats["motion_checks"] == plain.stats["motion_checks"]
+    if planner == "ib-rrt" and name in ("windows", "Easy"):
+        assert fast.stats["passed_over"] > iterations // 4, "the run must exercise the pass-over"
+
+
+def test_rrt_connect_grows_a_tree_from_each_end():
+    """RRT-Connect's first path: a user's own segment check sees segments leave both the start
+    and the goal, and the run then goes on with the paper's informed trees."""
+    _, exact = hyperbox_checks(3)
+    seen = []
+
+    def motion(a, b):
+        seen.append((tuple(a), tuple(b)))
+        return exact(a, b)
+
+    problem = hyperbox_problem(3, motion)
+    first = make_planner(problem, "ib-rrt", first_tree="connect").solve(
+        max_iterations=5000, seed=2, stop_when_solved=True
     )
-    assert np.array_equal(a.path, b.path) and a.stats["nodes"] == b.stats["nodes"]
-    # the checks done ahead and not used are the only extra ones
-    assert b.stats["motion_checks"] <= a.stats["motion_checks"] <= 1.2 * b.stats["motion_checks"]
+    check_result(problem, first)
+    assert first.stats["trees"] == 1 and len(first.raw_trace) == 1
+    starts = {a for a, _ in seen}
+    assert tuple(problem.start) in starts and tuple(problem.goal) in starts
 
 
 @pytest.mark.parametrize("planner", ["ib-rrt", "ikn-rrt"])
 def test_rrt_connect_first_tree(scene_cache, planner):
     scene = scene_cache("trap")
     p = make_planner(scene, planner, first_tree="connect")
-    grown = []
-    original = p._extend
-
-    def extend(tree, q, steps):  # which tree each extension grows
-        grown.append(tree.points[0].tolist())
-        return original(tree, q, steps)
-
-    p._extend = extend
     first = p.solve(max_iterations=20000, seed=2, stop_when_solved=True)
     check_result(scene.problem, first)
     assert first.stats["trees"] == 1 and len(first.raw_trace) == 1
-    # both trees grew: one rooted at the start, one at the goal
-    assert {tuple(r) for r in grown} == {tuple(scene.start.tolist()), tuple(scene.goal.tolist())}
     # after the first path the paper's informed trees take over and improve it
-    p._extend = original
     longer = p.solve(max_iterations=first.stats["iterations"] + 16000, seed=2)
     check_result(scene.problem, longer)
     assert longer.raw_trace[0][1] == first.raw_trace[0][1] and longer.cost < first.cost

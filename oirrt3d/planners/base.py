@@ -10,7 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from oirrt3d.planners.targets import TargetStream
+from oirrt3d.planners.batched_targets import TargetStream
+from oirrt3d.planners.targets import ReferenceTargets, SampleBatches, Targets
 from oirrt3d.problem import Problem
 from oirrt3d.results import PlanResult
 from oirrt3d.sampling import InformedSampler
@@ -76,6 +77,7 @@ class _Run:
     deadline: float
     max_iterations: float
     iterations: int = 0
+    passed_over: int = 0
     trees: int = 0
     optimiser_calls: int = 0
     optimiser_time: float = 0.0
@@ -170,6 +172,7 @@ class Planner:
         run = self._run
         stats.update(
             iterations=run.iterations,
+            passed_over=run.passed_over,
             trees=run.trees,
             nodes=self._node_count(),
             time=elapsed,
@@ -189,12 +192,17 @@ class Planner:
         )
 
     # ----------------------------------------------------------------- for subclasses
-    def _target_stream(self, goal_bias: float, step: float, k: int = 1) -> TargetStream:
-        """The batched targets of the planner's iterations. Segments are checked ahead in batches
-        when the checker says batches pay (``specs.batched_motions``), else one by one."""
+    def _targets(self, goal_bias: float, step: float, k: int, batched: bool) -> Targets:
+        """Where the iterations' targets come from: the plain :class:`ReferenceTargets`, or its
+        batched accelerator (``batched``), which checks segments ahead in batches when the checker
+        says batches pay (``specs.batched_motions``)."""
+        problem = self.problem
+        samples = SampleBatches(self.sampler, problem.goal, goal_bias)
+        if not batched:
+            return ReferenceTargets(samples, problem.start, problem.goal, step, k)
         checker = self.checker
-        batch = checker.check_motions if checker.specs.batched_motions else None
-        return TargetStream(self.space, self.sampler, self.problem.goal, goal_bias, step, k, check_motions=batch)
+        ahead = checker.check_motions if checker.specs.batched_motions else None
+        return TargetStream(samples, problem.start, problem.goal, step, k, check_motions=ahead)
 
     def _search(self) -> None:
         raise NotImplementedError

@@ -73,6 +73,10 @@ class InformedRRTOptions:
         optimised path's (``"optimised"``, the paper's framework, default) or the planner's own
         best path's (``"planner"``), so that each tree path shorter than the planner's best is
         optimised and the shortest optimised path is kept. The same without an optimiser.
+    batched_targets : bool
+        Compute the iterations' targets in batches (:mod:`oirrt3d.planners.batched_targets`,
+        default) rather than one by one (:class:`~oirrt3d.planners.targets.ReferenceTargets`, the
+        plain iteration): the same run, iteration for iteration, only faster.
     """
 
     k: int = 1
@@ -83,6 +87,7 @@ class InformedRRTOptions:
     restart_on_improvement: bool = True
     first_tree: str = "rrt"
     informed_cost: str = "optimised"
+    batched_targets: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.k, int) or self.k < 1:
@@ -99,6 +104,8 @@ class InformedRRTOptions:
             raise ValueError(f"first_tree: expected one of {FIRST_TREES}, got {self.first_tree!r}")
         if self.informed_cost not in INFORMED_COSTS:
             raise ValueError(f"informed_cost: expected one of {INFORMED_COSTS}, got {self.informed_cost!r}")
+        if not isinstance(self.batched_targets, bool):
+            raise ValueError(f"batched_targets: expected true or false, got {self.batched_targets!r}")
 
 
 class InformedRRT(Planner):
@@ -111,7 +118,8 @@ class InformedRRT(Planner):
         self.informed_cost = self.options.informed_cost
         self.step = self.options.step_size or default_step(problem)
         self.tree: Tree | None = None
-        self.targets = self._target_stream(self.options.goal_bias, self.step, self.options.k)
+        opts = self.options
+        self.targets = self._targets(opts.goal_bias, self.step, opts.k, opts.batched_targets)
 
     def _node_count(self) -> int:
         return 0 if self.tree is None else len(self.tree)
@@ -149,21 +157,21 @@ class InformedRRT(Planner):
                         break
 
     def _iterate(self, limit: int = 0) -> bool:
-        """One target and extension; True when it improved the solution.
+        """One iteration of Alg. 3's ``growInformedRRT``: an informed sample, then
+        ``extendInformedRRT`` (the k nearest nodes, cheapest cost-to-come first, the first that
+        extends). True when it improved the solution.
 
-        Up to ``limit`` iterations before it whose every candidate ends at the cost bound (after
-        a first path, most of them on problems such as OMPL.app's Easy), or whose one candidate
-        was checked ahead and found blocked (most of them in large trees among narrow passages),
-        are passed over inside the target stream: they would leave the tree as it is, so the run
-        is the same, iteration for iteration, only without a Target and a loop each. ``limit``
-        keeps within the run's and the tree's iteration limits, so that runs capped by iterations
-        stay bit for bit."""
+        The batched targets may pass over up to ``limit`` iterations before it that would leave
+        the tree as it is (every candidate at the cost bound, or a lone candidate already known
+        blocked): they count here as iterations, so the run is the plain one, iteration for
+        iteration. ``limit`` keeps within the run's and the tree's iteration limits."""
         run, tree = self._run, self.tree
         run.iterations += 1
         bound = self.best_cost + self.problem.goal_tolerance
         limit = max(0, min(limit, run.max_iterations - run.iterations))
-        target = self.targets.next(tree, self.rng, self.best_cost, bound, int(limit))
-        run.iterations += self.targets.passed
+        target, passed = self.targets.next(tree, self.rng, self.best_cost, bound, int(limit))
+        run.iterations += passed
+        run.passed_over += passed
         if target is None:
             return False
         for c, parent in enumerate(target.parents):

@@ -42,6 +42,9 @@ class InformedRRTStarOptions:
     neighbourhood : {"radius", "k-nearest"}
     prune_threshold : float
         Prune when the best cost fell by this fraction since the last prune (0.05 as in OMPL).
+    batched_targets : bool
+        Targets in batches (default) or the plain iteration; the same run either way (see
+        :class:`~oirrt3d.planners.rrt.InformedRRTOptions`).
     """
 
     step_size: float | None = None
@@ -49,6 +52,7 @@ class InformedRRTStarOptions:
     rewire_factor: float = 1.1
     neighbourhood: str = "radius"
     prune_threshold: float = 0.05
+    batched_targets: bool = True
 
     def __post_init__(self) -> None:
         if self.step_size is not None and not (self.step_size > 0 and math.isfinite(self.step_size)):
@@ -61,6 +65,8 @@ class InformedRRTStarOptions:
             raise ValueError(f"neighbourhood: expected 'radius' or 'k-nearest', got {self.neighbourhood!r}")
         if not 0.0 <= self.prune_threshold < 1.0:
             raise ValueError(f"prune_threshold: expected a number in [0, 1), got {self.prune_threshold!r}")
+        if not isinstance(self.batched_targets, bool):
+            raise ValueError(f"batched_targets: expected true or false, got {self.batched_targets!r}")
 
 
 class InformedRRTStar(Planner):
@@ -73,7 +79,7 @@ class InformedRRTStar(Planner):
         super().__init__(problem, optimiser)
         self.step = self.options.step_size or default_step(problem)
         self.tree: Tree | None = None
-        self.targets = self._target_stream(self.options.goal_bias, self.step)
+        self.targets = self._targets(self.options.goal_bias, self.step, 1, self.options.batched_targets)
         d = self.space.dimension
         self._k_rrg = self.options.rewire_factor * math.e * (1.0 + 1.0 / d)
         self._set_measure(self.space.measure)
@@ -108,7 +114,7 @@ class InformedRRTStar(Planner):
         run, tree, checker = self._run, self.tree, self.checker
         run.iterations += 1
         goal, tol = self.problem.goal, self.problem.goal_tolerance
-        target = self.targets.next(tree, self.rng, self.best_cost)
+        target, _ = self.targets.next(tree, self.rng, self.best_cost)  # I-RRT* passes nothing over
         if target is None:
             return
         nearest, q_new, to_goal = target.parents[0], target.new[0], target.to_goal[0]

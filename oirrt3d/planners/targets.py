@@ -1,46 +1,25 @@
-"""Sampling targets drawn in batches, each with its nearest tree nodes and steered candidates.
+"""An iteration's target: the sample, the nearest tree nodes and the extensions toward it.
 
-A planner's iteration draws a target (the goal with probability ``goal_bias``, else an informed
-sample), finds the nearest tree nodes, steers toward the target, bounds the cost of the result and
-checks the segment to it. Done one at a time, the first four are a dozen small numpy calls per
-iteration and the check is a Python call around a short FCL query, all of which cost far more than
-the query itself. Done for a batch they are a dozen calls per batch, and the results stay exact
-for the current tree:
-
-* nodes added since the batch was drawn are compared with every unused target at once; the
-  targets whose nearest set they change are recomputed (and re-checked) when they are next used;
-* when the best cost falls, the targets outside the new, smaller informed set are dropped: the rest
-  are then uniform samples of the new set (rejection from a superset), as drawing afresh would give;
-* a new or pruned tree starts a new batch.
-
-Two exceptions to the batch's upkeep: before a first path, in a small tree (k = 1), nearly every
-iteration adds a node, and the targets are computed one by one from scans of the tree (each for
-the next few targets, until the tree gains a node), from the same samples; and a planner may let
-the stream pass over the targets that leave the tree as it is: those its cost bound would reject
-(:meth:`TargetStream.next`'s ``bound``) and, for k = 1, those whose segment was checked ahead and
-found blocked.
-
-With a checker whose batched segment check is cheaper per segment (``specs.batched_motions``), the
-first candidate of the next ``window`` targets is checked in one call, ahead of use, once the tree
-has ``4 * window`` nodes (and of twice as many from ``8 * window`` nodes). A check whose target
-changes before its use is spent for nothing; the window and the tree size bound that waste.
+Every planner iteration (the paper's Alg. 3 and Alg. 2) starts the same way: draw a target (the
+goal with probability ``goal_bias``, else a uniform sample of the informed set), find the ``k``
+nearest tree nodes, and steer from each at most ``step`` toward it. :class:`ReferenceTargets` does
+exactly that, one iteration at a time, and is the specification.
+:class:`~oirrt3d.planners.batched_targets.TargetStream` is its accelerator behind the same
+:class:`Targets` interface (``batched_targets=True``, the default): same targets, same runs,
+fewer numpy calls. Both draw their samples through :class:`SampleBatches`, so a seed gives the
+same samples either way.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 import numpy as np
 from scipy.spatial.distance import cdist
 
 from oirrt3d.planners.tree import Tree
 from oirrt3d.sampling import InformedSampler
-from oirrt3d.space import ConfigurationSpace
-
-MotionBatch = Callable[[np.ndarray, np.ndarray], np.ndarray]
-_SCAN_AHEAD = 8  # rows scanned at once for targets computed afresh
 
 
 class Target(NamedTuple):
@@ -62,8 +41,8 @@ class Target(NamedTuple):
     to_goal, from_start : list of float
         Weighted distance from each new configuration to the goal, and from the start.
     checked : bool or None
-        The segment check of the first candidate (``parents[0] -> new[0]``) when the stream has
-        done it already, else None.
+        The segment check of the first candidate (``parents[0] -> new[0]``) when it was done
+        already (the batched stream checks ahead), else None.
     """
 
     point: np.ndarray
@@ -75,335 +54,131 @@ class Target(NamedTuple):
     checked: bool | None = None
 
 
-class TargetStream:
-    """Targets for the iterations of a planner growing ``Tree`` objects.
+class Targets(Protocol):
+    """Where a planner's iterations get their targets."""
+
+    def next(
+        self, tree: Tree, rng: np.random.Generator, cost: float, bound: float = math.inf, limit: int = 0
+    ) -> tuple[Target | None, int]:
+        """The next target for ``tree`` under best cost ``cost``, and how many iterations were
+        passed over before it.
+
+        An implementation may pass over up to ``limit`` iterations whose target would leave the
+        tree as it is (every candidate at or above the cost ``bound``: cost-to-come plus distance
+        to the goal; or, for k = 1, a segment already known blocked), counting them instead of
+        returning them. The target is None when sampling found nothing (the informed set is a
+        tiny part of what it draws from).
+        """
+        ...
+
+
+class SampleBatches:
+    """The targets' points, drawn ``batch`` at a time before a path exists and ``solved_batch``
+    after it: a draw is ``rng.random(size) < goal_bias`` (goal slots), then the informed samples
+    for the other slots.
+
+    A new or pruned tree starts a new batch; when the best cost falls, the unused samples outside
+    the new informed set are dropped, and the rest are uniform samples of the new set (rejection
+    from a superset), as drawing afresh would give.
+    """
+
+    def __init__(
+        self, sampler: InformedSampler, goal: np.ndarray, goal_bias: float, batch: int = 64, solved_batch: int = 512
+    ) -> None:
+        self.sampler, self.goal, self.goal_bias = sampler, np.asarray(goal, dtype=float), goal_bias
+        self.batch, self.solved_batch = batch, solved_batch
+
+    def draw(self, rng: np.random.Generator, cost: float) -> tuple[np.ndarray, np.ndarray]:
+        """A new batch: ``(points (m, n), is_goal (m,) bool)``. Slots whose sample the sampler did
+        not find are left out, as a failed draw is."""
+        goal_slot = rng.random(self.batch if cost == math.inf else self.solved_batch) < self.goal_bias
+        samples = self.sampler.sample_many(rng, cost, int(np.count_nonzero(~goal_slot)))
+        keep = goal_slot | (np.cumsum(~goal_slot) <= len(samples))
+        is_goal = goal_slot[keep]
+        points = np.empty((len(is_goal), self.sampler.n))
+        points[is_goal] = self.goal
+        points[~is_goal] = samples
+        return points, is_goal
+
+    def inside(self, points: np.ndarray, is_goal: np.ndarray, cost: float) -> np.ndarray:
+        """``(m,) bool``: which points a best cost of ``cost`` keeps."""
+        return is_goal | (self.sampler.heuristic(points) <= cost + self.sampler.tolerance)
+
+
+def extensions(
+    tree: Tree, points: np.ndarray, idx: np.ndarray, dist: np.ndarray, step: float, ends_w: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Steer from each target's nearest nodes toward it, cheapest cost-to-come first.
 
     Parameters
     ----------
-    space : ConfigurationSpace
-    sampler : InformedSampler
-    goal : (n,) float
-    goal_bias : float
-        Share of targets that are the goal.
+    tree : Tree
+    points : (m, n) float
+        Targets.
+    idx, dist : (m, k) int, (m, k) float
+        Their nearest nodes and weighted distances.
+    step : float
+    ends_w : (2, n) float
+        Goal and start in weighted coordinates.
+
+    Returns
+    -------
+    parents (m, k) int, new (m, k, n) float, length, to_goal, from_start, come (m, k) float
+        ``come`` is each candidate's cost-to-come.
+    """
+    n = points.shape[1]
+    parent_pts = tree.points[idx]  # (m, k, n)
+    toward = points[:, None, :]
+    new = parent_pts + (step / np.maximum(dist, step))[..., None] * (toward - parent_pts)
+    np.copyto(new, toward, where=(dist <= step)[..., None])  # the target itself, not a rounding of it
+    length = np.minimum(dist, step)
+    ends = cdist((new * tree.space.weights).reshape(-1, n), ends_w).reshape(*idx.shape, 2)
+    to_goal, from_start = ends[..., 0], ends[..., 1]
+    come = tree.cost[idx] + length
+    if idx.shape[1] > 1:
+        order = np.argsort(come, axis=1, kind="stable")
+        idx, length, come = (np.take_along_axis(a, order, 1) for a in (idx, length, come))
+        new = np.take_along_axis(new, order[..., None], 1)
+        to_goal, from_start = np.take_along_axis(to_goal, order, 1), np.take_along_axis(from_start, order, 1)
+    return idx, new, length, to_goal, from_start, come
+
+
+class ReferenceTargets:
+    """The plain iteration: one sample, its ``k`` nearest nodes, one steered extension each.
+
+    Parameters
+    ----------
+    samples : SampleBatches
+    start, goal : (n,) float
     step : float
         Longest extension (weighted distance).
     k : int
         Nearest nodes per target.
-    batch, solved_batch : int
-        Targets drawn at a time before a path exists and after. Larger batches spread the numpy
-        calls over more iterations, but each node added is compared with every unused target:
-        before a first path nearly every iteration adds one, after it most targets end at the
-        cost bound and the trees grow slowly.
-    check_motions : callable ``((m, n), (m, n)) -> (m,) bool``, optional
-        A batched segment check (``FCLChecker.check_motions``); without one nothing is checked
-        ahead and :attr:`Target.checked` is always None.
-    window : int
-        Targets prepared, and their first segments checked, at a time; twice as many once the
-        tree has ``8 * window`` nodes (each check ahead wasted on a target that changes before
-        its use is rarer in a larger tree, and each batched call's fixed cost is spread wider).
-    fresh_below : int
-        Tree size under which, for k = 1 before a first path, targets are computed one by one.
     """
 
-    _ROW_ARRAYS = (
-        "_points", "_is_goal", "_idx", "_dist", "_wpoints", "_kth2",
-        "_parents", "_new", "_length", "_to_goal", "_from_start", "_least", "_stale", "_checked",
-    )  # fmt: skip
-    """Arrays with one row per target of the batch."""
-    _WIN_ARRAYS = ("_parents", "_length", "_to_goal", "_from_start", "_checked")
-    """Those :meth:`next` reads as lists, a window at a time."""
-
-    def __init__(
-        self,
-        space: ConfigurationSpace,
-        sampler: InformedSampler,
-        goal: np.ndarray,
-        goal_bias: float,
-        step: float,
-        k: int = 1,
-        batch: int = 64,
-        solved_batch: int = 512,
-        check_motions: MotionBatch | None = None,
-        window: int = 32,
-        fresh_below: int = 128,
-    ) -> None:
-        self.space, self.sampler, self.goal = space, sampler, np.asarray(goal, dtype=float)
-        self.goal_bias, self.step, self.k = goal_bias, step, k
-        self.batch, self.solved_batch = batch, solved_batch
-        self.check_motions, self.window = check_motions, window
-        self.w = space.weights
-        self._ends = np.stack([self.goal, sampler.start]) * self.w  # weighted, for the candidates' distances
-        self._goal_w, self._start_w = self._ends.tolist()
-        self.fresh_below = fresh_below
-        self._indexed = True  # the rows' nearest sets are kept (False while targets are computed afresh)
-        # Rows scanned afresh: (the batch's points, tree, its size, first row, nearest nodes, squared distances)
-        self._scan = None
+    def __init__(self, samples: SampleBatches, start: np.ndarray, goal: np.ndarray, step: float, k: int = 1) -> None:
+        self.samples, self.step, self.k = samples, step, k
+        self._ends = np.stack([goal, start]) * samples.sampler.w
         self._tree: Tree | None = None
-        self._generation = -1
-        self._size = 0
-        self._cost = math.inf
-        self._pos = 0
-        self._ready = 0  # rows [_pos, _ready) are computed and, with a batched check, checked
-        # Rows [_win0, _ready) as lists (:meth:`_prepare`): their least costs, and the rest once
-        # one of them is handed out (None until then).
-        self._win0, self._win_least, self._win = 0, [], None
-        self._span, self._span_tree, self._span_size = window, None, 0  # rows computed, and the tree then
-        n = space.dimension
-        self._points = np.empty((0, n))
-        self._is_goal = np.empty(0, dtype=bool)
-        self._idx = np.empty((0, k), dtype=np.int64)
-        self._dist = np.empty((0, k))
-        self._wpoints = np.empty((0, n))  # targets in weighted coordinates
-        self._kth2 = np.empty(0)  # squared distance to each target's k-th nearest node
-        self._parents = np.empty((0, k), dtype=np.int64)  # _idx in the order the candidates are tried
-        self._new = np.empty((0, k, n))
-        self._length = self._to_goal = self._from_start = np.empty((0, k))
-        self._least = np.empty(0)  # least cost-to-come + distance to the goal over a target's candidates
-        self.passed = 0
-        self._stale = np.empty(0, dtype=bool)  # nearest set changed since the candidates were computed
-        self._checked = np.empty(0, dtype=np.int8)  # first candidate's check: -1 not done, 0 / 1
+        self._generation, self._cost = -1, math.inf
+        self._points, self._is_goal = np.empty((0, samples.sampler.n)), np.empty(0, dtype=bool)
 
     def next(
         self, tree: Tree, rng: np.random.Generator, cost: float, bound: float = math.inf, limit: int = 0
-    ) -> Target | None:
-        """The next target for ``tree`` under best cost ``cost``; None when sampling found nothing
-        (the informed set is a tiny part of what it draws from).
-
-        With ``limit > 0``, up to ``limit`` targets none of whose candidates is within ``bound``
-        (cost-to-come + distance to the goal ``>= bound``), or with k = 1 whose one segment was
-        checked ahead and found blocked, are passed over first, and :attr:`passed` says how many:
-        the RRTs' iterations that would end at their cost bound or at a blocked segment without
-        touching the tree, for a list lookup each instead of a Target and a loop.
-        """
-        passed = 0
-        while True:
-            if tree is not self._tree or tree.generation != self._generation or self._pos >= len(self._points):
-                self._draw(tree, rng, cost)
-            elif cost < self._cost:
-                self._shrink(cost)
-            r = self._pos
-            if r >= len(self._points):
-                self.passed = passed
-                return None
-            if self._fresh(tree, cost):
-                self._pos += 1
-                self.passed = passed
-                return self._fresh_target(tree, r)
-            if not self._indexed:
-                self._index(tree)
-            if tree.size > self._size:
-                self._absorb(tree)
-            if r >= self._ready or self._stale[r]:
-                self._prepare(tree, cost)
-            o, least = r - self._win0, self._win_least
-            if passed < limit and least[o] >= bound:
-                # This row and the prepared rows after it that fail too: the tree and the cost
-                # stay as they are meanwhile, so only a row made stale on entry stops the run.
-                end, stale, win0 = min(self._ready, r + limit - passed), self._stale, self._win0
-                j = r + 1
-                while j < end and least[j - win0] >= bound and not stale[j]:
-                    j += 1
-                passed += j - r
-                self._pos = j
-                continue
-            if self._win is None:
-                rows = slice(self._win0, self._ready)
-                self._win = tuple(getattr(self, name)[rows].tolist() for name in self._WIN_ARRAYS)
-            parents, length, to_goal, from_start, checked = self._win
-            self._pos += 1
-            self.passed = passed
-            return Target(
-                self._points[r],
-                parents[o],
-                self._new[r],
-                length[o],
-                to_goal[o],
-                from_start[o],
-                None if checked[o] < 0 else bool(checked[o]),
-            )
-
-    # ------------------------------------------------------------------ internals
-    def _draw(self, tree: Tree, rng: np.random.Generator, cost: float) -> None:
-        self._tree, self._generation, self._size, self._cost = tree, tree.generation, tree.size, cost
-        self._pos = self._ready = 0
-        goal_slot = rng.random(self.batch if cost == math.inf else self.solved_batch) < self.goal_bias
-        samples = self.sampler.sample_many(rng, cost, int(np.count_nonzero(~goal_slot)))
-        # Slots whose sample was not found are left out, as a failed draw is.
-        keep = goal_slot | (np.cumsum(~goal_slot) <= len(samples))
-        m = int(np.count_nonzero(keep))
-        points = np.empty((m, self.space.dimension))
-        is_goal = goal_slot[keep]
-        points[is_goal] = self.goal
-        points[~is_goal] = samples
-        self._points, self._is_goal, self._wpoints = points, is_goal, points * self.w
-        self._stale = np.ones(m, dtype=bool)
-        self._checked = np.full(m, -1, dtype=np.int8)
-        if self._fresh(tree, cost):  # rows of the right length for :meth:`_shrink`, no nearest sets
-            self._idx, self._dist, self._kth2 = np.zeros((m, 1), dtype=np.int64), np.zeros((m, 1)), np.zeros(m)
-            self._indexed = False
-            self._resize_candidates()
-        else:
-            self._index(tree)
-
-    def _index(self, tree: Tree) -> None:
-        """Find every row's nearest nodes afresh, and mark the rows for recomputation."""
-        self._idx, self._dist = tree.nn.nearest_many(self._points, self.k)
-        self._kth2 = self._dist[:, -1] ** 2
-        self._size, self._indexed = tree.size, True
-        self._resize_candidates()
-
-    def _fresh(self, tree: Tree, cost: float) -> bool:
-        """Compute targets one by one, from a scan of the tree? So for k = 1 before a first path
-        in a tree under ``fresh_below`` nodes: there nearly every iteration adds a node, which
-        would be compared with every waiting target and make some of them stale, and that upkeep
-        costs more than a scan of a few dozen nodes."""
-        return self.k == 1 and cost == math.inf and tree.size < self.fresh_below
-
-    def _fresh_target(self, tree: Tree, r: int) -> Target:
-        """Row ``r``'s target computed on its own against the whole tree (k = 1).
-
-        Its nearest node comes from one scan of the tree for the next few rows, kept until the
-        tree gains a node: most iterations leave it as it is (their segments are blocked)."""
-        scan = self._scan
-        if (
-            scan is None
-            or scan[0] is not self._points  # a new batch, or rows dropped: other row numbers
-            or scan[1] is not tree
-            or scan[2] != tree.size
-            or not scan[3] <= r < scan[3] + len(scan[4])
-        ):
-            d2 = cdist(self._wpoints[r : r + _SCAN_AHEAD], tree.nn.weighted(), "sqeuclidean")
-            scan = self._scan = (self._points, tree, tree.size, r, d2.argmin(axis=1).tolist(), d2)
-        o = r - scan[3]
-        i = scan[4][o]
-        dist = math.sqrt(scan[5][o, i])
-        point, a = self._points[r], tree.points[i]
-        new = point if dist <= self.step else a + (self.step / dist) * (point - a)
-        w_new = (new * self.w).tolist()
-        to_goal, from_start = math.dist(w_new, self._goal_w), math.dist(w_new, self._start_w)
-        return Target(point, [i], new[None], [min(dist, self.step)], [to_goal], [from_start])
-
-    def _shrink(self, cost: float) -> None:
-        """Drop the unused samples outside the informed set of the new best cost."""
-        self._cost = cost
-        rest = slice(self._pos, len(self._points))
-        inside = self._is_goal[rest] | (self.sampler.heuristic(self._points[rest]) <= cost + self.sampler.tolerance)
-        if inside.all():
-            return
-        keep = np.flatnonzero(inside) + self._pos
-        for name in self._ROW_ARRAYS:
-            setattr(self, name, getattr(self, name)[keep])
-        self._ready = self._pos = 0  # the window's lists hold the old rows: prepare it afresh
-
-    def _absorb(self, tree: Tree) -> None:
-        """Bring the unused targets' nearest sets up to date with the nodes added since."""
-        first, self._size, pos = self._size, tree.size, self._pos
-        if self._idx.shape[1] < self.k:  # the tree had fewer than k nodes: query afresh
-            self._idx, self._dist = tree.nn.nearest_many(self._points, self.k)
-            self._kth2 = self._dist[:, -1] ** 2
-            self._resize_candidates()
-            return
-        added = tree.nn.weighted(first)  # (a, n); usually a single node
-        if len(added) == 1:  # the usual case, without a min over one column
-            d2 = cdist(added, self._wpoints[pos:], "sqeuclidean").T  # (r, 1)
-            changed = (d2[:, 0] < self._kth2[pos:]).nonzero()[0]
-            if self.k == 1 and len(changed):  # the added node is the new nearest
-                rows, d2_new = changed + pos, d2[changed, 0]
-                self._idx[rows, 0], self._dist[rows, 0], self._kth2[rows] = first, np.sqrt(d2_new), d2_new
-                self._stale[rows] = True
-                return
-        else:
-            d2 = cdist(self._wpoints[pos:], added, "sqeuclidean")  # (r, a)
-            changed = (d2.min(axis=1) < self._kth2[pos:]).nonzero()[0]
-        if not len(changed):
-            return
-        rows = changed + pos
-        if self.k == 1:
-            j = d2[changed].argmin(axis=1)
-            idx, dist = (first + j)[:, None], np.sqrt(d2[changed, j])[:, None]
-        else:
-            d_added = np.sqrt(d2[changed])
-            idx = np.concatenate([self._idx[rows], np.broadcast_to(np.arange(first, tree.size), d_added.shape)], 1)
-            dist = np.concatenate([self._dist[rows], d_added], 1)
-            order = np.argsort(dist, axis=1, kind="stable")[:, : self.k]
-            idx, dist = np.take_along_axis(idx, order, 1), np.take_along_axis(dist, order, 1)
-        self._idx[rows], self._dist[rows], self._kth2[rows] = idx, dist, dist[:, -1] ** 2
-        self._stale[rows] = True
-
-    def _resize_candidates(self) -> None:
-        m, k = self._idx.shape
-        self._parents = np.empty((m, k), dtype=np.int64)
-        self._new = np.empty((m, k, self.space.dimension))
-        self._length, self._to_goal, self._from_start = np.empty((m, k)), np.empty((m, k)), np.empty((m, k))
-        self._least = np.empty(m)
-        self._stale[:] = True
-
-    def _prepare(self, tree: Tree, cost: float) -> None:
-        """Compute the stale targets of the next window and check their first candidates.
-
-        Each time the tree has not grown since the last window, twice as many rows as the time
-        before (up to the batch) are computed, from the window on: a tree that gains no node
-        makes no row stale, and where most targets end at the cost bound windows follow each other
-        every few dozen iterations, each a dozen numpy calls for a few rows."""
-        pos = self._pos
-        width = self.window if tree.size < 8 * self.window else 2 * self.window
-        grown = tree is not self._span_tree or tree.size != self._span_size
-        self._span = width if grown else max(width, min(2 * self._span, self.solved_batch))
-        self._span_tree, self._span_size = tree, tree.size
-        stale = np.flatnonzero(self._stale[pos : pos + self._span]) + pos
-        if len(stale):
-            self._candidates(tree, stale)
-        window = np.arange(pos, min(pos + width, len(self._points)))
-        self._ready = int(window[-1]) + 1
-        # In a small tree most new nodes are nearer to some waiting target than its nearest node, which
-        # would waste a check done ahead; from ``4 * window`` nodes on, few are.
-        if self.check_motions is not None and tree.size >= 4 * self.window:
-            self._check_ahead(tree, cost, window)
-        # The window's rows as Python lists, for :meth:`next`: one conversion per window, not one
-        # per target (most targets end at the planner's cost bound a few microseconds later), and
-        # none but the least costs for a window passed over whole.
-        self._win0 = int(window[0])
-        least = self._least[window]
-        if self.k == 1:  # a lone candidate known to be blocked leaves the tree as it is, like one at the bound
-            least[self._checked[window] == 0] = math.inf
-        self._win_least, self._win = least.tolist(), None
-
-    def _check_ahead(self, tree: Tree, cost: float, window: np.ndarray) -> None:
-        """Check the first candidate segment of the window's targets in one batched call."""
-        length, to_goal = self._length[window, 0], self._to_goal[window, 0]
-        parents = self._parents[window, 0]
-        # Only segments the planner would check: unchecked, within the cost bound, and not
-        # reaching the goal (the planners treat those separately).
-        bound = cost + self.sampler.tolerance
-        todo = (self._checked[window] < 0) & (tree.cost[parents] + length + to_goal < bound)
-        todo &= to_goal > self.sampler.tolerance
-        rows = window[todo]
-        if len(rows):
-            self._checked[rows] = self.check_motions(tree.points[parents[todo]], self._new[rows, 0])
-
-    def _candidates(self, tree: Tree, rows: np.ndarray) -> None:
-        """Steer from each of their nearest nodes toward the targets ``rows``.
-
-        In a small tree nearly every node added changes some waiting target, so this runs every
-        few iterations on a few rows: it is written for the fewest numpy calls."""
-        step, n = self.step, self.space.dimension
-        idx, dist = self._idx[rows], self._dist[rows]
-        parent_pts = tree.points[idx]  # (m, k, n)
-        toward = self._points[rows][:, None, :]
-        new = parent_pts + (step / np.maximum(dist, step))[..., None] * (toward - parent_pts)
-        np.copyto(new, toward, where=(dist <= step)[..., None])  # the target itself, not a rounding of it
-        length = np.minimum(dist, step)
-        ends = cdist((new * self.w).reshape(-1, n), self._ends).reshape(*idx.shape, 2)  # to goal, from start
-        to_goal, from_start = ends[..., 0], ends[..., 1]
-        come = tree.cost[idx] + length
-        if idx.shape[1] > 1:  # the cheapest cost-to-come first
-            order = np.argsort(come, axis=1, kind="stable")
-            idx, length = np.take_along_axis(idx, order, 1), np.take_along_axis(length, order, 1)
-            new = np.take_along_axis(new, order[..., None], 1)
-            to_goal, from_start = np.take_along_axis(to_goal, order, 1), np.take_along_axis(from_start, order, 1)
-            come = np.take_along_axis(come, order, 1)
-        self._least[rows] = (come + to_goal).min(axis=1)
-        self._parents[rows], self._new[rows], self._length[rows] = idx, new, length
-        self._to_goal[rows], self._from_start[rows] = to_goal, from_start
-        self._stale[rows] = False
-        self._checked[rows] = -1
+    ) -> tuple[Target | None, int]:
+        """The next target; never passes over any (``bound`` and ``limit`` are the accelerator's)."""
+        if tree is not self._tree or tree.generation != self._generation or not len(self._points):
+            self._tree, self._generation, self._cost = tree, tree.generation, cost
+            self._points, self._is_goal = self.samples.draw(rng, cost)
+        elif cost < self._cost:
+            self._cost = cost
+            keep = self.samples.inside(self._points, self._is_goal, cost)
+            self._points, self._is_goal = self._points[keep], self._is_goal[keep]
+        if not len(self._points):
+            return None, 0
+        point, self._points, self._is_goal = self._points[0], self._points[1:], self._is_goal[1:]
+        idx, dist = tree.nn.nearest_many(point[None], self.k)
+        parents, new, length, to_goal, from_start, _ = extensions(tree, point[None], idx, dist, self.step, self._ends)
+        return Target(
+            point, parents[0].tolist(), new[0], length[0].tolist(), to_goal[0].tolist(), from_start[0].tolist()
+        ), 0
