@@ -54,14 +54,16 @@ class _Scan(NamedTuple):
     d2: np.ndarray
 
 
-def _distance(u: list[float], v: list[float]) -> float:
-    """Euclidean distance in Python floats, summed in the order ``cdist`` sums (so the two agree
-    to the last bit, which ``math.dist``'s more careful sum does not)."""
-    s = 0.0
-    for x, y in zip(u, v, strict=True):
-        d = x - y
-        s += d * d
-    return math.sqrt(s)
+def _distances(u: list[float], v: list[float], w: list[float]) -> tuple[float, float]:
+    """Euclidean distances from ``u`` to ``v`` and to ``w`` in Python floats, summed in the order
+    ``cdist`` sums (so the two agree to the last bit, which ``math.dist``'s more careful sum does
+    not)."""
+    sv = sw = 0.0
+    for x, y, z in zip(u, v, w):
+        dv, dw = x - y, x - z
+        sv += dv * dv
+        sw += dw * dw
+    return math.sqrt(sv), math.sqrt(sw)
 
 
 class TargetStream:
@@ -244,7 +246,7 @@ class TargetStream:
         point, a = self._points[r], tree.points[i]
         new = point if dist <= self.step else a + (self.step / dist) * (point - a)
         w_new = (new * self.w).tolist()
-        to_goal, from_start = _distance(w_new, self._goal_w), _distance(w_new, self._start_w)
+        to_goal, from_start = _distances(w_new, self._goal_w, self._start_w)
         return Target(point, [i], new[None], [min(dist, self.step)], [to_goal], [from_start])
 
     def _shrink(self, cost: float) -> None:
