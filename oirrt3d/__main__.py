@@ -1,3 +1,5 @@
+"""``python -m oirrt3d``: the command line."""
+
 import sys
 
 from oirrt3d.cli import main

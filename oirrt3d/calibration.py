@@ -33,12 +33,13 @@ def calibrate(
         for planner in PLANNERS:
             for run in range(runs):
                 result = plan(scene, planner, max_iterations=iterations, seed=seed + run)
-                if not result.solved:
+                path = result.path
+                if path is None:
                     continue
                 spc = result.stats["check_time"] / max(result.stats["motion_checks"], 1)
                 times, checks = {}, {}
                 for opt in ("pruning", "wrapping", "gradient"):
-                    r = optimise(problem, result.path, opt, seed=seed)
+                    r = optimise(problem, path, opt, seed=seed)
                     times[opt], checks[opt] = r.time, r.motion_checks
                 rows.append(
                     {
@@ -46,13 +47,13 @@ def calibrate(
                         "planner": planner,
                         "seed": seed + run,
                         "seconds_per_check": spc,
-                        "features": features(problem, result.path, spc).tolist(),
+                        "features": features(problem, path, spc).tolist(),
                         "times": times,
                         "checks": checks,
                     }
                 )
                 log(
-                    f"  {name:10s} {planner:11s} seed {seed + run}: N={len(result.path):3d} "
+                    f"  {name:10s} {planner:11s} seed {seed + run}: N={len(path):3d} "
                     + " ".join(f"{k} {v * 1e3:7.1f} ms" for k, v in times.items())
                 )
     model = fit(rows)

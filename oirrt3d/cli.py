@@ -104,7 +104,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     s = result.stats
     share = s["backend_time"] / s["time"] if s["time"] > 0 else 0.0
     print(f"planner     {result.planner} on {scene.name}")
-    if result.solved:
+    if result.path is not None:
         print(f"cost        {result.cost:.6g} (straight-line bound {planner.sampler.c_min:.6g})")
         print(f"first path  {result.first_solution_time:.3f} s, then {len(result.trace) - 1} improvements")
         print(f"path        {len(result.path)} waypoints")
@@ -226,6 +226,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``oirrt3d`` argument parser, with one sub-command per task."""
     parser = _Parser(prog="oirrt3d", description="Optimised informed RRTs in 3-D mesh worlds.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -300,6 +301,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status (see the module docstring)."""
     parser = build_parser()
     command = "oirrt3d"
     try:

@@ -29,7 +29,8 @@ def rpy_matrix(rpy) -> np.ndarray:
 
 def rpy_quaternion(roll: float, pitch: float, yaw: float) -> list[float]:
     """:func:`rpy_matrix`'s rotation as a unit quaternion ``[w, x, y, z]`` in Python floats: what
-    FCL takes directly (a rotation matrix costs a numpy array and more to hand over)."""
+    FCL takes directly (a rotation matrix costs a numpy array and more to hand over).
+    """
     cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
     cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
     cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
@@ -81,7 +82,8 @@ def quaternion_matrix(q) -> np.ndarray:
 
 def wxyz_matrix(quat: list[float]) -> np.ndarray:
     """Rotation matrix ``(3, 3)`` of a unit quaternion ``[w, x, y, z]`` given as Python floats
-    (the form :meth:`oirrt3d.robot.Robot.placement` hands to FCL)."""
+    (the form :meth:`oirrt3d.robot.Robot.placement` hands to FCL).
+    """
     w, x, y, z = quat
     return np.array(
         [

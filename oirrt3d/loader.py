@@ -40,7 +40,8 @@ def resolve_scene(name_or_path: str | Path) -> Path:
 
 def scene_name(name_or_path: str | Path) -> str:
     """The name a scene calls itself (its ``name`` key, else its file's stem), without loading
-    its meshes: what benchmarks label it by."""
+    its meshes: what benchmarks label it by.
+    """
     path = resolve_scene(name_or_path)
     return cfg_scene_name(path) if path.suffix.lower() == ".cfg" else toml_scene_name(path)
 

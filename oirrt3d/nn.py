@@ -84,7 +84,8 @@ class NearestNeighbours:
 
     def nbytes(self) -> int:
         """Bytes of the stored points and the kd-trees (their index arrays and nodes: scipy's node
-        struct is nine 8-byte fields)."""
+        struct is nine 8-byte fields).
+        """
         kd = sum(t.indices.nbytes + 72 * t.size for t, _ in self._parts())
         return self._pts.nbytes + kd
 
@@ -106,13 +107,15 @@ class NearestNeighbours:
     # ------------------------------------------------------------------ queries
     def nearest(self, q: np.ndarray, k: int = 1) -> tuple[np.ndarray, np.ndarray]:
         """The ``k`` nearest points: ``(indices (k',) int, distances (k',) float)``, nearest first,
-        ``k' = min(k, size)``."""
+        ``k' = min(k, size)``.
+        """
         idx, dist = self.nearest_many(np.asarray(q, dtype=float)[None], k)
         return idx[0], dist[0]
 
     def nearest_many(self, qs: np.ndarray, k: int = 1) -> tuple[np.ndarray, np.ndarray]:
         """The ``k`` nearest points of each row of ``qs`` ``(m, n)``: ``(indices (m, k') int,
-        distances (m, k') float)``, nearest first, ``k' = min(k, size)``."""
+        distances (m, k') float)``, nearest first, ``k' = min(k, size)``.
+        """
         ys = np.atleast_2d(qs) * self.w
         k = min(k, self.size)
         if k == 1:
@@ -140,7 +143,8 @@ class NearestNeighbours:
     def _nearest_one(self, ys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`nearest_many` with k = 1 for weighted ``ys``: the minimum over the parts, without
         the general case's concatenation and sorts (which cost the RRTs' batches more than the
-        kd-tree searches). A tie between parts goes to the earlier part."""
+        kd-tree searches). A tie between parts goes to the earlier part.
+        """
         found = []  # (distances, indices) of each part's nearest point
         for tree, first in self._parts():
             d, i = tree.query(ys, k=1)

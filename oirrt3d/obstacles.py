@@ -42,6 +42,7 @@ class Obstacle:
 
     @property
     def triangles(self) -> int:
+        """Mesh triangles of the collision geometry (0 for primitives)."""
         return int(len(self.mesh.faces)) if self.kind == "mesh" else 0
 
     @property

@@ -29,9 +29,8 @@ def save_picture(scene: Scene, path: np.ndarray | None, out: str | Path, title: 
     robot = scene.robot
     fig = plt.figure(figsize=(8, 7), dpi=110)
     ax = fig.add_subplot(projection="3d")
-    tris = [o.mesh.triangles for o in scene.obstacles]
-    if tris:
-        tris = np.concatenate(tris)
+    if scene.obstacles:
+        tris = np.concatenate([o.mesh.triangles for o in scene.obstacles])
         if len(tris) > _MAX_TRIANGLES:
             tris = tris[np.random.default_rng(0).choice(len(tris), _MAX_TRIANGLES, replace=False)]
         faces = Poly3DCollection(tris, facecolor=(0.55, 0.6, 0.7, 0.35), edgecolor=(0.3, 0.3, 0.4, 0.15), linewidth=0.2)

@@ -47,6 +47,7 @@ class Robot:
 
     @property
     def dimension(self) -> int:
+        """The configuration dimension n of the dofs."""
         return DOFS[self.dofs]
 
     @property
@@ -66,7 +67,8 @@ class Robot:
 
     def pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World pose of the robot frame at configuration ``q``: ``(R (3, 3), t (3,))``, the
-        rotation of :meth:`placement`'s quaternion."""
+        rotation of :meth:`placement`'s quaternion.
+        """
         quat, t = self.placement(q)
         return wxyz_matrix(quat), t
 
@@ -75,7 +77,8 @@ class Robot:
         quaternion ``[w, x, y, z]`` (Python floats) and the frame origin ``(3,)``.
 
         The one pose routine: :meth:`pose`, :meth:`origin` and every collision query derive from
-        it."""
+        it.
+        """
         d, x = self.dofs, q.tolist()
         if d == "xyz":
             return [1.0, 0.0, 0.0, 0.0], np.array(x[:3])
@@ -89,14 +92,16 @@ class Robot:
 
     def origin(self, q: np.ndarray) -> list[float]:
         """:meth:`placement`'s frame origin as three Python floats (what a sphere's segment check
-        works in)."""
+        works in).
+        """
         if self.planar:
             return [float(q[0]), float(q[1]), self.z]
         return q[:3].tolist()
 
     def translation(self, qs: np.ndarray) -> np.ndarray:
         """Frame origins for a stack of configurations: ``(m, n) -> (m, 3)``; for the spatial dofs
-        a view of the first three columns (read it, do not write it)."""
+        a view of the first three columns (read it, do not write it).
+        """
         qs = np.atleast_2d(qs)
         if self.dofs in PLANAR_DOFS:
             return np.column_stack([qs[:, 0], qs[:, 1], np.full(len(qs), self.z)])
@@ -128,8 +133,9 @@ class Robot:
     def widest(self) -> np.ndarray:
         """How wide the robot can be along each world axis, over every orientation its dofs allow:
         ``(3,) float``. Its exact extent for a robot that does not turn, the width of the cylinder
-        it sweeps for yaw, its diameter for roll, pitch and yaw."""
-        if self.shape != "mesh":
+        it sweeps for yaw, its diameter for roll, pitch and yaw.
+        """
+        if self.mesh is None:
             return np.full(3, 2.0 * self.radius)
         v = self.mesh.vertices
         if self.dofs in ("xy", "xyz"):
@@ -142,7 +148,7 @@ class Robot:
     def world_mesh(self, q: np.ndarray) -> trimesh.Trimesh:
         """The robot's body placed at ``q`` (an icosphere for spheres, a tiny one for points)."""
         R, t = self.pose(q)
-        if self.shape == "mesh":
+        if self.mesh is not None:
             body = self.mesh.copy()
         else:
             body = trimesh.creation.icosphere(subdivisions=2, radius=max(self.radius, 1e-3))
@@ -152,7 +158,8 @@ class Robot:
         return body
 
     def describe(self) -> str:
-        if self.shape == "mesh":
+        """One line about the robot, for summaries."""
+        if self.mesh is not None:
             return f"mesh ({len(self.mesh.faces)} triangles, radius {self.radius:.3g}), dofs {self.dofs}"
         if self.shape == "sphere":
             return f"sphere (radius {self.radius:.3g}), dofs {self.dofs}"

@@ -23,7 +23,8 @@ def unit_ball_volume(n: int) -> float:
 
 def _frame(axis: np.ndarray) -> np.ndarray:
     """An orthogonal matrix whose first column is the unit vector ``axis`` (a Householder
-    reflection; the PHS's conjugate radii are all equal, so any such matrix serves)."""
+    reflection; the PHS's conjugate radii are all equal, so any such matrix serves).
+    """
     n = axis.shape[0]
     e1 = np.zeros(n)
     e1[0] = 1.0
@@ -72,9 +73,11 @@ class InformedSampler:
         self._radii: np.ndarray | None = None
         self._cost = math.inf
 
-    def heuristic(self, q: np.ndarray) -> np.ndarray | float:
-        """Admissible estimate of the best path cost through ``q``: ``d(start, q) + d(q, goal)``."""
-        return self.space.distance(self.start, q) + self.space.distance(q, self.goal)
+    def heuristic(self, q: np.ndarray) -> np.ndarray:
+        """Admissible estimate of the best path cost through each row of ``q (m, n)``:
+        ``d(start, q) + d(q, goal)``, ``(m,)``.
+        """
+        return self.space.distances(self.start, q) + self.space.distances(q, self.goal)
 
     def phs_measure(self, cost: float) -> float:
         """Volume of the PHS for ``cost`` in weighted coordinates (inf for an infinite cost)."""

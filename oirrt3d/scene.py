@@ -152,6 +152,7 @@ def build_scene(
     **checker_options: Any,
 ) -> Scene:
     """A scene with its FCL checker (``checker_options``: ``motion``, ``resolution``,
-    ``contact_tolerance``; see :class:`~oirrt3d.collision.FCLChecker`)."""
+    ``contact_tolerance``; see :class:`~oirrt3d.collision.FCLChecker`).
+    """
     checker = FCLChecker(space, robot, obstacles, **checker_options)
     return Scene(name, description, path, robot, space, start, goal, goal_tolerance, obstacles, checker)

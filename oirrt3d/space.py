@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
 def as_vector(value, n: int | None, name: str) -> np.ndarray:
@@ -25,12 +25,11 @@ def as_vector(value, n: int | None, name: str) -> np.ndarray:
     return arr
 
 
-@dataclass(frozen=True, eq=False)
 class ConfigurationSpace:
     """An axis-aligned box ``[lower, upper]`` in R^n with a diagonal weighted metric.
 
     The distance is ``d(a, b) = sqrt(sum_i (w_i (b_i - a_i))^2)``, the path-length metric of the
-    scene format. All methods accept single configurations ``(n,)`` or stacks ``(m, n)``.
+    scene format. Immutable (its arrays are read-only), so any number of threads may share it.
 
     Parameters
     ----------
@@ -40,30 +39,39 @@ class ConfigurationSpace:
         Positive per-dimension weights, default all ones.
     """
 
+    __slots__ = ("lower", "upper", "weights")
     lower: np.ndarray
     upper: np.ndarray
-    weights: np.ndarray = field(default=None)  # type: ignore[assignment]
+    weights: np.ndarray
 
-    def __post_init__(self) -> None:
-        lower = as_vector(self.lower, None, "lower")
-        n = lower.shape[0]
+    def __init__(self, lower: ArrayLike, upper: ArrayLike, weights: ArrayLike | None = None) -> None:
+        low = as_vector(lower, None, "lower")
+        n = low.shape[0]
         if n < 1:
             raise ValueError("lower: expected at least one dimension")
-        upper = as_vector(self.upper, n, "upper")
-        if np.any(lower >= upper):
-            i = int(np.argmax(lower >= upper))
+        high = as_vector(upper, n, "upper")
+        if np.any(low >= high):
+            i = int(np.argmax(low >= high))
             raise ValueError(
-                f"lower/upper: expected lower < upper in every dimension, dimension {i} has {lower[i]} >= {upper[i]}"
+                f"lower/upper: expected lower < upper in every dimension, dimension {i} has {low[i]} >= {high[i]}"
             )
-        w = np.ones(n) if self.weights is None else as_vector(self.weights, n, "weights")
+        w = np.ones(n) if weights is None else as_vector(weights, n, "weights")
         if np.any(w <= 0):
             raise ValueError(f"weights: expected positive numbers, got {w.tolist()}")
-        for name, arr in (("lower", lower), ("upper", upper), ("weights", w)):
+        for name, arr in (("lower", low), ("upper", high), ("weights", w)):
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
 
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError(f"ConfigurationSpace is immutable (cannot set {name})")
+
+    def __repr__(self) -> str:
+        lo, hi, w = self.lower.tolist(), self.upper.tolist(), self.weights.tolist()
+        return f"ConfigurationSpace(lower={lo}, upper={hi}, weights={w})"
+
     @property
     def dimension(self) -> int:
+        """The configuration dimension n."""
         return int(self.lower.shape[0])
 
     @property
@@ -94,11 +102,16 @@ class ConfigurationSpace:
         inside = np.all((q >= self.lower) & (q <= self.upper), axis=-1)
         return bool(inside) if np.ndim(inside) == 0 else inside
 
-    def distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray | float:
-        """Weighted distance; broadcasts, so ``distance(q, Q)`` gives ``(m,)``."""
+    def distance(self, a: np.ndarray, b: np.ndarray) -> float:
+        """Weighted distance between two configurations ``(n,)``."""
         v = self.weights * (np.asarray(b) - np.asarray(a))
-        if v.ndim == 1:  # the planners' hot path: one pair
-            return math.sqrt(float(v @ v))
+        return math.sqrt(float(v @ v))
+
+    def distances(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Weighted distances of stacks, broadcasting: ``(m, n)`` with ``(n,)`` or ``(m, n)`` gives
+        ``(m,)``.
+        """
+        v = self.weights * (np.asarray(b) - np.asarray(a))
         return np.sqrt(np.einsum("...i,...i->...", v, v))
 
     def path_length(self, path: np.ndarray) -> float:
@@ -106,7 +119,7 @@ class ConfigurationSpace:
         path = np.asarray(path, dtype=float)
         if len(path) < 2:
             return 0.0
-        return float(np.sum(self.distance(path[:-1], path[1:])))
+        return float(np.sum(self.distances(path[:-1], path[1:])))
 
     def interpolate(self, a: np.ndarray, b: np.ndarray, t) -> np.ndarray:
         """Points ``a + t (b - a)``; ``t`` a scalar or ``(k,)`` array gives ``(n,)`` or ``(k, n)``."""
@@ -121,4 +134,5 @@ class ConfigurationSpace:
         return self.lower + rng.random(size) * (self.upper - self.lower)
 
     def clip(self, q: np.ndarray) -> np.ndarray:
+        """``q`` moved into the bounds, per coordinate."""
         return np.clip(q, self.lower, self.upper)

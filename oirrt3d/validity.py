@@ -223,7 +223,8 @@ class CheckerBase:
 
     def last_valid(self, a: np.ndarray, b: np.ndarray, tolerance: float | None = None) -> LastValid:
         """:func:`bisect_last_valid` with this checker's ``check_motion`` (default tolerance: its
-        ``resolution``)."""
+        ``resolution``).
+        """
         tol = self.resolution if tolerance is None else tolerance
         return bisect_last_valid(self.check_motion, self.space, a, b, tol)
 

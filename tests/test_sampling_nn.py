@@ -13,7 +13,7 @@ def _reference(space, start, goal, cost, rng, count):
     out = []
     while len(out) < count:
         q = space.sample_uniform(rng, 20000)
-        h = space.distance(start, q) + space.distance(q, goal)
+        h = space.distances(start, q) + space.distances(q, goal)
         out.extend(q[h <= cost])
     return np.array(out[:count])
 
@@ -23,8 +23,8 @@ def _regions(space, start, goal):
     return [
         ("below centre on axis 0", lambda Q: Q[:, 0] < centre[0]),
         ("below centre on last axis", lambda Q: Q[:, -1] < centre[-1]),
-        ("near the centre", lambda Q: space.distance(centre, Q) < 0.3 * space.distance(start, goal)),
-        ("near the start", lambda Q: space.distance(start, Q) < 0.4 * space.distance(start, goal)),
+        ("near the centre", lambda Q: space.distances(centre, Q) < 0.3 * space.distance(start, goal)),
+        ("near the start", lambda Q: space.distances(start, Q) < 0.4 * space.distance(start, goal)),
         ("upper quarter of axis 1", lambda Q: Q[:, 1] > space.lower[1] + 0.6 * (space.upper[1] - space.lower[1])),
     ]
 

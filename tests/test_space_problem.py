@@ -9,7 +9,7 @@ def test_weighted_distance_and_vectorised_forms():
     a, b = np.array([1.0, 1, 1]), np.array([2.0, 3, 4])
     assert space.distance(a, b) == pytest.approx(np.sqrt(1 + 16 + 81))
     Q = np.array([a, b, a])
-    assert np.allclose(space.distance(a, Q), [0, np.sqrt(98), 0])
+    assert np.allclose(space.distances(a, Q), [0, np.sqrt(98), 0])
     assert space.path_length(Q) == pytest.approx(2 * np.sqrt(98))
     assert np.allclose(space.interpolate(a, b, 0.5), [1.5, 2, 2.5])
     assert space.interpolate(a, b, np.array([0.0, 1.0])).shape == (2, 3)

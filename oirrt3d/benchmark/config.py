@@ -30,6 +30,7 @@ import tomllib
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from oirrt3d.loader import resolve_scene, scene_name
 from oirrt3d.optimisers import OPTIMISERS
@@ -69,6 +70,7 @@ class PlannerEntry:
 
     @property
     def is_ompl(self) -> bool:
+        """True for an OMPL planner (``"ompl:<Class>"``)."""
         return self.planner.startswith("ompl:")
 
     def settings(self) -> str:
@@ -113,7 +115,8 @@ class BenchmarkConfig:
 
     def run_seed(self, scene: str, planner: str, run: int) -> int:
         """The seed of run ``run`` of a planner on a scene: derived from the base seed and the
-        names (not their order in the file), so adding a planner changes no other run."""
+        names (not their order in the file), so adding a planner changes no other run.
+        """
         key = f"{self.seed}|{self.scene_label(scene)}|{planner}|{run}".encode()
         return zlib.crc32(key) & 0x7FFFFFFF
 
@@ -131,114 +134,97 @@ _TOP = {"name", "time_limit", "runs", "seed", "progress_interval", "scenes", "pl
 _ENTRY = {"planner", "optimiser", "name", "options", "optimiser_options", "simplify"}
 
 
-def load_config(path: str | Path, runs: int | None = None, time_limit: float | None = None) -> BenchmarkConfig:
-    """Read and check a benchmark file; ``runs`` and ``time_limit`` override the file's."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such benchmark file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: malformed TOML: {exc}") from None
+class _File:
+    """A benchmark file's TOML, with errors that name the file and the field."""
 
-    def err(field_name: str, message: str) -> ConfigError:
-        return ConfigError(f"{path}: {field_name}: {message}")
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        try:
+            self.data = tomllib.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise ConfigError(f"{path}: no such benchmark file") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"{path}: malformed TOML: {exc}") from None
 
-    unknown = sorted(set(data) - _TOP)
-    if unknown:
-        raise err(unknown[0], f"unknown key (expected one of {', '.join(sorted(_TOP))})")
-    for key in ("time_limit", "runs", "scenes", "planners"):
-        if key not in data:
-            raise err(key, "missing required key")
+    def error(self, field_name: str, message: str) -> ConfigError:
+        return ConfigError(f"{self.path}: {field_name}: {message}")
 
-    def number(key: str, value, integer: bool = False, positive: bool = True):
+    def number(self, key: str, value: Any, integer: bool = False, positive: bool = True) -> Any:
         ok = isinstance(value, int) if integer else isinstance(value, (int, float))
         if isinstance(value, bool) or not ok or not math.isfinite(value) or (positive and value <= 0):
             kind = "a positive integer" if integer else "a positive number"
-            raise err(key, f"expected {kind}, got {value!r}")
+            raise self.error(key, f"expected {kind}, got {value!r}")
         return value
 
-    name = data.get("name", path.stem)
-    if not isinstance(name, str) or not name:
-        raise err("name", f"expected a non-empty string, got {name!r}")
-    limit = float(number("time_limit", time_limit if time_limit is not None else data["time_limit"]))
-    count = number("runs", runs if runs is not None else data["runs"], integer=True)
-    seed = number("seed", data.get("seed", 0), integer=True, positive=False)
-    interval = float(number("progress_interval", data.get("progress_interval", 0.05)))
 
-    scenes = data["scenes"]
+def _scenes(f: _File) -> tuple[list[str], list[str]]:
+    """The scenes (absolute paths, or shipped names) and their labels."""
+    scenes = f.data["scenes"]
     if not isinstance(scenes, list) or not scenes or not all(isinstance(s, str) for s in scenes):
-        raise err("scenes", "expected a non-empty list of scene names or paths")
+        raise f.error("scenes", "expected a non-empty list of scene names or paths")
     resolved: list[str] = []
     labels: list[str] = []
     for i, s in enumerate(scenes):
-        candidate = path.parent / s  # an absolute s stays itself
+        candidate = f.path.parent / s  # an absolute s stays itself
         target = str(candidate.resolve()) if candidate.is_file() else s
         try:
             resolve_scene(target)
             label = scene_name(target)
-        except SceneError:
-            if not candidate.is_file():
-                exc = SceneError(f"{s!r} is neither a file (relative to the benchmark) nor a shipped scene")
-            raise err(f"scenes[{i}]", str(exc)) from None
+        except SceneError as exc:
+            unknown = f"{s!r} is neither a file (relative to the benchmark) nor a shipped scene"
+            raise f.error(f"scenes[{i}]", str(exc) if candidate.is_file() else unknown) from None
         if label in labels:
             j = labels.index(label)
             if target == resolved[j]:
-                raise err(f"scenes[{i}]", f"{target} is the same scene as scenes[{j}]")
+                raise f.error(f"scenes[{i}]", f"{target} is the same scene as scenes[{j}]")
             clash = f"{target} and scenes[{j}] ({resolved[j]}) are both named {label!r}"
-            raise err(f"scenes[{i}]", f"{clash}; give one a different name key")
+            raise f.error(f"scenes[{i}]", f"{clash}; give one a different name key")
         resolved.append(target)
         labels.append(label)
+    return resolved, labels
 
-    entries = data["planners"]
-    if not isinstance(entries, list) or not entries:
-        raise err("planners", "expected one or more [[planners]] tables")
-    planners = []
-    for i, e in enumerate(entries):
-        where = f"planners[{i}]"
-        if not isinstance(e, dict):
-            raise err(where, "expected a table")
-        bad = sorted(set(e) - _ENTRY)
-        if bad:
-            raise err(f"{where}.{bad[0]}", f"unknown key (expected one of {', '.join(sorted(_ENTRY))})")
-        planner = e.get("planner")
-        if planner is None:
-            raise err(f"{where}.planner", "missing required key")
-        optimiser = e.get("optimiser")
-        if isinstance(planner, str) and planner.startswith("ompl:"):
-            if planner[5:] not in OMPL_PLANNERS:
-                raise err(f"{where}.planner", f"expected ompl:<one of {', '.join(OMPL_PLANNERS)}>, got {planner!r}")
-            if optimiser is not None:
-                raise err(f"{where}.optimiser", "OMPL planners take simplify = true instead of an optimiser")
-            default_name = planner[5:] + (" + simplify" if e.get("simplify", planner == "ompl:RRTConnect") else "")
-        else:
-            if planner not in PLANNERS:
-                raise err(f"{where}.planner", f"expected one of {', '.join(PLANNERS)} or ompl:<Class>, got {planner!r}")
-            if optimiser is not None and optimiser not in OPTIMISERS:
-                raise err(f"{where}.optimiser", f"expected one of {', '.join(OPTIMISERS)}, got {optimiser!r}")
-            if "simplify" in e:
-                raise err(f"{where}.simplify", "only for OMPL planners")
-            base = PLANNERS[planner]
-            default_name = f"{OPTIMISERS[optimiser]} O{base}" if optimiser else base
-        display = e.get("name", default_name)
-        if not isinstance(display, str) or not display:
-            raise err(f"{where}.name", f"expected a non-empty string, got {display!r}")
-        for key in ("options", "optimiser_options"):
-            if not isinstance(e.get(key, {}), dict):
-                raise err(f"{where}.{key}", "expected a table, e.g. { step_size = 0.5 }")
-        simplify = e.get("simplify", planner == "ompl:RRTConnect")
-        if not isinstance(simplify, bool):
-            raise err(f"{where}.simplify", f"expected true or false, got {simplify!r}")
-        planners.append(
-            PlannerEntry(
-                planner, optimiser, display, dict(e.get("options", {})), dict(e.get("optimiser_options", {})), simplify
-            )
-        )
-    names = [p.name for p in planners]
-    if len(set(names)) != len(names):
-        dup = next(n for n in names if names.count(n) > 1)
-        raise err("planners", f"two planners are named {dup!r}; give one a different name")
-    # Build each of our planners once so bad options fail now, not in a worker an hour later.
+
+def _planner(f: _File, i: int, e: Any) -> PlannerEntry:
+    """Entry ``i`` of ``[[planners]]``."""
+    where = f"planners[{i}]"
+    if not isinstance(e, dict):
+        raise f.error(where, "expected a table")
+    bad = sorted(set(e) - _ENTRY)
+    if bad:
+        raise f.error(f"{where}.{bad[0]}", f"unknown key (expected one of {', '.join(sorted(_ENTRY))})")
+    planner = e.get("planner")
+    if planner is None:
+        raise f.error(f"{where}.planner", "missing required key")
+    optimiser = e.get("optimiser")
+    if isinstance(planner, str) and planner.startswith("ompl:"):
+        if planner[5:] not in OMPL_PLANNERS:
+            raise f.error(f"{where}.planner", f"expected ompl:<one of {', '.join(OMPL_PLANNERS)}>, got {planner!r}")
+        if optimiser is not None:
+            raise f.error(f"{where}.optimiser", "OMPL planners take simplify = true instead of an optimiser")
+        default_name = planner[5:] + (" + simplify" if e.get("simplify", planner == "ompl:RRTConnect") else "")
+    else:
+        if planner not in PLANNERS:
+            raise f.error(f"{where}.planner", f"expected one of {', '.join(PLANNERS)} or ompl:<Class>, got {planner!r}")
+        if optimiser is not None and optimiser not in OPTIMISERS:
+            raise f.error(f"{where}.optimiser", f"expected one of {', '.join(OPTIMISERS)}, got {optimiser!r}")
+        if "simplify" in e:
+            raise f.error(f"{where}.simplify", "only for OMPL planners")
+        default_name = f"{OPTIMISERS[optimiser]} O{PLANNERS[planner]}" if optimiser else PLANNERS[planner]
+    display = e.get("name", default_name)
+    if not isinstance(display, str) or not display:
+        raise f.error(f"{where}.name", f"expected a non-empty string, got {display!r}")
+    for key in ("options", "optimiser_options"):
+        if not isinstance(e.get(key, {}), dict):
+            raise f.error(f"{where}.{key}", "expected a table, e.g. { step_size = 0.5 }")
+    simplify = e.get("simplify", planner == "ompl:RRTConnect")
+    if not isinstance(simplify, bool):
+        raise f.error(f"{where}.simplify", f"expected true or false, got {simplify!r}")
+    options, optimiser_options = dict(e.get("options", {})), dict(e.get("optimiser_options", {}))
+    return PlannerEntry(planner, optimiser, display, options, optimiser_options, simplify)
+
+
+def _check_options(f: _File, planners: list[PlannerEntry]) -> None:
+    """Build each of our planners once, so that bad options fail now, not in a worker an hour later."""
     from oirrt3d.planners import make_planner
     from oirrt3d.problem import Problem
 
@@ -248,7 +234,35 @@ def load_config(path: str | Path, runs: int | None = None, time_limit: float | N
             try:
                 make_planner(probe, p.planner, p.optimiser, p.optimiser_options or None, **p.options)
             except ValueError as exc:
-                raise err(f"planners[{i}]", str(exc)) from None
-    return BenchmarkConfig(
-        name, limit, count, seed, interval, tuple(resolved), tuple(planners), str(path.resolve()), tuple(labels)
-    )
+                raise f.error(f"planners[{i}]", str(exc)) from None
+
+
+def load_config(path: str | Path, runs: int | None = None, time_limit: float | None = None) -> BenchmarkConfig:
+    """Read and check a benchmark file; ``runs`` and ``time_limit`` override the file's."""
+    f = _File(Path(path))
+    data = f.data
+    unknown = sorted(set(data) - _TOP)
+    if unknown:
+        raise f.error(unknown[0], f"unknown key (expected one of {', '.join(sorted(_TOP))})")
+    for key in ("time_limit", "runs", "scenes", "planners"):
+        if key not in data:
+            raise f.error(key, "missing required key")
+    name = data.get("name", f.path.stem)
+    if not isinstance(name, str) or not name:
+        raise f.error("name", f"expected a non-empty string, got {name!r}")
+    limit = float(f.number("time_limit", time_limit if time_limit is not None else data["time_limit"]))
+    count = f.number("runs", runs if runs is not None else data["runs"], integer=True)
+    seed = f.number("seed", data.get("seed", 0), integer=True, positive=False)
+    interval = float(f.number("progress_interval", data.get("progress_interval", 0.05)))
+    scenes, labels = _scenes(f)
+    entries = data["planners"]
+    if not isinstance(entries, list) or not entries:
+        raise f.error("planners", "expected one or more [[planners]] tables")
+    planners = [_planner(f, i, e) for i, e in enumerate(entries)]
+    names = [p.name for p in planners]
+    if len(set(names)) != len(names):
+        dup = next(n for n in names if names.count(n) > 1)
+        raise f.error("planners", f"two planners are named {dup!r}; give one a different name")
+    _check_options(f, planners)
+    source = str(f.path.resolve())
+    return BenchmarkConfig(name, limit, count, seed, interval, tuple(scenes), tuple(planners), source, tuple(labels))

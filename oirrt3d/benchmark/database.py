@@ -124,6 +124,13 @@ def _finite(x):
     return None if isinstance(x, float) and not math.isfinite(x) else x
 
 
+def _row_id(cursor: sqlite3.Cursor) -> int:
+    """The id of the row an INSERT just wrote."""
+    if cursor.lastrowid is None:
+        raise DatabaseError("an insert wrote no row")
+    return int(cursor.lastrowid)
+
+
 def open_database(path: str | Path) -> sqlite3.Connection:
     """Open (or create) a results database; raises DatabaseError for a file that is not one."""
     path = Path(path)
@@ -181,19 +188,21 @@ def ensure_experiment(conn: sqlite3.Connection, config, scene: str, label: str, 
                 dimension,
             ),
         )
-    return int(cur.lastrowid)
+    return _row_id(cur)
 
 
 def ensure_planner(conn: sqlite3.Connection, name: str, settings: str) -> int:
+    """The id of a planner configuration, created on first use."""
     row = conn.execute("SELECT id FROM plannerConfigs WHERE name = ? AND settings = ?", (name, settings)).fetchone()
     if row is not None:
         return int(row[0])
     with conn:
         cur = conn.execute("INSERT INTO plannerConfigs (name, settings) VALUES (?, ?)", (name, settings))
-    return int(cur.lastrowid)
+    return _row_id(cur)
 
 
 def done_runs(conn: sqlite3.Connection, experiment_id: int, planner_id: int) -> set[int]:
+    """The run indices already stored for a planner on an experiment."""
     rows = conn.execute(
         "SELECT run_index FROM runs WHERE experimentid = ? AND plannerid = ?", (experiment_id, planner_id)
     )
@@ -210,7 +219,7 @@ def insert_run(conn: sqlite3.Connection, experiment_id: int, planner_id: int, re
             f"INSERT INTO runs (experimentid, plannerid, {', '.join(names)}) VALUES (?, ?, {marks})",
             (experiment_id, planner_id, *[_finite(values[n]) for n in names]),
         )
-        run_id = int(cur.lastrowid)
+        run_id = _row_id(cur)
         conn.executemany(
             "INSERT OR IGNORE INTO progress (runid, time, best_cost, raw_cost, iterations) VALUES (?, ?, ?, ?, ?)",
             [(run_id, t, _finite(c), _finite(r), i) for t, c, r, i in record.progress],

@@ -24,6 +24,7 @@ import sys
 import threading
 import time
 from dataclasses import asdict
+from typing import Any
 
 import numpy as np
 
@@ -45,7 +46,48 @@ _SETTERS = {
 }
 
 
+def _space_information(ob: Any, space: Any, checker: Any) -> tuple[Any, Any, Any]:
+    """OMPL's space information for our space (weights folded into the coordinates) with our
+    checker as its state validity checker and motion validator; and the maps ``q_of(state)``
+    and ``state_of(q)``.
+    """
+    n, w = space.dimension, space.weights
+    state_space = ob.RealVectorStateSpace(n)
+    bounds = ob.RealVectorBounds(n)
+    for i in range(n):
+        bounds.setLow(i, float(w[i] * space.lower[i]))
+        bounds.setHigh(i, float(w[i] * space.upper[i]))
+    state_space.setBounds(bounds)
+    si = ob.SpaceInformation(state_space)
+
+    def q_of(s: Any) -> np.ndarray:
+        return np.array([s[i] for i in range(n)]) / w
+
+    si.setStateValidityChecker(lambda s: bool(checker.is_valid(q_of(s))))
+
+    class Motion(ob.MotionValidator):
+        def __init__(self, info: Any) -> None:
+            super().__init__(info)
+
+        def checkMotion(self, s1: Any, s2: Any) -> bool:  # noqa: N802 (OMPL's name)
+            return bool(checker.check_motion(q_of(s1), q_of(s2)))
+
+    motion = Motion(si)
+    _KEEP_ALIVE.append(motion)
+    si.setMotionValidator(motion)
+    si.setup()
+
+    def state_of(q: np.ndarray) -> Any:
+        s = si.allocState()
+        for i in range(n):
+            s[i] = float(w[i] * q[i])
+        return s
+
+    return si, q_of, state_of
+
+
 def run_ompl(job: Job) -> RunRecord:
+    """Run one job with an OMPL planner in this process (see the module docstring)."""
     from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
@@ -57,37 +99,7 @@ def run_ompl(job: Job) -> RunRecord:
     scene = scene_for(job.scene)
     problem = scene.problem
     space, checker = problem.space, problem.checker
-    n, w = space.dimension, space.weights
-
-    state_space = ob.RealVectorStateSpace(n)
-    bounds = ob.RealVectorBounds(n)
-    for i in range(n):
-        bounds.setLow(i, float(w[i] * space.lower[i]))
-        bounds.setHigh(i, float(w[i] * space.upper[i]))
-    state_space.setBounds(bounds)
-    si = ob.SpaceInformation(state_space)
-
-    def q_of(s) -> np.ndarray:
-        return np.array([s[i] for i in range(n)]) / w
-
-    si.setStateValidityChecker(lambda s: bool(checker.is_valid(q_of(s))))
-
-    class Motion(ob.MotionValidator):
-        def __init__(self, info) -> None:
-            super().__init__(info)
-
-        def checkMotion(self, s1, s2) -> bool:  # noqa: N802 (OMPL's name)
-            return bool(checker.check_motion(q_of(s1), q_of(s2)))
-
-    motion = Motion(si)
-    si.setMotionValidator(motion)
-    si.setup()
-
-    def state_of(q):
-        s = si.allocState()
-        for i in range(n):
-            s[i] = float(w[i] * q[i])
-        return s
+    si, q_of, state_of = _space_information(ob, space, checker)
 
     setup = og.SimpleSetup(si)
     setup.setStartAndGoalStates(state_of(problem.start), state_of(problem.goal), max(problem.goal_tolerance, 1e-9))
@@ -159,7 +171,7 @@ def run_ompl(job: Job) -> RunRecord:
         "approximate_solution": False,
         "correct_solution": correct,
         "solution_length": cost if solved else None,
-        "solution_segments": len(path) - 1 if solved else None,
+        "solution_segments": len(path) - 1 if path is not None else None,
         "best_cost": cost,
         "first_solution_time": trace[0][0] if trace else math.inf,
         "iterations": samples[-1][1] if samples else 0,
@@ -177,13 +189,14 @@ def run_ompl(job: Job) -> RunRecord:
         EXACT if solved else TIMEOUT,
         values,
         sample_progress(trace, trace, samples, job.time_limit, job.progress_interval),
-        path.tolist() if solved else None,
+        path.tolist() if path is not None else None,
         trace,
         list(trace),
     )
 
 
 def main() -> None:
+    """A job as JSON on stdin, its record as JSON on stdout (``python -m oirrt3d.benchmark.ompl_harness``)."""
     data = json.loads(sys.stdin.read())["job"]
     data["entry"] = PlannerEntry(**data["entry"])
     job = Job(**data)

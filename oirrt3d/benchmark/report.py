@@ -46,6 +46,7 @@ def _experiments(conn: sqlite3.Connection) -> list[tuple[int, str, float]]:
 
 
 def read_experiment(conn: sqlite3.Connection, experiment_id: int) -> list[PlannerRuns]:
+    """Every planner's runs on one experiment, with their cost traces."""
     rows = conn.execute(
         "SELECT c.name, p.trace, r.first_solution_time FROM runs r JOIN plannerConfigs c ON c.id = r.plannerid"
         " LEFT JOIN paths p ON p.runid = r.id WHERE r.experimentid = ? ORDER BY c.id, r.run_index",
@@ -67,7 +68,8 @@ def _quantiles(C: np.ndarray) -> dict[str, np.ndarray]:
 
 def run_median(values, axis=None):
     """Median over runs, of the "higher" kind: always one run's value, so with inf for runs
-    without a path it is finite only when more than half the runs have one."""
+    without a path it is finite only when more than half the runs have one.
+    """
     return np.quantile(values, 0.5, axis=axis, method="higher")
 
 
@@ -126,7 +128,8 @@ def summarise(planners: list[PlannerRuns], times: list[float]) -> list[dict]:
 
 def rankings(summary: list[dict], times: list[float]) -> dict[float, list[str]]:
     """Planners ordered at each time: more runs with a path first, then by median cost, then
-    75th percentile, then worst. Planners with no path in any run are left out."""
+    75th percentile, then worst. Planners with no path in any run are left out.
+    """
     out = {}
     for t in times:
         key = f"{t:g}"
@@ -137,6 +140,7 @@ def rankings(summary: list[dict], times: list[float]) -> dict[float, list[str]]:
 
 
 def plot_experiment(name: str, planners: list[PlannerRuns], time_limit: float, out: Path) -> list[Path]:
+    """The convergence panels and the median plot of one experiment; returns the files written."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -178,7 +182,7 @@ def plot_experiment(name: str, planners: list[PlannerRuns], time_limit: float, o
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
-    colours = plt.get_cmap("tab20").colors
+    colours = [plt.get_cmap("tab20")(i) for i in range(20)]
     for i, p in enumerate(planners):
         ax.plot(grid, stats[p.name]["median"], linewidth=1.6, label=p.name, color=colours[(2 * i) % 20 + (2 * i) // 20])
     ax.set_xscale("log")

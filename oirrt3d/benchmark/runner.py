@@ -35,7 +35,8 @@ _SCENES: dict[str, object] = {}  # per worker process: loading a big mesh once i
 
 def scene_for(path: str):
     """The scene of a job, loaded once per process. A scene this process cannot find is an error
-    that names the worker and the path it looked for."""
+    that names the worker and the path it looked for.
+    """
     from oirrt3d.loader import load_scene, resolve_scene
 
     if path not in _SCENES:
@@ -51,7 +52,7 @@ def scene_for(path: str):
 
 
 def worker_name() -> str:
-    """This process, for messages: its Dask worker address, else host and process id."""
+    """Name the process running this, for messages: its Dask worker address, else host and pid."""
     try:
         from dask.distributed import get_worker
 
@@ -75,7 +76,8 @@ class Job:
 
 def sample_progress(trace, raw_trace, iteration_samples, time_limit: float, interval: float) -> list:
     """Progress rows ``(time, best_cost, raw_cost, iterations)`` at every ``interval`` and at every
-    improvement, as OMPL's benchmark samples them."""
+    improvement, as OMPL's benchmark samples them.
+    """
     times = set(np.round(np.arange(interval, time_limit + 1e-9, interval), 9).tolist())
     times.update(round(t, 9) for t, _ in trace)
     rows = []
@@ -88,7 +90,7 @@ def sample_progress(trace, raw_trace, iteration_samples, time_limit: float, inte
 
 
 def peak_memory_mb() -> float:
-    """This process's peak resident memory, MB."""
+    """Peak resident memory of this process, MB."""
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
@@ -118,7 +120,7 @@ def execute(job: Job) -> RunRecord:
         "approximate_solution": False,
         "correct_solution": correct,
         "solution_length": result.cost if result.solved else None,
-        "solution_segments": len(result.path) - 1 if result.solved else None,
+        "solution_segments": len(result.path) - 1 if result.path is not None else None,
         "best_cost": result.cost,
         "first_solution_time": result.first_solution_time,
         "iterations": s["iterations"],
@@ -140,7 +142,7 @@ def execute(job: Job) -> RunRecord:
         EXACT if result.solved else TIMEOUT,
         values,
         sample_progress(trace, raw, samples, job.time_limit, job.progress_interval),
-        result.path.tolist() if result.solved else None,
+        result.path.tolist() if result.path is not None else None,
         trace,
         raw,
     )
@@ -177,7 +179,8 @@ def crash_record(job: Job, error: str) -> RunRecord:
 
 def plan_jobs(config: BenchmarkConfig, conn, version: str) -> tuple[list[Job], dict]:
     """Every run the database does not hold yet, interleaved (run 0 of everything first), and the
-    (experiment id, planner id) of each (scene, planner)."""
+    (experiment id, planner id) of each (scene, planner).
+    """
     from oirrt3d.loader import load_scene
 
     ids = {}
@@ -209,7 +212,8 @@ def plan_jobs(config: BenchmarkConfig, conn, version: str) -> tuple[list[Job], d
 
 class ProgressBar:
     """Runs done, failed and the time left, on one line (or a line every few seconds when not a
-    terminal)."""
+    terminal).
+    """
 
     def __init__(self, total: int, workers: int, time_limit: float, stream=sys.stderr) -> None:
         self.total, self.workers, self.time_limit, self.stream = total, workers, time_limit, stream
@@ -219,6 +223,7 @@ class ProgressBar:
         self._last = -math.inf
 
     def update(self, failed: bool = False, final: bool = False) -> None:
+        """Count one run done (``failed``: it crashed) and redraw the line when due."""
         self.done += 1
         self.failed += failed
         now = time.perf_counter()

@@ -1,5 +1,6 @@
 """The FCL checker: a scene's :class:`~oirrt3d.validity.Checker`, assembled from the collision
-parts (state validity, a motion validator, the distance provider) over one shared world."""
+parts (state validity, a motion validator, the distance provider) over one shared world.
+"""
 
 from __future__ import annotations
 
@@ -89,7 +90,8 @@ class FCLChecker:
 
     def clone(self) -> FCLChecker:
         """A checker over the same world (shared, read-only) with its own FCL query objects and
-        counters, for another thread."""
+        counters, for another thread.
+        """
         return FCLChecker(self.space, self.robot, self.obstacles, *self._options, world=self.world)
 
     # ------------------------------------------------------------------ states
@@ -119,7 +121,8 @@ class FCLChecker:
 
     def check_motions(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """``(m, n), (m, n) -> (m,) bool``: :meth:`check_motion` of each pair of rows (several
-        times cheaper per segment for point and sphere robots: ``specs.batched_motions``)."""
+        times cheaper per segment for point and sphere robots: ``specs.batched_motions``).
+        """
         a, b = np.atleast_2d(a), np.atleast_2d(b)
         t0 = time.perf_counter()
         self.stats.motion_checks += len(a)
@@ -131,7 +134,8 @@ class FCLChecker:
     def last_valid(self, a: np.ndarray, b: np.ndarray, tolerance: float | None = None) -> LastValid:
         """How far along ``a -> b`` the robot stays free (see :class:`~oirrt3d.validity.LastValid`),
         to within ``tolerance`` (weighted distance, default ``resolution``): bisection with
-        :meth:`check_motion` on the part not yet known free (each counts as a motion check)."""
+        :meth:`check_motion` on the part not yet known free (each counts as a motion check).
+        """
         tol = self.resolution if tolerance is None else float(tolerance)
         return bisect_last_valid(self.check_motion, self.space, a, b, tol)
 
@@ -147,7 +151,8 @@ class FCLChecker:
 
     def nearest(self, q: np.ndarray) -> Contact | None:
         """Closest points and separating normal at a collision-free ``q``, world frame (None in
-        collision or without obstacles)."""
+        collision or without obstacles).
+        """
         t0 = time.perf_counter()
         self.stats.distance_queries += 1
         try:

@@ -63,7 +63,8 @@ class Clearance:
 
     def nearest(self, q: np.ndarray) -> Contact | None:
         """Closest points and separating normal at a collision-free ``q``; None in collision (where
-        closest points mean nothing) or without obstacles."""
+        closest points mean nothing) or without obstacles.
+        """
         state, stats = self.state, self.state.stats
         if not len(self.world.obstacles) or state.collides(q):
             return None
@@ -95,7 +96,8 @@ class Clearance:
         """Clearance at a collision-free ``q`` and its gradient with respect to ``q``: ``n^T J_p``,
         the normal at the closest points (world frame) times the Jacobian of the robot's closest
         point, which moves with the body (rotations by central differences of the pose). None in
-        collision."""
+        collision.
+        """
         contact = self.nearest(q)
         if contact is None:
             return None

@@ -113,10 +113,11 @@ class CapsuleMotion:
             self._hits(rows.tolist(), pa[rows].tolist(), pb[rows].tolist(), np.nonzero(overlap[rows]), ok)
         return ok
 
-    def _hits(self, rows: list[int], pa: list, pb: list, pairs: tuple[np.ndarray, np.ndarray], ok: np.ndarray) -> None:
+    def _hits(self, rows: list[int], pa: list, pb: list, pairs: tuple[np.ndarray, ...], ok: np.ndarray) -> None:
         """Set ``ok[rows[j]] = False`` for each capsule ``j`` that touches one of its candidate
         obstacles, given as the pairs ``(j, obstacle)`` in order of ``j``: one loop in Python
-        floats, since per pair it is the Python around the FCL call that costs, not the call."""
+        floats, since per pair it is the Python around the FCL call that costs, not the call.
+        """
         queries, stats = self.queries, self.state.stats
         obj, objects = queries.capsule_object, self.world.obstacles.objects
         request, result = queries.request, queries.result
@@ -171,7 +172,8 @@ class AdvancementMotion:
     def _probes_free(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Are a few states along ``a -> b`` free? An early way out: a state check is one
         collision query, advancement several distance queries, and slowest on blocked segments
-        (it creeps up to the contact), most of which these states catch."""
+        (it creeps up to the contact), most of which these states catch.
+        """
         space, collides = self.state.space, self.state.collides
         return not any(collides(space.interpolate(a, b, s)) for s in PROBES)
 

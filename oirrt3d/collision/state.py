@@ -53,7 +53,8 @@ class StateValidity:
 
     def collides(self, q: np.ndarray) -> bool:
         """Does the robot at ``q`` (inside the bounds) touch an obstacle's surface or lie inside a
-        solid? Leaves the robot's FCL object at ``q``."""
+        solid? Leaves the robot's FCL object at ``q``.
+        """
         obstacles = self.world.obstacles
         if not len(obstacles):
             return False
@@ -65,7 +66,8 @@ class StateValidity:
     def inside_solid(self, q: np.ndarray, placement: tuple[list[float], np.ndarray] | None = None) -> bool:
         """Is a part of the robot at ``q`` wholly inside a solid obstacle, or an obstacle part
         wholly inside the robot? Only meaningful where the surface query found no contact.
-        ``placement`` is ``robot.placement(q)`` when the caller has it."""
+        ``placement`` is ``robot.placement(q)`` when the caller has it.
+        """
         world = self.world
         if self.robot.shape != "mesh":  # a point or sphere: its centre is the frame's origin
             return bool(world.solids) and world.solids.contain_point(self.robot.origin(q))

@@ -153,8 +153,9 @@ class Obstacles:
 
     def overlapping(self, low_neg_high: np.ndarray) -> np.ndarray:
         """``(m, 6)`` query boxes as ``(lower, -upper)`` rows -> ``(m, k) bool``: which obstacle
-        boxes each meets (one comparison, exact under negation)."""
-        return (low_neg_high[:, None, :] <= self._signs).all(axis=2)
+        boxes each meets (one comparison, exact under negation).
+        """
+        return np.all(low_neg_high[:, None, :] <= self._signs, axis=2)
 
     def distance(self, obj: fcl.CollisionObject, queries: QueryObjects, stats: CheckStats) -> float:
         """FCL's distance from ``obj`` to the nearest obstacle (<= 0 in contact).
@@ -209,7 +210,8 @@ class SolidObstacles:
 
     def contain_points(self, p: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """:meth:`contain_point` of the rows of ``p (m, 3)`` where ``rows ((m,) bool)`` is set:
-        ``(m,) bool``, False elsewhere."""
+        ``(m,) bool``, False elsewhere.
+        """
         inside = np.zeros(len(p), dtype=bool)
         boxed = np.all(
             (p[:, None, :] >= self.bounds[None, :, :3]) & (p[:, None, :] <= self.bounds[None, :, 3:]), axis=2
@@ -241,7 +243,7 @@ class RobotBody:
     """
 
     def __init__(self, robot: Robot, obstacles: list[Obstacle], boxes: np.ndarray, margin: float) -> None:
-        if robot.shape == "mesh":
+        if robot.mesh is not None:
             self.geometry = bvh(robot.mesh.vertices, robot.mesh.faces)
             self.parts = component_points(robot.mesh)
             self.solid = Solid(robot.mesh) if robot.solid else None
@@ -264,7 +266,8 @@ class RobotBody:
 
     def inner_points_near(self, t: np.ndarray) -> list[int]:
         """Indices of :attr:`inner_points` within :attr:`reach` of the frame origin ``t``: the
-        only ones that can be inside the robot (most states have none, and skip the numpy)."""
+        only ones that can be inside the robot (most states have none, and skip the numpy).
+        """
         tx, ty, tz = t.tolist()
         reach2 = self.reach * self.reach
         return [
@@ -296,7 +299,8 @@ class CollisionWorld:
     @classmethod
     def build(cls, robot: Robot, obstacles: list[Obstacle], direct_max: int = DIRECT_MAX) -> CollisionWorld:
         """Build the FCL geometry and inside-test data of a robot among obstacles (``direct_max``:
-        see :class:`Obstacles`)."""
+        see :class:`Obstacles`).
+        """
         fcl_obstacles = Obstacles(obstacles, direct_max)
         body = RobotBody(robot, obstacles, fcl_obstacles.boxes, fcl_obstacles.margin)
         return cls(robot, list(obstacles), fcl_obstacles, SolidObstacles(obstacles), body)
@@ -304,7 +308,8 @@ class CollisionWorld:
     @property
     def inside_tests(self) -> bool:
         """Can a part lie wholly inside something (a solid obstacle, or an obstacle inside a solid
-        robot)? Without it a state's check is its surface query alone."""
+        robot)? Without it a state's check is its surface query alone.
+        """
         return bool(self.solids) or len(self.body.inner_points) > 0
 
     def queries(self) -> QueryObjects:

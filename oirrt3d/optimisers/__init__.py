@@ -107,6 +107,7 @@ class PathOptimiser:
     def __call__(
         self, path: np.ndarray, deadline: float, rng: np.random.Generator, listener: PathListener | None = None
     ) -> OptimiseResult:
+        """Optimise ``path`` until ``deadline`` (see :func:`optimise`)."""
         return optimise(self.problem, path, self.name, rng, deadline, self.model, listener, **self.options)
 
 

@@ -71,13 +71,19 @@ class Deadline:
         self._last = time.perf_counter()
 
     def passed(self) -> bool:
+        """Has the deadline passed? (Once True, stays True: :attr:`hit`.)"""
         if self.at != math.inf and time.perf_counter() >= self.at:
             self.hit = True
         return self.hit
 
+    def offer_path(self, path: np.ndarray) -> None:
+        """:meth:`offer` for a path the optimiser holds as an array already."""
+        self.offer(lambda: path)
+
     def offer(self, current: Callable[[], np.ndarray]) -> None:
         """Called where the optimiser's path is valid; ``current()`` builds it, and only when a
-        listener is set and ``interval`` has passed since the last offer."""
+        listener is set and ``interval`` has passed since the last offer.
+        """
         if self._listener is None:
             return
         now = time.perf_counter()
@@ -85,13 +91,14 @@ class Deadline:
             return
         self._last = now
         path = current()
-        cost = self._length(path)
+        cost = self._length(path) if self._length is not None else -math.inf
         if cost < self._best:
             self._best = cost
             self._listener(path.copy(), cost)
 
 
 def as_path(problem: Problem, path) -> np.ndarray:
+    """``path`` as a float ``(m >= 2, n)`` array; ValueError naming it otherwise."""
     path = np.array(path, dtype=float)
     if path.ndim != 2 or path.shape[1] != problem.dimension or len(path) < 2:
         raise ValueError(f"path: expected shape (m >= 2, {problem.dimension}), got {path.shape}")
@@ -109,7 +116,8 @@ def run(
 ) -> OptimiseResult:
     """Run ``body(path, deadline) -> (new_path, iterations)``, time it, count its checks, and keep
     the input when the output is not shorter. ``listener`` gets the shorter paths the body offers
-    on the way (:meth:`Deadline.offer`)."""
+    on the way (:meth:`Deadline.offer`).
+    """
     path = as_path(problem, path)
     stats = problem.checker.stats
     before = (stats.motion_checks, stats.state_checks, stats.distance_queries)
@@ -135,13 +143,15 @@ def run(
 
 
 def segment_lengths(problem: Problem, path: np.ndarray) -> np.ndarray:
-    return problem.space.distance(path[:-1], path[1:])
+    """Weighted length of each segment of ``path (m, n)``: ``(m - 1,)``."""
+    return problem.space.distances(path[:-1], path[1:])
 
 
 def drop_collinear(problem: Problem, path: np.ndarray, tol: float = 1e-9) -> np.ndarray:
     """Remove interior points that lie on the segment between their neighbours (the path's shape
     does not change; each merged segment is still re-checked, since "on the segment" is only
-    true to rounding)."""
+    true to rounding).
+    """
     space, checker = problem.space, problem.checker
     out = [path[0]]
     for i in range(1, len(path) - 1):

@@ -75,7 +75,7 @@ class GradientDescent:
         self.margin = 1e-3 * self.space.extent
         self.wp, self.m = len(path) - 2, path.shape[1]
         self.N = self.wp * self.m
-        lengths = self.space.distance(path[:-1], path[1:])
+        lengths = self.space.distances(path[:-1], path[1:])
         lmax = float(lengths.max())
         lam = np.where(lengths > 1e-6 * lmax, 1.0 / np.maximum(lengths, 1e-300), 1e6 / lmax)
         self.lam = lam
@@ -99,13 +99,15 @@ class GradientDescent:
 
     def newton_step(self, g: np.ndarray) -> np.ndarray:
         """``-H^-1 g``: since ``H = K (x) W^2``, ``H^-1 g = K^-1 G W^-2`` with ``G = g`` as
-        ``(wp, m)``, a banded solve."""
+        ``(wp, m)``, a banded solve.
+        """
         return -solveh_banded(self.K_banded, g.reshape(self.wp, self.m) / self.w2).ravel()
 
     # ------------------------------------------------------------------ the constrained step
     def qp_step(self, X: np.ndarray) -> np.ndarray:
         """The step from ``X`` to the minimum of ``C`` under the constraints so far: the QP
-        ``min 1/2 p'Hp + g'p`` subject to ``J p = b`` (equalities) or ``J p >= b``."""
+        ``min 1/2 p'Hp + g'p`` subject to ``J p = b`` (equalities) or ``J p >= b``.
+        """
         g = self.cost_gradient(X)
         p_free = self.newton_step(g)
         if not self.rows:
@@ -118,7 +120,8 @@ class GradientDescent:
 
     def _equality_step(self, J: np.ndarray, b: np.ndarray, g: np.ndarray) -> np.ndarray:
         """Null-space method: ``p = J^+ b + V z`` with V a basis of J's null space (SVD) and
-        ``(V'HV) z = -V'(g + H J^+ b)``."""
+        ``(V'HV) z = -V'(g + H J^+ b)``.
+        """
         U, S, Vt = np.linalg.svd(J)
         p0 = Vt[: len(S)].T @ ((U.T @ b) / S)
         V = Vt[len(S) :].T
@@ -129,7 +132,8 @@ class GradientDescent:
 
     def _inequality_step(self, J: np.ndarray, b: np.ndarray, p_free: np.ndarray) -> np.ndarray:
         """Through the QP's dual: a non-negative least-squares problem in one multiplier per
-        constraint (J has full row rank, so the dual's matrix ``J H^-1 J'`` is positive definite)."""
+        constraint (J has full row rank, so the dual's matrix ``J H^-1 J'`` is positive definite).
+        """
         if np.all(J @ p_free >= b - 1e-12):
             return p_free
         if self._H_inv is None:
@@ -146,7 +150,8 @@ class GradientDescent:
     # ------------------------------------------------------------------ constraint rows
     def independent(self, row: np.ndarray) -> bool:
         """Is ``row`` non-zero and independent of the rows so far (a residual test), with room for
-        it (at most N - 1 rows)?"""
+        it (at most N - 1 rows)?
+        """
         norm = np.linalg.norm(row)
         if norm == 0 or len(self.rows) >= self.N - 1:
             return False
@@ -158,7 +163,8 @@ class GradientDescent:
 
     def constraint_row(self, Q0: np.ndarray, Q1: np.ndarray, k: int) -> tuple[np.ndarray, float]:
         """The linearised collision of segment ``k`` of the colliding path ``Q1``, from the last
-        valid path ``Q0``: ``(row (N,), slack)``, the row acting on the segment's two waypoints."""
+        valid path ``Q0``: ``(row (N,), slack)``, the row acting on the segment's two waypoints.
+        """
         space, checker, m = self.space, self.checker, self.m
         span = space.distance(Q1[k], Q1[k + 1])
         tau = checker.last_valid(Q1[k], Q1[k + 1], tolerance=span / 2.0**self.bisections).fraction
@@ -206,7 +212,8 @@ class GradientDescent:
     def run(self, clock: Deadline) -> tuple[np.ndarray, int]:
         """Steps ``alpha p`` with ``alpha = alpha_init`` until one collides; then constraints and
         ``alpha = 1``; back to ``alpha_init`` when the full step collides; halving when no new row
-        is independent. Returns the best valid path and the number of steps."""
+        is independent. Returns the best valid path and the number of steps.
+        """
         X0 = self.P[1:-1].copy()
         best, best_cost = X0.copy(), self.space.path_length(self.P)
         tiny = self.eps * best_cost
@@ -243,7 +250,7 @@ class GradientDescent:
                 cost = self.space.path_length(Q1)
                 if cost < best_cost:
                     best, best_cost = X1.copy(), cost
-                    clock.offer(lambda b=best: self.full(b))
+                    clock.offer_path(self.full(best))
         return self.full(best), iterations
 
 

@@ -77,7 +77,7 @@ def shortcut(
         res = resolution or default_resolution(problem, P)
         Q = discretise(problem, P, res)
         stop_at = time.perf_counter() + time_budget if time_budget is not None else math.inf
-        seg = space.distance(Q[:-1], Q[1:])
+        seg = space.distances(Q[:-1], Q[1:])
         attempts = checks = 0
         while len(Q) > 2:
             if max_attempts is not None and attempts >= max_attempts:
@@ -99,8 +99,8 @@ def shortcut(
                 k = max(1, int(math.ceil(direct / res)))
                 inner = space.interpolate(Q[i], Q[j], np.arange(1, k) / k)
                 Q = np.concatenate([Q[: i + 1], inner, Q[j:]])
-                seg = space.distance(Q[:-1], Q[1:])
-                clock.offer(lambda q=Q: q)
+                seg = space.distances(Q[:-1], Q[1:])
+                clock.offer_path(Q)
         return drop_collinear(problem, Q), attempts
 
     return run(problem, path, body, deadline, listener)

@@ -39,7 +39,8 @@ MODEL_FILE = Path(__file__).with_name("shortcut_model.json")
 
 def user_model_file() -> Path:
     """Where ``oirrt3d calibrate`` writes a refitted model by default: ``$XDG_DATA_HOME/oirrt3d``
-    (``~/.local/share/oirrt3d`` when unset)."""
+    (``~/.local/share/oirrt3d`` when unset).
+    """
     root = os.environ.get("XDG_DATA_HOME") or str(Path.home() / ".local" / "share")
     return Path(root) / "oirrt3d" / "shortcut_model.json"
 
@@ -84,10 +85,12 @@ class ShortcutModel:
     checks_max: int = 5000
 
     def time_budget(self, problem: Problem, path: np.ndarray, seconds_per_check: float) -> float:
+        """Seconds of random shortcut for ``path`` (clipped to ``[t_min, t_max]``)."""
         log_t = float(features(problem, path, seconds_per_check) @ np.array(self.time_coef))
         return float(np.clip(math.exp(log_t), self.t_min, self.t_max))
 
     def check_budget(self, problem: Problem, path: np.ndarray) -> int:
+        """Motion checks of random shortcut for ``path``, for runs without a clock."""
         log_k = float(features(problem, path, 1.0)[:3] @ np.array(self.checks_coef))
         return int(np.clip(round(math.exp(log_k)), self.checks_min, self.checks_max))
 
@@ -122,7 +125,8 @@ def fit(rows: list[dict]) -> ShortcutModel:
 
 def load_model(path: str | Path | None = None) -> ShortcutModel:
     """The model in ``path``; by default the user's calibrated one if there is one
-    (:func:`user_model_file`), else the shipped one."""
+    (:func:`user_model_file`), else the shipped one.
+    """
     if path is None:
         user = user_model_file()
         path = user if user.is_file() else MODEL_FILE

@@ -61,7 +61,8 @@ def wrap(
 
     def farthest(b: np.ndarray, m: np.ndarray, free, clock: Deadline) -> np.ndarray:
         """The point of b -> m farthest from b that ``free`` accepts, to within ``delta``
-        (bisection; b itself when none)."""
+        (bisection; b itself when none).
+        """
         span = space.distance(b, m)
         lo, hi = 0.0, 1.0
         while (hi - lo) * span > delta and not clock.passed():

@@ -60,7 +60,8 @@ def resolve_default(
     planner: str | None, optimiser: str | None, options: dict[str, Any]
 ) -> tuple[str, str | None, dict[str, Any]]:
     """``(planner, optimiser, options)`` with :data:`DEFAULT` filled in when ``planner`` is None:
-    its optimiser unless another is given, its options under those given."""
+    its optimiser unless another is given, its options under those given.
+    """
     if planner is not None:
         return planner, optimiser, options
     return DEFAULT.planner, optimiser or DEFAULT.optimiser, {**DEFAULT.options, **options}
@@ -111,7 +112,7 @@ def make_planner(
 
 def planner_names() -> list[tuple[str, str | None, str]]:
     """All fifteen combinations: ``(planner, optimiser or None, the paper's name)``."""
-    out = []
+    out: list[tuple[str, str | None, str]] = []
     for key, name in PLANNERS.items():
         out.append((key, None, name))
         for opt, short in OPTIMISERS.items():

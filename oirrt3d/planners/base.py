@@ -100,6 +100,7 @@ class Planner:
     """
 
     name = "planner"
+    _run: _Run  # the solve in progress (or the last one)
     informed_cost = "optimised"  # or "planner"; see best_cost
 
     def __init__(self, problem: Problem, optimiser=None) -> None:
@@ -112,13 +113,14 @@ class Planner:
         self.sampler = InformedSampler(self.space, problem.start, problem.goal, problem.goal_tolerance)
         self._stop = threading.Event()
         self._incumbent = _Incumbent()
-        self._planner_best, self._planner_path = math.inf, None
-        self._run: _Run | None = None
+        self._planner_best: float = math.inf
+        self._planner_path: np.ndarray | None = None
 
     # ----------------------------------------------------------------- public
     def stop(self) -> None:
         """Ask :meth:`solve` (running in another thread, or about to start) to return as soon as
-        it can. The request is used up by the solve it ends."""
+        it can. The request is used up by the solve it ends.
+        """
         self._stop.set()
 
     def solve(
@@ -195,7 +197,8 @@ class Planner:
     def _targets(self, goal_bias: float, step: float, k: int, batched: bool) -> Targets:
         """Where the iterations' targets come from: the plain :class:`ReferenceTargets`, or its
         batched accelerator (``batched``), which checks segments ahead in batches when the checker
-        says batches pay (``specs.batched_motions``)."""
+        says batches pay (``specs.batched_motions``).
+        """
         problem = self.problem
         samples = SampleBatches(self.sampler, problem.goal, goal_bias)
         if not batched:
@@ -217,7 +220,8 @@ class Planner:
     def best_cost(self) -> float:
         """The cost that bounds the search (informed set, cost bounds, pruning): the incumbent's,
         or with ``informed_cost = "planner"`` the planner's own best path's (see
-        :meth:`_solution`)."""
+        :meth:`_solution`).
+        """
         return self._planner_best if self.informed_cost == "planner" else self._incumbent.cost
 
     def _elapsed(self) -> float:
@@ -225,7 +229,8 @@ class Planner:
 
     def _done(self) -> bool:
         """Checked before each iteration (the RRTs' targets passed over, up to a few hundred, count
-        as one): limits, stop requests, and a provably optimal path."""
+        as one): limits, stop requests, and a provably optimal path.
+        """
         run = self._run
         if run.iterations >= run.max_iterations or self._stop.is_set():
             return True
@@ -267,7 +272,8 @@ class Planner:
     def _optimised(self, path: np.ndarray, cost: float) -> None:
         """The optimiser's path so far (while it runs) or its result: the incumbent when shorter.
         Taken while it runs, a deadline that interrupts it finds the path it had then in the
-        trace, not only the one it returns just after."""
+        trace, not only the one it returns just after.
+        """
         inc = self._incumbent
         if cost < inc.cost:
             inc.path, inc.cost, inc.raw_path, inc.changed = path, cost, self._planner_path, True

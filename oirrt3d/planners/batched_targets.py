@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 from scipy.spatial.distance import cdist
@@ -44,7 +44,8 @@ _SCAN_AHEAD = 8  # rows scanned at once for targets computed afresh
 
 class _Scan(NamedTuple):
     """Nearest nodes of the rows ``first, first + 1, ...`` of one batch (``points``), found by one
-    scan of ``tree`` at ``size`` nodes: valid while all three are as they were."""
+    scan of ``tree`` at ``size`` nodes: valid while all three are as they were.
+    """
 
     points: np.ndarray
     tree: Tree
@@ -57,9 +58,10 @@ class _Scan(NamedTuple):
 def _distances(u: list[float], v: list[float], w: list[float]) -> tuple[float, float]:
     """Euclidean distances from ``u`` to ``v`` and to ``w`` in Python floats, summed in the order
     ``cdist`` sums (so the two agree to the last bit, which ``math.dist``'s more careful sum does
-    not)."""
+    not).
+    """
     sv = sw = 0.0
-    for x, y, z in zip(u, v, w):
+    for x, y, z in zip(u, v, w, strict=True):
         dv, dw = x - y, x - z
         sv += dv * dv
         sw += dw * dw
@@ -126,9 +128,10 @@ class TargetStream:
         self._ready = 0  # rows [_pos, _ready) are computed and, with a batched check, checked
         # Rows [_window_start, _ready) as lists (:meth:`_prepare`): their least costs, and the rest
         # once one of them is handed out (None until then).
-        self._window_start, self._window_least = 0, []
+        self._window_start, self._window_least = 0, cast(list[float], [])
         self._window_lists: tuple | None = None
-        self._span, self._span_tree, self._span_size = window, None, 0  # rows computed, and the tree then
+        # rows computed, and the tree then
+        self._span, self._span_tree, self._span_size = window, cast(Tree | None, None), 0
         self._points = np.empty((0, n))
         self._is_goal = np.empty(0, dtype=bool)
         self._idx = np.empty((0, k), dtype=np.int64)
@@ -148,7 +151,8 @@ class TargetStream:
         """The next target for ``tree`` under best cost ``cost``, and the iterations passed over
         before it (see :meth:`oirrt3d.planners.targets.Targets.next`): up to ``limit`` targets
         none of whose candidates is within ``bound``, or (k = 1) whose one segment was checked
-        ahead and found blocked, for a list lookup each instead of a Target and a loop."""
+        ahead and found blocked, for a list lookup each instead of a Target and a loop.
+        """
         passed = 0
         while True:
             if tree is not self._tree or tree.generation != self._generation or self._pos >= len(self._points):
@@ -221,7 +225,8 @@ class TargetStream:
         """Compute targets one by one, from a scan of the tree? So for k = 1 before a first path
         in a tree under ``fresh_below`` nodes: there nearly every iteration adds a node, which
         would be compared with every waiting target and make some of them stale, and that upkeep
-        costs more than a scan of a few dozen nodes."""
+        costs more than a scan of a few dozen nodes.
+        """
         return self.k == 1 and cost == math.inf and tree.size < self.fresh_below
 
     def _fresh_target(self, tree: Tree, r: int) -> Target:
@@ -229,7 +234,8 @@ class TargetStream:
         :func:`~oirrt3d.planners.targets.extensions` computes it, in Python floats.
 
         Its nearest node comes from one scan of the tree for the next few rows, kept until the
-        tree gains a node: most iterations leave it as it is (their segments are blocked)."""
+        tree gains a node: most iterations leave it as it is (their segments are blocked).
+        """
         scan = self._scan
         if (
             scan is None
@@ -310,7 +316,8 @@ class TargetStream:
         Each time the tree has not grown since the last window, twice as many rows as the time
         before (up to the batch) are computed, from the window on: a tree that gains no node
         makes no row stale, and where most targets end at the cost bound windows follow each other
-        every few dozen iterations, each a dozen numpy calls for a few rows."""
+        every few dozen iterations, each a dozen numpy calls for a few rows.
+        """
         pos = self._pos
         width = self.window if tree.size < 8 * self.window else 2 * self.window
         grown = tree is not self._span_tree or tree.size != self._span_size
@@ -344,7 +351,7 @@ class TargetStream:
         todo = (self._checked[window] < 0) & (tree.cost[parents] + length + to_goal < bound)
         todo &= to_goal > self.sampler.tolerance
         rows = window[todo]
-        if len(rows):
+        if len(rows) and self.check_motions is not None:
             self._checked[rows] = self.check_motions(tree.points[parents[todo]], self._new[rows, 0])
 
     def _candidates(self, tree: Tree, rows: np.ndarray) -> None:

@@ -117,12 +117,12 @@ class InformedRRT(Planner):
         super().__init__(problem, optimiser)
         self.informed_cost = self.options.informed_cost
         self.step = self.options.step_size or default_step(problem)
-        self.tree: Tree | None = None
+        self.tree = Tree(self.space, problem.start)  # the current tree (a new one per tree grown)
         opts = self.options
         self.targets = self._targets(opts.goal_bias, self.step, opts.k, opts.batched_targets)
 
     def _node_count(self) -> int:
-        return 0 if self.tree is None else len(self.tree)
+        return len(self.tree)
 
     def _tree_for_report(self):
         return self.tree
@@ -164,12 +164,13 @@ class InformedRRT(Planner):
         The batched targets may pass over up to ``limit`` iterations before it that would leave
         the tree as it is (every candidate at the cost bound, or a lone candidate already known
         blocked): they count here as iterations, so the run is the plain one, iteration for
-        iteration. ``limit`` keeps within the run's and the tree's iteration limits."""
+        iteration. ``limit`` keeps within the run's and the tree's iteration limits.
+        """
         run, tree = self._run, self.tree
         run.iterations += 1
         bound = self.best_cost + self.problem.goal_tolerance
-        limit = max(0, min(limit, run.max_iterations - run.iterations))
-        target, passed = self.targets.next(tree, self.rng, self.best_cost, bound, int(limit))
+        limit = int(max(0, min(limit, run.max_iterations - run.iterations)))
+        target, passed = self.targets.next(tree, self.rng, self.best_cost, bound, limit)
         run.iterations += passed
         run.passed_over += passed
         if target is None:
@@ -229,7 +230,8 @@ class InformedRRT(Planner):
     def _extend(self, tree: Tree, q: np.ndarray, steps: int | None) -> int:
         """Extend ``tree`` from its nearest node toward ``q`` by up to ``steps`` steps (None: until
         ``q`` is reached or a segment is blocked). Returns the last node added (the nearest node
-        when ``q`` is in the tree already), or -1 when nothing was added."""
+        when ``q`` is in the tree already), or -1 when nothing was added.
+        """
         (i,), (d,) = tree.nn.nearest(q)
         i, d, last = int(i), float(d), -1
         if d == 0.0:

@@ -78,7 +78,7 @@ class InformedRRTStar(Planner):
         self.options = options or InformedRRTStarOptions()
         super().__init__(problem, optimiser)
         self.step = self.options.step_size or default_step(problem)
-        self.tree: Tree | None = None
+        self.tree = Tree(self.space, problem.start)
         self.targets = self._targets(self.options.goal_bias, self.step, 1, self.options.batched_targets)
         d = self.space.dimension
         self._k_rrg = self.options.rewire_factor * math.e * (1.0 + 1.0 / d)
@@ -89,7 +89,7 @@ class InformedRRTStar(Planner):
         self._r_rrt = self.options.rewire_factor * (2.0 * (1.0 + 1.0 / d) * measure / unit_ball_volume(d)) ** (1.0 / d)
 
     def _node_count(self) -> int:
-        return 0 if self.tree is None else len(self.tree)
+        return len(self.tree)
 
     def _tree_for_report(self):
         return self.tree
@@ -111,9 +111,12 @@ class InformedRRTStar(Planner):
             self._iterate()
 
     def _iterate(self) -> None:
+        """One iteration of Alg. 2 with Alg. 4's informed sample: steer from the nearest node,
+        choose the parent, insert, rewire, and offer any better path to the goal.
+        """
         run, tree, checker = self._run, self.tree, self.checker
         run.iterations += 1
-        goal, tol = self.problem.goal, self.problem.goal_tolerance
+        tol = self.problem.goal_tolerance
         target, _ = self.targets.next(tree, self.rng, self.best_cost)  # I-RRT* passes nothing over
         if target is None:
             return
@@ -129,45 +132,69 @@ class InformedRRTStar(Planner):
         if not ok:
             return
         near, dist = self._near(q_new)
-        # Choose the parent: cheapest cost-to-come through each neighbour, checked in that order.
-        parent, parent_cost = nearest, float(tree.cost[nearest]) + target.length[0]
-        if len(near):
-            through = tree.cost[near] + dist
-            for j in np.argsort(through, kind="stable"):
-                if through[j] >= parent_cost:
-                    break
-                cand = int(near[j])
-                if checker.check_motion(tree.points[cand], q_new):
-                    parent, parent_cost = cand, float(through[j])
-                    break
-        new = tree.add(q_new, parent, float(parent_cost))
+        parent, parent_cost = self._choose_parent(
+            q_new, nearest, float(tree.cost[nearest]) + target.length[0], near, dist
+        )
+        new = tree.add(q_new, parent, parent_cost)
         self._edge_added(new)
-        # Rewire: neighbours that are cheaper to reach through the new node.
-        rewired = False
-        through_new = parent_cost + dist
-        better = np.flatnonzero((through_new < tree.cost[near] - 1e-12) & (near != parent))
-        for j in better.tolist():
-            i = int(near[j])
-            # An earlier rewire in this loop may have lowered this node's cost already.
-            if through_new[j] < tree.cost[i] - 1e-12 and checker.check_motion(q_new, tree.points[i]):
-                tree.rewire(i, new, float(through_new[j]))
-                rewired = True
-        if rewired:
+        if self._rewire(new, parent, parent_cost, near, dist):
             self._tree_rewired()
         if is_goal:
             self._goal_nodes.append(new)
         elif not self._goal_nodes or tol > 0:
-            d = to_goal
-            if d <= self.step and parent_cost + d < self.best_cost and checker.check_motion(q_new, goal):
-                g = tree.add(goal, new, float(parent_cost + d))
-                self._edge_added(g)
-                self._goal_nodes.append(g)
+            self._connect_goal(new, parent_cost, to_goal)
         if self._goal_nodes:
             costs = tree.cost[self._goal_nodes]
             best = int(np.argmin(costs))
             if costs[best] < self.best_cost:
                 self._solution(tree.path_to(self._goal_nodes[best]), float(costs[best]))
                 self._maybe_prune()
+
+    def _choose_parent(
+        self, q_new: np.ndarray, nearest: int, cost: float, near: np.ndarray, dist: np.ndarray
+    ) -> tuple[int, float]:
+        """The cheapest collision-free parent among the neighbours ``near`` (at distances
+        ``dist``), tried in order of the cost-to-come through each, so usually one check: the
+        nearest node (cost-to-come ``cost``) unless one is cheaper.
+        """
+        tree, parent, parent_cost = self.tree, nearest, cost
+        if len(near):
+            through = tree.cost[near] + dist
+            for j in np.argsort(through, kind="stable"):
+                if through[j] >= parent_cost:
+                    break
+                candidate = int(near[j])
+                if self.checker.check_motion(tree.points[candidate], q_new):
+                    parent, parent_cost = candidate, float(through[j])
+                    break
+        return parent, float(parent_cost)
+
+    def _rewire(self, new: int, parent: int, cost: float, near: np.ndarray, dist: np.ndarray) -> bool:
+        """Give the neighbours that are cheaper to reach through node ``new`` (cost-to-come
+        ``cost``) that node as their parent; True when any was.
+        """
+        tree, q_new = self.tree, self.tree.points[new]
+        rewired = False
+        through_new = cost + dist
+        better = np.flatnonzero((through_new < tree.cost[near] - 1e-12) & (near != parent))
+        for j in better.tolist():
+            i = int(near[j])
+            # An earlier rewire in this loop may have lowered this node's cost already.
+            if through_new[j] < tree.cost[i] - 1e-12 and self.checker.check_motion(q_new, tree.points[i]):
+                tree.rewire(i, new, float(through_new[j]))
+                rewired = True
+        return rewired
+
+    def _connect_goal(self, new: int, cost: float, to_goal: float) -> None:
+        """Join node ``new`` (cost-to-come ``cost``) to the goal when it is within a step and the
+        joined path would be better.
+        """
+        tree, goal = self.tree, self.problem.goal
+        q_new = tree.points[new]
+        if to_goal <= self.step and cost + to_goal < self.best_cost and self.checker.check_motion(q_new, goal):
+            g = tree.add(goal, new, float(cost + to_goal))
+            self._edge_added(g)
+            self._goal_nodes.append(g)
 
     def _maybe_prune(self) -> None:
         c = self.best_cost

@@ -90,7 +90,8 @@ class SampleBatches:
 
     def draw(self, rng: np.random.Generator, cost: float) -> tuple[np.ndarray, np.ndarray]:
         """A new batch: ``(points (m, n), is_goal (m,) bool)``. Slots whose sample the sampler did
-        not find are left out, as a failed draw is."""
+        not find are left out, as a failed draw is.
+        """
         goal_slot = rng.random(self.batch if cost == math.inf else self.solved_batch) < self.goal_bias
         samples = self.sampler.sample_many(rng, cost, int(np.count_nonzero(~goal_slot)))
         keep = goal_slot | (np.cumsum(~goal_slot) <= len(samples))

@@ -41,14 +41,17 @@ class Tree:
 
     @property
     def points(self) -> np.ndarray:
+        """The configurations, ``(size, n)`` (a view)."""
         return self._points[: self.size]
 
     @property
     def parent(self) -> np.ndarray:
+        """Each node's parent, ``(size,)`` int (-1 for the root)."""
         return self._parent[: self.size]
 
     @property
     def cost(self) -> np.ndarray:
+        """Each node's cost-to-come, ``(size,)``."""
         return self._cost[: self.size]
 
     def __len__(self) -> int:
@@ -67,6 +70,7 @@ class Tree:
             setattr(self, name, np.concatenate([a, np.empty_like(a[:extra])]))
 
     def add(self, q: np.ndarray, parent: int, cost: float) -> int:
+        """Add node ``q (n,)`` under ``parent`` with cost-to-come ``cost``; returns its index."""
         if self.size == len(self._points):
             self._grow()
         i = self.size

@@ -7,6 +7,7 @@ import math
 import threading
 import time
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -15,8 +16,8 @@ import viser.uplot
 
 from oirrt3d.loader import load_scene, scene_name, shipped_scenes
 from oirrt3d.planners import DEFAULT, planner_names
-from oirrt3d.results import cost_at, result_json
-from oirrt3d.scene import SceneError
+from oirrt3d.results import PlanResult, cost_at, result_json
+from oirrt3d.scene import Scene, SceneError
 from oirrt3d.viewer.session import (
     EdgeChunker,
     PlanningJob,
@@ -45,7 +46,8 @@ optimiser, options)``."""
 
 def parse_options(text: str, what: str = "options") -> dict:
     """``"alpha_init=0.1, constraints=equality"`` -> ``{"alpha_init": 0.1, "constraints": "equality"}``;
-    ``what`` names the field in the error."""
+    ``what`` names the field in the error.
+    """
     import ast
 
     out = {}
@@ -61,7 +63,8 @@ def parse_options(text: str, what: str = "options") -> dict:
 
 
 def _wxyz(R: np.ndarray) -> tuple[float, float, float, float]:
-    return tuple(float(v) for v in viser.transforms.SO3.from_matrix(R).wxyz)
+    w, x, y, z = (float(v) for v in viser.transforms.SO3.from_matrix(R).wxyz)
+    return w, x, y, z
 
 
 @dataclass
@@ -80,13 +83,15 @@ class Session:
 
     def __init__(self, app: ViewerApp, client: viser.ClientHandle) -> None:
         self.app, self.client = app, client
-        self.scene = None
+        self.scene: Scene | None = None
         self.job: PlanningJob | None = None
+        self.result: PlanResult | None = None
         self.chunker = EdgeChunker()
         self.tree_nodes: list = []
         self.trace: list = []
         self.raw_trace: list = []
-        self.best_path = self.raw_path = None
+        self.best_path: np.ndarray | None = None
+        self.raw_path: np.ndarray | None = None
         self.lock = threading.Lock()
         self.check_lock = threading.Lock()
         self.closed = False
@@ -139,7 +144,7 @@ class Session:
             html_button = gui.add_button("Snapshot (HTML)")
             json_button = gui.add_button("Path (JSON)")
 
-        open_button.on_click(lambda _: self.open_from_page())
+        open_button.on_click(lambda _: self._open_clicked())
         self.plan_button.on_click(lambda _: self.plan())
         self.stop_button.on_click(lambda _: self.stop())
         for box in (self.show_tree, self.show_samples, self.show_ellipsoid, self.show_raw, self.show_best):
@@ -148,6 +153,7 @@ class Session:
         json_button.on_click(lambda _: self.export_json())
 
     def set_status(self, text: str) -> None:
+        """Show ``text`` (Markdown) as the page's status line."""
         self.status.content = f"**Status:** {text}"
 
     # ----------------------------------------------------------------- scene
@@ -156,9 +162,20 @@ class Session:
         self.client.add_notification("Scene not loaded", str(reason), color="red", auto_close_seconds=10.0)
         return False
 
+    def _open_clicked(self) -> None:
+        self.open_from_page()
+
+    @property
+    def current(self) -> Scene:
+        """The open scene (a session always has one once its tab has connected)."""
+        if self.scene is None:
+            raise RuntimeError("no scene is open in this session")
+        return self.scene
+
     def open_from_page(self) -> bool:
         """The "Open scene" button: the file typed in the box (only under the scene root), or else
-        the scene picked. A file opened joins the picker."""
+        the scene picked. A file opened joins the picker.
+        """
         text = self.scene_file.value.strip()
         if not text:
             return self.open_scene(self.app.catalogue()[self.scene_pick.value])
@@ -170,12 +187,13 @@ class Session:
         if not self.open_scene(self.app.catalogue()[label]):
             return False
         self.scene_pick.options = tuple(self.app.catalogue())
-        self.scene_pick.value = label
+        self.scene_pick.value = label  # type: ignore[misc]  # viser's typing hides the setter it has
         return True
 
     def open_scene(self, name: str) -> bool:
         """Load and draw a scene (a shipped name or a path; the caller has checked where it may
-        come from); an error is shown in the page and the old scene stays."""
+        come from); an error is shown in the page and the old scene stays.
+        """
         self.stop()
         try:
             scene = load_scene(name, validate=False)
@@ -214,7 +232,7 @@ class Session:
             gizmo = s.add_transform_controls(
                 f"/{key}", scale=self.handle_scale, disable_rotations=True, position=tuple(t), depth_test=False
             )
-            gizmo.on_update(lambda ev, key=key: self._moved(key, ev))
+            gizmo.on_update(partial(self._moved, key))
             self.markers[key] = gizmo
             self._draw_robot(key, valid=self._valid(q))
         self.view = (tuple(0.5 * (lo + hi) + np.array([0.6, -1.0, 0.8]) * extent), tuple(0.5 * (lo + hi)))
@@ -233,19 +251,19 @@ class Session:
         self.client.camera.look_at = target
 
     def _draw_robot(self, key: str, valid: bool) -> None:
-        scene = self.scene
+        robot = self.current.robot
         q = getattr(self, key)
-        R, t = scene.robot.pose(q)
+        R, t = robot.pose(q)
         colour = COLOURS[key] if valid else COLOURS["invalid"]
         # A child of the gizmo follows it; the body's own turn is relative to the gizmo's frame.
         name = f"/{key}/robot"
-        if scene.robot.shape == "mesh":
-            m = scene.robot.mesh
+        m = robot.mesh
+        if m is not None:
             self.client.scene.add_mesh_simple(
                 name, m.vertices.astype(np.float32), m.faces.astype(np.int32), color=colour, wxyz=_wxyz(R)
             )
         else:
-            radius = max(scene.robot.radius, 0.01 * self.handle_scale / 0.12)
+            radius = max(robot.radius, 0.01 * self.handle_scale / 0.12)
             self.client.scene.add_icosphere(name, radius=radius, color=colour)
 
     def _moved(self, key: str, event) -> None:
@@ -253,7 +271,7 @@ class Session:
             return
         position = np.array(self.markers[key].position, dtype=float)
         q = getattr(self, key).copy()
-        robot = self.scene.robot
+        robot = self.current.robot
         if robot.planar:
             q[:2] = position[:2]
         else:
@@ -271,7 +289,8 @@ class Session:
 
     def _valid(self, q: np.ndarray) -> bool:
         """The scene's state check, from any of viser's callback threads (one at a time: the
-        scene's checker serves one thread; planning works on its own clone)."""
+        scene's checker serves one thread; planning works on its own clone).
+        """
         with self.check_lock:
             return self.scene is not None and self.scene.is_valid(q)
 
@@ -281,6 +300,7 @@ class Session:
         return self.scene.problem.with_ends(self.start, self.goal)
 
     def plan(self) -> None:
+        """Plan with the page's settings, in the planning thread (an error is shown in the page)."""
         if self.scene is None:
             return
         self.stop()
@@ -310,6 +330,7 @@ class Session:
             return
         self._clear_tree()
         self.trace, self.raw_trace, self.best_path, self.raw_path = [], [], None, None
+        self.result = None
         self._draw_paths()
         self._last_counts = (time.perf_counter(), 0)
         self.job = job
@@ -318,6 +339,7 @@ class Session:
         self.job.start()
 
     def stop(self) -> None:
+        """Stop the planning run, if any."""
         job = self.job
         if job is not None and job.running:
             job.stop()
@@ -332,7 +354,7 @@ class Session:
         """From the planning thread, at most every 0.1 s."""
         if self.closed:
             return
-        robot = self.scene.robot
+        robot = self.current.robot
         with self.lock, self.client.atomic():
             if p.tree_edges is not None:
                 old, updates = self.chunker.reset(edges_to_world(robot, p.tree_edges))
@@ -378,7 +400,7 @@ class Session:
 
     def _add_paths(self, scene_api, visible: bool = True) -> dict:
         """The planner's path and the optimised path as line segments in ``scene_api``."""
-        robot = self.scene.robot
+        robot = self.current.robot
         handles = {}
         for key, path, width, box in (
             ("raw", self.raw_path, 3.0, self.show_raw),
@@ -413,12 +435,12 @@ class Session:
                 visible=self.show_ellipsoid.value,
             )
         rng = np.random.default_rng(0)
-        pts = [sampler.sample(rng, cost) for _ in range(400)]
-        pts = np.array([p for p in pts if p is not None])
+        drawn = [sampler.sample(rng, cost) for _ in range(400)]
+        pts = np.array([p for p in drawn if p is not None])
         if len(pts):
             self.nodes["samples"] = self.client.scene.add_point_cloud(
                 "/informed/samples",
-                to_world(self.scene.robot, pts),
+                to_world(self.current.robot, pts),
                 COLOURS["samples"],
                 point_size=0.15 * self.handle_scale,
                 precision="float32",
@@ -470,6 +492,7 @@ class Session:
 
     # ----------------------------------------------------------------- replay and export
     def show_replay(self, replay: Replay) -> None:
+        """Open a stored run's scene and show its path and convergence curve."""
         if not self.open_scene(replay.scene):
             return
         self.trace, self.raw_trace = [tuple(x) for x in replay.trace], [tuple(x) for x in replay.raw_trace]
@@ -478,22 +501,24 @@ class Session:
             self._draw_paths()
         if self.trace:
             self._draw_plot(self.trace[-1][0])
-        self.set_status(f"replay: **{replay.planner}** on {self.scene.name}")
+        self.set_status(f"replay: **{replay.planner}** on {self.current.name}")
 
     def result_json(self) -> dict:
-        result = getattr(self, "result", None)
-        if result is None:
+        """The shown result in the form of ``oirrt3d plan --out`` (a replay's path and trace only)."""
+        result, job = self.result, self.job
+        if result is None or job is None:
             return {
                 "scene": self.scene.name if self.scene else None,
                 "solved": self.best_path is not None,
                 "path": None if self.best_path is None else np.asarray(self.best_path).tolist(),
                 "trace": [list(x) for x in self.trace],
             }
-        job = self.job  # the run behind the result, whatever the GUI shows now
+        # the run behind the result, whatever the GUI shows now
         optimiser = None if job.planner.optimiser is None else job.planner.optimiser.name
-        return result_json(self.scene.name, result, optimiser, job.seed, job.time_limit, None)
+        return result_json(self.current.name, result, optimiser, job.seed, job.time_limit, None)
 
     def export_json(self) -> None:
+        """Send the result to the browser as a JSON download."""
         if self.scene is None:
             return
         self.client.send_file_download("path.json", (json.dumps(self.result_json(), indent=1) + "\n").encode())
@@ -504,7 +529,7 @@ class Session:
         try:
             ser = server.get_scene_serializer()
             s = server.scene
-            for i, ob in enumerate(self.scene.obstacles):
+            for i, ob in enumerate(self.current.obstacles):
                 s.add_mesh_simple(
                     f"/obstacles/{i}",
                     ob.mesh.vertices.astype(np.float32),
@@ -514,7 +539,7 @@ class Session:
                 )
             for i, chunk in enumerate(self.chunker.chunks):
                 s.add_line_segments(f"/tree/{i:05d}", chunk, COLOURS["tree"], thickness=1.0, thickness_units="screen")
-            robot = self.scene.robot
+            robot = self.current.robot
             self._add_paths(s, visible=False)
             for key in ("start", "goal"):
                 s.add_icosphere(
@@ -528,6 +553,7 @@ class Session:
             server.stop()
 
     def export_html(self) -> None:
+        """Send a standalone HTML snapshot of the view to the browser as a download."""
         if self.scene is not None:
             self.client.send_file_download("snapshot.html", self.snapshot_html().encode())
 
@@ -590,7 +616,8 @@ class ViewerApp:
 
     def add_scene(self, name_or_path: str | Path) -> str:
         """The picker's label of a scene, added to the picker if new: a shipped scene's name, or
-        ``"NAME (path)"`` for a file (its path relative to the scene root where it lies there)."""
+        ``"NAME (path)"`` for a file (its path relative to the scene root where it lies there).
+        """
         text = str(name_or_path)
         if text in self._catalogue and not Path(text).is_file():
             return text
@@ -623,6 +650,7 @@ class ViewerApp:
             session.close()
 
     def stop(self) -> None:
+        """Close every session and stop the server."""
         for session in list(self.sessions.values()):
             session.close()
         self.sessions.clear()

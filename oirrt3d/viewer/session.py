@@ -1,5 +1,6 @@
 """A viewer session's logic, apart from the browser: planning off the event loop, tree chunks,
-and what to draw where. The viser wiring in :mod:`viewer.app` calls these."""
+and what to draw where. The viser wiring in :mod:`viewer.app` calls these.
+"""
 
 from __future__ import annotations
 
@@ -37,6 +38,7 @@ class EdgeChunker:
 
     @property
     def edges(self) -> int:
+        """Edges held in all chunks."""
         return sum(len(c) for c in self.chunks)
 
     def reset(self, edges: np.ndarray) -> tuple[int, list[ChunkUpdate]]:
@@ -47,7 +49,7 @@ class EdgeChunker:
 
     def append(self, edges: np.ndarray) -> list[ChunkUpdate]:
         """Add edges; returns the chunks that changed (the hot one and any new ones)."""
-        updates = []
+        updates: list[ChunkUpdate] = []
         edges = np.asarray(edges, dtype=np.float32).reshape(-1, 2, 3)
         while len(edges):
             if not self.chunks or len(self.chunks[-1]) >= self.size:
@@ -77,6 +79,7 @@ def edges_to_world(robot, edges: np.ndarray) -> np.ndarray:
 
 
 def path_segments(robot, path: np.ndarray | None) -> np.ndarray:
+    """A path ``(m, n)`` as world segments of the robot frame's origin, ``(m - 1, 2, 3)``."""
     if path is None or len(path) < 2:
         return np.empty((0, 2, 3), dtype=np.float32)
     xyz = to_world(robot, path)
@@ -134,6 +137,7 @@ class PlanningJob:
         self.thread = threading.Thread(target=self._run, daemon=True, name="oirrt3d-plan")
 
     def start(self) -> PlanningJob:
+        """Start planning in the job's thread; returns at once."""
         self.thread.start()
         return self
 
@@ -149,12 +153,14 @@ class PlanningJob:
         on_done(self.result, None)
 
     def stop(self, wait: float | None = 5.0) -> None:
+        """Ask the planner to stop and wait up to ``wait`` seconds for the thread (not from itself)."""
         self.planner.stop()
         if wait is not None and self.thread.is_alive() and threading.current_thread() is not self.thread:
             self.thread.join(wait)
 
     @property
     def running(self) -> bool:
+        """Is the planning thread still running?"""
         return self.thread.is_alive()
 
 
@@ -179,7 +185,8 @@ class SceneRoot:
 
     def resolve(self, text: str) -> Path | str:
         """The scene a user typed: a shipped scene's name, or a file under the root (relative
-        paths are relative to it). Raises ValueError with the reason otherwise."""
+        paths are relative to it). Raises ValueError with the reason otherwise.
+        """
         text = text.strip()
         if not text:
             raise ValueError("no file given")
