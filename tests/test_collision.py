@@ -677,3 +677,18 @@ def test_planning_while_another_thread_hammers_the_scene(scene_cache, name):
     fresh = load_scene(scene.path)
     assert paths and all(verify_path(fresh.problem, p) for p in paths)
     assert len(answers) > 100 and all(answers), "the scene's own answers stayed right"
+
+
+def test_batched_capsule_poses_are_the_single_ones_to_the_last_bit():
+    """The batched segment check places its capsules with the vectorised twin of the single
+    check's pose routine: the same poses, bit for bit (zero-length and downward segments too)."""
+    from oirrt3d.collision.motion import capsule_pose, capsule_poses
+
+    rng = np.random.default_rng(12)
+    pa, pb = rng.normal(0.0, 5.0, (400, 3)), rng.normal(0.0, 5.0, (400, 3))
+    pb[::7] = pa[::7]  # length 0
+    pb[3::11, :2] = pa[3::11, :2]  # straight up or down
+    length, quat, centre = capsule_poses(pa, pb)
+    for i in range(len(pa)):
+        one = capsule_pose(pa[i].tolist(), pb[i].tolist())
+        assert one[0] == length[i] and one[1] == quat[i].tolist() and one[2].tolist() == centre[i].tolist()

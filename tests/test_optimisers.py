@@ -152,14 +152,15 @@ def test_random_shortcut_improves_with_more_budget(scene_cache):
         shortcut(scene.problem, path, np.random.default_rng(0))
 
 
-def test_deadline_interrupts_every_optimiser(scene_cache):
-    scene = scene_cache("Easy")
-    path = plan(scene, "ib-rrt", max_iterations=3000, seed=1).path
-    for name in OPTIMISERS:
-        r = optimise(scene, path, name, seed=0, deadline=time.perf_counter() + 0.002)
-        assert r.interrupted or r.time < 0.05, name
-        assert r.time < 0.5, name
-        assert verify_path(scene.problem, r.path)
+@pytest.mark.parametrize("name", list(OPTIMISERS))
+def test_deadline_interrupts_every_optimiser(name):
+    """An optimiser whose work takes far longer than its deadline says it was interrupted and
+    returns a valid path, never longer than its input (how promptly: benchmarks/deadlines.py)."""
+    problem = slow_box_2d(0.002)
+    path = discretise(problem, np.array(DETOUR_2D, float), 0.25)
+    r = optimise(problem, path, name, seed=0, deadline=time.perf_counter() + 0.05)
+    assert r.interrupted, name
+    assert verify_path(problem, r.path) and r.cost <= problem.space.path_length(path)
 
 
 def slow_box_2d(seconds_per_check: float) -> Problem:

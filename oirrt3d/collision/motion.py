@@ -53,6 +53,23 @@ def capsule_pose(pa: list[float], pb: list[float]) -> tuple[float, list[float], 
     return length, quat, np.array([0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)])
 
 
+def capsule_poses(pa: np.ndarray, pb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`capsule_pose` of the rows of ``pa, pb (m, 3)``, vectorised for batches (the same
+    operations, so the same poses to the last bit; tested): ``length (m,)``, ``quat (m, 4)``,
+    ``centre (m, 3)``.
+    """
+    d = pb - pa
+    length = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2])
+    signed = np.where(d[:, 2] < 0, -length, length)
+    safe = np.where(signed == 0, 1.0, signed)
+    ux, uy, w = d[:, 0] / safe, d[:, 1] / safe, 1.0 + d[:, 2] / safe
+    norm = np.sqrt(2.0 * w)
+    quat = np.stack([w / norm, -uy / norm, ux / norm, np.zeros(len(d))], axis=1)
+    quat[length == 0] = _IDENTITY
+    centre = np.stack([0.5 * (pa[:, 0] + pb[:, 0]), 0.5 * (pa[:, 1] + pb[:, 1]), 0.5 * (pa[:, 2] + pb[:, 2])], axis=1)
+    return length, quat, centre
+
+
 class CapsuleMotion:
     """Segments of a point or sphere robot (which does not turn, or whose turns do not matter)."""
 
@@ -110,13 +127,23 @@ class CapsuleMotion:
         overlap &= ok[:, None]
         rows = np.flatnonzero(overlap.any(axis=1))
         if len(rows):
-            self._hits(rows.tolist(), pa[rows].tolist(), pb[rows].tolist(), np.nonzero(overlap[rows]), ok)
+            length, quat, centre = capsule_poses(pa[rows], pb[rows])
+            self._hits(rows.tolist(), length.tolist(), quat.tolist(), centre, np.nonzero(overlap[rows]), ok)
         return ok
 
-    def _hits(self, rows: list[int], pa: list, pb: list, pairs: tuple[np.ndarray, ...], ok: np.ndarray) -> None:
-        """Set ``ok[rows[j]] = False`` for each capsule ``j`` that touches one of its candidate
-        obstacles, given as the pairs ``(j, obstacle)`` in order of ``j``: one loop in Python
-        floats, since per pair it is the Python around the FCL call that costs, not the call.
+    def _hits(
+        self,
+        rows: list[int],
+        length: list[float],
+        quat: list[list[float]],
+        centre: np.ndarray,
+        pairs: tuple[np.ndarray, ...],
+        ok: np.ndarray,
+    ) -> None:
+        """Set ``ok[rows[j]] = False`` for each capsule ``j`` (its pose: ``length``, ``quat``,
+        ``centre``) that touches one of its candidate obstacles, given as the pairs
+        ``(j, obstacle)`` in order of ``j``: one loop in Python floats, since per pair it is the
+        Python around the FCL call that costs, not the call.
         """
         queries, stats = self.queries, self.state.stats
         obj, objects = queries.capsule_object, self.world.obstacles.objects
@@ -127,7 +154,7 @@ class CapsuleMotion:
             if j == blocked:
                 continue
             if j != placed:
-                self._place(*capsule_pose(pa[j], pb[j]))
+                self._place(length[j], quat[j], centre[j])
                 placed = j
             t0 = clock()
             hit = fcl.collide(obj, objects[o], request, result)
@@ -174,8 +201,11 @@ class AdvancementMotion:
         collision query, advancement several distance queries, and slowest on blocked segments
         (it creeps up to the contact), most of which these states catch.
         """
-        space, collides = self.state.space, self.state.collides
-        return not any(collides(space.interpolate(a, b, s)) for s in PROBES)
+        interpolate, collides = self.state.space.interpolate, self.state.collides
+        for s in PROBES:
+            if collides(interpolate(a, b, s)):
+                return False
+        return True
 
     def _advance(self, a: np.ndarray, b: np.ndarray) -> bool:
         speed = self.robot.motion_bound(a, b)  # largest displacement of any point over s in [0, 1]

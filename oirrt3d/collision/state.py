@@ -28,6 +28,7 @@ class StateValidity:
         self.robot = world.robot
         self._lower, self._upper = space.lower.tolist(), space.upper.tolist()
         self._inside_tests = world.inside_tests
+        self._has_obstacles, self._collide = len(world.obstacles) > 0, world.obstacles.collide
 
     def in_bounds(self, q: np.ndarray) -> bool:
         """Is ``q`` inside the closed bounds (False for NaN)?"""
@@ -55,11 +56,10 @@ class StateValidity:
         """Does the robot at ``q`` (inside the bounds) touch an obstacle's surface or lie inside a
         solid? Leaves the robot's FCL object at ``q``.
         """
-        obstacles = self.world.obstacles
-        if not len(obstacles):
+        if not self._has_obstacles:
             return False
         placement = self.place(q)
-        if obstacles.collide(self.queries.robot, *self.robot_box(placement[1]), self.queries, self.stats):
+        if self._collide(self.queries.robot, *self.robot_box(placement[1]), self.queries, self.stats):
             return True
         return self._inside_tests and self.inside_solid(q, placement)
 
