@@ -89,6 +89,18 @@ class InformedSampler:
         conj = math.sqrt(c * c - self.c_min * self.c_min) / 2.0
         return unit_ball_volume(self.n) * (c / 2.0) * conj ** (self.n - 1)
 
+    def boundary(self, cost: float, directions: np.ndarray) -> np.ndarray:
+        """Points of the informed set's boundary for ``cost``, one per unit vector of
+        ``directions (k, n)`` (the prolate hyperspheroid's surface, before the bounds clip it):
+        ``(k, n)`` configurations. Empty for an infinite cost or one at or below ``c_min``.
+        """
+        c = cost + self.tolerance
+        if not math.isfinite(c) or c <= self.c_min:
+            return np.empty((0, self.n))
+        radii = np.full(self.n, math.sqrt(c * c - self.c_min * self.c_min) / 2.0)
+        radii[0] = c / 2.0
+        return ((directions * radii) @ self._C.T + self._centre) / self.w
+
     def informed_measure(self, cost: float) -> float:
         """Measure of the set that sampling draws from: ``min(PHS, box)``."""
         return min(self.phs_measure(cost), self._box_measure)

@@ -154,21 +154,29 @@ def test_random_shortcut_improves_with_more_budget(scene_cache):
 
 @pytest.mark.parametrize("name", list(OPTIMISERS))
 def test_deadline_interrupts_every_optimiser(name):
-    """An optimiser whose work takes far longer than its deadline says it was interrupted and
-    returns a valid path, never longer than its input (how promptly: benchmarks/deadlines.py)."""
-    problem = slow_box_2d(0.002)
+    """An optimiser whose work takes far longer than its deadline says it was interrupted, makes
+    at most the checks of one step after the deadline (one bisection of a segment for the
+    gradient-based one), and returns a valid path, never longer than its input (how promptly in
+    seconds: benchmarks/deadlines.py)."""
+    calls = []
+    problem = slow_box_2d(0.002, calls)
     path = discretise(problem, np.array(DETOUR_2D, float), 0.25)
-    r = optimise(problem, path, name, seed=0, deadline=time.perf_counter() + 0.05)
+    deadline = time.perf_counter() + 0.05
+    r = optimise(problem, path, name, seed=0, deadline=deadline)
     assert r.interrupted, name
+    late = sum(t >= deadline for t in calls)
+    assert late <= 12, f"{name}: {late} checks after the deadline"
     assert verify_path(problem, r.path) and r.cost <= problem.space.path_length(path)
 
 
-def slow_box_2d(seconds_per_check: float) -> Problem:
+def slow_box_2d(seconds_per_check: float, calls: list | None = None) -> Problem:
     """``box_2d`` with motion checks that take time, so an optimiser runs long enough to be seen
-    on its way (and to be interrupted)."""
+    on its way (and to be interrupted); ``calls`` collects the time of each check."""
     lo, hi = np.array([4.0, 2.0]), np.array([6.0, 8.0])
 
     def motion(a, b):
+        if calls is not None:
+            calls.append(time.perf_counter())
         time.sleep(seconds_per_check)
         return not segment_hits_box(a, b, lo, hi)
 

@@ -147,14 +147,17 @@ def segment_lengths(problem: Problem, path: np.ndarray) -> np.ndarray:
     return problem.space.distances(path[:-1], path[1:])
 
 
-def drop_collinear(problem: Problem, path: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+def drop_collinear(problem: Problem, path: np.ndarray, tol: float = 1e-9, clock: Deadline | None = None) -> np.ndarray:
     """Remove interior points that lie on the segment between their neighbours (the path's shape
     does not change; each merged segment is still re-checked, since "on the segment" is only
-    true to rounding).
+    true to rounding). When ``clock`` passes, the points not yet looked at are kept as they are.
     """
     space, checker = problem.space, problem.checker
     out = [path[0]]
     for i in range(1, len(path) - 1):
+        if clock is not None and clock.passed():
+            out.extend(path[i:-1])
+            break
         a, b, c = out[-1], path[i], path[i + 1]
         detour = space.distance(a, b) + space.distance(b, c) - space.distance(a, c)
         if detour <= tol * max(space.distance(a, c), 1e-12) and checker.check_motion(a, c):

@@ -187,10 +187,16 @@ class GradientDescent:
         slack = max(clearance - self.margin, 0.0) if self.inequality else 0.0
         return row, slack
 
-    def add_constraints(self, Q0: np.ndarray, Q1: np.ndarray, colliding: list[int], X0: np.ndarray) -> int:
-        """Add the independent rows of the colliding segments; returns how many."""
+    def add_constraints(
+        self, Q0: np.ndarray, Q1: np.ndarray, colliding: list[int], X0: np.ndarray, clock: Deadline
+    ) -> int:
+        """Add the independent rows of the colliding segments (until ``clock`` passes); returns
+        how many.
+        """
         added = 0
         for k in colliding:
+            if clock.passed():
+                break
             row, slack = self.constraint_row(Q0, Q1, k)
             if self.independent(row):
                 self.rows.append(row)
@@ -235,7 +241,7 @@ class GradientDescent:
             if colliding:
                 no_collision = False
                 if alpha != 1.0:
-                    if self.add_constraints(Q0, Q1, colliding, X0):
+                    if self.add_constraints(Q0, Q1, colliding, X0, clock):
                         alpha = 1.0
                     else:
                         # Every new row depends on the old ones: smaller steps find contacts

@@ -101,6 +101,6 @@ def shortcut(
                 Q = np.concatenate([Q[: i + 1], inner, Q[j:]])
                 seg = space.distances(Q[:-1], Q[1:])
                 clock.offer_path(Q)
-        return drop_collinear(problem, Q), attempts
+        return drop_collinear(problem, Q, clock=clock), attempts
 
     return run(problem, path, body, deadline, listener)

@@ -93,11 +93,7 @@ def ellipsoid_mesh(sampler, cost: float, subdivisions: int = 2) -> tuple[np.ndar
     if sampler.n != 3 or not math.isfinite(cost) or cost + sampler.tolerance <= sampler.c_min:
         return None
     sphere = trimesh.creation.icosphere(subdivisions=subdivisions)
-    c = cost + sampler.tolerance
-    radii = np.full(3, math.sqrt(c * c - sampler.c_min**2) / 2.0)
-    radii[0] = c / 2.0
-    y = (sampler._C @ (radii * sphere.vertices).T).T + sampler._centre
-    return (y / sampler.w).astype(np.float32), sphere.faces.astype(np.int32)
+    return sampler.boundary(cost, sphere.vertices).astype(np.float32), sphere.faces.astype(np.int32)
 
 
 class PlanningJob:
