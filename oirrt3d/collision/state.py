@@ -29,6 +29,8 @@ class StateValidity:
         self._lower, self._upper = space.lower.tolist(), space.upper.tolist()
         self._inside_tests = world.inside_tests
         self._has_obstacles, self._collide = len(world.obstacles) > 0, world.obstacles.collide
+        self._mesh, self._has_solids = world.robot.mesh is not None, bool(world.solids)
+        self._inner = world.body.solid is not None and len(world.body.inner_points) > 0
 
     def in_bounds(self, q: np.ndarray) -> bool:
         """Is ``q`` inside the closed bounds (False for NaN)?"""
@@ -69,15 +71,19 @@ class StateValidity:
         ``placement`` is ``robot.placement(q)`` when the caller has it.
         """
         world = self.world
-        if self.robot.shape != "mesh":  # a point or sphere: its centre is the frame's origin
-            return bool(world.solids) and world.solids.contain_point(self.robot.origin(q))
+        if not self._mesh:  # a point or sphere: its centre is the frame's origin
+            return self._has_solids and world.solids.contain_point(self.robot.origin(q))
         quat, t = placement or self.robot.placement(q)
-        R = wxyz_matrix(quat)
-        if world.solids and world.solids.contain_any(world.body.parts @ R.T + t):
-            return True
-        body = world.body
-        if body.solid is not None and len(body.inner_points):
-            near = body.inner_points_near(t)
-            if near and body.solid.contains((body.inner_points[near] - t) @ R).any():
+        R = None  # the rotation matrix, only where a test needs it
+        if self._has_solids:
+            R = wxyz_matrix(quat)
+            if world.solids.contain_any(world.body.parts @ R.T + t):
                 return True
+        if self._inner:
+            body = world.body
+            near = body.inner_points_near(t)
+            if near:
+                R = wxyz_matrix(quat) if R is None else R
+                if body.solid is not None and body.solid.contains((body.inner_points[near] - t) @ R).any():
+                    return True
         return False
