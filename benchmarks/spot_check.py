@@ -20,6 +20,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from oirrt3d import load_scene, plan
+from oirrt3d.results import cost_at
 
 # OMPL's best median cost in the committed study (20 runs x 10 s): at 1 s and at 10 s.
 OMPL_BEST = {
@@ -33,15 +34,6 @@ OMPL_BEST = {
     "piano": (7.2316, 6.8376),
 }
 _SCENES: dict = {}
-
-
-def cost_at(trace, t: float) -> float:
-    best = math.inf
-    for when, cost in trace:
-        if when > t:
-            break
-        best = cost
-    return best
 
 
 def one(job: tuple[str, int, float]) -> tuple[str, float, float]:

@@ -1,0 +1,47 @@
+"""The runnable examples: each runs to the end at a small budget and prints what it promises."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+# script, arguments for a short run, text the output must hold
+RUNS = [
+    (
+        "01_plan_shipped_scene.py",
+        ["--seconds", "0.5"],
+        ["scene      forest", "WP OIB-RRT: solved True", "re-checked: True"],
+    ),
+    ("02_own_problem_nd.py", ["--iterations", "3000"], ["IB-RRT", "I-RRT*", "WP OIB-RRT", "re-checked True"]),
+    ("03_embed_viewer.py", ["--seconds", "0.5", "--port", "0"], ["viewer on http://127.0.0.1:", "it serves its page"]),
+    (
+        "04_benchmark_vs_ompl.py",
+        ["--seconds", "0.3", "--runs", "1"],
+        ["8 runs, 0 failed", "default planner", "RRTConnect"],
+    ),
+]
+
+
+def test_every_example_is_run_here():
+    assert sorted(p.name for p in EXAMPLES.glob("*.py")) == sorted(name for name, _, _ in RUNS)
+
+
+@pytest.mark.parametrize("name, args, expected", RUNS, ids=[r[0] for r in RUNS])
+def test_example_runs(name, args, expected, tmp_path):
+    if name.startswith("03"):
+        pytest.importorskip("viser")
+    if name.startswith("04"):
+        pytest.importorskip("ompl")
+    out = subprocess.run(
+        [sys.executable, str(EXAMPLES / name), *args], capture_output=True, text=True, timeout=600, cwd=tmp_path
+    )
+    assert out.returncode == 0, out.stderr
+    for text in expected:
+        assert text in out.stdout, (text, out.stdout)
+    source = (EXAMPLES / name).read_text()
+    assert source.startswith('"""'), "every example opens with its docstring"
