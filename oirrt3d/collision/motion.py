@@ -30,7 +30,7 @@ from oirrt3d.collision.state import StateValidity
 PROBES = (1.0, 0.5, 0.25, 0.75)
 """Where a mesh robot's segment is probed before advancement: the end, then bisection order."""
 
-_IDENTITY = [1.0, 0.0, 0.0, 0.0]  # a quaternion (w, x, y, z)
+_IDENTITY = (1.0, 0.0, 0.0, 0.0)  # a quaternion (w, x, y, z)
 
 
 def capsule_pose(pa: list[float], pb: list[float]) -> tuple[float, list[float], np.ndarray]:
@@ -49,7 +49,7 @@ def capsule_pose(pa: list[float], pb: list[float]) -> tuple[float, list[float], 
         norm = math.sqrt(2.0 * w)
         quat = [w / norm, -uy / norm, ux / norm, 0.0]
     else:
-        quat = _IDENTITY
+        quat = list(_IDENTITY)
     return length, quat, np.array([0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)])
 
 
@@ -80,6 +80,7 @@ class CapsuleMotion:
         self.state, self.world, self.queries = state, state.world, state.queries
         self.robot = state.robot
         self._origin, self._solids = state.robot.origin, state.world.solids
+        self._has_solids = bool(self._solids)
         self._has_obstacles, self._collide = len(state.world.obstacles) > 0, state.world.obstacles.collide
         self._lower2 = np.concatenate([state.space.lower, state.space.lower])  # bounds of rows (a | b)
         self._upper2 = np.concatenate([state.space.upper, state.space.upper])
@@ -87,7 +88,7 @@ class CapsuleMotion:
     def check(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Is the capsule from the robot at ``a`` to the robot at ``b`` free?"""
         pa = self._origin(a)
-        if self._solids and self._solids.contain_point(pa):
+        if self._has_solids and self._solids.contain_point(pa):
             return False
         return not self._has_obstacles or not self._sweep_hits(pa, self._origin(b))
 
