@@ -141,14 +141,12 @@ def _cmd_planners(args: argparse.Namespace) -> int:
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
-    from oirrt3d.calibration import calibrate
+    from oirrt3d.calibration import CALIBRATION_SCENES, calibrate
     from oirrt3d.optimisers.shortcut_budget import save_model, user_model_file
 
     out = _writable(args.out, "--out") or user_model_file()
     if args.runs < 1:
         raise UsageError(f"--runs: expected a positive integer, got {args.runs}")
-    from oirrt3d.calibration import CALIBRATION_SCENES
-
     model, rows = calibrate(
         args.scenes or CALIBRATION_SCENES, runs=args.runs, seed=args.seed, iterations=args.iterations
     )
