@@ -341,3 +341,32 @@ def test_the_file_box_opens_files_under_the_scene_root_only(browser, own_scenes)
         page.close()
     finally:
         app.stop()
+
+
+@pytest.mark.browser
+def test_a_replay_of_an_own_scene_shows_and_plans(browser, own_scenes):
+    """``oirrt3d view --db --run`` of a run on a scene file outside scenes/: the page shows the
+    stored path, the scene joins the picker, and Plan plans on it like on a shipped scene."""
+    from oirrt3d.benchmark.config import load_config
+    from oirrt3d.benchmark.database import load_run, open_database
+    from oirrt3d.benchmark.runner import run_benchmark
+
+    root = own_scenes["root"]
+    config = root / "own.toml"
+    config.write_text("time_limit = 0.3\nruns = 1\nscenes = ['b/scene.toml']\n[[planners]]\nplanner = 'ib-rrt'\n")
+    run_benchmark(load_config(config), str(root / "r.db"), workers=1, quiet=True)
+    run = load_run(open_database(root / "r.db"), 1)
+    replay = Replay(run["scene"], run["planner"], np.array(run["path"]), run["trace"], run["raw_trace"])
+    app = ViewerApp(port=0, replay=replay, scene_root=root)
+    try:
+        page, session = open_page(browser, app)
+        assert wait_for(lambda: session.scene is not None and session.scene.name == "beta", 20)
+        assert session.scene_pick.value == "beta (b/scene.toml)" and np.array_equal(session.best_path, replay.path)
+        assert wait_for(lambda: "/path/best" in nodes(page), 20)
+        session.time_limit.value = 1.0
+        page.get_by_role("button", name="Plan").click()
+        assert wait_for(lambda: session.job is not None and not session.job.running and session.result is not None, 30)
+        assert session.result.solved and "done" in session.status.content
+        page.close()
+    finally:
+        app.stop()
