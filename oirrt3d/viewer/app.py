@@ -111,10 +111,10 @@ class Session:
         with gui.add_folder("Planner"):
             self.planner_pick = gui.add_dropdown("Planner", list(NAMES), initial_value=DEFAULT.name)
             self.planner_options = gui.add_text(
-                "Planner options", "", hint="KEY=VALUE, comma-separated, e.g. informed_cost=planner (see the README)"
+                "Planner options", "", hint="KEY=VALUE, comma-separated, e.g. informed_cost=planner (docs/planners.md)"
             )
             self.optimiser_options = gui.add_text(
-                "Optimiser options", "", hint="KEY=VALUE, comma-separated, e.g. alpha_init=0.1 (see the README)"
+                "Optimiser options", "", hint="KEY=VALUE, comma-separated, e.g. alpha_init=0.1 (docs/optimisers.md)"
             )
             self.time_limit = gui.add_number("Time limit (s)", 10.0, min=0.1, max=600.0, step=0.5)
             self.seed = gui.add_number("Seed", 0, min=0, step=1)
