@@ -5,6 +5,7 @@ fixture). Commands run from the folder above them, with relative paths, as a use
 from __future__ import annotations
 
 import json
+import os
 import re
 import sqlite3
 import subprocess
@@ -134,7 +135,7 @@ def test_calibrate_on_own_scenes_writes_where_asked_and_to_the_user_folder(own_s
         capture_output=True,
         text=True,
         cwd=root,
-        env={**__import__("os").environ, "XDG_DATA_HOME": str(data_home)},
+        env={**os.environ, "XDG_DATA_HOME": str(data_home)},
         timeout=300,
     )
     assert env_run.returncode == 0, env_run.stderr

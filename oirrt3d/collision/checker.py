@@ -5,6 +5,8 @@ parts (state validity, a motion validator, the distance provider) over one share
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
+from typing import TypeVar
 
 import numpy as np
 
@@ -18,6 +20,7 @@ from oirrt3d.space import ConfigurationSpace
 from oirrt3d.validity import CheckerSpecs, CheckStats, LastValid, bisect_last_valid
 
 MOTION_MODES = ("certified", "discrete")
+T = TypeVar("T")
 
 
 class FCLChecker:
@@ -140,31 +143,25 @@ class FCLChecker:
         return bisect_last_valid(self.check_motion, self.space, a, b, tol)
 
     # ------------------------------------------------------------------ distances
-    def clearance(self, q: np.ndarray) -> float:
-        """Distance from the robot at ``q`` to the nearest obstacle (0 when in collision)."""
+    def _distance_query(self, query: Callable[[np.ndarray], T], q: np.ndarray) -> T:
+        """Run one distance query, counted and timed."""
         t0 = time.perf_counter()
         self.stats.distance_queries += 1
         try:
-            return self._clearance.clearance(q)
+            return query(q)
         finally:
             self.stats.check_time += time.perf_counter() - t0
+
+    def clearance(self, q: np.ndarray) -> float:
+        """Distance from the robot at ``q`` to the nearest obstacle (0 when in collision)."""
+        return self._distance_query(self._clearance.clearance, q)
 
     def nearest(self, q: np.ndarray) -> Contact | None:
         """Closest points and separating normal at a collision-free ``q``, world frame (None in
         collision or without obstacles).
         """
-        t0 = time.perf_counter()
-        self.stats.distance_queries += 1
-        try:
-            return self._clearance.nearest(q)
-        finally:
-            self.stats.check_time += time.perf_counter() - t0
+        return self._distance_query(self._clearance.nearest, q)
 
     def clearance_gradient(self, q: np.ndarray) -> tuple[float, np.ndarray] | None:
         """Clearance at a collision-free ``q`` and its gradient ``(n,)`` (None in collision)."""
-        t0 = time.perf_counter()
-        self.stats.distance_queries += 1
-        try:
-            return self._clearance.gradient(q)
-        finally:
-            self.stats.check_time += time.perf_counter() - t0
+        return self._distance_query(self._clearance.gradient, q)

@@ -167,7 +167,22 @@ class CapsuleMotion:
         stats.backend_time += backend
 
 
-class AdvancementMotion:
+class _OneByOne:
+    """What the validators without a cheaper batch share: ``check_many`` is ``check`` row by row."""
+
+    batched = False
+    state: StateValidity
+
+    def check(self, a: np.ndarray, b: np.ndarray) -> bool:  # pragma: no cover - each subclass has one
+        raise NotImplementedError
+
+    def check_many(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """:meth:`check` of every row, bounds included."""
+        in_bounds = self.state.in_bounds
+        return np.array([in_bounds(x) and in_bounds(y) and self.check(x, y) for x, y in zip(a, b, strict=True)])
+
+
+class AdvancementMotion(_OneByOne):
     """Segments of a mesh robot, certified by conservative advancement.
 
     No point of the robot moves further than ``speed * |s1 - s0|`` between the states at
@@ -179,8 +194,6 @@ class AdvancementMotion:
     so the check always ends.
     """
 
-    batched = False
-
     def __init__(self, state: StateValidity, clearance: Clearance, contact_tolerance: float) -> None:
         self.state, self.clearance, self.robot = state, clearance, state.robot
         self.tolerance = contact_tolerance
@@ -191,11 +204,6 @@ class AdvancementMotion:
         if self._inside_tests and self.state.inside_solid(a):
             return False
         return not self._has_obstacles or (self._probes_free(a, b) and self._advance(a, b))
-
-    def check_many(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """:meth:`check` of every row, bounds included."""
-        in_bounds = self.state.in_bounds
-        return np.array([in_bounds(x) and in_bounds(y) and self.check(x, y) for x, y in zip(a, b, strict=True)])
 
     def _probes_free(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Are a few states along ``a -> b`` free? An early way out: a state check is one
@@ -236,10 +244,8 @@ class AdvancementMotion:
         return True
 
 
-class DiscreteMotion:
+class DiscreteMotion(_OneByOne):
     """The approximate mode: the end, the start, then states ``resolution`` apart in order."""
-
-    batched = False
 
     def __init__(self, state: StateValidity, resolution: float) -> None:
         self.state, self.resolution = state, resolution
@@ -252,8 +258,3 @@ class DiscreteMotion:
         space, collides, steps = self.state.space, self.state.collides, self._steps(a, b)
         fractions = (1.0, 0.0, *(np.arange(1, steps) / steps))
         return not any(collides(space.interpolate(a, b, s)) for s in fractions)
-
-    def check_many(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """:meth:`check` of every row, bounds included."""
-        in_bounds = self.state.in_bounds
-        return np.array([in_bounds(x) and in_bounds(y) and self.check(x, y) for x, y in zip(a, b, strict=True)])

@@ -36,6 +36,7 @@ The steps, as :class:`GradientDescent`'s methods: :meth:`~GradientDescent.cost_g
 from __future__ import annotations
 
 import math
+from functools import partial
 
 import numpy as np
 from scipy.linalg import solveh_banded
@@ -256,7 +257,7 @@ class GradientDescent:
                 cost = self.space.path_length(Q1)
                 if cost < best_cost:
                     best, best_cost = X1.copy(), cost
-                    clock.offer_path(self.full(best))
+                    clock.offer(partial(self.full, best))  # built only if a listener takes it
         return self.full(best), iterations
 
 
