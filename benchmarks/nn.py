@@ -12,6 +12,7 @@ import time
 import numpy as np
 
 from oirrt3d.nn import NearestNeighbours
+from oirrt3d.space import ConfigurationSpace
 
 
 def per_call(fn, queries) -> float:
@@ -29,7 +30,7 @@ def main() -> None:
         rng = np.random.default_rng(0)
         for size in (1_000, 10_000, 100_000):
             pts = rng.random((size, dim))
-            nn = NearestNeighbours(w)
+            nn = NearestNeighbours(ConfigurationSpace(np.zeros(dim), np.ones(dim), w))
             t0 = time.perf_counter()
             for p in pts:
                 nn.add(p)

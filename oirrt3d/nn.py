@@ -1,6 +1,11 @@
-"""Nearest-neighbour queries on a growing set of configurations under the weighted metric.
+"""Nearest-neighbour queries on a growing set of states under a state space's metric.
 
-Points are stored scaled by the weights, so the weighted distance is the Euclidean one. Three
+Points are stored as the space's Euclidean embedding (:meth:`~oirrt3d.space.StateSpace.embed`):
+for a real vector space the points scaled by the weights, so the weighted distance is the
+Euclidean one. For spaces with rotations the embedding's distances only bound the true ones from
+below (``e <= d``), and every query is refined to be exact: the ``k`` nearest in the embedding
+give a true distance ``r`` that the true ``k`` nearest cannot exceed, so a ball of radius ``r`` in
+the embedding holds them all, and their true distances decide. Three
 parts cover them, oldest first: a large ``scipy.spatial.cKDTree``, a small kd-tree over the points
 added since the large one was built, and a short tail of the newest points, scanned directly. The
 small kd-tree is rebuilt whenever the tail reaches ``min_tail`` points, and the large one once the
@@ -15,14 +20,21 @@ import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 
+from oirrt3d.space import StateSpace
+
+SPARE = 8
+"""Candidates beyond k that a refined query takes from the embedding before it needs a ball."""
+
 
 class NearestNeighbours:
     """k-nearest and radius queries over points added one at a time.
 
+    Not thread-safe: one tree's index, used by the thread that plans with it.
+
     Parameters
     ----------
-    weights : (n,) float
-        The metric's weights.
+    space : StateSpace
+        Whose metric the queries use.
     capacity : int
         Initial storage; it doubles as needed.
     rebuild_fraction : float
@@ -32,9 +44,14 @@ class NearestNeighbours:
         cheaper than a rebuild).
     """
 
-    def __init__(self, weights: np.ndarray, capacity: int = 1024, rebuild_fraction: float = 0.1, min_tail: int = 128):
-        self.w = np.asarray(weights, dtype=float)
-        self._pts = np.empty((capacity, self.w.shape[0]))
+    def __init__(self, space: StateSpace, capacity: int = 1024, rebuild_fraction: float = 0.1, min_tail: int = 128):
+        self.space = space
+        self._embed = space.embed
+        self._exact = space.exact_embedding
+        self._width = space.embed(np.zeros((1, space.dimension))).shape[1]
+        self._pts = np.empty((capacity, self._width))
+        # the states themselves, for the exact refinement (none needed when the embedding is exact)
+        self._raw = np.empty((0 if self._exact else capacity, space.dimension))
         self.size = 0
         self._fraction = rebuild_fraction
         self._min_tail = min_tail
@@ -53,7 +70,11 @@ class NearestNeighbours:
         """Add a configuration; returns its index (0, 1, 2, ...)."""
         if self.size == len(self._pts):
             self._pts = np.concatenate([self._pts, np.empty_like(self._pts)])
-        self._pts[self.size] = self.w * q
+            if not self._exact:
+                self._raw = np.concatenate([self._raw, np.empty_like(self._raw)])
+        self._pts[self.size] = self._embed(q)
+        if not self._exact:
+            self._raw[self.size] = q
         self.size += 1
         if self.size - self._scanned > self._min_tail:
             self._rebuild()
@@ -87,21 +108,26 @@ class NearestNeighbours:
         struct is nine 8-byte fields).
         """
         kd = sum(t.indices.nbytes + 72 * t.size for t, _ in self._parts())
-        return self._pts.nbytes + kd
+        return self._pts.nbytes + self._raw.nbytes + kd
 
     def reset(self, points: np.ndarray) -> None:
         """Replace the contents with ``points`` ``(m, n)``, indexed 0..m-1 in that order."""
         self.size = 0
         self._clear_index()
         if len(self._pts) < len(points) or np.shares_memory(self._pts, points):
-            self._pts = np.empty((max(2 * len(points), 16), self.w.shape[0]))
-        self._pts[: len(points)] = self.w * points
+            self._pts = np.empty((max(2 * len(points), 16), self._width))
+        self._pts[: len(points)] = self._embed(points)
+        if not self._exact:
+            self._raw = np.empty((len(self._pts), self.space.dimension))
+            self._raw[: len(points)] = points
         self.size = len(points)
         if self.size > self._min_tail:
             self._rebuild()
 
     def weighted(self, first: int = 0) -> np.ndarray:
-        """The points ``first, ..., size - 1`` in weighted coordinates (a view): ``(size - first, n)``."""
+        """The points ``first, ..., size - 1`` embedded (a view): ``(size - first, e)``; for a real
+        vector space the weighted coordinates.
+        """
         return self._pts[first : self.size]
 
     # ------------------------------------------------------------------ queries
@@ -116,8 +142,34 @@ class NearestNeighbours:
         """The ``k`` nearest points of each row of ``qs`` ``(m, n)``: ``(indices (m, k') int,
         distances (m, k') float)``, nearest first, ``k' = min(k, size)``.
         """
-        ys = np.atleast_2d(qs) * self.w
+        qs = np.atleast_2d(np.asarray(qs, dtype=float))
+        ys = self._embed(qs)
         k = min(k, self.size)
+        if not self._exact:
+            return self._refined(qs, ys, k)
+        return self._nearest_embedded(ys, k)
+
+    def _refined(self, qs: np.ndarray, ys: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Exact k nearest under the true metric (ties to the lower index). The embedding's
+        ``k + SPARE`` nearest are candidates; when the last of them is, in the embedding, at
+        least as far as the k-th best true distance among them, no other point can be nearer
+        (``d >= e``); otherwise a ball of that radius in the embedding collects every contender.
+        """
+        m = min(self.size, k + SPARE)
+        idx_e, d_e = self._nearest_embedded(ys, m)
+        true = self.space.distances(qs[:, None, :], self._raw[idx_e])  # (rows, m)
+        order = np.lexsort((idx_e, true), axis=1)[:, :k]
+        out_i, out_d = np.take_along_axis(idx_e, order, 1), np.take_along_axis(true, order, 1)
+        if m < self.size:
+            for r in np.flatnonzero(d_e[:, -1] < out_d[:, -1]).tolist():
+                cand = self._ball(ys[r], float(out_d[r, -1]) * (1.0 + 1e-12))
+                d = self.space.distances(qs[r], self._raw[cand])
+                best = np.lexsort((cand, d))[:k]
+                out_i[r], out_d[r] = cand[best], d[best]
+        return out_i, out_d
+
+    def _nearest_embedded(self, ys: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """K nearest of embedded queries ``ys`` by embedded distance."""
         if k == 1:
             return self._nearest_one(ys)
         m = len(ys)
@@ -161,7 +213,21 @@ class NearestNeighbours:
 
     def within(self, q: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
         """All points within ``radius``: ``(indices, distances)``, nearest first."""
-        y = self.w * q
+        y = self._embed(q)
+        idx = self._ball(y, radius)
+        if not len(idx):
+            return idx, np.empty(0)
+        if self._exact:
+            dist = cdist(y[None], self._pts[idx])[0]
+        else:
+            dist = self.space.distances(q, self._raw[idx])
+            keep = dist <= radius
+            idx, dist = idx[keep], dist[keep]
+        order = np.lexsort((idx, dist))
+        return idx[order], dist[order]
+
+    def _ball(self, y: np.ndarray, radius: float) -> np.ndarray:
+        """Indices of the embedded points within ``radius`` of ``y`` (unsorted)."""
         # Python lists until the end: the hits are few, and numpy calls on them cost more.
         hits: list[int] = []
         for tree, first in self._parts():
@@ -170,9 +236,4 @@ class NearestNeighbours:
         if self._scanned < self.size:
             d_tail = cdist(y[None], self._pts[self._scanned : self.size])[0]
             hits.extend((np.flatnonzero(d_tail <= radius) + self._scanned).tolist())
-        if not hits:
-            return np.empty(0, dtype=np.int64), np.empty(0)
-        idx = np.array(hits, dtype=np.int64)
-        dist = cdist(y[None], self._pts[idx])[0]
-        order = np.argsort(dist, kind="stable")
-        return idx[order], dist[order]
+        return np.array(hits, dtype=np.int64)

@@ -1,15 +1,17 @@
-"""OMPL.app rigid-body problems (``.cfg`` + COLLADA meshes) as 6-dof ``xyz-rpy`` scenes.
+"""OMPL.app rigid-body problems (``.cfg`` + COLLADA meshes) as ``se3`` scenes, and OMPL.app's
+``.path`` files read and written.
 
 Conventions (checked against the cfg volumes and OMPL.app's sample ``.path`` files):
 
 * The meshes declare Z-up and OMPL.app loads them Y-up, so a vertex that trimesh reads at
   ``(x, y, z)`` is at ``(x, z, -y)`` in OMPL.app's frame.
 * The robot is re-centred on the mean of its vertices; poses are poses of that centred robot.
-* Rotations in the cfg are axis-angle; in ``.path`` files quaternions ``x y z qx qy qz qw``.
+* Rotations in the cfg are axis-angle; in ``.path`` files quaternions ``x y z qx qy qz qw``, our
+  ``se3`` state's own order.
 * The meshes are triangle soups, so they are surfaces (``solid = false``), not solids.
 
-Rotation weights: each angle is weighted by the robot's radius (the largest distance of a vertex
-from its centre), so one radian costs as much as the largest displacement it can cause.
+Rotation weight: a radian of rotation is weighted by the robot's radius (the largest distance of a
+vertex from its centre), so it costs as much as the largest displacement it can cause.
 """
 
 from __future__ import annotations
@@ -21,11 +23,11 @@ from typing import Any
 import numpy as np
 import trimesh
 
-from oirrt3d.geometry import axis_angle_matrix, matrix_to_rpy, quaternion_matrix
+from oirrt3d.files import write_atomic
 from oirrt3d.obstacles import make_mesh
 from oirrt3d.robot import Robot
 from oirrt3d.scene import Scene, SceneError, build_scene, load_mesh
-from oirrt3d.space import ConfigurationSpace
+from oirrt3d.space import normalise_quaternion, rotation_vector_quaternion, se3_space
 
 # OMPL.app's own descriptions of the problems shipped in scenes/omplapp.
 DESCRIPTIONS = {
@@ -42,8 +44,6 @@ DESCRIPTIONS = {
 
 _Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 """Maps trimesh's (x, y, z) to OMPL.app's (x, z, -y)."""
-
-ROTATION_BOUNDS = (np.array([-np.pi, -np.pi / 2, -np.pi]), np.array([np.pi, np.pi / 2, np.pi]))
 
 
 def _to_ompl_frame(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
@@ -94,11 +94,10 @@ def load_cfg(path: Path, **checker_options: Any) -> Scene:
         xyz = [number(f"{prefix}.{a}") for a in "xyz"]
         axis = [number(f"{prefix}.axis.{a}") for a in "xyz"]
         theta = number(f"{prefix}.theta")
-        try:
-            R = axis_angle_matrix(axis, theta)
-        except ValueError:
-            raise SceneError(f"{path}: problem.{prefix}.axis: expected a non-zero axis") from None
-        return np.concatenate([xyz, matrix_to_rpy(R)])
+        norm = float(np.linalg.norm(axis))
+        if norm == 0.0:
+            raise SceneError(f"{path}: problem.{prefix}.axis: expected a non-zero axis")
+        return np.concatenate([xyz, rotation_vector_quaternion(np.array(axis) * (theta / norm))])
 
     vmin = np.array([number(f"volume.min.{a}") for a in "xyz"])
     vmax = np.array([number(f"volume.max.{a}") for a in "xyz"])
@@ -111,12 +110,8 @@ def load_cfg(path: Path, **checker_options: Any) -> Scene:
     robot_mesh.apply_translation(-robot_mesh.vertices.mean(axis=0))
     world_mesh = _to_ompl_frame(load_mesh(path.parent / world_file, "problem.world", path))
     radius = float(np.max(np.linalg.norm(robot_mesh.vertices, axis=1)))
-    robot = Robot("mesh", "xyz-rpy", radius, robot_mesh, solid=False)
-
-    lower = np.concatenate([vmin, ROTATION_BOUNDS[0]])
-    upper = np.concatenate([vmax, ROTATION_BOUNDS[1]])
-    weights = np.array([1.0, 1.0, 1.0, radius, radius, radius])
-    space = ConfigurationSpace(lower, upper, weights)
+    robot = Robot("mesh", "se3", radius, robot_mesh, solid=False)
+    space = se3_space(vmin, vmax, [1.0, 1.0, 1.0, radius])
 
     for key, q in (("start", start), ("goal", goal)):
         if not space.contains(q):
@@ -128,16 +123,36 @@ def load_cfg(path: Path, **checker_options: Any) -> Scene:
 
 
 def load_path(path: str | Path) -> np.ndarray:
-    """An OMPL.app ``.path`` file (rows ``x y z qx qy qz qw``) as ``(m, 6)`` xyz-rpy rows."""
+    """An OMPL.app ``.path`` file (rows ``x y z qx qy qz qw``) as ``(m, 7)`` ``se3`` states, the
+    quaternions normalised (``ValueError`` naming the file and line for a row that is not seven
+    finite numbers or whose quaternion is not of unit length within 1e-3).
+    """
     rows = []
     for lineno, line in enumerate(Path(path).read_text().splitlines(), 1):
         if not line.strip():
             continue
+        where = f"{path}:{lineno}"
         try:
-            values = [float(v) for v in line.split()]
+            values = np.array([float(v) for v in line.split()])
         except ValueError:
-            raise ValueError(f"{path}:{lineno}: expected 7 numbers") from None
+            raise ValueError(f"{where}: expected 7 numbers (x y z qx qy qz qw), got {line.strip()!r}") from None
         if len(values) != 7:
-            raise ValueError(f"{path}:{lineno}: expected 7 numbers, got {len(values)}")
-        rows.append(np.concatenate([values[:3], matrix_to_rpy(quaternion_matrix(values[3:]))]))
+            raise ValueError(f"{where}: expected 7 numbers (x y z qx qy qz qw), got {len(values)}")
+        if not np.all(np.isfinite(values)):
+            raise ValueError(f"{where}: expected finite numbers, got {line.strip()!r}")
+        rows.append(np.concatenate([values[:3], normalise_quaternion(values[3:], f"{where}: quaternion")]))
+    if not rows:
+        raise ValueError(f"{path}: expected at least one state (x y z qx qy qz qw), the file is empty")
     return np.array(rows)
+
+
+def write_path(path: str | Path, states: np.ndarray) -> None:
+    """Write ``(m, 7)`` ``se3`` states as an OMPL.app ``.path`` file (``x y z qx qy qz qw`` rows,
+    full precision), replacing the file only once it is written whole.
+    """
+    arr = np.asarray(states, dtype=float)
+    if arr.ndim != 2 or arr.shape[1] != 7 or not len(arr):
+        raise ValueError(f"states: expected shape (m >= 1, 7) se3 states, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("states: expected finite numbers")
+    write_atomic(path, "".join(" ".join(repr(float(v)) for v in row) + "\n" for row in arr))

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from oirrt3d.space import ConfigurationSpace
+from oirrt3d.space import ConfigurationSpace, StateSpace
 from oirrt3d.validity import Checker, FunctionChecker
 
 
@@ -27,7 +27,7 @@ class Problem:
 
     Attributes
     ----------
-    space : ConfigurationSpace
+    space : StateSpace
     start, goal : (n,) float
         Inside the bounds (read-only arrays).
     checker : Checker
@@ -36,7 +36,7 @@ class Problem:
     name : str
     """
 
-    space: ConfigurationSpace
+    space: StateSpace
     start: np.ndarray
     goal: np.ndarray
     checker: Checker
@@ -109,9 +109,9 @@ def as_problem(obj: Any) -> Problem:
 def verify_path(problem: Problem, path: Any, resolution: float | None = None) -> bool:
     """Independent re-check of a path.
 
-    It must start at the start and end in the goal region, and every state along every segment,
-    spaced at most ``resolution`` apart (default 1/2000 of the extent), must pass the state
-    check. It never calls ``check_motion``.
+    It must start at the start and end in the goal region, and every state along every segment
+    (the space's interpolation), spaced at most ``resolution`` apart (default 1/2000 of the
+    extent), must pass the state check. It never calls ``check_motion``.
 
     Parameters
     ----------
@@ -123,7 +123,7 @@ def verify_path(problem: Problem, path: Any, resolution: float | None = None) ->
     arr = np.asarray(path, dtype=float)
     if arr.ndim != 2 or arr.shape[1] != space.dimension or len(arr) < 1:
         return False
-    if not np.allclose(arr[0], problem.start, rtol=0.0, atol=1e-9):
+    if space.distance(arr[0], problem.start) > 1e-9:
         return False
     if space.distance(arr[-1], problem.goal) > problem.goal_tolerance + 1e-9:
         return False

@@ -9,14 +9,30 @@ import numpy as np
 import trimesh
 
 from oirrt3d.geometry import rpy_quaternion, wxyz_matrix
+from oirrt3d.space import ConfigurationSpace, StateSpace, r3_so2_space, se2_space, se3_space, wrap_angle
 
-DOFS = {"xy": 2, "xyz": 3, "xy-yaw": 3, "xyz-yaw": 4, "xyz-rpy": 6}
-"""Each dof string and its configuration dimension n."""
+DOFS = {"xy": 2, "xyz": 3, "xy-yaw": 3, "xyz-yaw": 4, "xyz-rpy": 6, "se3": 7}
+"""Each dof string and its configuration dimension n (coordinates of a state)."""
 PLANAR_DOFS = ("xy", "xy-yaw")
 """The dofs of a robot whose frame stays at the fixed height ``z``."""
+TRANSLATION = {"xy": 2, "xyz": 3, "xy-yaw": 2, "xyz-yaw": 3, "xyz-rpy": 3, "se3": 3}
+"""How many of each dof string's coordinates are the frame's position (the first ones)."""
+WEIGHTS = {"xy": 2, "xyz": 3, "xy-yaw": 3, "xyz-yaw": 4, "xyz-rpy": 6, "se3": 4}
+"""How many weights each dof string takes: one per coordinate, but one for all of se3's rotation."""
 
 SHAPES = ("point", "sphere", "mesh")
-_ROTATION_DOFS = {"xy": (), "xyz": (), "xy-yaw": (2,), "xyz-yaw": (3,), "xyz-rpy": (3, 4, 5)}
+_ROTATION_DOFS = {"xy": (), "xyz": (), "xy-yaw": (2,), "xyz-yaw": (3,), "xyz-rpy": (3, 4, 5), "se3": (3, 4, 5, 6)}
+
+
+def dof_space(dofs: str, lower, upper, weights=None) -> StateSpace:
+    """The state space of a dof string: a box for ``xy``, ``xyz`` and the legacy ``xyz-rpy``
+    (angles interpolated linearly), R^2 x SO(2) for ``xy-yaw``, R^3 x SO(2) for ``xyz-yaw``, SE(3)
+    for ``se3``. ``lower`` and ``upper`` bound the translation (and, for a box, every coordinate);
+    ``weights`` has :data:`WEIGHTS` numbers.
+    """
+    if dofs in ("xy", "xyz", "xyz-rpy"):
+        return ConfigurationSpace(lower, upper, weights)
+    return {"xy-yaw": se2_space, "xyz-yaw": r3_so2_space, "se3": se3_space}[dofs](lower, upper, weights)
 
 
 @dataclass(frozen=True, eq=False)
@@ -26,7 +42,7 @@ class Robot:
     Attributes
     ----------
     shape : {"point", "sphere", "mesh"}
-    dofs : {"xy", "xyz", "xy-yaw", "xyz-yaw", "xyz-rpy"}
+    dofs : {"xy", "xyz", "xy-yaw", "xyz-yaw", "xyz-rpy", "se3"}
     radius : float
         Sphere radius; for a mesh, the largest distance of a vertex from the robot frame's
         origin (so a rotation by one radian moves no point of the robot further than this).
@@ -88,6 +104,10 @@ class Robot:
             return [math.cos(0.5 * x[2]), 0.0, 0.0, math.sin(0.5 * x[2])], np.array([x[0], x[1], self.z])
         if d == "xyz-yaw":
             return [math.cos(0.5 * x[3]), 0.0, 0.0, math.sin(0.5 * x[3])], np.array(x[:3])
+        if d == "se3":
+            qx, qy, qz, qw = x[3:7]
+            norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+            return [qw / norm, qx / norm, qy / norm, qz / norm], np.array(x[:3])
         return rpy_quaternion(x[3], x[4], x[5]), np.array(x[:3])
 
     def origin(self, q: np.ndarray) -> list[float]:
@@ -107,27 +127,50 @@ class Robot:
             return np.column_stack([qs[:, 0], qs[:, 1], np.full(len(qs), self.z)])
         return qs[:, :3]
 
-    def motion_bound(self, a: np.ndarray, b: np.ndarray) -> float:
-        """Upper bound on how far any point of the robot moves along the segment ``a -> b``.
-
-        The translation moves every point by ``|dt|``; a turn at angular speed ``|w|`` moves a point
-        at most ``radius |w|``. Along the linear rpy interpolation of ``R = Rz(y) Ry(p) Rx(r)`` the
-        world angular velocity is ``w = y' z + p' Rz y + r' Rz Ry x``, whose three axes are pairwise
-        orthogonal but for the first and last (cosine ``-sin p``), so ``|w|^2 <= p'^2 + (|y'| +
-        |r'|)^2`` at every point of the segment: up to 34 % below the sum of the three angle
-        changes, and so that many fewer steps of conservative advancement.
+    def rotation_axes(self) -> np.ndarray:
+        """The world axes the chart's rotation coordinates turn about: ``(r, 3)``, none for a
+        robot that does not turn, ``z`` for yaw, ``x, y, z`` for ``se3`` (world-frame rotation
+        vectors). The legacy ``xyz-rpy`` angles have no fixed axes (empty).
         """
-        # Python floats: numpy on a few 6-vectors costs more than a mesh robot's probe query.
-        qa, qb = a.tolist(), b.tolist()
-        if self.dofs in PLANAR_DOFS:
+        if self.dofs in ("xy-yaw", "xyz-yaw"):
+            return np.array([[0.0, 0.0, 1.0]])
+        if self.dofs == "se3":
+            return np.eye(3)
+        return np.empty((0, 3))
+
+    def motion_bound(self, a: np.ndarray, b: np.ndarray) -> float:
+        """Upper bound on how far any point of the robot moves along the segment ``a -> b`` (the
+        space's interpolation of it).
+
+        The translation moves every point by ``|dt|``; a turn through the angle ``theta`` about a
+        fixed axis moves a point at most ``radius theta``. That is the motion along every
+        geodesic here: the short arc in yaw, slerp for ``se3`` (``theta`` the rotation angle
+        between the ends). Along the legacy linear rpy interpolation of ``R = Rz(y) Ry(p) Rx(r)``
+        the world angular velocity is ``w = y' z + p' Rz y + r' Rz Ry x``, whose three axes are
+        pairwise orthogonal but for the first and last (cosine ``-sin p``), so ``|w|^2 <= p'^2 +
+        (|y'| + |r'|)^2`` at every point of the segment: up to 34 % below the sum of the three
+        angle changes, and so that many fewer steps of conservative advancement.
+        """
+        # Python floats: numpy on a few 7-vectors costs more than a mesh robot's probe query.
+        qa, qb, d = a.tolist(), b.tolist(), self.dofs
+        if d in PLANAR_DOFS:
             dt = math.hypot(qb[0] - qa[0], qb[1] - qa[1])
         else:
             dt = math.hypot(qb[0] - qa[0], qb[1] - qa[1], qb[2] - qa[2])
-        turns = [abs(qb[i] - qa[i]) for i in _ROTATION_DOFS[self.dofs]]  # none, yaw, or roll, pitch, yaw
-        if len(turns) == 3:
-            dtheta = math.sqrt(turns[1] ** 2 + (turns[0] + turns[2]) ** 2)
+        if d == "se3":
+            dot = sum(x * y for x, y in zip(qa[3:7], qb[3:7], strict=True))
+            s = -1.0 if dot < 0 else 1.0
+            minus = math.sqrt(sum((x - s * y) ** 2 for x, y in zip(qa[3:7], qb[3:7], strict=True)))
+            plus = math.sqrt(sum((x + s * y) ** 2 for x, y in zip(qa[3:7], qb[3:7], strict=True)))
+            dtheta = 4.0 * math.atan2(minus, plus)
+        elif d in ("xy-yaw", "xyz-yaw"):
+            i = _ROTATION_DOFS[d][0]
+            dtheta = abs(wrap_angle(float(qb[i] - qa[i])))
+        elif d == "xyz-rpy":
+            r, p, y = (abs(qb[i] - qa[i]) for i in (3, 4, 5))
+            dtheta = math.sqrt(p**2 + (y + r) ** 2)
         else:
-            dtheta = sum(turns)
+            dtheta = 0.0
         return dt + self.radius * dtheta
 
     def widest(self) -> np.ndarray:

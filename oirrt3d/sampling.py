@@ -5,6 +5,16 @@ a prolate hyperspheroid (PHS) in the weighted coordinates ``y = w * q``. Samples
 directly (Gammell et al. 2014) and mapped back with ``q = y / w``, a linear map, so they stay
 uniform. When the PHS is larger than the box, the box is sampled and the PHS test rejects instead,
 whichever wastes fewer draws.
+
+In a space with rotations the informed set is no ellipsoid, so samples come from an admissible
+superset and are rejected by the true heuristic, which keeps them uniform on the informed set.
+For a rigid body (a compound space whose first component is the translation) the superset is a
+product: the translation's prolate hyperspheroid for the cost left after the rotations' own
+start-goal distances (by the triangle inequality no rotation can do with less), times, for each
+rotation, the ball about its start that the cost left to it allows (``d(s, q) <= (c_i + d(s, g))
+/ 2``, from ``d(s, q) + d(q, g) <= c_i`` and ``d(q, g) >= d(s, q) - d(s, g)``). For any other
+space it is the whole space. :attr:`InformedSampler.acceptance_rate` reports the
+fraction of superset draws kept.
 """
 
 from __future__ import annotations
@@ -13,7 +23,7 @@ import math
 
 import numpy as np
 
-from oirrt3d.space import ConfigurationSpace
+from oirrt3d.space import CompoundSpace, ConfigurationSpace, StateSpace
 
 
 def unit_ball_volume(n: int) -> float:
@@ -39,9 +49,11 @@ def _frame(axis: np.ndarray) -> np.ndarray:
 class InformedSampler:
     """Uniform samples of the informed set of a start-goal pair.
 
+    Not thread-safe: one planner's, used by the thread that plans.
+
     Parameters
     ----------
-    space : ConfigurationSpace
+    space : StateSpace
     start, goal : (n,) float
     goal_tolerance : float
         With a goal region of this radius the admissible set uses ``c + goal_tolerance``.
@@ -51,7 +63,7 @@ class InformedSampler:
 
     def __init__(
         self,
-        space: ConfigurationSpace,
+        space: StateSpace,
         start: np.ndarray,
         goal: np.ndarray,
         goal_tolerance: float = 0.0,
@@ -59,10 +71,15 @@ class InformedSampler:
     ) -> None:
         self.space = space
         self.n = space.dimension
-        self.w = space.weights
         self.start, self.goal = np.asarray(start, float), np.asarray(goal, float)
         self.tolerance = float(goal_tolerance)
         self.max_attempts = int(max_attempts)
+        self._drawn, self._kept = 0, 0
+        if not isinstance(space, ConfigurationSpace):
+            self._init_superset(space)
+            return
+        self._translation: InformedSampler | None = None
+        self.w = space.weights
         ys, yg = self.w * self.start, self.w * self.goal
         self.c_min = float(np.linalg.norm(yg - ys))
         self._centre = 0.5 * (ys + yg)
@@ -72,6 +89,48 @@ class InformedSampler:
         self._box_measure = float(np.prod(self._y_upper - self._y_lower))
         self._radii: np.ndarray | None = None
         self._cost = math.inf
+
+    def _init_superset(self, space: StateSpace) -> None:
+        self.c_min = space.distance(self.start, self.goal)
+        self._box_measure = space.measure
+        self._translation = None
+        if isinstance(space, CompoundSpace) and isinstance(space.components[0], ConfigurationSpace):
+            first, w0, sl = space.components[0], space.component_weights[0], space.slices[0]
+            scaled = ConfigurationSpace(first.lower, first.upper, w0 * first.weights)
+            self._translation = InformedSampler(scaled, self.start[sl], self.goal[sl])
+            # each component's weighted start-goal distance: what the others leave to it
+            self._mins = [w * c.distance(self.start[s], self.goal[s]) for c, w, s in space._each()]
+            self._parts = list(space._each())
+
+    @property
+    def acceptance_rate(self) -> float:
+        """Fraction of the draws from a superset that were kept, over this sampler's life (1.0
+        before any, and for direct sampling of an ellipsoid).
+        """
+        return self._kept / self._drawn if self._drawn else 1.0
+
+    def _ball_radii(self, c: float) -> list[float]:
+        """Each rotation's ball radius (its own units) for the cost ``c``: see the module docstring."""
+        total = sum(self._mins)
+        return [(c - total + 2.0 * m) / (2.0 * w) for m, (_, w, _) in zip(self._mins[1:], self._parts[1:], strict=True)]
+
+    def _superset_measure(self, c: float) -> float:
+        if self._translation is None:
+            return self._box_measure
+        measure = self._translation.informed_measure(c - sum(self._mins[1:]))
+        for radius, (comp, w, _) in zip(self._ball_radii(c), self._parts[1:], strict=True):
+            measure *= w**comp.tangent_dimension * comp.ball_measure(radius)
+        return measure
+
+    def _draw_superset(self, rng: np.random.Generator, c: float, count: int) -> np.ndarray:
+        if self._translation is None:
+            return self.space.sample_uniform(rng, count)
+        part = self._translation.sample_many(rng, c - sum(self._mins[1:]), count)
+        q = np.empty((len(part), self.n))
+        q[:, self._parts[0][2]] = part
+        for radius, (comp, _, sl) in zip(self._ball_radii(c), self._parts[1:], strict=True):
+            q[:, sl] = comp.sample_ball(rng, self.start[sl], radius, len(part))
+        return q
 
     def heuristic(self, q: np.ndarray) -> np.ndarray:
         """Admissible estimate of the best path cost through each row of ``q (m, n)``:
@@ -86,6 +145,8 @@ class InformedSampler:
             return math.inf
         if c <= self.c_min:
             return 0.0
+        if not isinstance(self.space, ConfigurationSpace):
+            return self._superset_measure(c) * self.acceptance_rate
         conj = math.sqrt(c * c - self.c_min * self.c_min) / 2.0
         return unit_ball_volume(self.n) * (c / 2.0) * conj ** (self.n - 1)
 
@@ -95,14 +156,16 @@ class InformedSampler:
         ``(k, n)`` configurations. Empty for an infinite cost or one at or below ``c_min``.
         """
         c = cost + self.tolerance
-        if not math.isfinite(c) or c <= self.c_min:
+        if not math.isfinite(c) or c <= self.c_min or not isinstance(self.space, ConfigurationSpace):
             return np.empty((0, self.n))
         radii = np.full(self.n, math.sqrt(c * c - self.c_min * self.c_min) / 2.0)
         radii[0] = c / 2.0
         return ((directions * radii) @ self._C.T + self._centre) / self.w
 
     def informed_measure(self, cost: float) -> float:
-        """Measure of the set that sampling draws from: ``min(PHS, box)``."""
+        """Measure of the set that sampling draws from: ``min(PHS, box)`` (with rotations: the
+        superset's measure times the acceptance rate, an estimate of the informed set's).
+        """
         return min(self.phs_measure(cost), self._box_measure)
 
     def _set_cost(self, c: float) -> None:
@@ -131,6 +194,8 @@ class InformedSampler:
             return self.space.sample_uniform(rng, count)
         if c <= self.c_min:
             return np.empty((0, self.n))
+        if not isinstance(self.space, ConfigurationSpace):
+            return self._sample_superset(rng, c, count)
         self._set_cost(c)
         direct = self.phs_measure(cost) < self._box_measure
         found: list[np.ndarray] = []
@@ -149,3 +214,17 @@ class InformedSampler:
             if missing == 0:
                 break
         return np.concatenate(found)
+
+    def _sample_superset(self, rng: np.random.Generator, c: float, count: int) -> np.ndarray:
+        found: list[np.ndarray] = []
+        missing = count
+        for _ in range(self.max_attempts):
+            q = self._draw_superset(rng, c, missing)
+            self._drawn += len(q)
+            q = q[self.heuristic(q) <= c]
+            self._kept += len(q)
+            found.append(q)
+            missing -= len(q)
+            if missing == 0:
+                break
+        return np.concatenate(found) if found else np.empty((0, self.n))

@@ -17,7 +17,7 @@ from oirrt3d.collision import Contact, FCLChecker
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.problem import Problem
 from oirrt3d.robot import Robot
-from oirrt3d.space import ConfigurationSpace
+from oirrt3d.space import StateSpace
 
 
 class SceneError(ValueError):
@@ -34,7 +34,7 @@ class Scene:
     path : pathlib.Path or None
         The file it was loaded from.
     robot : Robot
-    space : ConfigurationSpace
+    space : StateSpace
     start, goal : (n,) float
     goal_tolerance : float
     obstacles : list of Obstacle
@@ -48,7 +48,7 @@ class Scene:
     description: str
     path: Path | None
     robot: Robot
-    space: ConfigurationSpace
+    space: StateSpace
     start: np.ndarray
     goal: np.ndarray
     goal_tolerance: float
@@ -105,8 +105,7 @@ class Scene:
             f"scene      {self.name}" + (f" - {self.description}" if self.description else ""),
             f"file       {self.path}" if self.path is not None else "file       (none)",
             f"dimension  {self.dimension} ({self.robot.dofs})",
-            f"bounds     lower {fmt(self.lower)} upper {fmt(self.upper)}",
-            f"weights    {fmt(self.space.weights)}",
+            f"space      {self.space.describe()}",
             f"robot      {self.robot.describe()}",
             "obstacles  "
             + (", ".join(f"{v} {k}" for k, v in sorted(kinds.items())) or "none")
@@ -144,7 +143,7 @@ def build_scene(
     description: str,
     path: Path | None,
     robot: Robot,
-    space: ConfigurationSpace,
+    space: StateSpace,
     start: np.ndarray,
     goal: np.ndarray,
     goal_tolerance: float,

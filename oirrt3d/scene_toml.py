@@ -13,11 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from oirrt3d.geometry import rpy_matrix
+from oirrt3d.geometry import rpy_matrix, rpy_quaternion
 from oirrt3d.obstacles import Obstacle, make_mesh, make_primitive
-from oirrt3d.robot import DOFS, PLANAR_DOFS, SHAPES, Robot
+from oirrt3d.robot import DOFS, PLANAR_DOFS, SHAPES, TRANSLATION, WEIGHTS, Robot, dof_space
 from oirrt3d.scene import Scene, SceneError, build_scene, fmt, load_mesh
-from oirrt3d.space import ConfigurationSpace
+from oirrt3d.space import StateSpace, normalise_quaternion, wrap_angle
 
 _TOP = {"name", "description", "robot", "space", "problem", "obstacles"}
 _ROBOT = {"shape", "radius", "mesh", "dofs", "z", "solid"}
@@ -70,16 +70,19 @@ class _Reader:
             raise self.error(key, f"expected a number >= {minimum}, got {value!r}")
         return float(value)
 
-    def vector(self, key: str, n: int, default=None, positive: bool = False) -> np.ndarray:
+    def vector(self, key: str, n: int | tuple[int, ...], default=None, positive: bool = False) -> np.ndarray:
+        """A list of ``n`` numbers (``n`` a tuple: of any of those lengths)."""
         value = self.table.get(key, default) if default is not None else self.required(key)
-        if not isinstance(value, list) or len(value) != n:
-            raise self.error(key, f"expected a list of {n} numbers, got {value!r}")
+        lengths = n if isinstance(n, tuple) else (n,)
+        count = " or ".join(map(str, lengths))
+        if not isinstance(value, list) or len(value) not in lengths:
+            raise self.error(key, f"expected a list of {count} numbers, got {value!r}")
         for v in value:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise self.error(key, f"expected {n} finite numbers, got {value!r}")
+                raise self.error(key, f"expected {count} finite numbers, got {value!r}")
         arr = np.array(value, dtype=float)
         if positive and np.any(arr <= 0):
-            raise self.error(key, f"expected {n} positive numbers, got {value!r}")
+            raise self.error(key, f"expected {count} positive numbers, got {value!r}")
         return arr
 
     def boolean(self, key: str, default: bool) -> bool:
@@ -127,25 +130,9 @@ def load_toml(path: Path, **checker_options: Any) -> Scene:
             raise rob.error("solid", "the robot mesh is not closed (watertight), so it cannot be solid")
         radius = float(np.max(np.linalg.norm(mesh.vertices, axis=1)))
         robot = Robot("mesh", dofs, radius, mesh, z, solid)
-    n = robot.dimension
-
-    sp = _Reader(path, top.required("space"), "space", _SPACE)
-    lower, upper = sp.vector("lower", n), sp.vector("upper", n)
-    bad = np.flatnonzero(lower >= upper)
-    if bad.size:
-        i = int(bad[0])
-        raise sp.error(
-            "upper", f"expected upper > lower in every dimension, dimension {i} has {upper[i]} <= {lower[i]}"
-        )
-    weights = sp.vector("weights", n, positive=True) if sp.has("weights") else None
-    space = ConfigurationSpace(lower, upper, weights)
-
+    space, start, goal = _space_and_ends(path, top, robot)
     pr = _Reader(path, top.required("problem"), "problem", _PROBLEM)
-    start, goal = pr.vector("start", n), pr.vector("goal", n)
     tol = pr.number("goal_tolerance", 0.0, minimum=0.0)
-    for key, q in (("start", start), ("goal", goal)):
-        if not space.contains(q):
-            raise pr.error(key, f"{fmt(q)} is outside the bounds {fmt(lower)} .. {fmt(upper)}")
 
     tables = top.table.get("obstacles", [])
     if not isinstance(tables, list):
@@ -153,6 +140,60 @@ def load_toml(path: Path, **checker_options: Any) -> Scene:
     obstacles = [_obstacle(path, i, t) for i, t in enumerate(tables)]
 
     return build_scene(name, description, path, robot, space, start, goal, tol, obstacles, **checker_options)
+
+
+def _space_and_ends(path: Path, top: _Reader, robot: Robot) -> tuple[StateSpace, np.ndarray, np.ndarray]:
+    """The ``[space]`` table and ``problem.start``/``goal`` for the robot's dofs (see
+    docs/scene-format.md: yaw wraps and takes no bounds; se3 bounds only the position).
+    """
+    dofs, n = robot.dofs, robot.dimension
+    nt = TRANSLATION[dofs]
+    sp = _Reader(path, top.required("space"), "space", _SPACE)
+    turns = dofs in ("xy-yaw", "xyz-yaw")
+    lengths = (nt, n) if turns else (nt,) if dofs == "se3" else (n,)
+    lower, upper = sp.vector("lower", lengths), sp.vector("upper", lengths)
+    if len(lower) != len(upper):
+        raise sp.error("upper", f"expected {len(lower)} numbers, as many as space.lower, got {len(upper)}")
+    bad = np.flatnonzero(lower >= upper)
+    if bad.size:
+        i = int(bad[0])
+        raise sp.error(
+            "upper", f"expected upper > lower in every dimension, dimension {i} has {upper[i]} <= {lower[i]}"
+        )
+    if turns and len(lower) == n:
+        # a yaw entry, as version 1 files give: accepted when it is a full turn, which is all it can mean now
+        if upper[-1] - lower[-1] < 2.0 * math.pi - 1e-4:
+            raise sp.error(
+                "lower",
+                f"yaw wraps and has no bounds: give the {nt} position bounds only "
+                f"(a yaw entry is accepted only as a full turn, got {lower[-1]} .. {upper[-1]})",
+            )
+        lower, upper = lower[:nt], upper[:nt]
+    weights = sp.vector("weights", WEIGHTS[dofs], positive=True) if sp.has("weights") else None
+    space = dof_space(dofs, lower, upper, weights)
+
+    pr = _Reader(path, top.required("problem"), "problem", _PROBLEM)
+    ends = []
+    for key in ("start", "goal"):
+        if dofs == "se3":
+            q = pr.vector(key, (7, 6))
+            if len(q) == 6:  # x, y, z, roll, pitch, yaw
+                w, x, y, z = rpy_quaternion(*q[3:].tolist())
+                q = np.concatenate([q[:3], [x, y, z, w]])
+            else:
+                try:
+                    q = np.concatenate([q[:3], normalise_quaternion(q[3:], "its quaternion (qx, qy, qz, qw)")])
+                except ValueError as exc:
+                    raise pr.error(key, str(exc)) from None
+        else:
+            q = pr.vector(key, n)
+            if turns:
+                q[-1] = wrap_angle(float(q[-1]))
+        if not space.contains(q):
+            lo, hi = space.lower[:nt], space.upper[:nt]
+            raise pr.error(key, f"{fmt(q)} is outside the bounds {fmt(lo)} .. {fmt(hi)}")
+        ends.append(q)
+    return space, ends[0], ends[1]
 
 
 def _obstacle(path: Path, index: int, table: dict) -> Obstacle:

@@ -23,7 +23,7 @@ from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-from oirrt3d.space import ConfigurationSpace
+from oirrt3d.space import StateSpace
 
 
 @dataclass
@@ -92,7 +92,7 @@ class LastValid(NamedTuple):
         The whole segment is valid.
     fraction : float
         1.0 when ``valid``; otherwise a fraction ``s`` such that the segment from ``a`` to
-        ``a + s (b - a)`` is valid, within the query's tolerance of the first invalid state
+        ``space.interpolate(a, b, s)`` is valid, within the query's tolerance of the first invalid state
         (0.0 when no part beyond ``a`` is known valid, or ``a`` itself is invalid).
     """
 
@@ -155,7 +155,9 @@ class Checker(StateValidityChecker, MotionValidator, Protocol):
         ...
 
     def clearance_gradient(self, q: np.ndarray) -> tuple[float, np.ndarray] | None:
-        """Clearance at a valid ``q`` and its gradient ``(n,)``; None in collision.
+        """Clearance at a valid ``q`` and its gradient ``(d,)`` in the space's chart at ``q``
+        (:meth:`~oirrt3d.space.StateSpace.log` coordinates; for R^n the coordinates); None in
+        collision.
 
         Only when ``specs.clearance_gradient``; otherwise raises ``NotImplementedError``.
         """
@@ -168,7 +170,7 @@ class Checker(StateValidityChecker, MotionValidator, Protocol):
 
 def bisect_last_valid(
     check_motion: Callable[[np.ndarray, np.ndarray], bool],
-    space: ConfigurationSpace,
+    space: StateSpace,
     a: np.ndarray,
     b: np.ndarray,
     tolerance: float,
@@ -203,7 +205,7 @@ class CheckerBase:
     ``clearance_gradient`` that raise ``NotImplementedError``.
     """
 
-    space: ConfigurationSpace
+    space: StateSpace
     stats: CheckStats
     specs: CheckerSpecs = CheckerSpecs()
     resolution: float
@@ -248,7 +250,7 @@ class FunctionChecker(CheckerBase):
 
     Parameters
     ----------
-    space : ConfigurationSpace
+    space : StateSpace
         Used for the bounds (configurations outside them are invalid) and for the motion
         resolution.
     is_valid : callable ``(n,) float -> bool``
@@ -266,7 +268,7 @@ class FunctionChecker(CheckerBase):
 
     def __init__(
         self,
-        space: ConfigurationSpace,
+        space: StateSpace,
         is_valid: Callable[[np.ndarray], bool],
         check_motion: Callable[[np.ndarray, np.ndarray], bool] | None = None,
         resolution: float | None = None,

@@ -50,3 +50,16 @@ def segment_hits_box(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarra
         if t0 > t1:
             return False
     return True
+
+
+def vertex_travel(robot, space, a: np.ndarray, b: np.ndarray, steps: int = 2000) -> float:
+    """Longest path any vertex of a mesh robot travels along ``a -> b`` (the space's
+    interpolation, sampled: a lower bound)."""
+    total, last = np.zeros(len(robot.mesh.vertices)), None
+    for s in np.linspace(0.0, 1.0, steps):
+        R, t = robot.pose(space.interpolate(a, b, s))
+        world = robot.mesh.vertices @ R.T + t
+        if last is not None:
+            total += np.linalg.norm(world - last, axis=1)
+        last = world
+    return float(total.max())

@@ -1,12 +1,15 @@
+import dataclasses
+
 import numpy as np
 import pytest
 import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from oracles import SCENES, point_mesh_distance, ray_parity_inside
+from oracles import SCENES, point_mesh_distance, ray_parity_inside, vertex_travel
 
 from oirrt3d import load_scene
 from oirrt3d.meshes import Solid, winding_numbers
+from oirrt3d.space import ConfigurationSpace
 
 PROPERTY = settings(max_examples=60)
 
@@ -306,7 +309,7 @@ def test_is_valid_false_inside_every_solid_obstacle(solids_scene, xyz):
 
 
 def _fine_check(scene, a, b, steps=400):
-    return all(scene.is_valid(a + t * (b - a)) for t in np.linspace(0.0, 1.0, steps))
+    return all(scene.is_valid(q) for q in scene.space.interpolate(a, b, np.linspace(0.0, 1.0, steps)))
 
 
 @pytest.mark.parametrize("name", ["default", "clutter", "trap", "piano", "ground", "Easy"])
@@ -368,9 +371,14 @@ def test_planar_turning_mesh_robot_and_point_robot_segments(write_scene):
 
 def _segments(scene, rng, m=300):
     """Random segments of all lengths, some leaving the bounds, some of length zero."""
-    lo, hi = scene.space.lower, scene.space.upper
-    a = rng.uniform(lo, hi, (m, scene.dimension))
-    b = a + rng.normal(0.0, 1.0, a.shape) * rng.uniform(0.0, 0.3, (m, 1)) * (hi - lo)
+    space = scene.space
+    lo, hi = space.lower, space.upper
+    if space.euclidean:
+        a = rng.uniform(lo, hi, (m, scene.dimension))
+        b = a + rng.normal(0.0, 1.0, a.shape) * rng.uniform(0.0, 0.3, (m, 1)) * (hi - lo)
+    else:  # along the space's geodesics toward uniform states
+        a = space.sample_uniform(rng, m)
+        b = space.interpolate(a, space.sample_uniform(rng, m), rng.uniform(0.0, 0.3, m))
     b[::17] = a[::17]  # zero length: the capsule is a sphere
     b[5::23] = hi + 1.0  # leaves the bounds
     return a, b
@@ -528,34 +536,23 @@ def test_mesh_robot_segments_blocked_at_a_probe_need_no_advancement(scene_cache)
     assert checker.check_motion(*free_pair) and checker.stats.backend_distances >= before + 2
 
 
-def _vertex_path_length(robot, a, b, steps=2000):
-    """Longest path any vertex of the robot travels along ``a -> b`` (sampled: a lower bound)."""
-    total = np.zeros(len(robot.mesh.vertices))
-    last = None
-    for s in np.linspace(0.0, 1.0, steps):
-        R, t = robot.pose(a + s * (b - a))
-        world = robot.mesh.vertices @ R.T + t
-        if last is not None:
-            total += np.linalg.norm(world - last, axis=1)
-        last = world
-    return float(total.max())
-
-
 def test_the_rpy_motion_bound_holds_and_beats_the_sum_of_angle_changes(scene_cache):
-    robot = scene_cache("Easy").problem.checker.robot  # a mesh with xyz-rpy
+    easy = scene_cache("Easy").problem.checker.robot
+    robot = dataclasses.replace(easy, dofs="xyz-rpy")  # the legacy linear-angle space
+    space = ConfigurationSpace([-5] * 6, [5] * 6)
     rng = np.random.default_rng(4)
     cases = [(rng.uniform(-3, 3, 6), rng.uniform(-3, 3, 6)) for _ in range(12)]
     # near pitch -pi/2 roll and yaw turn about almost the same axis: |w| is nearly |r'| + |y'|,
     # well above the norm of the three rates
     cases.append((np.array([0, 0, 0, 0.0, -1.5, 0.0]), np.array([0, 0, 0, 0.6, -1.5, 0.6])))
     for a, b in cases:
-        travelled, bound = _vertex_path_length(robot, a, b), robot.motion_bound(a, b)
+        travelled, bound = vertex_travel(robot, space, a, b), robot.motion_bound(a, b)
         assert travelled <= bound * (1 + 1e-9)
         angle_sum = np.linalg.norm(b[:3] - a[:3]) + robot.radius * np.abs(b[3:] - a[3:]).sum()
         assert bound <= angle_sum * (1 + 1e-12)
     a, b = cases[-1]
     norm_bound = robot.radius * np.linalg.norm(b[3:] - a[3:])
-    assert _vertex_path_length(robot, a, b) > norm_bound  # so the cross term cannot be dropped
+    assert vertex_travel(robot, space, a, b) > norm_bound  # so the cross term cannot be dropped
 
 
 def _first_blocked(checker, space, a, b, steps=60):

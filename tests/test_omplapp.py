@@ -5,7 +5,7 @@ from scipy.spatial.transform import Rotation
 
 from oirrt3d import SceneError, load_scene
 from oirrt3d.geometry import axis_angle_matrix, matrix_to_rpy, quaternion_matrix, rpy_matrix
-from oirrt3d.omplapp import load_path
+from oirrt3d.omplapp import load_path, write_path
 from oirrt3d.robot import Robot
 
 
@@ -27,7 +27,7 @@ def test_rotation_conventions_match_scipy():
     assert np.allclose(rpy_matrix(matrix_to_rpy(R)), R)
 
 
-@pytest.mark.parametrize("dofs", ["xy", "xyz", "xy-yaw", "xyz-yaw", "xyz-rpy"])
+@pytest.mark.parametrize("dofs", ["xy", "xyz", "xy-yaw", "xyz-yaw", "xyz-rpy", "se3"])
 def test_a_robot_is_never_wider_than_it_says(dofs):
     """``Robot.widest`` bounds the placed body's extent along each world axis, at every pose,
     and is reached for a robot that does not turn."""
@@ -43,7 +43,7 @@ def test_a_robot_is_never_wider_than_it_says(dofs):
             assert np.allclose(extent, widest)
 
 
-@pytest.mark.parametrize("dofs", ["xy", "xyz", "xy-yaw", "xyz-yaw", "xyz-rpy"])
+@pytest.mark.parametrize("dofs", ["xy", "xyz", "xy-yaw", "xyz-yaw", "xyz-rpy", "se3"])
 def test_a_robot_is_placed_in_fcl_where_its_pose_says(dofs):
     """The checker hands FCL a quaternion and an origin (``Robot.placement``); they must give the
     rotation and translation of ``Robot.pose``, and FCL must take them so."""
@@ -61,39 +61,82 @@ def test_a_robot_is_placed_in_fcl_where_its_pose_says(dofs):
         assert np.allclose(obj.getRotation(), R, atol=1e-12) and np.array_equal(obj.getTranslation(), t_pose)
 
 
-@pytest.mark.parametrize("name", ["Easy", "Twistycool", "cubicles", "Apartment"])
-def test_shipped_solution_paths_are_collision_free(name):
-    scene = load_scene(name)
+@pytest.mark.parametrize("name", ["Easy", "Twistycool", "cubicles", "Apartment", "alpha-1.5"])
+def test_shipped_solution_paths_are_valid_segment_by_segment(scene_cache, name):
+    """OMPL.app's own solutions, read as se3 states, pass our certified segment check: every
+    segment along SE(3)'s geodesic (slerp), cubicles' turn through yaw +-pi included."""
+    scene = scene_cache(name)
     path = load_path(SCENES / "omplapp" / f"{name}.path")
-    assert path.shape[1] == 6
+    assert path.shape[1] == 7 and np.allclose(np.linalg.norm(path[:, 3:], axis=1), 1.0)
     # OMPL ends its paths within a goal region: the last position matches, its turn may not.
-    assert np.allclose(path[0], scene.start, atol=1e-3) and np.allclose(path[-1, :3], scene.goal[:3], atol=1.0)
-    assert all(scene.is_valid(q) for q in path)
+    assert scene.space.distance(path[0], scene.start) < 1e-3
+    assert np.allclose(path[-1, :3], scene.goal[:3], atol=1.0)
+    assert all(scene.checker.check_motion(a, b) for a, b in zip(path[:-1], path[1:], strict=True))
 
 
-def test_axis_map_reproduces_the_cfg_volume():
-    # With OMPL.app's Y-up map the environment's bounding box is the cfg's volume.
-    scene = load_scene("Easy")
-    lo, hi = scene.obstacles[0].bounds
-    assert np.allclose(lo, scene.lower[:3], atol=1e-3) and np.allclose(hi, scene.upper[:3], atol=1e-3)
+def test_cubicles_sample_path_turns_through_the_seam_and_needs_slerp(scene_cache):
+    """The cubicles path has a segment whose yaw crosses +-pi: read as roll, pitch, yaw angles
+    and interpolated linearly (the legacy space) it goes the long way round, into the walls."""
+    scene = scene_cache("cubicles")
+    path = load_path(SCENES / "omplapp" / "cubicles.path")
+    yaw = np.array([matrix_to_rpy(quaternion_matrix(q[3:]))[2] for q in path])
+    jumps = np.flatnonzero(np.abs(np.diff(yaw)) > np.pi)
+    assert len(jumps) >= 1
+
+    def linear_rpy_valid(a, b):
+        legacy = [np.r_[q[:3], matrix_to_rpy(quaternion_matrix(q[3:]))] for q in (a, b)]
+        for t in np.linspace(0.0, 1.0, 400):
+            q = legacy[0] + t * (legacy[1] - legacy[0])
+            if not scene.is_valid(np.r_[q[:3], Rotation.from_matrix(rpy_matrix(q[3:])).as_quat()]):
+                return False
+        return True
+
+    long_way = [k for k in jumps if not linear_rpy_valid(path[k], path[k + 1])]
+    assert long_way, "no seam segment is blocked the long way round"
+    assert all(scene.checker.check_motion(path[k], path[k + 1]) for k in long_way)
 
 
-def test_the_path_check_can_fail():
+def test_write_path_round_trips_and_bad_paths_are_refused(tmp_path):
+    path = load_path(SCENES / "omplapp" / "Easy.path")
+    out = tmp_path / "out.path"
+    write_path(out, path)
+    assert np.array_equal(load_path(out), path)
+    assert len(out.read_text().splitlines()) == len(path)
+    with pytest.raises(ValueError, match=r"states: expected shape \(m >= 1, 7\)"):
+        write_path(out, path[:, :6])
+    assert np.array_equal(load_path(out), path)  # the file written before is untouched
+    for text, message in [
+        ("1 2 3 0 0 0 1\n1 2 3 0 0 1\n", r"bad.path:2: expected 7 numbers \(x y z qx qy qz qw\), got 6"),
+        ("1 2 3 0 0 0 1 5\n", r"bad.path:1: expected 7 numbers"),
+        ("1 2 3 0 0 0 one\n", r"bad.path:1: expected 7 numbers"),
+        ("1 2 3 0 0 0 0\n", r"bad.path:1: quaternion: expected a unit quaternion .* length 0"),
+        ("1 2 3 0 0 0 2\n", r"bad.path:1: quaternion: expected a unit quaternion .* length 2"),
+        ("1 2 3 nan 0 0 1\n", r"bad.path:1: expected finite numbers"),
+        ("\n", r"bad.path: expected at least one state"),
+    ]:
+        bad = tmp_path / "bad.path"
+        bad.write_text(text)
+        with pytest.raises(ValueError, match=message):
+            load_path(bad)
+
+
+def test_the_path_check_can_fail(scene_cache):
     # Twistycool's passage is narrow: the solution's middle waypoints, turned by a quarter turn,
     # collide. (Guards against a validity check that accepts everything.)
-    scene = load_scene("Twistycool")
+    scene = scene_cache("Twistycool")
     path = load_path(SCENES / "omplapp" / "Twistycool.path")
-    turned = path.copy()
-    turned[:, 5] = np.clip(turned[:, 5] + np.pi / 2, -np.pi, np.pi)
+    quarter = Rotation.from_rotvec([0.0, 0.0, np.pi / 2])
+    turned = [np.r_[q[:3], (quarter * Rotation.from_quat(q[3:])).as_quat()] for q in path]
     assert not all(scene.is_valid(q) for q in turned)
 
 
-def test_rotation_weights_and_bounds():
+def test_omplapp_problems_load_as_se3_with_a_radius_weighted_rotation():
     scene = load_scene("Easy")
     r = scene.robot.radius
-    assert np.allclose(scene.space.weights, [1, 1, 1, r, r, r])
-    assert np.allclose(scene.lower[3:], [-np.pi, -np.pi / 2, -np.pi])
-    assert scene.robot.dofs == "xyz-rpy" and not scene.obstacles[0].solid
+    assert scene.robot.dofs == "se3" and scene.dimension == 7 and not scene.obstacles[0].solid
+    translation, rotation = scene.space.components
+    assert np.allclose(translation.weights, 1.0) and rotation.weight == r
+    assert scene.space.tangent_dimension == 6 and np.allclose(scene.lower[:3], translation.lower)
 
 
 def test_cfg_with_missing_fields(tmp_path):

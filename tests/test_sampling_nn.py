@@ -91,7 +91,7 @@ def test_phs_measure():
 def test_nearest_neighbours_match_brute_force(n, weights):
     rng = np.random.default_rng(3)
     w = np.array(weights, float)
-    nn = NearestNeighbours(w, capacity=8, min_tail=16)
+    nn = NearestNeighbours(ConfigurationSpace(np.zeros(n), np.ones(n), w), capacity=8, min_tail=16)
     pts = []
     for step in range(1500):
         q = rng.random(n)

@@ -36,7 +36,7 @@ def test_every_shipped_scene_is_well_formed():
         assert scene.description, name
         assert scene.is_valid(scene.start) and scene.is_valid(scene.goal), name
         assert not scene.check_motion(scene.start, scene.goal), f"{name}: straight start-goal segment is free"
-    assert {2, 3, 4, 6} <= dims
+    assert {2, 3, 4, 7} <= dims
 
 
 def test_scene_api_and_dofs_semantics(write_scene):
@@ -239,10 +239,10 @@ def _cli(*args):
 def test_cli_check_and_scenes(write_scene):
     out = _cli("check", "default")
     assert out.returncode == 0, out.stderr
-    for word in ("dimension", "bounds", "obstacles", "triangles", "robot", "start", "goal"):
+    for word in ("dimension", "space", "obstacles", "triangles", "robot", "start", "goal"):
         assert word in out.stdout
     out = _cli("check", "Easy")
-    assert out.returncode == 0 and "xyz-rpy" in out.stdout
+    assert out.returncode == 0 and "se3" in out.stdout and "SO(3)" in out.stdout
     out = _cli("scenes")
     assert out.returncode == 0 and "forest" in out.stdout and "Twistycool" in out.stdout
 

@@ -1,8 +1,12 @@
 """OMPL's planners on our problems, side by side with ours.
 
-The same problem in every respect that matters: the configuration space and bounds, with the
-weights folded into the coordinates (OMPL works in ``y = w q``, so its Euclidean metric is our
-weighted one and its path length is our cost), the same certified state and segment checks (a
+The same problem in every respect that matters: the state space in OMPL's own kind, with our
+weights (a real vector space with the weights folded into the coordinates: OMPL works in ``y = w
+q``, so its Euclidean metric is our weighted one; ``se3`` in an ``SE3StateSpace``, ``xy-yaw`` in
+an ``SE2StateSpace``, ``xyz-yaw`` in a compound R^3 x SO(2), the translation weights folded the
+same way and the rotation's as its subspace weight, twice ours for SO(3) since OMPL's SO(3)
+distance is half the rotation angle), so OMPL's distance and path length are our metric and
+cost; the same certified state and segment checks (a
 Python ``MotionValidator`` subclass calling our checker), the same time limit and the same
 independent re-check of the path. Each run is a fresh process (``python -m
 oirrt3d.benchmark.ompl_harness``, a job as JSON on stdin, the record as JSON on stdout), so a crash
@@ -46,23 +50,104 @@ _SETTERS = {
 }
 
 
-def _space_information(ob: Any, space: Any, checker: Any) -> tuple[Any, Any, Any]:
-    """OMPL's space information for our space (weights folded into the coordinates) with our
-    checker as its state validity checker and motion validator; and the maps ``q_of(state)``
-    and ``state_of(q)``.
-    """
+def _state_space(ob: Any, space: Any) -> tuple[Any, Any, Any]:
+    """OMPL's state space for ours, and the maps ``q_of(state)`` and ``set_state(state, q)``."""
+    if space.euclidean:
+        return _real_vector(ob, space)
+    translation, rotation = space.components
+    c_t, c_r = space.component_weights
+    w = c_t * translation.weights  # folded into OMPL's coordinates
+    bounds = _bounds(ob, w * translation.lower, w * translation.upper)
+    if rotation.dimension == 4:  # SO(3): OMPL's distance is half the angle
+        return _se3(ob, bounds, w, 2.0 * c_r * rotation.weight)
+    if translation.dimension == 2:
+        return _se2(ob, bounds, w, c_r * rotation.weight)
+    return _rn_so2(ob, bounds, w, c_r * rotation.weight)
+
+
+def _bounds(ob: Any, lower: np.ndarray, upper: np.ndarray) -> Any:
+    bounds = ob.RealVectorBounds(len(lower))
+    for i, (lo, hi) in enumerate(zip(lower.tolist(), upper.tolist(), strict=True)):
+        bounds.setLow(i, lo)
+        bounds.setHigh(i, hi)
+    return bounds
+
+
+def _real_vector(ob: Any, space: Any) -> tuple[Any, Any, Any]:
     n, w = space.dimension, space.weights
     state_space = ob.RealVectorStateSpace(n)
-    bounds = ob.RealVectorBounds(n)
-    for i in range(n):
-        bounds.setLow(i, float(w[i] * space.lower[i]))
-        bounds.setHigh(i, float(w[i] * space.upper[i]))
-    state_space.setBounds(bounds)
-    si = ob.SpaceInformation(state_space)
+    state_space.setBounds(_bounds(ob, w * space.lower, w * space.upper))
 
     def q_of(s: Any) -> np.ndarray:
         return np.array([s[i] for i in range(n)]) / w
 
+    def set_state(s: Any, q: np.ndarray) -> None:
+        for i in range(n):
+            s[i] = float(w[i] * q[i])
+
+    return state_space, q_of, set_state
+
+
+def _se3(ob: Any, bounds: Any, w: np.ndarray, rotation_weight: float) -> tuple[Any, Any, Any]:
+    state_space = ob.SE3StateSpace()
+    state_space.setBounds(bounds)
+    state_space.setSubspaceWeight(1, rotation_weight)
+
+    def q_of(s: Any) -> np.ndarray:
+        r = s.rotation()
+        return np.array([s.getX() / w[0], s.getY() / w[1], s.getZ() / w[2], r.x, r.y, r.z, r.w])
+
+    def set_state(s: Any, q: np.ndarray) -> None:
+        s.setXYZ(float(w[0] * q[0]), float(w[1] * q[1]), float(w[2] * q[2]))
+        r = s.rotation()
+        r.x, r.y, r.z, r.w = (float(v) for v in q[3:7])
+
+    return state_space, q_of, set_state
+
+
+def _se2(ob: Any, bounds: Any, w: np.ndarray, rotation_weight: float) -> tuple[Any, Any, Any]:
+    state_space = ob.SE2StateSpace()
+    state_space.setBounds(bounds)
+    state_space.setSubspaceWeight(1, rotation_weight)
+
+    def q_of(s: Any) -> np.ndarray:
+        return np.array([s.getX() / w[0], s.getY() / w[1], s.getYaw()])
+
+    def set_state(s: Any, q: np.ndarray) -> None:
+        s.setXY(float(w[0] * q[0]), float(w[1] * q[1]))
+        s.setYaw(float(q[2]))
+
+    return state_space, q_of, set_state
+
+
+def _rn_so2(ob: Any, bounds: Any, w: np.ndarray, rotation_weight: float) -> tuple[Any, Any, Any]:
+    nt = len(w)
+    state_space = ob.CompoundStateSpace()
+    translation = ob.RealVectorStateSpace(nt)
+    translation.setBounds(bounds)
+    state_space.addSubspace(translation, 1.0)
+    state_space.addSubspace(ob.SO2StateSpace(), rotation_weight)
+
+    def q_of(s: Any) -> np.ndarray:
+        p = s[0]
+        return np.array([p[i] / w[i] for i in range(nt)] + [s[1].value])
+
+    def set_state(s: Any, q: np.ndarray) -> None:
+        p = s[0]
+        for i in range(nt):
+            p[i] = float(w[i] * q[i])
+        s[1].value = float(q[nt])
+
+    return state_space, q_of, set_state
+
+
+def _space_information(ob: Any, space: Any, checker: Any) -> tuple[Any, Any, Any]:
+    """OMPL's space information for our space (:func:`_state_space`) with our checker as its
+    state validity checker and motion validator; and the maps ``q_of(state)`` and
+    ``state_of(q)``.
+    """
+    state_space, q_of, set_state = _state_space(ob, space)
+    si = ob.SpaceInformation(state_space)
     si.setStateValidityChecker(lambda s: bool(checker.is_valid(q_of(s))))
 
     class Motion(ob.MotionValidator):
@@ -79,8 +164,7 @@ def _space_information(ob: Any, space: Any, checker: Any) -> tuple[Any, Any, Any
 
     def state_of(q: np.ndarray) -> Any:
         s = si.allocState()
-        for i in range(n):
-            s[i] = float(w[i] * q[i])
+        set_state(s, q)
         return s
 
     return si, q_of, state_of
@@ -145,7 +229,7 @@ def run_ompl(job: Job) -> RunRecord:
         if bool(status) and setup.haveExactSolutionPath():
             solution = og.PathGeometric(setup.getSolutionPath())  # a copy: the original dies with clear()
             found_at = time.perf_counter() - t0
-            raw_cost = float(solution.length())  # the weights are folded in: this is our cost
+            raw_cost = float(solution.length())  # the same metric: this is our cost
             if not trace or raw_cost < trace[-1][1] - 1e-12:
                 trace.append([found_at, raw_cost])
             remaining = job.time_limit - found_at

@@ -16,7 +16,7 @@ from oirrt3d.collision.state import StateValidity
 from oirrt3d.collision.world import CollisionWorld
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robot import Robot
-from oirrt3d.space import ConfigurationSpace
+from oirrt3d.space import StateSpace
 from oirrt3d.validity import CheckerSpecs, CheckStats, LastValid, bisect_last_valid
 
 MOTION_MODES = ("certified", "discrete")
@@ -28,7 +28,7 @@ class FCLChecker:
 
     Parameters
     ----------
-    space : ConfigurationSpace
+    space : StateSpace
     robot : Robot
     obstacles : list of Obstacle
     motion : {"certified", "discrete"}
@@ -50,7 +50,7 @@ class FCLChecker:
 
     def __init__(
         self,
-        space: ConfigurationSpace,
+        space: StateSpace,
         robot: Robot,
         obstacles: list[Obstacle],
         motion: str = "certified",

@@ -93,29 +93,38 @@ class Clearance:
         return Contact(d, p_robot, p_obstacle, _unit(p_robot - p_obstacle), i)
 
     def gradient(self, q: np.ndarray) -> tuple[float, np.ndarray] | None:
-        """Clearance at a collision-free ``q`` and its gradient with respect to ``q``: ``n^T J_p``,
-        the normal at the closest points (world frame) times the Jacobian of the robot's closest
-        point, which moves with the body (rotations by central differences of the pose). None in
-        collision.
+        """Clearance at a collision-free ``q`` and its gradient in the space's chart at ``q``
+        (``(d,)``; for R^n the coordinates): ``n^T J_p``, the normal at the closest points (world
+        frame) times the Jacobian of the robot's closest point, which moves with the body. A
+        turn ``w`` about a world axis through the frame's origin ``t`` moves that point ``p`` by
+        ``w x (p - t)``, so its entry is ``((p - t) x n) . axis``; the legacy rpy angles have no
+        fixed axes and take central differences of the pose. None in collision.
         """
         contact = self.nearest(q)
         if contact is None:
             return None
         robot, n = self.robot, contact.normal
-        g = np.zeros(self.state.space.dimension)
+        g = np.zeros(self.state.space.tangent_dimension)
         if robot.planar:
             g[:2] = n[:2]
         else:
             g[:3] = n
-        if robot.shape == "mesh":
-            R, t = robot.pose(q)
-            local = R.T @ (contact.robot_point - t)
-            h = 1e-6
-            for j in robot.rotation_dofs:
-                dq = np.zeros_like(q, dtype=float)
-                dq[j] = h
-                dR = (robot.pose(q + dq)[0] - robot.pose(q - dq)[0]) / (2 * h)
-                g[j] = float(n @ (dR @ local))
+        if robot.shape != "mesh":
+            return contact.distance, g
+        R, t = robot.pose(q)
+        axes = robot.rotation_axes()
+        if len(axes):
+            lever = np.cross(contact.robot_point - t, n)
+            first = 2 if robot.planar else 3
+            g[first : first + len(axes)] = axes @ lever
+            return contact.distance, g
+        local = R.T @ (contact.robot_point - t)
+        h = 1e-6
+        for j in robot.rotation_dofs:
+            dq = np.zeros_like(q, dtype=float)
+            dq[j] = h
+            dR = (robot.pose(q + dq)[0] - robot.pose(q - dq)[0]) / (2 * h)
+            g[j] = float(n @ (dR @ local))
         return contact.distance, g
 
 

@@ -6,7 +6,7 @@ import numpy as np
 
 from oirrt3d.collision.world import CollisionWorld, QueryObjects
 from oirrt3d.geometry import wxyz_matrix
-from oirrt3d.space import ConfigurationSpace
+from oirrt3d.space import StateSpace
 from oirrt3d.validity import CheckStats
 
 
@@ -15,7 +15,7 @@ class StateValidity:
 
     Parameters
     ----------
-    space : ConfigurationSpace
+    space : StateSpace
     world : CollisionWorld
     queries : QueryObjects
         This checker's own FCL objects (the robot's is left placed at the last state checked).
@@ -23,7 +23,7 @@ class StateValidity:
         Receives the time spent inside FCL.
     """
 
-    def __init__(self, space: ConfigurationSpace, world: CollisionWorld, queries: QueryObjects, stats: CheckStats):
+    def __init__(self, space: StateSpace, world: CollisionWorld, queries: QueryObjects, stats: CheckStats):
         self.space, self.world, self.queries, self.stats = space, world, queries, stats
         self.robot = world.robot
         self._lower, self._upper = space.lower.tolist(), space.upper.tolist()

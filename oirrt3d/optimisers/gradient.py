@@ -23,6 +23,12 @@ particular solution ``p0 = J^+ b`` and a basis V of its null space, then ``p = p
 et al. and HPP: the constrained point may move neither toward nor away from the obstacle along the
 normal. A new row that is linearly dependent on the rows already there is dropped (a rank test on
 its residual), so J always has full row rank.
+**Rotations.** The variables are chart coordinates (:meth:`~oirrt3d.space.StateSpace.develop`):
+the path laid out segment by segment in the tangent space, as HPP's optimiser works on Lie
+groups, with each waypoint's state its own moved along its displacement
+(:meth:`~oirrt3d.space.StateSpace.envelop`); for R^n the chart is the identity. ``W`` is then the
+metric's weight per chart coordinate, the clearance gradient is taken in the chart (world-frame
+rotation vectors), and every step's cost and collisions are those of the real states.
 Without a checker that offers ``clearance_gradient``, the row is the direction from the colliding
 to the free configuration. The first colliding fraction is the checker's
 :meth:`~oirrt3d.validity.Checker.last_valid` query, to ``2^-bisections`` of the segment.
@@ -69,12 +75,13 @@ class GradientDescent:
         inequality: bool,
     ) -> None:
         self.space, self.checker = problem.space, problem.checker
-        self.P = path
+        self.states = path
+        self.P = self.space.develop(path)  # chart coordinates, (wp + 2, m)
         self.alpha_init, self.eps, self.max_iterations = alpha_init, eps, max_iterations
         self.bisections, self.inequality = bisections, inequality
-        self.w2 = self.space.weights**2
+        self.w2 = self.space.tangent_weights**2
         self.margin = 1e-3 * self.space.extent
-        self.wp, self.m = len(path) - 2, path.shape[1]
+        self.wp, self.m = len(path) - 2, self.P.shape[1]
         self.N = self.wp * self.m
         lengths = self.space.distances(path[:-1], path[1:])
         lmax = float(lengths.max())
@@ -88,8 +95,12 @@ class GradientDescent:
         self.rhs: list[float] = []
 
     def full(self, X: np.ndarray) -> np.ndarray:
-        """The path with interior waypoints ``X (wp, m)``: ``(wp + 2, m)``."""
+        """The path in chart coordinates with interior waypoints ``X (wp, m)``: ``(wp + 2, m)``."""
         return np.vstack([self.P[:1], X, self.P[-1:]])
+
+    def path(self, X: np.ndarray) -> np.ndarray:
+        """The states of the path with interior chart coordinates ``X``: ``(wp + 2, n)``."""
+        return self.space.envelop(self.states, self.P, self.full(X))
 
     # ------------------------------------------------------------------ the unconstrained step
     def cost_gradient(self, X: np.ndarray) -> np.ndarray:
@@ -176,7 +187,7 @@ class GradientDescent:
         if found is not None:
             clearance, g = found
         else:
-            clearance, g = 0.0, q_free - q_coll
+            clearance, g = 0.0, space.log(q_coll, q_free)
             g = g / np.linalg.norm(g) if np.linalg.norm(g) > 0 else g
         row = np.zeros(self.N)
         if 1 <= k <= self.wp:
@@ -222,7 +233,7 @@ class GradientDescent:
         is independent. Returns the best valid path and the number of steps.
         """
         X0 = self.P[1:-1].copy()
-        best, best_cost = X0.copy(), self.space.path_length(self.P)
+        best, best_cost = X0.copy(), self.space.path_length(self.states)
         tiny = self.eps * best_cost
         alpha_init = self.alpha_init
         alpha, min_reached, no_collision = alpha_init, False, True
@@ -235,7 +246,7 @@ class GradientDescent:
             if size == 0.0:
                 break
             X1 = X0 + s.reshape(self.wp, self.m)
-            Q0, Q1 = self.full(X0), self.full(X1)
+            Q0, Q1 = self.path(X0), self.path(X1)
             colliding = self.colliding_segments(Q1, clock)
             if clock.hit:
                 break
@@ -257,8 +268,8 @@ class GradientDescent:
                 cost = self.space.path_length(Q1)
                 if cost < best_cost:
                     best, best_cost = X1.copy(), cost
-                    clock.offer(partial(self.full, best))  # built only if a listener takes it
-        return self.full(best), iterations
+                    clock.offer(partial(self.path, best))  # built only if a listener takes it
+        return self.path(best), iterations
 
 
 def gradient(

@@ -6,15 +6,18 @@ node i+1 is redundant and removed. Otherwise node b = i+1, between a and c, is m
 obstacles in three ways, each as far as its segments stay free (found by bisection to within
 ``tolerance``):
 
-1. toward its chord, its closest point on the segment a-c (weighted metric): the sum of distances
-   to two fixed points is convex, so the path shortens all the way;
+1. toward its chord, its closest point on the segment a-c (weighted metric, in the space's chart
+   at a when it has rotations): the sum of distances to two fixed points is convex, so the path
+   shortens all the way;
 2. along b-c toward c: b-c keeps its line (a sub-segment of a free segment is free) and by the
    triangle inequality a-b' + b'-c <= a-b + b-c;
 3. along b-a toward a, the same way.
 
-Pulling alone stalls once a segment rests on an obstacle's corner away from its nodes; sliding
-then carries the node onto the corner, which is what wraps the path tightly around it. Passes
-repeat until one shortens the path by less than ``rel_tol``.
+Every move follows the space's own interpolation (slerp, the short arc in yaw), and a part of a
+free segment is free along it as along a straight line. Pulling alone stalls once a segment rests
+on an obstacle's corner away from its nodes; sliding then carries the node onto the corner, which
+is what wraps the path tightly around it. Passes repeat until one shortens the path by less than
+``rel_tol``.
 """
 
 from __future__ import annotations
@@ -57,7 +60,7 @@ def wrap(
     delta = tolerance if tolerance is not None else 1e-3 * space.extent
     if not delta > 0:
         raise ValueError(f"tolerance: expected a positive number, got {tolerance!r}")
-    w2 = space.weights**2
+    w2 = space.tangent_weights**2
 
     def farthest(b: np.ndarray, m: np.ndarray, free, clock: Deadline) -> np.ndarray:
         """The point of b -> m farthest from b that ``free`` accepts, to within ``delta``
@@ -67,22 +70,23 @@ def wrap(
         lo, hi = 0.0, 1.0
         while (hi - lo) * span > delta and not clock.passed():
             mid = 0.5 * (lo + hi)
-            if free(b + mid * (m - b)):
+            if free(space.interpolate(b, m, mid)):
                 lo = mid
             else:
                 hi = mid
-        return b + lo * (m - b) if lo > 0 else b
+        return space.interpolate(b, m, lo) if lo > 0 else b
 
     def move(a: np.ndarray, b: np.ndarray, c: np.ndarray, clock: Deadline) -> np.ndarray:
-        ac = c - a
-        t = float(np.clip(np.dot(w2 * (b - a), ac) / max(np.dot(w2 * ac, ac), 1e-300), 0.0, 1.0))
+        # b's projection on a -> c, in the chart at a (for R^n the Euclidean projection)
+        ac = space.log(a, c)
+        t = float(np.clip(np.dot(w2 * space.log(a, b), ac) / max(np.dot(w2 * ac, ac), 1e-300), 0.0, 1.0))
 
         # Both segments are checked at every step: a point moved along b -> c is on that segment
         # only up to rounding, and at grazing contact rounding decides.
         def both(y: np.ndarray) -> bool:
             return check(a, y) and check(y, c)
 
-        b = farthest(b, a + t * ac, both, clock)
+        b = farthest(b, space.interpolate(a, c, t), both, clock)
         b = farthest(b, c, both, clock)
         return farthest(b, a, both, clock)
 

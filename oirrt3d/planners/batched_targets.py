@@ -23,6 +23,10 @@ of the next ``window`` targets is checked in one call, ahead of use, once the tr
 ``4 * window`` nodes (and of twice as many from ``8 * window`` nodes). A check whose target changes
 before its use is spent for nothing; the window and the tree size bound that waste.
 
+In R^n the stream works in weighted coordinates and Python floats, summing distances as ``cdist``
+does, so it agrees with the reference to the last bit; in a space with rotations it asks the
+space (``distances_to``, ``interpolate``, ``distance``), which the reference uses too.
+
 Who may call what: one stream serves one planner, in the planner's thread.
 """
 
@@ -115,9 +119,12 @@ class TargetStream:
         self.samples, self.sampler = samples, samples.sampler
         self.step, self.k = step, k
         self.check_motions, self.window, self.fresh_below = check_motions, window, fresh_below
-        self.w = self.sampler.w
-        self._ends = np.stack([np.asarray(goal, dtype=float), np.asarray(start, dtype=float)]) * self.w
-        self._goal_w, self._start_w = self._ends.tolist()
+        self.space = self.sampler.space
+        self._euclidean = self.space.euclidean
+        self._ends = np.stack([np.asarray(goal, dtype=float), np.asarray(start, dtype=float)])
+        # R^n: targets and nodes in weighted coordinates, where distances are Euclidean
+        self.w = self.sampler.w if self._euclidean else np.ones(self.sampler.n)
+        self._goal_w, self._start_w = (self._ends * self.w).tolist()
         n = self.sampler.n
         # The batch: which tree it is for, its size the rows' nearest sets reflect, the best cost.
         self._tree: Tree | None = None
@@ -136,7 +143,7 @@ class TargetStream:
         self._is_goal = np.empty(0, dtype=bool)
         self._idx = np.empty((0, k), dtype=np.int64)
         self._dist = np.empty((0, k))
-        self._wpoints = np.empty((0, n))  # targets in weighted coordinates
+        self._wpoints = np.empty((0, n))  # targets in weighted coordinates (R^n; else the targets)
         self._kth_d2 = np.empty(0)  # squared distance to each target's k-th nearest node
         self._parents = np.empty((0, k), dtype=np.int64)  # _idx in the order the candidates are tried
         self._new = np.empty((0, k, n))
@@ -204,7 +211,8 @@ class TargetStream:
         self._pos = self._ready = 0
         points, is_goal = self.samples.draw(rng, cost)
         m = len(points)
-        self._points, self._is_goal, self._wpoints = points, is_goal, points * self.w
+        self._points, self._is_goal = points, is_goal
+        self._wpoints = points * self.w if self._euclidean else points
         self._stale = np.ones(m, dtype=bool)
         self._checked = np.full(m, -1, dtype=np.int8)
         if self._fresh(tree, cost):  # rows of the right length for :meth:`_shrink`, no nearest sets
@@ -244,15 +252,18 @@ class TargetStream:
             or scan.size != tree.size
             or not scan.first <= r < scan.first + len(scan.nearest)
         ):
-            d2 = cdist(self._wpoints[r : r + _SCAN_AHEAD], tree.nn.weighted(), "sqeuclidean")
+            d2 = self._sq(self._wpoints[r : r + _SCAN_AHEAD], self._nodes(tree, 0))
             scan = self._scan = _Scan(self._points, tree, tree.size, r, d2.argmin(axis=1).tolist(), d2)
         o = r - scan.first
         i = scan.nearest[o]
         dist = math.sqrt(scan.d2[o, i])
         point, a = self._points[r], tree.points[i]
-        new = point if dist <= self.step else a + (self.step / dist) * (point - a)
-        w_new = (new * self.w).tolist()
-        to_goal, from_start = _distances(w_new, self._goal_w, self._start_w)
+        if self._euclidean:
+            new = point if dist <= self.step else a + (self.step / dist) * (point - a)
+            to_goal, from_start = _distances((new * self.w).tolist(), self._goal_w, self._start_w)
+        else:
+            new = point if dist <= self.step else self.space.interpolate(a, point, self.step / dist)
+            to_goal, from_start = self.space.distance(new, self._ends[0]), self.space.distance(new, self._ends[1])
         return Target(point, [i], new[None], [min(dist, self.step)], [to_goal], [from_start])
 
     def _shrink(self, cost: float) -> None:
@@ -275,9 +286,9 @@ class TargetStream:
             self._kth_d2 = self._dist[:, -1] ** 2
             self._resize_candidates()
             return
-        added = tree.nn.weighted(first)  # (a, n); usually a single node
+        added = self._nodes(tree, first)  # (a, n); usually a single node
         if len(added) == 1:  # the usual case, without a min over one column
-            d2 = cdist(added, self._wpoints[pos:], "sqeuclidean").T  # (r, 1)
+            d2 = self._sq(added, self._wpoints[pos:]).T  # (r, 1)
             changed = (d2[:, 0] < self._kth_d2[pos:]).nonzero()[0]
             if self.k == 1 and len(changed):  # the added node is the new nearest
                 rows, d2_new = changed + pos, d2[changed, 0]
@@ -285,7 +296,7 @@ class TargetStream:
                 self._stale[rows] = True
                 return
         else:
-            d2 = cdist(self._wpoints[pos:], added, "sqeuclidean")  # (r, a)
+            d2 = self._sq(self._wpoints[pos:], added)  # (r, a)
             changed = (d2.min(axis=1) < self._kth_d2[pos:]).nonzero()[0]
         if not len(changed):
             return
@@ -301,6 +312,16 @@ class TargetStream:
             idx, dist = np.take_along_axis(idx, order, 1), np.take_along_axis(dist, order, 1)
         self._idx[rows], self._dist[rows], self._kth_d2[rows] = idx, dist, dist[:, -1] ** 2
         self._stale[rows] = True
+
+    def _nodes(self, tree: Tree, first: int) -> np.ndarray:
+        """The tree's nodes from ``first`` on, as :meth:`_sq` takes them."""
+        return tree.nn.weighted(first) if self._euclidean else tree.points[first:]
+
+    def _sq(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Squared distances between the rows of ``a`` and of ``b``: ``(m, k)``."""
+        if self._euclidean:
+            return cdist(a, b, "sqeuclidean")
+        return self.space.distances_to(a, b) ** 2
 
     def _resize_candidates(self) -> None:
         m, k = self._idx.shape

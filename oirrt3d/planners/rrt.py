@@ -238,7 +238,7 @@ class InformedRRT(Planner):
             return i
         while steps is None or steps > 0:
             p = tree.points[i]
-            new = q if d <= self.step else p + (self.step / d) * (q - p)
+            new = q if d <= self.step else self.space.interpolate(p, q, self.step / d)
             if not self.checker.check_motion(p, new):
                 return last
             i = last = tree.add(new, i, float(tree.cost[i]) + min(d, self.step))

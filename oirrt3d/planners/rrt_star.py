@@ -80,12 +80,12 @@ class InformedRRTStar(Planner):
         self.step = self.options.step_size or default_step(problem)
         self.tree = Tree(self.space, problem.start)
         self.targets = self._targets(self.options.goal_bias, self.step, 1, self.options.batched_targets)
-        d = self.space.dimension
+        d = self.space.tangent_dimension
         self._k_rrg = self.options.rewire_factor * math.e * (1.0 + 1.0 / d)
         self._set_measure(self.space.measure)
 
     def _set_measure(self, measure: float) -> None:
-        d = self.space.dimension
+        d = self.space.tangent_dimension
         self._r_rrt = self.options.rewire_factor * (2.0 * (1.0 + 1.0 / d) * measure / unit_ball_volume(d)) ** (1.0 / d)
 
     def _node_count(self) -> int:
@@ -98,7 +98,7 @@ class InformedRRTStar(Planner):
         n = len(self.tree) + 1
         if self.options.neighbourhood == "k-nearest":
             return self.tree.nn.nearest(q, int(math.ceil(self._k_rrg * math.log(n))))
-        radius = min(self.step, self._r_rrt * (math.log(n) / n) ** (1.0 / self.space.dimension))
+        radius = min(self.step, self._r_rrt * (math.log(n) / n) ** (1.0 / self.space.tangent_dimension))
         return self.tree.nn.within(q, radius)
 
     def _search(self) -> None:

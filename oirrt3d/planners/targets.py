@@ -16,7 +16,6 @@ import math
 from typing import NamedTuple, Protocol
 
 import numpy as np
-from scipy.spatial.distance import cdist
 
 from oirrt3d.planners.tree import Tree
 from oirrt3d.sampling import InformedSampler
@@ -107,7 +106,7 @@ class SampleBatches:
 
 
 def extensions(
-    tree: Tree, points: np.ndarray, idx: np.ndarray, dist: np.ndarray, step: float, ends_w: np.ndarray
+    tree: Tree, points: np.ndarray, idx: np.ndarray, dist: np.ndarray, step: float, ends: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Steer from each target's nearest nodes toward it, cheapest cost-to-come first.
 
@@ -119,22 +118,22 @@ def extensions(
     idx, dist : (m, k) int, (m, k) float
         Their nearest nodes and weighted distances.
     step : float
-    ends_w : (2, n) float
-        Goal and start in weighted coordinates.
+    ends : (2, n) float
+        Goal and start.
 
     Returns
     -------
     parents (m, k) int, new (m, k, n) float, length, to_goal, from_start, come (m, k) float
         ``come`` is each candidate's cost-to-come.
     """
-    n = points.shape[1]
+    n, space = points.shape[1], tree.space
     parent_pts = tree.points[idx]  # (m, k, n)
     toward = points[:, None, :]
-    new = parent_pts + (step / np.maximum(dist, step))[..., None] * (toward - parent_pts)
+    new = space.interpolate(parent_pts, toward, step / np.maximum(dist, step))
     np.copyto(new, toward, where=(dist <= step)[..., None])  # the target itself, not a rounding of it
     length = np.minimum(dist, step)
-    ends = cdist((new * tree.space.weights).reshape(-1, n), ends_w).reshape(*idx.shape, 2)
-    to_goal, from_start = ends[..., 0], ends[..., 1]
+    to_ends = space.distances_to(new.reshape(-1, n), ends).reshape(*idx.shape, 2)
+    to_goal, from_start = to_ends[..., 0], to_ends[..., 1]
     come = tree.cost[idx] + length
     if idx.shape[1] > 1:
         order = np.argsort(come, axis=1, kind="stable")
@@ -159,7 +158,7 @@ class ReferenceTargets:
 
     def __init__(self, samples: SampleBatches, start: np.ndarray, goal: np.ndarray, step: float, k: int = 1) -> None:
         self.samples, self.step, self.k = samples, step, k
-        self._ends = np.stack([goal, start]) * samples.sampler.w
+        self._ends = np.stack([goal, start])
         self._tree: Tree | None = None
         self._generation, self._cost = -1, math.inf
         self._points, self._is_goal = np.empty((0, samples.sampler.n)), np.empty(0, dtype=bool)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from oirrt3d.nn import NearestNeighbours
-from oirrt3d.space import ConfigurationSpace
+from oirrt3d.space import StateSpace
 
 
 class Tree:
@@ -27,14 +27,14 @@ class Tree:
         Counts prunes, which renumber the nodes.
     """
 
-    def __init__(self, space: ConfigurationSpace, root: np.ndarray, capacity: int = 1024) -> None:
+    def __init__(self, space: StateSpace, root: np.ndarray, capacity: int = 1024) -> None:
         self.space = space
         self._points = np.empty((capacity, space.dimension))
         self._parent = np.empty(capacity, dtype=np.int32)
         self._cost = np.empty(capacity)
         self._first_child = np.empty(capacity, dtype=np.int32)
         self._next_sibling = np.empty(capacity, dtype=np.int32)
-        self.nn = NearestNeighbours(space.weights, capacity)
+        self.nn = NearestNeighbours(space, capacity)
         self.size = 0
         self.generation = 0
         self.add(root, -1, 0.0)
