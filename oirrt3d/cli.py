@@ -111,6 +111,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     else:
         print("cost        none: no path found")
     print(f"search      {s['iterations']} iterations, {s['trees']} trees, {s['nodes']} nodes in the last tree")
+    if s["informed_acceptance"] < 1.0:
+        print(f"sampling    {100 * s['informed_acceptance']:.1f} % of informed draws kept (rejection from a superset)")
     print(
         f"checks      {s['state_checks']} states, {s['motion_checks']} segments, "
         f"{share:.0%} of {time.perf_counter() - t0:.2f} s inside FCL"

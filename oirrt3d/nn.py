@@ -24,6 +24,8 @@ from oirrt3d.space import StateSpace
 
 SPARE = 8
 """Candidates beyond k that a refined query takes from the embedding before it needs a ball."""
+BRUTE_FORCE = 256
+"""Up to this many points a refined single query computes every true distance instead."""
 
 
 class NearestNeighbours:
@@ -155,6 +157,8 @@ class NearestNeighbours:
         least as far as the k-th best true distance among them, no other point can be nearer
         (``d >= e``); otherwise a ball of that radius in the embedding collects every contender.
         """
+        if len(qs) == 1 and k == 1:
+            return self._refined_one(qs[0], ys[0])
         m = min(self.size, k + SPARE)
         idx_e, d_e = self._nearest_embedded(ys, m)
         true = self.space.distances(qs[:, None, :], self._raw[idx_e])  # (rows, m)
@@ -167,6 +171,36 @@ class NearestNeighbours:
                 best = np.lexsort((cand, d))[:k]
                 out_i[r], out_d[r] = cand[best], d[best]
         return out_i, out_d
+
+    def _refined_one(self, q: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_refined` for one query and k = 1, the RRTs' usual question, with fewer numpy
+        calls: each kd-tree's ``1 + SPARE`` nearest and the tail are the candidates, and a ball is
+        needed only when a kd-tree's last candidate is nearer in the embedding than the best true
+        distance.
+        """
+        distances = self.space.distances
+        if self.size <= BRUTE_FORCE:
+            d = distances(q, self._raw[: self.size])
+            i = int(np.argmin(d))
+            return np.array([[i]]), np.array([[d[i]]])
+        cand, bound = [], np.inf
+        for tree, first in self._parts():
+            m = min(1 + SPARE, tree.n)
+            d_e, i = tree.query(y, k=m)
+            cand.append(i + first)
+            if m < tree.n:
+                bound = min(bound, float(d_e[-1]))
+        if self._scanned < self.size:
+            cand.append(np.arange(self._scanned, self.size))
+        idx = np.concatenate(cand)
+        d = distances(q, self._raw[idx])
+        best = float(d.min())
+        if bound < best:
+            idx = self._ball(y, best * (1.0 + 1e-12))
+            d = distances(q, self._raw[idx])
+            best = float(d.min())
+        i = int(idx[d == best].min())  # a tie goes to the lower index
+        return np.array([[i]]), np.array([[best]])
 
     def _nearest_embedded(self, ys: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
         """K nearest of embedded queries ``ys`` by embedded distance."""

@@ -99,8 +99,15 @@ class InformedSampler:
             scaled = ConfigurationSpace(first.lower, first.upper, w0 * first.weights)
             self._translation = InformedSampler(scaled, self.start[sl], self.goal[sl])
             # each component's weighted start-goal distance: what the others leave to it
-            self._mins = [w * c.distance(self.start[s], self.goal[s]) for c, w, s in space._each()]
-            self._parts = list(space._each())
+            self._mins = [w * c.distance(self.start[s], self.goal[s]) for c, w, s in space.parts]
+            self._parts = list(space.parts)
+
+    @property
+    def draws(self) -> tuple[int, int]:
+        """``(drawn, kept)``: superset draws so far and how many the true heuristic kept (0, 0
+        for direct sampling of an ellipsoid).
+        """
+        return self._drawn, self._kept
 
     @property
     def acceptance_rate(self) -> float:

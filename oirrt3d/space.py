@@ -656,9 +656,13 @@ class CompoundSpace(StateSpace):
         Each component's weight, default all ones (a component's own weights apply inside it).
     """
 
-    __slots__ = ("components", "component_weights", "slices", "tangent_slices", "lower", "upper", "tangent_weights")
+    __slots__ = (
+        "components", "component_weights", "slices", "tangent_slices", "lower", "upper", "tangent_weights", "parts"
+    )  # fmt: skip
     components: tuple[StateSpace, ...]
     component_weights: tuple[float, ...]
+    parts: tuple[tuple[StateSpace, float, slice], ...]
+    """``(component, weight, slice of the state)`` of each component."""
     slices: tuple[slice, ...]
     tangent_slices: tuple[slice, ...]
 
@@ -680,6 +684,7 @@ class CompoundSpace(StateSpace):
             ("component_weights", ws),
             ("slices", tuple(slices)),
             ("tangent_slices", tuple(tangent)),
+            ("parts", tuple(zip(parts, ws, slices, strict=True))),
         ):
             object.__setattr__(self, name, value)
         self._freeze(
@@ -693,7 +698,7 @@ class CompoundSpace(StateSpace):
 
     def describe(self) -> str:
         """The components' descriptions joined by ``x`` (with their weights when not 1)."""
-        parts = [c.describe() + (f" (times {w:.4g})" if w != 1.0 else "") for c, w, _ in self._each()]
+        parts = [c.describe() + (f" (times {w:.4g})" if w != 1.0 else "") for c, w, _ in self.parts]
         return " x ".join(parts)
 
     @property
@@ -706,51 +711,57 @@ class CompoundSpace(StateSpace):
         """Sum of the components' manifold dimensions."""
         return self.tangent_slices[-1].stop
 
-    def _each(self):
-        return zip(self.components, self.component_weights, self.slices, strict=True)
-
     @property
     def extent(self) -> float:
         """The weighted sum of the components' extents."""
-        return float(sum(w * c.extent for c, w, _ in self._each()))
+        return float(sum(w * c.extent for c, w, _ in self.parts))
 
     @property
     def measure(self) -> float:
         """The product of the components' measures, each scaled by its weight to its dimension."""
-        return float(np.prod([w**c.tangent_dimension * c.measure for c, w, _ in self._each()]))
+        return float(np.prod([w**c.tangent_dimension * c.measure for c, w, _ in self.parts]))
 
     def contains(self, q: np.ndarray) -> np.ndarray | bool:
         """Every component contains its part."""
         q = np.asarray(q)
-        inside = np.all([np.asarray(c.contains(q[..., s])) for c, _, s in self._each()], axis=0)
+        inside = np.all([np.asarray(c.contains(q[..., s])) for c, _, s in self.parts], axis=0)
         return bool(inside) if np.ndim(inside) == 0 else inside
 
     def distance(self, a: np.ndarray, b: np.ndarray) -> float:
         """The weighted sum of the components' distances."""
-        return float(sum(w * c.distance(a[s], b[s]) for c, w, s in self._each()))
+        total = 0.0
+        for c, w, s in self.parts:
+            total += w * c.distance(a[s], b[s])
+        return total
 
     def distances(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """The weighted sums of the components' distances, for stacks."""
         a, b = np.asarray(a), np.asarray(b)
-        return sum(w * c.distances(a[..., s], b[..., s]) for c, w, s in self._each())
+        (c0, w0, s0), *rest = self.parts
+        total = w0 * c0.distances(a[..., s0], b[..., s0])
+        for c, w, s in rest:
+            total = total + w * c.distances(a[..., s], b[..., s])
+        return total
 
     def interpolate(self, a: np.ndarray, b: np.ndarray, t) -> np.ndarray:
         """Each component along its own geodesic."""
+        if isinstance(t, float) and a.ndim == 1 and b.ndim == 1:  # the hot case, one state
+            return np.concatenate([c.interpolate(a[s], b[s], t) for c, _, s in self.parts])
         a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-        return np.concatenate([c.interpolate(a[..., s], b[..., s], t) for c, _, s in self._each()], axis=-1)
+        return np.concatenate([c.interpolate(a[..., s], b[..., s], t) for c, _, s in self.parts], axis=-1)
 
     def sample_uniform(self, rng: np.random.Generator, count: int | None = None) -> np.ndarray:
         """Each component uniform, independently."""
-        return np.concatenate([c.sample_uniform(rng, count) for c, _, _ in self._each()], axis=-1)
+        return np.concatenate([c.sample_uniform(rng, count) for c, _, _ in self.parts], axis=-1)
 
     def enforce_bounds(self, q: np.ndarray) -> np.ndarray:
         """Each component's own."""
         q = np.asarray(q, dtype=float)
-        return np.concatenate([c.enforce_bounds(q[..., s]) for c, _, s in self._each()], axis=-1)
+        return np.concatenate([c.enforce_bounds(q[..., s]) for c, _, s in self.parts], axis=-1)
 
     def log(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """The components' chart coordinates side by side."""
-        return np.concatenate([c.log(a[..., s], b[..., s]) for c, _, s in self._each()], axis=-1)
+        return np.concatenate([c.log(a[..., s], b[..., s]) for c, _, s in self.parts], axis=-1)
 
     def exp(self, a: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Each component moved along its part of ``v``."""
@@ -762,7 +773,7 @@ class CompoundSpace(StateSpace):
         at most their sum, so the bound holds for the sum of the distances.
         """
         qs = np.asarray(qs, dtype=float)
-        return np.concatenate([w * c.embed(qs[..., s]) for c, w, s in self._each()], axis=-1)
+        return np.concatenate([w * c.embed(qs[..., s]) for c, w, s in self.parts], axis=-1)
 
 
 def se2_space(lower: ArrayLike, upper: ArrayLike, weights: ArrayLike | None = None) -> CompoundSpace:

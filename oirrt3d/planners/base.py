@@ -69,6 +69,12 @@ class _Incumbent:
     raw_path: np.ndarray | None = None
 
 
+def _rate(now: tuple[int, int], before: tuple[int, int]) -> float:
+    """Fraction of the superset draws since ``before`` that informed sampling kept (1.0 for none)."""
+    drawn, kept = now[0] - before[0], now[1] - before[1]
+    return kept / drawn if drawn else 1.0
+
+
 @dataclass
 class _Run:
     """Mutable state of one ``solve`` call."""
@@ -157,6 +163,7 @@ class Planner:
         self._pending_edges: list[int] = []
         self._reset_due, self._rewired = True, False
         before = self.checker.stats.snapshot()
+        drawn, kept = self.sampler.draws
         t0 = time.perf_counter()
         self._run = _Run(
             start=t0,
@@ -180,6 +187,7 @@ class Planner:
             time=elapsed,
             optimiser_calls=run.optimiser_calls,
             optimiser_time=run.optimiser_time,
+            informed_acceptance=_rate(self.sampler.draws, (drawn, kept)),
         )
         inc = self._incumbent
         return PlanResult(
