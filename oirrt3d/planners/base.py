@@ -57,7 +57,9 @@ ProgressCallback = Callable[[Progress], None]
 
 
 def default_step(problem: Problem) -> float:
-    """The default steering step: 10 % of the weighted diagonal of the bounds."""
+    """The default steering step: 10 % of the space's extent (the weighted diagonal of R^n's bounds;
+    with a rotation, plus its weight times half a turn).
+    """
     return 0.1 * problem.space.extent
 
 
