@@ -22,7 +22,7 @@ from scipy.spatial.distance import cdist
 
 from oirrt3d.space import StateSpace
 
-SPARE = 8
+SPARE = 16
 """Candidates beyond k that a refined query takes from the embedding before it needs a ball."""
 BRUTE_FORCE = 256
 """Up to this many points a refined single query computes every true distance instead."""
@@ -48,10 +48,11 @@ class NearestNeighbours:
 
     def __init__(self, space: StateSpace, capacity: int = 1024, rebuild_fraction: float = 0.1, min_tail: int = 128):
         self.space = space
-        self._embed = space.embed
+        self._embed, self._stored = space.embed, space.embed_stored
         self._exact = space.exact_embedding
+        self._copies = c = space.embedding_copies  # embedded rows per stored state: row r is state r // c
         self._width = space.embed(np.zeros((1, space.dimension))).shape[1]
-        self._pts = np.empty((capacity, self._width))
+        self._pts = np.empty((capacity * c, self._width))
         # the states themselves, for the exact refinement (none needed when the embedding is exact)
         self._raw = np.empty((0 if self._exact else capacity, space.dimension))
         self.size = 0
@@ -70,11 +71,15 @@ class NearestNeighbours:
 
     def add(self, q: np.ndarray) -> int:
         """Add a configuration; returns its index (0, 1, 2, ...)."""
-        if self.size == len(self._pts):
+        c = self._copies
+        if (self.size + 1) * c > len(self._pts):
             self._pts = np.concatenate([self._pts, np.empty_like(self._pts)])
             if not self._exact:
                 self._raw = np.concatenate([self._raw, np.empty_like(self._raw)])
-        self._pts[self.size] = self._embed(q)
+        if c == 1:
+            self._pts[self.size] = self._embed(q)
+        else:
+            self._pts[self.size * c : (self.size + 1) * c] = self._stored(q)
         if not self._exact:
             self._raw[self.size] = q
         self.size += 1
@@ -86,7 +91,8 @@ class NearestNeighbours:
         # A view, not a copy: rows below ``size`` are never written while a kd-tree is in use
         # (``reset`` drops them first), and a grown array leaves the old one to the kd-trees.
         # Sliding-midpoint splits build in half the time of median splits, with the same queries.
-        return cKDTree(self._pts[first:last], copy_data=False, balanced_tree=False)
+        c = self._copies
+        return cKDTree(self._pts[first * c : last * c], copy_data=False, balanced_tree=False)
 
     def _rebuild(self) -> None:
         if self.size - self._indexed > self._fraction * self._indexed:
@@ -97,13 +103,17 @@ class NearestNeighbours:
         self._scanned = self.size
 
     def _parts(self) -> list[tuple[cKDTree, int]]:
-        """The kd-trees with the index of their first point."""
+        """The kd-trees with the index of their first embedded row."""
         parts = []
         if self._large is not None:
             parts.append((self._large, 0))
         if self._small is not None:
-            parts.append((self._small, self._indexed))
+            parts.append((self._small, self._indexed * self._copies))
         return parts
+
+    def _tail(self) -> tuple[int, int]:
+        """The embedded rows of the points in neither kd-tree: ``[first, last)``."""
+        return self._scanned * self._copies, self.size * self._copies
 
     def nbytes(self) -> int:
         """Bytes of the stored points and the kd-trees (their index arrays and nodes: scipy's node
@@ -116,11 +126,12 @@ class NearestNeighbours:
         """Replace the contents with ``points`` ``(m, n)``, indexed 0..m-1 in that order."""
         self.size = 0
         self._clear_index()
-        if len(self._pts) < len(points) or np.shares_memory(self._pts, points):
-            self._pts = np.empty((max(2 * len(points), 16), self._width))
-        self._pts[: len(points)] = self._embed(points)
+        c = self._copies
+        if len(self._pts) < len(points) * c or np.shares_memory(self._pts, points):
+            self._pts = np.empty((max(2 * len(points), 16) * c, self._width))
+        self._pts[: len(points) * c] = self._stored(points)
         if not self._exact:
-            self._raw = np.empty((len(self._pts), self.space.dimension))
+            self._raw = np.empty((len(self._pts) // c, self.space.dimension))
             self._raw[: len(points)] = points
         self.size = len(points)
         if self.size > self._min_tail:
@@ -130,14 +141,18 @@ class NearestNeighbours:
         """The points ``first, ..., size - 1`` embedded (a view): ``(size - first, e)``; for a real
         vector space the weighted coordinates.
         """
-        return self._pts[first : self.size]
+        return self._pts[first * self._copies : self.size * self._copies]
 
     # ------------------------------------------------------------------ queries
     def nearest(self, q: np.ndarray, k: int = 1) -> tuple[np.ndarray, np.ndarray]:
         """The ``k`` nearest points: ``(indices (k',) int, distances (k',) float)``, nearest first,
         ``k' = min(k, size)``.
         """
-        idx, dist = self.nearest_many(np.asarray(q, dtype=float)[None], k)
+        q = np.asarray(q, dtype=float)
+        if k == 1 and not self._exact and self.size:  # the RRTs' question, without the batch's wrapping
+            idx, dist = self._refined_one(q, self._embed(q))
+        else:
+            idx, dist = self.nearest_many(q[None], k)
         return idx[0], dist[0]
 
     def nearest_many(self, qs: np.ndarray, k: int = 1) -> tuple[np.ndarray, np.ndarray]:
@@ -152,42 +167,51 @@ class NearestNeighbours:
         return self._nearest_embedded(ys, k)
 
     def _refined(self, qs: np.ndarray, ys: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-        """Exact k nearest under the true metric (ties to the lower index). The embedding's
-        ``k + SPARE`` nearest are candidates; when the last of them is, in the embedding, at
-        least as far as the k-th best true distance among them, no other point can be nearer
-        (``d >= e``); otherwise a ball of that radius in the embedding collects every contender.
+        """Exact k nearest under the true metric (ties to the lower index). The embedding's nearest
+        ``(k + SPARE)`` points' rows are candidates; when the last of them is, in the embedding,
+        at least as far as the k-th best true distance among them, no other point can be nearer
+        (every row of a point is at least as far as its nearest, and that one bounds ``d`` from
+        below); otherwise a ball of that radius in the embedding collects every contender.
         """
         if len(qs) == 1 and k == 1:
             return self._refined_one(qs[0], ys[0])
-        m = min(self.size, k + SPARE)
-        idx_e, d_e = self._nearest_embedded(ys, m)
-        true = self.space.distances(qs[:, None, :], self._raw[idx_e])  # (rows, m)
-        order = np.lexsort((idx_e, true), axis=1)[:, :k]
-        out_i, out_d = np.take_along_axis(idx_e, order, 1), np.take_along_axis(true, order, 1)
-        if m < self.size:
+        c = self._copies
+        m = min(self.size, k + SPARE) * c
+        rows, d_e = self._nearest_embedded(ys, m)
+        cand = rows // c
+        true = self.space.distances(qs[:, None, :], self._raw[cand])  # (queries, m)
+        order = np.lexsort((cand, true), axis=1)
+        cand, true = np.take_along_axis(cand, order, 1), np.take_along_axis(true, order, 1)
+        if c > 1:  # a point's other rows: the same point again, adjacent after the sort
+            twin = np.zeros(cand.shape, dtype=bool)
+            twin[:, 1:] = cand[:, 1:] == cand[:, :-1]
+            keep = np.argsort(twin, axis=1, kind="stable")
+            cand, true = np.take_along_axis(cand, keep, 1), np.take_along_axis(true, keep, 1)
+        out_i, out_d = cand[:, :k].copy(), true[:, :k].copy()
+        if m < self.size * c:
             for r in np.flatnonzero(d_e[:, -1] < out_d[:, -1]).tolist():
-                cand = self._ball(ys[r], float(out_d[r, -1]) * (1.0 + 1e-12))
-                d = self.space.distances(qs[r], self._raw[cand])
-                best = np.lexsort((cand, d))[:k]
-                out_i[r], out_d[r] = cand[best], d[best]
+                found = self._ball_points(ys[r], float(out_d[r, -1]) * (1.0 + 1e-12))
+                d = self.space.distances(qs[r], self._raw[found])
+                best = np.lexsort((found, d))[:k]
+                out_i[r], out_d[r] = found[best], d[best]
         return out_i, out_d
 
     def _refined_one(self, q: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`_refined` for one query and k = 1, the RRTs' usual question, with fewer numpy
-        calls: each kd-tree's ``1 + SPARE`` nearest and the tail are the candidates, and a ball is
-        needed only when a kd-tree's last candidate is nearer in the embedding than the best true
-        distance.
+        calls: each kd-tree's nearest ``(1 + SPARE)`` points' rows and the tail are the
+        candidates, and a ball is needed only when a kd-tree's last candidate is nearer in the
+        embedding than the best true distance.
         """
-        distances = self.space.distances
+        distances, c = self.space.distances, self._copies
         if self.size <= BRUTE_FORCE:
             d = distances(q, self._raw[: self.size])
             i = int(np.argmin(d))
             return np.array([[i]]), np.array([[d[i]]])
         cand, bound = [], np.inf
         for tree, first in self._parts():
-            m = min(1 + SPARE, tree.n)
+            m = min((1 + SPARE) * c, tree.n)
             d_e, i = tree.query(y, k=m)
-            cand.append(i + first)
+            cand.append((i + first) // c)
             if m < tree.n:
                 bound = min(bound, float(d_e[-1]))
         if self._scanned < self.size:
@@ -196,28 +220,31 @@ class NearestNeighbours:
         d = distances(q, self._raw[idx])
         best = float(d.min())
         if bound < best:
-            idx = self._ball(y, best * (1.0 + 1e-12))
+            idx = self._ball_points(y, best * (1.0 + 1e-12))
             d = distances(q, self._raw[idx])
             best = float(d.min())
         i = int(idx[d == best].min())  # a tie goes to the lower index
         return np.array([[i]]), np.array([[best]])
 
     def _nearest_embedded(self, ys: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-        """K nearest of embedded queries ``ys`` by embedded distance."""
+        """The k nearest embedded rows of embedded queries ``ys`` (for one copy per point, the
+        points themselves): ``(rows (m, k), embedded distances (m, k))``.
+        """
         if k == 1:
             return self._nearest_one(ys)
         m = len(ys)
         idx_parts, dist_parts = [], []
         parts = self._parts()
+        first_tail, last_tail = self._tail()
         for tree, first in parts:
             d, i = tree.query(ys, k=min(k, tree.n))
             idx_parts.append(np.reshape(i, (m, -1)) + first)
             dist_parts.append(np.reshape(d, (m, -1)))
-        if len(parts) == 1 and self._scanned == self.size and idx_parts[0].shape[1] == k:
+        if len(parts) == 1 and first_tail == last_tail and idx_parts[0].shape[1] == k:
             return idx_parts[0], dist_parts[0]  # one kd-tree's answer, sorted already
-        if self._scanned < self.size:
-            tail = self._pts[self._scanned : self.size]
-            idx_parts.append(np.broadcast_to(np.arange(self._scanned, self.size), (m, len(tail))))
+        if first_tail < last_tail:
+            tail = self._pts[first_tail:last_tail]
+            idx_parts.append(np.broadcast_to(np.arange(first_tail, last_tail), (m, len(tail))))
             dist_parts.append(cdist(ys, tail))
         idx, dist = np.concatenate(idx_parts, axis=1), np.concatenate(dist_parts, axis=1)
         if idx.shape[1] > k:
@@ -227,18 +254,19 @@ class NearestNeighbours:
         return np.take_along_axis(idx, order, 1), np.take_along_axis(dist, order, 1)
 
     def _nearest_one(self, ys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`nearest_many` with k = 1 for weighted ``ys``: the minimum over the parts, without
-        the general case's concatenation and sorts (which cost the RRTs' batches more than the
-        kd-tree searches). A tie between parts goes to the earlier part.
+        """:meth:`_nearest_embedded` with k = 1: the minimum over the parts, without the general
+        case's concatenation and sorts (which cost the RRTs' batches more than the kd-tree
+        searches). A tie between parts goes to the earlier part.
         """
-        found = []  # (distances, indices) of each part's nearest point
+        found = []  # (distances, rows) of each part's nearest row
         for tree, first in self._parts():
             d, i = tree.query(ys, k=1)
             found.append((d, i + first))
-        if self._scanned < self.size:
-            d_tail = cdist(ys, self._pts[self._scanned : self.size])
+        first_tail, last_tail = self._tail()
+        if first_tail < last_tail:
+            d_tail = cdist(ys, self._pts[first_tail:last_tail])
             j = d_tail.argmin(axis=1)
-            found.append((d_tail[np.arange(len(ys)), j], j + self._scanned))
+            found.append((d_tail[np.arange(len(ys)), j], j + first_tail))
         best_d, best_i = found[0]
         for d, i in found[1:]:
             closer = d < best_d
@@ -248,7 +276,7 @@ class NearestNeighbours:
     def within(self, q: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
         """All points within ``radius``: ``(indices, distances)``, nearest first."""
         y = self._embed(q)
-        idx = self._ball(y, radius)
+        idx = self._ball(y, radius) if self._exact else self._ball_points(y, radius)
         if not len(idx):
             return idx, np.empty(0)
         if self._exact:
@@ -261,13 +289,19 @@ class NearestNeighbours:
         return idx[order], dist[order]
 
     def _ball(self, y: np.ndarray, radius: float) -> np.ndarray:
-        """Indices of the embedded points within ``radius`` of ``y`` (unsorted)."""
+        """The embedded rows within ``radius`` of ``y`` (unsorted)."""
         # Python lists until the end: the hits are few, and numpy calls on them cost more.
         hits: list[int] = []
         for tree, first in self._parts():
             found = tree.query_ball_point(y, radius, return_sorted=False)
             hits.extend(found if first == 0 else [i + first for i in found])
-        if self._scanned < self.size:
-            d_tail = cdist(y[None], self._pts[self._scanned : self.size])[0]
-            hits.extend((np.flatnonzero(d_tail <= radius) + self._scanned).tolist())
+        first_tail, last_tail = self._tail()
+        if first_tail < last_tail:
+            d_tail = cdist(y[None], self._pts[first_tail:last_tail])[0]
+            hits.extend((np.flatnonzero(d_tail <= radius) + first_tail).tolist())
         return np.array(hits, dtype=np.int64)
+
+    def _ball_points(self, y: np.ndarray, radius: float) -> np.ndarray:
+        """The points one of whose rows is within ``radius`` of ``y``: sorted, each once."""
+        rows = self._ball(y, radius)
+        return np.unique(rows // self._copies) if self._copies > 1 else rows

@@ -47,7 +47,13 @@ class Problem:
         for key in ("start", "goal"):
             q = self.space.check(getattr(self, key), key)
             if not self.space.contains(q):
-                raise ValueError(f"{key}: {q.tolist()} is outside the bounds")
+                if self.space.euclidean:
+                    raise ValueError(f"{key}: {q.tolist()} is outside the bounds")
+                raise ValueError(
+                    f"{key}: {q.tolist()} is not a state of {self.space.describe()} (outside the bounds, "
+                    "an angle outside [-pi, pi] or a quaternion not of unit length; space.enforce_bounds "
+                    "wraps and normalises)"
+                )
             q.setflags(write=False)
             object.__setattr__(self, key, q)
         tol = self.goal_tolerance

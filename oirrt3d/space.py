@@ -222,6 +222,17 @@ class StateSpace:
     exact_embedding: bool = False
     """True when :meth:`embed` preserves distances exactly (no refinement needed)."""
 
+    embedding_copies: int = 1
+    """How many points :meth:`embed_stored` gives each state."""
+
+    def embed_stored(self, qs: np.ndarray) -> np.ndarray:
+        """The embedding of states to be searched, ``(m, n) -> (m * embedding_copies, e)``, each
+        state's copies together, the first of them :meth:`embed`'s: a query's embedding is within
+        ``d(a, b)`` of at least one of ``b``'s copies (so a state can be stored as all the points
+        that stand for it, as a rotation is by ``q`` and ``-q``).
+        """
+        return self.embed(qs)
+
 
 class ConfigurationSpace(StateSpace):
     """An axis-aligned box ``[lower, upper]`` in R^n with a diagonal weighted metric (OMPL's
@@ -478,8 +489,11 @@ def rotation_angles(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     precision for small angles (``acos`` near 1 loses half the digits).
     """
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    s = np.where(np.einsum("...i,...i->...", a, b) < 0, -1.0, 1.0)[..., None]
-    return 4.0 * np.arctan2(np.linalg.norm(a - s * b, axis=-1), np.linalg.norm(a + s * b, axis=-1))
+    b = np.where(np.einsum("...i,...i->...", a, b)[..., None] < 0, -b, b)
+    minus, plus = a - b, a + b
+    return 4.0 * np.arctan2(
+        np.sqrt(np.einsum("...i,...i->...", minus, minus)), np.sqrt(np.einsum("...i,...i->...", plus, plus))
+    )
 
 
 def _angle(a: list[float], b: list[float]) -> float:
@@ -634,15 +648,19 @@ class SO3Space(StateSpace):
         q = quaternion_multiply(rotation_vector_quaternion(v), a)
         return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
+    embedding_copies = 2
+
     def embed(self, qs: np.ndarray) -> np.ndarray:
-        """The 10 entries of ``q q^T`` (off-diagonal ones times sqrt 2), times ``sqrt 2 weight``:
-        the same for ``q`` and ``-q``, and at distance ``2 weight sin(angle / 2)`` from another
-        rotation's, at most the weighted angle.
+        """``2 weight q``: within ``4 weight sin(a / 4)`` of the stored copy ``2 weight (+-p)`` on
+        ``q``'s side, ``a`` the rotation angle: at most the weighted angle, and never below 90 % of
+        it (a 4-D embedding, with the sign ambiguity left to the two stored copies).
         """
-        q = np.asarray(qs, dtype=float)
-        i, j = np.triu_indices(4)
-        scale = np.where(i == j, math.sqrt(2.0), 2.0) * self.weight
-        return q[..., i] * q[..., j] * scale
+        return (2.0 * self.weight) * np.asarray(qs, dtype=float)
+
+    def embed_stored(self, qs: np.ndarray) -> np.ndarray:
+        """``2 weight q`` and ``-2 weight q`` for each state."""
+        e = self.embed(qs)
+        return np.stack([e, -e], axis=-2).reshape(-1, 4)
 
 
 class CompoundSpace(StateSpace):
@@ -774,6 +792,24 @@ class CompoundSpace(StateSpace):
         """
         qs = np.asarray(qs, dtype=float)
         return np.concatenate([w * c.embed(qs[..., s]) for c, w, s in self.parts], axis=-1)
+
+    @property
+    def embedding_copies(self) -> int:  # type: ignore[override]
+        """The product of the components' copies."""
+        return int(np.prod([c.embedding_copies for c in self.components]))
+
+    def embed_stored(self, qs: np.ndarray) -> np.ndarray:
+        """Every combination of the components' stored copies, side by side (the first copy of
+        each first, so the first combination is :meth:`embed`'s).
+        """
+        qs = np.atleast_2d(np.asarray(qs, dtype=float))
+        m = len(qs)
+        out = np.empty((m, 1, 0))
+        for c, w, s in self.parts:
+            part = (w * c.embed_stored(qs[:, s])).reshape(m, c.embedding_copies, -1)
+            k, j = out.shape[1], part.shape[1]
+            out = np.concatenate([np.repeat(out, j, axis=1), np.tile(part, (1, k, 1))], axis=2)
+        return out.reshape(m * out.shape[1], -1)
 
 
 def se2_space(lower: ArrayLike, upper: ArrayLike, weights: ArrayLike | None = None) -> CompoundSpace:

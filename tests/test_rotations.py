@@ -80,9 +80,14 @@ def test_chart_embedding_and_bounds(name):
             for s in (space.tangent_slices if isinstance(space, CompoundSpace) else [slice(None)])
         )
         assert space.distance(x, moved) == pytest.approx(expected, rel=1e-6)
-    # the embedding never stretches a distance
-    e = np.linalg.norm(space.embed(a) - space.embed(b), axis=1)
-    assert np.all(e <= space.distances(a, b) + 1e-12)
+    # the embedding never stretches a distance: a query is within d of one of the stored copies
+    stored = space.embed_stored(b).reshape(len(b), space.embedding_copies, -1)
+    assert np.allclose(stored[:, 0], space.embed(b))
+    e = np.linalg.norm(space.embed(a)[:, None, :] - stored, axis=2).min(axis=1)
+    d = space.distances(a, b)
+    assert np.all(e <= d + 1e-12)
+    if name == "SO3":  # and, for a rotation alone, never below 90 % of it
+        assert np.all(e >= 0.9 * d)
     wild = a + rng.normal(0, 5.0, a.shape)
     assert np.all(space.contains(space.enforce_bounds(wild)))
 
@@ -280,18 +285,23 @@ def test_certified_segments_agree_with_fine_sampling_of_the_geodesic(write_scene
         scene = load_scene(_bar_scene(write_scene, "xy-yaw", "[1.5, 2.0, 0.0]", "[8.5, 2.0, 0.0]", "[0, 0]", "[10, 4]"))
     space, rng = scene.space, np.random.default_rng(10)
     free = [q for q in space.sample_uniform(rng, 400) if scene.is_valid(q)]
-    if dofs == "xy-yaw":  # pairs that turn through the seam
-        seam = [np.array([q[0], q[1], math.pi - 0.05]) for q in free[:60]]
-        free += [q for q in seam if scene.is_valid(q)]
-    agree = blocked = 0
-    for a, b in zip(free[:-1], free[1:], strict=True):
-        b = space.interpolate(a, b, 0.3)
+    pairs = [(a, space.interpolate(a, b, 0.3)) for a, b in zip(free[:-1], free[1:], strict=True)]
+    if dofs == "xy-yaw":  # turns through the seam: from just below +pi to just above -pi
+        for q in free[:80]:
+            a, b = q.copy(), q + np.r_[rng.normal(0.0, 0.3, 2), 0.0]
+            a[2], b[2] = math.pi - rng.uniform(0.0, 0.4), -math.pi + rng.uniform(0.0, 0.4)
+            pairs.append((a, space.enforce_bounds(b)))
+    agree = blocked = seam = 0
+    for a, b in pairs:
         fine = all(scene.is_valid(q) for q in space.interpolate(a, b, np.linspace(0, 1, 600)))
         certified = scene.checker.check_motion(a, b)
         assert not (certified and not fine), "a certified segment collides"
         agree += certified == fine
         blocked += not fine
-    assert blocked > 5 and agree > 0.9 * (len(free) - 1)
+        seam += dofs == "xy-yaw" and abs(b[2] - a[2]) > math.pi and certified
+    assert blocked > 5 and agree > 0.9 * len(pairs)
+    if dofs == "xy-yaw":
+        assert seam > 10  # free turns through the seam are certified, not only refused
 
 
 # ---------------------------------------------------------------------- scene files
@@ -524,3 +534,18 @@ def test_ompl_plans_in_se3_and_its_cost_is_ours(rigid_scenes):
     assert path.shape[1] == 7
     assert record.values["best_cost"] == pytest.approx(scene.space.path_length(path))
     assert all(scene.checker.check_motion(a, b) for a, b in zip(path[:-1], path[1:], strict=True))
+
+
+def test_a_problem_refuses_states_that_are_not_states_of_its_space():
+    from oirrt3d import Problem
+    from oirrt3d.validity import FunctionChecker
+
+    space = SPACES["SE3"]
+    good = np.array([1.0, 1.0, 1.0, 0, 0, 0, 1])
+    checker = FunctionChecker(space, lambda q: True)
+    with pytest.raises(ValueError, match=r"start: .* is not a state of R\^3 .* quaternion not of unit length"):
+        Problem(space, np.array([1.0, 1.0, 1.0, 0, 0, 0, 0]), good, checker)
+    with pytest.raises(ValueError, match=r"goal: expected 7 numbers"):
+        Problem(space, good, good[:6], checker)
+    fixed = space.enforce_bounds(np.array([1.0, 1.0, 1.0, 0, 0, 0, 2.0]))
+    assert Problem(space, good, fixed, checker).goal[6] == 1.0

@@ -258,11 +258,10 @@ class TargetStream:
         i = scan.nearest[o]
         dist = math.sqrt(scan.d2[o, i])
         point, a = self._points[r], tree.points[i]
+        new = point if dist <= self.step else self.space.interpolate(a, point, self.step / dist)
         if self._euclidean:
-            new = point if dist <= self.step else a + (self.step / dist) * (point - a)
             to_goal, from_start = _distances((new * self.w).tolist(), self._goal_w, self._start_w)
         else:
-            new = point if dist <= self.step else self.space.interpolate(a, point, self.step / dist)
             to_goal, from_start = self.space.distance(new, self._ends[0]), self.space.distance(new, self._ends[1])
         return Target(point, [i], new[None], [min(dist, self.step)], [to_goal], [from_start])
 
