@@ -24,6 +24,17 @@ RUNS = [
         ["--seconds", "0.3", "--runs", "1"],
         ["8 runs, 0 failed", "default planner", "RRTConnect"],
     ),
+    (
+        "05_rigid_body_se3.py",
+        ["--iterations", "1000", "--out", "easy.path"],
+        [
+            "straight through the hole is blocked",
+            "cube: WP OIB-RRT solved True",
+            "re-checked True",
+            "dimension  7 (se3)",
+            "every segment valid: True",
+        ],
+    ),
 ]
 
 
