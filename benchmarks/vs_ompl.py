@@ -6,7 +6,9 @@ best of our planners and the best of OMPL's, and their ratio (ours / OMPL's; at 
 ours is as good or better). Each ratio has a 95 % bootstrap interval (the runs of the two planners
 it compares resampled, ``oirrt3d.benchmark.report.median_ratio_interval``); it ignores that the two
 were picked as the best, so it is a little narrow.
-An interval that contains 1 means 20 runs cannot tell the two apart. Prints a Markdown table.
+An interval that contains 1 means 20 runs cannot tell the two apart. Prints a Markdown table, and
+a second one of how often each side solves the problem by each time: ours (the planner the first
+table picks, or our most successful one where no median exists) against OMPL's most successful.
 Which planners are OMPL's comes from the benchmark file.
 
 Run: ``python benchmarks/vs_ompl.py vs-ompl.db [--config benchmarks/vs-ompl.toml] [--times 1 10]``.
@@ -34,6 +36,33 @@ def best(planners, t: float):
     scored = [(float(run_median(costs_at(p, t))), p.name, p) for p in planners]
     scored.sort(key=lambda x: (x[0], x[1]))
     return scored[0] if scored else (math.inf, "-", None)
+
+
+def most_solved(planners, t: float) -> tuple[float, str]:
+    """The highest fraction of runs with a path by ``t`` and whose it is (the lower median cost
+    breaks a tie).
+    """
+    scored = [(-float(np.isfinite(costs_at(p, t)).mean()), float(run_median(costs_at(p, t))), p.name) for p in planners]
+    scored.sort()
+    return (-scored[0][0], scored[0][2]) if scored else (0.0, "-")
+
+
+def solved_table(conn, ompl: set[str], times: list[float]) -> None:
+    """Print how often each side has a path by each time."""
+    head = " | ".join(f"ours @{t:g} s | OMPL's most @{t:g} s" for t in times)
+    print(f"\n| problem | {head} |")
+    print("| --- | " + " | ".join("--- | ---" for _ in times) + " |")
+    for exp_id, name in conn.execute("SELECT id, name FROM experiments ORDER BY id").fetchall():
+        planners = read_experiment(conn, exp_id)
+        if not planners:
+            continue
+        cells = []
+        for t in times:
+            for side in ([p for p in planners if p.name not in ompl], [p for p in planners if p.name in ompl]):
+                fraction, who = most_solved(side, t)
+                cells.append(f"{100 * fraction:.0f} % ({who})")
+        print(f"| {name.split(': ', 1)[-1]} | " + " | ".join(cells) + " |")
+    print()
 
 
 def ratio_text(ours: float, theirs: float) -> str:
@@ -82,6 +111,7 @@ def main() -> None:
             cells.append(text)
             ratios[t].append((a, b, interval))
         print(f"| {name.split(': ', 1)[-1]} | {runs} | " + " | ".join(cells) + " |")
+    solved_table(conn, ompl, args.times)
     for t in args.times:
         decided = [(a, b, iv) for a, b, iv in ratios[t] if not (math.isinf(a) and math.isinf(b))]
         met = sum(a <= b for a, b, _ in decided)
