@@ -12,9 +12,9 @@ For a rigid body (a compound space whose first component is the translation) the
 product: the translation's prolate hyperspheroid for the cost left after the rotations' own
 start-goal distances (by the triangle inequality no rotation can do with less), times, for each
 rotation, the ball about its start that the cost left to it allows (``d(s, q) <= (c_i + d(s, g))
-/ 2``, from ``d(s, q) + d(q, g) <= c_i`` and ``d(q, g) >= d(s, q) - d(s, g)``). For any other
-space it is the whole space. :attr:`InformedSampler.acceptance_rate` reports the
-fraction of superset draws kept.
+/ 2``, from ``d(s, q) + d(q, g) <= c_i`` and ``d(q, g) >= d(s, q) - d(s, g)``), and any other
+part whole. For any other space it is the whole space. :attr:`InformedSampler.acceptance_rate`
+reports the fraction of superset draws kept.
 """
 
 from __future__ import annotations
@@ -126,7 +126,7 @@ class InformedSampler:
             return self._box_measure
         measure = self._translation.informed_measure(c - sum(self._mins[1:]))
         for radius, (comp, w, _) in zip(self._ball_radii(c), self._parts[1:], strict=True):
-            measure *= w**comp.tangent_dimension * comp.ball_measure(radius)
+            measure *= w**comp.tangent_dimension * (comp.ball_measure(radius) if comp.has_balls else comp.measure)
         return measure
 
     def _draw_superset(self, rng: np.random.Generator, c: float, count: int) -> np.ndarray:
@@ -136,7 +136,10 @@ class InformedSampler:
         q = np.empty((len(part), self.n))
         q[:, self._parts[0][2]] = part
         for radius, (comp, _, sl) in zip(self._ball_radii(c), self._parts[1:], strict=True):
-            q[:, sl] = comp.sample_ball(rng, self.start[sl], radius, len(part))
+            if comp.has_balls:
+                q[:, sl] = comp.sample_ball(rng, self.start[sl], radius, len(part))
+            else:  # a part without balls: all of it (still a superset)
+                q[:, sl] = comp.sample_uniform(rng, len(part))
         return q
 
     def heuristic(self, q: np.ndarray) -> np.ndarray:

@@ -168,9 +168,12 @@ class StateSpace:
         """
         raise NotImplementedError
 
+    has_balls: bool = False
+    """True when :meth:`sample_ball` and :meth:`ball_measure` are offered (the rotation spaces)."""
+
     def sample_ball(self, rng: np.random.Generator, centre: np.ndarray, radius: float, count: int) -> np.ndarray:
-        """Uniform samples of the ball of ``radius`` about ``centre``, ``(count, n)`` (the rotation
-        spaces; informed sampling uses them as supersets).
+        """Uniform samples of the ball of ``radius`` about ``centre``, ``(count, n)`` (only where
+        :attr:`has_balls`; informed sampling uses them as supersets).
         """
         raise NotImplementedError
 
@@ -213,9 +216,11 @@ class StateSpace:
 
     # -------------------------------------------------------------- nearest neighbours
     def embed(self, qs: np.ndarray) -> np.ndarray:
-        """Points of a Euclidean space, ``(m, n) -> (m, e)``, whose distances never exceed the
-        space's: ``|embed(a) - embed(b)| <= d(a, b)``, with equality for a real vector space.
-        Nearest-neighbour search runs a kd-tree on them and refines with :meth:`distances`.
+        """Points of a Euclidean space for queries, ``(m, n) -> (m, e)``: a query's point is never
+        further from the nearest of a state's stored points (:meth:`embed_stored`) than ``d``
+        between them, with equality for a real vector space, whose one copy is the weighted
+        point itself. Nearest-neighbour search runs a kd-tree on them and refines with
+        :meth:`distances`.
         """
         raise NotImplementedError
 
@@ -379,6 +384,7 @@ class SO2Space(StateSpace):
     """
 
     __slots__ = ("weight", "lower", "upper", "tangent_weights")
+    has_balls = True
     dimension = 1
     tangent_dimension = 1
     weight: float
@@ -552,6 +558,7 @@ class SO3Space(StateSpace):
     """
 
     __slots__ = ("weight", "lower", "upper", "tangent_weights")
+    has_balls = True
     dimension = 4
     tangent_dimension = 3
     weight: float

@@ -19,6 +19,7 @@ from oirrt3d.robot import Robot
 from oirrt3d.sampling import InformedSampler
 from oirrt3d.space import (
     CompoundSpace,
+    ConfigurationSpace,
     SO2Space,
     SO3Space,
     r3_so2_space,
@@ -549,3 +550,15 @@ def test_a_problem_refuses_states_that_are_not_states_of_its_space():
         Problem(space, good, good[:6], checker)
     fixed = space.enforce_bounds(np.array([1.0, 1.0, 1.0, 0, 0, 0, 2.0]))
     assert Problem(space, good, fixed, checker).goal[6] == 1.0
+
+
+def test_informed_sampling_takes_parts_without_balls_whole():
+    """A compound space whose later part is a real vector space (an arm's prismatic joints, say):
+    that part is sampled whole, and the samples are still in the informed set."""
+    space = CompoundSpace([ConfigurationSpace([0, 0], [4, 4]), SO2Space(0.5), ConfigurationSpace([0], [1])])
+    start, goal = np.array([0.5, 0.5, 3.0, 0.1]), np.array([3.5, 3.0, -3.0, 0.9])
+    sampler = InformedSampler(space, start, goal)
+    cost = 1.2 * sampler.c_min
+    q = sampler.sample_many(np.random.default_rng(12), cost, 500)
+    assert len(q) == 500 and np.all(sampler.heuristic(q) <= cost + 1e-9)
+    assert 0 < sampler.informed_measure(cost) < space.measure
