@@ -3,9 +3,10 @@
 Points are stored as the space's Euclidean embedding (:meth:`~oirrt3d.space.StateSpace.embed`):
 for a real vector space the points scaled by the weights, so the weighted distance is the
 Euclidean one. For spaces with rotations the embedding's distances only bound the true ones from
-below (``e <= d``), and every query is refined to be exact: the ``k`` nearest in the embedding
-give a true distance ``r`` that the true ``k`` nearest cannot exceed, so a ball of radius ``r`` in
-the embedding holds them all, and their true distances decide. Three
+below (``e <= d``, to the nearest of a state's stored copies: a rotation is stored as both its
+quaternions), and every query is refined to be exact: the ``k`` nearest in the embedding give a
+true distance ``r`` that the true ``k`` nearest cannot exceed, so a ball of radius ``r`` in the
+embedding holds them all, and their true distances decide. Three
 parts cover them, oldest first: a large ``scipy.spatial.cKDTree``, a small kd-tree over the points
 added since the large one was built, and a short tail of the newest points, scanned directly. The
 small kd-tree is rebuilt whenever the tail reaches ``min_tail`` points, and the large one once the

@@ -562,3 +562,28 @@ def test_informed_sampling_takes_parts_without_balls_whole():
     q = sampler.sample_many(np.random.default_rng(12), cost, 500)
     assert len(q) == 500 and np.all(sampler.heuristic(q) <= cost + 1e-9)
     assert 0 < sampler.informed_measure(cost) < space.measure
+
+
+@pytest.mark.parametrize("dofs", ["se3", "xyz-yaw"])
+def test_the_clearance_gradient_is_the_derivative_in_the_chart(rigid_scenes, dofs):
+    """g[j] is d clearance / d v_j at v = 0 along space.exp(q, v): central differences agree
+    wherever the closest pair stays the same (most states)."""
+    scene = rigid_scenes[dofs]
+    space, checker = scene.space, scene.checker
+    rng, h = np.random.default_rng(13), 1e-5
+    agree = tried = 0
+    for q in space.sample_uniform(rng, 300):
+        found = checker.clearance_gradient(q) if scene.is_valid(q) else None
+        if found is None:
+            continue
+        _, g = found
+        numeric = np.empty(space.tangent_dimension)
+        for j in range(space.tangent_dimension):
+            e = np.zeros(space.tangent_dimension)
+            e[j] = h
+            numeric[j] = (checker.clearance(space.exp(q, e)) - checker.clearance(space.exp(q, -e))) / (2 * h)
+        tried += 1
+        agree += np.allclose(g, numeric, rtol=1e-3, atol=1e-4)
+        if tried == 40:
+            break
+    assert tried >= 20 and agree >= 0.8 * tried
