@@ -9,7 +9,15 @@ import numpy as np
 import trimesh
 
 from oirrt3d.geometry import rpy_quaternion, wxyz_matrix
-from oirrt3d.space import ConfigurationSpace, StateSpace, r3_so2_space, se2_space, se3_space, wrap_angle
+from oirrt3d.space import (
+    ConfigurationSpace,
+    StateSpace,
+    quaternion_angle,
+    r3_so2_space,
+    se2_space,
+    se3_space,
+    wrap_angle,
+)
 
 DOFS = {"xy": 2, "xyz": 3, "xy-yaw": 3, "xyz-yaw": 4, "xyz-rpy": 6, "se3": 7}
 """Each dof string and its configuration dimension n (coordinates of a state)."""
@@ -158,11 +166,7 @@ class Robot:
         else:
             dt = math.hypot(qb[0] - qa[0], qb[1] - qa[1], qb[2] - qa[2])
         if d == "se3":
-            dot = sum(x * y for x, y in zip(qa[3:7], qb[3:7], strict=True))
-            s = -1.0 if dot < 0 else 1.0
-            minus = math.sqrt(sum((x - s * y) ** 2 for x, y in zip(qa[3:7], qb[3:7], strict=True)))
-            plus = math.sqrt(sum((x + s * y) ** 2 for x, y in zip(qa[3:7], qb[3:7], strict=True)))
-            dtheta = 4.0 * math.atan2(minus, plus)
+            dtheta = quaternion_angle(qa[3:7], qb[3:7])
         elif d in ("xy-yaw", "xyz-yaw"):
             i = _ROTATION_DOFS[d][0]
             dtheta = abs(wrap_angle(float(qb[i] - qa[i])))

@@ -502,8 +502,10 @@ def rotation_angles(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     )
 
 
-def _angle(a: list[float], b: list[float]) -> float:
-    """:func:`rotation_angles` of two quaternions as Python floats (numpy costs more on one pair)."""
+def quaternion_angle(a: list[float], b: list[float]) -> float:
+    """:func:`rotation_angles` of two quaternions given as Python floats (numpy costs more on one
+    pair).
+    """
     s = -1.0 if a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] < 0 else 1.0
     minus = math.sqrt(sum((x - s * y) ** 2 for x, y in zip(a, b, strict=True)))
     plus = math.sqrt(sum((x + s * y) ** 2 for x, y in zip(a, b, strict=True)))
@@ -514,7 +516,7 @@ def _slerp(a: list[float], b: list[float], t: float) -> list[float]:
     """:meth:`SO3Space.interpolate` of one pair, in Python floats."""
     if a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] < 0:
         b = [-y for y in b]
-    omega = 0.5 * _angle(a, b)  # the angle between a and b on S^3
+    omega = 0.5 * quaternion_angle(a, b)  # the angle between a and b on S^3
     sin_omega = math.sin(omega)
     if sin_omega < 1e-9:
         wa, wb = 1.0 - t, t
@@ -591,7 +593,7 @@ class SO3Space(StateSpace):
 
     def distance(self, a: np.ndarray, b: np.ndarray) -> float:
         """Weighted rotation angle between two quaternions ``(4,)``."""
-        return self.weight * _angle(a.tolist(), b.tolist())
+        return self.weight * quaternion_angle(a.tolist(), b.tolist())
 
     def distances(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Weighted rotation angles between stacks of quaternions."""
