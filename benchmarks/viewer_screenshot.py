@@ -23,15 +23,18 @@ def main() -> None:
             browser = p.chromium.launch(executable_path="/usr/bin/chromium", headless=True, args=ARGS)
             page = browser.new_page(viewport={"width": 1400, "height": 850})
             page.goto(f"http://127.0.0.1:{app.port}/")
-            page.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=60000)
-            page.wait_for_selector("canvas")
+            # Ready when the server's session has opened its scene and the page shows the GUI and
+            # the 3-D view (the page has other canvases: take the three.js one).
             while not app.sessions:
                 time.sleep(0.1)
             session = next(iter(app.sessions.values()))
+            session.ready.wait(120)
+            page.get_by_role("button", name="Plan", exact=True).wait_for(state="visible", timeout=120000)
+            page.locator('canvas[data-engine^="three.js"]').wait_for(state="visible", timeout=120000)
             page.add_style_tag(content=".mantine-Notifications-root{display:none !important}")
             session.planner_pick.value, session.time_limit.value = "GB OI-RRT*", 20.0
             session.show_ellipsoid.value = True
-            page.get_by_role("button", name="Plan").click()
+            page.get_by_role("button", name="Plan", exact=True).click()
             time.sleep(6.0)  # mid-run
             page.screenshot(path=str(OUT))
             session.stop()

@@ -200,16 +200,30 @@ def test_listener_sees_the_path_shorten_while_the_optimiser_runs(name):
         assert all(not segment_hits_box(a, b, [4, 2], [6, 8]) for a, b in zip(p[:-1], p[1:], strict=True))
 
 
-def test_an_interrupted_optimiser_leaves_its_path_so_far_within_the_time_limit():
-    # The first path takes a few checks; wrapping it takes far longer than the limit, so the
-    # deadline interrupts it and its result comes back after the limit. What it had by then
-    # counts at the limit: the trace has it.
-    problem = slow_box_2d(0.002)
+def test_an_interrupted_optimiser_leaves_its_path_so_far_within_the_time_limit(monkeypatch):
+    # On a clock that moves only with the checks, 2 ms each (so no outcome depends on how fast
+    # or busy the machine is): the first path takes a few hundred checks, and wrapping it would
+    # take longer than what is left of the limit, so the deadline interrupts it. What it had by
+    # then counts at the limit: the trace has it, timed when it was offered, not when the
+    # optimiser returned after the limit.
+    now = [0.0]
+    monkeypatch.setattr(time, "perf_counter", lambda: now[0])
+    lo, hi = np.array([4.0, 2.0]), np.array([6.0, 8.0])
+
+    def motion(a, b):
+        now[0] += 0.002
+        return not segment_hits_box(a, b, lo, hi)
+
+    problem = Problem.from_functions(
+        [0, 0], [10, 10], [2, 5], [8, 5], lambda q: not np.all((q >= lo) & (q <= hi)), motion
+    )
     limit = 0.6
     r = plan(problem, "ib-rrt", time_limit=limit, seed=3, optimiser="wrapping", step_size=0.5)
-    raw_first = r.raw_trace[0][1]
-    assert r.stats["optimiser_time"] > 0.3 * limit  # it was still optimising when time ran out
-    assert cost_at(r.trace, limit) < raw_first
+    raw_first_time, raw_first = r.raw_trace[0]
+    assert r.stats["optimiser_calls"] == 1  # the run ended inside its first optimisation,
+    assert raw_first_time + r.stats["optimiser_time"] >= limit  # which returned at the limit
+    assert cost_at(r.trace, limit) < raw_first  # with shorter paths offered on the way
+    assert sum(1 for t, c in r.trace if t < limit and c < raw_first) >= 2
     assert r.trace[-1][1] == r.cost and verify_path(problem, r.path)
 
 

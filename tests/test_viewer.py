@@ -61,7 +61,7 @@ def test_planning_job_runs_off_thread_is_throttled_and_stops():
     job = PlanningJob(scene, "i-rrt-star", None, 3600.0, 0, reports.append, lambda r, e: done.set(), interval=0.1)
     job.start()
     assert job.running  # start() returned while the planner runs in its thread
-    assert wait_for(lambda: len(reports) >= 4, 60)
+    assert wait_for(lambda: len(reports) >= 4)
     job.stop()
     assert done.wait(60) and not job.running
     elapsed = [r.elapsed for r in reports]
@@ -88,13 +88,42 @@ ARGS = [
 ]
 
 
+SCENE_CANVAS = 'canvas[data-engine^="three.js"]'
+"""The 3-D view's canvas (the page has others: the convergence plot's, and viser's own)."""
+
+
+class Browsers:
+    """Opens pages, each in a headless Chromium of its own: two pages with software WebGL in one
+    browser stall each other under load (the second may never render, and clicks on it time
+    out). Everything opened is closed when the test ends, failed or not."""
+
+    def __init__(self, api) -> None:
+        self.api, self.opened = api, []
+
+    def new_page(self):
+        browser = self.api.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
+        self.opened.append(browser)
+        page = browser.new_page(viewport={"width": 1280, "height": 800})
+        page.set_default_timeout(120_000)
+        return page
+
+    def close(self) -> None:
+        for browser in self.opened:
+            browser.close()
+
+
 @pytest.fixture(scope="module")
-def browser():
+def playwright_api():
     api = _need_browser()
     with api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
-        yield b
-        b.close()
+        yield p
+
+
+@pytest.fixture
+def browser(playwright_api):
+    browsers = Browsers(playwright_api)
+    yield browsers
+    browsers.close()
 
 
 @pytest.fixture
@@ -104,17 +133,31 @@ def app():
     a.stop()
 
 
-def open_page(browser, app):
-    page = browser.new_page(viewport={"width": 1280, "height": 800})
-    before = set(app.sessions)
-    page.goto(f"http://127.0.0.1:{app.port}/")
-    page.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=60000)
-    page.wait_for_selector("canvas", timeout=60000)
-    deadline = time.time() + 30
-    while time.time() < deadline and not (set(app.sessions) - before):
-        time.sleep(0.1)
-    session = app.sessions[(set(app.sessions) - before).pop()]
+SCENE_ARRIVED = """() => {
+    const m = window.__viserMutable;
+    return m !== undefined && ["/start", "/goal"].every(n => n in m.nodeRefFromName);
+}"""
+
+
+def wait_until_shown(page) -> None:
+    """The page shows the viewer: its GUI (the Plan button), its scene's start and goal, and the
+    3-D view's canvas; notifications are hidden so that they cover no button."""
     page.add_style_tag(content=".mantine-Notifications-root{display:none !important}")
+    page.get_by_role("button", name="Plan", exact=True).wait_for(state="visible")
+    page.wait_for_function(SCENE_ARRIVED, polling=200)
+    page.locator(SCENE_CANVAS).wait_for(state="visible")
+
+
+def open_page(browser, app):
+    """A new page on ``app`` and its server-side session, once the session has opened its scene
+    and the page shows it."""
+    before = set(app.sessions)
+    page = browser.new_page()
+    page.goto(f"http://127.0.0.1:{app.port}/")
+    assert wait_for(lambda: set(app.sessions) - before), "the server registered no session for the page"
+    session = app.sessions[(set(app.sessions) - before).pop()]
+    assert session.ready.wait(120), "the session did not open its scene"
+    wait_until_shown(page)
     return page, session
 
 
@@ -122,7 +165,8 @@ def nodes(page):
     return set(page.evaluate("() => Object.keys(window.__viserMutable.nodeRefFromName)"))
 
 
-def wait_for(condition, timeout=60.0):
+def wait_for(condition, timeout=120.0):
+    """Poll ``condition`` until it holds; the timeout only ends a test that would never pass."""
     deadline = time.time() + timeout
     while time.time() < deadline:
         if condition():
@@ -131,24 +175,27 @@ def wait_for(condition, timeout=60.0):
     return False
 
 
+def view_drawn(page, shot: Path) -> bool:
+    """The 3-D view, screenshot to ``shot``, shows the scene (not a blank canvas)."""
+    from PIL import Image
+
+    page.screenshot(path=str(shot))
+    pixels = np.asarray(Image.open(shot).convert("L"), dtype=float)[:, :900]  # left of the GUI panel
+    return bool(pixels.std() > 10 and (pixels < 200).mean() > 0.02)
+
+
 @pytest.mark.browser
 def test_plan_from_the_page_and_screenshot(browser, app):
     page, session = open_page(browser, app)
     assert {"/obstacles/0", "/start", "/goal", "/bounds"} <= nodes(page)
     session.planner_pick.value = "I-RRT*"
     session.time_limit.value = 3.0
-    page.get_by_role("button", name="Plan").click()
+    page.get_by_role("button", name="Plan", exact=True).click()
     assert wait_for(lambda: session.best_path is not None), "no path shown"
-    assert wait_for(lambda: {"/tree/00000", "/path/best", "/path/raw"} <= nodes(page), 20)
-    time.sleep(1.0)
+    assert wait_for(lambda: {"/tree/00000", "/path/best", "/path/raw"} <= nodes(page))
     ARTIFACTS.mkdir(exist_ok=True)
-    shot = ARTIFACTS / "viewer-planning.png"
-    page.screenshot(path=str(shot))
-    from PIL import Image
-
-    pixels = np.asarray(Image.open(shot).convert("L"), dtype=float)[:, :900]  # the 3-D view, left of the panel
-    assert pixels.std() > 10 and (pixels < 200).mean() > 0.02, "the 3-D view looks blank"
-    assert wait_for(lambda: not session.job.running, 10)
+    assert wait_for(lambda: view_drawn(page, ARTIFACTS / "viewer-planning.png")), "the 3-D view stays blank"
+    assert wait_for(lambda: not session.job.running)
     assert "done" in session.status.content
     html = session.snapshot_html()
     assert "<html" in html.lower() and len(html) > 100000
@@ -163,19 +210,19 @@ def test_two_pages_plan_independently_and_closing_one_stops_it(browser, app):
     b, sb = open_page(browser, app)
     assert sa is not sb
     sb.open_scene("forest")
-    sa.planner_pick.value, sa.time_limit.value = "I-RRT*", 30.0
+    sa.planner_pick.value, sa.time_limit.value = "I-RRT*", 600.0  # still running when closed
     sb.planner_pick.value, sb.time_limit.value = "RS OIB-RRT", 2.0
-    a.get_by_role("button", name="Plan").click()
-    b.get_by_role("button", name="Plan").click()
+    a.get_by_role("button", name="Plan", exact=True).click()
+    b.get_by_role("button", name="Plan", exact=True).click()
     assert wait_for(lambda: sa.best_path is not None and sb.best_path is not None)
     assert sa.scene.name == "default" and sb.scene.name == "forest"
     assert not np.array_equal(sa.best_path[-1], sb.best_path[-1])
     job_a = sa.job
     assert job_a.running, (sa.status.content, job_a.result, getattr(job_a, "error", None))
     a.close()  # mid-plan
-    assert wait_for(lambda: not job_a.running, 10), "closing the tab did not stop its planner"
-    assert wait_for(lambda: sa.closed and sa.scene is None, 10)
-    assert wait_for(lambda: not sb.job.running, 20)
+    assert wait_for(lambda: not job_a.running), "closing the tab did not stop its planner"
+    assert wait_for(lambda: sa.closed and sa.scene is None)
+    assert wait_for(lambda: not sb.job.running)
     assert "done" in sb.status.content and sb.best_path is not None
     b.close()
 
@@ -184,9 +231,9 @@ def test_two_pages_plan_independently_and_closing_one_stops_it(browser, app):
 def test_errors_invalid_placements_and_replay(browser, app, tmp_path):
     page, session = open_page(browser, app)
     session.scene_file.value = str(tmp_path / "missing.toml")
-    page.get_by_role("button", name="Open scene").click()
-    assert wait_for(lambda: "cannot open" in session.status.content, 10)
-    assert wait_for(lambda: "cannot open" in page.inner_text("body"), 10)
+    page.get_by_role("button", name="Open scene", exact=True).click()
+    assert wait_for(lambda: "cannot open" in session.status.content)
+    assert wait_for(lambda: "cannot open" in page.inner_text("body"))
     assert session.scene.name == "default"  # the old scene stays
     # a start dragged into an obstacle is shown as such and not planned
     session.replan.value = True
@@ -203,7 +250,7 @@ def test_errors_invalid_placements_and_replay(browser, app, tmp_path):
     session.optimiser_options.value, session.time_limit.value = "alpha_init=0.1, constraints=equality", 1.0
     session.plan()
     assert session.job.planner.optimiser.options == {"alpha_init": 0.1, "constraints": "equality"}
-    assert wait_for(lambda: not session.job.running, 10)
+    assert wait_for(lambda: not session.job.running)
     # planner options likewise
     session.planner_pick.value, session.optimiser_options.value = "WP OIB-RRT", ""
     session.planner_options.value = "informed_cost=sometimes"
@@ -212,7 +259,7 @@ def test_errors_invalid_placements_and_replay(browser, app, tmp_path):
     session.planner_options.value = "informed_cost=planner, first_tree=connect"
     session.plan()
     assert session.job.planner.informed_cost == "planner" and session.job.planner.options.first_tree == "connect"
-    assert wait_for(lambda: not session.job.running, 10)
+    assert wait_for(lambda: not session.job.running)
     page.close()
     # replay of a stored run
     scene = load_scene("default")
@@ -224,7 +271,7 @@ def test_errors_invalid_placements_and_replay(browser, app, tmp_path):
     try:
         page, session = open_page(browser, other)
         assert np.array_equal(session.best_path, result.path)
-        assert wait_for(lambda: "/path/best" in nodes(page), 20)
+        assert wait_for(lambda: "/path/best" in nodes(page))
         assert "replay" in session.status.content
         page.close()
     finally:
@@ -295,17 +342,16 @@ def test_a_scene_file_from_the_command_line_plans_in_the_page(browser, own_scene
             if line.startswith("oirrt3d viewer on "):
                 url = line.split()[3]
         assert url is not None, proc.stderr.read() if proc.poll() is not None else "no banner"
-        page = browser.new_page(viewport={"width": 1280, "height": 800})
+        page = browser.new_page()
         page.goto(url)
-        page.wait_for_selector("canvas", timeout=60000)
-        plan_button = page.get_by_role("button", name="Plan")
-        plan_button.wait_for(timeout=60000)
+        wait_until_shown(page)
+        plan_button = page.get_by_role("button", name="Plan", exact=True)
         inputs = "() => [...document.querySelectorAll('input')].map(i => i.value)"
-        assert wait_for(lambda: "alpha (a/scene.toml)" in page.evaluate(inputs), 30), page.evaluate(inputs)
-        assert wait_for(lambda: {"/obstacles/2", "/start", "/goal"} <= nodes(page), 30)
+        assert wait_for(lambda: "alpha (a/scene.toml)" in page.evaluate(inputs)), page.evaluate(inputs)
+        assert wait_for(lambda: {"/obstacles/2", "/start", "/goal"} <= nodes(page))
         plan_button.click()
-        assert wait_for(lambda: "/path/best" in nodes(page), 60), page.inner_text("body")
-        assert wait_for(lambda: "done" in page.inner_text("body"), 60)
+        assert wait_for(lambda: "/path/best" in nodes(page)), page.inner_text("body")
+        assert wait_for(lambda: "done" in page.inner_text("body"))
         page.close()
     finally:
         proc.terminate()
@@ -325,19 +371,19 @@ def test_the_file_box_opens_files_under_the_scene_root_only(browser, own_scenes)
         page, session = open_page(browser, app)
         assert session.scene.name == "forest"
         session.scene_file.value = "scene.toml"  # relative to the root
-        page.get_by_role("button", name="Open scene").click()
-        assert wait_for(lambda: session.scene is not None and session.scene.name == "alpha", 20)
+        page.get_by_role("button", name="Open scene", exact=True).click()
+        assert wait_for(lambda: session.scene is not None and session.scene.name == "alpha")
         assert session.scene_pick.value == "alpha (scene.toml)" and "alpha (scene.toml)" in session.scene_pick.options
         for text in ("../b/scene.toml", str(root / "b" / "scene.toml"), "/etc/hostname"):
             session.scene_file.value = text
-            page.get_by_role("button", name="Open scene").click()
-            assert wait_for(lambda: "outside the scene root" in session.status.content, 10), session.status.content
+            page.get_by_role("button", name="Open scene", exact=True).click()
+            assert wait_for(lambda: "outside the scene root" in session.status.content), session.status.content
             assert session.scene.name == "alpha"  # the old scene stays
-        assert wait_for(lambda: "outside the scene root" in page.inner_text("body"), 10)
+        assert wait_for(lambda: "outside the scene root" in page.inner_text("body"))
         session.scene_file.value = ""
         session.scene_pick.value = "forest"
-        page.get_by_role("button", name="Open scene").click()
-        assert wait_for(lambda: session.scene.name == "forest", 20)
+        page.get_by_role("button", name="Open scene", exact=True).click()
+        assert wait_for(lambda: session.scene.name == "forest")
         page.close()
     finally:
         app.stop()
@@ -360,12 +406,12 @@ def test_a_replay_of_an_own_scene_shows_and_plans(browser, own_scenes):
     app = ViewerApp(port=0, replay=replay, scene_root=root)
     try:
         page, session = open_page(browser, app)
-        assert wait_for(lambda: session.scene is not None and session.scene.name == "beta", 20)
+        assert wait_for(lambda: session.scene is not None and session.scene.name == "beta")
         assert session.scene_pick.value == "beta (b/scene.toml)" and np.array_equal(session.best_path, replay.path)
-        assert wait_for(lambda: "/path/best" in nodes(page), 20)
+        assert wait_for(lambda: "/path/best" in nodes(page))
         session.time_limit.value = 1.0
-        page.get_by_role("button", name="Plan").click()
-        assert wait_for(lambda: session.job is not None and not session.job.running and session.result is not None, 30)
+        page.get_by_role("button", name="Plan", exact=True).click()
+        assert wait_for(lambda: session.job is not None and not session.job.running and session.result is not None)
         assert session.result.solved and "done" in session.status.content
         page.close()
     finally:

@@ -95,6 +95,9 @@ class Session:
         self.lock = threading.Lock()
         self.check_lock = threading.Lock()
         self.closed = False
+        self.ready = threading.Event()
+        """Set once the tab's first scene (or replay) has been opened and sent: from then on
+        :attr:`scene` is the scene shown, unless opening it failed."""
         self.nodes: dict = {}
         self._last_counts = (0.0, 0)
         self._build_gui()
@@ -639,10 +642,13 @@ class ViewerApp:
     def _connect(self, client: viser.ClientHandle) -> None:
         session = Session(self, client)
         self.sessions[client.client_id] = session
-        if self.replay is not None:
-            session.show_replay(self.replay)
-        else:
-            session.open_scene(self.catalogue()[self.initial])
+        try:
+            if self.replay is not None:
+                session.show_replay(self.replay)
+            else:
+                session.open_scene(self.catalogue()[self.initial])
+        finally:
+            session.ready.set()
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
         session = self.sessions.pop(client.client_id, None)
