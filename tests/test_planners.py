@@ -315,7 +315,12 @@ def test_stop_when_solved_returns_at_the_first_path(scene_cache, optimiser):
     p = make_planner(scene, "ib-rrt", optimiser)
     quick = p.solve(max_iterations=20000, seed=1, stop_when_solved=True)
     check_result(scene.problem, quick)
-    assert len(quick.raw_trace) == 1 and len(quick.trace) == (1 if optimiser is None else 2)
+    assert len(quick.raw_trace) == 1 and quick.trace[0] == quick.raw_trace[0]
+    if optimiser is None:
+        assert len(quick.trace) == 1
+    else:  # its optimisation, whose shorter paths on the way (offered at most every 20 ms) count too
+        costs = [c for _, c in quick.trace]
+        assert len(costs) >= 2 and np.all(np.diff(costs) < 0) and costs[-1] == quick.cost
     # the same run up to its first path, then stopped there
     assert quick.raw_trace[0][1] == first.raw_trace[0][1]
     assert quick.stats["iterations"] < first.stats["iterations"]
