@@ -66,6 +66,7 @@ def load_scene(name_or_path: str | Path, *, validate: bool = True, **checker_opt
         scene = load_toml(path, **checker_options)
     if validate:
         for key, q in (("start", scene.start), ("goal", scene.goal)):
-            if not scene.is_valid(q):
-                raise SceneError(f"{path}: problem.{key}: {fmt(q)} is in collision")
+            why = scene.why_invalid(q)
+            if why:
+                raise SceneError(f"{path}: problem.{key}: {fmt(q)} is {why}")
     return scene

@@ -12,7 +12,8 @@ _MAX_TRIANGLES = 20000  # beyond this, draw a subsample: the picture is a sketch
 
 
 def save_picture(scene: Scene, path: np.ndarray | None, out: str | Path, title: str = "") -> None:
-    """Save a PNG of the obstacles, start, goal and the path of the robot frame's origin.
+    """Save a PNG of the obstacles, start, goal and the path of the robot frame's origin (for a
+    URDF robot: of its tool link, with the robot drawn at the start and the goal).
 
     Parameters
     ----------
@@ -42,7 +43,14 @@ def save_picture(scene: Scene, path: np.ndarray | None, out: str | Path, title: 
         xyz = robot.translation(path)
         ax.plot(*xyz.T, color="tab:orange", linewidth=2.5, label="path")
         ax.scatter(*xyz[1:-1].T, color="tab:orange", s=8, depthshade=False)
-    corners = robot.translation(np.array([scene.lower, scene.upper]))
+    if robot.shape == "urdf":  # an arm: its tool's path, the arm drawn at the start and the goal
+        for q, colour in ((scene.start, (0.2, 0.7, 0.3, 0.25)), (scene.goal, (0.85, 0.25, 0.25, 0.25))):
+            body = robot.world_mesh(q)
+            ax.add_collection3d(Poly3DCollection(body.triangles, facecolor=colour, edgecolor=(0, 0, 0, 0.05)))
+        corners = np.vstack([robot.world_mesh(scene.start).bounds, robot.world_mesh(scene.goal).bounds])
+        corners = np.vstack([corners, *(o.bounds for o in scene.obstacles)])
+    else:
+        corners = robot.translation(np.array([scene.lower, scene.upper]))
     lo, hi = corners.min(axis=0), corners.max(axis=0)
     if robot.dofs in ("xy", "xy-yaw"):  # planar: show the obstacles' height too
         lo[2] = min(lo[2], min((o.bounds[0, 2] for o in scene.obstacles), default=lo[2]))

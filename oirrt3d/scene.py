@@ -14,9 +14,11 @@ import numpy as np
 import trimesh
 
 from oirrt3d.collision import Contact, FCLChecker
+from oirrt3d.collision.arm import ArmChecker
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.problem import Problem
 from oirrt3d.robot import Robot
+from oirrt3d.robots.arm import ArmRobot
 from oirrt3d.space import StateSpace
 
 
@@ -33,12 +35,14 @@ class Scene:
     name, description : str
     path : pathlib.Path or None
         The file it was loaded from.
-    robot : Robot
+    robot : Robot or ArmRobot
+        A rigid body, or a URDF robot planned in a group's joints (``scene.robot.joint_names``,
+        ``scene.robot.link_poses(q)``).
     space : StateSpace
     start, goal : (n,) float
     goal_tolerance : float
     obstacles : list of Obstacle
-    checker : FCLChecker
+    checker : FCLChecker or ArmChecker
         For the thread that loaded the scene; another thread takes ``checker.clone()``.
     problem : Problem
         The scene as a planning problem (built once, with ``checker``).
@@ -47,13 +51,13 @@ class Scene:
     name: str
     description: str
     path: Path | None
-    robot: Robot
+    robot: Robot | ArmRobot
     space: StateSpace
     start: np.ndarray
     goal: np.ndarray
     goal_tolerance: float
     obstacles: list[Obstacle]
-    checker: FCLChecker
+    checker: FCLChecker | ArmChecker
     problem: Problem = field(init=False)
 
     def __post_init__(self) -> None:
@@ -96,6 +100,19 @@ class Scene:
         """Mesh triangles of the obstacles (primitives count none)."""
         return sum(o.triangles for o in self.obstacles)
 
+    def why_invalid(self, q: Any) -> str:
+        """Why ``q`` is not a valid state, in words (empty when it is valid): outside the bounds
+        or joint limits, in collision, and for a URDF robot which links touch what.
+        """
+        q = self.space.check(q, "q")
+        if self.is_valid(q):
+            return ""
+        if not self.space.contains(q):
+            return "outside the bounds" if isinstance(self.robot, Robot) else "outside the joint limits"
+        if isinstance(self.checker, ArmChecker):
+            return "in collision: " + ", ".join(self.checker.touching(q))
+        return "in collision"
+
     def summary(self) -> str:
         """A few lines about the scene, as ``oirrt3d check`` prints them."""
         kinds: dict[str, int] = {}
@@ -110,11 +127,29 @@ class Scene:
             "obstacles  "
             + (", ".join(f"{v} {k}" for k, v in sorted(kinds.items())) or "none")
             + f" ({self.triangles} mesh triangles)",
-            f"start      {fmt(self.start)} {'valid' if self.is_valid(self.start) else 'INVALID'}",
-            f"goal       {fmt(self.goal)} {'valid' if self.is_valid(self.goal) else 'INVALID'}"
+            f"start      {fmt(self.start)} {self._verdict(self.start)}",
+            f"goal       {fmt(self.goal)} {self._verdict(self.goal)}"
             + (f" (tolerance {self.goal_tolerance:g})" if self.goal_tolerance else ""),
         ]
+        if isinstance(self.robot, ArmRobot):
+            lines[5:5] = self._arm_lines(self.robot)
         return "\n".join(lines)
+
+    def _verdict(self, q: np.ndarray) -> str:
+        why = self.why_invalid(q)
+        return f"INVALID ({why})" if why else "valid"
+
+    def _arm_lines(self, arm: ArmRobot) -> list[str]:
+        lo, hi = self.space.lower, self.space.upper
+        lines = [f"coordinate {name:<24} [{lo[i]:.4g}, {hi[i]:.4g}]" for i, name in enumerate(arm.coordinate_names)]
+        lines.append(f"links      {', '.join(arm.link_names)}")
+        how = (
+            "every link pair the SRDF does not disable"
+            if arm.self_pairs_from == "srdf"
+            else "no SRDF: every pair of links not joined by one joint"
+        )
+        lines.append(f"self pairs {len(arm.self_pairs)} shape pairs tested ({how}; rigidly joined links skipped)")
+        return lines
 
 
 def fmt(v: Any) -> str:
@@ -142,7 +177,7 @@ def build_scene(
     name: str,
     description: str,
     path: Path | None,
-    robot: Robot,
+    robot: Robot | ArmRobot,
     space: StateSpace,
     start: np.ndarray,
     goal: np.ndarray,
@@ -153,5 +188,9 @@ def build_scene(
     """A scene with its FCL checker (``checker_options``: ``motion``, ``resolution``,
     ``contact_tolerance``; see :class:`~oirrt3d.collision.FCLChecker`).
     """
-    checker = FCLChecker(space, robot, obstacles, **checker_options)
+    checker: FCLChecker | ArmChecker
+    if isinstance(robot, ArmRobot):
+        checker = ArmChecker(robot, obstacles, **checker_options)
+    else:
+        checker = FCLChecker(space, robot, obstacles, **checker_options)
     return Scene(name, description, path, robot, space, start, goal, goal_tolerance, obstacles, checker)

@@ -16,11 +16,15 @@ import numpy as np
 from oirrt3d.geometry import rpy_matrix, rpy_quaternion
 from oirrt3d.obstacles import Obstacle, make_mesh, make_primitive
 from oirrt3d.robot import DOFS, PLANAR_DOFS, SHAPES, TRANSLATION, WEIGHTS, Robot, dof_space
+from oirrt3d.robots.arm import BASES, ArmRobot, build_arm
+from oirrt3d.robots.model import RobotFileError, load_urdf
 from oirrt3d.scene import Scene, SceneError, build_scene, fmt, load_mesh
 from oirrt3d.space import StateSpace, normalise_quaternion, wrap_angle
 
 _TOP = {"name", "description", "robot", "space", "problem", "obstacles"}
 _ROBOT = {"shape", "radius", "mesh", "dofs", "z", "solid"}
+_URDF_ROBOT = {"shape", "urdf", "srdf", "packages", "group", "fixed", "base"}
+_BASE = {"position", "rpy", "moves"}
 _SPACE = {"lower", "upper", "weights"}
 _PROBLEM = {"start", "goal", "goal_tolerance"}
 _GEOMETRY = ("mesh", "box", "sphere", "cylinder")
@@ -109,8 +113,15 @@ def load_toml(path: Path, **checker_options: Any) -> Scene:
     name = top.string("name", path.stem)
     description = top.string("description", "")
 
-    rob = _Reader(path, top.required("robot"), "robot", _ROBOT)
-    shape = rob.string("shape", choices=SHAPES)
+    table = top.required("robot")
+    if isinstance(table, dict) and table.get("shape") == "urdf":
+        arm, space, start, goal = _urdf_robot(path, top)
+        pr = _Reader(path, top.required("problem"), "problem", _PROBLEM)
+        tol = pr.number("goal_tolerance", 0.0, minimum=0.0)
+        return build_scene(name, description, path, arm, space, start, goal, tol, _obstacles(path, top),
+                           **checker_options)  # fmt: skip
+    rob = _Reader(path, table, "robot", _ROBOT)
+    shape = rob.string("shape", choices=(*SHAPES, "urdf"))
     dofs = rob.string("dofs", choices=tuple(DOFS))
     z = rob.number("z", 0.0)
     if rob.has("z") and dofs not in PLANAR_DOFS:
@@ -134,12 +145,94 @@ def load_toml(path: Path, **checker_options: Any) -> Scene:
     pr = _Reader(path, top.required("problem"), "problem", _PROBLEM)
     tol = pr.number("goal_tolerance", 0.0, minimum=0.0)
 
+    obstacles = _obstacles(path, top)
+    return build_scene(name, description, path, robot, space, start, goal, tol, obstacles, **checker_options)
+
+
+def _obstacles(path: Path, top: _Reader) -> list[Obstacle]:
     tables = top.table.get("obstacles", [])
     if not isinstance(tables, list):
         raise top.error("obstacles", "expected an array of tables ([[obstacles]])")
-    obstacles = [_obstacle(path, i, t) for i, t in enumerate(tables)]
+    return [_obstacle(path, i, t) for i, t in enumerate(tables)]
 
-    return build_scene(name, description, path, robot, space, start, goal, tol, obstacles, **checker_options)
+
+def _urdf_robot(path: Path, top: _Reader) -> tuple[ArmRobot, StateSpace, np.ndarray, np.ndarray]:
+    """A ``shape = "urdf"`` robot table, the optional ``[space]`` (a planar base's bounds,
+    weights) and the problem's start and goal (joint vectors or SRDF group states).
+    """
+    rob = _Reader(path, top.required("robot"), "robot", _URDF_ROBOT)
+    try:
+        packages = {k: path.parent / v for k, v in _string_table(rob, "packages").items()}
+        srdf = path.parent / rob.string("srdf") if rob.has("srdf") else None
+        model = load_urdf(path.parent / rob.string("urdf"), packages, srdf)
+    except RobotFileError as exc:
+        raise SceneError(f"{path}: robot: {exc}") from None
+    group = rob.table.get("group")
+    if group is not None and not (
+        isinstance(group, str) or (isinstance(group, list) and all(isinstance(g, str) for g in group))
+    ):
+        raise rob.error("group", f"expected an SRDF group name or a list of joint names, got {group!r}")
+    fixed = rob.table.get("fixed", {})
+    if not isinstance(fixed, dict) or not all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in fixed.values()
+    ):
+        raise rob.error("fixed", f"expected a table of joint = number, got {fixed!r}")
+    base = _Reader(path, rob.table.get("base", {}), "robot.base", _BASE)
+    pose = np.eye(4)
+    pose[:3, :3] = rpy_matrix(base.vector("rpy", 3, [0.0, 0.0, 0.0]))
+    pose[:3, 3] = base.vector("position", 3, [0.0, 0.0, 0.0])
+    moves = base.string("moves", "fixed", choices=BASES)
+    bounds: tuple[list[float], list[float]] | None = None
+    sp = _Reader(path, top.table.get("space", {}), "space", _SPACE)
+    if moves == "planar":
+        bounds = (sp.vector("lower", 2).tolist(), sp.vector("upper", 2).tolist())
+        if np.any(np.array(bounds[0]) >= np.array(bounds[1])):
+            raise sp.error("upper", "expected upper > lower for the base's x and y")
+    elif sp.has("lower") or sp.has("upper"):
+        raise sp.error("lower", "a fixed-base robot's bounds are its joint limits (give space.weights only)")
+    try:
+        arm = build_arm(model, group, fixed, pose, moves, bounds)
+        if sp.has("weights"):
+            weights = sp.vector("weights", arm.dimension, positive=True).tolist()
+            arm = build_arm(model, group, fixed, pose, moves, bounds, weights)
+    except RobotFileError as exc:
+        raise SceneError(f"{path}: robot: {exc}") from None
+    space = arm.space
+    start, goal = (_arm_state(path, top, arm, key) for key in ("start", "goal"))
+    return arm, space, start, goal
+
+
+def _arm_state(path: Path, top: _Reader, arm: ArmRobot, key: str) -> np.ndarray:
+    """``problem.start`` or ``problem.goal`` of a URDF robot: numbers, or an SRDF group state."""
+    pr = _Reader(path, top.required("problem"), "problem", _PROBLEM)
+    space, value = arm.space, pr.required(key)
+    if isinstance(value, str):
+        states = arm.model.semantics.group_states
+        if value not in states:
+            raise pr.error(key, f"{value!r} is not an SRDF group_state (there are: {', '.join(states) or 'none'})")
+        if arm.base == "planar":
+            raise pr.error(key, "a planar base needs x, y, yaw: give the state as numbers")
+        missing = [j for j in arm.joint_names if j not in states[value]]
+        if missing:
+            raise pr.error(key, f"group_state {value!r} has no value for {', '.join(missing)}")
+        q = np.array([states[value][j] for j in arm.joint_names])
+    else:
+        q = pr.vector(key, space.dimension)
+    if arm.base == "planar":
+        q[2] = wrap_angle(float(q[2]))
+    if not space.contains(q):
+        names = arm.coordinate_names
+        out = [f"{names[i]} = {q[i]:.4g} not in [{space.lower[i]:.4g}, {space.upper[i]:.4g}]"
+               for i in np.flatnonzero((q < space.lower) | (q > space.upper))]  # fmt: skip
+        raise pr.error(key, f"{fmt(q)} is outside the joint limits: {'; '.join(out)}")
+    return q
+
+
+def _string_table(r: _Reader, key: str) -> dict[str, str]:
+    value = r.table.get(key, {})
+    if not isinstance(value, dict) or not all(isinstance(v, str) for v in value.values()):
+        raise r.error(key, f'expected a table of NAME = "folder", got {value!r}')
+    return value
 
 
 def _space_and_ends(path: Path, top: _Reader, robot: Robot) -> tuple[StateSpace, np.ndarray, np.ndarray]:

@@ -41,6 +41,7 @@ MODULES = {
     "oirrt3d.planners": "planners",
     "oirrt3d.meshes": "world",
     "oirrt3d.robot": "world",
+    "oirrt3d.robots": "world",
     "oirrt3d.obstacles": "world",
     "oirrt3d.collision": "collision",
     "oirrt3d.scene": "scenes",

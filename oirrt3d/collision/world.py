@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Protocol
 
 import fcl
 import numpy as np
@@ -70,6 +71,15 @@ def world_box(ob: Obstacle) -> list[float]:
         axis = R[:, 2]
         half = np.abs(axis) * h + radius * np.sqrt(np.clip(1.0 - axis * axis, 0.0, None))
     return (c - half).tolist() + (c + half).tolist()
+
+
+class QueryBuffers(Protocol):
+    """FCL's request and result objects that a query reuses (one set per checker)."""
+
+    request: fcl.CollisionRequest
+    result: fcl.CollisionResult
+    distance_request: fcl.DistanceRequest
+    distance_result: fcl.DistanceResult
 
 
 class QueryObjects:
@@ -128,7 +138,7 @@ class Obstacles:
         return self._direct is None
 
     def collide(
-        self, obj: fcl.CollisionObject, lo: list[float], hi: list[float], queries: QueryObjects, stats: CheckStats
+        self, obj: fcl.CollisionObject, lo: list[float], hi: list[float], queries: QueryBuffers, stats: CheckStats
     ) -> bool:
         """Does ``obj``, placed inside the box from ``lo`` to ``hi``, touch an obstacle?"""
         clock = time.perf_counter
@@ -157,7 +167,7 @@ class Obstacles:
         """
         return np.all(low_neg_high[:, None, :] <= self._signs, axis=2)
 
-    def distance(self, obj: fcl.CollisionObject, queries: QueryObjects, stats: CheckStats) -> float:
+    def distance(self, obj: fcl.CollisionObject, queries: QueryBuffers, stats: CheckStats) -> float:
         """FCL's distance from ``obj`` to the nearest obstacle (<= 0 in contact).
 
         Against one obstacle (an OMPL.app environment) a direct query; among several, FCL's

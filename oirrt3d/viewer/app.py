@@ -17,6 +17,7 @@ import viser.uplot
 from oirrt3d.loader import load_scene, scene_name, shipped_scenes
 from oirrt3d.planners import DEFAULT, planner_names
 from oirrt3d.results import PlanResult, cost_at, result_json
+from oirrt3d.robot import Robot
 from oirrt3d.scene import Scene, SceneError
 from oirrt3d.viewer.session import (
     EdgeChunker,
@@ -202,6 +203,8 @@ class Session:
             scene = load_scene(name, validate=False)
         except (SceneError, ValueError, OSError) as exc:
             return self._not_opened(str(name), exc)
+        if scene.robot.shape == "urdf":
+            return self._not_opened(str(name), "the viewer does not draw URDF robots yet: plan with `oirrt3d plan`")
         self.scene = scene
         self.start, self.goal = scene.start.copy(), scene.goal.copy()
         s = self.client.scene
@@ -231,6 +234,7 @@ class Session:
         self.markers = {}
         for key in ("start", "goal"):
             q = getattr(self, key)
+            assert isinstance(scene.robot, Robot)  # URDF robots were turned away above
             R, t = scene.robot.pose(q)
             gizmo = s.add_transform_controls(
                 f"/{key}", scale=self.handle_scale, disable_rotations=True, position=tuple(t), depth_test=False
@@ -255,6 +259,7 @@ class Session:
 
     def _draw_robot(self, key: str, valid: bool) -> None:
         robot = self.current.robot
+        assert isinstance(robot, Robot)
         q = getattr(self, key)
         R, t = robot.pose(q)
         colour = COLOURS[key] if valid else COLOURS["invalid"]

@@ -1,0 +1,499 @@
+"""The checker of an articulated robot (a URDF arm, on a fixed or planar base) among obstacles.
+
+Each collision shape of the robot (:class:`~oirrt3d.robots.arm.Part`) is one FCL object, moved
+to its link's pose at each query; the obstacles are the scene's, in the same FCL layer as a
+rigid body's (:class:`~oirrt3d.collision.world.Obstacles`, solid meshes with inside tests).
+
+A state is valid when it is inside the joint limits, no shape touches an obstacle's surface or
+lies wholly inside a solid obstacle (or holds an obstacle wholly inside it), and no pair of
+shapes in ``robot.self_pairs`` touches.
+
+A segment is certified by conservative advancement, as OMPL.app and FCL do for rigid bodies but
+per shape: along ``a -> b`` no point of shape ``i`` moves further than ``B_i = motion[i] @ |dq|``
+(:meth:`~oirrt3d.robots.arm.ArmRobot.motion_bound`), so a shape at clearance ``d`` from the
+obstacles is free for the next ``d / B_i`` of the segment, and a pair of shapes ``d`` apart
+for ``d / (B_i + B_j)``. Each shape and pair keeps its own horizon; the segment advances to the
+nearest one and only what has run out is measured again. A shape that comes closer than
+``contact_tolerance`` counts as a collision. With no surface contact along the motion no shape
+can pass into a solid, so the inside tests are needed at the ends only.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TypeVar
+
+import fcl
+import numpy as np
+
+from oirrt3d.collision.distance import Contact
+from oirrt3d.collision.world import Obstacles, SolidObstacles, bvh
+from oirrt3d.meshes import Solid, component_points
+from oirrt3d.obstacles import Obstacle
+from oirrt3d.robots.arm import ArmRobot, Part
+from oirrt3d.validity import CheckerBase, CheckerSpecs, CheckStats, LastValid, bisect_last_valid
+
+T = TypeVar("T")
+PROBES = (0.5, 0.25, 0.75)
+"""Where a segment is probed with state checks before advancement, bisection order."""
+
+
+def part_geometry(part: Part) -> fcl.CollisionGeometry:
+    """The part's exact FCL geometry (primitives as FCL's primitives; URDF cylinders lie along
+    local z, as FCL's do).
+    """
+    g = part.geometry
+    if g.kind == "box":
+        return fcl.Box(*g.size)
+    if g.kind == "sphere":
+        return fcl.Sphere(g.size[0])
+    if g.kind == "cylinder":
+        return fcl.Cylinder(g.size[0], g.size[1])
+    return bvh(g.mesh.vertices, g.mesh.faces)
+
+
+@dataclass(frozen=True, eq=False)
+class ArmWorld:
+    """An arm among obstacles, in FCL: built once, read-only, shared by every clone of a checker.
+
+    Attributes
+    ----------
+    robot : ArmRobot
+    obstacle_list : list of Obstacle
+    obstacles : Obstacles
+    solids : SolidObstacles
+    geometries : list of fcl.CollisionGeometry
+        One per part.
+    part_points : list of (c, 3) float
+        One point of each connected piece of each part, in the part's frame (its inside test
+        against solid obstacles).
+    part_solids : list of Solid or None
+        A closed mesh part's inside test (part frame), for obstacles small enough to lie inside it.
+    inner_points : (r, 3) float
+        Points of the obstacle pieces small enough to lie wholly inside some part, world frame.
+    """
+
+    robot: ArmRobot
+    obstacle_list: list[Obstacle]
+    obstacles: Obstacles
+    solids: SolidObstacles
+    geometries: list
+    part_points: list[np.ndarray]
+    part_solids: list[Solid | None]
+    inner_points: np.ndarray
+
+    @classmethod
+    def build(cls, robot: ArmRobot, obstacles: list[Obstacle]) -> ArmWorld:
+        """The FCL geometry and inside-test data of ``robot`` among ``obstacles``."""
+        fcl_obstacles = Obstacles(obstacles)
+        geometries = [part_geometry(p) for p in robot.parts]
+        points, solids = [], []
+        for p in robot.parts:
+            g = p.geometry
+            points.append(component_points(g.mesh) if g.kind == "mesh" else np.zeros((1, 3)))
+            solids.append(Solid(g.mesh) if g.kind == "mesh" and g.mesh.is_watertight else None)
+        widest = 2.0 * max((p.radius for p, s in zip(robot.parts, solids, strict=True) if s is not None), default=0.0)
+        inner = [np.zeros((0, 3))]
+        for o, box in zip(obstacles, fcl_obstacles.boxes, strict=True):
+            if np.all(box[3:] - box[:3] <= widest):
+                inner.append(o.reference_points())
+        return cls(robot, list(obstacles), fcl_obstacles, SolidObstacles(obstacles), geometries, points, solids,
+                   np.vstack(inner))  # fmt: skip
+
+    def extent(self) -> float:
+        """The diagonal of a box that holds the obstacles and everywhere the robot can reach."""
+        robot = self.robot
+        base = robot.base_pose[:3, 3]
+        reach = robot.reach
+        lo, hi = base - reach, base + reach
+        if robot.base == "planar":
+            corners = np.array([[*robot.space.lower[:2], 0.0], [*robot.space.upper[:2], 0.0]])
+            world = corners @ robot.base_pose[:3, :3].T + base
+            lo, hi = np.minimum(lo, world.min(axis=0) - reach), np.maximum(hi, world.max(axis=0) + reach)
+        if len(self.obstacles):
+            lo = np.minimum(lo, self.obstacles.boxes[:, :3].min(axis=0))
+            hi = np.maximum(hi, self.obstacles.boxes[:, 3:].max(axis=0))
+        return float(np.linalg.norm(hi - lo))
+
+
+class _Queries:
+    """What one checker's FCL queries write: never shared between threads."""
+
+    def __init__(self, world: ArmWorld) -> None:
+        self.objects = [fcl.CollisionObject(g, fcl.Transform()) for g in world.geometries]
+        self.request = fcl.CollisionRequest()
+        self.result = fcl.CollisionResult()
+        self.distance_request = fcl.DistanceRequest()
+        # at -inf python-fcl leaves the result alone instead of copying nearest points into it
+        self.distance_result = fcl.DistanceResult(-math.inf)
+
+
+class ArmChecker(CheckerBase):
+    """State, segment and distance queries for an :class:`~oirrt3d.robots.arm.ArmRobot` among
+    obstacles, with python-fcl (the :class:`~oirrt3d.validity.Checker` of a URDF scene).
+
+    Parameters
+    ----------
+    robot : ArmRobot
+    obstacles : list of Obstacle
+    motion : {"certified", "discrete"}
+        ``"certified"`` (default): conservative advancement, never a segment called free that
+        touches anything. ``"discrete"``: states ``resolution`` apart, approximate, only when
+        asked for.
+    resolution : float, optional
+        State spacing (weighted joint-space distance) of the discrete mode and the default
+        tolerance of :meth:`last_valid`; default 0.5 % of the space's extent.
+    contact_tolerance : float, optional
+        How close a shape may come to an obstacle or another shape along a segment before it
+        counts as a collision; default 1e-4 of the world's extent (obstacles and the robot's
+        reach, in metres: not of the joint space). States are checked exactly.
+
+    Threads: one checker serves one thread at a time; :meth:`clone` gives another thread its own
+    FCL objects and counters over the same world.
+    """
+
+    def __init__(
+        self,
+        robot: ArmRobot,
+        obstacles: list[Obstacle],
+        motion: str = "certified",
+        resolution: float | None = None,
+        contact_tolerance: float | None = None,
+        *,
+        world: ArmWorld | None = None,
+    ) -> None:
+        from oirrt3d.collision.checker import MOTION_MODES
+
+        if motion not in MOTION_MODES:
+            raise ValueError(f"motion: expected one of {MOTION_MODES}, got {motion!r}")
+        self.robot, self.space = robot, robot.space
+        self.world = world if world is not None else ArmWorld.build(robot, obstacles)
+        self.obstacles = self.world.obstacle_list
+        self.motion = motion
+        self.resolution = float(resolution) if resolution else 0.005 * self.space.extent
+        self.contact_tolerance = float(contact_tolerance) if contact_tolerance else 1e-4 * self.world.extent()
+        self._options = (motion, resolution, contact_tolerance)
+        self.stats = CheckStats()
+        self.specs = CheckerSpecs(
+            certified_motions=motion == "certified", batched_motions=False, clearance=True, clearance_gradient=True
+        )
+        self._q = _Queries(self.world)
+        self._stamps, self._version = [-1] * len(robot.parts), 0
+        self._pairs = [tuple(p) for p in robot.self_pairs.tolist()]
+        # bounding spheres about each shape's origin: a pair farther apart than their radii
+        # cannot touch, and their gap bounds the pair's distance from below
+        self._radii = np.array([p.radius for p in robot.parts])
+        self._pairs_array = robot.self_pairs
+        self._pair_index = (robot.self_pairs[:, 0], robot.self_pairs[:, 1])
+        self._pair_radii = self._radii[self._pair_index[0]] + self._radii[self._pair_index[1]]
+        self._boxes = self.world.obstacles.boxes
+        # parts that no state moves (a fixed base) keep one clearance: left out of clearance
+        # queries, whose gradient they could only zero
+        self._moving = [i for i in range(len(robot.parts)) if robot.motion[i].any()]
+        self._lower, self._upper = self.space.lower.tolist(), self.space.upper.tolist()
+        self._margin = self.world.obstacles.margin
+
+    def clone(self) -> ArmChecker:
+        """A checker over the same (shared, read-only) world with its own FCL objects and counters."""
+        return ArmChecker(self.robot, self.obstacles, *self._options, world=self.world)
+
+    # ------------------------------------------------------------------ placing
+    def _place(self, q: np.ndarray) -> np.ndarray:
+        """The parts' poses at ``q`` ``(P, 4, 4)``; each FCL object is moved there when a query
+        first needs it (:meth:`_obj`): most parts are far from everything at most states.
+        """
+        self._placed = poses = self.robot.part_poses(q)
+        self._version += 1
+        return poses
+
+    def _obj(self, i: int):
+        """Part ``i``'s FCL object, at the pose of the last :meth:`_place`."""
+        obj = self._q.objects[i]
+        if self._stamps[i] != self._version:
+            pose = self._placed[i]
+            obj.setRotation(pose[:3, :3])
+            obj.setTranslation(pose[:3, 3])
+            self._stamps[i] = self._version
+        return obj
+
+    def _in_bounds(self, q: np.ndarray) -> bool:
+        for x, lo, hi in zip(q.tolist(), self._lower, self._upper, strict=True):
+            if not lo <= x <= hi:
+                return False
+        return True
+
+    # ------------------------------------------------------------------ states
+    def _touching(self, poses: np.ndarray, first_only: bool) -> list[tuple[int, int | str]]:
+        """What touches at the placed state: ``(part, obstacle index)`` and ``(part, "self:" +
+        other part)`` entries (the first only, when ``first_only``).
+        """
+        q, stats = self._q, self.stats
+        found: list[tuple[int, int | str]] = []
+        obstacles = self.world.obstacles
+        centres = poses[:, :3, 3]
+        if len(obstacles):
+            # a part can touch (or be inside, or hold) an obstacle only where its box meets one
+            r = self._radii[:, None] + self._margin
+            lo, hi = centres - r, centres + r
+            near = np.all(
+                (lo[:, None, :] <= self._boxes[None, :, 3:]) & (hi[:, None, :] >= self._boxes[None, :, :3]), axis=2
+            )
+            for i in np.flatnonzero(near.any(axis=1)).tolist():
+                obj = self._obj(i)
+                if obstacles.collide(obj, lo[i].tolist(), hi[i].tolist(), q, stats) or self._inside(i, poses[i]):
+                    found.append((i, self._which_obstacle(obj)))
+                    if first_only:
+                        return found
+        pa, pb = self._pair_index
+        gap = np.linalg.norm(centres[pa] - centres[pb], axis=1) - self._pair_radii
+        for a, b in self._pairs_array[gap <= self._margin].tolist():
+            oa, ob = self._obj(a), self._obj(b)
+            t0 = time.perf_counter()
+            hit = fcl.collide(oa, ob, q.request, q.result) > 0
+            stats.backend_time += time.perf_counter() - t0
+            if hit:
+                q.result.contacts.clear()
+                found.append((a, f"self:{b}"))
+                if first_only:
+                    return found
+        return found
+
+    def _which_obstacle(self, obj) -> int:
+        """The index of an obstacle the placed ``obj`` touches or is inside of (-1: none found)."""
+        for k, other in enumerate(self.world.obstacles.objects):
+            if fcl.collide(obj, other, self._q.request, self._q.result) > 0:
+                self._q.result.contacts.clear()
+                return k
+        return -1
+
+    def _inside(self, i: int, pose: np.ndarray) -> bool:
+        """Is part ``i`` (placed at ``pose``, touching no surface) wholly inside a solid obstacle,
+        or an obstacle piece wholly inside it?
+        """
+        world = self.world
+        R, t = pose[:3, :3], pose[:3, 3]
+        if world.solids and world.solids.contain_any(world.part_points[i] @ R.T + t):
+            return True
+        solid = world.part_solids[i]
+        if solid is not None and len(world.inner_points):
+            near = np.linalg.norm(world.inner_points - t, axis=1) <= self.robot.parts[i].radius
+            if near.any() and solid.contains((world.inner_points[near] - t) @ R).any():
+                return True
+        return False
+
+    def is_valid(self, q: np.ndarray) -> bool:
+        """True when ``q`` is inside the joint limits and the robot there touches nothing."""
+        t0 = time.perf_counter()
+        self.stats.state_checks += 1
+        try:
+            return self._in_bounds(q) and not self._touching(self._place(q), first_only=True)
+        finally:
+            self.stats.check_time += time.perf_counter() - t0
+
+    def touching(self, q: np.ndarray) -> list[str]:
+        """What touches at ``q``, in words: ``"panda_hand touches obstacles[2]"``, ``"panda_link7
+        touches panda_link2"`` (empty when ``q`` is free; limits are not looked at).
+        """
+        names, parts = self.robot.link_names, self.robot.parts
+        out = []
+        for i, what in self._touching(self._place(q), first_only=False):
+            link = names[parts[i].link]
+            if isinstance(what, str):
+                out.append(f"{link} touches {names[parts[int(what[5:])].link]}")
+            else:
+                out.append(f"{link} touches obstacles[{what}]" if what >= 0 else f"{link} is inside an obstacle")
+        return list(dict.fromkeys(out))
+
+    # ------------------------------------------------------------------ segments
+    def check_motion(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """True only when every state on the segment ``a -> b`` is valid (certified mode)."""
+        t0 = time.perf_counter()
+        self.stats.motion_checks += 1
+        try:
+            if not (self._in_bounds(a) and self._in_bounds(b)):
+                return False
+            if self._touching(self._place(b), True) or self._touching(self._place(a), True):
+                return False  # the parts are left placed at a: advancement starts there
+            if self.motion == "discrete":
+                return self._discrete(a, b)
+            # most blocked segments are blocked at one of these: a state check there costs far
+            # less than advancing to the contact
+            for s in PROBES:
+                if self._touching(self._place(self.space.interpolate(a, b, s)), True):
+                    return False
+            self._place(a)
+            return self._advance(a, b)
+        finally:
+            self.stats.check_time += time.perf_counter() - t0
+
+    def _discrete(self, a: np.ndarray, b: np.ndarray) -> bool:
+        steps = max(1, math.ceil(self.space.distance(a, b) / self.resolution))
+        for k in range(1, steps):
+            if self._touching(self._place(self.space.interpolate(a, b, k / steps)), True):
+                return False
+        return True
+
+    def _advance(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Conservative advancement from ``a`` (valid, placed) to ``b`` (valid)."""
+        bound, pair_bound = self.robot.motion_bound(a, b)
+        radii = self._radii
+        items = [(i, -1) for i in self._moving if bound[i] > 0] if len(self.world.obstacles) else []
+        speeds = [float(bound[i]) for i, _ in items]
+        for (i, j), speed in zip(self._pairs, pair_bound.tolist(), strict=True):
+            if speed > 0:
+                items.append((i, j))
+                speeds.append(speed)
+        if not items:
+            return True
+        horizon = [0.0] * len(items)
+        tol, s, last, poses = self.contact_tolerance, 0.0, 0.0, self._placed
+        while True:
+            centres = poses[:, :3, 3]
+            # what runs out before the next step would come (as far again as the last one)
+            # is measured now, so that one placement serves several items
+            due = s + (s - last)
+            for k, (i, j) in enumerate(items):
+                if horizon[k] > due:
+                    continue
+                # a bounding-sphere gap that already covers the rest of the segment settles it
+                if j < 0:
+                    gaps = self._box_gaps(centres[i]) - radii[i]
+                    gap = float(gaps.min())
+                else:
+                    gap = float(np.linalg.norm(centres[i] - centres[j])) - radii[i] - radii[j]
+                if gap >= (1.0 - s) * speeds[k]:
+                    horizon[k] = 1.0
+                    continue
+                d = self._obstacle_distance(i, gaps) if j < 0 else self._pair_distance(self._obj(i), self._obj(j))
+                if d < tol:
+                    return False
+                horizon[k] = s + d / speeds[k]
+            last, s = s, min(horizon)
+            if s >= 1.0:
+                return True
+            poses = self._place(self.space.interpolate(a, b, s))
+
+    def _box_gaps(self, p: np.ndarray) -> np.ndarray:
+        """Distance from the point ``p`` to each obstacle's world box ``(k,)``."""
+        outside = np.maximum(np.maximum(self._boxes[:, :3] - p, p - self._boxes[:, 3:]), 0.0)
+        return np.sqrt((outside * outside).sum(axis=1))
+
+    def _obstacle_distance(self, i: int, gaps: np.ndarray) -> float:
+        """FCL's distance from part ``i`` to the nearest obstacle; ``gaps (k,)`` bound each
+        obstacle's distance from below, so the obstacles are taken nearest first and those
+        that cannot beat the best so far are never asked (<= 0 in contact).
+        """
+        obj, others, q = self._obj(i), self.world.obstacles.objects, self._q
+        best, backend = math.inf, 0.0
+        for k in np.argsort(gaps).tolist():
+            if gaps[k] >= best:
+                break
+            t0 = time.perf_counter()
+            d = fcl.distance(obj, others[k], q.distance_request, q.distance_result)
+            backend += time.perf_counter() - t0
+            self.stats.backend_distances += 1
+            best = min(best, float(d))
+        self.stats.backend_time += backend
+        return best
+
+    def _pair_distance(self, o1, o2) -> float:
+        t0 = time.perf_counter()
+        d = fcl.distance(o1, o2, self._q.distance_request, self._q.distance_result)
+        self.stats.backend_time += time.perf_counter() - t0
+        self.stats.backend_distances += 1
+        return float(d)
+
+    def last_valid(self, a: np.ndarray, b: np.ndarray, tolerance: float | None = None) -> LastValid:
+        """How far along ``a -> b`` the robot stays free, to within ``tolerance`` (weighted
+        joint-space distance, default ``resolution``): bisection with :meth:`check_motion`.
+        """
+        tol = self.resolution if tolerance is None else float(tolerance)
+        return bisect_last_valid(self.check_motion, self.space, a, b, tol)
+
+    # ------------------------------------------------------------------ distances
+    def _distance_query(self, query: Callable[[np.ndarray], T], q: np.ndarray) -> T:
+        t0 = time.perf_counter()
+        self.stats.distance_queries += 1
+        try:
+            return query(q)
+        finally:
+            self.stats.check_time += time.perf_counter() - t0
+
+    def _closest(self, q: np.ndarray, with_self: bool = True):
+        """At a free ``q``: ``(distance, part, point on it, other part or -1, point on the other or
+        on the obstacle, obstacle index or -1)`` of the closest pair, world frame; None in
+        collision or with nothing to be near.
+        """
+        poses = self._place(q)
+        if self._touching(poses, True):
+            return None
+        best = None
+        request = fcl.DistanceRequest(enable_nearest_points=True)
+        for i in self._moving:
+            obj = self._obj(i)
+            for k, other in enumerate(self.world.obstacles.objects):
+                res = fcl.DistanceResult()
+                d = fcl.distance(obj, other, request, res)
+                if best is None or d < best[0]:
+                    best = (d, i, np.array(res.nearest_points[0]), -1, np.array(res.nearest_points[1]), k)
+        if with_self:
+            for i, j in self._pairs:
+                res = fcl.DistanceResult()
+                d = fcl.distance(self._obj(i), self._obj(j), request, res)
+                if best is None or d < best[0]:
+                    best = (d, i, np.array(res.nearest_points[0]), j, np.array(res.nearest_points[1]), -1)
+        return best
+
+    def clearance(self, q: np.ndarray) -> float:
+        """Distance from the robot at ``q`` to the nearest obstacle or self-collision pair (0 in
+        collision, inf with neither).
+        """
+
+        def query(q: np.ndarray) -> float:
+            if not self._in_bounds(q):
+                return 0.0
+            best = self._closest(q)
+            if best is None:
+                return 0.0 if self._touching(self._place(q), True) else math.inf
+            return max(float(best[0]), 0.0)
+
+        return self._distance_query(query, q)
+
+    def nearest(self, q: np.ndarray) -> Contact | None:
+        """Closest points between the robot and the obstacles at a collision-free ``q`` (world
+        frame; None in collision or without obstacles).
+        """
+
+        def query(q: np.ndarray) -> Contact | None:
+            best = self._closest(q, with_self=False)
+            if best is None:
+                return None
+            d, _, p, _, o, k = best
+            n = p - o
+            return Contact(float(d), p, o, n / max(float(np.linalg.norm(n)), 1e-300), k)
+
+        return self._distance_query(query, q)
+
+    def clearance_gradient(self, q: np.ndarray) -> tuple[float, np.ndarray] | None:
+        """Clearance at a collision-free ``q`` and its gradient ``(n,)`` in the chart: the unit
+        normal at the closest points times the Jacobian of the robot's closest point (for a
+        self pair, the difference of the two points' Jacobians). None in collision.
+        """
+
+        def query(q: np.ndarray) -> tuple[float, np.ndarray] | None:
+            best = self._closest(q)
+            if best is None:
+                return None
+            d, i, p, j, o, _ = best
+            n = p - o
+            n = n / max(float(np.linalg.norm(n)), 1e-300)
+            parts = self.robot.parts
+            J = self.robot.point_jacobian(q, parts[i].link, p)
+            if j >= 0:
+                J = J - self.robot.point_jacobian(q, parts[j].link, o)
+            return float(d), n @ J
+
+        return self._distance_query(query, q)

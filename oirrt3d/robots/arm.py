@@ -1,0 +1,399 @@
+"""Articulated robots: a URDF tree planned in the joint space of one group, optionally on a
+planar mobile base.
+
+A state is the group's joint values in group order; with a planar base it starts with the base's
+``x, y, yaw`` (an SE(2) part, yaw wrapping). Revolute and prismatic joints are bounded real
+coordinates; a continuous joint is an SO(2) coordinate (it wraps). Every other joint is held at a
+fixed value and mimic joints follow their leaders.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import trimesh
+
+from oirrt3d.robots.kinematics import Kinematics
+from oirrt3d.robots.model import Geometry, RobotFileError, RobotModel
+from oirrt3d.space import CompoundSpace, ConfigurationSpace, SO2Space, StateSpace
+
+BASES = ("fixed", "planar")
+"""How the root link is placed: at the fixed ``base`` pose, or by ``x, y, yaw`` at the start of
+the state (on the plane of the base pose)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Part:
+    """One collision shape of the robot, as the checks see it.
+
+    Attributes
+    ----------
+    link : int
+        Index into the kinematics' ``link_names``.
+    geometry : Geometry
+    radius : float
+        The largest distance of a point of the shape from its own origin (the centre of the box
+        that holds it wherever it is).
+    reach : float
+        The largest distance of a point of the shape from its link's frame origin.
+    """
+
+    link: int
+    geometry: Geometry
+    radius: float
+    reach: float
+
+
+def _shape_radius(g: Geometry) -> float:
+    """The largest distance of a point of the exact shape from its origin."""
+    if g.kind == "box":
+        return 0.5 * float(np.linalg.norm(g.size))
+    if g.kind == "sphere":
+        return float(g.size[0])
+    if g.kind == "cylinder":
+        return float(math.hypot(g.size[0], 0.5 * g.size[1]))
+    return float(np.linalg.norm(g.mesh.vertices, axis=1).max())
+
+
+@dataclass(frozen=True, eq=False)
+class ArmRobot:
+    """A robot tree from a URDF, planned in a group's joint space.
+
+    Attributes
+    ----------
+    model : RobotModel
+    kinematics : Kinematics
+    space : StateSpace
+    base : {"fixed", "planar"}
+    base_pose : (4, 4) float
+        The root's pose (fixed base), or the plane and height the planar base moves on.
+    parts : tuple of Part
+        Every collision shape, link by link.
+    self_pairs : (p, 2) int
+        Pairs of :attr:`parts` tested for self-collision.
+    self_pairs_from : str
+        Where the pairs come from: ``"srdf"`` (all pairs of links the SRDF does not disable) or
+        ``"adjacent"`` (no SRDF: all pairs of links not joined by one joint).
+    pair_motion : (p, n) float
+        The same for the distance between the two parts of each self pair: only the joints
+        between the pair's links and their common ancestor count.
+    reach : float
+        How far a point of the robot can be from the root link's origin.
+    motion : (P, n) float
+        :meth:`motion_bound`'s coefficients: no point of part ``i`` moves further than
+        ``motion[i] @ |dq|`` along a straight step ``dq`` (the chart's: the short arc for
+        wrapping coordinates).
+    """
+
+    model: RobotModel
+    kinematics: Kinematics
+    space: StateSpace
+    base: str
+    base_pose: np.ndarray
+    parts: tuple[Part, ...]
+    self_pairs: np.ndarray
+    self_pairs_from: str
+    motion: np.ndarray
+    pair_motion: np.ndarray
+    reach: float
+
+    shape = "urdf"
+    planar = False
+    radius = 0.0
+    mesh = None
+
+    @property
+    def dofs(self) -> str:
+        """``"joints"``, or ``"planar+joints"`` on a planar base: the kind of state."""
+        return "joints" if self.base == "fixed" else "planar+joints"
+
+    @property
+    def dimension(self) -> int:
+        """Coordinates of a state, n."""
+        return self.space.dimension
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """The planned joints, in state order (after the base's three coordinates)."""
+        return self.kinematics.group
+
+    @property
+    def coordinate_names(self) -> tuple[str, ...]:
+        """Every state coordinate's name: the base's ``x, y, yaw`` if any, then the joints."""
+        return (("x", "y", "yaw") if self.base == "planar" else ()) + self.joint_names
+
+    @property
+    def link_names(self) -> tuple[str, ...]:
+        """Every link, the root first (the order of :meth:`link_pose_array`)."""
+        return self.kinematics.link_names
+
+    def _joints(self, qs: np.ndarray) -> np.ndarray:
+        return qs[:, 3:] if self.base == "planar" else qs
+
+    def _bases(self, qs: np.ndarray) -> np.ndarray | None:
+        if self.base != "planar":
+            return None
+        c, s = np.cos(qs[:, 2]), np.sin(qs[:, 2])
+        B = np.zeros((len(qs), 4, 4))
+        B[:, 0, 0], B[:, 0, 1], B[:, 1, 0], B[:, 1, 1] = c, -s, s, c
+        B[:, 2, 2] = B[:, 3, 3] = 1.0
+        B[:, 0, 3], B[:, 1, 3] = qs[:, 0], qs[:, 1]
+        return self.base_pose @ B
+
+    def link_pose_array(self, qs: np.ndarray) -> np.ndarray:
+        """World pose of every link: ``(m, n) -> (m, L, 4, 4)``, ``(n,) -> (L, 4, 4)``."""
+        qs = np.asarray(qs, dtype=float)
+        single = qs.ndim == 1
+        qs = np.atleast_2d(qs)
+        T = self.kinematics.link_poses(self._joints(qs), self._bases(qs))
+        return T[0] if single else T
+
+    def link_poses(self, q) -> dict[str, np.ndarray]:
+        """Link name -> world pose ``(4, 4)`` at the state ``q``."""
+        T = self.link_pose_array(self.space.check(q, "q"))
+        return dict(zip(self.link_names, T, strict=True))
+
+    def part_poses(self, q: np.ndarray) -> np.ndarray:
+        """World pose of each part's shape at ``q``: ``(P, 4, 4)``."""
+        T = self.link_pose_array(q)
+        return np.matmul(T[self.part_links], self.part_origins)
+
+    @cached_property
+    def part_links(self) -> np.ndarray:
+        """``(P,) int``: each part's link."""
+        return np.array([p.link for p in self.parts], dtype=int)
+
+    @cached_property
+    def part_origins(self) -> np.ndarray:
+        """``(P, 4, 4)``: each part's pose in its link's frame."""
+        return np.array([p.geometry.origin for p in self.parts]).reshape(-1, 4, 4)
+
+    def translation(self, qs: np.ndarray) -> np.ndarray:
+        """Where the last link of the group's chain is, per state: ``(m, n) -> (m, 3)`` (what a
+        picture of a path draws).
+        """
+        T = self.link_pose_array(np.atleast_2d(qs))
+        return T[:, self.tool_link, :3, 3]
+
+    @property
+    def tool_link(self) -> int:
+        """The link drawn as the path's trace: the deepest link moved by the group's last joint."""
+        return self.kinematics.tool_link
+
+    def point_jacobian(self, q: np.ndarray, link: int, point: np.ndarray) -> np.ndarray:
+        """``(3, n)``: how the world point ``point`` fixed to link ``link`` moves per unit of each
+        state coordinate at ``q`` (a planar base's ``x, y`` slide it along the base plane's
+        axes and its yaw turns it about the plane's normal through the root).
+        """
+        q = np.asarray(q, dtype=float)
+        bases = self._bases(q[None])
+        base = None if bases is None else bases[0]
+        J = self.kinematics.jacobian(self._joints(q[None])[0], link, point, base)
+        if base is None:
+            return J
+        R = self.base_pose[:3, :3]
+        yaw = np.cross(R[:, 2], point - base[:3, 3])
+        return np.hstack([R[:, :1], R[:, 1:2], yaw[:, None], J])
+
+    def motion_bound(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Along the segment ``a -> b``: how far each part can move at most ``(P,)``, and how much
+        the distance within each self pair can change at most ``(p,)``.
+        """
+        step = np.abs(self.space.log(a, b))
+        return self.motion @ step, self.pair_motion @ step
+
+    def world_mesh(self, q: np.ndarray) -> trimesh.Trimesh:
+        """Every part placed at ``q``, as one mesh (for pictures)."""
+        meshes = []
+        for pose, part in zip(self.part_poses(q), self.parts, strict=True):
+            m = part.geometry.mesh.copy()
+            m.apply_transform(pose)
+            meshes.append(m)
+        body = trimesh.util.concatenate(meshes) if meshes else trimesh.Trimesh()
+        assert isinstance(body, trimesh.Trimesh)
+        return body
+
+    def describe(self) -> str:
+        """One line about the robot, for summaries."""
+        base = "" if self.base == "fixed" else ", planar base"
+        return (
+            f"urdf {self.model.name}: {len(self.joint_names)} joints{base}, {len(self.link_names)} links, "
+            f"{len(self.parts)} collision shapes, {len(self.self_pairs)} self-collision pairs ({self.self_pairs_from})"
+        )
+
+
+def joint_space(
+    model: RobotModel, group: Sequence[str], base: str = "fixed", base_bounds=None, weights=None
+) -> StateSpace:
+    """The state space of ``group``: runs of bounded joints as real boxes, each continuous joint
+    an SO(2) part, in group order; a planar base puts SE(2)'s ``x, y`` box and yaw first.
+    ``weights`` (one per coordinate, default ones) weigh the metric.
+    """
+    n = len(group) + (3 if base == "planar" else 0)
+    w = np.ones(n) if weights is None else np.asarray(weights, dtype=float)
+    if w.shape != (n,):
+        raise ValueError(f"weights: expected {n} numbers, got {w.size}")
+    parts: list[StateSpace] = []
+    run: list[int] = []
+    lower = [model.joint(g).lower for g in group]
+    upper = [model.joint(g).upper for g in group]
+    first = n - len(group)
+
+    def close_run() -> None:
+        if run:
+            parts.append(
+                ConfigurationSpace([lower[i] for i in run], [upper[i] for i in run], w[[first + i for i in run]])
+            )
+            run.clear()
+
+    if base == "planar":
+        lo, hi = base_bounds
+        parts += [ConfigurationSpace(lo, hi, w[:2]), SO2Space(float(w[2]))]
+    for i, name in enumerate(group):
+        if model.joint(name).kind == "continuous":
+            close_run()
+            parts.append(SO2Space(float(w[first + i])))
+        else:
+            run.append(i)
+    close_run()
+    if len(parts) == 1 and isinstance(parts[0], ConfigurationSpace):
+        return parts[0]
+    return CompoundSpace(parts)
+
+
+def build_arm(
+    model: RobotModel,
+    group: str | Sequence[str] | None = None,
+    fixed: Mapping[str, float] | None = None,
+    base_pose: np.ndarray | None = None,
+    base: str = "fixed",
+    base_bounds: tuple[Sequence[float], Sequence[float]] | None = None,
+    weights: Sequence[float] | None = None,
+) -> ArmRobot:
+    """An :class:`ArmRobot` for a planning group of ``model``.
+
+    Parameters
+    ----------
+    model : RobotModel
+    group : str or sequence of str, optional
+        An SRDF group's name or a list of joint names; default every revolute, continuous and
+        prismatic joint that mimics no other, in tree order.
+    fixed : mapping of str to float, optional
+        Values of the joints outside the group (default the SRDF's group state ``"default"``
+        where it has one, else 0 or the nearest limit).
+    base_pose : (4, 4) float, optional
+        Where the root link is (fixed base) or the frame the planar base moves in.
+    base : {"fixed", "planar"}
+    base_bounds : ((2,), (2,)), optional
+        The planar base's ``x, y`` bounds (required for a planar base).
+    weights : (n,) float, optional
+        The metric's weight on each state coordinate (default ones).
+
+    Raises :class:`~oirrt3d.robots.model.RobotFileError` (a ``ValueError``) naming an unknown
+    group or joint, a fixed joint in the group, or a joint listed twice.
+    """
+    if base not in BASES:
+        raise ValueError(f"base: expected one of {BASES}, got {base!r}")
+    names = _group_joints(model, group)
+    held = _held_values(model, names, fixed)
+    if base == "planar" and base_bounds is None:
+        raise ValueError("base_bounds: a planar base needs its x, y bounds")
+    kin = Kinematics(model, names, held, np.eye(4) if base_pose is None else base_pose)
+    space = joint_space(model, names, base, base_bounds, weights)
+    parts = []
+    for i, link_name in enumerate(kin.link_names):
+        for g in model.links[link_name].geometries:
+            r = _shape_radius(g)
+            parts.append(Part(i, g, r, r + float(np.linalg.norm(g.origin[:3, 3]))))
+    link_reach = _by_link(parts, np.array([p.reach for p in parts]), len(kin.link_names))
+    joint_coeffs, base_reach = kin.motion_coefficients(link_reach)
+    if base == "planar":
+        # x, y move every point by |dxy| <= |dx| + |dy|; yaw turns it about the base's z axis
+        # through the base origin, no further than its distance from that origin.
+        base_coeffs = np.column_stack([np.ones(len(link_reach)), np.ones(len(link_reach)), base_reach])
+        joint_coeffs = np.hstack([base_coeffs, joint_coeffs])
+    motion = np.array([joint_coeffs[p.link] for p in parts]).reshape(len(parts), space.dimension)
+    pairs, origin = _self_pairs(model, kin, parts)
+    pair_motion = np.array(
+        [kin.relative_coefficients(link_reach, parts[i].link, parts[j].link) for i, j in pairs.tolist()]
+    ).reshape(len(pairs), len(names))  # fmt: skip
+    if base == "planar":  # the base moves both links alike
+        pair_motion = np.hstack([np.zeros((len(pairs), 3)), pair_motion])
+    reach = float(max((base_reach[p.link] for p in parts), default=0.0))
+    return ArmRobot(model, kin, space, base, kin.base, tuple(parts), pairs, origin, motion, pair_motion, reach)
+
+
+def _group_joints(model: RobotModel, group: str | Sequence[str] | None) -> tuple[str, ...]:
+    """The planned joints of ``group`` (see :func:`build_arm`), checked against the model."""
+    source, sem = model.source, model.semantics
+    if group is None:
+        names = tuple(j.name for j in model.joints if j.kind != "fixed" and j.mimic is None)
+    elif isinstance(group, str):
+        if group not in sem.groups:
+            known = ", ".join(sem.groups) or "none: no SRDF given"
+            raise RobotFileError(f"{source}: group {group!r} is not an SRDF group (groups: {known})")
+        names = tuple(n for n in sem.groups[group] if model.joint(n).kind != "fixed" and model.joint(n).mimic is None)
+    else:
+        names = tuple(group)
+    known_joints = set(model.joint_names)
+    for n in names:
+        if n not in known_joints:
+            raise RobotFileError(f"{source}: group: joint {n!r} is not in the URDF")
+        if model.joint(n).kind == "fixed":
+            raise RobotFileError(f"{source}: group: joint {n!r} is fixed and cannot be planned")
+        if model.joint(n).mimic is not None:
+            raise RobotFileError(f"{source}: group: joint {n!r} mimics another joint and cannot be planned")
+    if len(set(names)) != len(names):
+        raise RobotFileError(f"{source}: group: a joint is listed twice in {list(names)}")
+    if not names:
+        raise RobotFileError(f"{source}: group: no joints to plan")
+    return names
+
+
+def _held_values(model: RobotModel, group: Sequence[str], fixed: Mapping[str, float] | None) -> dict[str, float]:
+    """Values of the joints outside the group: the SRDF's "default" group state, then ``fixed``."""
+    source = model.source
+    held = dict(model.semantics.group_states.get("default", {}))
+    known_joints = set(model.joint_names)
+    for n, v in (fixed or {}).items():
+        if n not in known_joints:
+            raise RobotFileError(f"{source}: fixed: joint {n!r} is not in the URDF")
+        if n in group:
+            raise RobotFileError(f"{source}: fixed: joint {n!r} is in the planning group")
+        j = model.joint(n)
+        if j.kind != "continuous" and not j.lower - 1e-12 <= v <= j.upper + 1e-12:
+            raise RobotFileError(f"{source}: fixed: joint {n} = {v} is outside its limits {j.lower} .. {j.upper}")
+        held[n] = float(v)
+    return held
+
+
+def _by_link(parts: Sequence[Part], reach: np.ndarray, links: int) -> np.ndarray:
+    """Each link's largest part reach ``(L,)`` (0 for a link without parts)."""
+    out = np.zeros(links)
+    for p, r in zip(parts, reach, strict=True):
+        out[p.link] = max(out[p.link], r)
+    return out
+
+
+def _self_pairs(model: RobotModel, kin: Kinematics, parts: Sequence[Part]) -> tuple[np.ndarray, str]:
+    """Part pairs to test for self-collision: links the SRDF does not disable (without an SRDF,
+    links not joined by one joint), and only links that can move relative to each other.
+    """
+    sem = model.semantics
+    from_srdf = bool(sem.groups or sem.disabled)
+    adjacent = {frozenset((j.parent, j.child)) for j in model.joints}
+    disabled = sem.disabled if from_srdf else adjacent
+    movers = kin.moving_joints_above()
+    names = kin.link_names
+    pairs = []
+    for a in range(len(parts)):
+        for b in range(a + 1, len(parts)):
+            la, lb = parts[a].link, parts[b].link
+            if la == lb or frozenset((names[la], names[lb])) in disabled or movers[la] == movers[lb]:
+                continue
+            pairs.append((a, b))
+    return np.array(pairs, dtype=int).reshape(-1, 2), "srdf" if from_srdf else "adjacent"

@@ -1,0 +1,385 @@
+"""Robot descriptions: URDF (through yourdfpy) and SRDF read into one immutable model.
+
+The model keeps what planning needs and nothing of the file's XML: links with their collision
+geometry (meshes loaded, in the link frame), joints with their origins, axes, limits and mimic
+rules, and the SRDF's groups, group states and disabled collision pairs. Visual meshes are not
+read: the collision geometry is what is checked and drawn.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+JOINT_KINDS = ("revolute", "continuous", "prismatic", "fixed")
+"""The joint kinds of an arm's tree (a planar or floating base is the scene's ``base``)."""
+
+
+class RobotFileError(ValueError):
+    """A URDF or SRDF that cannot be used; the message names the file and what is wrong."""
+
+
+@dataclass(frozen=True, eq=False)
+class Geometry:
+    """One collision shape of a link.
+
+    Attributes
+    ----------
+    kind : {"mesh", "box", "cylinder", "sphere"}
+    size : (k,) float
+        Box sides (3), cylinder radius and length (2), sphere radius (1); empty for a mesh.
+    origin : (4, 4) float
+        Pose of the shape in the link frame.
+    mesh : trimesh.Trimesh
+        The shape as triangles in the link frame (a mesh's own, scaled; a tessellation for a
+        primitive, for drawing and for bounds).
+    """
+
+    kind: str
+    size: np.ndarray
+    origin: np.ndarray
+    mesh: trimesh.Trimesh
+
+
+@dataclass(frozen=True, eq=False)
+class Link:
+    """A link and its collision shapes (none for a frame-only link such as a tool point)."""
+
+    name: str
+    geometries: tuple[Geometry, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class Joint:
+    """A joint of the tree.
+
+    Attributes
+    ----------
+    name, kind, parent, child : str
+    origin : (4, 4) float
+        The child frame at joint value 0, in the parent link's frame.
+    axis : (3,) float
+        Unit axis in the child frame (revolute, continuous, prismatic).
+    lower, upper : float
+        Limits (radians or metres); ``-pi, pi`` for a continuous joint, 0 for a fixed one.
+    velocity : float
+        The URDF's velocity limit (``inf`` when not given).
+    mimic : (str, float, float) or None
+        ``(joint, multiplier, offset)``: this joint's value is ``multiplier * q[joint] + offset``.
+    """
+
+    name: str
+    kind: str
+    parent: str
+    child: str
+    origin: np.ndarray
+    axis: np.ndarray
+    lower: float
+    upper: float
+    velocity: float
+    mimic: tuple[str, float, float] | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class Semantics:
+    """What an SRDF adds: groups (joint names, in order), named states, and the link pairs not
+    to test for self-collision.
+    """
+
+    groups: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    group_states: Mapping[str, dict[str, float]] = field(default_factory=dict)
+    disabled: frozenset[frozenset[str]] = frozenset()
+
+
+@dataclass(frozen=True, eq=False)
+class RobotModel:
+    """A robot description: its links and joints in tree order from the root.
+
+    Attributes
+    ----------
+    name : str
+    root : str
+        The link no joint leads to.
+    links : dict of str to Link
+    joints : tuple of Joint
+        Every joint, parents before children.
+    semantics : Semantics
+    source : pathlib.Path or None
+    """
+
+    name: str
+    root: str
+    links: Mapping[str, Link]
+    joints: tuple[Joint, ...]
+    semantics: Semantics
+    source: Path | None = None
+
+    def joint(self, name: str) -> Joint:
+        """The joint called ``name`` (KeyError otherwise)."""
+        for j in self.joints:
+            if j.name == name:
+                return j
+        raise KeyError(name)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Every joint's name, parents first."""
+        return tuple(j.name for j in self.joints)
+
+
+def resolve_uri(uri: str, base: Path, packages: Mapping[str, Path], source: Path) -> Path:
+    """The file a URDF's mesh ``filename`` names.
+
+    ``package://NAME/rest`` goes to ``packages[NAME]/rest``; without an entry for ``NAME``, to
+    the first folder above the URDF named ``NAME`` (how a ROS package is laid out), then to
+    ``rest`` beside the URDF's folder's parent. ``file://`` and plain paths are taken relative to
+    the URDF's folder. Raises :class:`RobotFileError` naming the URI when nothing is found.
+    """
+    if uri.startswith("package://"):
+        name, _, rest = uri[len("package://") :].partition("/")
+        candidates = []
+        if name in packages:
+            candidates.append(Path(packages[name]) / rest)
+        else:
+            candidates += [parent / rest for parent in base.parents if parent.name == name]
+            candidates.append(base.parent / rest)
+        for c in candidates:
+            if c.is_file():
+                return c
+        where = f"packages.{name} = {packages[name]}" if name in packages else f"no packages entry for {name!r}"
+        raise RobotFileError(f"{source}: cannot find {uri} ({where}; see docs/scene-format.md)")
+    path = Path(uri[len("file://") :] if uri.startswith("file://") else uri)
+    path = path if path.is_absolute() else base / path
+    if not path.is_file():
+        raise RobotFileError(f"{source}: collision mesh {uri} does not exist ({path})")
+    return path
+
+
+def _geometry(collision, base: Path, packages: Mapping[str, Path], source: Path, link: str) -> Geometry:
+    g = collision.geometry
+    origin = np.eye(4) if collision.origin is None else np.asarray(collision.origin, dtype=float)
+    if g.box is not None:
+        size = np.asarray(g.box.size, dtype=float)
+        return Geometry("box", size, origin, trimesh.creation.box(extents=size))
+    if g.cylinder is not None:
+        size = np.array([g.cylinder.radius, g.cylinder.length], dtype=float)
+        return Geometry("cylinder", size, origin, trimesh.creation.cylinder(radius=size[0], height=size[1]))
+    if g.sphere is not None:
+        size = np.array([g.sphere.radius], dtype=float)
+        return Geometry("sphere", size, origin, trimesh.creation.icosphere(subdivisions=2, radius=size[0]))
+    if g.mesh is not None:
+        path = resolve_uri(g.mesh.filename, base, packages, source)
+        try:
+            mesh = trimesh.load(path, force="mesh")
+        except Exception as exc:  # trimesh raises many types for unreadable files
+            raise RobotFileError(f"{source}: link {link}: cannot read mesh {path}: {exc}") from None
+        if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+            raise RobotFileError(f"{source}: link {link}: {path} holds no triangles")
+        if g.mesh.scale is not None:
+            mesh.apply_scale(np.broadcast_to(np.asarray(g.mesh.scale, dtype=float), 3))
+        return Geometry("mesh", np.zeros(0), origin, mesh)
+    raise RobotFileError(f"{source}: link {link}: a collision element with no geometry")
+
+
+def load_urdf(
+    path: str | Path, packages: Mapping[str, str | Path] | None = None, srdf: str | Path | None = None
+) -> RobotModel:
+    """Read a URDF (and optionally its SRDF) into a :class:`RobotModel`.
+
+    Parameters
+    ----------
+    path : path
+        The URDF file.
+    packages : mapping of str to path, optional
+        Where each ROS package named in a ``package://`` URI lies (see :func:`resolve_uri`).
+    srdf : path, optional
+        The robot's SRDF: groups, group states and the link pairs not to test for
+        self-collision.
+
+    Raises :class:`RobotFileError` (a ``ValueError``) for malformed XML, no links, a link with two
+    parents or a cycle, an unsupported joint kind, a mesh that cannot be found or read, and a bad
+    SRDF.
+    """
+    import yourdfpy  # the URDF parser; only robot files need it
+
+    path = Path(path)
+    if not path.is_file():
+        raise RobotFileError(f"{path}: no such URDF file")
+    try:  # yourdfpy would recover from broken XML and read what it could: refuse it instead
+        ET.parse(path)
+    except ET.ParseError as exc:
+        raise RobotFileError(f"{path}: malformed XML: {exc}") from None
+    try:
+        urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False, load_collision_meshes=False)
+    except Exception as exc:  # lxml and yourdfpy raise their own types for bad files
+        raise RobotFileError(f"{path}: not a URDF file yourdfpy can read: {exc}") from None
+    robot = urdf.robot
+    if not robot.links:
+        raise RobotFileError(f"{path}: the URDF has no links")
+    pkgs = {k: Path(v) for k, v in (packages or {}).items()}
+    links = {}
+    for link in robot.links:
+        geoms = tuple(_geometry(c, path.parent, pkgs, path, link.name) for c in link.collisions)
+        links[link.name] = Link(link.name, geoms)
+    joints = [_joint(j, path, links) for j in robot.joints]
+    root, ordered = _tree_order(joints, links, path)
+    names = {j.name for j in ordered}
+    for j in ordered:
+        if j.mimic is not None and j.mimic[0] not in names:
+            raise RobotFileError(f"{path}: joint {j.name} mimics {j.mimic[0]!r}, which is not a joint of the URDF")
+    model = RobotModel(robot.name, root, links, ordered, Semantics(), path)
+    if srdf is not None:
+        model = RobotModel(robot.name, root, links, ordered, load_srdf(srdf, model), path)
+    return model
+
+
+def _joint(j, path: Path, links: Mapping[str, Link]) -> Joint:
+    if j.type not in JOINT_KINDS:
+        raise RobotFileError(
+            f"{path}: joint {j.name}: type {j.type!r} is not supported inside the tree "
+            f"(expected one of {', '.join(JOINT_KINDS)}; a moving base is the scene's robot.base)"
+        )
+    for end in (j.parent, j.child):
+        if end not in links:
+            raise RobotFileError(f"{path}: joint {j.name}: link {end!r} is not defined")
+    origin = np.eye(4) if j.origin is None else np.asarray(j.origin, dtype=float)
+    axis = np.array([1.0, 0.0, 0.0]) if j.axis is None else np.asarray(j.axis, dtype=float)
+    if j.type != "fixed":
+        norm = float(np.linalg.norm(axis))
+        if not norm > 0:
+            raise RobotFileError(f"{path}: joint {j.name}: axis is zero")
+        axis = axis / norm
+    lower = upper = 0.0
+    velocity = math.inf
+    if j.limit is not None and j.limit.velocity is not None:
+        velocity = float(j.limit.velocity)
+    if j.type == "continuous":
+        lower, upper = -math.pi, math.pi
+    elif j.type in ("revolute", "prismatic"):
+        if j.limit is None or j.limit.lower is None or j.limit.upper is None:
+            raise RobotFileError(f"{path}: joint {j.name}: a {j.type} joint needs <limit lower upper>")
+        lower, upper = float(j.limit.lower), float(j.limit.upper)
+        if not lower <= upper:
+            raise RobotFileError(f"{path}: joint {j.name}: limit lower {lower} > upper {upper}")
+    mimic = None
+    if j.mimic is not None:
+        mult = 1.0 if j.mimic.multiplier is None else float(j.mimic.multiplier)
+        offset = 0.0 if j.mimic.offset is None else float(j.mimic.offset)
+        mimic = (str(j.mimic.joint), mult, offset)
+    return Joint(j.name, j.type, j.parent, j.child, origin, axis, lower, upper, velocity, mimic)
+
+
+def _tree_order(joints: list[Joint], links: Mapping[str, Link], path: Path) -> tuple[str, tuple[Joint, ...]]:
+    """The root link and the joints parents first; a link with two parents, several roots or a
+    cycle is refused.
+    """
+    by_child: dict[str, Joint] = {}
+    for j in joints:
+        if j.child in by_child:
+            raise RobotFileError(f"{path}: link {j.child} has two parent joints ({by_child[j.child].name}, {j.name})")
+        by_child[j.child] = j
+    roots = [name for name in links if name not in by_child]
+    if not roots:
+        raise RobotFileError(f"{path}: the joints form a cycle (every link has a parent)")
+    if len(roots) > 1:
+        raise RobotFileError(f"{path}: the URDF is not one tree: links {', '.join(roots)} have no parent joint")
+    children: dict[str, list[Joint]] = {}
+    for j in joints:
+        children.setdefault(j.parent, []).append(j)
+    ordered, frontier = [], [roots[0]]
+    while frontier:
+        link = frontier.pop(0)
+        for j in children.get(link, []):
+            ordered.append(j)
+            frontier.append(j.child)
+    if len(ordered) != len(joints):
+        looped = sorted({j.name for j in joints} - {j.name for j in ordered})
+        raise RobotFileError(f"{path}: joints {', '.join(looped)} form a cycle not reached from the root")
+    return roots[0], tuple(ordered)
+
+
+def load_srdf(path: str | Path, model: RobotModel) -> Semantics:
+    """Read an SRDF's groups (``<joint>``, ``<chain base_link tip_link>`` and nested
+    ``<group>`` entries, in file order), group states and ``disable_collisions`` pairs, checked
+    against ``model``.
+    """
+    path = Path(path)
+    try:
+        root = ET.parse(path).getroot()
+    except FileNotFoundError:
+        raise RobotFileError(f"{path}: no such SRDF file") from None
+    except ET.ParseError as exc:
+        raise RobotFileError(f"{path}: malformed XML: {exc}") from None
+    joint_names = set(model.joint_names)
+    by_child = {j.child: j for j in model.joints}
+    raw = {g.get("name", ""): g for g in root.findall("group")}
+    groups: dict[str, tuple[str, ...]] = {}
+
+    def expand(name: str, seen: tuple[str, ...]) -> tuple[str, ...]:
+        if name in groups:
+            return groups[name]
+        if name not in raw:
+            raise RobotFileError(f"{path}: group {name!r} is not defined")
+        if name in seen:
+            raise RobotFileError(f"{path}: group {name!r} contains itself")
+        out: list[str] = []
+        for item in raw[name]:
+            if item.tag == "joint":
+                j = item.get("name", "")
+                if j not in joint_names:
+                    raise RobotFileError(f"{path}: group {name}: joint {j!r} is not in the URDF")
+                out.append(j)
+            elif item.tag == "chain":
+                out += _chain(item.get("base_link", ""), item.get("tip_link", ""), by_child, path, name)
+            elif item.tag == "group":
+                out += expand(item.get("name", ""), (*seen, name))
+        groups[name] = tuple(dict.fromkeys(out))
+        return groups[name]
+
+    for name in raw:
+        expand(name, ())
+    states = {s.get("name", ""): _group_state(s, joint_names, path) for s in root.findall("group_state")}
+    return Semantics(groups, states, _disabled(root, model, path))
+
+
+def _disabled(root: ET.Element, model: RobotModel, path: Path) -> frozenset[frozenset[str]]:
+    disabled = set()
+    for d in root.findall("disable_collisions"):
+        a, b = d.get("link1", ""), d.get("link2", "")
+        for link in (a, b):
+            if link not in model.links:
+                raise RobotFileError(f"{path}: disable_collisions: link {link!r} is not in the URDF")
+        disabled.add(frozenset((a, b)))
+    return frozenset(disabled)
+
+
+def _group_state(s: ET.Element, joint_names: set[str], path: Path) -> dict[str, float]:
+    values = {}
+    for item in s.findall("joint"):
+        j = item.get("name", "")
+        if j not in joint_names:
+            raise RobotFileError(f"{path}: group_state {s.get('name')}: joint {j!r} is not in the URDF")
+        try:
+            values[j] = float(item.get("value", "").split()[0])
+        except (ValueError, IndexError):
+            raise RobotFileError(f"{path}: group_state {s.get('name')}: joint {j}: value is not a number") from None
+    return values
+
+
+def _chain(base: str, tip: str, by_child: Mapping[str, Joint], path: Path, group: str) -> list[str]:
+    """The moving joints from ``base`` down to ``tip``."""
+    out, link = [], tip
+    while link != base:
+        if link not in by_child:
+            raise RobotFileError(f"{path}: group {group}: no chain from {base!r} to {tip!r}")
+        j = by_child[link]
+        if j.kind != "fixed":
+            out.append(j.name)
+        link = j.parent
+    return out[::-1]

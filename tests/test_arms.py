@@ -1,0 +1,339 @@
+"""URDF robots: loading, kinematics, certified checks, scene files, planners, bad input."""
+
+from __future__ import annotations
+
+import functools
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+from oracles import SCENES
+
+from oirrt3d import load_scene, plan
+from oirrt3d.collision.arm import ArmChecker
+from oirrt3d.obstacles import make_primitive
+from oirrt3d.planners import planner_names
+from oirrt3d.robots.arm import build_arm
+from oirrt3d.robots.model import RobotFileError, load_urdf
+from oirrt3d.scene import SceneError
+from oirrt3d.space import CompoundSpace
+
+yourdfpy = pytest.importorskip("yourdfpy")
+
+ROBOTS = SCENES / "robots"
+PACKAGES = {"example-robot-data": SCENES}
+
+# A small arm of primitives: a continuous base turn (SO(2)), two bounded joints, a held
+# prismatic finger and a mimic finger, several shapes on one link.
+TOY = """<?xml version="1.0"?>
+<robot name="toy">
+  <link name="base"><collision><geometry><box size="0.3 0.3 0.1"/></geometry></collision></link>
+  <link name="l1"><collision><origin xyz="0 0 0.25"/>
+    <geometry><cylinder radius="0.05" length="0.5"/></geometry></collision></link>
+  <link name="l2"><collision><origin xyz="0.2 0 0"/><geometry><box size="0.4 0.06 0.06"/></geometry></collision></link>
+  <link name="l3">
+    <collision><origin xyz="0.15 0 0"/><geometry><box size="0.3 0.05 0.05"/></geometry></collision>
+    <collision><origin xyz="0.3 0 0"/><geometry><sphere radius="0.04"/></geometry></collision>
+  </link>
+  <link name="f1"><collision><origin xyz="0.03 0 0"/>
+    <geometry><box size="0.06 0.01 0.02"/></geometry></collision></link>
+  <link name="f2"><collision><origin xyz="0.03 0 0"/>
+    <geometry><box size="0.06 0.01 0.02"/></geometry></collision></link>
+  <link name="tip"/>
+  <joint name="j1" type="continuous"><parent link="base"/><child link="l1"/><origin xyz="0 0 0.05"/>
+    <axis xyz="0 0 1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0 0 0.5"/><axis xyz="0 1 0"/>
+    <limit lower="-1.5" upper="1.5" velocity="2"/></joint>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/><origin xyz="0.4 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-2.0" upper="2.0" velocity="2"/></joint>
+  <joint name="g1" type="prismatic"><parent link="l3"/><child link="f1"/><origin xyz="0.34 0.02 0"/><axis xyz="0 1 0"/>
+    <limit lower="0" upper="0.03" velocity="0.1"/></joint>
+  <joint name="g2" type="prismatic"><parent link="l3"/><child link="f2"/><origin xyz="0.34 -0.02 0"/>
+    <axis xyz="0 -1 0"/>
+    <limit lower="0" upper="0.03" velocity="0.1"/><mimic joint="g1" multiplier="1" offset="0"/></joint>
+  <joint name="t" type="fixed"><parent link="l3"/><child link="tip"/><origin xyz="0.4 0 0"/></joint>
+</robot>
+"""
+
+TOY_SCENE = """
+name = "toy"
+[robot]
+shape = "urdf"
+urdf = "toy.urdf"
+group = ["j1", "j2", "j3"]
+fixed = {{ g1 = 0.02 }}
+base = {{ position = [0.0, 0.0, 0.1], rpy = [0.0, 0.0, 0.3] }}
+[problem]
+start = {start}
+goal = {goal}
+[[obstacles]]
+box = [0.1, 0.1, 1.2]
+position = [-0.55, 0.0, 0.6]
+"""
+
+
+@pytest.fixture
+def toy(tmp_path):
+    (tmp_path / "toy.urdf").write_text(TOY)
+
+    def make(start="[2.0, 0.3, 0.5]", goal="[-2.6, 0.3, 0.5]", name="scene.toml"):
+        path = tmp_path / name
+        path.write_text(textwrap.dedent(TOY_SCENE.format(start=start, goal=goal)))
+        return path
+
+    return make
+
+
+def panda():
+    return load_urdf(
+        ROBOTS / "panda_description/urdf/panda.urdf", PACKAGES, ROBOTS / "panda_description/srdf/panda.srdf"
+    )
+
+
+@functools.cache
+def _yourdfpy(urdf_file):
+    return yourdfpy.URDF.load(str(urdf_file), build_scene_graph=True, load_meshes=False, load_collision_meshes=False)
+
+
+def reference_poses(urdf_file, arm, q, base=None):
+    """Link poses by yourdfpy's own forward kinematics (a second implementation)."""
+    base = np.eye(4) if base is None else base
+    u = _yourdfpy(urdf_file)
+    cfg = {n: v for n, v in zip(arm.joint_names, q, strict=True)}
+    for j in arm.model.joints:
+        if j.name not in cfg and j.mimic is None and j.kind != "fixed":
+            cfg[j.name] = arm.kinematics._steps[[s.name for s in arm.kinematics._steps].index(j.name)].offset
+    u.update_cfg(cfg)
+    return {name: base @ u.get_transform(name, u.base_link) for name in arm.link_names}
+
+
+def test_the_shipped_arms_load_as_users_have_them():
+    m = panda()
+    assert m.root == "panda_link0" and len(m.joints) == 12
+    assert m.joint("panda_finger_joint2").mimic == ("panda_finger_joint1", 1.0, 0.0)
+    assert m.semantics.groups["arm"] == tuple(f"panda_joint{i}" for i in range(1, 8))
+    assert m.semantics.group_states["default"]["panda_joint4"] == pytest.approx(-2.35619)
+    arm = build_arm(m, "arm")
+    assert arm.joint_names == m.semantics.groups["arm"] and arm.self_pairs_from == "srdf"
+    assert len(arm.parts) == 17 and all(p.geometry.mesh.is_watertight for p in arm.parts)
+    ur5 = load_urdf(ROBOTS / "ur_description/urdf/ur5_robot.urdf", PACKAGES)  # Gazebo tags are ignored
+    arm5 = build_arm(ur5)
+    assert arm5.joint_names[0] == "shoulder_pan_joint" and arm5.dimension == 6 and arm5.self_pairs_from == "adjacent"
+
+
+def test_forward_kinematics_matches_yourdfpy_and_batches_match_single_states(toy):
+    rng = np.random.default_rng(0)
+    arm = build_arm(panda(), "arm")
+    qs = arm.space.sample_uniform(rng, 25)
+    batch = arm.link_pose_array(qs)
+    urdf = ROBOTS / "panda_description/urdf/panda.urdf"
+    for q, T in zip(qs[:8], batch[:8], strict=True):
+        ref = reference_poses(urdf, arm, q)
+        for i, name in enumerate(arm.link_names):
+            assert np.allclose(T[i], ref[name], atol=1e-12), name
+    assert all(np.array_equal(arm.link_pose_array(q), T) for q, T in zip(qs, batch, strict=True))
+    # a placed base, a continuous joint and a held finger with its mimic
+    scene = load_scene(toy())
+    toy_arm = scene.robot
+    assert isinstance(toy_arm.space, CompoundSpace) and toy_arm.space.components[0].dimension == 1
+    base = np.eye(4)
+    base[:3, 3] = [0.0, 0.0, 0.1]
+    c, s = np.cos(0.3), np.sin(0.3)
+    base[:2, :2] = [[c, -s], [s, c]]
+    for q in toy_arm.space.sample_uniform(rng, 5):
+        ref = reference_poses(toy().parent / "toy.urdf", toy_arm, q, base)
+        got = toy_arm.link_poses(q)
+        assert all(np.allclose(got[n], ref[n], atol=1e-12) for n in toy_arm.link_names)
+    poses = toy_arm.link_poses(scene.start)
+    assert np.allclose(poses["f1"][:3, 3] - poses["f2"][:3, 3], poses["l3"][:3, 1] * (0.04 + 2 * 0.02))
+
+
+def test_motion_bounds_hold_along_sampled_segments():
+    rng = np.random.default_rng(1)
+    arm = build_arm(panda(), "arm")
+    for _ in range(20):
+        a, b = arm.space.sample_uniform(rng, 2)
+        b = a + 0.3 * (b - a)
+        bound, pair_bound = arm.motion_bound(a, b)
+        path = np.array([arm.space.interpolate(a, b, t) for t in np.linspace(0, 1, 41)])
+        poses = arm.link_pose_array(path)
+        world = []
+        for i, part in enumerate(arm.parts):
+            shape = poses[:, part.link] @ part.geometry.origin
+            v = part.geometry.mesh.vertices
+            world.append(np.einsum("mij,vj->mvi", shape[:, :3, :3], v) + shape[:, None, :3, 3])
+            assert np.linalg.norm(world[i] - world[i][0], axis=2).max() <= bound[i] + 1e-9, part
+        for k, (i, j) in enumerate(arm.self_pairs.tolist()):
+            # every distance between a point of i and a point of j changes by at most the pair's bound
+            d = np.linalg.norm(world[i][:, ::7, None, :] - world[j][:, None, ::7, :], axis=3)
+            assert np.abs(d - d[0]).max() <= pair_bound[k] + 1e-9, (i, j)
+
+
+@pytest.mark.slow
+def test_certified_segments_hold_under_fine_sampling_and_block_where_they_should():
+    scene = load_scene("panda_shelf")
+    checker, rng = scene.checker, np.random.default_rng(2)
+    qs = scene.space.sample_uniform(rng, 300)
+    free = qs[[checker.is_valid(q) for q in qs]]
+    verdicts = []
+    for i in range(24):
+        a, b = free[i], free[i] + 0.25 * (free[i + 60] - free[i])
+        if not checker.is_valid(b):
+            continue
+        ok = checker.check_motion(a, b)
+        verdicts.append(ok)
+        if ok:
+            assert all(checker.is_valid(scene.space.interpolate(a, b, t)) for t in np.linspace(0, 1, 300))
+    assert any(verdicts) and not all(verdicts), verdicts
+    assert checker.stats.backend_distances > 0
+    discrete = load_scene("panda_shelf", motion="discrete").checker
+    assert discrete.check_motion(scene.start, scene.start) and not discrete.specs.certified_motions
+
+
+def test_self_collision_is_named_and_srdf_pairs_are_skipped(toy, tmp_path):
+    arm = build_arm(panda(), "arm")
+    checker = ArmChecker(arm, [])
+    q = np.array([-0.29, 1.04, -1.56, -2.92, -0.55, 0.73, -2.37])  # folded: the hand onto the shoulder
+    assert not checker.is_valid(q)
+    assert "panda_link1 touches panda_hand" in checker.touching(q), checker.touching(q)
+    pairs = {
+        frozenset((arm.link_names[arm.parts[i].link], arm.link_names[arm.parts[j].link])) for i, j in arm.self_pairs
+    }
+    assert frozenset(("panda_link0", "panda_link1")) not in pairs  # SRDF: adjacent
+    assert frozenset(("panda_link0", "panda_hand")) in pairs
+    # without an SRDF: every pair not joined by one joint, and `check` says so
+    path = toy()
+    r = subprocess.run([sys.executable, "-m", "oirrt3d", "check", str(path)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    for word in ("coordinate j1", "coordinate j3", "no SRDF", "links      base, l1", "start", "valid"):
+        assert word in r.stdout, (word, r.stdout)
+
+
+def test_start_and_goal_problems_are_named(toy):
+    with pytest.raises(SceneError, match=r"problem.start: .* is in collision: l3 touches obstacles\[0\]"):
+        load_scene(toy(start="[2.84, 0.3, 0.5]"))  # turned onto the post
+    with pytest.raises(SceneError, match=r"problem.goal: .*outside the joint limits: j2 = 2 not in \[-1.5, 1.5\]"):
+        load_scene(toy(goal="[0.0, 2.0, 0.0]"))
+    with pytest.raises(SceneError, match="problem.goal: expected a list of 3 numbers"):
+        load_scene(toy(goal="[0.0, 0.0]"))
+    with pytest.raises(SceneError, match="'home' is not an SRDF group_state"):
+        load_scene(toy(goal='"home"'))
+    # folded back onto itself: the pair is named
+    with pytest.raises(SceneError, match=r"problem.start: .* in collision: .*l3 touches l1|l1 touches l3"):
+        load_scene(toy(start="[2.5, 1.5, -2.0]"))
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda u: u.replace("</robot>", ""), "malformed XML|not a URDF file"),
+        (lambda u: '<?xml version="1.0"?><robot name="x"></robot>', "has no links"),
+        (lambda u: u.replace('<parent link="base"/><child link="l1"/>', '<parent link="tip"/><child link="l1"/>'),
+         "cycle|not one tree"),
+        (lambda u: u.replace('<geometry><sphere radius="0.04"/></geometry>',
+                             '<geometry><mesh filename="package://nowhere/m.stl"/></geometry>'),
+         "cannot find package://nowhere/m.stl"),
+        (lambda u: u.replace('<geometry><sphere radius="0.04"/></geometry>',
+                             '<geometry><mesh filename="missing.stl"/></geometry>'),
+         "collision mesh missing.stl does not exist"),
+    ],
+)  # fmt: skip
+def test_bad_robot_files_are_refused_with_one_line(toy, edit, message):
+    path = toy()
+    urdf = path.parent / "toy.urdf"
+    urdf.write_text(edit(TOY))
+    with pytest.raises(SceneError, match=message):
+        load_scene(path)
+    r = subprocess.run([sys.executable, "-m", "oirrt3d", "check", str(path)], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr, r.stderr
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ('group = ["j1", "j2", "j3"]', 'group = ["j1", "jx"]', "joint 'jx' is not in the URDF"),
+        ('group = ["j1", "j2", "j3"]', 'group = "arm"', "group 'arm' is not an SRDF group"),
+        ('group = ["j1", "j2", "j3"]', 'group = ["j1", "t"]', "joint 't' is fixed"),
+        ("fixed = { g1 = 0.02 }", "fixed = { gx = 0.02 }", "fixed: joint 'gx' is not in the URDF"),
+        ("fixed = { g1 = 0.02 }", "fixed = { g1 = 0.5 }", "outside its limits"),
+        ("fixed = { g1 = 0.02 }", "fixed = { j2 = 0.1 }", "is in the planning group"),
+        ('urdf = "toy.urdf"', 'urdf = "none.urdf"', "no such URDF file"),
+        ('urdf = "toy.urdf"', 'urdf = "toy.urdf"\nsrdf = "none.srdf"', "no such SRDF file"),
+        ('urdf = "toy.urdf"', 'urdf = "toy.urdf"\ndofs = "xyz"', "unknown key"),
+    ],
+)
+def test_bad_groups_and_fields_are_refused(toy, old, new, message):
+    path = toy()
+    path.write_text(path.read_text().replace(old, new))
+    with pytest.raises(SceneError, match=message):
+        load_scene(path)
+
+
+def test_srdf_groups_states_and_chains(tmp_path):
+    (tmp_path / "toy.urdf").write_text(TOY)
+    srdf = tmp_path / "toy.srdf"
+    srdf.write_text(
+        '<robot name="toy"><group name="arm"><chain base_link="base" tip_link="l3"/></group>'
+        '<group name="all"><group name="arm"/><joint name="g1"/></group>'
+        '<group_state name="up" group="arm"><joint name="j1" value="0"/><joint name="j2" value="0"/>'
+        '<joint name="j3" value="0"/></group_state>'
+        '<disable_collisions link1="l1" link2="l3" reason="Never"/></robot>'
+    )
+    m = load_urdf(tmp_path / "toy.urdf", srdf=srdf)
+    assert m.semantics.groups["arm"] == ("j1", "j2", "j3") and m.semantics.groups["all"][-1] == "g1"
+    assert frozenset(("l1", "l3")) in m.semantics.disabled
+    srdf.write_text('<robot name="toy"><group name="arm"><joint name="nope"/></group></robot>')
+    with pytest.raises(RobotFileError, match="joint 'nope' is not in the URDF"):
+        load_urdf(tmp_path / "toy.urdf", srdf=srdf)
+
+
+def test_every_planner_plans_on_an_arm_and_every_path_is_rechecked(toy):
+    scene = load_scene(toy())
+    arm = scene.robot
+    urdf = toy().parent / "toy.urdf"
+    fine = ArmChecker(arm, scene.obstacles, motion="discrete", resolution=0.002)
+    for planner, optimiser, name in planner_names():
+        r = plan(scene, planner, optimiser=optimiser, max_iterations=150, seed=0)
+        assert r.solved, name
+        assert np.allclose(r.path[0], scene.start) and np.allclose(r.path[-1], scene.goal)
+        for a, b in zip(r.path[:-1], r.path[1:], strict=True):
+            assert fine.check_motion(a, b), name  # FCL at a fine resolution, independent of the bounds
+        for q in r.path:  # the poses by yourdfpy's kinematics agree with ours
+            ref = reference_poses(urdf, arm, q, arm.base_pose)
+            assert np.allclose(arm.link_poses(q)["tip"], ref["tip"], atol=1e-12)
+
+
+@pytest.mark.slow
+def test_the_shipped_arm_scenes_plan():
+    for name in ("panda_shelf", "ur5_cell"):
+        scene = load_scene(name)
+        r = plan(scene, "ib-rrt", first_tree="connect", max_iterations=400, seed=0)
+        assert r.solved, name
+        assert all(scene.check_motion(a, b) for a, b in zip(r.path[:-1], r.path[1:], strict=True))
+
+
+def test_clearance_gradient_is_the_derivative_of_clearance():
+    m = panda()
+    arm = build_arm(m, "arm")
+    obstacles = [make_primitive("box", np.array([0.2, 0.2, 0.2]), np.eye(3), np.array([0.5, 0.3, 0.5]), "box")]
+    checker = ArmChecker(arm, obstacles)
+    rng = np.random.default_rng(4)
+    checked = 0
+    for q in arm.space.sample_uniform(rng, 60):
+        out = checker.clearance_gradient(q)
+        if out is None or out[0] < 0.02:
+            continue
+        d, g = out
+        assert d == pytest.approx(checker.clearance(q))
+        h = 1e-6
+        for k in range(arm.dimension):
+            dq = np.zeros(arm.dimension)
+            dq[k] = h
+            lo, hi = checker.clearance(q - dq), checker.clearance(q + dq)
+            assert (hi - lo) / (2 * h) == pytest.approx(g[k], abs=2e-3), (k, q)
+        checked += 1
+        if checked == 5:
+            break
+    assert checked == 5
