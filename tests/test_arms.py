@@ -337,3 +337,36 @@ def test_clearance_gradient_is_the_derivative_of_clearance():
         if checked == 5:
             break
     assert checked == 5
+
+
+def test_a_planar_base_moves_the_arm_and_bounds_hold(toy):
+    path = toy(start="[0.5, 0.5, 0.0, 2.0, 0.3, 0.5]", goal="[2.5, 1.5, 1.0, -2.6, 0.3, 0.5]")
+    text = path.read_text().replace("rpy = [0.0, 0.0, 0.3] }", 'rpy = [0.0, 0.0, 0.3], moves = "planar" }')
+    path.write_text(text + "[space]\nlower = [0.0, 0.0]\nupper = [3.0, 2.0]\n")
+    scene = load_scene(path)
+    arm = scene.robot
+    assert arm.coordinate_names[:4] == ("x", "y", "yaw", "j1") and arm.dofs == "planar+joints"
+    rng = np.random.default_rng(5)
+    for q in arm.space.sample_uniform(rng, 4):  # the base's pose, then yourdfpy's chain on it
+        c, s = np.cos(q[2]), np.sin(q[2])
+        move = np.array([[c, -s, 0, q[0]], [s, c, 0, q[1]], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+        ref = reference_poses(path.parent / "toy.urdf", arm, q[3:], arm.base_pose @ move)
+        assert all(np.allclose(arm.link_poses(q)[n], ref[n], atol=1e-12) for n in arm.link_names)
+        # the Jacobian of the tip against central differences of its position
+        tip = arm.link_names.index("tip")
+        point = arm.link_poses(q)["tip"][:3, 3]
+        J = arm.point_jacobian(q, tip, point)
+        for k in range(arm.dimension):
+            dq = np.zeros(arm.dimension)
+            dq[k] = 1e-6
+            numeric = (arm.link_poses(q + dq)["tip"][:3, 3] - arm.link_poses(q - dq)["tip"][:3, 3]) / 2e-6
+            assert np.allclose(J[:, k], numeric, atol=1e-6), k
+    a, b = arm.space.sample_uniform(rng, 2)
+    bound, _ = arm.motion_bound(a, b)
+    poses = arm.link_pose_array(np.array([arm.space.interpolate(a, b, t) for t in np.linspace(0, 1, 41)]))
+    for i, part in enumerate(arm.parts):
+        shape = poses[:, part.link] @ part.geometry.origin
+        world = np.einsum("mij,vj->mvi", shape[:, :3, :3], part.geometry.mesh.vertices) + shape[:, None, :3, 3]
+        assert np.linalg.norm(world - world[0], axis=2).max() <= bound[i] + 1e-9
+    r = plan(scene, max_iterations=300, seed=0)
+    assert r.solved and all(scene.check_motion(x, y) for x, y in zip(r.path[:-1], r.path[1:], strict=True))
