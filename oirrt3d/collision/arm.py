@@ -41,6 +41,20 @@ PROBES = (0.5, 0.25, 0.75)
 """Where a segment is probed with state checks before advancement, bisection order."""
 
 
+def hull_geometry(part: Part) -> fcl.CollisionGeometry:
+    """The part's convex hull in FCL (a primitive is its own): it holds the part, so its
+    distance to anything is a lower bound of the part's, and FCL's GJK answers it in
+    microseconds where a triangle mesh far from an obstacle takes milliseconds.
+    """
+    return _convex(part.geometry.mesh) if part.geometry.kind == "mesh" else part_geometry(part)
+
+
+def _convex(mesh) -> fcl.Convex:
+    hull = mesh.convex_hull
+    faces = np.hstack([np.full((len(hull.faces), 1), 3), hull.faces]).ravel().astype(np.int32)
+    return fcl.Convex(np.asarray(hull.vertices, dtype=float), len(hull.faces), faces)
+
+
 def part_geometry(part: Part) -> fcl.CollisionGeometry:
     """The part's exact FCL geometry (primitives as FCL's primitives; URDF cylinders lie along
     local z, as FCL's do).
@@ -65,8 +79,11 @@ class ArmWorld:
     obstacle_list : list of Obstacle
     obstacles : Obstacles
     solids : SolidObstacles
-    geometries : list of fcl.CollisionGeometry
-        One per part.
+    geometries, hulls : list of fcl.CollisionGeometry
+        One per part: its exact geometry, and its convex hull (:func:`hull_geometry`).
+    obstacle_hulls : list of fcl.CollisionObject
+        Each obstacle's convex hull (a primitive: the obstacle's own object), placed as the
+        obstacle: distances to them bound the obstacles' from below.
     part_points : list of (c, 3) float
         One point of each connected piece of each part, in the part's frame (its inside test
         against solid obstacles).
@@ -81,6 +98,8 @@ class ArmWorld:
     obstacles: Obstacles
     solids: SolidObstacles
     geometries: list
+    hulls: list
+    obstacle_hulls: list
     part_points: list[np.ndarray]
     part_solids: list[Solid | None]
     inner_points: np.ndarray
@@ -90,6 +109,11 @@ class ArmWorld:
         """The FCL geometry and inside-test data of ``robot`` among ``obstacles``."""
         fcl_obstacles = Obstacles(obstacles)
         geometries = [part_geometry(p) for p in robot.parts]
+        hulls = [hull_geometry(p) for p in robot.parts]
+        obstacle_hulls = [
+            fcl.CollisionObject(_convex(o.mesh), fcl.Transform(o.rotation, o.position)) if o.kind == "mesh" else obj
+            for o, obj in zip(obstacles, fcl_obstacles.objects, strict=True)
+        ]
         points, solids = [], []
         for p in robot.parts:
             g = p.geometry
@@ -100,8 +124,9 @@ class ArmWorld:
         for o, box in zip(obstacles, fcl_obstacles.boxes, strict=True):
             if np.all(box[3:] - box[:3] <= widest):
                 inner.append(o.reference_points())
-        return cls(robot, list(obstacles), fcl_obstacles, SolidObstacles(obstacles), geometries, points, solids,
-                   np.vstack(inner))  # fmt: skip
+        solid_obstacles = SolidObstacles(obstacles)
+        return cls(robot, list(obstacles), fcl_obstacles, solid_obstacles, geometries, hulls, obstacle_hulls, points,
+                   solids, np.vstack(inner))  # fmt: skip
 
     def extent(self) -> float:
         """The diagonal of a box that holds the obstacles and everywhere the robot can reach."""
@@ -124,6 +149,7 @@ class _Queries:
 
     def __init__(self, world: ArmWorld) -> None:
         self.objects = [fcl.CollisionObject(g, fcl.Transform()) for g in world.geometries]
+        self.hulls = [fcl.CollisionObject(g, fcl.Transform()) for g in world.hulls]
         self.request = fcl.CollisionRequest()
         self.result = fcl.CollisionResult()
         self.distance_request = fcl.DistanceRequest()
@@ -182,6 +208,10 @@ class ArmChecker(CheckerBase):
         )
         self._q = _Queries(self.world)
         self._stamps, self._version = [-1] * len(robot.parts), 0
+        self._hull_stamps = [-1] * len(robot.parts)
+        # below this hull distance the exact shape's distance is asked for (a hull may touch
+        # where the shape does not)
+        self._exact_below = 2.0 * self.contact_tolerance
         self._pairs = [tuple(p) for p in robot.self_pairs.tolist()]
         # bounding spheres about each shape's origin: a pair farther apart than their radii
         # cannot touch, and their gap bounds the pair's distance from below
@@ -219,6 +249,16 @@ class ArmChecker(CheckerBase):
             self._stamps[i] = self._version
         return obj
 
+    def _hull(self, i: int):
+        """Part ``i``'s convex hull's FCL object, at the pose of the last :meth:`_place`."""
+        obj = self._q.hulls[i]
+        if self._hull_stamps[i] != self._version:
+            pose = self._placed[i]
+            obj.setRotation(pose[:3, :3])
+            obj.setTranslation(pose[:3, 3])
+            self._hull_stamps[i] = self._version
+        return obj
+
     def _in_bounds(self, q: np.ndarray) -> bool:
         for x, lo, hi in zip(q.tolist(), self._lower, self._upper, strict=True):
             if not lo <= x <= hi:
@@ -242,17 +282,23 @@ class ArmChecker(CheckerBase):
                 (lo[:, None, :] <= self._boxes[None, :, 3:]) & (hi[:, None, :] >= self._boxes[None, :, :3]), axis=2
             )
             for i in np.flatnonzero(near.any(axis=1)).tolist():
-                obj = self._obj(i)
-                if obstacles.collide(obj, lo[i].tolist(), hi[i].tolist(), q, stats) or self._inside(i, poses[i]):
-                    found.append((i, self._which_obstacle(obj)))
+                box = lo[i].tolist(), hi[i].tolist()
+                # the hull holds the part: where it touches nothing neither does the part
+                touches = obstacles.collide(self._hull(i), *box, q, stats) and obstacles.collide(
+                    self._obj(i), *box, q, stats
+                )
+                if touches or self._inside(i, poses[i]):
+                    found.append((i, self._which_obstacle(self._obj(i))))
                     if first_only:
                         return found
         pa, pb = self._pair_index
         gap = np.linalg.norm(centres[pa] - centres[pb], axis=1) - self._pair_radii
         for a, b in self._pairs_array[gap <= self._margin].tolist():
-            oa, ob = self._obj(a), self._obj(b)
             t0 = time.perf_counter()
-            hit = fcl.collide(oa, ob, q.request, q.result) > 0
+            hit = fcl.collide(self._hull(a), self._hull(b), q.request, q.result) > 0
+            if hit:
+                q.result.contacts.clear()
+                hit = fcl.collide(self._obj(a), self._obj(b), q.request, q.result) > 0
             stats.backend_time += time.perf_counter() - t0
             if hit:
                 q.result.contacts.clear()
@@ -367,7 +413,14 @@ class ArmChecker(CheckerBase):
                 if gap >= (1.0 - s) * speeds[k]:
                     horizon[k] = 1.0
                     continue
-                d = self._obstacle_distance(i, gaps) if j < 0 else self._pair_distance(self._obj(i), self._obj(j))
+                if j < 0:
+                    d = self._obstacle_distance(i, gaps, hull=True)
+                    if d < self._exact_below:
+                        d = self._obstacle_distance(i, gaps, hull=False)
+                else:
+                    d = self._pair_distance(self._hull(i), self._hull(j))
+                    if d < self._exact_below:
+                        d = self._pair_distance(self._obj(i), self._obj(j))
                 if d < tol:
                     return False
                 horizon[k] = s + d / speeds[k]
@@ -381,12 +434,14 @@ class ArmChecker(CheckerBase):
         outside = np.maximum(np.maximum(self._boxes[:, :3] - p, p - self._boxes[:, 3:]), 0.0)
         return np.sqrt((outside * outside).sum(axis=1))
 
-    def _obstacle_distance(self, i: int, gaps: np.ndarray) -> float:
-        """FCL's distance from part ``i`` to the nearest obstacle; ``gaps (k,)`` bound each
-        obstacle's distance from below, so the obstacles are taken nearest first and those
-        that cannot beat the best so far are never asked (<= 0 in contact).
+    def _obstacle_distance(self, i: int, gaps: np.ndarray, hull: bool) -> float:
+        """FCL's distance from part ``i`` (or its hull: a lower bound) to the nearest obstacle;
+        ``gaps (k,)`` bound each obstacle's distance from below, so the obstacles are taken
+        nearest first and those that cannot beat the best so far are never asked (<= 0 in
+        contact).
         """
-        obj, others, q = self._obj(i), self.world.obstacles.objects, self._q
+        world, q = self.world, self._q
+        obj, others = (self._hull(i), world.obstacle_hulls) if hull else (self._obj(i), world.obstacles.objects)
         best, backend = math.inf, 0.0
         for k in np.argsort(gaps).tolist():
             if gaps[k] >= best:
