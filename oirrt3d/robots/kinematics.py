@@ -101,6 +101,8 @@ class Kinematics:
             steps.append(_Step(j.name, parent, child, j.origin, j.axis, j.kind, source, mult, offset, held, d1, d2))
         self._steps = tuple(steps)
         self._moving = tuple(s for s in steps if s.kind != "fixed")
+        self._parent_step = {s.child: s for s in steps}
+        self._above = self._ancestors()
 
     def _single(self, q: list[float], T: np.ndarray) -> np.ndarray:
         """:meth:`link_poses` of one state (Python floats for the joint values, the same sums
@@ -162,7 +164,7 @@ class Kinematics:
         """
         T, axes, points = self.joint_frames(q, base)
         J = np.zeros((3, self.dimension))
-        above = self._ancestors()[link]
+        above = self._above[link]
         for k, s in enumerate(self._moving):
             if s.source < 0 or s.child not in above:
                 continue
@@ -174,7 +176,7 @@ class Kinematics:
 
     def _ancestors(self) -> list[set[int]]:
         """For each link, the child links of the joints above it (itself included)."""
-        parent = {s.child: s.parent for s in self._steps}
+        parent = {child: s.parent for child, s in self._parent_step.items()}
         out = []
         for i in range(len(self.link_names)):
             chain, link = {i}, i
@@ -212,15 +214,11 @@ class Kinematics:
 
     def common_ancestor(self, a: int, b: int) -> int:
         """The deepest link above (or equal to) both ``a`` and ``b``."""
-        above_b = self._ancestors()[b]
+        above_b = self._above[b]
         link = a
         while link not in above_b:
             link = self._parent_step[link].parent
         return link
-
-    @property
-    def _parent_step(self) -> dict[int, _Step]:
-        return {s.child: s for s in self._steps}
 
     def _coefficients(self, link: int, radius: float, stop: int) -> tuple[np.ndarray, float]:
         """The joints from ``link`` up to the link ``stop``: their coefficients ``(n,)`` (see
@@ -244,7 +242,7 @@ class Kinematics:
         """For each link, the group coordinates that move it: two links with the same set keep
         their relative pose at every state.
         """
-        parent_step = {s.child: s for s in self._steps}
+        parent_step = self._parent_step
         out = []
         for link in range(len(self.link_names)):
             found, node = set(), link
