@@ -370,3 +370,19 @@ def test_a_planar_base_moves_the_arm_and_bounds_hold(toy):
         assert np.linalg.norm(world - world[0], axis=2).max() <= bound[i] + 1e-9
     r = plan(scene, max_iterations=300, seed=0)
     assert r.solved and all(scene.check_motion(x, y) for x, y in zip(r.path[:-1], r.path[1:], strict=True))
+
+
+def test_the_command_line_plans_an_arm_and_draws_it(toy, tmp_path):
+    path = toy()
+    out, png = tmp_path / "plan.json", tmp_path / "plan.png"
+    cmd = [sys.executable, "-m", "oirrt3d", "plan", str(path), "--planner", "ib-rrt", "--max-iterations", "150"]
+    r = subprocess.run([*cmd, "--out", str(out), "--png", str(png)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    import json
+
+    data = json.loads(out.read_text())
+    assert data["solved"] and len(data["path"][0]) == 3
+    from PIL import Image
+
+    pixels = np.asarray(Image.open(png).convert("L"), dtype=float)
+    assert pixels.std() > 10  # the obstacles, the arm at both ends and the tip's path
