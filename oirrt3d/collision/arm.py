@@ -34,7 +34,7 @@ from oirrt3d.collision.world import Obstacles, SolidObstacles, bvh
 from oirrt3d.meshes import Solid, component_points
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robots.arm import ArmRobot, Part
-from oirrt3d.validity import CheckerBase, CheckerSpecs, CheckStats, LastValid, bisect_last_valid
+from oirrt3d.validity import CheckerBase, CheckerSpecs, CheckStats
 
 T = TypeVar("T")
 PROBES = (0.5, 0.25, 0.75)
@@ -241,22 +241,19 @@ class ArmChecker(CheckerBase):
 
     def _obj(self, i: int):
         """Part ``i``'s FCL object, at the pose of the last :meth:`_place`."""
-        obj = self._q.objects[i]
-        if self._stamps[i] != self._version:
-            pose = self._placed[i]
-            obj.setRotation(pose[:3, :3])
-            obj.setTranslation(pose[:3, 3])
-            self._stamps[i] = self._version
-        return obj
+        return self._moved(self._q.objects, self._stamps, i)
 
     def _hull(self, i: int):
         """Part ``i``'s convex hull's FCL object, at the pose of the last :meth:`_place`."""
-        obj = self._q.hulls[i]
-        if self._hull_stamps[i] != self._version:
+        return self._moved(self._q.hulls, self._hull_stamps, i)
+
+    def _moved(self, objects: list, stamps: list[int], i: int):
+        obj = objects[i]
+        if stamps[i] != self._version:
             pose = self._placed[i]
             obj.setRotation(pose[:3, :3])
             obj.setTranslation(pose[:3, 3])
-            self._hull_stamps[i] = self._version
+            stamps[i] = self._version
         return obj
 
     def _in_bounds(self, q: np.ndarray) -> bool:
@@ -460,13 +457,6 @@ class ArmChecker(CheckerBase):
         self.stats.backend_time += time.perf_counter() - t0
         self.stats.backend_distances += 1
         return float(d)
-
-    def last_valid(self, a: np.ndarray, b: np.ndarray, tolerance: float | None = None) -> LastValid:
-        """How far along ``a -> b`` the robot stays free, to within ``tolerance`` (weighted
-        joint-space distance, default ``resolution``): bisection with :meth:`check_motion`.
-        """
-        tol = self.resolution if tolerance is None else float(tolerance)
-        return bisect_last_valid(self.check_motion, self.space, a, b, tol)
 
     # ------------------------------------------------------------------ distances
     def _distance_query(self, query: Callable[[np.ndarray], T], q: np.ndarray) -> T:
