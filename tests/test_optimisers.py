@@ -116,6 +116,11 @@ def test_gradient_single_segment_and_rank_deficient_constraints(box_3d):
     straight = np.array([[2.0, 8.0, 5.0], [8.0, 8.0, 5.0]])
     r = optimise(box_3d, straight, "gradient")
     assert np.array_equal(r.path, straight) and r.iterations == 0
+    # One interior waypoint (a 1 x 1 system): it moves toward the straight line, staying valid.
+    bent = np.array([[2.0, 5.0, 5.0], [5.0, 9.5, 5.0], [8.0, 5.0, 5.0]])
+    r = optimise(box_3d, bent, "gradient")
+    check(box_3d, bent, r)
+    assert r.iterations > 0 and r.cost < 0.9 * box_3d.space.path_length(bent)
     # Two coincident interior waypoints give identical constraint rows: the dependent one is
     # dropped and the optimiser still ends with a valid, shorter path.
     detour = np.array(DETOUR_3D, float)

@@ -113,7 +113,13 @@ class GradientDescent:
         """``-H^-1 g``: since ``H = K (x) W^2``, ``H^-1 g = K^-1 G W^-2`` with ``G = g`` as
         ``(wp, m)``, a banded solve.
         """
-        return -solveh_banded(self.K_banded, g.reshape(self.wp, self.m) / self.w2).ravel()
+        return -self.solve_K(g.reshape(self.wp, self.m) / self.w2).ravel()
+
+    def solve_K(self, B: np.ndarray) -> np.ndarray:
+        """``K^-1 B`` for ``B (wp, k)``: a banded solve."""
+        if self.wp == 1:  # LAPACK's banded solver refuses a system of one row
+            return B / self.K_banded[1, 0]
+        return solveh_banded(self.K_banded, B)
 
     # ------------------------------------------------------------------ the constrained step
     def qp_step(self, X: np.ndarray) -> np.ndarray:
@@ -149,7 +155,7 @@ class GradientDescent:
         if np.all(J @ p_free >= b - 1e-12):
             return p_free
         if self._H_inv is None:
-            K_inv = solveh_banded(self.K_banded, np.eye(self.wp))
+            K_inv = self.solve_K(np.eye(self.wp))
             self._H_inv = np.kron(K_inv, np.diag(1.0 / self.w2))
         HJ = self._H_inv @ J.T
         M = J @ HJ
