@@ -6,7 +6,6 @@ Every error is one line on stderr and exit status 2; ``plan`` exits 1 when it fo
 from __future__ import annotations
 
 import argparse
-import ast
 import json
 import math
 import sys
@@ -18,6 +17,7 @@ from oirrt3d.files import write_atomic
 from oirrt3d.loader import load_scene, shipped_scenes
 from oirrt3d.optimisers import OPTIMISERS
 from oirrt3d.planners import DEFAULT, PLANNERS, Progress, make_planner, planner_names
+from oirrt3d.planners.options import parse_option
 from oirrt3d.results import result_json
 from oirrt3d.scene import SceneError
 
@@ -47,15 +47,11 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return 0
 
 
-def _parse_option(text: str) -> tuple[str, object]:
-    key, sep, raw = text.partition("=")
-    if not sep or not key:
-        raise UsageError(f"--option: expected KEY=VALUE, got {text!r}")
+def _parse_option(text: str, flag: str) -> tuple[str, object]:
     try:
-        value = ast.literal_eval(raw)
-    except (ValueError, SyntaxError):
-        value = raw  # a bare word such as k-nearest
-    return key.replace("-", "_"), value
+        return parse_option(text, flag)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def _writable(path: str | None, flag: str) -> Path | None:
@@ -75,8 +71,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         raise UsageError(f"--time: expected a positive number of seconds, got {args.time}")
     if args.max_iterations is not None and args.max_iterations < 1:
         raise UsageError(f"--max-iterations: expected a positive integer, got {args.max_iterations}")
-    options = dict(_parse_option(o) for o in args.option)
-    optimiser_options = dict(_parse_option(o) for o in args.optimiser_option)
+    options = dict(_parse_option(o, "--option") for o in args.option)
+    optimiser_options = dict(_parse_option(o, "--optimiser-option") for o in args.optimiser_option)
     if optimiser_options and args.optimiser is None:
         raise UsageError("--optimiser-option: given without --optimiser")
     scene = load_scene(args.scene)

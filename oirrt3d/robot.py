@@ -43,6 +43,18 @@ def dof_space(dofs: str, lower, upper, weights=None) -> StateSpace:
     return {"xy-yaw": se2_space, "xyz-yaw": r3_so2_space, "se3": se3_space}[dofs](lower, upper, weights)
 
 
+def placed(meshes, poses: np.ndarray) -> trimesh.Trimesh:
+    """``meshes`` moved by ``poses`` ``(B, 4, 4)``, as one mesh (what pictures draw)."""
+    out = []
+    for mesh, pose in zip(meshes, poses, strict=True):
+        m = mesh.copy()
+        m.apply_transform(pose)
+        out.append(m)
+    body = trimesh.util.concatenate(out) if out else trimesh.Trimesh()
+    assert isinstance(body, trimesh.Trimesh)
+    return body
+
+
 @dataclass(frozen=True, eq=False)
 class Robot:
     """A rigid robot.
@@ -192,17 +204,27 @@ class Robot:
             return np.array([across, across, v[:, 2].max() - v[:, 2].min()])
         return np.full(3, 2.0 * self.radius)
 
-    def world_mesh(self, q: np.ndarray) -> trimesh.Trimesh:
-        """The robot's body placed at ``q`` (an icosphere for spheres, a tiny one for points)."""
-        R, t = self.pose(q)
+    def body_meshes(self) -> tuple[trimesh.Trimesh, ...]:
+        """The robot's shapes, each in its own frame, for drawing (:meth:`body_poses` places
+        them): the mesh, an icosphere for a sphere, none for a point.
+        """
         if self.mesh is not None:
-            body = self.mesh.copy()
-        else:
-            body = trimesh.creation.icosphere(subdivisions=2, radius=max(self.radius, 1e-3))
+            return (self.mesh,)
+        if self.shape == "sphere":
+            return (trimesh.creation.icosphere(subdivisions=2, radius=self.radius),)
+        return ()
+
+    def body_poses(self, q: np.ndarray) -> np.ndarray:
+        """World pose of each of :meth:`body_meshes` at ``q``: ``(B, 4, 4)`` (one, the frame's)."""
+        R, t = self.pose(q)
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = R, t
-        body.apply_transform(T)
-        return body
+        return T[None]
+
+    def world_mesh(self, q: np.ndarray) -> trimesh.Trimesh:
+        """The robot's body placed at ``q`` (a tiny icosphere for a point)."""
+        meshes = self.body_meshes() or (trimesh.creation.icosphere(subdivisions=2, radius=1e-3),)
+        return placed(meshes, self.body_poses(q))
 
     def describe(self) -> str:
         """One line about the robot, for summaries."""

@@ -14,7 +14,7 @@ from oracles import SCENES
 from oirrt3d import load_scene, plan
 from oirrt3d.collision.arm import ArmChecker
 from oirrt3d.obstacles import make_primitive
-from oirrt3d.planners import planner_names
+from oirrt3d.planners import make_planner, planner_names
 from oirrt3d.robots.arm import build_arm
 from oirrt3d.robots.model import RobotFileError, load_urdf
 from oirrt3d.scene import SceneError
@@ -305,13 +305,69 @@ def test_every_planner_plans_on_an_arm_and_every_path_is_rechecked(toy):
             assert np.allclose(arm.link_poses(q)["tip"], ref["tip"], atol=1e-12)
 
 
+def base_move(arm, q):
+    """The root's world pose at ``q``: the fixed base pose, or a planar base's x, y, yaw on it."""
+    if arm.base != "planar":
+        return arm.base_pose
+    c, s = np.cos(q[2]), np.sin(q[2])
+    return arm.base_pose @ np.array([[c, -s, 0, q[0]], [s, c, 0, q[1]], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+
+
+def independent_recheck(scene, path, states=120):
+    """The path re-checked without our kinematics or checker: states along it (the waypoints and
+    ``states`` more, spread by length) posed by yourdfpy's forward kinematics, every collision
+    shape as a mesh in trimesh's FCL collision managers; no shape may touch an obstacle or the
+    other shape of a tested self pair. Meshes of primitives lie inside the true shapes, so this
+    never fails a path the exact shapes would pass."""
+    from trimesh.collision import CollisionManager
+
+    arm, space = scene.robot, scene.space
+    lengths = space.distances(path[:-1], path[1:])
+    counts = np.maximum(1, np.round(states * lengths / lengths.sum())).astype(int)
+    qs = [path[0]] + [
+        space.interpolate(a, b, t)
+        for a, b, k in zip(path[:-1], path[1:], counts, strict=True)
+        for t in np.arange(1, k + 1) / k
+    ]
+    world = CollisionManager()
+    for i, ob in enumerate(scene.obstacles):
+        world.add_object(f"obstacle {i}", ob.mesh)
+    body = CollisionManager()
+    for i, part in enumerate(arm.parts):
+        body.add_object(str(i), part.geometry.mesh)
+    tested = {frozenset((str(a), str(b))) for a, b in arm.self_pairs}
+    joints = slice(3, None) if arm.base == "planar" else slice(None)
+    for q in qs:
+        poses = reference_poses(arm.model.source, arm, q[joints], base_move(arm, q))
+        for i, part in enumerate(arm.parts):
+            body.set_transform(str(i), poses[arm.link_names[part.link]] @ part.geometry.origin)
+        assert not body.in_collision_other(world), q
+        _, pairs = body.in_collision_internal(return_names=True)
+        assert not {frozenset(p) for p in pairs} & tested, q
+
+
+SHIPPED_ARMS = ("panda_shelf", "ur5_cell", "mobile_room")
+
+
 @pytest.mark.slow
-def test_the_shipped_arm_scenes_plan():
-    for name in ("panda_shelf", "ur5_cell"):
-        scene = load_scene(name)
-        r = plan(scene, "ib-rrt", first_tree="connect", max_iterations=400, seed=0)
-        assert r.solved, name
-        assert all(scene.check_motion(a, b) for a, b in zip(r.path[:-1], r.path[1:], strict=True))
+@pytest.mark.parametrize("name", SHIPPED_ARMS)
+def test_the_shipped_arm_scenes_plan_with_every_planner_and_pass_an_independent_recheck(name):
+    """Each of the three planners alone, and each optimiser on IB-RRT, to the first path (the
+    fifteen combinations are run on the toy arm above): the RRTs from RRT-Connect's first tree.
+    I-RRT* grows one tree, which in the Panda's shelf finds no path within thousands of
+    iterations (docs/performance.md), so there it is left out."""
+    scene = load_scene(name)
+    runs = [(planner, None) for planner in ("ib-rrt", "ikn-rrt", "i-rrt-star")]
+    runs += [("ib-rrt", optimiser) for optimiser in ("pruning", "shortcut", "wrapping", "gradient")]
+    for planner, optimiser in runs:
+        if planner == "i-rrt-star" and name == "panda_shelf":
+            continue
+        options = {} if planner == "i-rrt-star" else {"first_tree": "connect"}
+        runner = make_planner(scene, planner, optimiser, None, **options)
+        r = runner.solve(max_iterations=3000, seed=0, stop_when_solved=True)
+        assert r.solved, r.planner
+        assert np.array_equal(r.path[0], scene.start) and np.array_equal(r.path[-1], scene.goal)
+        independent_recheck(scene, r.path)
 
 
 def test_clearance_gradient_is_the_derivative_of_clearance():

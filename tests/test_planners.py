@@ -252,6 +252,8 @@ def test_every_optimised_planner_solves_every_scene(scene_cache, name, planner, 
     seed, cap = SCENES[name]
     if planner == "ikn-rrt":
         cap //= 3
+    if (name, planner) == ("Easy", "i-rrt-star"):
+        cap //= 2  # its first path comes at 2549; the rest of 8000 cost 30 s of rewiring per optimiser
     scene = scene_cache(name)
     result = plan(scene, planner, max_iterations=cap, seed=seed, optimiser=optimiser)
     check_result(scene.problem, result)

@@ -4,6 +4,7 @@ import os
 import shutil
 import threading
 import time
+import types
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +15,8 @@ from oirrt3d.planners import PLANNERS
 
 viser = pytest.importorskip("viser")
 
-from oirrt3d.viewer import Replay, ViewerApp  # noqa: E402
+from oirrt3d.viewer import Replay, Session, ViewerApp  # noqa: E402
+from oirrt3d.viewer.drawing import COLOURS  # noqa: E402
 from oirrt3d.viewer.session import CHUNK, EdgeChunker, PlanningJob, edges_to_world, ellipsoid_mesh  # noqa: E402
 
 ARTIFACTS = Path(__file__).resolve().parent.parent / "artifacts"
@@ -67,6 +69,201 @@ def test_planning_job_runs_off_thread_is_throttled_and_stops():
     elapsed = [r.elapsed for r in reports]
     assert all(b - a >= 0.09 for a, b in zip(elapsed[:-2], elapsed[1:-1], strict=False))  # throttled
     assert job.result is not None and job.result.stats["time"] < 3600.0
+
+
+class HeadlessTab:
+    """A tab without a browser, for a :class:`Session`: the GUI and scene of a server of its own
+    (the handles hold what a page would show), notifications and downloads kept."""
+
+    def __init__(self, server) -> None:
+        self.server, self.gui, self.scene = server, server.gui, server.scene
+        self.camera = types.SimpleNamespace(position=None, look_at=None)
+        self.client_id = -1
+        self.notifications: list = []
+        self.downloads: list = []
+
+    def atomic(self):
+        return self.server.atomic()
+
+    def add_notification(self, title, body, **_):
+        self.notifications.append((title, body))
+
+    def send_file_download(self, name, data):
+        self.downloads.append((name, data))
+
+
+@pytest.fixture
+def headless():
+    """``open(scene)`` -> a Session on that scene, in a tab without a browser."""
+    opened = []
+
+    def open_session(scene: str):
+        app = ViewerApp(scene, port=0)
+        session = Session(app, HeadlessTab(app.server))
+        opened.append((app, session))
+        assert session.open_scene(app.catalogue()[app.initial]), session.status.content
+        return session
+
+    yield open_session
+    for app, session in opened:
+        session.close()
+        app.stop()
+
+
+def finish(session):
+    """Wait for the session's planning run to end; its result."""
+    session.job.thread.join(600)
+    assert not session.job.running
+    return session.job.result
+
+
+def drawn_poses(drawing) -> np.ndarray:
+    """Where a RobotDrawing's nodes are, as poses ``(B, 4, 4)``."""
+    out = []
+    for handle in drawing.handles:
+        T = np.eye(4)
+        T[:3, :3] = viser.transforms.SO3(np.asarray(handle.wxyz)).as_matrix()
+        T[:3, 3] = handle.position
+        out.append(T)
+    return np.array(out)
+
+
+def test_a_run_in_the_viewer_is_the_run_the_cli_makes(headless):
+    """Drawing the informed set (samples and ellipsoid) at every report must not touch the
+    planner: with the same seed and iteration cap the run equals ``plan``'s, in SE(3) too."""
+    from oirrt3d.planners import plan
+
+    for scene_name in ("Easy", "default"):
+        session = headless(scene_name)
+        session.show_samples.value = session.show_ellipsoid.value = True
+        session.progress_interval = 0.0  # draw at every report
+        session.planner_pick.value = "I-RRT*"
+        session.iterations.value, session.seed.value, session.time_limit.value = "1500", "7", "3600"
+        session.plan()
+        shown = finish(session)
+        assert shown.solved and "samples" in session.nodes  # the informed set was drawn
+        cli = plan(load_scene(scene_name), "i-rrt-star", max_iterations=1500, seed=7)
+        assert shown.cost == cli.cost and shown.stats["iterations"] == cli.stats["iterations"]
+        assert np.array_equal(shown.path, cli.path)
+        assert shown.stats["informed_acceptance"] == cli.stats["informed_acceptance"]
+
+
+@pytest.mark.parametrize(
+    ("field", "text", "says"),
+    [
+        ("time_limit", "ten", "time limit (s): expected a number"),
+        ("time_limit", "", "time limit (s): expected a number"),
+        ("time_limit", "0", "time limit (s)"),
+        ("time_limit", "-2", "time limit (s)"),
+        ("time_limit", "nan", "time limit (s)"),
+        ("time_limit", "1e9", "time limit (s)"),
+        ("seed", "1.5", "seed: expected a whole number"),
+        ("seed", "x", "seed: expected a whole number"),
+        ("iterations", "0", "iterations: expected a whole number"),
+    ],
+)
+def test_a_field_without_a_valid_number_says_so_and_does_not_plan(headless, field, text, says):
+    session = headless("default")
+    getattr(session, field).value = text
+    session.plan()
+    assert session.job is None
+    assert says in session.status.content and repr(text) in session.status.content
+
+
+def test_an_arm_is_drawn_link_by_link_and_moved_by_its_joint_sliders(headless):
+    session = headless("panda_shelf")
+    robot, scene = session.current.robot, session.current
+    ends = session.ends
+    for key in ("start", "goal"):
+        drawing = ends.drawings[key]
+        assert len(drawing.handles) == len(robot.parts) == len(robot.body_meshes())
+        assert np.allclose(drawn_poses(drawing), robot.body_poses(getattr(scene, key)), atol=1e-9)
+        assert [s.label for s in ends.sliders[key]] == list(robot.coordinate_names)
+        assert [s.min for s in ends.sliders[key]] == pytest.approx(scene.lower)
+        assert [s.max for s in ends.sliders[key]] == pytest.approx(scene.upper)
+    # a joint slider moves the start, and the drawing with it (the tool frame too)
+    session.replan.value = False
+    q = scene.start.copy()
+    q[3] += 0.3
+    ends.sliders["start"][3].value = float(q[3])
+    assert np.allclose(session.start, q)
+    assert np.allclose(drawn_poses(ends.drawings["start"]), robot.body_poses(q), atol=1e-9)
+    tool = robot.link_pose_array(q)[robot.tool_link][:3, 3]
+    assert np.allclose(ends.gizmos["start"].position, tool)
+    assert ends.drawings["start"].colour == COLOURS["start"]
+    # a state in collision is drawn red, named in the status, and not planned from
+    rng = np.random.default_rng(3)
+    bad = next(x for x in scene.space.sample_uniform(rng, 200) if "touches" in scene.why_invalid(x))
+    for i, value in enumerate(bad):
+        ends.sliders["start"][i].value = float(value)
+    assert np.allclose(session.start, bad)
+    reason = scene.why_invalid(bad)
+    assert ends.drawings["start"].colour == COLOURS["invalid"]
+    assert reason in session.status.content and "touches" in session.status.content
+    session.plan()
+    assert session.job is None and "not planning" in session.status.content
+    # back to a valid start: the sliders replan on their own once they rest
+    session.replan.value = True
+    for i, value in enumerate(scene.start):
+        ends.sliders["start"][i].value = float(value)
+    assert ends.drawings["start"].colour == COLOURS["start"]
+    assert wait_for(lambda: session.job is not None), "the sliders did not replan"
+    session.stop()
+
+
+@pytest.mark.parametrize(("scene_name", "rotations"), [("piano", "yaw"), ("Easy", "se3"), ("ground", None)])
+def test_rigid_ends_have_rotation_handles_where_the_robot_turns(headless, scene_name, rotations):
+    from viser.transforms import SO3
+
+    session = headless(scene_name)
+    scene, robot = session.current, session.current.robot
+    gizmo = session.ends.gizmos["goal"]
+    assert gizmo.disable_rotations == (rotations is None)
+    session.replan.value = False
+    turn = SO3.from_rpy_radians(0.2, -0.3, 1.1)
+    target = 0.5 * (scene.robot.translation(scene.lower[None])[0] + scene.robot.translation(scene.upper[None])[0])
+    gizmo.position, gizmo.wxyz = tuple(target), tuple(turn.wxyz)
+    session.ends.dragged("goal", "end")
+    q = session.goal
+    R, t = robot.pose(q)
+    if robot.planar:
+        assert np.allclose(t[:2], target[:2]) and t[2] == pytest.approx(robot.z)
+    else:
+        assert np.allclose(t, target)
+    if rotations == "yaw":
+        assert q[robot.rotation_dofs[0]] == pytest.approx(1.1)  # the turn's yaw, the rest dropped
+    elif rotations == "se3":
+        assert np.allclose(R, turn.as_matrix(), atol=1e-9)
+    # the gizmo snaps to the state it stands for, and the robot is drawn there
+    assert np.allclose(gizmo.position, t) and np.allclose(SO3(np.asarray(gizmo.wxyz)).as_matrix(), R, atol=1e-9)
+    assert np.allclose(drawn_poses(session.ends.drawings["goal"])[:, :3, 3], robot.body_poses(q)[:, :3, 3])
+
+
+@pytest.mark.parametrize("scene_name", ["default", "piano", "ur5_cell"])
+def test_the_path_slider_and_play_move_the_robot_along_the_path(headless, scene_name):
+    from oirrt3d.viewer.session import state_along
+
+    session = headless(scene_name)
+    player = session.player
+    assert player.play_button.disabled and player.state(0.5) is None
+    session.iterations.value, session.seed.value = "3000", "1"
+    session.plan()
+    result = finish(session)
+    assert result.solved and np.array_equal(player.path, result.path)
+    assert not player.play_button.disabled
+    space, robot = session.current.space, session.current.robot
+    player.slider.value = 0.4
+    q = state_along(space, result.path, 0.4)
+    assert np.allclose(drawn_poses(player.drawing)[:, :3, 3], player.drawing.poses(q)[:, :3, 3])
+    # the state 40 % of the way is 40 % of the path's length from the start
+    length = space.path_length(result.path)
+    from_start = np.concatenate([[0.0], space.distances(result.path[:-1], result.path[1:]).cumsum()])
+    up_to_q = np.vstack([result.path[from_start < 0.4 * length], q])
+    assert space.path_length(up_to_q) == pytest.approx(0.4 * length, rel=1e-6)
+    assert session.current.is_valid(q)
+    player.play(seconds=0.5)
+    assert wait_for(lambda: not player.playing) and player.slider.value == 1.0
+    assert np.allclose(drawn_poses(player.drawing)[:, :3, 3], robot.body_poses(result.path[-1])[:, :3, 3], atol=1e-9)
 
 
 def _need_browser():
@@ -189,7 +386,7 @@ def test_plan_from_the_page_and_screenshot(browser, app):
     page, session = open_page(browser, app)
     assert {"/obstacles/0", "/start", "/goal", "/bounds"} <= nodes(page)
     session.planner_pick.value = "I-RRT*"
-    session.time_limit.value = 3.0
+    session.time_limit.value = "3"
     page.get_by_role("button", name="Plan", exact=True).click()
     assert wait_for(lambda: session.best_path is not None), "no path shown"
     assert wait_for(lambda: {"/tree/00000", "/path/best", "/path/raw"} <= nodes(page))
@@ -205,13 +402,37 @@ def test_plan_from_the_page_and_screenshot(browser, app):
 
 
 @pytest.mark.browser
+def test_an_arm_plans_in_the_page_drawn_link_by_link(browser):
+    arm = ViewerApp("panda_shelf", port=0)
+    try:
+        page, session = open_page(browser, arm)
+        parts = len(session.current.robot.parts)
+        shown = nodes(page)
+        assert {f"/robots/{key}/{i}" for key in ("start", "goal") for i in range(parts)} <= shown
+        assert not any(n.startswith("/bounds") for n in shown)  # a joint space has no box in the world
+        assert page.get_by_text("Start state").is_visible() and page.get_by_text("Goal state").is_visible()
+        session.time_limit.value = "2"
+        page.get_by_role("button", name="Plan", exact=True).click()
+        assert wait_for(lambda: session.job is not None and not session.job.running and session.result is not None)
+        assert session.result.solved, session.status.content
+        assert wait_for(lambda: {"/path/best", f"/robots/along/{parts - 1}"} <= nodes(page))
+        page.get_by_role("button", name="Play", exact=True).click()
+        assert wait_for(lambda: session.player.slider.value == 1.0), "play did not reach the goal"
+        ARTIFACTS.mkdir(exist_ok=True)
+        assert wait_for(lambda: view_drawn(page, ARTIFACTS / "viewer-arm.png")), "the 3-D view stays blank"
+        page.close()
+    finally:
+        arm.stop()
+
+
+@pytest.mark.browser
 def test_two_pages_plan_independently_and_closing_one_stops_it(browser, app):
     a, sa = open_page(browser, app)
     b, sb = open_page(browser, app)
     assert sa is not sb
     sb.open_scene("forest")
-    sa.planner_pick.value, sa.time_limit.value = "I-RRT*", 600.0  # still running when closed
-    sb.planner_pick.value, sb.time_limit.value = "RS OIB-RRT", 2.0
+    sa.planner_pick.value, sa.time_limit.value = "I-RRT*", "600"  # still running when closed
+    sb.planner_pick.value, sb.time_limit.value = "RS OIB-RRT", "2"
     a.get_by_role("button", name="Plan", exact=True).click()
     b.get_by_role("button", name="Plan", exact=True).click()
     assert wait_for(lambda: sa.best_path is not None and sb.best_path is not None)
@@ -237,17 +458,17 @@ def test_errors_invalid_placements_and_replay(browser, app, tmp_path):
     assert session.scene.name == "default"  # the old scene stays
     # a start dragged into an obstacle is shown as such and not planned
     session.replan.value = True
-    session.markers["start"].position = (5.0, 4.25, 2.0)  # inside the dividing wall
-    session._moved("start", type("Event", (), {"phase": "end"})())
+    session.ends.gizmos["start"].position = (5.0, 4.25, 2.0)  # inside the dividing wall
+    session.ends.dragged("start", "end")
     assert "in collision" in session.status.content and session.job is None
     # optimiser options from the page: a bad one is reported, a good one is used
-    session.markers["start"].position = (1.5, 8.0, 1.0)
+    session.ends.gizmos["start"].position = (1.5, 8.0, 1.0)
     session.replan.value = False
-    session._moved("start", type("Event", (), {"phase": "end"})())
+    session.ends.dragged("start", "end")
     session.planner_pick.value, session.optimiser_options.value = "GB OIB-RRT", "bogus=1"
     session.plan()
     assert "cannot plan" in session.status.content and "bogus" in session.status.content
-    session.optimiser_options.value, session.time_limit.value = "alpha_init=0.1, constraints=equality", 1.0
+    session.optimiser_options.value, session.time_limit.value = "alpha_init=0.1, constraints=equality", "1"
     session.plan()
     assert session.job.planner.optimiser.options == {"alpha_init": 0.1, "constraints": "equality"}
     assert wait_for(lambda: not session.job.running)
@@ -280,12 +501,17 @@ def test_errors_invalid_placements_and_replay(browser, app, tmp_path):
 
 def test_every_planner_name_is_offered_and_options_parse():
     from oirrt3d.planners import DEFAULT
-    from oirrt3d.viewer.app import NAMES, parse_options
+    from oirrt3d.planners.options import parse_option, parse_options
+    from oirrt3d.viewer.app import NAMES
 
     assert len(NAMES) == 16 and {p for p, _, _ in NAMES.values()} == set(PLANNERS)
     assert next(iter(NAMES)) == DEFAULT.name and NAMES[DEFAULT.name] == ("ib-rrt", "wrapping", DEFAULT.options)
     assert parse_options(" eps=1e-4, constraints = equality ") == {"eps": 1e-4, "constraints": "equality"}
     assert parse_options("") == {}
+    # the page reads options as the command line does: dashes, bare words, commas inside values
+    text = "first-tree=connect, weights=[1, 2.5], name='a,b'"
+    assert parse_options(text) == {"first_tree": "connect", "weights": [1, 2.5], "name": "a,b"}
+    assert parse_option("first-tree=connect") == ("first_tree", "connect")
     with pytest.raises(ValueError, match="planner options: expected KEY=VALUE"):
         parse_options("alpha", "planner options")
 
@@ -409,7 +635,7 @@ def test_a_replay_of_an_own_scene_shows_and_plans(browser, own_scenes):
         assert wait_for(lambda: session.scene is not None and session.scene.name == "beta")
         assert session.scene_pick.value == "beta (b/scene.toml)" and np.array_equal(session.best_path, replay.path)
         assert wait_for(lambda: "/path/best" in nodes(page))
-        session.time_limit.value = 1.0
+        session.time_limit.value = "1"
         page.get_by_role("button", name="Plan", exact=True).click()
         assert wait_for(lambda: session.job is not None and not session.job.running and session.result is not None)
         assert session.result.solved and "done" in session.status.content

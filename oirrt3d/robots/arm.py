@@ -17,6 +17,7 @@ from functools import cached_property
 import numpy as np
 import trimesh
 
+from oirrt3d.robot import placed
 from oirrt3d.robots.kinematics import Kinematics
 from oirrt3d.robots.model import Geometry, RobotFileError, RobotModel
 from oirrt3d.space import CompoundSpace, ConfigurationSpace, SO2Space, StateSpace
@@ -206,16 +207,17 @@ class ArmRobot:
         step = np.abs(self.space.log(a, b))
         return self.motion @ step, self.pair_motion @ step
 
+    def body_meshes(self) -> tuple[trimesh.Trimesh, ...]:
+        """Every part's shape in its own frame, for drawing (:meth:`body_poses` places them)."""
+        return tuple(part.geometry.mesh for part in self.parts)
+
+    def body_poses(self, q: np.ndarray) -> np.ndarray:
+        """World pose of each of :meth:`body_meshes` at ``q``: ``(P, 4, 4)``."""
+        return self.part_poses(q)
+
     def world_mesh(self, q: np.ndarray) -> trimesh.Trimesh:
         """Every part placed at ``q``, as one mesh (for pictures)."""
-        meshes = []
-        for pose, part in zip(self.part_poses(q), self.parts, strict=True):
-            m = part.geometry.mesh.copy()
-            m.apply_transform(pose)
-            meshes.append(m)
-        body = trimesh.util.concatenate(meshes) if meshes else trimesh.Trimesh()
-        assert isinstance(body, trimesh.Trimesh)
-        return body
+        return placed(self.body_meshes(), self.body_poses(q))
 
     def describe(self) -> str:
         """One line about the robot, for summaries."""

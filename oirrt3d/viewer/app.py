@@ -7,7 +7,6 @@ import math
 import threading
 import time
 from dataclasses import dataclass
-from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -16,9 +15,13 @@ import viser.uplot
 
 from oirrt3d.loader import load_scene, scene_name, shipped_scenes
 from oirrt3d.planners import DEFAULT, planner_names
+from oirrt3d.planners.options import parse_options
 from oirrt3d.results import PlanResult, cost_at, result_json
-from oirrt3d.robot import Robot
+from oirrt3d.sampling import InformedSampler
 from oirrt3d.scene import Scene, SceneError
+from oirrt3d.viewer.drawing import COLOURS, RobotDrawing, draw_world, view_box
+from oirrt3d.viewer.ends import EndControls
+from oirrt3d.viewer.playback import PathPlayer
 from oirrt3d.viewer.session import (
     EdgeChunker,
     PlanningJob,
@@ -26,46 +29,17 @@ from oirrt3d.viewer.session import (
     edges_to_world,
     ellipsoid_mesh,
     path_segments,
+    read_number,
     to_world,
 )
 
-COLOURS = {
-    "obstacle": (150, 160, 180),
-    "tree": (70, 130, 220),
-    "raw": (240, 150, 40),
-    "best": (220, 40, 120),
-    "start": (40, 180, 80),
-    "goal": (220, 60, 60),
-    "invalid": (255, 0, 0),
-    "samples": (120, 120, 120),
-}
+MAX_SECONDS = 3600.0
+"""The longest time limit the page takes."""
+
 NAMES: dict[str, tuple[str, str | None, dict]] = {DEFAULT.name: (DEFAULT.planner, DEFAULT.optimiser, DEFAULT.options)}
 NAMES.update({name: (planner, optimiser, {}) for planner, optimiser, name in planner_names()})
 """What the planner picker offers: the default first, then the fifteen, each ``(planner,
 optimiser, options)``."""
-
-
-def parse_options(text: str, what: str = "options") -> dict:
-    """``"alpha_init=0.1, constraints=equality"`` -> ``{"alpha_init": 0.1, "constraints": "equality"}``;
-    ``what`` names the field in the error.
-    """
-    import ast
-
-    out = {}
-    for item in filter(None, (part.strip() for part in text.split(","))):
-        key, sep, raw = item.partition("=")
-        if not sep or not key.strip():
-            raise ValueError(f"{what}: expected KEY=VALUE, got {item!r}")
-        try:
-            out[key.strip()] = ast.literal_eval(raw.strip())
-        except (ValueError, SyntaxError):
-            out[key.strip()] = raw.strip()
-    return out
-
-
-def _wxyz(R: np.ndarray) -> tuple[float, float, float, float]:
-    w, x, y, z = (float(v) for v in viser.transforms.SO3.from_matrix(R).wxyz)
-    return w, x, y, z
 
 
 @dataclass
@@ -80,27 +54,43 @@ class Replay:
 
 
 class Session:
-    """One browser tab: its own scene nodes, GUI, planner thread, tree and path."""
+    """One browser tab: its own scene nodes, GUI, planner thread, tree and path.
+
+    The tab's parts, each in its own module: the world and robots drawn (:mod:`.drawing`), the
+    start and goal handles (:mod:`.ends`), moving along the path (:mod:`.playback`) and the
+    planning thread (:class:`~oirrt3d.viewer.session.PlanningJob`); this class builds the GUI and
+    wires them together.
+
+    Threads: viser calls the callbacks from its own threads and the planning thread reports
+    progress; drawing holds :attr:`lock` (re-entrant), state checks hold :attr:`check_lock` (the
+    scene's checker serves one thread; planning works on a clone of it).
+    """
 
     def __init__(self, app: ViewerApp, client: viser.ClientHandle) -> None:
         self.app, self.client = app, client
         self.scene: Scene | None = None
         self.job: PlanningJob | None = None
         self.result: PlanResult | None = None
+        self.ends: EndControls | None = None
+        self.player: PathPlayer | None = None
+        self.informed: InformedSampler | None = None
         self.chunker = EdgeChunker()
         self.tree_nodes: list = []
         self.trace: list = []
         self.raw_trace: list = []
         self.best_path: np.ndarray | None = None
         self.raw_path: np.ndarray | None = None
-        self.lock = threading.Lock()
+        self.lock = threading.RLock()
         self.check_lock = threading.Lock()
         self.closed = False
         self.ready = threading.Event()
         """Set once the tab's first scene (or replay) has been opened and sent: from then on
         :attr:`scene` is the scene shown, unless opening it failed."""
+        self.progress_interval = 0.1
+        """Seconds between the planning thread's progress reports (each redraws the tree)."""
         self.nodes: dict = {}
         self._last_counts = (0.0, 0)
+        self._replan_timer: threading.Timer | None = None
         self._build_gui()
 
     # ----------------------------------------------------------------- GUI
@@ -120,8 +110,11 @@ class Session:
             self.optimiser_options = gui.add_text(
                 "Optimiser options", "", hint="KEY=VALUE, comma-separated, e.g. alpha_init=0.1 (docs/optimisers.md)"
             )
-            self.time_limit = gui.add_number("Time limit (s)", 10.0, min=0.1, max=600.0, step=0.5)
-            self.seed = gui.add_number("Seed", 0, min=0, step=1)
+            self.time_limit = gui.add_text("Time limit (s)", "10", hint=f"seconds, above 0 and at most {MAX_SECONDS:g}")
+            self.iterations = gui.add_text(
+                "Iterations", "", hint="empty: until the time limit; N: at most N (with the seed, the CLI's run)"
+            )
+            self.seed = gui.add_text("Seed", "0", hint="a whole number: the same seed, the same run")
             self.plan_button = gui.add_button("Plan", color="blue")
             self.stop_button = gui.add_button("Stop", disabled=True)
             self.replan = gui.add_checkbox("Replan when start or goal moves", True)
@@ -176,6 +169,18 @@ class Session:
             raise RuntimeError("no scene is open in this session")
         return self.scene
 
+    @property
+    def start(self) -> np.ndarray:
+        """The start shown (where it was dragged to, or the scene's)."""
+        assert self.ends is not None, "no scene is open"
+        return self.ends.q["start"]
+
+    @property
+    def goal(self) -> np.ndarray:
+        """The goal shown."""
+        assert self.ends is not None, "no scene is open"
+        return self.ends.q["goal"]
+
     def open_from_page(self) -> bool:
         """The "Open scene" button: the file typed in the box (only under the scene root), or else
         the scene picked. A file opened joins the picker.
@@ -203,51 +208,29 @@ class Session:
             scene = load_scene(name, validate=False)
         except (SceneError, ValueError, OSError) as exc:
             return self._not_opened(str(name), exc)
-        if scene.robot.shape == "urdf":
-            return self._not_opened(str(name), "the viewer does not draw URDF robots yet: plan with `oirrt3d plan`")
-        self.scene = scene
-        self.start, self.goal = scene.start.copy(), scene.goal.copy()
-        s = self.client.scene
-        s.reset()
-        self.nodes = {}
-        for i, ob in enumerate(scene.obstacles):
-            m = ob.mesh
-            s.add_mesh_simple(
-                f"/obstacles/{i}",
-                m.vertices.astype(np.float32),
-                m.faces.astype(np.int32),
-                color=COLOURS["obstacle"],
-                flat_shading=True,
-                side="double",
-                opacity=0.9,
-            )
-        corners = to_world(scene.robot, np.array([scene.lower, scene.upper]))
-        lo, hi = corners.min(axis=0), corners.max(axis=0)
-        import trimesh
-
-        box = trimesh.creation.box(bounds=np.array([lo, hi + 1e-3]))
-        s.add_mesh_simple(
-            "/bounds", box.vertices.astype(np.float32), box.faces.astype(np.int32), color=(90, 90, 90), wireframe=True
-        )
-        extent = float(np.max(hi - lo))
-        self.handle_scale = 0.12 * extent
-        self.markers = {}
-        for key in ("start", "goal"):
-            q = getattr(self, key)
-            assert isinstance(scene.robot, Robot)  # URDF robots were turned away above
-            R, t = scene.robot.pose(q)
-            gizmo = s.add_transform_controls(
-                f"/{key}", scale=self.handle_scale, disable_rotations=True, position=tuple(t), depth_test=False
-            )
-            gizmo.on_update(partial(self._moved, key))
-            self.markers[key] = gizmo
-            self._draw_robot(key, valid=self._valid(q))
-        self.view = (tuple(0.5 * (lo + hi) + np.array([0.6, -1.0, 0.8]) * extent), tuple(0.5 * (lo + hi)))
-        self.look()
-        self.chunker = EdgeChunker()
-        self.tree_nodes = []
-        self.trace, self.raw_trace, self.best_path, self.raw_path = [], [], None, None
-        self.plot.data = (np.zeros(1), np.full(1, np.nan), np.full(1, np.nan))
+        with self.lock:
+            if self.player is not None:
+                self.player.remove()
+            if self.ends is not None:
+                self.ends.remove()
+            self.scene = scene
+            self.client.scene.reset()
+            self.nodes = {}
+            draw_world(self.client.scene, scene)
+            lo, hi = view_box(scene)
+            extent = float(np.max(hi - lo))
+            self.handle_scale = 0.12 * extent
+            self.ends = EndControls(self.client, scene, self.handle_scale, self._end_moved)
+            for key in ("start", "goal"):
+                self.ends.draw(key, valid=not self._why_invalid(self.ends.q[key]))
+            self.player = PathPlayer(self.client, scene.robot, scene.space, 0.08 * self.handle_scale, self.lock)
+            self.view = (tuple(0.5 * (lo + hi) + np.array([0.6, -1.0, 0.8]) * extent), tuple(0.5 * (lo + hi)))
+            self.look()
+            self.chunker = EdgeChunker()
+            self.tree_nodes = []
+            self.trace, self.raw_trace, self.best_path, self.raw_path = [], [], None, None
+            self.result = None
+            self.plot.data = (np.zeros(1), np.full(1, np.nan), np.full(1, np.nan))
         self.set_status(f"scene **{scene.name}** ({scene.dimension}-D, {scene.robot.describe()})")
         return True
 
@@ -257,89 +240,99 @@ class Session:
         self.client.camera.position = position
         self.client.camera.look_at = target
 
-    def _draw_robot(self, key: str, valid: bool) -> None:
-        robot = self.current.robot
-        assert isinstance(robot, Robot)
-        q = getattr(self, key)
-        R, t = robot.pose(q)
-        colour = COLOURS[key] if valid else COLOURS["invalid"]
-        # A child of the gizmo follows it; the body's own turn is relative to the gizmo's frame.
-        name = f"/{key}/robot"
-        m = robot.mesh
-        if m is not None:
-            self.client.scene.add_mesh_simple(
-                name, m.vertices.astype(np.float32), m.faces.astype(np.int32), color=colour, wxyz=_wxyz(R)
-            )
-        else:
-            radius = max(robot.radius, 0.01 * self.handle_scale / 0.12)
-            self.client.scene.add_icosphere(name, radius=radius, color=colour)
-
-    def _moved(self, key: str, event) -> None:
-        if getattr(event, "phase", "end") != "end" or self.scene is None:
+    def _end_moved(self, key: str, phase: str) -> None:
+        """The start or goal moved (``phase``: ``"drag"`` while a gizmo moves, ``"end"`` when it
+        is let go, ``"slider"`` for a slider's new value).
+        """
+        assert self.ends is not None
+        q = self.ends.q[key]
+        if phase == "drag":
+            with self.lock:
+                self.ends.draw(key, valid=self.ends.valid[key])
             return
-        position = np.array(self.markers[key].position, dtype=float)
-        q = getattr(self, key).copy()
-        robot = self.current.robot
-        if robot.planar:
-            q[:2] = position[:2]
-        else:
-            q[:3] = position
-        q = self.scene.space.clip(q)
-        setattr(self, key, q)
-        valid = self._valid(q)
-        self._draw_robot(key, valid)
-        if not valid:
+        reason = self._why_invalid(q)
+        with self.lock:
+            self.ends.draw(key, valid=not reason)
+        if reason:
             self.stop()
-            self.set_status(f"the {key} is **in collision** (or outside the bounds): move it to plan")
+            self.set_status(f"the {key} is **{reason}**: move it to plan")
             return
-        if self.replan.value and self._valid(self.start if key == "goal" else self.goal):
-            self.plan()
+        self.set_status(f"{key} moved")
+        other = self.goal if key == "start" else self.start
+        if self.replan.value and not self._why_invalid(other):
+            if phase == "slider":
+                self._replan_soon()
+            else:
+                self.plan()
 
-    def _valid(self, q: np.ndarray) -> bool:
-        """The scene's state check, from any of viser's callback threads (one at a time: the
-        scene's checker serves one thread; planning works on its own clone).
+    def _replan_soon(self, delay: float = 0.5) -> None:
+        """Plan once the sliders have rested for ``delay`` seconds (each change restarts it)."""
+        if self._replan_timer is not None:
+            self._replan_timer.cancel()
+        self._replan_timer = threading.Timer(delay, self.plan)
+        self._replan_timer.daemon = True
+        self._replan_timer.start()
+
+    def _why_invalid(self, q: np.ndarray) -> str:
+        """Why ``q`` is not a valid state, in words (empty when valid), from any of viser's
+        callback threads.
         """
         with self.check_lock:
-            return self.scene is not None and self.scene.is_valid(q)
+            return "" if self.scene is None else self.scene.why_invalid(q)
+
+    def _valid(self, q: np.ndarray) -> bool:
+        return not self._why_invalid(q)
 
     # ----------------------------------------------------------------- planning
     def problem(self):
-        """The scene's problem between the start and goal shown (which may have been dragged)."""
-        return self.scene.problem.with_ends(self.start, self.goal)
+        """The scene's problem between the start and goal shown (which may have been moved)."""
+        return self.current.problem.with_ends(self.start, self.goal)
 
     def plan(self) -> None:
         """Plan with the page's settings, in the planning thread (an error is shown in the page)."""
-        if self.scene is None:
+        if self.scene is None or self.closed:
             return
         self.stop()
         for key in ("start", "goal"):
-            if not self._valid(getattr(self, key)):
-                self.set_status(f"the {key} is **in collision**: not planning")
+            reason = self._why_invalid(getattr(self, key))
+            if reason:
+                self.set_status(f"the {key} is **{reason}**: not planning")
                 return
         planner, optimiser, preset = NAMES[self.planner_pick.value]
         try:
+            time_limit = read_number(self.time_limit.value, "time limit (s)", 0.0, MAX_SECONDS)
+            text = self.iterations.value.strip()
+            iterations = int(read_number(text, "iterations", 1, 1e12, integer=True)) if text else None
+            seed = int(read_number(self.seed.value, "seed", 0, 2**63 - 1, integer=True))
             planner_options = {**preset, **parse_options(self.planner_options.value, "planner options")}
             options = parse_options(self.optimiser_options.value, "optimiser options")
             if options and optimiser is None:
                 raise ValueError(f"{self.planner_pick.value} has no optimiser to take options")
+            problem = self.problem()
             job = PlanningJob(
-                self.problem(),
+                problem,
                 planner,
                 optimiser,
-                float(self.time_limit.value),
-                int(self.seed.value),
+                time_limit,
+                seed,
                 self._progress,
                 self._done,
+                interval=self.progress_interval,
                 optimiser_options=options,
                 planner_options=planner_options,
+                max_iterations=iterations,
             )
         except ValueError as exc:
             self.set_status(f"cannot plan: {exc}")
             return
-        self._clear_tree()
-        self.trace, self.raw_trace, self.best_path, self.raw_path = [], [], None, None
-        self.result = None
-        self._draw_paths()
+        # the viewer's own sampler for drawing the informed set: drawing from the planner's
+        # would change its counters, and so the run
+        self.informed = InformedSampler(problem.space, problem.start, problem.goal, problem.goal_tolerance)
+        with self.lock:
+            self._clear_tree()
+            self.trace, self.raw_trace, self.best_path, self.raw_path = [], [], None, None
+            self.result = None
+            self._draw_paths()
         self._last_counts = (time.perf_counter(), 0)
         self.job = job
         self.plan_button.disabled, self.stop_button.disabled = True, False
@@ -359,7 +352,7 @@ class Session:
         self.chunker = EdgeChunker()
 
     def _progress(self, p) -> None:
-        """From the planning thread, at most every 0.1 s."""
+        """From the planning thread, at most every :attr:`progress_interval` seconds."""
         if self.closed:
             return
         robot = self.current.robot
@@ -426,25 +419,21 @@ class Session:
 
     def _draw_paths(self) -> None:
         self.nodes.update(self._add_paths(self.client.scene))
+        if self.player is not None:
+            self.player.set_path(self.best_path)
 
     def _draw_informed(self, cost: float) -> None:
-        if self.job is None:
+        sampler = self.informed
+        if sampler is None:
             return
-        sampler = self.job.planner.sampler
-        mesh = ellipsoid_mesh(sampler, cost)
+        mesh = ellipsoid_mesh(sampler, cost) if self.show_ellipsoid.value else None
         if mesh is not None:
             self.nodes["ellipsoid"] = self.client.scene.add_mesh_simple(
-                "/informed/ellipsoid",
-                mesh[0],
-                mesh[1],
-                color=(120, 200, 120),
-                opacity=0.15,
-                side="double",
-                visible=self.show_ellipsoid.value,
+                "/informed/ellipsoid", mesh[0], mesh[1], color=(120, 200, 120), opacity=0.15, side="double"
             )
-        rng = np.random.default_rng(0)
-        drawn = [sampler.sample(rng, cost) for _ in range(400)]
-        pts = np.array([p for p in drawn if p is not None])
+        if not self.show_samples.value:
+            return
+        pts = sampler.sample_many(np.random.default_rng(0), cost, 400)
         if len(pts):
             self.nodes["samples"] = self.client.scene.add_point_cloud(
                 "/informed/samples",
@@ -452,7 +441,6 @@ class Session:
                 COLOURS["samples"],
                 point_size=0.15 * self.handle_scale,
                 precision="float32",
-                visible=self.show_samples.value,
             )
 
     def _draw_plot(self, now: float) -> None:
@@ -475,40 +463,42 @@ class Session:
         self.trace = [tuple(x) for x in result.trace]
         self.raw_trace = [tuple(x) for x in result.raw_trace]
         if result.solved:
-            self.best_path = result.path
-            self._draw_paths()
-            self._draw_plot(result.stats["time"])
+            with self.lock:
+                self.best_path = result.path
+                self._draw_paths()
+                self._draw_plot(result.stats["time"])
             self.set_status(
                 f"done: **{result.planner}** cost {result.cost:.5g}, first path after "
                 f"{result.first_solution_time:.2f} s, {len(result.trace)} improvements"
             )
         else:
-            self.set_status(f"done: **{result.planner}** found no path within the time limit")
+            self.set_status(f"done: **{result.planner}** found no path within the limit")
 
     def _apply_visibility(self) -> None:
-        for handle in self.tree_nodes:
-            handle.visible = self.show_tree.value
-        boxes = {
-            "raw": self.show_raw,
-            "best": self.show_best,
-            "ellipsoid": self.show_ellipsoid,
-            "samples": self.show_samples,
-        }
-        for key, box in boxes.items():
-            if key in self.nodes:
-                self.nodes[key].visible = box.value
+        with self.lock:
+            for handle in self.tree_nodes:
+                handle.visible = self.show_tree.value
+            for key, box in (("raw", self.show_raw), ("best", self.show_best)):
+                if key in self.nodes:
+                    self.nodes[key].visible = box.value
+            for key, box in (("ellipsoid", self.show_ellipsoid), ("samples", self.show_samples)):
+                if key in self.nodes and not box.value:
+                    self.nodes.pop(key).remove()
+            if self.trace and (self.show_ellipsoid.value or self.show_samples.value):
+                self._draw_informed(self.trace[-1][1])
 
     # ----------------------------------------------------------------- replay and export
     def show_replay(self, replay: Replay) -> None:
         """Open a stored run's scene and show its path and convergence curve."""
         if not self.open_scene(replay.scene):
             return
-        self.trace, self.raw_trace = [tuple(x) for x in replay.trace], [tuple(x) for x in replay.raw_trace]
-        self.best_path = self.raw_path = replay.path
-        if replay.path is not None:
-            self._draw_paths()
-        if self.trace:
-            self._draw_plot(self.trace[-1][0])
+        with self.lock:
+            self.trace, self.raw_trace = [tuple(x) for x in replay.trace], [tuple(x) for x in replay.raw_trace]
+            self.best_path = self.raw_path = replay.path
+            if replay.path is not None:
+                self._draw_paths()
+            if self.trace:
+                self._draw_plot(self.trace[-1][0])
         self.set_status(f"replay: **{replay.planner}** on {self.current.name}")
 
     def result_json(self) -> dict:
@@ -532,30 +522,21 @@ class Session:
         self.client.send_file_download("path.json", (json.dumps(self.result_json(), indent=1) + "\n").encode())
 
     def snapshot_html(self) -> str:
-        """A standalone HTML page of the current view (obstacles, tree, paths, start and goal)."""
+        """A standalone HTML page of the current view (obstacles, tree, paths, the robot at the
+        start and the goal).
+        """
         server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
         try:
             ser = server.get_scene_serializer()
             s = server.scene
-            for i, ob in enumerate(self.current.obstacles):
-                s.add_mesh_simple(
-                    f"/obstacles/{i}",
-                    ob.mesh.vertices.astype(np.float32),
-                    ob.mesh.faces.astype(np.int32),
-                    color=COLOURS["obstacle"],
-                    flat_shading=True,
-                )
+            scene = self.current
+            draw_world(s, scene)
             for i, chunk in enumerate(self.chunker.chunks):
                 s.add_line_segments(f"/tree/{i:05d}", chunk, COLOURS["tree"], thickness=1.0, thickness_units="screen")
-            robot = self.current.robot
             self._add_paths(s, visible=False)
             for key in ("start", "goal"):
-                s.add_icosphere(
-                    f"/{key}",
-                    radius=max(robot.radius, 0.02 * self.handle_scale / 0.12),
-                    color=COLOURS[key],
-                    position=tuple(to_world(robot, getattr(self, key))[0]),
-                )
+                drawing = RobotDrawing(s, scene.robot, f"/{key}", 0.08 * self.handle_scale)
+                drawing.show(getattr(self, key), COLOURS[key])
             return ser.as_html()
         finally:
             server.stop()
@@ -566,9 +547,13 @@ class Session:
             self.client.send_file_download("snapshot.html", self.snapshot_html().encode())
 
     def close(self) -> None:
-        """The tab closed: stop its planner and drop its state."""
+        """The tab closed: stop its planner and player and drop its state."""
         self.closed = True
+        if self._replan_timer is not None:
+            self._replan_timer.cancel()
         self.stop()
+        if self.player is not None:
+            self.player.pause()
         self.job = None
         self.chunker = EdgeChunker()
         self.tree_nodes = []

@@ -86,6 +86,44 @@ def path_segments(robot, path: np.ndarray | None) -> np.ndarray:
     return np.stack([xyz[:-1], xyz[1:]], axis=1)
 
 
+def state_along(space, path: np.ndarray, fraction: float) -> np.ndarray:
+    """The state ``fraction`` of the way along ``path`` ``(m, n)``, by length in the space's
+    metric, on the space's own interpolation of the segment it falls in: ``(n,)``.
+    """
+    path = np.asarray(path, dtype=float)
+    if len(path) == 1:
+        return path[0].copy()
+    lengths = space.distances(path[:-1], path[1:])
+    total = float(lengths.sum())
+    if total <= 0.0:
+        return path[0].copy()
+    at = min(max(float(fraction), 0.0), 1.0) * total
+    ends = np.cumsum(lengths)
+    i = min(int(np.searchsorted(ends, at)), len(lengths) - 1)
+    before = ends[i] - lengths[i]
+    t = 0.0 if lengths[i] <= 0.0 else min(max((at - before) / lengths[i], 0.0), 1.0)
+    return space.interpolate(path[i], path[i + 1], t)
+
+
+def read_number(text: str, what: str, low: float, high: float, integer: bool = False) -> float:
+    """A number typed into a field, ``low < value <= high`` (``low <= value`` for integers).
+
+    Raises
+    ------
+    ValueError
+        Naming the field and what it holds, for text that is not such a number.
+    """
+    kind = "a whole number" if integer else "a number"
+    try:
+        value = float(text.strip())
+    except (ValueError, AttributeError):
+        raise ValueError(f"{what}: expected {kind} from {low:g} to {high:g}, got {text!r}") from None
+    ok = math.isfinite(value) and value <= high and (value >= low if integer else value > low)
+    if not ok or (integer and value != int(value)):
+        raise ValueError(f"{what}: expected {kind} from {low:g} to {high:g}, got {text!r}")
+    return value
+
+
 def ellipsoid_mesh(sampler, cost: float, subdivisions: int = 2) -> tuple[np.ndarray, np.ndarray] | None:
     """The informed set's boundary for ``cost`` as a mesh (vertices, faces), 3-D problems only."""
     import trimesh
@@ -111,6 +149,9 @@ class PlanningJob:
     optimiser_options, planner_options : dict, optional
         The optimiser's and the planner's options (``make_planner``'s keywords). A bad option
         raises ValueError here, before any thread starts.
+    max_iterations : int, optional
+        Stop after this many iterations too: with the seed, the run ``plan(...,
+        max_iterations=N, seed=S)`` makes, whatever the progress reports draw.
     """
 
     def __init__(
@@ -125,10 +166,11 @@ class PlanningJob:
         interval: float = 0.1,
         optimiser_options: dict | None = None,
         planner_options: dict | None = None,
+        max_iterations: int | None = None,
     ) -> None:
         self.planner = make_planner(problem, planner, optimiser, optimiser_options or None, **(planner_options or {}))
         self.result: PlanResult | None = None
-        self.time_limit, self.seed = time_limit, seed
+        self.time_limit, self.seed, self.max_iterations = time_limit, seed, max_iterations
         self._args = (time_limit, seed, on_progress, on_done, interval)
         self.thread = threading.Thread(target=self._run, daemon=True, name="oirrt3d-plan")
 
@@ -141,7 +183,11 @@ class PlanningJob:
         time_limit, seed, on_progress, on_done, interval = self._args
         try:
             self.result = self.planner.solve(
-                time_limit=time_limit, seed=seed, progress=on_progress, progress_interval=interval
+                time_limit=time_limit,
+                max_iterations=self.max_iterations,
+                seed=seed,
+                progress=on_progress,
+                progress_interval=interval,
             )
         except Exception as exc:  # shown in the page, never lost in a thread
             on_done(None, exc)

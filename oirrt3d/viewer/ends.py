@@ -1,0 +1,183 @@
+"""The start and the goal in a viewer tab: the robot drawn at each, and the handles that move
+them.
+
+A rigid robot gets a transform gizmo per end (``/start``, ``/goal``) with rotation rings where its
+dofs turn it: about z for yaw, about every axis for ``xyz-rpy`` and ``se3``. A URDF robot gets a
+slider per state coordinate (the base's ``x, y, yaw``, then the joints) in a folder per end, and
+``/start`` and ``/goal`` mark its tool link. Either way the robot is drawn at each end, red where
+the state is invalid.
+
+Threads: viser calls the handles' callbacks from its own threads; the session serialises them
+with its lock, and :meth:`EndControls.set` is called with it held.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import viser
+
+from oirrt3d.robot import Robot
+from oirrt3d.robots.arm import ArmRobot
+from oirrt3d.scene import Scene
+from oirrt3d.viewer.drawing import COLOURS, RobotDrawing, wxyz
+
+ENDS = ("start", "goal")
+
+
+def gizmo_state(robot: Robot, q: np.ndarray, position, quaternion) -> np.ndarray:
+    """The rigid robot's state with its frame at a gizmo's pose: ``position (3,)`` and the
+    rotation ``quaternion`` ``(w, x, y, z)``, kept to what the dofs can express (the plane's
+    height, yaw alone for the yaw dofs); the other coordinates of ``q`` stay.
+    """
+    q = np.array(q, dtype=float)
+    p = np.asarray(position, dtype=float)
+    if robot.planar:
+        q[:2] = p[:2]
+    else:
+        q[:3] = p
+    rotation = viser.transforms.SO3(np.asarray(quaternion, dtype=float))
+    if robot.dofs in ("xy-yaw", "xyz-yaw"):
+        q[robot.rotation_dofs[0]] = float(rotation.compute_yaw_radians())
+    elif robot.dofs == "se3":
+        w, x, y, z = rotation.normalize().wxyz
+        q[3:7] = (x, y, z, w)
+    elif robot.dofs == "xyz-rpy":
+        rpy = rotation.as_rpy_radians()
+        q[3:6] = (rpy.roll, rpy.pitch, rpy.yaw)
+    return q
+
+
+class EndControls:
+    """The start and goal of the open scene, drawn and movable.
+
+    Parameters
+    ----------
+    client
+        The tab's viser client (its ``scene`` and ``gui``).
+    scene : Scene
+    handle_scale : float
+        The gizmos' size and a point robot's marker radius scale (world units).
+    on_change : callable(key, phase)
+        Called after ``key``'s state changed, with ``phase`` ``"drag"`` while a gizmo moves,
+        ``"end"`` when it is let go and ``"slider"`` for a slider's new value.
+
+    Attributes
+    ----------
+    q : dict
+        ``"start"`` and ``"goal"`` -> the state ``(n,)`` shown.
+    gizmos : dict
+        The transform gizmos (rigid robots).
+    sliders : dict
+        ``"start"`` and ``"goal"`` -> one slider per state coordinate (URDF robots).
+    """
+
+    def __init__(self, client, scene: Scene, handle_scale: float, on_change: Callable[[str, str], None]) -> None:
+        self.client, self.scene, self.on_change = client, scene, on_change
+        self.q = {"start": scene.start.copy(), "goal": scene.goal.copy()}
+        self.valid = {"start": True, "goal": True}
+        self.gizmos: dict = {}
+        self.sliders: dict[str, list] = {}
+        self.folders: list = []
+        self._syncing = False
+        robot = scene.robot
+        self.drawings = {key: RobotDrawing(client.scene, robot, f"/robots/{key}", 0.08 * handle_scale) for key in ENDS}
+        if isinstance(robot, Robot):
+            self._add_gizmos(robot, handle_scale)
+        else:
+            self._add_sliders(robot, scene)
+            for key in ENDS:
+                self.gizmos[key] = client.scene.add_frame(
+                    f"/{key}", show_axes=True, axes_length=0.6 * handle_scale, axes_radius=0.02 * handle_scale
+                )
+
+    # ----------------------------------------------------------------- handles
+    def _add_gizmos(self, robot: Robot, scale: float) -> None:
+        for key in ENDS:
+            R, t = robot.pose(self.q[key])
+            gizmo = self.client.scene.add_transform_controls(
+                f"/{key}",
+                scale=scale,
+                disable_rotations=robot.rotation_dofs.size == 0,
+                # on the plane: the x and y arrows and the ring about z only
+                active_axes=(True, True, not robot.planar),
+                depth_test=False,
+                position=tuple(t),
+                wxyz=wxyz(R),
+            )
+            gizmo.on_update(lambda event, key=key: self.dragged(key, getattr(event, "phase", "end")))
+            self.gizmos[key] = gizmo
+
+    def _add_sliders(self, robot: ArmRobot, scene: Scene) -> None:
+        names = robot.coordinate_names
+        lower, upper = scene.space.lower, scene.space.upper
+        for key in ENDS:
+            folder = self.client.gui.add_folder(f"{key.capitalize()} state", expand_by_default=False)
+            self.folders.append(folder)
+            row = []
+            with folder:
+                for i, name in enumerate(names):
+                    span = float(upper[i] - lower[i])
+                    slider = self.client.gui.add_slider(
+                        name,
+                        min=float(lower[i]),
+                        max=float(upper[i]),
+                        step=span / 1000.0,
+                        initial_value=float(self.q[key][i]),
+                    )
+                    slider.on_update(lambda _, key=key, i=i: self._slid(key, i))
+                    row.append(slider)
+            self.sliders[key] = row
+
+    def dragged(self, key: str, phase: str) -> None:
+        """A gizmo moved: the robot follows while it is dragged; ``"end"`` settles the state."""
+        gizmo = self.gizmos[key]
+        robot = self.scene.robot
+        assert isinstance(robot, Robot)
+        q = self.scene.space.clip(gizmo_state(robot, self.q[key], gizmo.position, gizmo.wxyz))
+        self.q[key] = q
+        if phase == "end":
+            R, t = robot.pose(q)  # snap the gizmo to the state it stands for
+            gizmo.position, gizmo.wxyz = tuple(t), wxyz(R)
+        self.on_change(key, "end" if phase == "end" else "drag")
+
+    def _slid(self, key: str, i: int) -> None:
+        if self._syncing:
+            return
+        q = self.q[key].copy()
+        q[i] = float(self.sliders[key][i].value)
+        self.q[key] = self.scene.space.clip(q)
+        self.on_change(key, "slider")
+
+    # ----------------------------------------------------------------- state
+    def set(self, key: str, q: np.ndarray) -> None:
+        """Show ``q`` as ``key`` on every handle (no ``on_change``)."""
+        self.q[key] = self.scene.space.check(q, key).copy()
+        robot = self.scene.robot
+        if isinstance(robot, Robot):
+            R, t = robot.pose(self.q[key])
+            self.gizmos[key].position, self.gizmos[key].wxyz = tuple(t), wxyz(R)
+            return
+        self._syncing = True
+        try:
+            for slider, value in zip(self.sliders[key], self.q[key], strict=True):
+                slider.value = float(value)
+        finally:
+            self._syncing = False
+
+    def draw(self, key: str, valid: bool) -> None:
+        """Draw the robot at ``key``'s state, in its colour or red when ``valid`` is false."""
+        self.valid[key] = valid
+        q = self.q[key]
+        self.drawings[key].show(q, COLOURS[key] if valid else COLOURS["invalid"])
+        robot = self.scene.robot
+        if not isinstance(robot, Robot):
+            T = robot.link_pose_array(q)[robot.tool_link]
+            self.gizmos[key].position, self.gizmos[key].wxyz = tuple(T[:3, 3]), wxyz(T[:3, :3])
+
+    def remove(self) -> None:
+        """Take the sliders' folders out of the page (the scene nodes go with ``scene.reset``)."""
+        for folder in self.folders:
+            folder.remove()
+        self.folders = []
