@@ -442,3 +442,34 @@ def test_the_command_line_plans_an_arm_and_draws_it(toy, tmp_path):
 
     pixels = np.asarray(Image.open(png).convert("L"), dtype=float)
     assert pixels.std() > 10  # the obstacles, the arm at both ends and the tip's path
+
+
+def test_ompl_plans_an_arm_in_the_same_joint_space(toy, tmp_path):
+    """OMPL's side of a study on an arm: its compound space of the same parts (the planar base's
+    R^2 and SO(2), the continuous joint's SO(2), the bounded joints' R^2) and our checker; every
+    path it returns passes our re-check. (OMPL's informed planners, BIT* and InformedRRT*, take
+    no compound space but SE(2) and SE(3): they refuse it in their setup.)"""
+    pytest.importorskip("ompl")
+    import sqlite3
+
+    from oirrt3d.benchmark.config import load_config
+    from oirrt3d.benchmark.runner import run_benchmark
+
+    path = toy(start="[0.5, 0.5, 0.0, 2.0, 0.3, 0.5]", goal="[2.5, 1.5, 1.0, -2.6, 0.3, 0.5]")
+    text = path.read_text().replace("rpy = [0.0, 0.0, 0.3] }", 'rpy = [0.0, 0.0, 0.3], moves = "planar" }')
+    path.write_text(text + "[space]\nlower = [0.0, 0.0]\nupper = [3.0, 2.0]\n")
+    assert [type(c).__name__ for c in load_scene(path).space.components] == [
+        "ConfigurationSpace", "SO2Space", "SO2Space", "ConfigurationSpace"
+    ]  # fmt: skip
+    config = tmp_path / "arm.toml"
+    config.write_text(
+        f"time_limit = 2.0\nruns = 1\nscenes = ['{path}']\n"
+        "[[planners]]\nplanner = 'ompl:RRTConnect'\n[[planners]]\nplanner = 'ompl:RRTstar'\n"
+    )
+    db = tmp_path / "arm.db"
+    assert run_benchmark(load_config(config), str(db), workers=1, quiet=True) == {"runs": 2, "done": 2, "failed": 0}
+    rows = sqlite3.connect(db).execute("SELECT solved, correct_solution, solution_length FROM runs").fetchall()
+    scene = load_scene(path)
+    assert len(rows) == 2
+    for solved, correct, length in rows:
+        assert solved == 1 and correct == 1 and length >= scene.space.distance(scene.start, scene.goal)

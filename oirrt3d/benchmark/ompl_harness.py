@@ -35,6 +35,7 @@ import numpy as np
 from oirrt3d.benchmark.config import PlannerEntry
 from oirrt3d.benchmark.database import EXACT, TIMEOUT, RunRecord
 from oirrt3d.benchmark.runner import Job, crash_record, peak_memory_mb, sample_progress, scene_for
+from oirrt3d.space import ConfigurationSpace, SO2Space, SO3Space
 
 _KEEP_ALIVE: list = []  # AORRTC segfaults when destroyed in some states: keep every planner
 
@@ -54,6 +55,8 @@ def _state_space(ob: Any, space: Any) -> tuple[Any, Any, Any]:
     """OMPL's state space for ours, and the maps ``q_of(state)`` and ``set_state(state, q)``."""
     if space.euclidean:
         return _real_vector(ob, space)
+    if not _rigid_body(space):
+        return _compound(ob, space)
     translation, rotation = space.components
     c_t, c_r = space.component_weights
     w = c_t * translation.weights  # folded into OMPL's coordinates
@@ -63,6 +66,67 @@ def _state_space(ob: Any, space: Any) -> tuple[Any, Any, Any]:
     if translation.dimension == 2:
         return _se2(ob, bounds, w, c_r * rotation.weight)
     return _rn_so2(ob, bounds, w, c_r * rotation.weight)
+
+
+def _rigid_body(space: Any) -> bool:
+    """Is the space a translation and one rotation (what OMPL's SE(2), SE(3) and R^3 x SO(2) are)?"""
+    parts: tuple[Any, ...] = tuple(getattr(space, "components", ()))
+    return (
+        len(parts) == 2
+        and isinstance(parts[0], ConfigurationSpace)
+        and isinstance(parts[1], (SO2Space, SO3Space))
+        and (parts[0].dimension == 3 or (parts[0].dimension == 2 and isinstance(parts[1], SO2Space)))
+    )
+
+
+def _compound(ob: Any, space: Any) -> tuple[Any, Any, Any]:
+    """Any other product of real vector, SO(2) and SO(3) parts (a URDF robot's joint space: runs
+    of bounded joints, continuous joints, a planar base) as OMPL's compound space of the same
+    parts: the real parts' weights folded into their coordinates, each part's weight as its
+    subspace weight (twice ours for SO(3)), so OMPL's distance is ours.
+    """
+    state_space = ob.CompoundStateSpace()
+    layout: list[tuple[str, slice, np.ndarray]] = []
+    for part, weight, where in space.parts:
+        if isinstance(part, ConfigurationSpace):
+            w = weight * part.weights
+            sub = ob.RealVectorStateSpace(part.dimension)
+            sub.setBounds(_bounds(ob, w * part.lower, w * part.upper))
+            state_space.addSubspace(sub, 1.0)
+            layout.append(("rn", where, w))
+        elif isinstance(part, SO2Space):
+            state_space.addSubspace(ob.SO2StateSpace(), weight * part.weight)
+            layout.append(("so2", where, np.ones(1)))
+        elif isinstance(part, SO3Space):
+            state_space.addSubspace(ob.SO3StateSpace(), 2.0 * weight * part.weight)
+            layout.append(("so3", where, np.ones(4)))
+        else:
+            raise ValueError(f"OMPL: no OMPL state space for the part {part.describe()} of {space.describe()}")
+
+    def q_of(s: Any) -> np.ndarray:
+        out: list[float] = []
+        for k, (kind, _, w) in enumerate(layout):
+            sub = s[k]
+            if kind == "rn":
+                out.extend(sub[i] / w[i] for i in range(len(w)))
+            elif kind == "so2":
+                out.append(sub.value)
+            else:
+                out.extend((sub.x, sub.y, sub.z, sub.w))
+        return np.array(out)
+
+    def set_state(s: Any, q: np.ndarray) -> None:
+        for k, (kind, where, w) in enumerate(layout):
+            sub, values = s[k], q[where]
+            if kind == "rn":
+                for i in range(len(w)):
+                    sub[i] = float(w[i] * values[i])
+            elif kind == "so2":
+                sub.value = float(values[0])
+            else:
+                sub.x, sub.y, sub.z, sub.w = (float(v) for v in values)
+
+    return state_space, q_of, set_state
 
 
 def _bounds(ob: Any, lower: np.ndarray, upper: np.ndarray) -> Any:

@@ -123,6 +123,13 @@ class Kinematics:
         """Joints in the group, n."""
         return len(self.group)
 
+    @property
+    def held_values(self) -> dict[str, float]:
+        """Each moving joint outside the group (a mimic of a held leader included) -> the value it
+        is held at: with the state's joints, a full configuration for other tools.
+        """
+        return {s.name: s.offset for s in self._steps if s.source < 0 and s.kind != "fixed"}
+
     def link_poses(self, qs: np.ndarray, bases: np.ndarray | None = None) -> np.ndarray:
         """World poses of every link: ``(m, n) -> (m, L, 4, 4)`` (``(n,) -> (L, 4, 4)``), in
         :attr:`link_names` order; ``bases (m, 4, 4)``, the root's pose per state, replaces
