@@ -52,7 +52,7 @@ def save_picture(scene: Scene, path: np.ndarray | None, out: str | Path, title: 
     else:
         corners = robot.translation(np.array([scene.lower, scene.upper]))
     lo, hi = corners.min(axis=0), corners.max(axis=0)
-    if robot.dofs in ("xy", "xy-yaw"):  # planar: show the obstacles' height too
+    if robot.planar:  # show the obstacles' height too
         lo[2] = min(lo[2], min((o.bounds[0, 2] for o in scene.obstacles), default=lo[2]))
         hi[2] = max(hi[2], max((o.bounds[1, 2] for o in scene.obstacles), default=hi[2]))
     ax.set_xlim(lo[0], hi[0])

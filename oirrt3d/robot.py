@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import trimesh
 
-from oirrt3d.geometry import rpy_quaternion, wxyz_matrix
+from oirrt3d.geometry import matrix_to_rpy, rpy_quaternion, wxyz_matrix
 from oirrt3d.space import (
     ConfigurationSpace,
     StateSpace,
@@ -19,28 +21,123 @@ from oirrt3d.space import (
     wrap_angle,
 )
 
-DOFS = {"xy": 2, "xyz": 3, "xy-yaw": 3, "xyz-yaw": 4, "xyz-rpy": 6, "se3": 7}
-"""Each dof string and its configuration dimension n (coordinates of a state)."""
-PLANAR_DOFS = ("xy", "xy-yaw")
-"""The dofs of a robot whose frame stays at the fixed height ``z``."""
-TRANSLATION = {"xy": 2, "xyz": 3, "xy-yaw": 2, "xyz-yaw": 3, "xyz-rpy": 3, "se3": 3}
-"""How many of each dof string's coordinates are the frame's position (the first ones)."""
-WEIGHTS = {"xy": 2, "xyz": 3, "xy-yaw": 3, "xyz-yaw": 4, "xyz-rpy": 6, "se3": 4}
-"""How many weights each dof string takes: one per coordinate, but one for all of se3's rotation."""
-
 SHAPES = ("point", "sphere", "mesh")
-_ROTATION_DOFS = {"xy": (), "xyz": (), "xy-yaw": (2,), "xyz-yaw": (3,), "xyz-rpy": (3, 4, 5), "se3": (3, 4, 5, 6)}
 
 
-def dof_space(dofs: str, lower, upper, weights=None) -> StateSpace:
-    """The state space of a dof string: a box for ``xy``, ``xyz`` and the legacy ``xyz-rpy``
-    (angles interpolated linearly), R^2 x SO(2) for ``xy-yaw``, R^3 x SO(2) for ``xyz-yaw``, SE(3)
-    for ``se3``. ``lower`` and ``upper`` bound the translation (and, for a box, every coordinate);
-    ``weights`` has :data:`WEIGHTS` numbers.
+def _unturned(x: list[float]) -> list[float]:
+    return [1.0, 0.0, 0.0, 0.0]
+
+
+def _no_turn(a: list[float], b: list[float]) -> float:
+    return 0.0
+
+
+def _yaw(i: int) -> tuple[Callable, Callable]:
+    """A yaw at coordinate ``i``: its quaternion and the turn along a segment (the short arc)."""
+
+    def quaternion(x: list[float]) -> list[float]:
+        return [math.cos(0.5 * x[i]), 0.0, 0.0, math.sin(0.5 * x[i])]
+
+    def turn(a: list[float], b: list[float]) -> float:
+        return abs(wrap_angle(float(b[i] - a[i])))
+
+    return quaternion, turn
+
+
+def _se3_quaternion(x: list[float]) -> list[float]:
+    qx, qy, qz, qw = x[3:7]
+    norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    return [qw / norm, qx / norm, qy / norm, qz / norm]
+
+
+def _se3_turn(a: list[float], b: list[float]) -> float:
+    return quaternion_angle(a[3:7], b[3:7])
+
+
+def _rpy_quaternion(x: list[float]) -> list[float]:
+    return rpy_quaternion(x[3], x[4], x[5])
+
+
+def _rpy_turn(a: list[float], b: list[float]) -> float:
+    # see Robot.motion_bound: |w|^2 <= p'^2 + (|y'| + |r'|)^2 along the linear rpy interpolation
+    r, p, y = (abs(b[i] - a[i]) for i in (3, 4, 5))
+    return math.sqrt(p**2 + (y + r) ** 2)
+
+
+@dataclass(frozen=True)
+class Dofs:
+    """What a dof string means: how a state's coordinates place the robot's frame.
+
+    Attributes
+    ----------
+    name : str
+    dimension : int
+        Coordinates of a state, n.
+    translation : int
+        How many leading coordinates are the frame's position.
+    weights : int
+        How many weights the space takes (one per coordinate, but one for all of se3's rotation).
+    rotation : tuple of int
+        The coordinates that are angles (or the quaternion).
+    planar : bool
+        The frame stays at the robot's fixed height ``z``.
+    turning : {"none", "yaw", "free"}
+        What the dofs can turn the robot by: nothing, yaw about z, anything.
+    axes : (r, 3) float
+        The world axes the chart's rotation coordinates turn about (none for the legacy rpy
+        angles, which have no fixed axes).
+    space : callable(lower, upper, weights) -> StateSpace
+    quaternion : callable(list of float) -> list of float
+        A state's rotation as the unit quaternion ``[w, x, y, z]`` FCL takes.
+    turn : callable(list of float, list of float) -> float
+        A bound on the rotation angle of the frame along the segment between two states (on the
+        space's interpolation).
     """
-    if dofs in ("xy", "xyz", "xyz-rpy"):
-        return ConfigurationSpace(lower, upper, weights)
-    return {"xy-yaw": se2_space, "xyz-yaw": r3_so2_space, "se3": se3_space}[dofs](lower, upper, weights)
+
+    name: str
+    dimension: int
+    translation: int
+    weights: int
+    rotation: tuple[int, ...]
+    planar: bool
+    turning: str
+    axes: tuple[tuple[float, float, float], ...]
+    space: Callable[..., StateSpace]
+    quaternion: Callable[[list[float]], list[float]]
+    turn: Callable[[list[float], list[float]], float]
+
+
+def _box(lower, upper, weights=None) -> StateSpace:
+    return ConfigurationSpace(lower, upper, weights)
+
+
+_Z = ((0.0, 0.0, 1.0),)
+DOF_KINDS: dict[str, Dofs] = {
+    d.name: d
+    for d in (
+        Dofs("xy", 2, 2, 2, (), True, "none", (), _box, _unturned, _no_turn),
+        Dofs("xyz", 3, 3, 3, (), False, "none", (), _box, _unturned, _no_turn),
+        Dofs("xy-yaw", 3, 2, 3, (2,), True, "yaw", _Z, se2_space, *_yaw(2)),
+        Dofs("xyz-yaw", 4, 3, 4, (3,), False, "yaw", _Z, r3_so2_space, *_yaw(3)),
+        Dofs("xyz-rpy", 6, 3, 6, (3, 4, 5), False, "free", (), _box, _rpy_quaternion, _rpy_turn),
+        Dofs(
+            "se3",
+            7,
+            3,
+            4,
+            (3, 4, 5, 6),
+            False,
+            "free",
+            tuple(map(tuple, np.eye(3))),
+            se3_space,
+            _se3_quaternion,
+            _se3_turn,
+        ),  # fmt: skip
+    )
+}
+"""Every dof string a rigid robot takes: a box for ``xy``, ``xyz`` and the legacy ``xyz-rpy``
+(angles interpolated linearly), R^2 x SO(2) for ``xy-yaw``, R^3 x SO(2) for ``xyz-yaw``, SE(3)
+(x, y, z, qx, qy, qz, qw) for ``se3``."""
 
 
 def placed(meshes, poses: np.ndarray) -> trimesh.Trimesh:
@@ -81,20 +178,25 @@ class Robot:
     z: float = 0.0
     solid: bool = True
 
+    @cached_property
+    def kind(self) -> Dofs:
+        """What :attr:`dofs` means (:data:`DOF_KINDS`)."""
+        return DOF_KINDS[self.dofs]
+
     @property
     def dimension(self) -> int:
         """The configuration dimension n of the dofs."""
-        return DOFS[self.dofs]
+        return self.kind.dimension
 
     @property
     def planar(self) -> bool:
-        """True when the frame moves in the plane at height ``z`` (:data:`PLANAR_DOFS`)."""
-        return self.dofs in PLANAR_DOFS
+        """True when the frame moves in the plane at height ``z``."""
+        return self.kind.planar
 
     @property
     def rotation_dofs(self) -> np.ndarray:
         """Indices of the configuration entries that are angles."""
-        return np.array(_ROTATION_DOFS[self.dofs], dtype=int)
+        return np.array(self.kind.rotation, dtype=int)
 
     @property
     def rotates(self) -> bool:
@@ -115,20 +217,26 @@ class Robot:
         The one pose routine: :meth:`pose`, :meth:`origin` and every collision query derive from
         it.
         """
-        d, x = self.dofs, q.tolist()
-        if d == "xyz":
-            return [1.0, 0.0, 0.0, 0.0], np.array(x[:3])
-        if d == "xy":
-            return [1.0, 0.0, 0.0, 0.0], np.array([x[0], x[1], self.z])
-        if d == "xy-yaw":
-            return [math.cos(0.5 * x[2]), 0.0, 0.0, math.sin(0.5 * x[2])], np.array([x[0], x[1], self.z])
-        if d == "xyz-yaw":
-            return [math.cos(0.5 * x[3]), 0.0, 0.0, math.sin(0.5 * x[3])], np.array(x[:3])
-        if d == "se3":
-            qx, qy, qz, qw = x[3:7]
-            norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-            return [qw / norm, qx / norm, qy / norm, qz / norm], np.array(x[:3])
-        return rpy_quaternion(x[3], x[4], x[5]), np.array(x[:3])
+        x, kind = q.tolist(), self.kind
+        return kind.quaternion(x), np.array([x[0], x[1], self.z] if kind.planar else x[:3])
+
+    def with_pose(self, q: np.ndarray, position, R: np.ndarray) -> np.ndarray:
+        """The state ``q`` with its frame moved to ``position (3,)`` and turned to ``R (3, 3)``,
+        as far as the dofs can follow: the plane's height stays, the yaw dofs take the yaw of
+        ``R``, the position-only dofs keep no rotation.
+        """
+        q = np.array(q, dtype=float)
+        p = np.asarray(position, dtype=float)
+        kind = self.kind
+        q[: kind.translation] = p[: kind.translation]
+        if kind.turning == "yaw":
+            q[kind.rotation[0]] = math.atan2(R[1, 0], R[0, 0])
+        elif kind.name == "se3":
+            w, x, y, z = rpy_quaternion(*matrix_to_rpy(R).tolist())
+            q[3:7] = (x, y, z, w)
+        elif kind.name == "xyz-rpy":
+            q[3:6] = matrix_to_rpy(R)
+        return q
 
     def origin(self, q: np.ndarray) -> list[float]:
         """:meth:`placement`'s frame origin as three Python floats (what a sphere's segment check
@@ -143,7 +251,7 @@ class Robot:
         a view of the first three columns (read it, do not write it).
         """
         qs = np.atleast_2d(qs)
-        if self.dofs in PLANAR_DOFS:
+        if self.planar:
             return np.column_stack([qs[:, 0], qs[:, 1], np.full(len(qs), self.z)])
         return qs[:, :3]
 
@@ -152,11 +260,7 @@ class Robot:
         robot that does not turn, ``z`` for yaw, ``x, y, z`` for ``se3`` (world-frame rotation
         vectors). The legacy ``xyz-rpy`` angles have no fixed axes (empty).
         """
-        if self.dofs in ("xy-yaw", "xyz-yaw"):
-            return np.array([[0.0, 0.0, 1.0]])
-        if self.dofs == "se3":
-            return np.eye(3)
-        return np.empty((0, 3))
+        return np.array(self.kind.axes, dtype=float).reshape(-1, 3)
 
     def motion_bound(self, a: np.ndarray, b: np.ndarray) -> float:
         """Upper bound on how far any point of the robot moves along the segment ``a -> b`` (the
@@ -172,22 +276,12 @@ class Robot:
         angle changes, and so that many fewer steps of conservative advancement.
         """
         # Python floats: numpy on a few 7-vectors costs more than a mesh robot's probe query.
-        qa, qb, d = a.tolist(), b.tolist(), self.dofs
-        if d in PLANAR_DOFS:
+        qa, qb, kind = a.tolist(), b.tolist(), self.kind
+        if kind.planar:
             dt = math.hypot(qb[0] - qa[0], qb[1] - qa[1])
         else:
             dt = math.hypot(qb[0] - qa[0], qb[1] - qa[1], qb[2] - qa[2])
-        if d == "se3":
-            dtheta = quaternion_angle(qa[3:7], qb[3:7])
-        elif d in ("xy-yaw", "xyz-yaw"):
-            i = _ROTATION_DOFS[d][0]
-            dtheta = abs(wrap_angle(float(qb[i] - qa[i])))
-        elif d == "xyz-rpy":
-            r, p, y = (abs(qb[i] - qa[i]) for i in (3, 4, 5))
-            dtheta = math.sqrt(p**2 + (y + r) ** 2)
-        else:
-            dtheta = 0.0
-        return dt + self.radius * dtheta
+        return dt + self.radius * kind.turn(qa, qb)
 
     def widest(self) -> np.ndarray:
         """How wide the robot can be along each world axis, over every orientation its dofs allow:
@@ -197,9 +291,9 @@ class Robot:
         if self.mesh is None:
             return np.full(3, 2.0 * self.radius)
         v = self.mesh.vertices
-        if self.dofs in ("xy", "xyz"):
+        if self.kind.turning == "none":
             return v.max(axis=0) - v.min(axis=0)
-        if self.dofs in ("xy-yaw", "xyz-yaw"):
+        if self.kind.turning == "yaw":
             across = 2.0 * float(np.hypot(v[:, 0], v[:, 1]).max())
             return np.array([across, across, v[:, 2].max() - v[:, 2].min()])
         return np.full(3, 2.0 * self.radius)

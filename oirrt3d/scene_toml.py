@@ -15,7 +15,7 @@ import numpy as np
 
 from oirrt3d.geometry import rpy_matrix, rpy_quaternion
 from oirrt3d.obstacles import Obstacle, make_mesh, make_primitive
-from oirrt3d.robot import DOFS, PLANAR_DOFS, SHAPES, TRANSLATION, WEIGHTS, Robot, dof_space
+from oirrt3d.robot import DOF_KINDS, SHAPES, Robot
 from oirrt3d.robots.arm import BASES, ArmRobot, build_arm
 from oirrt3d.robots.model import RobotFileError, load_urdf
 from oirrt3d.scene import Scene, SceneError, build_scene, fmt, load_mesh
@@ -122,9 +122,9 @@ def load_toml(path: Path, **checker_options: Any) -> Scene:
                            **checker_options)  # fmt: skip
     rob = _Reader(path, table, "robot", _ROBOT)
     shape = rob.string("shape", choices=(*SHAPES, "urdf"))
-    dofs = rob.string("dofs", choices=tuple(DOFS))
+    dofs = rob.string("dofs", choices=tuple(DOF_KINDS))
     z = rob.number("z", 0.0)
-    if rob.has("z") and dofs not in PLANAR_DOFS:
+    if rob.has("z") and not DOF_KINDS[dofs].planar:
         raise rob.error("z", "only used with dofs 'xy' or 'xy-yaw'")
     for key, needs in (("radius", "sphere"), ("mesh", "mesh"), ("solid", "mesh")):
         if rob.has(key) and shape != needs:
@@ -239,11 +239,11 @@ def _space_and_ends(path: Path, top: _Reader, robot: Robot) -> tuple[StateSpace,
     """The ``[space]`` table and ``problem.start``/``goal`` for the robot's dofs (see
     docs/scene-format.md: yaw wraps and takes no bounds; se3 bounds only the position).
     """
-    dofs, n = robot.dofs, robot.dimension
-    nt = TRANSLATION[dofs]
+    kind, n = robot.kind, robot.dimension
+    nt = kind.translation
     sp = _Reader(path, top.required("space"), "space", _SPACE)
-    turns = dofs in ("xy-yaw", "xyz-yaw")
-    lengths = (nt, n) if turns else (nt,) if dofs == "se3" else (n,)
+    turns, se3 = kind.turning == "yaw", kind.name == "se3"
+    lengths = (nt, n) if turns else (nt,) if se3 else (n,)
     lower, upper = sp.vector("lower", lengths), sp.vector("upper", lengths)
     if len(lower) != len(upper):
         raise sp.error("upper", f"expected {len(lower)} numbers, as many as space.lower, got {len(upper)}")
@@ -262,13 +262,13 @@ def _space_and_ends(path: Path, top: _Reader, robot: Robot) -> tuple[StateSpace,
                 f"(a yaw entry is accepted only as a full turn, got {lower[-1]} .. {upper[-1]})",
             )
         lower, upper = lower[:nt], upper[:nt]
-    weights = sp.vector("weights", WEIGHTS[dofs], positive=True) if sp.has("weights") else None
-    space = dof_space(dofs, lower, upper, weights)
+    weights = sp.vector("weights", kind.weights, positive=True) if sp.has("weights") else None
+    space = kind.space(lower, upper, weights)
 
     pr = _Reader(path, top.required("problem"), "problem", _PROBLEM)
     ends = []
     for key in ("start", "goal"):
-        if dofs == "se3":
+        if se3:
             q = pr.vector(key, (7, 6))
             if len(q) == 6:  # x, y, z, roll, pitch, yaw
                 w, x, y, z = rpy_quaternion(*q[3:].tolist())

@@ -463,8 +463,8 @@ def test_ompl_plans_an_arm_in_the_same_joint_space(toy, tmp_path):
     ]  # fmt: skip
     config = tmp_path / "arm.toml"
     config.write_text(
-        f"time_limit = 2.0\nruns = 1\nscenes = ['{path}']\n"
-        "[[planners]]\nplanner = 'ompl:RRTConnect'\n[[planners]]\nplanner = 'ompl:RRTstar'\n"
+        f"time_limit = 60.0\nruns = 1\nscenes = ['{path}']\n"  # both return at their first path
+        "[[planners]]\nplanner = 'ompl:RRTConnect'\n[[planners]]\nplanner = 'ompl:RRT'\n"
     )
     db = tmp_path / "arm.db"
     assert run_benchmark(load_config(config), str(db), workers=1, quiet=True) == {"runs": 2, "done": 2, "failed": 0}

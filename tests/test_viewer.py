@@ -239,14 +239,14 @@ def test_rigid_ends_have_rotation_handles_where_the_robot_turns(headless, scene_
     assert np.allclose(drawn_poses(session.ends.drawings["goal"])[:, :3, 3], robot.body_poses(q)[:, :3, 3])
 
 
-@pytest.mark.parametrize("scene_name", ["default", "piano", "ur5_cell"])
-def test_the_path_slider_and_play_move_the_robot_along_the_path(headless, scene_name):
+@pytest.mark.parametrize(("scene_name", "iterations"), [("default", "400"), ("piano", "400"), ("ur5_cell", "30")])
+def test_the_path_slider_and_play_move_the_robot_along_the_path(headless, scene_name, iterations):
     from oirrt3d.viewer.session import state_along
 
     session = headless(scene_name)
     player = session.player
     assert player.play_button.disabled and player.state(0.5) is None
-    session.iterations.value, session.seed.value = "3000", "1"
+    session.iterations.value, session.seed.value, session.time_limit.value = iterations, "1", "3600"
     session.plan()
     result = finish(session)
     assert result.solved and np.array_equal(player.path, result.path)
@@ -411,9 +411,9 @@ def test_an_arm_plans_in_the_page_drawn_link_by_link(browser):
         assert {f"/robots/{key}/{i}" for key in ("start", "goal") for i in range(parts)} <= shown
         assert not any(n.startswith("/bounds") for n in shown)  # a joint space has no box in the world
         assert page.get_by_text("Start state").is_visible() and page.get_by_text("Goal state").is_visible()
-        session.time_limit.value = "2"
+        session.iterations.value, session.time_limit.value = "40", "3600"  # the cap ends it, not the clock
         page.get_by_role("button", name="Plan", exact=True).click()
-        assert wait_for(lambda: session.job is not None and not session.job.running and session.result is not None)
+        assert wait_for(lambda: session.job is not None and not session.job.running and session.result is not None, 600)
         assert session.result.solved, session.status.content
         assert wait_for(lambda: {"/path/best", f"/robots/along/{parts - 1}"} <= nodes(page))
         page.get_by_role("button", name="Play", exact=True).click()

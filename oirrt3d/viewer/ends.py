@@ -26,29 +26,6 @@ from oirrt3d.viewer.drawing import COLOURS, RobotDrawing, wxyz
 ENDS = ("start", "goal")
 
 
-def gizmo_state(robot: Robot, q: np.ndarray, position, quaternion) -> np.ndarray:
-    """The rigid robot's state with its frame at a gizmo's pose: ``position (3,)`` and the
-    rotation ``quaternion`` ``(w, x, y, z)``, kept to what the dofs can express (the plane's
-    height, yaw alone for the yaw dofs); the other coordinates of ``q`` stay.
-    """
-    q = np.array(q, dtype=float)
-    p = np.asarray(position, dtype=float)
-    if robot.planar:
-        q[:2] = p[:2]
-    else:
-        q[:3] = p
-    rotation = viser.transforms.SO3(np.asarray(quaternion, dtype=float))
-    if robot.dofs in ("xy-yaw", "xyz-yaw"):
-        q[robot.rotation_dofs[0]] = float(rotation.compute_yaw_radians())
-    elif robot.dofs == "se3":
-        w, x, y, z = rotation.normalize().wxyz
-        q[3:7] = (x, y, z, w)
-    elif robot.dofs == "xyz-rpy":
-        rpy = rotation.as_rpy_radians()
-        q[3:6] = (rpy.roll, rpy.pitch, rpy.yaw)
-    return q
-
-
 class EndControls:
     """The start and goal of the open scene, drawn and movable.
 
@@ -135,7 +112,8 @@ class EndControls:
         gizmo = self.gizmos[key]
         robot = self.scene.robot
         assert isinstance(robot, Robot)
-        q = self.scene.space.clip(gizmo_state(robot, self.q[key], gizmo.position, gizmo.wxyz))
+        turn = viser.transforms.SO3(np.asarray(gizmo.wxyz, dtype=float)).normalize().as_matrix()
+        q = self.scene.space.clip(robot.with_pose(self.q[key], gizmo.position, turn))
         self.q[key] = q
         if phase == "end":
             R, t = robot.pose(q)  # snap the gizmo to the state it stands for
