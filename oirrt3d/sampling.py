@@ -8,12 +8,13 @@ whichever wastes fewer draws.
 
 In a space with rotations the informed set is no ellipsoid, so samples come from an admissible
 superset and are rejected by the true heuristic, which keeps them uniform on the informed set.
-For a rigid body (a compound space whose first component is the translation) the superset is a
-product: the translation's prolate hyperspheroid for the cost left after the rotations' own
-start-goal distances (by the triangle inequality no rotation can do with less), times, for each
-rotation, the ball about its start that the cost left to it allows (``d(s, q) <= (c_i + d(s, g))
-/ 2``, from ``d(s, q) + d(q, g) <= c_i`` and ``d(q, g) >= d(s, q) - d(s, g)``), and any other
-part whole. For any other space it is the whole space. :attr:`InformedSampler.acceptance_rate`
+In a compound space (a rigid body's translation and rotation; a URDF robot's planar base, runs of
+bounded joints and continuous joints) the superset is a product over the components: each real
+vector part's prolate hyperspheroid for the cost ``c_i`` left to it after the other parts' own
+start-goal distances (by the triangle inequality no part can do with less), each rotation's ball
+about its start that ``c_i`` allows (``d(s, q) <= (c_i + d(s, g)) / 2``, from ``d(s, q) + d(q, g)
+<= c_i`` and ``d(q, g) >= d(s, q) - d(s, g)``), and any other part whole. For any other space it
+is the whole space. :attr:`InformedSampler.acceptance_rate`
 reports the fraction of superset draws kept.
 """
 
@@ -75,10 +76,10 @@ class InformedSampler:
         self.tolerance = float(goal_tolerance)
         self.max_attempts = int(max_attempts)
         self._drawn, self._kept = 0, 0
+        self._parts: list[tuple[StateSpace, float, slice, InformedSampler | None]] | None = None
         if not isinstance(space, ConfigurationSpace):
             self._init_superset(space)
             return
-        self._translation: InformedSampler | None = None
         self.w = space.weights
         ys, yg = self.w * self.start, self.w * self.goal
         self.c_min = float(np.linalg.norm(yg - ys))
@@ -93,14 +94,21 @@ class InformedSampler:
     def _init_superset(self, space: StateSpace) -> None:
         self.c_min = space.distance(self.start, self.goal)
         self._box_measure = space.measure
-        self._translation = None
-        if isinstance(space, CompoundSpace) and isinstance(space.components[0], ConfigurationSpace):
-            first, w0, sl = space.components[0], space.component_weights[0], space.slices[0]
-            scaled = ConfigurationSpace(first.lower, first.upper, w0 * first.weights)
-            self._translation = InformedSampler(scaled, self.start[sl], self.goal[sl])
+        if isinstance(space, CompoundSpace):
             # each component's weighted start-goal distance: what the others leave to it
             self._mins = [w * c.distance(self.start[s], self.goal[s]) for c, w, s in space.parts]
-            self._parts = list(space.parts)
+            self._parts = []
+            for c, w, s in space.parts:
+                phs = None
+                if isinstance(c, ConfigurationSpace):
+                    phs = InformedSampler(
+                        ConfigurationSpace(c.lower, c.upper, w * c.weights), self.start[s], self.goal[s]
+                    )
+                self._parts.append((c, w, s, phs))
+
+    def _left(self, c: float, i: int) -> float:
+        """The cost component ``i`` may use: ``c`` less every other component's own minimum."""
+        return c - sum(m for j, m in enumerate(self._mins) if j != i)
 
     @property
     def draws(self) -> tuple[int, int]:
@@ -116,30 +124,36 @@ class InformedSampler:
         """
         return self._kept / self._drawn if self._drawn else 1.0
 
-    def _ball_radii(self, c: float) -> list[float]:
-        """Each rotation's ball radius (its own units) for the cost ``c``: see the module docstring."""
-        total = sum(self._mins)
-        return [(c - total + 2.0 * m) / (2.0 * w) for m, (_, w, _) in zip(self._mins[1:], self._parts[1:], strict=True)]
+    def _ball_radius(self, c: float, i: int) -> float:
+        """Component ``i``'s ball radius (its own units) for the cost ``c``: see the module docstring."""
+        return (c - sum(self._mins) + 2.0 * self._mins[i]) / (2.0 * self._parts[i][1])  # type: ignore[index]
 
     def _superset_measure(self, c: float) -> float:
-        if self._translation is None:
+        if self._parts is None:
             return self._box_measure
-        measure = self._translation.informed_measure(c - sum(self._mins[1:]))
-        for radius, (comp, w, _) in zip(self._ball_radii(c), self._parts[1:], strict=True):
-            measure *= w**comp.tangent_dimension * (comp.ball_measure(radius) if comp.has_balls else comp.measure)
+        measure = 1.0
+        for i, (comp, w, _, phs) in enumerate(self._parts):
+            if phs is not None:
+                measure *= phs.informed_measure(self._left(c, i))
+            elif comp.has_balls:
+                measure *= w**comp.tangent_dimension * comp.ball_measure(self._ball_radius(c, i))
+            else:
+                measure *= w**comp.tangent_dimension * comp.measure
         return measure
 
     def _draw_superset(self, rng: np.random.Generator, c: float, count: int) -> np.ndarray:
-        if self._translation is None:
+        if self._parts is None:
             return self.space.sample_uniform(rng, count)
-        part = self._translation.sample_many(rng, c - sum(self._mins[1:]), count)
-        q = np.empty((len(part), self.n))
-        q[:, self._parts[0][2]] = part
-        for radius, (comp, _, sl) in zip(self._ball_radii(c), self._parts[1:], strict=True):
-            if comp.has_balls:
-                q[:, sl] = comp.sample_ball(rng, self.start[sl], radius, len(part))
+        q = np.empty((count, self.n))
+        for i, (comp, _, sl, phs) in enumerate(self._parts):
+            if phs is not None:
+                part = phs.sample_many(rng, self._left(c, i), len(q))
+                q = q[: len(part)]  # independent parts: dropping draws keeps the rest uniform
+                q[:, sl] = part
+            elif comp.has_balls:
+                q[:, sl] = comp.sample_ball(rng, self.start[sl], self._ball_radius(c, i), len(q))
             else:  # a part without balls: all of it (still a superset)
-                q[:, sl] = comp.sample_uniform(rng, len(part))
+                q[:, sl] = comp.sample_uniform(rng, len(q))
         return q
 
     def heuristic(self, q: np.ndarray) -> np.ndarray:

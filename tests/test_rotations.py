@@ -36,6 +36,13 @@ SPACES = {
     "R3xSO2": r3_so2_space([0, 0, 0], [4, 3, 2], [1, 1, 1, 1.5]),
     "SE3": se3_space([0, 0, 0], [4, 3, 2], [1, 2, 1, 3.0]),
     "SO3xSO2": CompoundSpace([SO3Space(), SO2Space(0.5)], [2.0, 1.0]),
+    # URDF robots' joint spaces: a continuous joint before two bounded ones; a planar base, two
+    # continuous joints and two bounded ones; a planar base and a run of four bounded joints
+    "joints": CompoundSpace([SO2Space(), ConfigurationSpace([-1.5, -2.0], [1.5, 2.0])]),
+    "base+joints": CompoundSpace(
+        [ConfigurationSpace([0, 0], [3, 2]), SO2Space(), SO2Space(), ConfigurationSpace([-1.5, -2.0], [1.5, 2.0])]
+    ),
+    "mobile": CompoundSpace([ConfigurationSpace([0, 0], [4, 3]), SO2Space(), ConfigurationSpace([-2] * 4, [2] * 4)]),
 }
 
 
@@ -180,6 +187,9 @@ def test_nearest_neighbours_are_exact_under_the_true_metric(name):
         ("SE3", [0.5, 0.5, 0.5, 0, 0, 0, 1], [3.0, 2.0, 1.5, 0, 0, 1, 0], 1.3),
         ("R3xSO2", [0.5, 0.5, 0.5, 0.1], [3.5, 2.5, 1.5, 2.0], 1.2),
         ("SO3xSO2", [0, 0, 0, 1, 0.2], [0, 1, 0, 0, 2.5], 1.15),
+        ("joints", [2.0, 0.3, 0.5], [-2.6, -0.8, 1.5], 1.3),
+        ("base+joints", [0.5, 0.5, 0.0, 2.0, 0.3, 0.5], [2.5, 1.5, 1.0, -2.6, -0.3, 1.0], 1.3),
+        ("mobile", [0.5, 0.5, 0.0, 0.5, -0.5, 1.0, 0.2], [3.5, 2.5, 2.0, -0.5, 0.5, -1.0, 0.8], 1.25),
     ],
 )
 def test_informed_samples_are_uniform_on_the_true_informed_set(name, start, goal, extra):
