@@ -280,9 +280,6 @@ class Session:
         with self.check_lock:
             return "" if self.scene is None else self.scene.why_invalid(q)
 
-    def _valid(self, q: np.ndarray) -> bool:
-        return not self._why_invalid(q)
-
     # ----------------------------------------------------------------- planning
     def problem(self):
         """The scene's problem between the start and goal shown (which may have been moved)."""

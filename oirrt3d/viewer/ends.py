@@ -7,8 +7,8 @@ slider per state coordinate (the base's ``x, y, yaw``, then the joints) in a fol
 ``/start`` and ``/goal`` mark its tool link. Either way the robot is drawn at each end, red where
 the state is invalid.
 
-Threads: viser calls the handles' callbacks from its own threads; the session serialises them
-with its lock, and :meth:`EndControls.set` is called with it held.
+Threads: viser calls the handles' callbacks from its own threads; the session draws under its
+lock.
 """
 
 from __future__ import annotations
@@ -57,7 +57,6 @@ class EndControls:
         self.gizmos: dict = {}
         self.sliders: dict[str, list] = {}
         self.folders: list = []
-        self._syncing = False
         robot = scene.robot
         self.drawings = {key: RobotDrawing(client.scene, robot, f"/robots/{key}", 0.08 * handle_scale) for key in ENDS}
         if isinstance(robot, Robot):
@@ -121,29 +120,12 @@ class EndControls:
         self.on_change(key, "end" if phase == "end" else "drag")
 
     def _slid(self, key: str, i: int) -> None:
-        if self._syncing:
-            return
         q = self.q[key].copy()
         q[i] = float(self.sliders[key][i].value)
         self.q[key] = self.scene.space.clip(q)
         self.on_change(key, "slider")
 
     # ----------------------------------------------------------------- state
-    def set(self, key: str, q: np.ndarray) -> None:
-        """Show ``q`` as ``key`` on every handle (no ``on_change``)."""
-        self.q[key] = self.scene.space.check(q, key).copy()
-        robot = self.scene.robot
-        if isinstance(robot, Robot):
-            R, t = robot.pose(self.q[key])
-            self.gizmos[key].position, self.gizmos[key].wxyz = tuple(t), wxyz(R)
-            return
-        self._syncing = True
-        try:
-            for slider, value in zip(self.sliders[key], self.q[key], strict=True):
-                slider.value = float(value)
-        finally:
-            self._syncing = False
-
     def draw(self, key: str, valid: bool) -> None:
         """Draw the robot at ``key``'s state, in its colour or red when ``valid`` is false."""
         self.valid[key] = valid
