@@ -386,7 +386,7 @@ def test_plan_from_the_page_and_screenshot(browser, app):
     page, session = open_page(browser, app)
     assert {"/obstacles/0", "/start", "/goal", "/bounds"} <= nodes(page)
     session.planner_pick.value = "I-RRT*"
-    session.time_limit.value = "3"
+    session.iterations.value, session.time_limit.value = "3000", "3600"
     page.get_by_role("button", name="Plan", exact=True).click()
     assert wait_for(lambda: session.best_path is not None), "no path shown"
     assert wait_for(lambda: {"/tree/00000", "/path/best", "/path/raw"} <= nodes(page))
@@ -432,7 +432,7 @@ def test_two_pages_plan_independently_and_closing_one_stops_it(browser, app):
     assert sa is not sb
     sb.open_scene("forest")
     sa.planner_pick.value, sa.time_limit.value = "I-RRT*", "600"  # still running when closed
-    sb.planner_pick.value, sb.time_limit.value = "RS OIB-RRT", "2"
+    sb.planner_pick.value, sb.iterations.value, sb.time_limit.value = "RS OIB-RRT", "3000", "3600"
     a.get_by_role("button", name="Plan", exact=True).click()
     b.get_by_role("button", name="Plan", exact=True).click()
     assert wait_for(lambda: sa.best_path is not None and sb.best_path is not None)
@@ -598,8 +598,10 @@ def test_the_file_box_opens_files_under_the_scene_root_only(browser, own_scenes)
         assert session.scene.name == "forest"
         session.scene_file.value = "scene.toml"  # relative to the root
         page.get_by_role("button", name="Open scene", exact=True).click()
-        assert wait_for(lambda: session.scene is not None and session.scene.name == "alpha")
-        assert session.scene_pick.value == "alpha (scene.toml)" and "alpha (scene.toml)" in session.scene_pick.options
+        # the click's thread sets the picker after the scene: wait for both
+        opened = "alpha (scene.toml)"
+        assert wait_for(lambda: session.scene.name == "alpha" and session.scene_pick.value == opened)
+        assert opened in session.scene_pick.options
         for text in ("../b/scene.toml", str(root / "b" / "scene.toml"), "/etc/hostname"):
             session.scene_file.value = text
             page.get_by_role("button", name="Open scene", exact=True).click()
@@ -635,7 +637,7 @@ def test_a_replay_of_an_own_scene_shows_and_plans(browser, own_scenes):
         assert wait_for(lambda: session.scene is not None and session.scene.name == "beta")
         assert session.scene_pick.value == "beta (b/scene.toml)" and np.array_equal(session.best_path, replay.path)
         assert wait_for(lambda: "/path/best" in nodes(page))
-        session.time_limit.value = "1"
+        session.iterations.value, session.time_limit.value = "2000", "3600"  # the cap ends it, not the clock
         page.get_by_role("button", name="Plan", exact=True).click()
         assert wait_for(lambda: session.job is not None and not session.job.running and session.result is not None)
         assert session.result.solved and "done" in session.status.content
