@@ -404,9 +404,7 @@ def test_a_planar_base_moves_the_arm_and_bounds_hold(toy):
     assert arm.coordinate_names[:4] == ("x", "y", "yaw", "j1") and arm.dofs == "planar+joints"
     rng = np.random.default_rng(5)
     for q in arm.space.sample_uniform(rng, 4):  # the base's pose, then yourdfpy's chain on it
-        c, s = np.cos(q[2]), np.sin(q[2])
-        move = np.array([[c, -s, 0, q[0]], [s, c, 0, q[1]], [0, 0, 1, 0], [0, 0, 0, 1.0]])
-        ref = reference_poses(path.parent / "toy.urdf", arm, q[3:], arm.base_pose @ move)
+        ref = reference_poses(path.parent / "toy.urdf", arm, q[3:], base_move(arm, q))
         assert all(np.allclose(arm.link_poses(q)[n], ref[n], atol=1e-12) for n in arm.link_names)
         # the Jacobian of the tip against central differences of its position
         tip = arm.link_names.index("tip")
