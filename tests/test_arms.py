@@ -353,16 +353,13 @@ SHIPPED_ARMS = ("panda_shelf", "ur5_cell", "mobile_room")
 @pytest.mark.parametrize("name", SHIPPED_ARMS)
 def test_the_shipped_arm_scenes_plan_with_every_planner_and_pass_an_independent_recheck(name):
     """Each of the three planners alone, and each optimiser on IB-RRT, to the first path (the
-    fifteen combinations are run on the toy arm above): the RRTs from RRT-Connect's first tree.
-    I-RRT* grows one tree, which in the Panda's shelf finds no path within thousands of
-    iterations (docs/performance.md), so there it is left out."""
+    fifteen combinations are run on the toy arm above), each from RRT-Connect's first trees: the
+    one tree of I-RRT* alone finds no path in the Panda's shelf within thousands of iterations."""
     scene = load_scene(name)
     runs = [(planner, None) for planner in ("ib-rrt", "ikn-rrt", "i-rrt-star")]
     runs += [("ib-rrt", optimiser) for optimiser in ("pruning", "shortcut", "wrapping", "gradient")]
     for planner, optimiser in runs:
-        if planner == "i-rrt-star" and name == "panda_shelf":
-            continue
-        options = {} if planner == "i-rrt-star" else {"first_tree": "connect"}
+        options = {"first_tree": "connect"}
         runner = make_planner(scene, planner, optimiser, None, **options)
         r = runner.solve(max_iterations=3000, seed=0, stop_when_solved=True)
         assert r.solved, r.planner

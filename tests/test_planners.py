@@ -222,6 +222,7 @@ def test_progress_reports_are_bounded_and_complete(scene_cache):
         ({"planner": "ib-rrt", "goal_bias": 1.5}, "goal_bias"),
         ({"planner": "i-rrt-star", "neighbourhood": "all"}, "neighbourhood"),
         ({"planner": "ib-rrt", "first_tree": "bidirectional"}, "first_tree: expected one of"),
+        ({"planner": "i-rrt-star", "first_tree": "bit"}, "first_tree: expected one of"),
         ({"planner": "ikn-rrt", "informed_cost": "raw"}, "informed_cost: expected one of"),
         ({"planner": "i-rrt-star", "informed_cost": "planner"}, "informed_cost: not an option of i-rrt-star"),
         ({"planner": "i-rrt-star", "bogus": 1}, "bogus: not an option of i-rrt-star"),
@@ -392,8 +393,9 @@ def test_rrt_connect_grows_a_tree_from_each_end():
     assert tuple(problem.start) in starts and tuple(problem.goal) in starts
 
 
-@pytest.mark.parametrize("planner", ["ib-rrt", "ikn-rrt"])
+@pytest.mark.parametrize("planner", ["ib-rrt", "ikn-rrt", "i-rrt-star"])
 def test_rrt_connect_first_tree(scene_cache, planner):
+    """The RRTs then grow the paper's informed trees; I-RRT* grows its one tree from the path."""
     scene = scene_cache("trap")
     p = make_planner(scene, planner, first_tree="connect")
     first = p.solve(max_iterations=20000, seed=2, stop_when_solved=True)
@@ -403,7 +405,7 @@ def test_rrt_connect_first_tree(scene_cache, planner):
     longer = p.solve(max_iterations=first.stats["iterations"] + 16000, seed=2)
     check_result(scene.problem, longer)
     assert longer.raw_trace[0][1] == first.raw_trace[0][1] and longer.cost < first.cost
-    assert longer.stats["trees"] > 1
+    assert longer.stats["trees"] == 1 if planner == "i-rrt-star" else longer.stats["trees"] > 1
     again = plan(scene, planner, first_tree="connect", max_iterations=first.stats["iterations"] + 16000, seed=2)
     assert np.array_equal(again.path, longer.path)
 

@@ -31,13 +31,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
-from oirrt3d.planners.base import Planner, default_step
+from oirrt3d.planners.base import FIRST_TREES, Planner, default_step
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 
-FIRST_TREES = ("rrt", "connect")
 INFORMED_COSTS = ("optimised", "planner")
 # Iterations passed over in one call at most: they skip the per-iteration checks of time, stop
 # requests and progress reports, a few hundred microseconds' worth at most.
@@ -201,51 +198,3 @@ class InformedRRT(Planner):
             self._edge_added(j)
             return self._solution(tree.path_to(j), cost + to_goal)
         return False
-
-    # ------------------------------------------------------------------ RRT-Connect's first path
-    def _connect(self) -> None:
-        """Grow a start tree and a goal tree in turns until they meet (or the run ends)."""
-        problem, run = self.problem, self._run
-        trees = (Tree(self.space, problem.start), Tree(self.space, problem.goal))
-        self.tree = trees[0]  # the one progress reports show
-        run.trees += 1
-        self._tree_reset()
-        samples = np.empty((0, self.space.dimension))
-        while not self._done():
-            if not len(samples):
-                samples = self.space.sample_uniform(self.rng, 64)
-            q, samples = samples[0], samples[1:]
-            grow, other = (trees[0], trees[1]) if run.iterations % 2 == 0 else (trees[1], trees[0])
-            run.iterations += 1
-            i = self._extend(grow, q, steps=1)
-            if i < 0:
-                continue
-            j = self._extend(other, grow.points[i], steps=None)
-            if j >= 0 and np.array_equal(other.points[j], grow.points[i]):
-                (a, ia), (b, ib) = ((grow, i), (other, j)) if grow is trees[0] else ((other, j), (grow, i))
-                path = np.vstack([a.path_to(ia), b.path_to(ib)[::-1][1:]])
-                self._solution(path, float(a.cost[ia] + b.cost[ib]))
-                return
-
-    def _extend(self, tree: Tree, q: np.ndarray, steps: int | None) -> int:
-        """Extend ``tree`` from its nearest node toward ``q`` by up to ``steps`` steps (None: until
-        ``q`` is reached or a segment is blocked). Returns the last node added (the nearest node
-        when ``q`` is in the tree already), or -1 when nothing was added.
-        """
-        (i,), (d,) = tree.nn.nearest(q)
-        i, d, last = int(i), float(d), -1
-        if d == 0.0:
-            return i
-        while steps is None or steps > 0:
-            p = tree.points[i]
-            new = q if d <= self.step else self.space.interpolate(p, q, self.step / d)
-            if not self.checker.check_motion(p, new):
-                return last
-            i = last = tree.add(new, i, float(tree.cost[i]) + min(d, self.step))
-            if tree is self.tree:
-                self._edge_added(i)
-            if d <= self.step:
-                return last
-            d = self.space.distance(new, q)
-            steps = None if steps is None else steps - 1
-        return last

@@ -13,6 +13,11 @@ solution exists. The r-disc shrinks with the informed set, which is what makes i
 companion of informed sampling; the k-nearest alternative
 (``k = ceil(rewire_factor * e * (1 + 1/d) * log n)``, the RRG constant) is available as
 ``neighbourhood = "k-nearest"``.
+
+``first_tree = "connect"`` finds the first path with RRT-Connect's two trees instead (see
+:mod:`oirrt3d.planners.rrt`) and starts the one tree from that path: where one tree needs
+thousands of iterations to leave a narrow start (an arm reaching into a shelf), two find a path
+in a few hundred, and from then on the run is the informed RRT*'s.
 """
 
 from __future__ import annotations
@@ -22,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from oirrt3d.planners.base import Planner, default_step
+from oirrt3d.planners.base import FIRST_TREES, Planner, default_step
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 from oirrt3d.sampling import unit_ball_volume
@@ -45,6 +50,9 @@ class InformedRRTStarOptions:
     batched_targets : bool
         Targets in batches (default) or the plain iteration; the same run either way (see
         :class:`~oirrt3d.planners.rrt.InformedRRTOptions`).
+    first_tree : {"rrt", "connect"}
+        How the first path is found: by the one tree (``"rrt"``, the paper's, default) or by
+        RRT-Connect's two trees (``"connect"``), whose path then seeds the one tree.
     """
 
     step_size: float | None = None
@@ -53,6 +61,7 @@ class InformedRRTStarOptions:
     neighbourhood: str = "radius"
     prune_threshold: float = 0.05
     batched_targets: bool = True
+    first_tree: str = "rrt"
 
     def __post_init__(self) -> None:
         if self.step_size is not None and not (self.step_size > 0 and math.isfinite(self.step_size)):
@@ -67,6 +76,8 @@ class InformedRRTStarOptions:
             raise ValueError(f"prune_threshold: expected a number in [0, 1), got {self.prune_threshold!r}")
         if not isinstance(self.batched_targets, bool):
             raise ValueError(f"batched_targets: expected true or false, got {self.batched_targets!r}")
+        if self.first_tree not in FIRST_TREES:
+            raise ValueError(f"first_tree: expected one of {FIRST_TREES}, got {self.first_tree!r}")
 
 
 class InformedRRTStar(Planner):
@@ -102,13 +113,33 @@ class InformedRRTStar(Planner):
         return self.tree.nn.within(q, radius)
 
     def _search(self) -> None:
-        self.tree = Tree(self.space, self.problem.start)
-        self._run.trees = 1
-        self._tree_reset()
         self._goal_nodes: list[int] = []
         self._pruned_at = math.inf
+        if self.options.first_tree == "connect":
+            path = self._connect()
+            if path is None:
+                return
+            self._seed(path)
+        else:
+            self.tree = Tree(self.space, self.problem.start)
+            self._run.trees = 1
+            self._tree_reset()
         while not self._done():
             self._iterate()
+
+    def _seed(self, path: np.ndarray) -> None:
+        """Start the one tree from RRT-Connect's first path: its states as a chain from the start,
+        the last one the goal. Each edge is a step at most and was checked as the trees grew, so
+        rewiring can shorten the chain from the first iteration.
+        """
+        tree = Tree(self.space, path[0])
+        for q in path[1:]:
+            last = len(tree) - 1
+            tree.add(q, last, float(tree.cost[last]) + self.space.distance(tree.points[last], q))
+        self.tree = tree
+        self._goal_nodes = [len(tree) - 1]
+        self._tree_reset()
+        self._maybe_prune()
 
     def _iterate(self) -> None:
         """One iteration of Alg. 2 with Alg. 4's informed sample: steer from the nearest node,
