@@ -17,7 +17,7 @@ viser = pytest.importorskip("viser")
 
 from oirrt3d.viewer import Replay, Session, ViewerApp  # noqa: E402
 from oirrt3d.viewer.drawing import COLOURS  # noqa: E402
-from oirrt3d.viewer.session import CHUNK, EdgeChunker, PlanningJob, edges_to_world, ellipsoid_mesh  # noqa: E402
+from oirrt3d.viewer.session import CHUNK, CheckRate, EdgeChunker, PlanningJob, edges_to_world, ellipsoid_mesh  # noqa: E402
 
 ARTIFACTS = Path(__file__).resolve().parent.parent / "artifacts"
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -40,6 +40,19 @@ def test_edge_chunks_are_append_only_and_bounded():
     old, updates = chunker.reset(rng.random((250, 2, 3)))
     assert old > 0 and [len(u.points) for u in updates] == [100, 100, 50]
     assert CHUNK >= 1000
+
+
+def test_the_check_rate_holds_between_slow_checks():
+    """Reports every 0.1 s while each check takes 0.4 s (an arm near contact): the rate shown is
+    the last full second's, never the 0 of a report without a new check."""
+    meter = CheckRate(window=1.0)
+    meter.restart(100.0)
+    assert meter.update(100.0, 0) == 0.0
+    assert meter.update(100.5, 1) == pytest.approx(2.0)  # the run so far
+    shown = [meter.update(100.0 + t / 10, int(t / 4)) for t in range(10, 40)]
+    assert all(2.0 <= rate <= 3.0 for rate in shown)  # 2.5 checks/s, counted in whole checks
+    meter.restart(200.0)  # a new run starts from its own counts
+    assert meter.update(200.5, 5) == pytest.approx(10.0)
 
 
 def test_world_mapping_and_ellipsoid():

@@ -23,6 +23,7 @@ from oirrt3d.viewer.drawing import COLOURS, RobotDrawing, draw_world, view_box
 from oirrt3d.viewer.ends import EndControls
 from oirrt3d.viewer.playback import PathPlayer
 from oirrt3d.viewer.session import (
+    CheckRate,
     EdgeChunker,
     PlanningJob,
     SceneRoot,
@@ -32,6 +33,12 @@ from oirrt3d.viewer.session import (
     read_number,
     to_world,
 )
+
+
+def _checks(stats: dict[str, float]) -> int:
+    """State and segment checks in a checker's counters."""
+    return int(stats.get("motion_checks", 0) + stats.get("state_checks", 0))
+
 
 MAX_SECONDS = 3600.0
 """The longest time limit the page takes."""
@@ -89,7 +96,7 @@ class Session:
         self.progress_interval = 0.1
         """Seconds between the planning thread's progress reports (each redraws the tree)."""
         self.nodes: dict = {}
-        self._last_counts = (0.0, 0)
+        self.check_rate = CheckRate()
         self._replan_timer: threading.Timer | None = None
         self._build_gui()
 
@@ -330,7 +337,7 @@ class Session:
             self.trace, self.raw_trace, self.best_path, self.raw_path = [], [], None, None
             self.result = None
             self._draw_paths()
-        self._last_counts = (time.perf_counter(), 0)
+        self.check_rate.restart(time.perf_counter())
         self.job = job
         self.plan_button.disabled, self.stop_button.disabled = True, False
         self.set_status(f"planning with **{self.planner_pick.value}** ...")
@@ -364,11 +371,7 @@ class Session:
                 self.trace.append((p.elapsed, p.best_cost))
                 self._draw_paths()
                 self._draw_informed(p.best_cost)
-            now = time.perf_counter()
-            checks = p.stats.get("motion_checks", 0) + p.stats.get("state_checks", 0)
-            t_prev, c_prev = self._last_counts
-            rate = (checks - c_prev) / max(now - t_prev, 1e-9)
-            self._last_counts = (now, checks)
+            rate = self.check_rate.update(time.perf_counter(), _checks(p.stats))
             best = f"{p.best_cost:.4g}" if math.isfinite(p.best_cost) else "none yet"
             self.counters.content = (
                 f"t = {p.elapsed:.1f} s · iterations {p.iterations} · trees {p.trees} · nodes {p.nodes} · "

@@ -21,6 +21,34 @@ CHUNK = 2000
 traffic follows the new edges, not the tree's size."""
 
 
+class CheckRate:
+    """Collision checks per second over windows of at least ``window`` seconds.
+
+    Progress reports come every 0.1 s, and one segment of an arm near contact can take longer
+    than that: a rate per report would read 0 between checks. Until the first window has passed
+    it is the run's average so far.
+    """
+
+    def __init__(self, window: float = 1.0) -> None:
+        self.window = window
+        self.restart(0.0)
+
+    def restart(self, now: float) -> None:
+        """A run starts at ``now`` (seconds, any clock); its planner counts on a fresh checker."""
+        self._start = self._mark = now
+        self._marked = 0
+        self._rate: float | None = None
+
+    def update(self, now: float, checks: int) -> float:
+        """The rate to show at ``now``, with ``checks`` made since the run started."""
+        if now - self._mark >= self.window:
+            self._rate = (checks - self._marked) / (now - self._mark)
+            self._mark, self._marked = now, checks
+        if self._rate is not None:
+            return self._rate
+        return checks / (now - self._start) if now > self._start else 0.0
+
+
 @dataclass(frozen=True)
 class ChunkUpdate:
     """Draw ``points`` ``(k, 2, 3)`` as chunk ``index`` (replacing that chunk's old points)."""
