@@ -192,6 +192,42 @@ def test_certified_segments_hold_under_fine_sampling_and_block_where_they_should
     assert discrete.check_motion(scene.start, scene.start) and not discrete.specs.certified_motions
 
 
+@pytest.mark.parametrize("name", ["ur5_cell", "mobile_room"])
+def test_the_pose_bound_holds_and_certifies_what_the_reference_does(name):
+    """The bound from a pose reached along a segment (a planar base's yaw included) against the
+    parts' vertices sampled finely; then the advancement with it against the joint sums alone,
+    on short segments from free states as a planner makes them: the same verdicts, in fewer
+    distance queries."""
+    scene = load_scene(name)
+    arm, rng = scene.robot, np.random.default_rng(3)
+    for h in (0.01, 0.1, 1.0):
+        for _ in range(6):
+            a, b = arm.space.sample_uniform(rng, 2)
+            s = float(rng.uniform(0.0, 1.0 - h)) if h < 1.0 else 0.0
+            T = arm.link_pose_array(np.array([arm.space.interpolate(a, b, t) for t in np.linspace(s, s + h, 41)]))
+            shapes = np.matmul(T[:, arm.part_links], arm.part_origins)
+            A, B = arm.pose_bound(np.abs(arm.space.log(a, b))).at(T[0], shapes[0, :, :3, 3])
+            for i, part in enumerate(arm.parts):
+                V = part.geometry.mesh.vertices
+                world = np.einsum("mij,vj->mvi", shapes[:, i, :3, :3], V) + shapes[:, i, None, :3, 3]
+                assert np.linalg.norm(world - world[0], axis=2).max() <= A[i] * h + B[i] * h * h / 2 + 1e-9, (h, i)
+    pose = scene.checker
+    sums = ArmChecker(arm, pose.obstacles, advancement="joint-sums")
+    assert pose.advancement == "pose" and pose.clone().advancement == "pose"
+    qs = arm.space.sample_uniform(rng, 400)
+    free = qs[[pose.is_valid(q) for q in qs]]
+    assert len(free) >= 60
+    verdicts = []
+    for i in range(30):
+        a, b = free[i], arm.space.interpolate(free[i], free[i + 30], 0.2)
+        verdicts.append(pose.check_motion(a, b))
+        assert sums.check_motion(a, b) == verdicts[-1], i
+    assert any(verdicts) and not all(verdicts), verdicts
+    assert pose.stats.backend_distances < sums.stats.backend_distances
+    with pytest.raises(ValueError, match="advancement: expected one of"):
+        ArmChecker(arm, pose.obstacles, advancement="capsules")
+
+
 def test_self_collision_is_named_and_srdf_pairs_are_skipped(toy, tmp_path):
     arm = build_arm(panda(), "arm")
     checker = ArmChecker(arm, [])

@@ -13,7 +13,11 @@ per shape: along ``a -> b`` no point of shape ``i`` moves further than ``B_i = m
 (:meth:`~oirrt3d.robots.arm.ArmRobot.motion_bound`), so a shape at clearance ``d`` from the
 obstacles is free for the next ``d / B_i`` of the segment, and a pair of shapes ``d`` apart
 for ``d / (B_i + B_j)``. Each shape and pair keeps its own horizon; the segment advances to the
-nearest one and only what has run out is measured again. A shape that comes closer than
+nearest one and only what has run out is measured again. Against the obstacles a shape's horizon
+also takes the bound from the pose reached (``advancement="pose"``, the default;
+:meth:`~oirrt3d.robots.arm.ArmRobot.motion_from_pose`): each joint turns it at its distance from
+that joint's axis now, which only the joints below can change, so where the arm is folded it may
+step further. Whichever bound allows more is taken; both hold. A shape that comes closer than
 ``contact_tolerance`` counts as a collision. With no surface contact along the motion no shape
 can pass into a solid, so the inside tests are needed at the ends only.
 """
@@ -38,6 +42,7 @@ from oirrt3d.validity import CheckerBase, CheckerSpecs, CheckStats
 
 T = TypeVar("T")
 PROBES = (0.5, 0.25, 0.75)
+ADVANCEMENTS = ("pose", "joint-sums")
 """Where a segment is probed with state checks before advancement, bisection order."""
 
 
@@ -176,6 +181,12 @@ class ArmChecker(CheckerBase):
         How close a shape may come to an obstacle or another shape along a segment before it
         counts as a collision; default 1e-4 of the world's extent (obstacles and the robot's
         reach, in metres: not of the joint space). States are checked exactly.
+    advancement : {"pose", "joint-sums"}
+        How far a shape may move along the rest of a segment, as conservative advancement
+        bounds it against the obstacles: ``"joint-sums"`` takes the constant coefficients of
+        :meth:`~oirrt3d.robots.arm.ArmRobot.motion_bound` (the reference); ``"pose"`` (default)
+        also the bound from the pose reached (:meth:`~oirrt3d.robots.arm.ArmRobot.motion_from_pose`)
+        and steps by whichever allows more. Both certify; the pose bound needs fewer steps.
 
     Threads: one checker serves one thread at a time; :meth:`clone` gives another thread its own
     FCL objects and counters over the same world.
@@ -188,6 +199,7 @@ class ArmChecker(CheckerBase):
         motion: str = "certified",
         resolution: float | None = None,
         contact_tolerance: float | None = None,
+        advancement: str = "pose",
         *,
         world: ArmWorld | None = None,
     ) -> None:
@@ -195,13 +207,16 @@ class ArmChecker(CheckerBase):
 
         if motion not in MOTION_MODES:
             raise ValueError(f"motion: expected one of {MOTION_MODES}, got {motion!r}")
+        if advancement not in ADVANCEMENTS:
+            raise ValueError(f"advancement: expected one of {ADVANCEMENTS}, got {advancement!r}")
+        self.advancement = advancement
         self.robot, self.space = robot, robot.space
         self.world = world if world is not None else ArmWorld.build(robot, obstacles)
         self.obstacles = self.world.obstacle_list
         self.motion = motion
         self.resolution = float(resolution) if resolution else 0.005 * self.space.extent
         self.contact_tolerance = float(contact_tolerance) if contact_tolerance else 1e-4 * self.world.extent()
-        self._options = (motion, resolution, contact_tolerance)
+        self._options = (motion, resolution, contact_tolerance, advancement)
         self.stats = CheckStats()
         self.specs = CheckerSpecs(
             certified_motions=motion == "certified", batched_motions=False, clearance=True, clearance_gradient=True
@@ -235,7 +250,9 @@ class ArmChecker(CheckerBase):
         """The parts' poses at ``q`` ``(P, 4, 4)``; each FCL object is moved there when a query
         first needs it (:meth:`_obj`): most parts are far from everything at most states.
         """
-        self._placed = poses = self.robot.part_poses(q)
+        robot = self.robot
+        self._links = robot.link_pose_array(q)
+        self._placed = poses = np.matmul(self._links[robot.part_links], robot.part_origins)
         self._version += 1
         return poses
 
@@ -382,6 +399,7 @@ class ArmChecker(CheckerBase):
     def _advance(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Conservative advancement from ``a`` (valid, placed) to ``b`` (valid)."""
         bound, pair_bound = self.robot.motion_bound(a, b)
+        along = self.robot.pose_bound(np.abs(self.space.log(a, b))) if self.advancement == "pose" else None
         radii = self._radii
         items = [(i, -1) for i in self._moving if bound[i] > 0] if len(self.world.obstacles) else []
         speeds = [float(bound[i]) for i, _ in items]
@@ -395,36 +413,56 @@ class ArmChecker(CheckerBase):
         tol, s, last, poses = self.contact_tolerance, 0.0, 0.0, self._placed
         while True:
             centres = poses[:, :3, 3]
+            # a shape's bound from this pose, when the pose bound is on (asked for once per
+            # placement, and only if a shape's horizon has run out)
+            pose: tuple[np.ndarray, np.ndarray] | None = None
+            rest = 1.0 - s
             # what runs out before the next step would come (as far again as the last one)
             # is measured now, so that one placement serves several items
             due = s + (s - last)
             for k, (i, j) in enumerate(items):
                 if horizon[k] > due:
                     continue
+                A = B = 0.0
+                reach = rest * speeds[k]  # how far the rest of the segment can take it
+                if j < 0 and along is not None:
+                    if pose is None:
+                        pose = along.at(self._links, centres)
+                    A, B = float(pose[0][i]), float(pose[1][i])
+                    reach = min(reach, rest * (A + 0.5 * B * rest))
                 # a bounding-sphere gap that already covers the rest of the segment settles it
+                gaps = None
                 if j < 0:
                     gaps = self._box_gaps(centres[i]) - radii[i]
                     gap = float(gaps.min())
                 else:
                     gap = float(np.linalg.norm(centres[i] - centres[j])) - radii[i] - radii[j]
-                if gap >= (1.0 - s) * speeds[k]:
+                if gap >= reach:
                     horizon[k] = 1.0
                     continue
-                if j < 0:
-                    d = self._obstacle_distance(i, gaps, hull=True)
-                    if d < self._exact_below:
-                        d = self._obstacle_distance(i, gaps, hull=False)
-                else:
-                    d = self._pair_distance(self._hull(i), self._hull(j))
-                    if d < self._exact_below:
-                        d = self._pair_distance(self._obj(i), self._obj(j))
+                d = self._item_distance(i, j, gaps)
                 if d < tol:
                     return False
-                horizon[k] = s + d / speeds[k]
+                # free while the shape moves less than d, by either bound
+                ahead = d / speeds[k]
+                if A > 0.0 or B > 0.0:
+                    ahead = max(ahead, 2.0 * d / (A + math.sqrt(A * A + 2.0 * B * d)))
+                horizon[k] = s + ahead
             last, s = s, min(horizon)
             if s >= 1.0:
                 return True
             poses = self._place(self.space.interpolate(a, b, s))
+
+    def _item_distance(self, i: int, j: int, gaps: np.ndarray | None) -> float:
+        """Part ``i``'s distance from the obstacles (``j < 0``; ``gaps`` as for
+        :meth:`_obstacle_distance`) or from part ``j``: the hulls' first, a lower bound, then the
+        shapes' own where the hulls come close.
+        """
+        if gaps is not None:
+            d = self._obstacle_distance(i, gaps, hull=True)
+            return self._obstacle_distance(i, gaps, hull=False) if d < self._exact_below else d
+        d = self._pair_distance(self._hull(i), self._hull(j))
+        return self._pair_distance(self._obj(i), self._obj(j)) if d < self._exact_below else d
 
     def _box_gaps(self, p: np.ndarray) -> np.ndarray:
         """Distance from the point ``p`` to each obstacle's world box ``(k,)``."""

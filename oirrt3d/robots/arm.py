@@ -49,6 +49,46 @@ class Part:
     reach: float
 
 
+@dataclass(frozen=True, eq=False)
+class _PoseTerms:
+    """What :meth:`ArmRobot.motion_from_pose` needs of the tree, per turning joint ``k`` (a
+    planar base's yaw first) and part ``i``.
+    """
+
+    child: np.ndarray  # (K,) int: the joint's child link (its origin lies on the axis)
+    axis: np.ndarray  # (K, 3): the axis in that link's frame, unit
+    coordinate: np.ndarray  # (K,) int: the state coordinate driving it
+    multiplier: np.ndarray  # (K,): |mimic multiplier| (1 for the joint itself)
+    carried: np.ndarray  # (P, K): 1 where the joint moves the part
+    radius: np.ndarray  # (P,): the part's points lie within this of its origin
+    growth: np.ndarray  # (P, K, n): how fast the joints below k move the part's points
+    sliding: np.ndarray  # (P, n): prismatic joints and a base's x, y move the part by |dq|
+
+
+class PoseBound:
+    """:meth:`ArmRobot.motion_from_pose` along one segment: what depends on its step alone is
+    worked out once, and :meth:`at` adds the levers of each pose.
+    """
+
+    def __init__(self, terms: _PoseTerms, step: np.ndarray) -> None:
+        self._terms = terms
+        self._rate = terms.carried * (terms.multiplier * step[terms.coordinate])  # (P, K)
+        self._sliding = terms.sliding @ step
+        self._growth = (self._rate * (terms.growth @ step)).sum(axis=1)
+
+    def at(self, links: np.ndarray, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(A (P,), B (P,))`` at the pose of ``links (L, 4, 4)`` with the parts' origins at
+        ``centres (P, 3)``.
+        """
+        t = self._terms
+        axes = np.einsum("kij,kj->ki", links[t.child, :3, :3], t.axis)
+        offsets = centres[:, None, :] - links[t.child, :3, 3][None]  # (P, K, 3)
+        along = np.einsum("pki,ki->pk", offsets, axes)
+        # the distance from each axis: |offset x axis|, with a unit axis
+        lever = np.sqrt(np.maximum(np.einsum("pki,pki->pk", offsets, offsets) - along * along, 0.0))
+        return (self._rate * (lever + t.radius[:, None])).sum(axis=1) + self._sliding, self._growth
+
+
 def _shape_radius(g: Geometry) -> float:
     """The largest distance of a point of the exact shape from its origin."""
     if g.kind == "box":
@@ -206,6 +246,57 @@ class ArmRobot:
         """
         step = np.abs(self.space.log(a, b))
         return self.motion @ step, self.pair_motion @ step
+
+    def motion_from_pose(
+        self, step: np.ndarray, links: np.ndarray, centres: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """A bound from the pose at a state on a segment: over a further fraction ``h`` of it no
+        point of part ``i`` moves further than ``A[i] h + B[i] h^2 / 2``.
+
+        ``step (n,)`` is the segment's ``|log(a, b)|``; ``links (L, 4, 4)`` and ``centres (P, 3)``
+        are the links' poses and the parts' origins at the state. A point turns about each
+        joint's axis at its distance from that axis, which at this pose is at most the part's
+        centre's distance plus its radius (``A``); the joints below can carry the part away from
+        the axis no faster than their own :attr:`motion` coefficients allow (``B``). Tighter than
+        :meth:`motion_bound` wherever the arm is not stretched out from a joint's axis.
+        """
+        return self.pose_bound(step).at(links, centres)
+
+    def pose_bound(self, step: np.ndarray) -> PoseBound:
+        """:meth:`motion_from_pose` for one segment's ``step (n,)``, asked at many poses."""
+        return PoseBound(self._pose_terms, step)
+
+    @cached_property
+    def _pose_terms(self) -> _PoseTerms:
+        kin, parts, n = self.kinematics, self.parts, self.dimension
+        offset = 3 if self.base == "planar" else 0
+        turning = [(c, a, j + offset, m) for c, a, j, m in kin.turning_joints()]
+        if self.base == "planar":  # the yaw turns everything about the root's z axis
+            turning.insert(0, (0, np.array([0.0, 0.0, 1.0]), 2, 1.0))
+        child = np.array([t[0] for t in turning], dtype=int)
+        carried = np.array([[c == 0 or kin.carries(c, p.link) for c in child] for p in parts], dtype=float)
+        growth = np.zeros((len(parts), len(turning), n))
+        sliding = np.zeros((len(parts), n))
+        if self.base == "planar":
+            sliding[:, :2] = 1.0
+        for i, p in enumerate(parts):
+            for k, c in enumerate(child):
+                if carried[i, k]:
+                    growth[i, k, offset:] = kin.relative_coefficients_to(p.link, p.reach, int(c))
+            for c, j, m in kin.sliding_joints():
+                if kin.carries(c, p.link):
+                    sliding[i, j + offset] += m
+        axes = np.array([t[1] for t in turning], dtype=float).reshape(-1, 3)
+        return _PoseTerms(
+            child=child,
+            axis=axes / np.linalg.norm(axes, axis=1, keepdims=True),
+            coordinate=np.array([t[2] for t in turning], dtype=int),
+            multiplier=np.array([t[3] for t in turning], dtype=float),
+            carried=carried.reshape(len(parts), len(turning)),
+            radius=np.array([p.radius for p in parts]),
+            growth=growth,
+            sliding=sliding,
+        )
 
     def body_meshes(self) -> tuple[trimesh.Trimesh, ...]:
         """Every part's shape in its own frame, for drawing (:meth:`body_poses` places them)."""

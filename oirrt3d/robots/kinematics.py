@@ -245,6 +245,33 @@ class Kinematics:
             node = s.parent
         return row, reach
 
+    def relative_coefficients_to(self, link: int, radius: float, frame: int) -> np.ndarray:
+        """``(n,)``: along a step ``dq`` no point of link ``link`` (within ``radius`` of its
+        frame's origin) moves further than this ``@ |dq|`` relative to the frame of link
+        ``frame`` above it (only the joints between them count).
+        """
+        row, _ = self._coefficients(link, radius, frame)
+        return row
+
+    def turning_joints(self) -> list[tuple[int, np.ndarray, int, float]]:
+        """The revolute and continuous joints a group coordinate drives (mimics included): for
+        each, its child link, its axis in that link's frame (the joint turns the link about its
+        own origin, so the axis goes through it), the coordinate, and ``|multiplier|``.
+        """
+        return [
+            (s.child, s.axis, s.source, abs(s.multiplier))
+            for s in self._moving
+            if s.source >= 0 and s.kind != "prismatic"
+        ]
+
+    def sliding_joints(self) -> list[tuple[int, int, float]]:
+        """The prismatic joints a group coordinate drives: child link, coordinate, ``|multiplier|``."""
+        return [(s.child, s.source, abs(s.multiplier)) for s in self._moving if s.source >= 0 and s.kind == "prismatic"]
+
+    def carries(self, child: int, link: int) -> bool:
+        """Does the joint whose child link is ``child`` move link ``link``?"""
+        return child in self._above[link]
+
     def moving_joints_above(self) -> list[frozenset[int]]:
         """For each link, the group coordinates that move it: two links with the same set keep
         their relative pose at every state.
