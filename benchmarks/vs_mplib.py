@@ -2,8 +2,8 @@
 own simplification and FCL checks, through ``Planner.plan_qpos``).
 
 For each arm scene, ``--runs`` runs of ours (the default planner, one run per seed to the longest
-time limit, its cost at each limit read from its trace) and of MPlib (one call per limit, with
-that ``planning_time``; it returns at its first path). Prints per scene and limit: the share
+time limit, one process per core, its cost at each limit read from its trace) and of MPlib (one
+call per limit, with that ``planning_time``; it returns at its first path). Prints per scene and limit: the share
 solved, the median time to the first path, and the median joint-space path length (MPlib's as it
 returns it: the length of its time-parameterised positions), with the share of MPlib's paths that
 pass our certified re-check (its own checks are discrete).
@@ -29,6 +29,7 @@ import re
 import subprocess
 import tempfile
 import tomllib
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -134,13 +135,17 @@ def run_mplib(python: str, scene: Scene, planning_time: float, runs: int) -> lis
     return out
 
 
-def run_ours(scene: Scene, limit: float, runs: int) -> list[dict]:
-    """Our default planner's runs to ``limit``: each run's trace."""
-    out = []
-    for seed in range(runs):
-        result = make_planner(scene).solve(time_limit=limit, seed=seed)
-        out.append({"trace": [list(x) for x in result.trace], "first": result.first_solution_time})
-    return out
+def one_of_ours(job: tuple[str, float, int]) -> dict:
+    """One run of our default planner on the scene ``name`` to ``limit``: its trace."""
+    name, limit, seed = job
+    result = make_planner(load_scene(name)).solve(time_limit=limit, seed=seed)
+    return {"trace": [list(x) for x in result.trace], "first": result.first_solution_time}
+
+
+def run_ours(name: str, limit: float, runs: int) -> list[dict]:
+    """Our default planner's runs to ``limit``, one process per core (seeds 0 .. runs - 1)."""
+    with ProcessPoolExecutor(max_workers=min(runs, os.cpu_count() or 1)) as pool:
+        return list(pool.map(one_of_ours, [(name, limit, seed) for seed in range(runs)]))
 
 
 def median(values: list[float]) -> float:
@@ -161,7 +166,7 @@ def main() -> None:
     print(f"{'scene':12s} {'t':>4s} {'who':6s} {'solved':>7s} {'first (s)':>10s} {'length':>8s} {'certified':>9s}")
     for name in args.scenes:
         scene = load_scene(name)
-        ours = run_ours(scene, max(times), args.runs)
+        ours = run_ours(name, max(times), args.runs)
         report[name] = {"ours": ours, "mplib": {}}
         for t in times:
             costs = [cost_at([tuple(x) for x in r["trace"]], t) for r in ours]
