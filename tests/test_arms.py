@@ -386,19 +386,17 @@ SHIPPED_ARMS = ("panda_shelf", "ur5_cell", "mobile_room")
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("planner", ["ib-rrt", "ikn-rrt", "i-rrt-star"])
 @pytest.mark.parametrize("name", SHIPPED_ARMS)
-def test_the_shipped_arm_scenes_plan_with_every_planner_and_pass_an_independent_recheck(name):
-    """Each of the three planners alone, and each optimiser on IB-RRT, to the first path (the
-    fifteen combinations are run on the toy arm above), each from RRT-Connect's first trees: the
-    one tree of I-RRT* alone finds no path in the Panda's shelf within thousands of iterations."""
+def test_the_shipped_arm_scenes_plan_with_every_planner_and_pass_an_independent_recheck(name, planner):
+    """All fifteen planners, 300 iterations each, the first path from RRT-Connect's trees (the one
+    tree of I-RRT* alone finds no path in the Panda's shelf within thousands of iterations), then
+    each planner's own trees; every path re-checked by a second kinematics and collision check."""
     scene = load_scene(name)
-    runs = [(planner, None) for planner in ("ib-rrt", "ikn-rrt", "i-rrt-star")]
-    runs += [("ib-rrt", optimiser) for optimiser in ("pruning", "shortcut", "wrapping", "gradient")]
-    for planner, optimiser in runs:
-        options = {"first_tree": "connect"}
-        runner = make_planner(scene, planner, optimiser, None, **options)
-        r = runner.solve(max_iterations=3000, seed=0, stop_when_solved=True)
-        assert r.solved, r.planner
+    for optimiser in (None, "pruning", "shortcut", "wrapping", "gradient"):
+        runner = make_planner(scene, planner, optimiser, None, first_tree="connect")
+        r = runner.solve(max_iterations=300, seed=0)
+        assert r.solved and r.stats["iterations"] == 300, runner.display_name
         assert np.array_equal(r.path[0], scene.start) and np.array_equal(r.path[-1], scene.goal)
         independent_recheck(scene, r.path)
 
