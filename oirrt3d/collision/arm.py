@@ -15,7 +15,7 @@ obstacles is free for the next ``d / B_i`` of the segment, and a pair of shapes 
 for ``d / (B_i + B_j)``. Each shape and pair keeps its own horizon; the segment advances to the
 nearest one and only what has run out is measured again. Against the obstacles a shape's horizon
 also takes the bound from the pose reached (``advancement="pose"``, the default;
-:meth:`~oirrt3d.robots.arm.ArmRobot.motion_from_pose`): each joint turns it at its distance from
+:meth:`~oirrt3d.robots.arm.ArmRobot.pose_bound`): each joint turns it at its distance from
 that joint's axis now, which only the joints below can change, so where the arm is folded it may
 step further. Whichever bound allows more is taken; both hold. A shape that comes closer than
 ``contact_tolerance`` counts as a collision. With no surface contact along the motion no shape
@@ -185,7 +185,7 @@ class ArmChecker(CheckerBase):
         How far a shape may move along the rest of a segment, as conservative advancement
         bounds it against the obstacles: ``"joint-sums"`` takes the constant coefficients of
         :meth:`~oirrt3d.robots.arm.ArmRobot.motion_bound` (the reference); ``"pose"`` (default)
-        also the bound from the pose reached (:meth:`~oirrt3d.robots.arm.ArmRobot.motion_from_pose`)
+        also the bound from the pose reached (:meth:`~oirrt3d.robots.arm.ArmRobot.pose_bound`)
         and steps by whichever allows more. Both certify; the pose bound needs fewer steps.
 
     Threads: one checker serves one thread at a time; :meth:`clone` gives another thread its own
@@ -250,9 +250,8 @@ class ArmChecker(CheckerBase):
         """The parts' poses at ``q`` ``(P, 4, 4)``; each FCL object is moved there when a query
         first needs it (:meth:`_obj`): most parts are far from everything at most states.
         """
-        robot = self.robot
-        self._links = robot.link_pose_array(q)
-        self._placed = poses = np.matmul(self._links[robot.part_links], robot.part_origins)
+        self._links = self.robot.link_pose_array(q)
+        self._placed = poses = self.robot.parts_at(self._links)
         self._version += 1
         return poses
 
@@ -454,9 +453,9 @@ class ArmChecker(CheckerBase):
             poses = self._place(self.space.interpolate(a, b, s))
 
     def _item_distance(self, i: int, j: int, gaps: np.ndarray | None) -> float:
-        """Part ``i``'s distance from the obstacles (``j < 0``; ``gaps`` as for
-        :meth:`_obstacle_distance`) or from part ``j``: the hulls' first, a lower bound, then the
-        shapes' own where the hulls come close.
+        """Part ``i``'s distance from the obstacles when ``gaps`` is given (as for
+        :meth:`_obstacle_distance`), else from part ``j``: the hulls' first, a lower bound, then
+        the shapes' own where the hulls come close.
         """
         if gaps is not None:
             d = self._obstacle_distance(i, gaps, hull=True)

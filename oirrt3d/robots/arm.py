@@ -51,7 +51,7 @@ class Part:
 
 @dataclass(frozen=True, eq=False)
 class _PoseTerms:
-    """What :meth:`ArmRobot.motion_from_pose` needs of the tree, per turning joint ``k`` (a
+    """What :meth:`ArmRobot.pose_bound` needs of the tree, per turning joint ``k`` (a
     planar base's yaw first) and part ``i``.
     """
 
@@ -66,8 +66,8 @@ class _PoseTerms:
 
 
 class PoseBound:
-    """:meth:`ArmRobot.motion_from_pose` along one segment: what depends on its step alone is
-    worked out once, and :meth:`at` adds the levers of each pose.
+    """:meth:`ArmRobot.pose_bound` along one segment: what depends on its step alone is worked
+    out once, and :meth:`at` adds the levers of each pose.
     """
 
     def __init__(self, terms: _PoseTerms, step: np.ndarray) -> None:
@@ -200,8 +200,11 @@ class ArmRobot:
 
     def part_poses(self, q: np.ndarray) -> np.ndarray:
         """World pose of each part's shape at ``q``: ``(P, 4, 4)``."""
-        T = self.link_pose_array(q)
-        return np.matmul(T[self.part_links], self.part_origins)
+        return self.parts_at(self.link_pose_array(q))
+
+    def parts_at(self, links: np.ndarray) -> np.ndarray:
+        """World pose of each part's shape ``(P, 4, 4)`` from the links' poses ``(L, 4, 4)``."""
+        return np.matmul(links[self.part_links], self.part_origins)
 
     @cached_property
     def part_links(self) -> np.ndarray:
@@ -247,23 +250,18 @@ class ArmRobot:
         step = np.abs(self.space.log(a, b))
         return self.motion @ step, self.pair_motion @ step
 
-    def motion_from_pose(
-        self, step: np.ndarray, links: np.ndarray, centres: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """A bound from the pose at a state on a segment: over a further fraction ``h`` of it no
-        point of part ``i`` moves further than ``A[i] h + B[i] h^2 / 2``.
-
-        ``step (n,)`` is the segment's ``|log(a, b)|``; ``links (L, 4, 4)`` and ``centres (P, 3)``
-        are the links' poses and the parts' origins at the state. A point turns about each
-        joint's axis at its distance from that axis, which at this pose is at most the part's
-        centre's distance plus its radius (``A``); the joints below can carry the part away from
-        the axis no faster than their own :attr:`motion` coefficients allow (``B``). Tighter than
-        :meth:`motion_bound` wherever the arm is not stretched out from a joint's axis.
-        """
-        return self.pose_bound(step).at(links, centres)
-
     def pose_bound(self, step: np.ndarray) -> PoseBound:
-        """:meth:`motion_from_pose` for one segment's ``step (n,)``, asked at many poses."""
+        """A bound from the pose at a state on a segment, for the segment's ``step (n,)``
+        (``|log(a, b)|``): :meth:`PoseBound.at` a state's pose gives ``A, B (P,)`` such that over
+        a further fraction ``h`` of the segment no point of part ``i`` moves further than
+        ``A[i] h + B[i] h^2 / 2``.
+
+        A point turns about each joint's axis at its distance from that axis, which at this pose
+        is at most the part's centre's distance plus its radius (``A``); the joints below can
+        carry the part away from the axis no faster than their own :attr:`motion` coefficients
+        allow (``B``). Tighter than :meth:`motion_bound` wherever the arm is not stretched out
+        from a joint's axis.
+        """
         return PoseBound(self._pose_terms, step)
 
     @cached_property
