@@ -80,6 +80,21 @@ def quaternion_matrix(q) -> np.ndarray:
     return wxyz_matrix([w, x, y, z])
 
 
+def wxyz_transform(quat: list[float], t: list[float], points: list[list[float]]) -> list[list[float]]:
+    """``R p + t`` for each of a few ``points`` (Python floats), ``R`` the rotation of the unit
+    quaternion ``[w, x, y, z]``: :func:`wxyz_matrix` without numpy's per-call cost.
+    """
+    w, x, y, z = quat
+    tx, ty, tz = t
+    r00, r01, r02 = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)
+    r10, r11, r12 = 2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)
+    r20, r21, r22 = 2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)
+    return [
+        [r00 * a + r01 * b + r02 * c + tx, r10 * a + r11 * b + r12 * c + ty, r20 * a + r21 * b + r22 * c + tz]
+        for a, b, c in points
+    ]
+
+
 def wxyz_matrix(quat: list[float]) -> np.ndarray:
     """Rotation matrix ``(3, 3)`` of a unit quaternion ``[w, x, y, z]`` given as Python floats
     (the form :meth:`oirrt3d.robot.Robot.placement` hands to FCL).

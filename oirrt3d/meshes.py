@@ -14,7 +14,7 @@ def component_points(mesh: trimesh.Trimesh) -> np.ndarray:
     """
     labels = trimesh.graph.connected_component_labels(mesh.face_adjacency, len(mesh.faces))
     _, first_face = np.unique(labels, return_index=True)
-    return mesh.vertices[mesh.faces[first_face, 0]].copy()
+    return np.array(mesh.vertices[mesh.faces[first_face, 0]], dtype=float)
 
 
 class Solid:
@@ -27,13 +27,15 @@ class Solid:
     def __init__(self, mesh: trimesh.Trimesh) -> None:
         if not mesh.is_watertight:
             raise ValueError("a solid needs a closed (watertight) mesh")
-        self.lower, self.upper = mesh.bounds.copy()
+        # Plain arrays, not trimesh's TrackedArray: that one hashes and wraps on every numpy call,
+        # which costs more than the test itself on the few points a state asks about.
+        self.lower, self.upper = np.array(mesh.bounds, dtype=float)
         self.convex = bool(mesh.is_convex)
         if self.convex:
-            self._normals = mesh.face_normals.copy()
-            self._offsets = np.einsum("ij,ij->i", self._normals, mesh.triangles[:, 0])
+            self._normals = np.array(mesh.face_normals, dtype=float)
+            self._offsets = np.einsum("ij,ij->i", self._normals, np.array(mesh.triangles[:, 0], dtype=float))
         else:
-            self._triangles = mesh.triangles.copy()
+            self._triangles = np.array(mesh.triangles, dtype=float)
         # Points within this distance of a face plane count as inside (on the surface is in
         # collision anyway); it absorbs rounding in the plane offsets.
         self._eps = 1e-9 * max(1.0, float(np.max(self.upper - self.lower)))

@@ -144,6 +144,34 @@ def test_a_surface_robot_away_from_its_frame_is_inside_where_its_body_is(write_s
     assert scene.check_motion([5.0, 5.0, 8.0], origin_inside)
 
 
+@pytest.mark.parametrize("extra_pieces", [0, 9])
+def test_a_turned_robot_is_inside_where_its_pieces_are(write_scene, tmp_path, extra_pieces):
+    """A mesh robot of separate pieces, turned: a piece 3 m out along x lies wholly inside a solid
+    box once a quarter turn brings it to +y. With two pieces the inside test runs in Python floats,
+    with eleven on numpy arrays; the verdicts are the same."""
+    pieces = [trimesh.creation.box(extents=[0.2, 0.2, 0.2]).apply_translation([x, 0.0, 0.0]) for x in (3.0, -3.0)]
+    pieces += [
+        trimesh.creation.box(extents=[0.05, 0.05, 0.05]).apply_translation([0.3 * i - 1.2, 0.0, 0.0])
+        for i in range(extra_pieces)
+    ]
+    trimesh.util.concatenate(pieces).export(tmp_path / "pieces.stl")
+    trimesh.creation.box(extents=[1.0, 1.0, 1.0]).export(tmp_path / "cube.stl")
+    scene = room(
+        write_scene,
+        '[[obstacles]]\nmesh = "cube.stl"\nposition = [5.0, 8.0, 5.0]\n',
+        shape="mesh",
+        robot_extra='mesh = "pieces.stl"\nsolid = false',
+        dofs="xyz-yaw",
+        start=[5.0, 5.0, 8.0, 0.0],
+        goal=[5.0, 5.0, 2.0, 0.0],
+    )
+    assert scene.is_valid([5.0, 5.0, 5.0, 0.0])
+    assert not scene.is_valid([5.0, 5.0, 5.0, np.pi / 2])  # the +x piece at (5, 8, 5)
+    assert not scene.is_valid([5.0, 5.0, 5.0, -np.pi / 2])  # the -x piece there, turned the other way
+    assert scene.is_valid([5.0, 5.0, 5.0, 0.3]) and scene.is_valid([5.0, 5.0, 5.0, np.pi])
+    assert not scene.check_motion([5.0, 5.0, 8.0, np.pi / 2], [5.0, 5.0, 2.0, np.pi / 2])
+
+
 def test_capsule_segment_check_catches_a_thin_wall(write_scene):
     wall = "[[obstacles]]\nbox = [0.01, 10.0, 10.0]\nposition = [5.0, 5.0, 5.0]\n"
     scene = room(write_scene, wall, robot_extra="radius = 0.1")

@@ -5,9 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from oirrt3d.collision.world import CollisionWorld, QueryObjects
-from oirrt3d.geometry import wxyz_matrix
+from oirrt3d.geometry import wxyz_matrix, wxyz_transform
 from oirrt3d.space import StateSpace
 from oirrt3d.validity import CheckStats
+
+_FEW_PARTS = 8
 
 
 class StateValidity:
@@ -31,6 +33,10 @@ class StateValidity:
         self._has_obstacles, self._collide = len(world.obstacles) > 0, world.obstacles.collide
         self._mesh, self._has_solids = world.robot.mesh is not None, bool(world.solids)
         self._inner = world.body.solid is not None and len(world.body.inner_points) > 0
+        # A robot of few parts places them in Python floats and tests them one by one: most
+        # states are in no solid's box, and numpy's per-call cost is the test's on few points.
+        parts = world.body.parts
+        self._part_floats = parts.tolist() if len(parts) <= _FEW_PARTS else None
 
     def in_bounds(self, q: np.ndarray) -> bool:
         """Is ``q`` inside the closed bounds (False for NaN)?"""
@@ -76,9 +82,14 @@ class StateValidity:
         quat, t = placement or self.robot.placement(q)
         R = None  # the rotation matrix, only where a test needs it
         if self._has_solids:
-            R = wxyz_matrix(quat)
-            if world.solids.contain_any(world.body.parts @ R.T + t):
-                return True
+            if self._part_floats is not None:
+                contain = world.solids.contain_point
+                if any(contain(p) for p in wxyz_transform(quat, t.tolist(), self._part_floats)):
+                    return True
+            else:
+                R = wxyz_matrix(quat)
+                if world.solids.contain_any(world.body.parts @ R.T + t):
+                    return True
         if self._inner:
             body = world.body
             near = body.inner_points_near(t)
