@@ -17,6 +17,8 @@ middle part the scan would grow with the set (5 % of 100k points is a 5,000-poin
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
@@ -190,11 +192,18 @@ class NearestNeighbours:
             cand, true = np.take_along_axis(cand, keep, 1), np.take_along_axis(true, keep, 1)
         out_i, out_d = cand[:, :k].copy(), true[:, :k].copy()
         if m < self.size * c:
-            for r in np.flatnonzero(d_e[:, -1] < out_d[:, -1]).tolist():
-                found = self._ball_points(ys[r], float(out_d[r, -1]) * (1.0 + 1e-12))
-                d = self.space.distances(qs[r], self._raw[found])
-                best = np.lexsort((found, d))[:k]
-                out_i[r], out_d[r] = found[best], d[best]
+            rows = np.flatnonzero(d_e[:, -1] < out_d[:, -1])
+            if len(rows):
+                owner, found = self._balls_points(ys[rows], out_d[rows, -1] * (1.0 + 1e-12))
+                d = self.space.distances(qs[rows[owner]], self._raw[found])
+                # Each ball holds its row's k candidates: sorted by row, then distance, then index,
+                # a row's first k entries are its answer.
+                order = np.lexsort((found, d, owner))
+                owner, found, d = owner[order], found[order], d[order]
+                starts = np.searchsorted(owner, np.arange(len(rows)))
+                keep = np.arange(len(owner)) - starts[owner] < k
+                out_i[rows] = found[keep].reshape(len(rows), k)
+                out_d[rows] = d[keep].reshape(len(rows), k)
         return out_i, out_d
 
     def _refined_one(self, q: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -302,7 +311,36 @@ class NearestNeighbours:
             hits.extend((np.flatnonzero(d_tail <= radius) + first_tail).tolist())
         return np.array(hits, dtype=np.int64)
 
+    def _balls_points(self, ys: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_ball_points` of many embedded queries ``ys (m, e)`` at once, each with its own
+        radius ``radii (m,)``: ``(owner (h,) int, points (h,) int)``, each pair once, ``owner``
+        the query's row.
+        """
+        owners, rows = [], []
+        for tree, first in self._parts():
+            found = tree.query_ball_point(ys, radii, return_sorted=False)
+            owners.append(np.repeat(np.arange(len(ys)), [len(f) for f in found]))
+            rows.append(np.fromiter(itertools.chain.from_iterable(found), dtype=np.int64) + first)
+        first_tail, last_tail = self._tail()
+        if first_tail < last_tail:
+            r, j = np.nonzero(cdist(ys, self._pts[first_tail:last_tail]) <= radii[:, None])
+            owners.append(r)
+            rows.append(j + first_tail)
+        owner, point = np.concatenate(owners), np.concatenate(rows) // self._copies
+        if self._copies > 1:  # a point's copies found twice count once
+            pairs = _distinct(owner * self.size + point)
+            owner, point = pairs // self.size, pairs % self.size
+        return owner, point
+
     def _ball_points(self, y: np.ndarray, radius: float) -> np.ndarray:
         """The points one of whose rows is within ``radius`` of ``y``: sorted, each once."""
         rows = self._ball(y, radius)
-        return np.unique(rows // self._copies) if self._copies > 1 else rows
+        return _distinct(rows // self._copies) if self._copies > 1 else rows
+
+
+def _distinct(values: np.ndarray) -> np.ndarray:
+    """The distinct values of ``values (h,) int``, sorted: ``np.unique`` by a sort (numpy 2's
+    unique hashes, and takes several times longer on these arrays).
+    """
+    out = np.sort(values)
+    return out[np.concatenate([[True], out[1:] != out[:-1]])] if len(out) else out

@@ -180,6 +180,39 @@ def test_nearest_neighbours_are_exact_under_the_true_metric(name):
             assert np.allclose(dist, np.sort(space.distances_to(queries, P), axis=1)[:, :4], atol=1e-12)
 
 
+@pytest.mark.parametrize("name", ["SE3", "R3xSO2"])
+def test_batched_queries_far_from_a_clustered_tree_are_exact(name, monkeypatch):
+    """Queries far from a tree bunched in a corner, as an RRT's early samples are: the
+    embedding's candidates rarely settle them, and the balls that do, taken for all rows at once,
+    give each row its exact k nearest (ties to the lower index)."""
+    space, rng = SPACES[name], np.random.default_rng(11)
+    nn = NearestNeighbours(space)
+    pts = space.sample_uniform(rng, 1500)
+    n = space.components[0].dimension
+    lower = space.components[0].lower
+    pts[:, :n] = lower + 0.05 * (pts[:, :n] - lower)
+    pts[1::2] = pts[::2]  # every state twice: ties
+    for q in pts:
+        nn.add(q)
+    balls = []
+    real = NearestNeighbours._balls_points
+    monkeypatch.setattr(
+        NearestNeighbours, "_balls_points", lambda self, ys, r: balls.append(len(ys)) or real(self, ys, r)
+    )
+    queries = space.sample_uniform(rng, 200)
+    for k in (1, 4):
+        idx, dist = nn.nearest_many(queries, k)
+        for row, x in enumerate(queries):
+            d = space.distances(x, pts)
+            best = np.lexsort((np.arange(len(pts)), d))[:k]
+            assert idx[row].tolist() == best.tolist()
+            assert dist[row].tolist() == d[best].tolist()
+    assert sum(balls) > 50  # most rows went through the balls
+    far = space.sample_uniform(rng)
+    far[:n] = space.components[0].upper
+    assert len(nn.within(far, 1e-3)[0]) == 0
+
+
 @pytest.mark.parametrize(
     "name, start, goal, extra",
     [
