@@ -9,7 +9,9 @@ were picked as the best, so it is a little narrow.
 An interval that contains 1 means 20 runs cannot tell the two apart. Prints a Markdown table, and
 a second one of how often each side solves the problem by each time: ours (the planner the first
 table picks, or our most successful one where no median exists) against OMPL's most successful.
-Which planners are OMPL's comes from the benchmark file.
+Which planners are OMPL's comes from the benchmark file. A planner's crashed runs are left out of
+its figures, and its name says how many (OMPL 2.0.1's AORRTC crashes by itself:
+``benchmarks/aorrtc_crash.py``); every other run without a path counts as infinite.
 
 Run: ``python benchmarks/vs_ompl.py vs-ompl.db [--config benchmarks/vs-ompl.toml] [--times 1 10]``.
 """
@@ -33,7 +35,7 @@ def costs_at(runs, t: float) -> np.ndarray:
 
 
 def best(planners, t: float):
-    scored = [(float(run_median(costs_at(p, t))), p.name, p) for p in planners]
+    scored = [(float(run_median(costs_at(p, t))), p.label, p) for p in planners]
     scored.sort(key=lambda x: (x[0], x[1]))
     return scored[0] if scored else (math.inf, "-", None)
 
@@ -42,7 +44,9 @@ def most_solved(planners, t: float) -> tuple[float, str]:
     """The highest fraction of runs with a path by ``t`` and whose it is (the lower median cost
     breaks a tie).
     """
-    scored = [(-float(np.isfinite(costs_at(p, t)).mean()), float(run_median(costs_at(p, t))), p.name) for p in planners]
+    scored = [
+        (-float(np.isfinite(costs_at(p, t)).mean()), float(run_median(costs_at(p, t))), p.label) for p in planners
+    ]
     scored.sort()
     return (-scored[0][0], scored[0][2]) if scored else (0.0, "-")
 
@@ -53,7 +57,7 @@ def solved_table(conn, ompl: set[str], times: list[float]) -> None:
     print(f"\n| problem | {head} |")
     print("| --- | " + " | ".join("--- | ---" for _ in times) + " |")
     for exp_id, name in conn.execute("SELECT id, name FROM experiments ORDER BY id").fetchall():
-        planners = read_experiment(conn, exp_id)
+        planners = read_experiment(conn, exp_id, completed_only=True)
         if not planners:
             continue
         cells = []
@@ -90,10 +94,10 @@ def main() -> None:
     ratios = {t: [] for t in args.times}
     rng = np.random.default_rng(0)
     for exp_id, name in conn.execute("SELECT id, name FROM experiments ORDER BY id").fetchall():
-        planners = read_experiment(conn, exp_id)
+        planners = read_experiment(conn, exp_id, completed_only=True)
         if not planners:
             continue
-        runs = min(len(p.traces) for p in planners)
+        runs = max(len(p.traces) + p.crashed for p in planners)
         cells = []
         for t in args.times:
             (a, a_name, a_runs), (b, b_name, b_runs) = (

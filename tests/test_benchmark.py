@@ -11,7 +11,7 @@ import pytest
 
 from oirrt3d.benchmark.config import ConfigError, load_config
 from oirrt3d.benchmark.database import RUN_COLUMNS, DatabaseError, load_run, open_database
-from oirrt3d.benchmark.report import median_ratio_interval, write_report
+from oirrt3d.benchmark.report import median_ratio_interval, read_experiment, write_report
 from oirrt3d.benchmark.runner import run_benchmark
 from oirrt3d.loader import load_scene
 from oirrt3d.problem import verify_path
@@ -151,6 +151,23 @@ def test_an_ompl_crash_is_recorded(small, tmp_path, monkeypatch):
     conn = sqlite3.connect(tmp_path / "c.db")
     status, error = conn.execute("SELECT r.status, p.error FROM runs r JOIN paths p ON p.runid = r.id").fetchone()
     assert status == 7 and "no_such_option" in error
+    (counted,) = read_experiment(conn, 1)
+    assert counted.name == "broken" and counted.crashed == 0 and np.isinf(counted.costs(np.array([0.3]))).all()
+    assert read_experiment(conn, 1, completed_only=True) == []
+
+
+def test_crashed_runs_can_be_left_out_and_are_then_named(small, tmp_path):
+    config = load_config(small, runs=3, time_limit=0.2)
+    config = type(config)(config.name, 0.2, 3, 1, 0.05, config.scenes[:1], config.planners[:1], config.source)
+    run_benchmark(config, str(tmp_path / "m.db"), workers=1, quiet=True)
+    conn = sqlite3.connect(tmp_path / "m.db")
+    conn.execute("UPDATE runs SET status = 7 WHERE run_index = 1")
+    (every,) = read_experiment(conn, 1)
+    (completed,) = read_experiment(conn, 1, completed_only=True)
+    assert len(every.traces) == 3 and every.label == "RS OIB-RRT"
+    assert len(completed.traces) == 2 and completed.crashed == 1
+    assert completed.label == "RS OIB-RRT (2 of 3 runs: 1 crashed)"
+    assert completed.traces == [every.traces[0], every.traces[2]]
 
 
 HEAD = "time_limit = 1\nruns = 1\nscenes = ['default']\n"

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from oirrt3d.benchmark.database import open_database
+from oirrt3d.benchmark.database import CRASH, open_database
 from oirrt3d.files import write_atomic
 from oirrt3d.results import cost_at
 
@@ -28,11 +28,22 @@ class PlannerRuns:
     traces : list of [(seconds, cost), ...]
     first : (r,) float
         Time of each run's first path (inf when it found none).
+    crashed : int
+        Runs that crashed and are not among these (see :func:`read_experiment`).
     """
 
     name: str
     traces: list
     first: np.ndarray
+    crashed: int = 0
+
+    @property
+    def label(self) -> str:
+        """The name, marked when crashed runs were left out: ``"AORRTC (14 of 20 runs: 6 crashed)"``."""
+        if not self.crashed:
+            return self.name
+        n = len(self.traces)
+        return f"{self.name} ({n} of {n + self.crashed} runs: {self.crashed} crashed)"
 
     def costs(self, times: np.ndarray) -> np.ndarray:
         """``(runs, len(times))`` best cost of each run by each time (inf before a path)."""
@@ -45,19 +56,28 @@ def _experiments(conn: sqlite3.Connection) -> list[tuple[int, str, float]]:
     ]
 
 
-def read_experiment(conn: sqlite3.Connection, experiment_id: int) -> list[PlannerRuns]:
-    """Every planner's runs on one experiment, with their cost traces."""
+def read_experiment(conn: sqlite3.Connection, experiment_id: int, completed_only: bool = False) -> list[PlannerRuns]:
+    """Every planner's runs on one experiment, with their cost traces.
+
+    A crashed run counts as a run without a path; with ``completed_only`` it is left out instead
+    and counted in :attr:`PlannerRuns.crashed` (for a planner that crashes on its own, as OMPL
+    2.0.1's AORRTC does); a planner that completed no run is left out.
+    """
     rows = conn.execute(
-        "SELECT c.name, p.trace, r.first_solution_time FROM runs r JOIN plannerConfigs c ON c.id = r.plannerid"
-        " LEFT JOIN paths p ON p.runid = r.id WHERE r.experimentid = ? ORDER BY c.id, r.run_index",
+        "SELECT c.name, p.trace, r.first_solution_time, r.status FROM runs r"
+        " JOIN plannerConfigs c ON c.id = r.plannerid LEFT JOIN paths p ON p.runid = r.id"
+        " WHERE r.experimentid = ? ORDER BY c.id, r.run_index",
         (experiment_id,),
     ).fetchall()
-    by: dict[str, tuple[list, list]] = {}
-    for name, trace, first in rows:
-        traces, firsts = by.setdefault(name, ([], []))
+    by: dict[str, tuple[list, list, list]] = {}
+    for name, trace, first, status in rows:
+        traces, firsts, crashed = by.setdefault(name, ([], [], []))
+        if completed_only and status == CRASH:
+            crashed.append(True)
+            continue
         traces.append([tuple(p) for p in json.loads(trace or "[]")])
         firsts.append(math.inf if first is None else float(first))
-    return [PlannerRuns(n, t, np.array(f)) for n, (t, f) in by.items()]
+    return [PlannerRuns(n, t, np.array(f), len(c)) for n, (t, f, c) in by.items() if t]
 
 
 def _quantiles(C: np.ndarray) -> dict[str, np.ndarray]:
