@@ -37,6 +37,7 @@ MODULES = {
     "oirrt3d.results": "problem",
     "oirrt3d.sampling": "search",
     "oirrt3d.nn": "search",
+    "oirrt3d.valid_states": "search",
     "oirrt3d.optimisers": "optimisers",
     "oirrt3d.planners": "planners",
     "oirrt3d.meshes": "world",

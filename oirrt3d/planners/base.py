@@ -16,6 +16,7 @@ from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 from oirrt3d.results import PlanResult
 from oirrt3d.sampling import InformedSampler
+from oirrt3d.valid_states import VALID_STATE_SAMPLERS, ValidStateSampler
 
 
 @dataclass(frozen=True)
@@ -58,6 +59,18 @@ ProgressCallback = Callable[[Progress], None]
 
 # How a planner finds its first path: its own tree, or RRT-Connect's two (Planner._connect).
 FIRST_TREES = ("rrt", "connect")
+
+
+def check_first_sampler(first_sampler: str | None, first_tree: str) -> None:
+    """Refuse a ``first_sampler`` that is no :data:`~oirrt3d.valid_states.VALID_STATE_SAMPLERS`
+    kind, or that is given without RRT-Connect's first tree (the only one that uses it).
+    """
+    if first_sampler is None:
+        return
+    if first_sampler not in VALID_STATE_SAMPLERS:
+        raise ValueError(f"first_sampler: expected one of {VALID_STATE_SAMPLERS} or None, got {first_sampler!r}")
+    if first_tree != "connect":
+        raise ValueError(f"first_sampler: needs first_tree='connect', got first_tree={first_tree!r}")
 
 
 def default_step(problem: Problem) -> float:
@@ -115,6 +128,7 @@ class Planner:
     _run: _Run  # the solve in progress (or the last one)
     tree: Tree  # the current tree, set by the subclass
     step: float  # the steering step, set by the subclass
+    first_sampler: str | None = None  # RRT-Connect's valid-state sampler, set by the subclass
     informed_cost = "optimised"  # or "planner"; see best_cost
 
     def __init__(self, problem: Problem, optimiser=None) -> None:
@@ -359,10 +373,15 @@ class Planner:
         run.trees += 1
         self._tree_reset()
         samples = np.empty((0, self.space.dimension))
+        kind = self.first_sampler
+        near = None if kind is None else ValidStateSampler(self.space, self.checker.is_valid, kind, self.step)
         while not self._done():
             if not len(samples):
                 samples = self.space.sample_uniform(self.rng, 64)
             q, samples = samples[0], samples[1:]
+            if near is not None and run.iterations % 4 < 2:  # half the targets, each tree's turn alike
+                found = near.sample(self.rng)
+                q = q if found is None else found
             grow, other = (trees[0], trees[1]) if run.iterations % 2 == 0 else (trees[1], trees[0])
             run.iterations += 1
             i = self._extend(grow, q, steps=1)

@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from oirrt3d.planners.base import FIRST_TREES, Planner, default_step
+from oirrt3d.planners.base import FIRST_TREES, Planner, check_first_sampler, default_step
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 
@@ -65,6 +65,10 @@ class InformedRRTOptions:
     first_tree : {"rrt", "connect"}
         How the first path is found: the paper's tree (``"rrt"``, default) or RRT-Connect's two
         trees (``"connect"``).
+    first_sampler : {None, "gaussian", "bridge", "obstacle"}
+        With ``first_tree="connect"``: half of RRT-Connect's targets from this valid-state
+        sampler, which favours narrow passages (:mod:`oirrt3d.valid_states`); None (default):
+        all uniform.
     informed_cost : {"optimised", "planner"}
         With a path optimiser, whose cost bounds the informed set and the trees: the best
         optimised path's (``"optimised"``, the paper's framework, default) or the planner's own
@@ -83,6 +87,7 @@ class InformedRRTOptions:
     max_time_per_tree: float | None = None
     restart_on_improvement: bool = True
     first_tree: str = "rrt"
+    first_sampler: str | None = None
     informed_cost: str = "optimised"
     batched_targets: bool = True
 
@@ -99,6 +104,7 @@ class InformedRRTOptions:
             raise ValueError(f"max_time_per_tree: expected a positive number, got {self.max_time_per_tree!r}")
         if self.first_tree not in FIRST_TREES:
             raise ValueError(f"first_tree: expected one of {FIRST_TREES}, got {self.first_tree!r}")
+        check_first_sampler(self.first_sampler, self.first_tree)
         if self.informed_cost not in INFORMED_COSTS:
             raise ValueError(f"informed_cost: expected one of {INFORMED_COSTS}, got {self.informed_cost!r}")
         if not isinstance(self.batched_targets, bool):
@@ -114,6 +120,7 @@ class InformedRRT(Planner):
         super().__init__(problem, optimiser)
         self.informed_cost = self.options.informed_cost
         self.step = self.options.step_size or default_step(problem)
+        self.first_sampler = self.options.first_sampler
         self.tree = Tree(self.space, problem.start)  # the current tree (a new one per tree grown)
         opts = self.options
         self.targets = self._targets(opts.goal_bias, self.step, opts.k, opts.batched_targets)

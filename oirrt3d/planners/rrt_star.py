@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from oirrt3d.planners.base import FIRST_TREES, Planner, default_step
+from oirrt3d.planners.base import FIRST_TREES, Planner, check_first_sampler, default_step
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 from oirrt3d.sampling import unit_ball_volume
@@ -53,6 +53,8 @@ class InformedRRTStarOptions:
     first_tree : {"rrt", "connect"}
         How the first path is found: by the one tree (``"rrt"``, the paper's, default) or by
         RRT-Connect's two trees (``"connect"``), whose path then seeds the one tree.
+    first_sampler : {None, "gaussian", "bridge", "obstacle"}
+        As :class:`~oirrt3d.planners.rrt.InformedRRTOptions`'s.
     """
 
     step_size: float | None = None
@@ -62,6 +64,7 @@ class InformedRRTStarOptions:
     prune_threshold: float = 0.05
     batched_targets: bool = True
     first_tree: str = "rrt"
+    first_sampler: str | None = None
 
     def __post_init__(self) -> None:
         if self.step_size is not None and not (self.step_size > 0 and math.isfinite(self.step_size)):
@@ -78,6 +81,7 @@ class InformedRRTStarOptions:
             raise ValueError(f"batched_targets: expected true or false, got {self.batched_targets!r}")
         if self.first_tree not in FIRST_TREES:
             raise ValueError(f"first_tree: expected one of {FIRST_TREES}, got {self.first_tree!r}")
+        check_first_sampler(self.first_sampler, self.first_tree)
 
 
 class InformedRRTStar(Planner):
@@ -89,6 +93,7 @@ class InformedRRTStar(Planner):
         self.options = options or InformedRRTStarOptions()
         super().__init__(problem, optimiser)
         self.step = self.options.step_size or default_step(problem)
+        self.first_sampler = self.options.first_sampler
         self.tree = Tree(self.space, problem.start)
         self.targets = self._targets(self.options.goal_bias, self.step, 1, self.options.batched_targets)
         d = self.space.tangent_dimension
