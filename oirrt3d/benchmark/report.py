@@ -69,15 +69,16 @@ def read_experiment(conn: sqlite3.Connection, experiment_id: int, completed_only
         " WHERE r.experimentid = ? ORDER BY c.id, r.run_index",
         (experiment_id,),
     ).fetchall()
-    by: dict[str, tuple[list, list, list]] = {}
+    by: dict[str, tuple[list, list]] = {}
+    crashed: dict[str, int] = {}
     for name, trace, first, status in rows:
-        traces, firsts, crashed = by.setdefault(name, ([], [], []))
+        traces, firsts = by.setdefault(name, ([], []))
         if completed_only and status == CRASH:
-            crashed.append(True)
+            crashed[name] = crashed.get(name, 0) + 1
             continue
         traces.append([tuple(p) for p in json.loads(trace or "[]")])
         firsts.append(math.inf if first is None else float(first))
-    return [PlannerRuns(n, t, np.array(f), len(c)) for n, (t, f, c) in by.items() if t]
+    return [PlannerRuns(n, t, np.array(f), crashed.get(n, 0)) for n, (t, f) in by.items() if t]
 
 
 def _quantiles(C: np.ndarray) -> dict[str, np.ndarray]:
