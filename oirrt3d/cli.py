@@ -65,8 +65,53 @@ def _writable(path: str | None, flag: str) -> Path | None:
     return p
 
 
+def _numbers(text: str | None, flag: str) -> float | list[float] | None:
+    """``--max-velocity 1.5`` or ``--max-velocity 1,2,3``."""
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise UsageError(f"{flag}: expected a number or numbers separated by commas, got {text!r}") from None
+    return values[0] if len(values) == 1 else values
+
+
+def _trajectory_args(args: argparse.Namespace) -> Path | None:
+    """Check the trajectory flags before planning, so that bad ones cost no planning time."""
+    from oirrt3d.trajectory_files import SUFFIXES
+
+    out = _writable(args.trajectory, "--trajectory")
+    timing = {"--max-velocity": args.max_velocity, "--max-acceleration": args.max_acceleration,
+              "--resolution": args.resolution, "--blend": args.blend}  # fmt: skip
+    if out is None:
+        given = [flag for flag, value in timing.items() if value is not None]
+        if given:
+            raise UsageError(f"{given[0]}: given without --trajectory")
+        return None
+    if out.suffix.lower() not in SUFFIXES:
+        raise UsageError(f"--trajectory: expected a file ending in {', '.join(SUFFIXES)}, got {out.name}")
+    if args.resolution is not None and not (args.resolution > 0 and math.isfinite(args.resolution)):
+        raise UsageError(f"--resolution: expected a positive number, got {args.resolution}")
+    if args.blend is not None and not 0.0 <= args.blend <= 1.0:
+        raise UsageError(f"--blend: expected a number in [0, 1], got {args.blend}")
+    return out
+
+
+def _write_trajectory(args: argparse.Namespace, scene, result, limits, out: Path):
+    from oirrt3d.trajectory_files import write_trajectory
+
+    blend = 0.5 if args.blend is None else args.blend
+    traj = result.trajectory(scene, limits, blend=blend, resolution=args.resolution)
+    write_trajectory(out, traj, scene.layout(traj.positions))
+    stops = f", stops at {traj.stops} of {len(result.path) - 2} corners" if len(result.path) > 2 else ""
+    print(f"trajectory  {traj.duration:.4g} s, {len(traj.times)} samples{stops}")
+    print(f"wrote       {out}")
+    return traj
+
+
 def _cmd_plan(args: argparse.Namespace) -> int:
     out, png = _writable(args.out, "--out"), _writable(args.png, "--png")
+    trajectory_out = _trajectory_args(args)
     if args.time is not None and not (args.time > 0 and math.isfinite(args.time)):
         raise UsageError(f"--time: expected a positive number of seconds, got {args.time}")
     if args.max_iterations is not None and args.max_iterations < 1:
@@ -76,6 +121,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if optimiser_options and args.optimiser is None:
         raise UsageError("--optimiser-option: given without --optimiser")
     scene = load_scene(args.scene)
+    limits = None
+    if trajectory_out is not None:
+        velocity = _numbers(args.max_velocity, "--max-velocity")
+        limits = scene.limits(velocity, _numbers(args.max_acceleration, "--max-acceleration"))
     time_limit = args.time if args.time is not None or args.max_iterations is not None else 5.0
     planner = make_planner(scene, args.planner, args.optimiser, optimiser_options, **options)
 
@@ -118,10 +167,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         data = result_json(scene.name, result, optimiser, args.seed, time_limit, args.max_iterations)
         write_atomic(out, json.dumps(data, indent=1) + "\n")
         print(f"wrote       {out}")
+    traj = None
+    if trajectory_out is not None and result.path is not None:
+        traj = _write_trajectory(args, scene, result, limits, trajectory_out)
     if png is not None:
         from oirrt3d.render import save_picture
 
-        save_picture(scene, result.path, png, f"{result.planner} on {scene.name}: cost {result.cost:.4g}")
+        title = f"{result.planner} on {scene.name}: cost {result.cost:.4g}"
+        save_picture(scene, result.path, png, title, trace=result.trace, trajectory=traj)
         print(f"wrote       {png}")
     if not result.solved:
         print(f"oirrt3d plan: no path found on {scene.name} within {limit}", file=sys.stderr)
@@ -253,7 +306,20 @@ def build_parser() -> argparse.ArgumentParser:
         "--optimiser-option", action="append", default=[], metavar="KEY=VALUE", help="an optimiser option, repeatable"
     )
     p.add_argument("--out", help="write the result as JSON to this file")
-    p.add_argument("--png", help="save a picture of the scene and path to this PNG file")
+    p.add_argument("--png", help="save a picture of the scene, the path and its cost over time to this PNG file")
+    p.add_argument(
+        "--trajectory",
+        metavar="FILE",
+        help="time the path and write it: .csv, .json, .txt (state matrix), .path (OMPL.app), .mcap (ROS 2)",
+    )
+    p.add_argument(
+        "--max-velocity", metavar="V", help="velocity limit: one number or one per coordinate, comma-separated"
+    )
+    p.add_argument("--max-acceleration", metavar="A", help="acceleration limit: one number or one per coordinate")
+    p.add_argument(
+        "--resolution", type=float, help="trajectory samples at most this far apart (default 1%% of the path)"
+    )
+    p.add_argument("--blend", type=float, help="corner blends, 0 (stop at every waypoint) to 1 (default 0.5)")
     p.set_defaults(func=_cmd_plan)
 
     p = sub.add_parser("planners", help="list the fifteen planners")

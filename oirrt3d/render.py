@@ -6,20 +6,33 @@ from pathlib import Path
 
 import numpy as np
 
+from oirrt3d.results import Trace
 from oirrt3d.scene import Scene
+from oirrt3d.trajectory import Trajectory
 
 _MAX_TRIANGLES = 20000  # beyond this, draw a subsample: the picture is a sketch, not the geometry
 
 
-def save_picture(scene: Scene, path: np.ndarray | None, out: str | Path, title: str = "") -> None:
+def save_picture(
+    scene: Scene,
+    path: np.ndarray | None,
+    out: str | Path,
+    title: str = "",
+    trace: Trace = (),
+    trajectory: Trajectory | None = None,
+) -> None:
     """Save a PNG of the obstacles, start, goal and the path of the robot frame's origin (for a
-    URDF robot: of its tool link, with the robot drawn at the start and the goal).
+    URDF robot: of its tool link, with the robot drawn at the start and the goal); beside it
+    the cost over time and each coordinate's velocity along a trajectory, when given.
 
     Parameters
     ----------
     scene : Scene
     path : (m, n) float or None
     out : path of the PNG to write
+    trace : ((seconds, cost), ...)
+        A run's trace (:attr:`~oirrt3d.results.PlanResult.trace`).
+    trajectory : Trajectory or None
     """
     import matplotlib
 
@@ -28,8 +41,12 @@ def save_picture(scene: Scene, path: np.ndarray | None, out: str | Path, title: 
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     robot = scene.robot
-    fig = plt.figure(figsize=(8, 7), dpi=110)
-    ax = fig.add_subplot(projection="3d")
+    side = bool(trace) or trajectory is not None
+    fig = plt.figure(figsize=(14 if side else 8, 7), dpi=110)
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.3, 1)) if side else fig.add_gridspec(1, 1)
+    ax = fig.add_subplot(grid[:, 0], projection="3d")
+    if side:
+        _side_plots(fig, grid, scene, trace, trajectory)
     if scene.obstacles:
         tris = np.concatenate([o.mesh.triangles for o in scene.obstacles])
         if len(tris) > _MAX_TRIANGLES:
@@ -67,3 +84,25 @@ def save_picture(scene: Scene, path: np.ndarray | None, out: str | Path, title: 
     fig.tight_layout()
     fig.savefig(out)
     plt.close(fig)
+
+
+def _side_plots(fig, grid, scene: Scene, trace: Trace, trajectory: Trajectory | None) -> None:
+    cost = fig.add_subplot(grid[0, 1])
+    if trace:
+        times, costs = np.array(trace).T
+        cost.step(times, costs, where="post", color="tab:purple")
+        cost.scatter(times, costs, color="tab:purple", s=10)
+    cost.set_xlabel("planning time (s)")
+    cost.set_ylabel("path cost")
+    cost.set_title("Cost over time" if trace else "Cost over time (no path)")
+    cost.grid(alpha=0.3)
+    if trajectory is None:
+        return
+    speed = fig.add_subplot(grid[1, 1])
+    for i, name in enumerate(scene.tangent_names):
+        speed.plot(trajectory.times, trajectory.velocities[:, i], label=name, linewidth=1.2)
+    speed.set_xlabel("trajectory time (s)")
+    speed.set_ylabel("velocity")
+    speed.set_title(f"Velocities along the trajectory ({trajectory.duration:.3g} s)")
+    speed.legend(fontsize=7, ncol=2, loc="upper right")
+    speed.grid(alpha=0.3)

@@ -5,9 +5,12 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from oirrt3d.trajectory import Limits, Trajectory
 
 Trace = tuple[tuple[float, float], ...]
 """``((seconds, cost), ...)``: a cost at every improvement, times rising, costs falling."""
@@ -54,6 +57,33 @@ class PlanResult:
     def first_solution_time(self) -> float:
         """Seconds to the first path (inf when unsolved)."""
         return self.trace[0][0] if self.trace else math.inf
+
+    def trajectory(
+        self, problem: Any, limits: Limits | None = None, *, blend: float = 0.5, resolution: float | None = None
+    ) -> Trajectory:
+        """The path timed under ``limits`` (see :func:`oirrt3d.trajectory.time_parameterise`).
+
+        Parameters
+        ----------
+        problem : Problem or Scene
+            The problem the path was planned on (its checker re-checks the blends).
+        limits : Limits or None
+            Default: a scene's own (its ``[limits]`` table, a URDF's joint velocities).
+        blend, resolution
+            As :func:`~oirrt3d.trajectory.time_parameterise` takes them.
+        """
+        from oirrt3d.problem import as_problem
+        from oirrt3d.trajectory import time_parameterise
+
+        if self.path is None:
+            raise ValueError("no path to time: the run found none")
+        if limits is None:
+            own = getattr(problem, "limits", None)
+            if not callable(own):
+                raise ValueError("limits: needed (a Problem has none of its own; a Scene has its [limits] table)")
+            limits = own(names=("velocity", "acceleration"))
+        p = as_problem(problem)
+        return time_parameterise(p.space, p.checker, self.path, limits, blend=blend, resolution=resolution)
 
 
 def cost_at(trace: Iterable[tuple[float, float]] | Iterable[list[float]], t: float) -> float:

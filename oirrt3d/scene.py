@@ -20,6 +20,17 @@ from oirrt3d.problem import Problem
 from oirrt3d.robot import Robot
 from oirrt3d.robots.arm import ArmRobot
 from oirrt3d.space import StateSpace
+from oirrt3d.trajectory import Limits, limit_vector
+from oirrt3d.trajectory_files import Layout
+
+_RIGID_NAMES = {
+    "xy": (("x", "y"), ("x", "y")),
+    "xyz": (("x", "y", "z"), ("x", "y", "z")),
+    "xy-yaw": (("x", "y", "yaw"), ("x", "y", "yaw")),
+    "xyz-yaw": (("x", "y", "z", "yaw"), ("x", "y", "z", "yaw")),
+    "xyz-rpy": (("x", "y", "z", "roll", "pitch", "yaw"), ("x", "y", "z", "roll", "pitch", "yaw")),
+    "se3": (("x", "y", "z", "qx", "qy", "qz", "qw"), ("x", "y", "z", "wx", "wy", "wz")),
+}
 
 
 class SceneError(ValueError):
@@ -44,6 +55,9 @@ class Scene:
     obstacles : list of Obstacle
     checker : FCLChecker or ArmChecker
         For the thread that loaded the scene; another thread takes ``checker.clone()``.
+    velocity_limits, acceleration_limits : (d,) float or None
+        Limits on each tangent coordinate for timing paths, from the file's ``[limits]`` and a
+        URDF's ``<limit velocity>`` (inf where a coordinate has none).
     problem : Problem
         The scene as a planning problem (built once, with ``checker``).
     """
@@ -58,6 +72,8 @@ class Scene:
     goal_tolerance: float
     obstacles: list[Obstacle]
     checker: FCLChecker | ArmChecker
+    velocity_limits: np.ndarray | None = None
+    acceleration_limits: np.ndarray | None = None
     problem: Problem = field(init=False)
 
     def __post_init__(self) -> None:
@@ -94,6 +110,50 @@ class Scene:
     def nearest(self, q: Any) -> Contact | None:
         """Closest points between robot and obstacles at a collision-free ``q`` (world frame)."""
         return self.checker.nearest(self.space.check(q, "q"))
+
+    @property
+    def coordinate_names(self) -> tuple[str, ...]:
+        """The name of each state coordinate (an arm's joints; ``x, y, z, qx, qy, qz, qw`` for se3)."""
+        if isinstance(self.robot, ArmRobot):
+            return self.robot.coordinate_names
+        return _RIGID_NAMES[self.robot.dofs][0]
+
+    @property
+    def tangent_names(self) -> tuple[str, ...]:
+        """The name of each chart coordinate, what velocities are given in (``wx, wy, wz``: se3's
+        rotation vector).
+        """
+        if isinstance(self.robot, ArmRobot):
+            return self.robot.coordinate_names
+        return _RIGID_NAMES[self.robot.dofs][1]
+
+    def limits(self, velocity=None, acceleration=None, names=("--max-velocity", "--max-acceleration")) -> Limits:
+        """The scene's timing limits, ``velocity`` or ``acceleration`` (one number or d) replacing
+        its own; ``ValueError`` naming ``names`` when a coordinate has no finite limit.
+        """
+        d = self.space.tangent_dimension
+        given = []
+        for value, own, name in zip((velocity, acceleration), (self.velocity_limits, self.acceleration_limits),
+                                    names, strict=True):  # fmt: skip
+            if value is not None:
+                given.append(limit_vector(value, d, name))
+                continue
+            if own is None or not np.all(np.isfinite(own)):
+                missing = [] if own is None else [self.tangent_names[i] for i in np.flatnonzero(~np.isfinite(own))]
+                where = f" for {', '.join(missing)}" if missing and len(missing) < d else ""
+                raise ValueError(f"{name}: needed{where} ({self.name} gives none in its [limits] table)")
+            given.append(own)
+        return Limits(given[0], given[1])
+
+    def layout(self, states: np.ndarray) -> Layout:
+        """What a trajectory's numbers are, for its files (the frame's poses for a rigid body)."""
+        if isinstance(self.robot, ArmRobot):
+            return Layout(self.coordinate_names, self.tangent_names)
+        states = np.asarray(states, dtype=float)
+        kind = self.robot.kind
+        wxyz = np.array([kind.quaternion(q.tolist()) for q in states]).reshape(len(states), 4)
+        return Layout(self.coordinate_names, self.tangent_names, True, self.robot.translation(states),
+                      wxyz[:, [1, 2, 3, 0]])  # fmt: skip
 
     @property
     def triangles(self) -> int:
@@ -183,6 +243,8 @@ def build_scene(
     goal: np.ndarray,
     goal_tolerance: float,
     obstacles: list[Obstacle],
+    velocity_limits: np.ndarray | None = None,
+    acceleration_limits: np.ndarray | None = None,
     **checker_options: Any,
 ) -> Scene:
     """A scene with its FCL checker (``checker_options``: ``motion``, ``resolution``,
@@ -193,4 +255,5 @@ def build_scene(
         checker = ArmChecker(robot, obstacles, **checker_options)
     else:
         checker = FCLChecker(space, robot, obstacles, **checker_options)
-    return Scene(name, description, path, robot, space, start, goal, goal_tolerance, obstacles, checker)
+    return Scene(name, description, path, robot, space, start, goal, goal_tolerance, obstacles, checker,
+                 velocity_limits, acceleration_limits)  # fmt: skip

@@ -20,13 +20,16 @@ from oirrt3d.robots.arm import BASES, ArmRobot, build_arm
 from oirrt3d.robots.model import RobotFileError, load_urdf
 from oirrt3d.scene import Scene, SceneError, build_scene, fmt, load_mesh
 from oirrt3d.space import StateSpace, normalise_quaternion, wrap_angle
+from oirrt3d.trajectory import limit_vector, tangent_groups
 
-_TOP = {"name", "description", "robot", "space", "problem", "obstacles"}
+_TOP = {"name", "description", "robot", "space", "problem", "obstacles", "limits"}
 _ROBOT = {"shape", "radius", "mesh", "dofs", "z", "solid"}
 _URDF_ROBOT = {"shape", "urdf", "srdf", "packages", "group", "fixed", "base"}
 _BASE = {"position", "rpy", "moves"}
 _SPACE = {"lower", "upper", "weights"}
 _PROBLEM = {"start", "goal", "goal_tolerance"}
+_RIGID_LIMITS = ("linear_velocity", "linear_acceleration", "angular_velocity", "angular_acceleration")
+_LIMITS = {"velocity", "acceleration", *_RIGID_LIMITS}
 _GEOMETRY = ("mesh", "box", "sphere", "cylinder")
 _OBSTACLE = set(_GEOMETRY) | {"position", "rpy", "scale", "solid"}
 
@@ -118,8 +121,9 @@ def load_toml(path: Path, **checker_options: Any) -> Scene:
         arm, space, start, goal = _urdf_robot(path, top)
         pr = _Reader(path, top.required("problem"), "problem", _PROBLEM)
         tol = pr.number("goal_tolerance", 0.0, minimum=0.0)
+        velocity, acceleration = _limits(path, top, space, arm.velocity_limits, rigid=False)
         return build_scene(name, description, path, arm, space, start, goal, tol, _obstacles(path, top),
-                           **checker_options)  # fmt: skip
+                           velocity, acceleration, **checker_options)  # fmt: skip
     rob = _Reader(path, table, "robot", _ROBOT)
     shape = rob.string("shape", choices=(*SHAPES, "urdf"))
     dofs = rob.string("dofs", choices=tuple(DOF_KINDS))
@@ -146,7 +150,42 @@ def load_toml(path: Path, **checker_options: Any) -> Scene:
     tol = pr.number("goal_tolerance", 0.0, minimum=0.0)
 
     obstacles = _obstacles(path, top)
-    return build_scene(name, description, path, robot, space, start, goal, tol, obstacles, **checker_options)
+    velocity, acceleration = _limits(path, top, space, None, rigid=True)
+    return build_scene(name, description, path, robot, space, start, goal, tol, obstacles, velocity, acceleration,
+                       **checker_options)  # fmt: skip
+
+
+def _limits(
+    path: Path, top: _Reader, space: StateSpace, urdf_velocity: np.ndarray | None, rigid: bool
+) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """The ``[limits]`` table: per-coordinate ``velocity``/``acceleration`` (a number or d), or
+    for a rigid body speed limits ``linear_*``/``angular_*``; an arm's velocity defaults to its URDF's.
+    """
+    lim = _Reader(path, top.table.get("limits", {}), "limits", _LIMITS)
+    d = space.tangent_dimension
+    norms = [k for k in _RIGID_LIMITS if lim.has(k)]
+    if norms and not rigid:
+        raise lim.error(norms[0], "only for rigid bodies (an arm's limits are per joint: velocity, acceleration)")
+    out: list[np.ndarray | None] = []
+    for quantity in ("velocity", "acceleration"):
+        keys = [k for k in norms if k.endswith(quantity)]
+        if keys and lim.has(quantity):
+            raise lim.error(quantity, f"give either {quantity} (per coordinate) or {', '.join(keys)}, not both")
+        if lim.has(quantity):
+            try:
+                out.append(limit_vector(lim.table[quantity], d, quantity))
+            except ValueError as exc:
+                raise lim.error(quantity, str(exc).split(": ", 1)[1]) from None
+        elif keys:
+            vector = np.full(d, math.inf)  # a group without a limit: the CLI must give one
+            for group, index in tangent_groups(space):
+                key = f"{group}_{quantity}"
+                if lim.has(key):
+                    vector[index] = lim.number(key, positive=True) / math.sqrt(len(index))
+            out.append(vector)
+        else:
+            out.append(urdf_velocity if quantity == "velocity" else None)
+    return out[0], out[1]
 
 
 def _obstacles(path: Path, top: _Reader) -> list[Obstacle]:

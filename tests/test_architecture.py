@@ -35,6 +35,8 @@ MODULES = {
     "oirrt3d.validity": "problem",
     "oirrt3d.problem": "problem",
     "oirrt3d.results": "problem",
+    "oirrt3d.trajectory": "problem",
+    "oirrt3d.trajectory_files": "problem",
     "oirrt3d.sampling": "search",
     "oirrt3d.nn": "search",
     "oirrt3d.valid_states": "search",

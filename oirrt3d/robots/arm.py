@@ -168,6 +168,15 @@ class ArmRobot:
         return (("x", "y", "yaw") if self.base == "planar" else ()) + self.joint_names
 
     @property
+    def velocity_limits(self) -> np.ndarray:
+        """Each coordinate's URDF ``<limit velocity>`` ``(n,)`` (inf for the base's and where the
+        URDF gives none).
+        """
+        by_name = {j.name: j.velocity for j in self.model.joints}
+        base = (math.inf,) * 3 if self.base == "planar" else ()
+        return np.array([*base, *(by_name[name] for name in self.joint_names)], dtype=float)
+
+    @property
     def link_names(self) -> tuple[str, ...]:
         """Every link, the root first (the order of :meth:`link_pose_array`)."""
         return self.kinematics.link_names
