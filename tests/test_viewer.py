@@ -279,6 +279,47 @@ def test_the_path_slider_and_play_move_the_robot_along_the_path(headless, scene_
     assert np.allclose(drawn_poses(player.drawing)[:, :3, 3], robot.body_poses(result.path[-1])[:, :3, 3], atol=1e-9)
 
 
+def test_real_time_plays_the_timed_trajectory_and_plots_its_velocities(headless):
+    session = headless("ur5_cell")
+    player = session.player
+    session.iterations.value, session.seed.value, session.time_limit.value = "30", "1", "3600"
+    session.plan()
+    result = finish(session)
+    assert result.solved
+    player.real_time.value = True
+    player._real_time_changed()  # what the checkbox's callback does
+    traj = player.trajectory()
+    assert traj is not None and traj is player.trajectory()  # timed once per path
+    assert "Trajectory: **" in player.timing.content and player.velocity_plot.visible
+    times, *velocities = player.velocity_plot.data
+    assert np.array_equal(times, traj.times) and len(velocities) == 6
+    assert np.array_equal(velocities[0], traj.velocities[:, 0])
+    player.slider.value = 0.5
+    q = traj.at(0.5 * traj.duration)[0][0]
+    assert np.allclose(drawn_poses(player.drawing)[:, :3, 3], player.drawing.poses(q)[:, :3, 3])
+    player.speed.value = "4x"
+    started = time.perf_counter()
+    player.play()
+    assert wait_for(lambda: not player.playing) and player.slider.value == 1.0
+    assert time.perf_counter() - started >= traj.duration / 4  # real time over the speed, not the even 4 s
+    player.set_path(None)
+    assert player.trajectory() is None
+
+
+def test_real_time_without_limits_says_what_is_missing(headless):
+    session = headless("forest")
+    player = session.player
+    session.iterations.value, session.seed.value, session.time_limit.value = "400", "1", "3600"
+    session.plan()
+    assert finish(session).solved
+    player.real_time.value = True
+    player._real_time_changed()
+    assert player.trajectory() is None and not player.velocity_plot.visible
+    assert "Real time needs limits" in player.timing.content and "[limits]" in player.timing.content
+    player.play(seconds=0.2)  # still plays along the path
+    assert wait_for(lambda: not player.playing) and player.slider.value == 1.0
+
+
 def _need_browser():
     if CHROMIUM is None:
         if os.environ.get("CI") == "true":
@@ -431,6 +472,12 @@ def test_an_arm_plans_in_the_page_drawn_link_by_link(browser):
         assert wait_for(lambda: {"/path/best", f"/robots/along/{parts - 1}"} <= nodes(page))
         page.get_by_role("button", name="Play", exact=True).click()
         assert wait_for(lambda: session.player.slider.value == 1.0), "play did not reach the goal"
+        page.get_by_role("checkbox", name="Real time").check()
+        assert wait_for(lambda: "Trajectory: " in session.player.timing.content), session.player.timing.content
+        assert wait_for(lambda: page.get_by_text("Trajectory:").is_visible())
+        session.player.slider.value = 0.0
+        page.get_by_role("button", name="Play", exact=True).click()
+        assert wait_for(lambda: session.player.slider.value == 1.0), "real-time play did not reach the goal"
         ARTIFACTS.mkdir(exist_ok=True)
         assert wait_for(lambda: view_drawn(page, ARTIFACTS / "viewer-arm.png")), "the 3-D view stays blank"
         page.close()

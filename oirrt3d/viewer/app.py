@@ -230,7 +230,7 @@ class Session:
             self.ends = EndControls(self.client, scene, self.handle_scale, self._end_moved)
             for key in ("start", "goal"):
                 self.ends.draw(key, valid=not self._why_invalid(self.ends.q[key]))
-            self.player = PathPlayer(self.client, scene.robot, scene.space, 0.08 * self.handle_scale, self.lock)
+            self.player = PathPlayer(self.client, scene, 0.08 * self.handle_scale, self.lock)
             self.view = (tuple(0.5 * (lo + hi) + np.array([0.6, -1.0, 0.8]) * extent), tuple(0.5 * (lo + hi)))
             self.look()
             self.chunker = EdgeChunker()
