@@ -11,8 +11,9 @@ rigid body), time-optimally along a fixed geometric path:
   and meets the limits everywhere.
 * ``blend > 0`` (the default 0.5): each corner is rounded by a quadratic blend in the chart
   coordinates, which is then checked with the checker's certified motion checks, chord by chord
-  (every chord within ``deviation`` of the curve); a blend that fails is halved, and after six
-  halvings the robot stops at that corner instead. The timing along the smoothed path is TOPP-RA
+  (every chord within ``deviation`` of the curve), and so is every segment between two returned
+  samples on a blend (what a controller joins them by); a blend that fails is halved, and after
+  six halvings the robot stops at that corner instead. The timing along the smoothed path is TOPP-RA
   (the ``toppra`` package, its reachability analysis over a grid), with the robot at rest at both
   ends and at every stop. Limits hold at the grid points and, between them, up to the grid's
   discretisation (tested within 2 %).
@@ -345,7 +346,9 @@ class Trajectory:
     times : (k,) float
         Seconds from the start, rising, the first 0.
     positions : (k, n) float
-        States.
+        States: on the planned segments, or on blends where each pair of consecutive samples
+        passed the certified motion check. (:meth:`at` and :meth:`sample` evaluate the exact curve
+        anywhere; their samples are not re-checked.)
     velocities, accelerations : (k, d) float
         Chart rates (see the module docstring).
     limits : Limits
@@ -404,6 +407,22 @@ class Trajectory:
         q, v, a = self.at(times)
         q[-1] = self._path[-1]
         return _replace_samples(self, times, q, v, a)
+
+    def blend_corners(self, times: np.ndarray) -> np.ndarray:
+        """The waypoint whose blend each of ``times (k,)`` falls on, ``(k,) int`` (-1 on a segment
+        of the path as planned).
+        """
+        out = np.full(len(times), -1)
+        which = np.clip(np.searchsorted(self._offsets, times, side="right") - 1, 0, len(self._sections) - 1)
+        for k in np.unique(which):
+            rows = np.flatnonzero(which == k)
+            timed = self._sections[k]
+            s = timed.at(times[rows] - self._offsets[k])[0]
+            for row, index in zip(rows, timed.section.piece_index(s), strict=True):
+                piece = timed.section.pieces[index]
+                if piece.p2 is not None:
+                    out[row] = piece.anchor
+        return out
 
     def _states(self, section: _Section, s: np.ndarray, sd: np.ndarray, sdd: np.ndarray):
         c, dc, ddc = section(s, 0), section(s, 1), section(s, 2)
@@ -479,18 +498,41 @@ def time_parameterise(
         return Trajectory(np.zeros(1), path.copy(), zero, zero.copy(), limits, float(blend), 0, 0, 0,
                           space, path, developed, (), np.zeros(1))  # fmt: skip
 
-    radii, stops, shortened, checked = _blends(space, checker, path, developed, float(blend), deviation)
+    radii, shortened, checked = _blends(space, checker, path, developed, float(blend), deviation)
+    # The samples are what a controller gets and joins by the space's geodesics, so the chords
+    # between samples on blends pass the certified check too; a blend with a failing chord is halved.
+    for attempt in range(_BLEND_HALVINGS + 1):
+        traj = _timed(space, path, developed, radii, limits, float(blend), shortened, checked)
+        times = _sample_times(space, path, traj, resolution)
+        q, v, a = traj.at(times)
+        q[0], q[-1] = path[0], path[-1]
+        corners = traj.blend_corners(times)
+        failing = set()
+        for i in range(len(times) - 1):
+            corner = max(corners[i], corners[i + 1])
+            if corner >= 0 and corner not in failing:
+                checked += 1
+                if not checker.check_motion(q[i], q[i + 1]):
+                    failing.add(corner)
+        if not failing:
+            break
+        for k in failing:
+            shortened += radii[k] == _corner_radii(developed, float(blend))[k]
+            radii[k] = 0.0 if attempt >= _BLEND_HALVINGS - 1 else 0.5 * radii[k]
+    traj = _timed(space, path, developed, radii, limits, float(blend), int(shortened), checked)
+    return _replace_samples(traj, times, q, v, a)
+
+
+def _timed(space, path, developed, radii, limits, blend, shortened, checked) -> Trajectory:
+    """The trajectory through sections cut at the stops, not yet sampled."""
     sections: list[_Timed] = []
     for section in _sections(developed, radii):
         single_line = len(section.pieces) == 1
         sections.append(_trapezoid(section, limits) if single_line else _toppra(section, limits))
     offsets = np.concatenate([[0.0], np.cumsum([s.duration for s in sections])])
-    traj = Trajectory(np.zeros(0), np.zeros((0, space.dimension)), np.zeros(0), np.zeros(0), limits, float(blend),
+    stops = int(np.count_nonzero(radii[1:-1] == 0.0))
+    return Trajectory(np.zeros(0), np.zeros((0, space.dimension)), np.zeros(0), np.zeros(0), limits, blend,
                       stops, shortened, checked, space, path, developed, tuple(sections), offsets)  # fmt: skip
-    times = _sample_times(space, path, traj, resolution)
-    q, v, a = traj.at(times)
-    q[0], q[-1] = path[0], path[-1]
-    return _replace_samples(traj, times, q, v, a)
 
 
 def _corner_radii(developed: np.ndarray, blend: float) -> np.ndarray:
@@ -522,9 +564,9 @@ def _blend_states(space: StateSpace, path, developed, k: int, r: float, deviatio
     return np.array([space.exp(path[k], point - developed[k]) for point in curve])
 
 
-def _blends(space, checker, path, developed, blend, deviation) -> tuple[np.ndarray, int, int, int]:
-    """Blend radii that passed the certified checks, and how many corners stop, were shortened,
-    and how many chords were checked.
+def _blends(space, checker, path, developed, blend, deviation) -> tuple[np.ndarray, int, int]:
+    """Blend radii whose curves passed the certified checks chord by chord, how many blends were
+    shortened and how many chords were checked.
     """
     radii = _corner_radii(developed, blend)
     shortened = checked = 0
@@ -542,8 +584,7 @@ def _blends(space, checker, path, developed, blend, deviation) -> tuple[np.ndarr
             if halving == 0:
                 shortened += 1
             radii[k] = 0.0 if halving == _BLEND_HALVINGS else radii[k] * 0.5
-    stops = int(np.count_nonzero(radii[1:-1] == 0.0))
-    return radii, stops, shortened, checked
+    return radii, shortened, checked
 
 
 def _sections(developed: np.ndarray, radii: np.ndarray) -> list[_Section]:

@@ -35,6 +35,11 @@ RUNS = [
             "every segment valid: True",
         ],
     ),
+    (
+        "06_trajectory.py",
+        ["--iterations", "300", "--out", "ur5"],
+        ["solved True", "stopping at every waypoint:", "every sample valid: True", "wrote ur5.csv", "wrote ur5.mcap"],
+    ),
 ]
 
 

@@ -159,6 +159,16 @@ def test_a_blend_that_would_clip_the_obstacle_is_caught_and_shortened():
     assert all(problem.checker.is_valid(x) for x in q)
 
 
+def test_the_samples_on_blends_are_joined_by_certified_segments():
+    scene = load_scene("panda_shelf")  # near contact: a chord between two points of a checked blend can clip
+    traj = plan(scene, max_iterations=600, seed=0).trajectory(scene)
+    corners = traj.blend_corners(traj.times)
+    pairs = [i for i in range(len(traj.times) - 1) if corners[i] >= 0 or corners[i + 1] >= 0]
+    assert pairs and traj.shortened >= 1
+    assert all(scene.check_motion(traj.positions[i], traj.positions[i + 1]) for i in pairs)
+    assert all(scene.is_valid(q) for q in traj.positions)
+
+
 def test_a_blend_that_keeps_failing_becomes_a_stop():
     problem = box_problem()
     path = np.array([[0.0, 0.0], [1.0 - 1e-9, 1.0 + 1e-9], [2.5, 1.0 + 1e-9]])  # touching the corner
