@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 
 from oirrt3d.loader import load_scene
 from oirrt3d.optimisers import optimise
 from oirrt3d.optimisers.shortcut_budget import ShortcutModel, features, fit
 from oirrt3d.planners import PLANNERS, plan
+
+_log = logging.getLogger(__name__)
 
 CALIBRATION_SCENES = ["default", "forest", "windows", "clutter", "ground", "piano", "Easy"]
 """The scenes ``oirrt3d calibrate`` fits on by default."""
@@ -18,7 +21,7 @@ def calibrate(
     runs: int = 3,
     seed: int = 0,
     iterations: int = 1500,
-    log: Callable[[str], object] = print,
+    log: Callable[[str], object] = _log.info,
 ) -> tuple[ShortcutModel, list[dict]]:
     """Fit the shortcut model on paths from the three planners on ``scenes``.
 

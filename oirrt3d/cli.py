@@ -1,22 +1,27 @@
 """The ``oirrt3d`` command line.
 
-Every error is one line on stderr and exit status 2; ``plan`` exits 1 when it found no path.
+Bad input (a file, field or argument) is one line on stderr and exit status 2; ``plan`` exits 1
+when it found no path. Anything else is a bug: exit status 3 with its traceback.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import logging
 import math
 import sys
 import time
+import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
+from oirrt3d import __version__
 from oirrt3d.files import write_atomic
-from oirrt3d.loader import load_scene, shipped_scenes
+from oirrt3d.loader import load_scene, scene_header, shipped_scenes
 from oirrt3d.optimisers import OPTIMISERS
 from oirrt3d.planners import DEFAULT, PLANNERS, Progress, make_planner, planner_names
+from oirrt3d.planners.base import new_seed
 from oirrt3d.planners.options import parse_option
 from oirrt3d.results import result_json
 from oirrt3d.scene import SceneError
@@ -26,6 +31,14 @@ class UsageError(Exception):
     """Bad command-line input."""
 
 
+def _input(call, *args, **kwargs):
+    """Run a call that validates the user's input: its ``ValueError`` is bad input (exit 2)."""
+    try:
+        return call(*args, **kwargs)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one line, exit 2, no usage dump
         raise UsageError(message)
@@ -33,8 +46,8 @@ class _Parser(argparse.ArgumentParser):
 
 def _cmd_scenes(args: argparse.Namespace) -> int:
     for name, path in shipped_scenes().items():
-        scene = load_scene(path, validate=False)
-        print(f"{name:14s} n={scene.dimension}  {scene.description}")
+        _, robot, description = scene_header(path)
+        print(f"{name:16s} {robot:24s} {description}")
     return 0
 
 
@@ -55,7 +68,7 @@ def _parse_option(text: str, flag: str) -> tuple[str, object]:
 
 
 def _writable(path: str | None, flag: str) -> Path | None:
-    if path is None:
+    if path is None or (path == "-" and flag == "--out"):
         return None
     p = Path(path)
     if not p.parent.is_dir():
@@ -97,20 +110,42 @@ def _trajectory_args(args: argparse.Namespace) -> Path | None:
     return out
 
 
-def _write_trajectory(args: argparse.Namespace, scene, result, limits, out: Path):
+def _write_trajectory(args: argparse.Namespace, scene, result, limits, out: Path, say=print):
     from oirrt3d.trajectory_files import write_trajectory
 
     blend = 0.5 if args.blend is None else args.blend
     traj = result.trajectory(scene, limits, blend=blend, resolution=args.resolution)
-    write_trajectory(out, traj, scene.layout(traj.positions))
+    _input(write_trajectory, out, traj, scene.layout(traj.positions))
     stops = f", stops at {traj.stops} of {len(result.path) - 2} corners" if len(result.path) > 2 else ""
-    print(f"trajectory  {traj.duration:.4g} s, {len(traj.times)} samples{stops}")
-    print(f"wrote       {out}")
+    say(f"trajectory  {traj.duration:.4g} s, {len(traj.times)} samples{stops}")
+    say(f"wrote       {out}")
     return traj
+
+
+def _summary(say, scene, planner, result, seconds: float) -> None:
+    """The lines ``plan`` prints after a run."""
+    s = result.stats
+    share = s["backend_time"] / s["time"] if s["time"] > 0 else 0.0
+    say(f"planner     {result.planner} on {scene.name}")
+    if result.path is not None:
+        say(f"cost        {result.cost:.6g} (straight-line bound {planner.sampler.c_min:.6g})")
+        say(f"first path  {result.first_solution_time:.3f} s, then {len(result.trace) - 1} improvements")
+        say(f"path        {len(result.path)} waypoints")
+    else:
+        say("cost        none: no path found")
+    say(f"search      {s['iterations']} iterations, {s['trees']} trees, {s['nodes']} nodes in the last tree")
+    if s["informed_acceptance"] < 1.0:
+        say(f"sampling    {100 * s['informed_acceptance']:.1f} % of informed draws kept (rejection from a superset)")
+    say(
+        f"checks      {s['state_checks']} states, {s['motion_checks']} segments, "
+        f"{share:.0%} of {seconds:.2f} s inside FCL"
+    )
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     out, png = _writable(args.out, "--out"), _writable(args.png, "--png")
+    to_stdout = args.out == "-"  # the JSON goes to standard output, the summary to stderr
+    say = (lambda *a: print(*a, file=sys.stderr)) if to_stdout else print
     trajectory_out = _trajectory_args(args)
     if args.time is not None and not (args.time > 0 and math.isfinite(args.time)):
         raise UsageError(f"--time: expected a positive number of seconds, got {args.time}")
@@ -124,15 +159,16 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     limits = None
     if trajectory_out is not None:
         velocity = _numbers(args.max_velocity, "--max-velocity")
-        limits = scene.limits(velocity, _numbers(args.max_acceleration, "--max-acceleration"))
+        limits = _input(scene.limits, velocity, _numbers(args.max_acceleration, "--max-acceleration"))
     time_limit = args.time if args.time is not None or args.max_iterations is not None else 5.0
-    planner = make_planner(scene, args.planner, args.optimiser, optimiser_options, **options)
+    planner = _input(make_planner, scene, args.planner, args.optimiser, optimiser_options, **options)
+    seed = args.seed if args.seed is not None else new_seed()
 
     live = sys.stderr.isatty()
     last = [0.0]
 
     def progress(p: Progress) -> None:
-        if p.elapsed - last[0] < (0.25 if live else 1.0):
+        if args.quiet or p.elapsed - last[0] < (0.25 if live else 1.0):
             return
         last[0] = p.elapsed
         best = f"{p.best_cost:.4g}" if math.isfinite(p.best_cost) else "none"
@@ -141,41 +177,30 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
     limit = f"{time_limit:g} s" if time_limit else f"{args.max_iterations} iterations"
     name = DEFAULT.name if args.planner is None and args.optimiser is None and not options else planner.display_name
-    print(f"planning on {scene.name} with {name} for {limit} (seed {args.seed})", file=sys.stderr)
+    if not args.quiet:
+        print(f"planning on {scene.name} with {name} for {limit} (seed {seed})", file=sys.stderr)
     t0 = time.perf_counter()
-    result = planner.solve(time_limit=time_limit, max_iterations=args.max_iterations, seed=args.seed, progress=progress)
+    result = planner.solve(time_limit=time_limit, max_iterations=args.max_iterations, seed=seed, progress=progress)
     if live:
         print(file=sys.stderr)
-    s = result.stats
-    share = s["backend_time"] / s["time"] if s["time"] > 0 else 0.0
-    print(f"planner     {result.planner} on {scene.name}")
-    if result.path is not None:
-        print(f"cost        {result.cost:.6g} (straight-line bound {planner.sampler.c_min:.6g})")
-        print(f"first path  {result.first_solution_time:.3f} s, then {len(result.trace) - 1} improvements")
-        print(f"path        {len(result.path)} waypoints")
-    else:
-        print("cost        none: no path found")
-    print(f"search      {s['iterations']} iterations, {s['trees']} trees, {s['nodes']} nodes in the last tree")
-    if s["informed_acceptance"] < 1.0:
-        print(f"sampling    {100 * s['informed_acceptance']:.1f} % of informed draws kept (rejection from a superset)")
-    print(
-        f"checks      {s['state_checks']} states, {s['motion_checks']} segments, "
-        f"{share:.0%} of {time.perf_counter() - t0:.2f} s inside FCL"
-    )
-    if out is not None:
+    _summary(say, scene, planner, result, time.perf_counter() - t0)
+    if out is not None or to_stdout:
         optimiser = None if planner.optimiser is None else planner.optimiser.name
-        data = result_json(scene.name, result, optimiser, args.seed, time_limit, args.max_iterations)
-        write_atomic(out, json.dumps(data, indent=1) + "\n")
-        print(f"wrote       {out}")
+        data = result_json(scene.name, result, optimiser, seed, time_limit, args.max_iterations, scene.provenance())
+        if out is None:
+            print(json.dumps(data, indent=1))
+        else:
+            write_atomic(out, json.dumps(data, indent=1) + "\n")
+            say(f"wrote       {out}")
     traj = None
     if trajectory_out is not None and result.path is not None:
-        traj = _write_trajectory(args, scene, result, limits, trajectory_out)
+        traj = _write_trajectory(args, scene, result, limits, trajectory_out, say)
     if png is not None:
         from oirrt3d.render import save_picture
 
         title = f"{result.planner} on {scene.name}: cost {result.cost:.4g}"
         save_picture(scene, result.path, png, title, trace=result.trace, trajectory=traj)
-        print(f"wrote       {png}")
+        say(f"wrote       {png}")
     if not result.solved:
         print(f"oirrt3d plan: no path found on {scene.name} within {limit}", file=sys.stderr)
         return 1
@@ -198,8 +223,8 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     out = _writable(args.out, "--out") or user_model_file()
     if args.runs < 1:
         raise UsageError(f"--runs: expected a positive integer, got {args.runs}")
-    model, rows = calibrate(
-        args.scenes or CALIBRATION_SCENES, runs=args.runs, seed=args.seed, iterations=args.iterations
+    model, rows = _input(
+        calibrate, args.scenes or CALIBRATION_SCENES, runs=args.runs, seed=args.seed, iterations=args.iterations
     )
     save_model(model, rows, out)
     print(f"wrote       {out}")
@@ -213,8 +238,13 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers: expected a positive integer, got {args.workers}")
     _writable(args.db, "--db")
-    config = load_config(args.config, runs=args.runs, time_limit=args.time)
-    counts = run_benchmark(config, args.db, workers=args.workers, scheduler=args.scheduler)
+    if args.scheduler is not None:
+        try:
+            import dask.distributed  # noqa: F401
+        except ImportError:
+            raise UsageError("--scheduler: needs dask[distributed] (pip install 'oirrt3d[bench]')") from None
+    config = _input(load_config, args.config, runs=args.runs, time_limit=args.time)
+    counts = run_benchmark(config, args.db, workers=args.workers, scheduler=args.scheduler, quiet=args.quiet)
     total = len(config.scenes) * len(config.planners) * config.runs
     print(
         f"{config.name}: {counts['done']} runs done now ({counts['failed']} failed), "
@@ -236,7 +266,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
             raise UsageError(f"--times: expected numbers separated by commas, got {args.times!r}") from None
         if any(not (t > 0 and math.isfinite(t)) for t in times):
             raise UsageError(f"--times: expected positive numbers, got {args.times!r}")
-    for path in write_report(args.db, args.out, times):
+    for path in _input(write_report, args.db, args.out, times):
         print(f"wrote       {path}")
     return 0
 
@@ -252,11 +282,14 @@ def _cmd_view(args: argparse.Namespace) -> int:
     if args.db is not None:
         import numpy as np
 
-        from oirrt3d.benchmark.database import load_run, open_database
+        from oirrt3d.benchmark.database import load_run, open_database, scene_changed
 
         if not Path(args.db).is_file():
             raise UsageError(f"{args.db}: no such results database")
         run = load_run(open_database(args.db), args.run)
+        warning = scene_changed(run["scene"], run["scene_hash"])
+        if warning:
+            print(f"oirrt3d view: warning: {warning}", file=sys.stderr)
         path = None if run["path"] is None else np.array(run["path"])
         replay = Replay(run["scene"], run["planner"], path, run["trace"] or [], run["raw_trace"] or [])
     root = Path(args.scene_root) if args.scene_root is not None else Path.cwd()
@@ -277,7 +310,10 @@ def _cmd_view(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     """The ``oirrt3d`` argument parser, with one sub-command per task."""
     parser = _Parser(prog="oirrt3d", description="Optimised informed RRTs in 3-D mesh worlds.")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser.add_argument("--version", action="version", version=f"oirrt3d {__version__}")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress or information on stderr")
+    parser.add_argument("-v", "--verbose", action="store_true", help="more information on stderr (debug logging)")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
 
     p = sub.add_parser("scenes", help="list the shipped scenes")
     p.set_defaults(func=_cmd_scenes)
@@ -295,7 +331,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--time", type=float, default=None, help="time limit in seconds (default 5)")
     p.add_argument("--max-iterations", type=int, default=None, help="iteration limit")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=int, default=None, help="random seed (default: one drawn and printed)")
     p.add_argument(
         "--optimiser",
         choices=list(OPTIMISERS),
@@ -305,7 +341,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--optimiser-option", action="append", default=[], metavar="KEY=VALUE", help="an optimiser option, repeatable"
     )
-    p.add_argument("--out", help="write the result as JSON to this file")
+    p.add_argument("--out", help="write the result as JSON to this file ('-': to standard output)")
     p.add_argument("--png", help="save a picture of the scene, the path and its cost over time to this PNG file")
     p.add_argument(
         "--trajectory",
@@ -362,20 +398,38 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+_USER_FILE_ERRORS = (FileNotFoundError, PermissionError, IsADirectoryError, NotADirectoryError)
+"""Errors about a file the user named: bad input, not a bug."""
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (see the module docstring)."""
+    from oirrt3d.benchmark.config import ConfigError
+    from oirrt3d.benchmark.database import DatabaseError
+
     parser = build_parser()
     command = "oirrt3d"
     try:
         args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return 0
         command = f"oirrt3d {args.command}"
+        level = logging.WARNING if args.quiet else logging.DEBUG if args.verbose else logging.INFO
+        logging.basicConfig(level=level, format="%(message)s", stream=sys.stderr, force=True)
         return args.func(args)
-    except (SceneError, UsageError, ValueError, OSError) as exc:
+    except SystemExit as exc:  # --version and --help
+        return int(exc.code or 0)
+    except (SceneError, UsageError, ConfigError, DatabaseError, *_USER_FILE_ERRORS) as exc:
         print(f"{command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"{command}: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:
+        traceback.print_exc()
+        print(f"{command}: internal error (a bug, please report it with the traceback above): {exc!r}", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

@@ -5,9 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from oirrt3d.omplapp import cfg_scene_name, load_cfg
+from oirrt3d.files import reading
+from oirrt3d.omplapp import cfg_scene_header, cfg_scene_name, load_cfg
 from oirrt3d.scene import Scene, SceneError, fmt
-from oirrt3d.scene_toml import load_toml, toml_scene_name
+from oirrt3d.scene_toml import load_toml, toml_scene_header, toml_scene_name
 
 
 def scenes_dir() -> Path:
@@ -38,6 +39,14 @@ def resolve_scene(name_or_path: str | Path) -> Path:
     raise SceneError(f"{name_or_path}: no such file or shipped scene (see 'oirrt3d scenes')")
 
 
+def scene_header(name_or_path: str | Path) -> tuple[str, str, str]:
+    """``(name, robot, description)`` of a scene, read without loading meshes or building a
+    checker (what ``oirrt3d scenes`` lists).
+    """
+    path = resolve_scene(name_or_path)
+    return cfg_scene_header(path) if path.suffix.lower() == ".cfg" else toml_scene_header(path)
+
+
 def scene_name(name_or_path: str | Path) -> str:
     """The name a scene calls itself (its ``name`` key, else its file's stem), without loading
     its meshes: what benchmarks label it by.
@@ -60,10 +69,11 @@ def load_scene(name_or_path: str | Path, *, validate: bool = True, **checker_opt
         ``contact_tolerance``).
     """
     path = resolve_scene(name_or_path)
-    if path.suffix.lower() == ".cfg":
-        scene = load_cfg(path, **checker_options)
-    else:
-        scene = load_toml(path, **checker_options)
+    with reading() as files:
+        scene = (
+            load_cfg(path, **checker_options) if path.suffix.lower() == ".cfg" else load_toml(path, **checker_options)
+        )
+    object.__setattr__(scene, "sources", tuple(dict.fromkeys(files)))
     if validate:
         for key, q in (("start", scene.start), ("goal", scene.goal)):
             why = scene.why_invalid(q)

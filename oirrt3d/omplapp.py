@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import trimesh
 
-from oirrt3d.files import write_atomic
+from oirrt3d.files import note_read, write_atomic
 from oirrt3d.obstacles import make_mesh
 from oirrt3d.robot import Robot
 from oirrt3d.scene import Scene, SceneError, build_scene, load_mesh
@@ -59,6 +59,7 @@ def _problem_section(path: Path) -> configparser.SectionProxy:
     try:
         with open(path, encoding="utf-8") as f:
             parser.read_file(f)
+        note_read(path)
     except (OSError, UnicodeDecodeError, configparser.Error) as exc:
         raise SceneError(f"{path}: cannot read OMPL.app cfg: {exc}") from None
     if not parser.has_section("problem"):
@@ -69,6 +70,11 @@ def _problem_section(path: Path) -> configparser.SectionProxy:
 def cfg_scene_name(path: Path) -> str:
     """An OMPL.app problem's ``name`` (default: the file's stem), read without its meshes."""
     return _problem_section(path).get("name", path.stem)
+
+
+def cfg_scene_header(path: Path) -> tuple[str, str, str]:
+    """``(name, robot, description)`` of an OMPL.app problem, read without its meshes."""
+    return cfg_scene_name(path), "se3", DESCRIPTIONS.get(path.stem, "OMPL.app problem")
 
 
 def load_cfg(path: Path, **checker_options: Any) -> Scene:

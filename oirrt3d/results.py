@@ -96,9 +96,24 @@ def cost_at(trace: Iterable[tuple[float, float]] | Iterable[list[float]], t: flo
     return best
 
 
+def costs_at(trace: Iterable[tuple[float, float]] | Iterable[list[float]], times: Iterable[float]) -> np.ndarray:
+    """:func:`cost_at` at each of ``times``, with one sorted search: ``(len(times),)`` float."""
+    pairs = np.asarray(list(trace), dtype=float).reshape(-1, 2)
+    t = np.asarray(list(times), dtype=float)
+    out = np.full(t.shape, math.inf)
+    if len(pairs):
+        index = np.searchsorted(pairs[:, 0], t, side="right") - 1
+        out[index >= 0] = pairs[index[index >= 0], 1]
+    return out
+
+
 def finite_or_none(x: float) -> float | None:
     """``x``, or None for inf and NaN (JSON has no infinity)."""
     return x if math.isfinite(x) else None
+
+
+RESULT_FORMAT = ("oirrt3d-result", 1)
+"""The JSON result's ``format`` and ``version``."""
 
 
 def result_json(
@@ -108,10 +123,21 @@ def result_json(
     seed: int | None,
     time_limit: float | None,
     max_iterations: int | None,
+    provenance: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """The JSON form of a plan result (``oirrt3d plan --out``, the viewer's "Path (JSON)")."""
+    """The JSON form of a plan result (``oirrt3d plan --out``, the viewer's "Path (JSON)").
+
+    ``provenance`` is the scene's (:meth:`oirrt3d.scene.Scene.provenance`: its file, the hash of
+    its content, its space and coordinate names), stored as ``scene_file``.
+    """
+    from oirrt3d import __version__
+
     return {
+        "format": RESULT_FORMAT[0],
+        "version": RESULT_FORMAT[1],
+        "oirrt3d": __version__,
         "scene": scene_name,
+        "scene_file": provenance,
         "planner": result.planner,
         "optimiser": optimiser,
         "seed": seed,

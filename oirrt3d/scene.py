@@ -15,6 +15,7 @@ import trimesh
 
 from oirrt3d.collision import Contact, FCLChecker
 from oirrt3d.collision.arm import ArmChecker
+from oirrt3d.files import hash_files, note_read
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.problem import Problem
 from oirrt3d.robot import Robot
@@ -58,6 +59,9 @@ class Scene:
     velocity_limits, acceleration_limits : (d,) float or None
         Limits on each tangent coordinate for timing paths, from the file's ``[limits]`` and a
         URDF's ``<limit velocity>`` (inf where a coordinate has none).
+    sources : tuple of Path
+        Every file the scene was read from (the scene file, meshes, URDF, SRDF), as
+        :func:`~oirrt3d.loader.load_scene` found them.
     problem : Problem
         The scene as a planning problem (built once, with ``checker``).
     """
@@ -74,6 +78,7 @@ class Scene:
     checker: FCLChecker | ArmChecker
     velocity_limits: np.ndarray | None = None
     acceleration_limits: np.ndarray | None = None
+    sources: tuple[Path, ...] = ()
     problem: Problem = field(init=False)
 
     def __post_init__(self) -> None:
@@ -110,6 +115,20 @@ class Scene:
     def nearest(self, q: Any) -> Contact | None:
         """Closest points between robot and obstacles at a collision-free ``q`` (world frame)."""
         return self.checker.nearest(self.space.check(q, "q"))
+
+    @property
+    def content_hash(self) -> str:
+        """``"sha256:..."`` of the files the scene was read from, as they are on disk now."""
+        return hash_files(self.sources)
+
+    def provenance(self) -> dict[str, Any]:
+        """What a stored result says about its scene: file, content hash, space, coordinates."""
+        return {
+            "path": None if self.path is None else str(self.path.resolve()),
+            "hash": self.content_hash,
+            "space": self.space.describe(),
+            "coordinates": list(self.coordinate_names),
+        }
 
     @property
     def coordinate_names(self) -> tuple[str, ...]:
@@ -224,6 +243,7 @@ def load_mesh(path: Path, field_name: str, source: Path) -> trimesh.Trimesh:
     """
     if not path.is_file():
         raise SceneError(f"{source}: {field_name}: mesh file {path} does not exist")
+    note_read(path)
     try:
         mesh = trimesh.load(path, force="mesh")
     except Exception as exc:  # trimesh raises many types for unreadable files

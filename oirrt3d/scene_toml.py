@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from oirrt3d.files import note_read
 from oirrt3d.geometry import rpy_matrix, rpy_quaternion
 from oirrt3d.obstacles import Obstacle, make_mesh, make_primitive
 from oirrt3d.robot import DOF_KINDS, SHAPES, Robot
@@ -101,6 +102,7 @@ class _Reader:
 
 def _top(path: Path) -> _Reader:
     """The file's top-level table (malformed or unreadable files raise SceneError)."""
+    note_read(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
@@ -357,6 +359,17 @@ def _obstacle(path: Path, index: int, table: dict) -> Obstacle:
     if solid and not mesh.is_watertight:
         raise r.error("mesh", f"{file} is not a closed (watertight) mesh; add solid = false to use it as a surface")
     return make_mesh(mesh, rotation, position, scale, solid, f"obstacles[{index}] ({file})")
+
+
+def toml_scene_header(path: Path) -> tuple[str, str, str]:
+    """``(name, robot, description)`` of a TOML scene, read without its meshes or robot file:
+    the robot as its dofs (``"xyz"``, ``"se3"``, ...) or ``"urdf <file>"``.
+    """
+    top = _top(path)
+    robot = top.table.get("robot", {})
+    robot = robot if isinstance(robot, dict) else {}
+    kind = f"urdf {robot.get('urdf', '?')}" if robot.get("shape") == "urdf" else str(robot.get("dofs", "?"))
+    return top.string("name", path.stem), kind, top.string("description", "")
 
 
 def toml_scene_name(path: Path) -> str:

@@ -29,6 +29,7 @@ Threads: everything here is pure computation on its arguments, except that the c
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -406,7 +407,7 @@ class Trajectory:
         times = np.minimum(np.arange(count + 1) * step, self.duration)
         q, v, a = self.at(times)
         q[-1] = self._path[-1]
-        return _replace_samples(self, times, q, v, a)
+        return dataclasses.replace(self, times=times, positions=q, velocities=v, accelerations=a)
 
     def blend_corners(self, times: np.ndarray) -> np.ndarray:
         """The waypoint whose blend each of ``times (k,)`` falls on, ``(k,) int`` (-1 on a segment
@@ -433,13 +434,6 @@ class Trajectory:
             step = c[row] - self._developed[anchor]
             q[row] = self._path[anchor] if not step.any() else self._space.exp(self._path[anchor], step)
         return q, dc * sd[:, None], ddc * sd[:, None] ** 2 + dc * sdd[:, None]
-
-
-def _replace_samples(traj: Trajectory, times, q, v, a) -> Trajectory:
-    return Trajectory(
-        times, q, v, a, traj.limits, traj.blend, traj.stops, traj.shortened, traj.chords_checked,
-        traj._space, traj._path, traj._developed, traj._sections, traj._offsets,
-    )  # fmt: skip
 
 
 def time_parameterise(
@@ -499,31 +493,43 @@ def time_parameterise(
                           space, path, developed, (), np.zeros(1))  # fmt: skip
 
     radii, shortened, checked = _blends(space, checker, path, developed, float(blend), deviation)
-    # The samples are what a controller gets and joins by the space's geodesics, so the chords
-    # between samples on blends pass the certified check too; a blend with a failing chord is halved.
-    for attempt in range(_BLEND_HALVINGS + 1):
-        traj = _timed(space, path, developed, radii, limits, float(blend), shortened, checked)
+    # The samples are what a controller gets and joins by the space's geodesics, so the segments
+    # between samples on blends pass the certified check too; a blend with a failing one is halved
+    # (and after the last halving dropped, so that the final pass has no failing segment).
+    initial = radii.copy()
+    for attempt in range(_BLEND_HALVINGS + 2):
+        traj = _timed(space, path, developed, radii, limits, float(blend))
         times = _sample_times(space, path, traj, resolution)
         q, v, a = traj.at(times)
         q[0], q[-1] = path[0], path[-1]
-        corners = traj.blend_corners(times)
-        failing = set()
-        for i in range(len(times) - 1):
-            corner = max(corners[i], corners[i + 1])
-            if corner >= 0 and corner not in failing:
-                checked += 1
-                if not checker.check_motion(q[i], q[i + 1]):
-                    failing.add(corner)
+        failing, count = _failing_blends(checker, traj.blend_corners(times), q)
+        checked += count
         if not failing:
             break
         for k in failing:
-            shortened += radii[k] == _corner_radii(developed, float(blend))[k]
+            shortened += int(radii[k] == initial[k])
             radii[k] = 0.0 if attempt >= _BLEND_HALVINGS - 1 else 0.5 * radii[k]
-    traj = _timed(space, path, developed, radii, limits, float(blend), int(shortened), checked)
-    return _replace_samples(traj, times, q, v, a)
+    return dataclasses.replace(
+        traj, times=times, positions=q, velocities=v, accelerations=a, shortened=shortened, chords_checked=checked
+    )
 
 
-def _timed(space, path, developed, radii, limits, blend, shortened, checked) -> Trajectory:
+def _failing_blends(checker: Checker, corners: np.ndarray, q: np.ndarray) -> tuple[set[int], int]:
+    """The corners whose blend has two consecutive samples ``q`` joined by a segment that fails
+    the motion check, and how many segments were checked.
+    """
+    failing: set[int] = set()
+    checked = 0
+    for i in range(len(q) - 1):
+        corner = int(max(corners[i], corners[i + 1]))
+        if corner >= 0 and corner not in failing:
+            checked += 1
+            if not checker.check_motion(q[i], q[i + 1]):
+                failing.add(corner)
+    return failing, checked
+
+
+def _timed(space, path, developed, radii, limits, blend) -> Trajectory:
     """The trajectory through sections cut at the stops, not yet sampled."""
     sections: list[_Timed] = []
     for section in _sections(developed, radii):
@@ -532,7 +538,7 @@ def _timed(space, path, developed, radii, limits, blend, shortened, checked) -> 
     offsets = np.concatenate([[0.0], np.cumsum([s.duration for s in sections])])
     stops = int(np.count_nonzero(radii[1:-1] == 0.0))
     return Trajectory(np.zeros(0), np.zeros((0, space.dimension)), np.zeros(0), np.zeros(0), limits, blend,
-                      stops, shortened, checked, space, path, developed, tuple(sections), offsets)  # fmt: skip
+                      stops, 0, 0, space, path, developed, tuple(sections), offsets)  # fmt: skip
 
 
 def _corner_radii(developed: np.ndarray, blend: float) -> np.ndarray:

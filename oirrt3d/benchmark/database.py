@@ -157,10 +157,22 @@ def open_database(path: str | Path) -> sqlite3.Connection:
     return conn
 
 
-def ensure_experiment(conn: sqlite3.Connection, config, scene: str, label: str, dimension: int, version: str) -> int:
-    """The experiment row of a scene, created on first use; a resumed benchmark must match it."""
+def ensure_experiment(
+    conn: sqlite3.Connection,
+    config,
+    scene: str,
+    label: str,
+    dimension: int,
+    version: str,
+    scene_hash: str | None = None,
+) -> int:
+    """The experiment row of a scene, created on first use; a resumed benchmark must match it.
+
+    ``scene_hash`` (:attr:`oirrt3d.scene.Scene.content_hash`) is stored in ``setup`` so that a
+    replay or a report can tell when the scene's files changed since.
+    """
     name = f"{config.name}: {label}"
-    setup = json.dumps({"benchmark": config.source, "fingerprint": config.fingerprint()})
+    setup = json.dumps({"benchmark": config.source, "fingerprint": config.fingerprint(), "scene_hash": scene_hash})
     row = conn.execute("SELECT id, setup FROM experiments WHERE name = ?", (name,)).fetchone()
     if row is not None:
         stored = json.loads(row[1] or "{}").get("fingerprint")
@@ -191,11 +203,25 @@ def ensure_experiment(conn: sqlite3.Connection, config, scene: str, label: str, 
     return _row_id(cur)
 
 
+class ConfigurationClash(DatabaseError):
+    """A planner entry whose name the database holds already with other settings."""
+
+
 def ensure_planner(conn: sqlite3.Connection, name: str, settings: str) -> int:
-    """The id of a planner configuration, created on first use."""
-    row = conn.execute("SELECT id FROM plannerConfigs WHERE name = ? AND settings = ?", (name, settings)).fetchone()
-    if row is not None:
-        return int(row[0])
+    """The id of a planner configuration, created on first use.
+
+    Reports group runs by name, so a name stored with other settings is refused
+    (:class:`ConfigurationClash`, naming the entry and both settings) rather than merged.
+    """
+    rows = conn.execute("SELECT id, settings FROM plannerConfigs WHERE name = ?", (name,)).fetchall()
+    for row_id, stored in rows:
+        if stored == settings:
+            return int(row_id)
+    if rows:
+        raise ConfigurationClash(
+            f"planner {name!r} is in this database already with other settings (stored: {rows[0][1]}; "
+            f"now: {settings}); give this entry another name or use a new database"
+        )
     with conn:
         cur = conn.execute("INSERT INTO plannerConfigs (name, settings) VALUES (?, ?)", (name, settings))
     return _row_id(cur)
@@ -236,18 +262,45 @@ def insert_run(conn: sqlite3.Connection, experiment_id: int, planner_id: int, re
     return run_id
 
 
+def stored_scene_hash(conn: sqlite3.Connection, experiment: str) -> tuple[str | None, str | None]:
+    """``(scene path, content hash)`` an experiment was run on (None where it stored none)."""
+    row = conn.execute("SELECT scene, setup FROM experiments WHERE name = ?", (experiment,)).fetchone()
+    if row is None:
+        return None, None
+    return row[0], json.loads(row[1] or "{}").get("scene_hash")
+
+
 def load_run(conn: sqlite3.Connection, run_id: int) -> dict:
     """One run's experiment, planner, path and traces (for replay)."""
     row = conn.execute(
-        "SELECT e.name, e.scene, c.name, r.seed, r.solved, r.best_cost, p.path, p.trace, p.raw_trace"
+        "SELECT e.name, e.scene, c.name, r.seed, r.solved, r.best_cost, p.path, p.trace, p.raw_trace, e.setup"
         " FROM runs r JOIN experiments e ON r.experimentid = e.id JOIN plannerConfigs c ON r.plannerid = c.id"
         " LEFT JOIN paths p ON p.runid = r.id WHERE r.id = ?",
         (run_id,),
     ).fetchone()
     if row is None:
         raise DatabaseError(f"run {run_id}: not in the database")
-    keys = ("experiment", "scene", "planner", "seed", "solved", "cost", "path", "trace", "raw_trace")
+    keys = ("experiment", "scene", "planner", "seed", "solved", "cost", "path", "trace", "raw_trace", "setup")
     out = dict(zip(keys, row, strict=True))
     for k in ("path", "trace", "raw_trace"):
         out[k] = json.loads(out[k]) if out[k] else None
+    out["scene_hash"] = json.loads(out.pop("setup") or "{}").get("scene_hash")
     return out
+
+
+def scene_changed(scene: str | None, stored_hash: str | None) -> str | None:
+    """A warning when the scene's files differ from those a run was stored with (None when they
+    match, or when the run stored no hash).
+    """
+    if scene is None or stored_hash is None:
+        return None
+    from oirrt3d.loader import load_scene
+    from oirrt3d.scene import SceneError
+
+    try:
+        now = load_scene(scene, validate=False).content_hash
+    except (SceneError, OSError) as exc:
+        return f"{scene}: cannot reload the scene to compare it with the stored run ({exc})"
+    if now == stored_hash:
+        return None
+    return f"{scene}: the scene's files changed since the run was stored (stored {stored_hash[:19]}, now {now[:19]})"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import logging
 import math
 import re
 import sqlite3
@@ -13,9 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from oirrt3d.benchmark.database import CRASH, open_database
+from oirrt3d.benchmark.database import CRASH, open_database, scene_changed, stored_scene_hash
 from oirrt3d.files import write_atomic
-from oirrt3d.results import cost_at
+from oirrt3d.results import costs_at
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -47,7 +50,7 @@ class PlannerRuns:
 
     def costs(self, times: np.ndarray) -> np.ndarray:
         """``(runs, len(times))`` best cost of each run by each time (inf before a path)."""
-        return np.array([[cost_at(tr, t) for t in times] for tr in self.traces])
+        return np.array([costs_at(tr, times) for tr in self.traces]).reshape(len(self.traces), len(times))
 
 
 def _experiments(conn: sqlite3.Connection) -> list[tuple[int, str, float]]:
@@ -236,6 +239,10 @@ def write_report(db_path: str | Path, out_dir: str | Path, times: list[float] | 
     written: list[Path] = []
     md = ["# Benchmark report", ""]
     table_rows = []
+    for _, name, _ in _experiments(conn):
+        warning = scene_changed(*stored_scene_hash(conn, name))
+        if warning:
+            log.warning("warning: %s: %s", name, warning)
     for exp_id, name, limit in _experiments(conn):
         planners = read_experiment(conn, exp_id)
         if not planners:

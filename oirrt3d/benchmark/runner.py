@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import math
 import os
 import resource
@@ -27,8 +28,10 @@ from oirrt3d.benchmark.database import (
     insert_run,
     open_database,
 )
-from oirrt3d.results import cost_at
+from oirrt3d.results import costs_at
 from oirrt3d.scene import SceneError
+
+log = logging.getLogger(__name__)
 
 _SCENES: dict[str, object] = {}  # per worker process: loading a big mesh once is enough
 
@@ -80,13 +83,14 @@ def sample_progress(trace, raw_trace, iteration_samples, time_limit: float, inte
     """
     times = set(np.round(np.arange(interval, time_limit + 1e-9, interval), 9).tolist())
     times.update(round(t, 9) for t, _ in trace)
-    rows = []
+    grid = sorted(times)
     it_times = [t for t, _ in iteration_samples]
-    for t in sorted(times):
-        k = int(np.searchsorted(it_times, t, side="right")) - 1
-        iterations = iteration_samples[k][1] if k >= 0 else 0
-        rows.append((t, cost_at(trace, t), cost_at(raw_trace, t), iterations))
-    return rows
+    steps = np.searchsorted(it_times, grid, side="right") - 1
+    best, raw = costs_at(trace, grid), costs_at(raw_trace, grid)
+    return [
+        (t, float(b), float(r), iteration_samples[k][1] if k >= 0 else 0)
+        for t, b, r, k in zip(grid, best, raw, steps, strict=True)
+    ]
 
 
 def peak_memory_mb() -> float:
@@ -187,8 +191,8 @@ def plan_jobs(config: BenchmarkConfig, conn, version: str) -> tuple[list[Job], d
     jobs = []
     for scene in config.scenes:
         label = config.scene_label(scene)
-        dimension = load_scene(scene, validate=False).dimension
-        exp = ensure_experiment(conn, config, scene, label, dimension, version)
+        loaded = load_scene(scene, validate=False)
+        exp = ensure_experiment(conn, config, scene, label, loaded.dimension, version, loaded.content_hash)
         for entry in config.planners:
             pid = ensure_planner(conn, entry.name, entry.settings())
             ids[(label, entry.name)] = (exp, pid)
@@ -211,37 +215,48 @@ def plan_jobs(config: BenchmarkConfig, conn, version: str) -> tuple[list[Job], d
 
 
 class ProgressBar:
-    """Runs done, failed and the time left, on one line (or a line every few seconds when not a
-    terminal).
+    """Runs done and failed, and the time left: a tqdm bar on a terminal; elsewhere (logs, CI) a
+    ``logging`` line at most every 30 s.
+
+    The time left comes from the measured rate once a run is done; before that, from the time
+    limit and the number of runs that go at once (``slots``: local workers, or a Dask
+    cluster's threads).
     """
 
-    def __init__(self, total: int, workers: int, time_limit: float, stream=sys.stderr) -> None:
-        self.total, self.workers, self.time_limit, self.stream = total, workers, time_limit, stream
+    def __init__(self, total: int, slots: int, time_limit: float, quiet: bool = False) -> None:
+        from tqdm import tqdm
+
+        self.total, self.slots, self.time_limit = total, max(slots, 1), time_limit
         self.done = self.failed = 0
         self.t0 = time.perf_counter()
-        self.live = stream.isatty()
+        self.quiet = quiet
+        self.live = not quiet and sys.stderr.isatty()
+        self.bar = tqdm(total=total, unit="run", file=sys.stderr, dynamic_ncols=True, disable=not self.live)
         self._last = -math.inf
 
+    def seconds_left(self) -> float:
+        """The estimate of the time left, in seconds."""
+        left = self.total - self.done
+        if self.done == 0:
+            return math.ceil(left / self.slots) * self.time_limit
+        return (time.perf_counter() - self.t0) / self.done * left
+
     def update(self, failed: bool = False, final: bool = False) -> None:
-        """Count one run done (``failed``: it crashed) and redraw the line when due."""
+        """Count one run done (``failed``: it crashed) and report when due."""
         self.done += 1
         self.failed += failed
+        if self.live:
+            self.bar.update(1)
+            self.bar.set_postfix(failed=self.failed, refresh=False)
+            if final:
+                self.bar.close()
+            return
         now = time.perf_counter()
-        if not (final or self.live or now - self._last >= 5.0):
+        if self.quiet or not (final or now - self._last >= 30.0):
             return
         self._last = now
-        left = (self.total - self.done) * self.time_limit / max(self.workers, 1)
-        width = 30
-        filled = int(width * self.done / max(self.total, 1))
-        line = (
-            f"[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} runs, {self.failed} failed, "
-            f"about {left / 60:.1f} min left"
-        )
-        print(
-            ("\r" + line) if self.live else line,
-            end="" if self.live and not final else "\n",
-            file=self.stream,
-            flush=True,
+        log.info(
+            "%d/%d runs, %d failed, about %.1f min left", self.done, self.total, self.failed, self.seconds_left() / 60
         )
 
 
@@ -264,7 +279,7 @@ def run_benchmark(
     jobs, ids = plan_jobs(config, conn, f"oirrt3d {__version__}")
     cores = os.cpu_count() or 1
     workers = min(workers or cores, cores)
-    bar = ProgressBar(len(jobs), workers, config.time_limit, open(os.devnull, "w") if quiet else sys.stderr)
+    bar = ProgressBar(len(jobs), workers, config.time_limit, quiet)
     counts = {"runs": len(jobs), "done": 0, "failed": 0}
     if not jobs:
         return counts
@@ -279,7 +294,7 @@ def run_benchmark(
 
     try:
         if scheduler:
-            _run_dask(jobs, scheduler, store)
+            _run_dask(jobs, scheduler, store, bar)
         elif workers == 1:
             for job in jobs:
                 store(execute(job))
@@ -299,12 +314,13 @@ def run_benchmark(
     return counts
 
 
-def _run_dask(jobs: list[Job], scheduler: str, store) -> None:
+def _run_dask(jobs: list[Job], scheduler: str, store, bar: ProgressBar) -> None:
     try:
         from dask.distributed import Client, as_completed
     except ImportError:
         raise ValueError("--scheduler: needs dask[distributed] (pip install 'oirrt3d[bench]')") from None
     with Client(scheduler) as client:
+        bar.slots = max(1, sum(client.nthreads().values()))  # the cluster's slots, not this machine's cores
         futures = client.map(execute, jobs, pure=False)
         for fut in as_completed(futures):
             store(fut.result())

@@ -145,6 +145,7 @@ def plan(
     max_iterations : int, optional
         With a seed and no time limit, the run is reproducible bit for bit.
     seed : int, optional
+        Default: one drawn at random, used, and stored as ``result.seed`` (the run can be repeated).
     progress : callable, optional
         Receives :class:`Progress` reports at a bounded rate.
     optimiser : {"pruning", "shortcut", "wrapping", "gradient"}, optional

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import secrets
 import threading
 import time
 from collections.abc import Callable
@@ -59,6 +60,11 @@ ProgressCallback = Callable[[Progress], None]
 
 # How a planner finds its first path: its own tree, or RRT-Connect's two (Planner._connect).
 FIRST_TREES = ("rrt", "connect")
+
+
+def new_seed() -> int:
+    """A seed drawn from the operating system's entropy (what a run without one uses)."""
+    return secrets.randbelow(2**31)
 
 
 def check_first_sampler(first_sampler: str | None, first_tree: str) -> None:
@@ -165,7 +171,8 @@ class Planner:
         or with ``stop_when_solved`` until the first path (after its optimiser, if any).
 
         With ``max_iterations`` and a ``seed`` (and no time limit) the run is reproducible bit
-        for bit. Without either limit the time limit defaults to 5 s.
+        for bit. Without a seed one is drawn (:func:`new_seed`), used and stored in the result,
+        so any run can be repeated. Without either limit the time limit defaults to 5 s.
         """
         if time_limit is not None and not (time_limit > 0 and math.isfinite(time_limit)):
             raise ValueError(f"time_limit: expected a positive number of seconds, got {time_limit!r}")
@@ -175,6 +182,8 @@ class Planner:
             time_limit = 5.0
         self._incumbent = _Incumbent()
         self._planner_best, self._planner_path = math.inf, None
+        if seed is None:
+            seed = new_seed()
         self.rng = np.random.default_rng(seed)
         self._progress = progress
         self._progress_interval = progress_interval

@@ -17,6 +17,8 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from oirrt3d.files import note_read
+
 JOINT_KINDS = ("revolute", "continuous", "prismatic", "fixed")
 """The joint kinds of an arm's tree (a planar or floating base is the scene's ``base``)."""
 
@@ -175,6 +177,7 @@ def _geometry(collision, base: Path, packages: Mapping[str, Path], source: Path,
         return Geometry("sphere", size, origin, trimesh.creation.icosphere(subdivisions=2, radius=size[0]))
     if g.mesh is not None:
         path = resolve_uri(g.mesh.filename, base, packages, source)
+        note_read(path)
         try:
             mesh = trimesh.load(path, force="mesh")
         except Exception as exc:  # trimesh raises many types for unreadable files
@@ -211,6 +214,7 @@ def load_urdf(
     path = Path(path)
     if not path.is_file():
         raise RobotFileError(f"{path}: no such URDF file")
+    note_read(path)
     try:  # yourdfpy would recover from broken XML and read what it could: refuse it instead
         ET.parse(path)
     except ET.ParseError as exc:
@@ -310,6 +314,7 @@ def load_srdf(path: str | Path, model: RobotModel) -> Semantics:
     against ``model``.
     """
     path = Path(path)
+    note_read(path)
     try:
         root = ET.parse(path).getroot()
     except FileNotFoundError:

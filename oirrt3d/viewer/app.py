@@ -16,7 +16,7 @@ import viser.uplot
 from oirrt3d.loader import load_scene, scene_name, shipped_scenes
 from oirrt3d.planners import DEFAULT, planner_names
 from oirrt3d.planners.options import parse_options
-from oirrt3d.results import PlanResult, cost_at, result_json
+from oirrt3d.results import PlanResult, costs_at, result_json
 from oirrt3d.sampling import InformedSampler
 from oirrt3d.scene import Scene, SceneError
 from oirrt3d.viewer.drawing import COLOURS, RobotDrawing, draw_world, view_box
@@ -448,9 +448,9 @@ class Session:
             return
         xs = [t for t, _ in self.trace] + [now]
         ys = [c for _, c in self.trace] + [self.trace[-1][1]]
-        raw = [cost_at(self.raw_trace, t) for t in xs]
-        raw = [c if math.isfinite(c) else np.nan for c in raw]  # uPlot leaves gaps for NaN, not inf
-        self.plot.data = (np.array(xs), np.array(ys), np.array(raw))
+        raw = costs_at(self.raw_trace, xs)
+        raw[~np.isfinite(raw)] = np.nan  # uPlot leaves gaps for NaN, not inf
+        self.plot.data = (np.array(xs), np.array(ys), raw)
 
     def _done(self, result, error) -> None:
         if self.closed:
@@ -513,7 +513,9 @@ class Session:
             }
         # the run behind the result, whatever the GUI shows now
         optimiser = None if job.planner.optimiser is None else job.planner.optimiser.name
-        return result_json(self.current.name, result, optimiser, job.seed, job.time_limit, None)
+        return result_json(
+            self.current.name, result, optimiser, job.seed, job.time_limit, None, self.current.provenance()
+        )
 
     def export_json(self) -> None:
         """Send the result to the browser as a JSON download."""
