@@ -105,7 +105,7 @@ def test_every_import_points_down():
             continue
         for target in targets:
             if target == "oirrt3d":
-                if source.endswith("runner"):  # __version__ only
+                if source.endswith(("runner", "results", "cli")):  # __version__ only
                     continue
                 upward.append(f"{source} -> {target}")
                 continue

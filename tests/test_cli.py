@@ -67,7 +67,6 @@ def test_plan_bad_arguments_exit_2_one_line(tmp_path):
         (["plan", "nowhere"], "nowhere"),
         (["plan", "default", "--time", "abc"], "--time"),
         (["frobnicate"], "frobnicate"),
-        ([], "command"),
     ]:
         r = cli(*args)
         assert r.returncode == 2, (args, r.stderr)
@@ -111,7 +110,7 @@ def test_calibrate_writes_a_model(tmp_path):
     out = tmp_path / "model.json"
     r = cli("calibrate", "default", "ground", "--runs", "1", "--iterations", "400", "--out", str(out))
     assert r.returncode == 0, r.stderr
-    assert "R^2" in r.stdout
+    assert "R^2" in r.stderr  # its progress is logged
     data = json.loads(out.read_text())
     assert len(data["rows"]) >= 4 and len(data["model"]["time_coef"]) == 4
     from oirrt3d.optimisers.shortcut_budget import load_model

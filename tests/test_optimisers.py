@@ -8,12 +8,12 @@ from hypothesis import strategies as st
 from oracles import segment_hits_box
 
 from oirrt3d import Problem, load_scene
-from oirrt3d.benchmark.runner import cost_at
 from oirrt3d.optimisers import OPTIMISERS, optimise
 from oirrt3d.optimisers.shortcut import discretise
 from oirrt3d.optimisers.shortcut_budget import ShortcutModel, features, fit, load_model
 from oirrt3d.planners import make_planner, plan
 from oirrt3d.problem import verify_path
+from oirrt3d.results import cost_at
 
 # The point robot's shortest way past the box [4, 6] x [1, 7] x [2, 8] from (2, 5, 5) to (8, 5, 5)
 # goes round the edge x in [4, 6], y = 7 (or over z = 8): 2 sqrt(8) + 2.

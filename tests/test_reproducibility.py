@@ -220,10 +220,10 @@ def test_version_and_a_bare_command(capsys):
 
 
 def test_quiet_and_verbose(capsys):
-    assert main(["-q", "plan", "default", "--max-iterations", "50", "--seed", "1"]) == 0
+    assert main(["-q", "plan", "default", "--max-iterations", "400", "--seed", "1"]) == 0
     captured = capsys.readouterr()
     assert captured.err == "" and "planner     " in captured.out
-    assert main(["-v", "plan", "default", "--max-iterations", "50", "--seed", "1"]) == 0
+    assert main(["-v", "plan", "default", "--max-iterations", "400", "--seed", "1"]) == 0
     assert "planning on default" in capsys.readouterr().err
 
 

@@ -218,9 +218,10 @@ def ensure_planner(conn: sqlite3.Connection, name: str, settings: str) -> int:
         if stored == settings:
             return int(row_id)
     if rows:
+        stored, now = (" ".join(str(s).split()) for s in (rows[0][1], settings))
         raise ConfigurationClash(
-            f"planner {name!r} is in this database already with other settings (stored: {rows[0][1]}; "
-            f"now: {settings}); give this entry another name or use a new database"
+            f"planner {name!r} is in this database already with other settings (stored: {stored}; "
+            f"now: {now}); give this entry another name or use a new database"
         )
     with conn:
         cur = conn.execute("INSERT INTO plannerConfigs (name, settings) VALUES (?, ?)", (name, settings))
