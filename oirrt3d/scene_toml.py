@@ -21,7 +21,7 @@ from oirrt3d.robots.arm import BASES, ArmRobot, build_arm
 from oirrt3d.robots.model import RobotFileError, load_urdf
 from oirrt3d.scene import Scene, SceneError, build_scene, fmt, load_mesh
 from oirrt3d.space import StateSpace, normalise_quaternion, wrap_angle
-from oirrt3d.trajectory import limit_vector, tangent_groups
+from oirrt3d.trajectory import limit_vector, norm_limits
 
 _TOP = {"name", "description", "robot", "space", "problem", "obstacles", "limits"}
 _ROBOT = {"shape", "radius", "mesh", "dofs", "z", "solid"}
@@ -178,13 +178,10 @@ def _limits(
                 out.append(limit_vector(lim.table[quantity], d, quantity))
             except ValueError as exc:
                 raise lim.error(quantity, str(exc).split(": ", 1)[1]) from None
-        elif keys:
-            vector = np.full(d, math.inf)  # a group without a limit: the CLI must give one
-            for group, index in tangent_groups(space):
-                key = f"{group}_{quantity}"
-                if lim.has(key):
-                    vector[index] = lim.number(key, positive=True) / math.sqrt(len(index))
-            out.append(vector)
+        elif keys:  # a group without a limit stays inf: the CLI must give one
+            linear, angular = (lim.number(f"{g}_{quantity}", positive=True) if lim.has(f"{g}_{quantity}") else None
+                               for g in ("linear", "angular"))  # fmt: skip
+            out.append(norm_limits(space, linear, angular, quantity))
         else:
             out.append(urdf_velocity if quantity == "velocity" else None)
     return out[0], out[1]

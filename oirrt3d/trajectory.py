@@ -138,19 +138,11 @@ class Limits:
         Each group of ``k`` coordinates gets ``limit / sqrt(k)`` on each of them, so the norm can
         never exceed the limit (conservative by up to ``sqrt(k)`` along a diagonal).
         """
-        velocity = np.empty(space.tangent_dimension)
-        acceleration = np.empty(space.tangent_dimension)
-        given = {
-            "linear": (linear_velocity, linear_acceleration),
-            "angular": (angular_velocity, angular_acceleration),
-        }
+        velocity = norm_limits(space, linear_velocity, angular_velocity, "velocity")
+        acceleration = norm_limits(space, linear_acceleration, angular_acceleration, "acceleration")
         for kind, index in tangent_groups(space):
-            v, a = given[kind]
-            if v is None or a is None:
+            if not (np.all(np.isfinite(velocity[index])) and np.all(np.isfinite(acceleration[index]))):
                 raise ValueError(f"{kind}_velocity, {kind}_acceleration: needed for {space.describe()}")
-            scale = 1.0 / math.sqrt(len(index))
-            velocity[index] = _positive_number(v, f"{kind}_velocity") * scale
-            acceleration[index] = _positive_number(a, f"{kind}_acceleration") * scale
         return cls(velocity, acceleration)
 
     def __post_init__(self) -> None:
@@ -162,6 +154,19 @@ class Limits:
             object.__setattr__(self, key, arr)
         if len(self.velocity) != len(self.acceleration):
             raise ValueError(f"acceleration: expected {len(self.velocity)} numbers, as many as velocity")
+
+
+def norm_limits(space: StateSpace, linear: float | None, angular: float | None, quantity: str) -> np.ndarray:
+    """Per-coordinate limits ``(d,)`` that keep the norm of each group (a rigid body's linear and
+    angular parts, :func:`tangent_groups`) within ``linear`` or ``angular``: ``limit / sqrt(k)`` on
+    each of a group's ``k`` coordinates, inf for a group whose limit is None.
+    """
+    out = np.full(space.tangent_dimension, math.inf)
+    given = {"linear": linear, "angular": angular}
+    for kind, index in tangent_groups(space):
+        if given[kind] is not None:
+            out[index] = _positive_number(given[kind], f"{kind}_{quantity}") / math.sqrt(len(index))
+    return out
 
 
 def limit_vector(value: Any, d: int, name: str) -> np.ndarray:
@@ -579,18 +584,24 @@ def _blends(space, checker, path, developed, blend, deviation) -> tuple[np.ndarr
     for k in np.flatnonzero(radii):
         for halving in range(_BLEND_HALVINGS + 1):
             states = _blend_states(space, path, developed, int(k), float(radii[k]), deviation)
-            ok = True
-            for a, b in zip(states[:-1], states[1:], strict=True):
-                checked += 1
-                if not checker.check_motion(a, b):
-                    ok = False
-                    break
+            ok, count = _chain_passes(checker, states)
+            checked += count
             if ok:
                 break
             if halving == 0:
                 shortened += 1
             radii[k] = 0.0 if halving == _BLEND_HALVINGS else radii[k] * 0.5
     return radii, shortened, checked
+
+
+def _chain_passes(checker: Checker, states: np.ndarray) -> tuple[bool, int]:
+    """Do the segments between consecutive ``states`` all pass the motion check? Also how many
+    were checked (it stops at the first failure).
+    """
+    for i in range(len(states) - 1):
+        if not checker.check_motion(states[i], states[i + 1]):
+            return False, i + 1
+    return True, len(states) - 1
 
 
 def _sections(developed: np.ndarray, radii: np.ndarray) -> list[_Section]:

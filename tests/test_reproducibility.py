@@ -109,12 +109,18 @@ name = "mine"
 """
 
 
-def test_a_database_never_mixes_two_configurations_under_one_name(tmp_path):
+def one_run_stored(tmp_path: Path) -> tuple[Path, Path]:
+    """A scene of the test's own and a database holding one benchmark run on it."""
     scene = own_scene(tmp_path)
-    first = tmp_path / "a.toml"
-    first.write_text(CONFIG.format(scene=scene, options=""))
+    config = tmp_path / "a.toml"
+    config.write_text(CONFIG.format(scene=scene, options=""))
     db = tmp_path / "r.db"
-    run_benchmark(load_config(first), str(db), workers=1, quiet=True)
+    run_benchmark(load_config(config), str(db), workers=1, quiet=True)
+    return scene, db
+
+
+def test_a_database_never_mixes_two_configurations_under_one_name(tmp_path):
+    scene, db = one_run_stored(tmp_path)
     second = tmp_path / "b.toml"
     second.write_text(
         CONFIG.format(scene=scene, options="options = { goal_bias = 0.2 }").replace("runs = 1", "runs = 2")
@@ -130,11 +136,7 @@ def test_a_database_never_mixes_two_configurations_under_one_name(tmp_path):
 
 
 def test_a_report_and_a_replay_warn_when_the_scene_changed(tmp_path):
-    scene = own_scene(tmp_path)
-    config = tmp_path / "a.toml"
-    config.write_text(CONFIG.format(scene=scene, options=""))
-    db = tmp_path / "r.db"
-    run_benchmark(load_config(config), str(db), workers=1, quiet=True)
+    scene, db = one_run_stored(tmp_path)
     run = load_run(open_database(db), 1)
     assert run["scene_hash"] == load_scene(scene).content_hash
     assert scene_changed(run["scene"], run["scene_hash"]) is None
