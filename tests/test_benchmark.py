@@ -186,6 +186,14 @@ ONE = "[[planners]]\nplanner = 'ib-rrt'\n"
         (HEAD + ONE + "optimiser = 'x'\n", r"planners\[0\]\.optimiser"),
         (HEAD + ONE + ONE, "two planners are named"),
         (HEAD + ONE + "options = { k = 3 }\n", r"planners\[0\]: k: IB-RRT"),
+        (
+            HEAD + ONE + "optimiser = 'shortcut'\noptimiser_options = { budget_scale = 0 }\n",
+            r"planners\[0\]: budget_scale: expected a positive number",
+        ),
+        (
+            HEAD + ONE + "optimiser = 'gradient'\noptimiser_options = { waypoints = 2 }\n",
+            r"planners\[0\]: waypoints: expected a whole number",
+        ),
         (HEAD + "extra = 1\n" + ONE, "extra: unknown key"),
         ("time_limit = [1\n", "malformed TOML"),
     ],

@@ -9,7 +9,7 @@ from oracles import segment_hits_box
 
 from oirrt3d import Problem, load_scene
 from oirrt3d.optimisers import OPTIMISERS, optimise
-from oirrt3d.optimisers.shortcut import discretise
+from oirrt3d.optimisers.base import discretise
 from oirrt3d.optimisers.shortcut_budget import ShortcutModel, features, fit, load_model
 from oirrt3d.planners import make_planner, plan
 from oirrt3d.problem import verify_path
@@ -129,6 +129,36 @@ def test_gradient_single_segment_and_rank_deficient_constraints(box_3d):
     check(box_3d, doubled, result)
 
 
+def test_gradient_on_a_resampled_path_bends_where_a_sparse_one_cannot(box_3d):
+    # Three straight legs round the box: with two interior waypoints, whose length ratios the
+    # optimiser keeps, the path cannot take the box's edge; resampled first, it nearly does.
+    sparse = np.array([[2.0, 5.0, 5.0], [2.0, 9.5, 5.0], [8.0, 9.5, 5.0], [8.0, 5.0, 5.0]])
+    plain = optimise(box_3d, sparse, "gradient")
+    dense = optimise(box_3d, sparse, "gradient", waypoints=40)
+    check(box_3d, sparse, plain)
+    check(box_3d, sparse, dense)
+    assert len(plain.path) == 4 and len(dense.path) >= 40
+    assert plain.cost > OPT_3D * 1.02  # measured 7.885 against 7.657
+    assert dense.cost < OPT_3D * 1.01  # 7.691
+    # A path with as many waypoints as asked is left as it is.
+    assert np.array_equal(optimise(box_3d, sparse, "gradient", waypoints=4).path, plain.path)
+
+
+def test_shortcut_budget_scale_multiplies_the_model_budget(scene_cache):
+    scene = scene_cache("default")
+    path = plan(scene, "ib-rrt", max_iterations=300, seed=2).path
+    budget = load_model().check_budget(scene.problem, path)
+    for scale in (1, 3.0):
+        scaled = optimise(scene, path, "shortcut", seed=5, budget_scale=scale)
+        fixed = optimise(scene, path, "shortcut", seed=5, max_checks=round(scale * budget))
+        assert np.array_equal(scaled.path, fixed.path)
+    for bad in (0, -1.0, math.inf, math.nan, True, "2"):
+        with pytest.raises(ValueError, match="budget_scale: expected a positive number"):
+            optimise(scene, path, "shortcut", seed=5, budget_scale=bad)
+    with pytest.raises(ValueError, match="budget_scale: scales the regressed budget, so not with time_budget"):
+        optimise(scene, path, "shortcut", seed=5, budget_scale=2.0, time_budget=0.1)
+
+
 def test_pruning_reaches_its_fixed_point(scene_cache):
     scene = scene_cache("forest")
     path = plan(scene, "ib-rrt", max_iterations=500, seed=4).path
@@ -244,6 +274,9 @@ def test_bad_optimiser_arguments(box_3d):
         optimise(box_3d, path, "gradient", alpha_init=1.5)
     with pytest.raises(ValueError, match="tolerance"):
         optimise(box_3d, path, "wrapping", tolerance=0.0)
+    for bad in (2, 3.5, True, "40"):
+        with pytest.raises(ValueError, match="waypoints: expected a whole number of at least 3"):
+            optimise(box_3d, path, "gradient", waypoints=bad)
 
 
 def test_shortcut_budget_model_is_stored_and_refits():

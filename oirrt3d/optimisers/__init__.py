@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from oirrt3d.optimisers.base import OptimiseResult, PathListener
-from oirrt3d.optimisers.gradient import gradient
+from oirrt3d.optimisers.gradient import check_waypoints, gradient
 from oirrt3d.optimisers.pruning import prune
 from oirrt3d.optimisers.shortcut import shortcut
 from oirrt3d.optimisers.shortcut_budget import ShortcutModel, load_model, seconds_per_check
@@ -29,9 +29,9 @@ OPTIMISERS = {"pruning": "PP", "shortcut": "RS", "wrapping": "WP", "gradient": "
 
 _OPTIONS = {
     "pruning": set(),
-    "shortcut": {"time_budget", "max_attempts", "max_checks", "resolution"},
+    "shortcut": {"time_budget", "max_attempts", "max_checks", "resolution", "budget_scale"},
     "wrapping": {"tolerance", "rel_tol", "max_passes"},
-    "gradient": {"alpha_init", "eps", "max_iterations", "bisections", "constraints"},
+    "gradient": {"alpha_init", "eps", "max_iterations", "bisections", "constraints", "waypoints"},
 }
 
 
@@ -42,6 +42,13 @@ def _check(name: str, options: dict) -> None:
     if unknown:
         allowed = ", ".join(sorted(_OPTIONS[name])) or "none"
         raise ValueError(f"{unknown[0]}: not an option of the {name} optimiser (options: {allowed})")
+    scale = options.get("budget_scale", 1.0)
+    if isinstance(scale, bool) or not isinstance(scale, int | float) or not (0 < scale < math.inf):
+        raise ValueError(f"budget_scale: expected a positive number, got {scale!r}")
+    budgets = sorted({"time_budget", "max_attempts", "max_checks"} & set(options))
+    if budgets and scale != 1.0:
+        raise ValueError(f"budget_scale: scales the regressed budget, so not with {budgets[0]}")
+    check_waypoints(options.get("waypoints"))
 
 
 def optimise(
@@ -74,7 +81,8 @@ def optimise(
         Called as ``listener(path, cost)`` with each shorter valid path while the optimiser runs
         (at most every 20 ms), so a caller with a deadline has the path of the moment it passes.
     **options
-        The optimiser's own options (see each function).
+        The optimiser's own options (see each function). The random shortcut also takes
+        ``budget_scale``: a factor on the model's budget (default 1), for ablations.
     """
     problem = as_problem(scene_or_problem)
     _check(optimiser, options)
@@ -85,13 +93,14 @@ def optimise(
     if optimiser == "gradient":
         return gradient(problem, path, deadline, listener=listener, **options)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    scale = options.pop("budget_scale", 1.0)
     if not ({"time_budget", "max_attempts", "max_checks"} & set(options)):
         model = model or load_model()
         arr = np.asarray(path, dtype=float)
         if deadline == math.inf:
-            options["max_checks"] = model.check_budget(problem, arr)
+            options["max_checks"] = max(1, round(scale * model.check_budget(problem, arr)))
         else:
-            options["time_budget"] = model.time_budget(problem, arr, seconds_per_check(problem))
+            options["time_budget"] = scale * model.time_budget(problem, arr, seconds_per_check(problem))
     return shortcut(problem, path, rng, deadline, listener=listener, **options)
 
 

@@ -48,7 +48,7 @@ import numpy as np
 from scipy.linalg import solveh_banded
 from scipy.optimize import lsq_linear
 
-from oirrt3d.optimisers.base import Deadline, OptimiseResult, PathListener, run
+from oirrt3d.optimisers.base import Deadline, OptimiseResult, PathListener, discretise, run
 from oirrt3d.problem import Problem
 
 
@@ -278,6 +278,12 @@ class GradientDescent:
         return self.path(best), iterations
 
 
+def check_waypoints(waypoints: int | None) -> None:
+    """Refuse a ``waypoints`` option that is not None or a whole number of at least 3."""
+    if waypoints is not None and (isinstance(waypoints, bool) or not isinstance(waypoints, int) or waypoints < 3):
+        raise ValueError(f"waypoints: expected a whole number of at least 3, got {waypoints!r}")
+
+
 def gradient(
     problem: Problem,
     path,
@@ -287,6 +293,7 @@ def gradient(
     max_iterations: int = 200,
     bisections: int = 10,
     constraints: str = "inequality",
+    waypoints: int | None = None,
     listener: PathListener | None = None,
 ) -> OptimiseResult:
     """Gradient-based optimisation under linearised collision constraints; see the module docstring.
@@ -309,6 +316,11 @@ def gradient(
         ``"inequality"`` (default): a constrained point may move away from the obstacle but not
         toward it, ``g . (q(tau) - q_free) >= 0``. ``"equality"``: HPP's original, it may move
         neither way along the normal.
+    waypoints : int, optional
+        Resample the input first so that it has at least this many waypoints, evenly spaced
+        along each segment (its own waypoints kept). By default the input's waypoints are the
+        variables, as in Campana et al.; a sparse path then keeps its corners' number, and
+        with more waypoints the path can bend around obstacles where a detour had no corner.
     listener : callable, optional
         Gets ``(path, cost)`` for shorter paths along the way (:class:`~oirrt3d.optimisers.base.Deadline`).
     """
@@ -316,8 +328,13 @@ def gradient(
         raise ValueError(f"alpha_init: expected a number in (0, 1), got {alpha_init!r}")
     if constraints not in ("inequality", "equality"):
         raise ValueError(f"constraints: expected 'inequality' or 'equality', got {constraints!r}")
+    check_waypoints(waypoints)
 
     def body(P: np.ndarray, clock: Deadline) -> tuple[np.ndarray, int]:
+        if waypoints is not None and len(P) < waypoints:
+            length = problem.space.path_length(P)
+            if length > 0:
+                P = discretise(problem, P, length / (waypoints - 1))
         if len(P) < 3:  # no interior waypoint to move
             return P, 0
         descent = GradientDescent(

@@ -16,22 +16,8 @@ import time
 
 import numpy as np
 
-from oirrt3d.optimisers.base import Deadline, OptimiseResult, PathListener, drop_collinear, run
+from oirrt3d.optimisers.base import Deadline, OptimiseResult, PathListener, discretise, drop_collinear, run
 from oirrt3d.problem import Problem
-
-
-def discretise(problem: Problem, path: np.ndarray, resolution: float) -> np.ndarray:
-    """Insert points so consecutive points are at most ``resolution`` apart: ``(m', n)``. The
-    path's own points are kept as they are (``a + 1 (b - a)`` need not be ``b`` in floating point,
-    and a path must end at its goal exactly).
-    """
-    space = problem.space
-    out = [path[:1]]
-    for a, b in zip(path[:-1], path[1:], strict=True):
-        k = max(1, int(math.ceil(space.distance(a, b) / resolution)))
-        out.append(space.interpolate(a, b, np.arange(1, k) / k).reshape(-1, len(a)))
-        out.append(b[None])
-    return np.concatenate(out)
 
 
 def default_resolution(problem: Problem, path: np.ndarray) -> float:
