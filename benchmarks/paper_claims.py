@@ -73,13 +73,8 @@ class Comparison:
         return (fa >= fb + 0.1 - 1e-12 and ma <= mb) or (fa >= fb and interval_below)
 
 
-def costs(p: PlannerRuns, t: float) -> np.ndarray:
-    """``(runs,)`` cost of each run at ``t`` (inf without a path)."""
-    return p.costs(np.array([t]))[:, 0]
-
-
 def compare(a: PlannerRuns, b: PlannerRuns, t: float, seed: int = 0) -> Comparison:
-    ca, cb = costs(a, t), costs(b, t)
+    ca, cb = a.costs_by(t), b.costs_by(t)
     low, high = median_ratio_interval(ca, cb, np.random.default_rng(seed))
     return Comparison(
         float(np.isfinite(ca).mean()),
@@ -93,10 +88,6 @@ def compare(a: PlannerRuns, b: PlannerRuns, t: float, seed: int = 0) -> Comparis
 
 def fmt(x: float, digits: int = 4) -> str:
     return "-" if not math.isfinite(x) else f"{x:.{digits}g}"
-
-
-def all_solved(p: PlannerRuns) -> float:
-    return float(np.max(p.first)) if len(p.first) else math.inf
 
 
 def tally(by: dict[str, PlannerRuns], left: list[str], right: list[str], t: float) -> dict[str, int]:
@@ -126,8 +117,8 @@ def claims(name: str, by: dict[str, PlannerRuns], times: list[float]) -> None:
     print("| --- | --- | " + " | ".join("---" for _ in times) + " | --- |")
 
     bench = {n: by[n] for n in BENCHMARKS}
-    done = {n: all_solved(p) for n, p in bench.items()}
-    solved = {n: [float(np.isfinite(costs(p, t)).mean()) for t in times] for n, p in bench.items()}
+    done = {n: p.all_solved for n, p in bench.items()}
+    solved = {n: [float(np.isfinite(p.costs_by(t)).mean()) for t in times] for n, p in bench.items()}
     ok = done["IB-RRT"] <= max(limited)
     first = min(done, key=lambda n: done[n])
     for n in BENCHMARKS:
@@ -145,7 +136,7 @@ def claims(name: str, by: dict[str, PlannerRuns], times: list[float]) -> None:
     for n, p in bench.items():
         cells = []
         for t in times:
-            c = costs(p, t)
+            c = p.costs_by(t)
             med = float(run_median(c))
             width = float(np.max(c) - np.min(c)) if np.all(np.isfinite(c)) else math.inf
             cells.append(f"{fmt(med)} (spread {fmt(width, 3)})")
@@ -182,7 +173,7 @@ def claims(name: str, by: dict[str, PlannerRuns], times: list[float]) -> None:
         row("C4", f"{a} vs {b}", *cells, verdict)
 
     def order(names: list[str]) -> str:
-        meds = {n: float(run_median(costs(by[n], last))) for n in names}
+        meds = {n: float(run_median(by[n].costs_by(last))) for n in names}
         return " < ".join(sorted(names, key=lambda n: meds[n])).replace("*", "\\*")
 
     print(f"\nOrder by median @{last:g} s. OIB-RRTs: {order(OIB)} (the paper: RS < WP < GB < PP).")
@@ -202,7 +193,7 @@ def ablations(name: str, study: dict[str, PlannerRuns], variants: list[PlannerRu
     row(*["---"] * 5)
     for v in variants:
         base = v.name.split(", ")[0]
-        c = costs(v, t)
+        c = v.costs_by(t)
         q = np.quantile(c, [0.25, 0.5, 0.75], method="higher")
         against_base = "no base"
         if base in study:

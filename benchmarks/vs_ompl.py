@@ -29,13 +29,8 @@ from oirrt3d.benchmark.database import open_database
 from oirrt3d.benchmark.report import median_ratio_interval, read_experiment, run_median
 
 
-def costs_at(runs, t: float) -> np.ndarray:
-    """``(runs,)`` cost of each run at ``t`` (inf without a path)."""
-    return runs.costs(np.array([t]))[:, 0]
-
-
 def best(planners, t: float):
-    scored = [(float(run_median(costs_at(p, t))), p.label, p) for p in planners]
+    scored = [(float(run_median(p.costs_by(t))), p.label, p) for p in planners]
     scored.sort(key=lambda x: (x[0], x[1]))
     return scored[0] if scored else (math.inf, "-", None)
 
@@ -44,9 +39,7 @@ def most_solved(planners, t: float) -> tuple[float, str]:
     """The highest fraction of runs with a path by ``t`` and whose it is (the lower median cost
     breaks a tie).
     """
-    scored = [
-        (-float(np.isfinite(costs_at(p, t)).mean()), float(run_median(costs_at(p, t))), p.label) for p in planners
-    ]
+    scored = [(-float(np.isfinite(p.costs_by(t)).mean()), float(run_median(p.costs_by(t))), p.label) for p in planners]
     scored.sort()
     return (-scored[0][0], scored[0][2]) if scored else (0.0, "-")
 
@@ -110,7 +103,7 @@ def main() -> None:
             ]
             text, interval = ratio_text(a, b), (math.nan, math.nan)
             if math.isfinite(a) and math.isfinite(b):
-                interval = median_ratio_interval(costs_at(a_runs, t), costs_at(b_runs, t), rng)
+                interval = median_ratio_interval(a_runs.costs_by(t), b_runs.costs_by(t), rng)
                 text += f" ({interval[0]:.4f}–{interval[1]:.4f})"
             cells.append(text)
             ratios[t].append((a, b, interval))

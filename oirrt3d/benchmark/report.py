@@ -52,6 +52,15 @@ class PlannerRuns:
         """``(runs, len(times))`` best cost of each run by each time (inf before a path)."""
         return np.array([costs_at(tr, times) for tr in self.traces]).reshape(len(self.traces), len(times))
 
+    def costs_by(self, t: float) -> np.ndarray:
+        """``(runs,)`` best cost of each run by time ``t`` (inf before a path)."""
+        return self.costs(np.array([t]))[:, 0]
+
+    @property
+    def all_solved(self) -> float:
+        """The time by which every run has a path (inf when one never does)."""
+        return float(np.max(self.first)) if len(self.first) else math.inf
+
 
 def _experiments(conn: sqlite3.Connection) -> list[tuple[int, str, float]]:
     return [
@@ -137,7 +146,7 @@ def summarise(planners: list[PlannerRuns], times: list[float]) -> list[dict]:
     """The paper's measures for each planner (see :func:`write_report`)."""
     out = []
     for p in planners:
-        all_solved = float(np.max(p.first)) if len(p.first) else math.inf
+        all_solved = p.all_solved
         worst = float(np.max(p.costs(np.array([all_solved]))[:, 0])) if math.isfinite(all_solved) else math.inf
         row = {"planner": p.name, "runs": len(p.traces), "all solved at": all_solved, "worst cost then": worst}
         C = p.costs(np.array(times))
