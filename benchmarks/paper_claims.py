@@ -19,7 +19,8 @@ rule, and is **comparable** otherwise (20 runs cannot tell the two apart).
 
 With ``--ablations DB``, each planner there named ``"BASE, what changed"`` (``"RS OIB-RRT,
 budget x4"``) is set against its base in the study and, for an OIB-RRT, against the study's
-four OI-RRT*s, at the last time.
+four OI-RRT*s and against the OI-RRT* with the same change (``"RS OI-RRT*, budget x4"``) if
+that was run too, at the last time.
 
 Run: ``python benchmarks/paper_claims.py paper-30s.db [--ablations paper-ablations.db]
 [--times 2 10 30]``; it prints Markdown.
@@ -181,7 +182,9 @@ def claims(name: str, by: dict[str, PlannerRuns], times: list[float]) -> None:
 
 
 def ablations(name: str, study: dict[str, PlannerRuns], variants: list[PlannerRuns], t: float) -> None:
-    """Print each ablated planner against its base and against the study's OI-RRT*s."""
+    """Print each ablated planner against its base, against the study's OI-RRT*s and, for an
+    OIB-RRT, against the OI-RRT* with the same change when that was run too (like for like).
+    """
     print(f"\n### {name}: ablations @{t:g} s\n")
     row(
         "planner",
@@ -189,8 +192,10 @@ def ablations(name: str, study: dict[str, PlannerRuns], variants: list[PlannerRu
         "median (p25-p75)",
         "against its base",
         "against the 4 OI-RRT*s: beats / comparable / loses",
+        "against the same change on OI-RRT*",
     )
-    row(*["---"] * 5)
+    row(*["---"] * 6)
+    by_name = {v.name: v for v in variants}
     for v in variants:
         base = v.name.split(", ")[0]
         c = v.costs_by(t)
@@ -205,8 +210,10 @@ def ablations(name: str, study: dict[str, PlannerRuns], variants: list[PlannerRu
             for b in OIS:
                 tt[compare(v, study[b], t).verdict] += 1
             against_ois = f"{tt['beats']} / {tt['comparable']} / {tt['loses']}"
+        twin = by_name.get(v.name.replace("OIB-RRT", "OI-RRT*")) if base in OIB else None
+        like = "" if twin is None else pair_text(compare(v, twin, t))
         median = f"{fmt(q[1])} ({fmt(q[0])}-{fmt(q[2])})"
-        row(v.label, f"{np.isfinite(c).mean() * 100:.0f} %", median, against_base, against_ois)
+        row(v.label, f"{np.isfinite(c).mean() * 100:.0f} %", median, against_base, against_ois, like)
 
 
 def by_experiment(path: str) -> dict[str, dict[str, PlannerRuns]]:

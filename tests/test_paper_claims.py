@@ -99,6 +99,18 @@ def test_ablations_are_set_against_their_base(capsys):
     assert cells[1] == "100 %"
     assert cells[3].startswith("beats: ratio 0.8")
     assert cells[4] == "4 / 0 / 0"
+    assert cells[5] == ""  # no OI-RRT* with the same change
+
+
+def test_ablations_set_like_against_like(capsys):
+    """An OIB-RRT's change is also set against the OI-RRT* with the same change, when run."""
+    oib = runs("RS OIB-RRT, budget x4", 0.1, 8.0 + SPREAD)
+    ois = runs("RS OI-RRT*, budget x4", 0.1, 7.0 + SPREAD)
+    claims.ablations("toy", study(0.1, 10.0, 5.0, 9.0), [oib, ois], 30.0)
+    lines = {c.split("|")[1].strip(): c for c in capsys.readouterr().out.splitlines() if c.startswith("| RS")}
+    cells = [c.strip() for c in lines["RS OIB-RRT, budget x4"].strip("|").split("|")]
+    assert cells[5] == "loses (8.003 vs 7.003, 100 vs 100 % solved)"
+    assert [c.strip() for c in lines["RS OI-RRT\\*, budget x4"].strip("|").split("|")][5] == ""
 
 
 @pytest.mark.parametrize("name", ["GB OI-RRT*, 100 waypoints", "new planner, x"])
