@@ -1,10 +1,11 @@
 """Are fixed-iteration runs bit for bit what they were at an earlier commit?
 
 Runs a fixed set of plans (every shipped rigid-body scene, or the scenes given; each planner
-alone and with two optimisers; a seed and an iteration cap, no time limit, so each run is
-reproducible) at ``REF`` (checked out in a temporary git worktree) and at the working tree, and
-compares cost, path, iterations and state and segment checks run by run. Prints one line per run
-and exits 1 if any differ. Use it before and after a refactor that should change nothing.
+alone, with two optimisers, and the default planner; a seed and an iteration cap, no time limit,
+so each run is reproducible) at ``REF`` (checked out in a temporary git worktree) and at the
+working tree, and compares cost, path, iterations and state and segment checks run by run.
+Prints one line per run and exits 1 if any differ. Use it before and after a refactor that
+should change nothing.
 
 Run: ``python benchmarks/same_runs.py REF [--iterations 1500] [scene ...]``.
 """
@@ -22,11 +23,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 RIGID = ["default", "forest", "windows", "trap", "maze", "clutter", "ground", "piano", "Easy", "cubicles"]
 RUNS = [
-    ("ib-rrt", None),
-    ("ikn-rrt", None),
-    ("i-rrt-star", None),
-    ("ib-rrt", "wrapping"),
-    ("i-rrt-star", "shortcut"),
+    ("ib-rrt", None, {}),
+    ("ikn-rrt", None, {}),
+    ("i-rrt-star", None, {}),
+    ("ib-rrt", "wrapping", {}),
+    ("i-rrt-star", "shortcut", {}),
+    ("ib-rrt", "wrapping", {"first_tree": "connect", "informed_cost": "planner"}),  # the default
 ]
 
 CHILD = """
@@ -36,11 +38,12 @@ from oirrt3d.planners import plan
 scenes, runs, iterations = json.loads(sys.argv[1])
 for name in scenes:
     scene = load_scene(name)
-    for planner, optimiser in runs:
+    for planner, optimiser, options in runs:
         cap = iterations // 3 if planner == "ikn-rrt" else iterations
-        r = plan(scene, planner, max_iterations=cap, seed=3, optimiser=optimiser)
+        r = plan(scene, planner, max_iterations=cap, seed=3, optimiser=optimiser, **options)
+        given = " ".join(f"{k}={v}" for k, v in options.items())
         print(json.dumps({
-            "run": f"{name} {planner} {optimiser or ''}".strip(),
+            "run": f"{name} {planner} {optimiser or ''} {given}".strip(),
             "cost": r.cost,
             "path": None if r.path is None else r.path.tolist(),
             "iterations": r.stats["iterations"],
@@ -81,7 +84,7 @@ def main() -> None:
         same = b is not None and all(a[k] == b[k] for k in a)
         differ += not same
         figures = f"cost {a['cost']:.6g}, {a['iterations']} iterations, {a['motion_checks']} segment checks"
-        print(f"{'same  ' if same else 'DIFFER'} {key:32s} {figures}" + ("" if same else f" -> {b}"))
+        print(f"{'same  ' if same else 'DIFFER'} {key:48s} {figures}" + ("" if same else f" -> {b}"))
     print(f"{len(old) - differ} of {len(old)} runs the same as at {args.ref}")
     sys.exit(1 if differ else 0)
 

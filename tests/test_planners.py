@@ -410,6 +410,46 @@ def test_rrt_connect_first_tree(scene_cache, planner):
     assert np.array_equal(again.path, longer.path)
 
 
+def test_lazy_rrt_connect_returns_only_certified_paths():
+    """Every state is valid and only the segment check sees the wall (x = 5, y < 7): the lazy
+    trees grow straight through it, and the path returned is one whose every segment passed the
+    segment check, through the slot above the wall, after cutting the trees where they crossed."""
+    wall = (np.array([4.99, -1.0]), np.array([5.01, 7.0]))
+    problem = Problem.from_functions(
+        [0, 0], [10, 10], [1, 1], [9, 1], lambda q: True, lambda a, b: not segment_hits_box(a, b, *wall)
+    )
+    kw = {"max_iterations": 5000, "seed": 1, "stop_when_solved": True}
+    lazy = make_planner(problem, "ib-rrt", first_tree="lazy-connect").solve(**kw)
+    check_result(problem, lazy)
+    assert np.max(lazy.path[:, 1]) > 7.0, "the only way is through the slot"
+    assert lazy.stats["lazy_cuts"] > 0
+    plain = make_planner(problem, "ib-rrt", first_tree="connect").solve(**kw)
+    check_result(problem, plain)
+    assert plain.stats["lazy_cuts"] == 0
+
+
+@pytest.mark.parametrize("planner", ["ib-rrt", "i-rrt-star"])
+def test_lazy_rrt_connect_on_a_rigid_body(scene_cache, planner):
+    """In SE(3) among meshes (OMPL.app's Easy) the lazy trees motion-check a fraction of the
+    segments the plain ones do, the path is certified, and the run repeats from its seed; the
+    planners then go on from it as after the plain RRT-Connect."""
+    scene = scene_cache("Easy")
+
+    def first(tree, seed=1):
+        return make_planner(scene, planner, first_tree=tree).solve(
+            max_iterations=20000, seed=seed, stop_when_solved=True
+        )
+
+    lazy, plain = first("lazy-connect"), first("connect")
+    check_result(scene.problem, lazy)
+    check_result(scene.problem, plain)
+    assert lazy.stats["motion_checks"] < plain.stats["motion_checks"] / 2
+    assert np.array_equal(first("lazy-connect").path, lazy.path)
+    longer = plan(scene, planner, first_tree="lazy-connect", max_iterations=lazy.stats["iterations"] + 3000, seed=1)
+    check_result(scene.problem, longer)
+    assert longer.raw_trace[0][1] == lazy.raw_trace[0][1] and longer.cost <= lazy.cost
+
+
 @pytest.mark.parametrize("planner, iterations", [("ib-rrt", 20000), ("ikn-rrt", 5000)])
 def test_informed_cost_of_the_planners_own_path(scene_cache, planner, iterations):
     scene = scene_cache("forest")

@@ -76,7 +76,9 @@ def test_rrt_connect_with_a_valid_state_sampler_plans_and_repeats():
     assert plain.cost != runs[0].cost  # the sampler changed the run (here plain RRT-Connect has no path yet)
     star = plan(scene, "i-rrt-star", max_iterations=3000, seed=4, first_tree="connect", first_sampler="gaussian")
     assert star.solved and verify_path(scene.problem, star.path)
-    with pytest.raises(ValueError, match="first_sampler: needs first_tree='connect'"):
+    lazy = plan(scene, "ib-rrt", max_iterations=3000, seed=4, first_tree="lazy-connect", first_sampler="gaussian")
+    assert lazy.solved and verify_path(scene.problem, lazy.path)
+    with pytest.raises(ValueError, match="first_sampler: needs first_tree='connect' or 'lazy-connect'"):
         plan(scene, "ib-rrt", max_iterations=10, first_sampler="bridge")
     with pytest.raises(ValueError, match="first_sampler: expected one of"):
         plan(scene, "ib-rrt", max_iterations=10, first_tree="connect", first_sampler="uniform")

@@ -58,8 +58,11 @@ class Progress:
 
 ProgressCallback = Callable[[Progress], None]
 
-# How a planner finds its first path: its own tree, or RRT-Connect's two (Planner._connect).
-FIRST_TREES = ("rrt", "connect")
+# How a planner finds its first path: its own tree, or RRT-Connect's two (Planner._connect),
+# checking each segment as it grows or, lazily, only those of a path between the trees.
+FIRST_TREES = ("rrt", "connect", "lazy-connect")
+# Where the lazy RRT-Connect probes a new segment with state checks: its end, then bisection order.
+LAZY_PROBES = (1.0, 0.5, 0.25, 0.75)
 
 
 def new_seed() -> int:
@@ -75,8 +78,8 @@ def check_first_sampler(first_sampler: str | None, first_tree: str) -> None:
         return
     if first_sampler not in VALID_STATE_SAMPLERS:
         raise ValueError(f"first_sampler: expected one of {VALID_STATE_SAMPLERS} or None, got {first_sampler!r}")
-    if first_tree != "connect":
-        raise ValueError(f"first_sampler: needs first_tree='connect', got first_tree={first_tree!r}")
+    if first_tree not in ("connect", "lazy-connect"):
+        raise ValueError(f"first_sampler: needs first_tree='connect' or 'lazy-connect', got first_tree={first_tree!r}")
 
 
 def default_step(problem: Problem) -> float:
@@ -112,6 +115,7 @@ class _Run:
     trees: int = 0
     optimiser_calls: int = 0
     optimiser_time: float = 0.0
+    lazy_cuts: int = 0
     trace: list[tuple[float, float]] = field(default_factory=list)
     raw_trace: list[tuple[float, float]] = field(default_factory=list)
 
@@ -218,6 +222,7 @@ class Planner:
             time=elapsed,
             optimiser_calls=run.optimiser_calls,
             optimiser_time=run.optimiser_time,
+            lazy_cuts=run.lazy_cuts,
             informed_acceptance=_rate(self.sampler.draws, (drawn, kept)),
         )
         inc = self._incumbent
@@ -370,14 +375,23 @@ class Planner:
         )
 
     # ------------------------------------------------------------------ RRT-Connect's first path
-    def _connect(self) -> np.ndarray | None:
+    def _connect(self, lazy: bool = False) -> np.ndarray | None:
         """RRT-Connect (Kuffner & LaValle 2000): grow a start tree and a goal tree in turns until
         they meet, offer their path as a solution and return it; None when the run ended first.
         Each extends one step toward a uniform sample, then the other is grown straight toward
         the new node until it reaches it or is blocked. The start tree becomes ``self.tree``.
+
+        ``lazy``: a new segment passes on state checks at :data:`LAZY_PROBES` alone. The
+        checker's motion check comes later, for the segments between a node and the root before
+        the node grows a child, and for those of a path when the trees meet. The first that fails
+        loses its end node and the nodes below it (at most the chain of one connect step), and
+        the trees grow on. Segments at the tips that nothing grows from are never certified; the
+        path returned is, segment by segment.
         """
         problem, run = self.problem, self._run
         trees = (Tree(self.space, problem.start), Tree(self.space, problem.goal))
+        # Per tree, the nodes whose segment from their parent is not certified yet.
+        unchecked: tuple[set[int], set[int]] | None = (set(), set()) if lazy else None
         self.tree = trees[0]  # the one progress reports show
         run.trees += 1
         self._tree_reset()
@@ -391,34 +405,52 @@ class Planner:
             if near is not None and run.iterations % 4 < 2:  # half the targets, each tree's turn alike
                 found = near.sample(self.rng)
                 q = q if found is None else found
-            grow, other = (trees[0], trees[1]) if run.iterations % 2 == 0 else (trees[1], trees[0])
+            turn = run.iterations % 2
+            grow, other = trees[turn], trees[1 - turn]
             run.iterations += 1
-            i = self._extend(grow, q, steps=1)
+            mine, theirs = (None, None) if unchecked is None else (unchecked[turn], unchecked[1 - turn])
+            i = self._extend(grow, q, steps=1, unchecked=mine)
             if i < 0:
                 continue
-            j = self._extend(other, grow.points[i], steps=None)
-            if j >= 0 and np.array_equal(other.points[j], grow.points[i]):
-                (a, ia), (b, ib) = ((grow, i), (other, j)) if grow is trees[0] else ((other, j), (grow, i))
-                path = np.vstack([a.path_to(ia), b.path_to(ib)[::-1][1:]])
-                self._solution(path, float(a.cost[ia] + b.cost[ib]))
-                return path
+            j = self._extend(other, grow.points[i], steps=None, unchecked=theirs)
+            if j < 0 or not np.array_equal(other.points[j], grow.points[i]):
+                continue
+            ia, ib = (i, j) if turn == 0 else (j, i)
+            if unchecked is not None and not (
+                self._certify(trees[0], ia, unchecked[0]) and self._certify(trees[1], ib, unchecked[1])
+            ):
+                continue
+            a, b = trees
+            path = np.vstack([a.path_to(ia), b.path_to(ib)[::-1][1:]])
+            self._solution(path, float(a.cost[ia] + b.cost[ib]))
+            return path
         return None
 
-    def _extend(self, tree: Tree, q: np.ndarray, steps: int | None) -> int:
+    def _extend(self, tree: Tree, q: np.ndarray, steps: int | None, unchecked: set[int] | None = None) -> int:
         """Extend ``tree`` from its nearest node toward ``q`` by up to ``steps`` steps (None: until
         ``q`` is reached or a segment is blocked). Returns the last node added (the nearest node
         when ``q`` is in the tree already), or -1 when nothing was added.
+
+        With ``unchecked`` (the lazy RRT-Connect's set of the tree's uncertified nodes) a segment
+        passes on :meth:`_probes_free` and its new node joins the set.
         """
         (i,), (d,) = tree.nn.nearest(q)
         i, d, last = int(i), float(d), -1
+        # A node grows children only once its path from the root is certified, so a segment that
+        # would fail (through a wall too thin for the probes) costs at most the chain beyond it.
+        if unchecked is not None and i in unchecked and not self._certify(tree, i, unchecked):
+            return -1
         if d == 0.0:
             return i
+        free = self.checker.check_motion if unchecked is None else self._probes_free
         while steps is None or steps > 0:
             p = tree.points[i]
             new = q if d <= self.step else self.space.interpolate(p, q, self.step / d)
-            if not self.checker.check_motion(p, new):
+            if not free(p, new):
                 return last
             i = last = tree.add(new, i, float(tree.cost[i]) + min(d, self.step))
+            if unchecked is not None:
+                unchecked.add(i)
             if tree is self.tree:
                 self._edge_added(i)
             if d <= self.step:
@@ -426,3 +458,42 @@ class Planner:
             d = self.space.distance(new, q)
             steps = None if steps is None else steps - 1
         return last
+
+    def _probes_free(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Are the states at :data:`LAZY_PROBES` along ``a -> b`` valid (not a certificate)?"""
+        is_valid, interpolate = self.checker.is_valid, self.space.interpolate
+        return all(is_valid(interpolate(a, b, s)) for s in LAZY_PROBES)
+
+    def _certify(self, tree: Tree, i: int, unchecked: set[int]) -> bool:
+        """Motion-check the uncertified segments on ``tree``'s path from node ``i`` to its root.
+
+        True when they all pass (they leave ``unchecked``). Otherwise the first that fails loses
+        its end node and every node below it (``tree`` is pruned, ``unchecked`` renumbered with
+        it) and the answer is False.
+        """
+        parent, points, check = tree.parent, tree.points, self.checker.check_motion
+        while i > 0:
+            up = int(parent[i])
+            if i in unchecked:
+                if not check(points[up], points[i]):
+                    self._cut(tree, i, unchecked)
+                    return False
+                unchecked.discard(i)
+            i = up
+        return True
+
+    def _cut(self, tree: Tree, i: int, unchecked: set[int]) -> None:
+        """Remove node ``i`` of ``tree`` and its subtree."""
+        keep = np.ones(len(tree), dtype=bool)
+        below = [i]
+        while below:
+            j = below.pop()
+            keep[j] = False
+            below += tree.children(j)
+        remap = tree.prune(keep)
+        kept = {int(remap[j]) for j in unchecked}
+        unchecked.clear()
+        unchecked.update(kept - {-1})
+        self._run.lazy_cuts += 1
+        if tree is self.tree:
+            self._tree_reset()

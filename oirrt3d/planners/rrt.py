@@ -62,11 +62,13 @@ class InformedRRTOptions:
     restart_on_improvement : bool
         Start a new tree as soon as a tree improves the solution (default True); False follows
         Alg. 3 literally and grows the same tree until its limit.
-    first_tree : {"rrt", "connect"}
+    first_tree : {"rrt", "connect", "lazy-connect"}
         How the first path is found: the paper's tree (``"rrt"``, default) or RRT-Connect's two
-        trees (``"connect"``).
+        trees (``"connect"``). ``"lazy-connect"`` grows them on state checks along each new
+        segment and motion-checks a segment only when its end node is to grow a child or the
+        segment is on a path between the trees, removing the nodes below any that fails.
     first_sampler : {None, "gaussian", "bridge", "obstacle"}
-        With ``first_tree="connect"``: half of RRT-Connect's targets from this valid-state
+        With RRT-Connect's first trees: half of RRT-Connect's targets from this valid-state
         sampler, which favours narrow passages (:mod:`oirrt3d.valid_states`); None (default):
         all uniform.
     informed_cost : {"optimised", "planner"}
@@ -134,8 +136,8 @@ class InformedRRT(Planner):
     def _search(self) -> None:
         opts, run = self.options, self._run
         tree_iterations = opts.tree_iterations
-        if opts.first_tree == "connect":
-            self._connect()
+        if opts.first_tree != "rrt":
+            self._connect(lazy=opts.first_tree == "lazy-connect")
             if tree_iterations is None:
                 tree_iterations = max(500, 2 * run.iterations)
         while not self._done():

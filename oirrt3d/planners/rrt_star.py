@@ -50,9 +50,10 @@ class InformedRRTStarOptions:
     batched_targets : bool
         Targets in batches (default) or the plain iteration; the same run either way (see
         :class:`~oirrt3d.planners.rrt.InformedRRTOptions`).
-    first_tree : {"rrt", "connect"}
+    first_tree : {"rrt", "connect", "lazy-connect"}
         How the first path is found: by the one tree (``"rrt"``, the paper's, default) or by
-        RRT-Connect's two trees (``"connect"``), whose path then seeds the one tree.
+        RRT-Connect's two trees (``"connect"``; ``"lazy-connect"`` motion-checks a segment
+        only once something grows from it or it is on a path between them), whose path then seeds the one tree.
     first_sampler : {None, "gaussian", "bridge", "obstacle"}
         As :class:`~oirrt3d.planners.rrt.InformedRRTOptions`'s.
     """
@@ -120,8 +121,8 @@ class InformedRRTStar(Planner):
     def _search(self) -> None:
         self._goal_nodes: list[int] = []
         self._pruned_at = math.inf
-        if self.options.first_tree == "connect":
-            path = self._connect()
+        if self.options.first_tree != "rrt":
+            path = self._connect(lazy=self.options.first_tree == "lazy-connect")
             if path is None:
                 return
             self._seed(path)
@@ -134,7 +135,7 @@ class InformedRRTStar(Planner):
 
     def _seed(self, path: np.ndarray) -> None:
         """Start the one tree from RRT-Connect's first path: its states as a chain from the start,
-        the last one the goal. Each edge is a step at most and was checked as the trees grew, so
+        the last one the goal. Each edge is a step at most and passed its motion check, so
         rewiring can shorten the chain from the first iteration.
         """
         tree = Tree(self.space, path[0])

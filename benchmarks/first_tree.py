@@ -1,0 +1,81 @@
+"""The first path from each first tree: the plain and the lazy RRT-Connect (and the one tree).
+
+For every problem, ``--seeds`` runs of IB-RRT per ``first_tree``, each stopped at its first path
+(``solve(stop_when_solved=True)``) or at ``--limit`` seconds. The runs of the variants alternate
+over ``--workers`` processes, so drift on a shared machine hits them alike. Problems are OMPL.app's
+SE(3) ones by default (each run loads its scene once per worker).
+
+Prints per problem and variant: paths found, the median first-path time (unsolved runs count as
+infinite), each seed's time, and per run the median motion checks, state checks, lazy cuts and
+iterations per second.
+Run: ``python benchmarks/first_tree.py [problem ...] [--seeds 4] [--limit 20] [--trees connect lazy-connect]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from concurrent.futures import ProcessPoolExecutor
+from functools import cache
+
+import numpy as np
+
+from oirrt3d.benchmark.report import run_median
+from oirrt3d.benchmark.runner import scene_for
+from oirrt3d.planners import make_planner
+from oirrt3d.planners.base import FIRST_TREES
+
+PROBLEMS = ("Home", "Apartment", "cubicles", "Easy", "alpha-1.5")
+
+
+@cache
+def _scene(name: str):
+    return scene_for(name)
+
+
+def one(job: tuple[str, str, int, float]) -> tuple[str, str, int, float, dict[str, float]]:
+    problem, tree, seed, limit = job
+    planner = make_planner(_scene(problem), "ib-rrt", first_tree=tree)
+    result = planner.solve(time_limit=limit, seed=seed, stop_when_solved=True)
+    return problem, tree, seed, result.first_solution_time, result.stats
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("problems", nargs="*", default=list(PROBLEMS))
+    parser.add_argument("--seeds", type=int, default=4)
+    parser.add_argument("--limit", type=float, default=20.0, help="seconds before a run counts as unsolved")
+    parser.add_argument("--trees", nargs="+", default=["connect", "lazy-connect"], choices=FIRST_TREES)
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    args = parser.parse_args()
+    jobs = [(p, t, seed, args.limit) for p in args.problems for seed in range(1, args.seeds + 1) for t in args.trees]
+    runs: dict[tuple[str, str], list[tuple[int, float, dict[str, float]]]] = {}
+    with ProcessPoolExecutor(args.workers) as pool:
+        for problem, tree, seed, first, stats in pool.map(one, jobs):
+            runs.setdefault((problem, tree), []).append((seed, first, stats))
+    print(f"IB-RRT's first path, {args.seeds} seeds, limit {args.limit:g} s (unsolved count as inf)")
+    print(
+        f"{'problem':10s} {'first tree':13s} {'solved':>7s} {'median s':>9s} {'motion chk':>11s}"
+        f" {'state chk':>10s} {'cuts':>5s} {'it/s':>6s}  seeds' times"
+    )
+    for problem in args.problems:
+        for tree in args.trees:
+            rows = sorted(runs[(problem, tree)], key=lambda r: r[0])
+            times = [t for _, t, _ in rows]
+
+            def median(key: str, rows=rows) -> float:
+                return float(np.median([s[key] for _, _, s in rows]))
+
+            rate = float(np.median([s["iterations"] / s["time"] for _, _, s in rows]))
+            solved = sum(math.isfinite(t) for t in times)
+            seeds = " ".join("-" if not math.isfinite(t) else f"{t:.2f}" for t in times)
+            print(
+                f"{problem:10s} {tree:13s} {f'{solved}/{len(rows)}':>7s} {float(run_median(times)):9.2f}"
+                f" {median('motion_checks'):11.0f} {median('state_checks'):10.0f} {median('lazy_cuts'):5.0f}"
+                f" {rate:6.0f}  {seeds}"
+            )
+
+
+if __name__ == "__main__":
+    main()
