@@ -38,8 +38,8 @@ class PlanResult:
     stats : dict
         ``iterations``, ``passed_over``, ``trees``, ``nodes``, ``state_checks``,
         ``motion_checks``, ``distance_queries``, ``check_time``, ``backend_time`` (seconds inside
-        FCL), ``time``, ``optimiser_calls``, ``optimiser_time``, ``lazy_cuts`` (subtrees the lazy
-        RRT-Connect removed because a path's segment failed its motion check) and
+        FCL), ``time``, ``optimiser_calls``, ``optimiser_time``, ``lazy_cuts`` (segments of the lazy
+        RRT-Connect that failed their deferred motion check, each cut from its tree) and
         ``informed_acceptance`` (the fraction of informed sampling's superset draws kept by the
         true heuristic; 1.0 where the informed set is sampled directly).
     seed : int or None

@@ -53,7 +53,8 @@ class InformedRRTStarOptions:
     first_tree : {"rrt", "connect", "lazy-connect"}
         How the first path is found: by the one tree (``"rrt"``, the paper's, default) or by
         RRT-Connect's two trees (``"connect"``; ``"lazy-connect"`` motion-checks a segment
-        only once something grows from it or it is on a path between them), whose path then seeds the one tree.
+        only once something grows from it or it is on a path between them), whose path then
+        seeds the one tree.
     first_sampler : {None, "gaussian", "bridge", "obstacle"}
         As :class:`~oirrt3d.planners.rrt.InformedRRTOptions`'s.
     """
