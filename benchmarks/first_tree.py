@@ -3,7 +3,7 @@
 For every problem, ``--seeds`` runs of IB-RRT per ``first_tree``, each stopped at its first path
 (``solve(stop_when_solved=True)``) or at ``--limit`` seconds. The runs of the variants alternate
 over ``--workers`` processes, so drift on a shared machine hits them alike. Problems are OMPL.app's
-SE(3) ones by default (each run loads its scene once per worker).
+SE(3) ones by default (each worker loads a scene once).
 
 Prints per problem and variant: paths found, the median first-path time (unsolved runs count as
 infinite), each seed's time, and per run the median motion checks, state checks, lazy cuts and
@@ -17,7 +17,6 @@ import argparse
 import math
 import os
 from concurrent.futures import ProcessPoolExecutor
-from functools import cache
 
 import numpy as np
 
@@ -29,14 +28,9 @@ from oirrt3d.planners.base import FIRST_TREES
 PROBLEMS = ("Home", "Apartment", "cubicles", "Easy", "alpha-1.5")
 
 
-@cache
-def _scene(name: str):
-    return scene_for(name)
-
-
 def one(job: tuple[str, str, int, float]) -> tuple[str, str, int, float, dict[str, float]]:
     problem, tree, seed, limit = job
-    planner = make_planner(_scene(problem), "ib-rrt", first_tree=tree)
+    planner = make_planner(scene_for(problem), "ib-rrt", first_tree=tree)
     result = planner.solve(time_limit=limit, seed=seed, stop_when_solved=True)
     return problem, tree, seed, result.first_solution_time, result.stats
 
@@ -63,17 +57,16 @@ def main() -> None:
         for tree in args.trees:
             rows = sorted(runs[(problem, tree)], key=lambda r: r[0])
             times = [t for _, t, _ in rows]
-
-            def median(key: str, rows=rows) -> float:
-                return float(np.median([s[key] for _, _, s in rows]))
-
-            rate = float(np.median([s["iterations"] / s["time"] for _, _, s in rows]))
+            stats = [s for _, _, s in rows]
+            motion, state, cuts = (
+                np.median([s[k] for s in stats]) for k in ("motion_checks", "state_checks", "lazy_cuts")
+            )
+            rate = np.median([s["iterations"] / s["time"] for s in stats])
             solved = sum(math.isfinite(t) for t in times)
             seeds = " ".join("-" if not math.isfinite(t) else f"{t:.2f}" for t in times)
             print(
                 f"{problem:10s} {tree:13s} {f'{solved}/{len(rows)}':>7s} {float(run_median(times)):9.2f}"
-                f" {median('motion_checks'):11.0f} {median('state_checks'):10.0f} {median('lazy_cuts'):5.0f}"
-                f" {rate:6.0f}  {seeds}"
+                f" {motion:11.0f} {state:10.0f} {cuts:5.0f} {rate:6.0f}  {seeds}"
             )
 
 

@@ -147,7 +147,7 @@ def summarise(planners: list[PlannerRuns], times: list[float]) -> list[dict]:
     out = []
     for p in planners:
         all_solved = p.all_solved
-        worst = float(np.max(p.costs(np.array([all_solved]))[:, 0])) if math.isfinite(all_solved) else math.inf
+        worst = float(np.max(p.costs_by(all_solved))) if math.isfinite(all_solved) else math.inf
         row = {"planner": p.name, "runs": len(p.traces), "all solved at": all_solved, "worst cost then": worst}
         C = p.costs(np.array(times))
         for j, t in enumerate(times):
