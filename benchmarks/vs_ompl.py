@@ -9,11 +9,13 @@ were picked as the best, so it is a little narrow.
 An interval that contains 1 means 20 runs cannot tell the two apart. Prints a Markdown table, and
 a second one of how often each side solves the problem by each time: ours (the planner the first
 table picks, or our most successful one where no median exists) against OMPL's most successful.
-Which planners are OMPL's comes from the benchmark file. A planner's crashed runs are left out of
+Which planners are OMPL's comes from the benchmark file; ours are the rest, or those named by
+``--ours`` (to set one configuration, e.g. the default, against OMPL's). A planner's crashed runs are left out of
 its figures, and its name says how many (OMPL 2.0.1's AORRTC crashes by itself:
 ``benchmarks/aorrtc_crash.py``); every other run without a path counts as infinite.
 
-Run: ``python benchmarks/vs_ompl.py vs-ompl.db [--config benchmarks/vs-ompl.toml] [--times 1 10]``.
+Run: ``python benchmarks/vs_ompl.py vs-ompl.db [--config benchmarks/vs-ompl.toml] [--times 1 10]
+[--ours NAME ...]``.
 """
 
 from __future__ import annotations
@@ -44,7 +46,7 @@ def most_solved(planners, t: float) -> tuple[float, str]:
     return (-scored[0][0], scored[0][2]) if scored else (0.0, "-")
 
 
-def solved_table(conn, ompl: set[str], times: list[float]) -> None:
+def solved_table(conn, ompl: set[str], ours: set[str], times: list[float]) -> None:
     """Print how often each side has a path by each time."""
     head = " | ".join(f"ours @{t:g} s | OMPL's most @{t:g} s" for t in times)
     print(f"\n| problem | {head} |")
@@ -55,7 +57,7 @@ def solved_table(conn, ompl: set[str], times: list[float]) -> None:
             continue
         cells = []
         for t in times:
-            for side in ([p for p in planners if p.name not in ompl], [p for p in planners if p.name in ompl]):
+            for side in ([p for p in planners if p.name in ours], [p for p in planners if p.name in ompl]):
                 fraction, who = most_solved(side, t)
                 cells.append(f"{100 * fraction:.0f} % ({who})")
         print(f"| {name.split(': ', 1)[-1]} | " + " | ".join(cells) + " |")
@@ -78,8 +80,18 @@ def main() -> None:
     parser.add_argument("db")
     parser.add_argument("--config", default=str(here / "vs-ompl.toml"))
     parser.add_argument("--times", type=float, nargs="+", default=[1.0, 10.0])
+    parser.add_argument("--ours", nargs="+", metavar="NAME", help="our planners to compare (default: all of ours)")
     args = parser.parse_args()
-    ompl = {e.name for e in load_config(args.config).planners if e.is_ompl}
+    entries = load_config(args.config).planners
+    ompl = {e.name for e in entries if e.is_ompl}
+    ours = {e.name for e in entries if not e.is_ompl}
+    if args.ours:
+        unknown = sorted(set(args.ours) - ours)
+        if unknown:
+            parser.error(
+                f"--ours: {unknown[0]!r} is not one of our planners in {args.config} ({', '.join(sorted(ours))})"
+            )
+        ours = set(args.ours)
     conn = open_database(args.db)
     head = " | ".join(f"ours @{t:g} s | OMPL @{t:g} s | ratio (95 % interval)" for t in args.times)
     print(f"| problem | runs | {head} |")
@@ -94,7 +106,7 @@ def main() -> None:
         cells = []
         for t in args.times:
             (a, a_name, a_runs), (b, b_name, b_runs) = (
-                best([p for p in planners if p.name not in ompl], t),
+                best([p for p in planners if p.name in ours], t),
                 best([p for p in planners if p.name in ompl], t),
             )
             cells += [
@@ -108,7 +120,7 @@ def main() -> None:
             cells.append(text)
             ratios[t].append((a, b, interval))
         print(f"| {name.split(': ', 1)[-1]} | {runs} | " + " | ".join(cells) + " |")
-    solved_table(conn, ompl, args.times)
+    solved_table(conn, ompl, ours, args.times)
     for t in args.times:
         decided = [(a, b, iv) for a, b, iv in ratios[t] if not (math.isinf(a) and math.isinf(b))]
         met = sum(a <= b for a, b, _ in decided)

@@ -20,7 +20,7 @@ from oirrt3d import __version__
 from oirrt3d.files import write_atomic
 from oirrt3d.loader import load_scene, scene_header, shipped_scenes
 from oirrt3d.optimisers import OPTIMISERS
-from oirrt3d.planners import DEFAULT, PLANNERS, Progress, make_planner, planner_names
+from oirrt3d.planners import DEFAULT, PLANNERS, RIGID_BODY_DEFAULT, Progress, default_for, make_planner, planner_names
 from oirrt3d.planners.base import new_seed
 from oirrt3d.planners.options import parse_option
 from oirrt3d.results import result_json
@@ -176,7 +176,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(("\r" + line) if live else line, end="" if live else "\n", file=sys.stderr, flush=True)
 
     limit = f"{time_limit:g} s" if time_limit else f"{args.max_iterations} iterations"
-    name = DEFAULT.name if args.planner is None and args.optimiser is None and not options else planner.display_name
+    chosen = default_for(scene.space)
+    which = "the default for a rigid body" if chosen is RIGID_BODY_DEFAULT else "the default"
+    default = args.planner is None and args.optimiser is None and not options
+    name = f"{which}, {chosen.name}," if default else planner.display_name
     if not args.quiet:
         print(f"planning on {scene.name} with {name} for {limit} (seed {seed})", file=sys.stderr)
     t0 = time.perf_counter()
@@ -208,8 +211,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _cmd_planners(args: argparse.Namespace) -> int:
-    options = " ".join(f"--option {k}={v}" for k, v in DEFAULT.options.items())
-    print(f"default: {DEFAULT.name} = --planner {DEFAULT.planner} --optimiser {DEFAULT.optimiser} {options}")
+    for label, default in (("default", DEFAULT), ("default for a rigid body (se2, se3, r3-so2)", RIGID_BODY_DEFAULT)):
+        options = " ".join(f"--option {k}={v}" for k, v in default.options.items())
+        print(f"{label}: {default.name} = --planner {default.planner} --optimiser {default.optimiser} {options}")
     for planner, optimiser, name in planner_names():
         flags = f"--planner {planner}" + (f" --optimiser {optimiser}" if optimiser else "")
         print(f"{name:12s} {flags}")
@@ -327,7 +331,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--planner",
         choices=list(PLANNERS),
-        help=f"default: {DEFAULT.name}, the best in the study with OMPL; ib-rrt alone is the paper's IB-RRT",
+        help=f"default: {DEFAULT.name}, or {RIGID_BODY_DEFAULT.name} for a rigid body, the best in the "
+        "studies with OMPL (`oirrt3d planners` lists both); ib-rrt alone is the paper's IB-RRT",
     )
     p.add_argument("--time", type=float, default=None, help="time limit in seconds (default 5)")
     p.add_argument("--max-iterations", type=int, default=None, help="iteration limit")

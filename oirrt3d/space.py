@@ -838,6 +838,21 @@ def r3_so2_space(lower: ArrayLike, upper: ArrayLike, weights: ArrayLike | None =
     return _rigid(lower, upper, weights, 3, SO2Space)
 
 
+def is_rigid_body(space: StateSpace) -> bool:
+    """Whether ``space`` moves one rigid body: a translation of 2 or 3 coordinates and one
+    rotation, as :func:`se2_space`, :func:`se3_space` and :func:`r3_so2_space` build (an arm's
+    joints, a mobile base with joints, and boxes with roll, pitch, yaw coordinates are not).
+    """
+    if not isinstance(space, CompoundSpace) or len(space.components) != 2:
+        return False
+    translation, rotation = space.components
+    return (
+        type(translation) is ConfigurationSpace
+        and translation.dimension in (2, 3)
+        and isinstance(rotation, (SO2Space, SO3Space))
+    )
+
+
 def _rigid(lower, upper, weights, n: int, rotation) -> CompoundSpace:
     w = np.ones(n + 1) if weights is None else as_vector(weights, n + 1, "weights")
     if np.any(w <= 0):

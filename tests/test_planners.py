@@ -477,3 +477,35 @@ def test_informed_cost_of_the_planners_own_path(scene_cache, planner, iterations
     a = plan(scene, planner, max_iterations=3000, seed=2)
     b = plan(scene, planner, max_iterations=3000, seed=2, informed_cost="planner")
     assert np.array_equal(a.path, b.path) and [c for _, c in a.trace] == [c for _, c in b.trace]
+
+
+def test_the_default_is_chosen_by_the_space(scene_cache):
+    from oirrt3d.planners import DEFAULT, RIGID_BODY_DEFAULT, default_for
+    from oirrt3d.space import (
+        CompoundSpace,
+        ConfigurationSpace,
+        SO2Space,
+        is_rigid_body,
+        r3_so2_space,
+        se2_space,
+        se3_space,
+    )
+
+    rigid = [se2_space([0, 0], [1, 1]), se3_space([0, 0, 0], [1, 1, 1]), r3_so2_space([0, 0, 0], [1, 1, 1])]
+    others = [
+        ConfigurationSpace([0, 0, 0], [1, 1, 1]),
+        ConfigurationSpace(np.zeros(6), np.ones(6)),  # a box with roll, pitch and yaw coordinates
+        CompoundSpace([ConfigurationSpace([0, 0], [1, 1]), SO2Space(), ConfigurationSpace(np.zeros(6), np.ones(6))]),
+        CompoundSpace([ConfigurationSpace([0], [1]), SO2Space()]),
+    ]
+    assert all(is_rigid_body(s) and default_for(s) is RIGID_BODY_DEFAULT for s in rigid)
+    assert not any(is_rigid_body(s) for s in others) and all(default_for(s) is DEFAULT for s in others)
+    assert default_for(None) is DEFAULT
+    easy, default = scene_cache("Easy"), scene_cache("default")
+    assert make_planner(easy).options.first_tree == "lazy-connect"
+    assert make_planner(default).options.first_tree == "connect"
+    # options given take precedence over the space's default; a named planner is left as it is
+    assert make_planner(easy, first_tree="connect").options.first_tree == "connect"
+    assert make_planner(easy, "ib-rrt").options.first_tree == "rrt"
+    result = make_planner(easy).solve(max_iterations=300, seed=1)
+    assert result.planner == "WP OIB-RRT" and "lazy_cuts" in result.stats

@@ -1,10 +1,12 @@
 """The planners and :func:`plan`, the one call that runs any of them.
 
 Without a planner named, :func:`plan`, :func:`make_planner`, ``oirrt3d plan`` and the viewer
-run :data:`DEFAULT`: WP OIB-RRT with RRT-Connect's first path and the planner's own cost as the
-informed bound, the best of our configurations in the side-by-side study with OMPL (ahead of
-OMPL's best on all eleven problems at 10 s; docs/performance.md). The paper's plain IB-RRT is
-``planner="ib-rrt"``.
+run the default for the problem's space (:func:`default_for`): WP OIB-RRT with the planner's own
+cost as the informed bound and RRT-Connect's two trees for the first path, the best of our
+configurations in the side-by-side studies with OMPL (docs/performance.md). For a rigid body
+(SE(2), SE(3), R^3 x SO(2): :data:`RIGID_BODY_DEFAULT`) the first trees check their segments
+lazily; everywhere else (:data:`DEFAULT`: points and spheres in R^n, arms) they check each
+segment as it grows. The paper's plain IB-RRT is ``planner="ib-rrt"``.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from oirrt3d.planners.base import Planner, PlanResult, Progress, ProgressCallbac
 from oirrt3d.planners.rrt import InformedRRT, InformedRRTOptions
 from oirrt3d.planners.rrt_star import InformedRRTStar, InformedRRTStarOptions
 from oirrt3d.problem import as_problem
+from oirrt3d.space import StateSpace, is_rigid_body
 
 PLANNERS = {
     "ib-rrt": "IB-RRT",
@@ -53,18 +56,40 @@ DEFAULT = Recommended(
     {"first_tree": "connect", "informed_cost": "planner"},
     "WP OIB-RRT (connect, planner cost)",
 )
-"""What runs when no planner is named (see the module docstring)."""
+"""What runs when no planner is named, in every space but a rigid body's."""
+
+RIGID_BODY_DEFAULT = Recommended(
+    "ib-rrt",
+    "wrapping",
+    {"first_tree": "lazy-connect", "informed_cost": "planner"},
+    "WP OIB-RRT (lazy connect, planner cost)",
+)
+"""What runs when no planner is named for a rigid body (:func:`oirrt3d.space.is_rigid_body`).
+
+A rigid body's segment check is many clearance queries (conservative advancement), and most of
+the first trees' segments never join a path: checking them only when a node grows a child or a
+path forms found the first path sooner on the hard OMPL.app problems. A point's or sphere's
+segment is one capsule query, so R^n keeps the plain trees.
+"""
+
+
+def default_for(space: StateSpace | None) -> Recommended:
+    """The configuration run when no planner is named, for a problem in ``space`` (None: the
+    one for every space but a rigid body's).
+    """
+    return RIGID_BODY_DEFAULT if space is not None and is_rigid_body(space) else DEFAULT
 
 
 def resolve_default(
-    planner: str | None, optimiser: str | None, options: dict[str, Any]
+    planner: str | None, optimiser: str | None, options: dict[str, Any], space: StateSpace | None = None
 ) -> tuple[str, str | None, dict[str, Any]]:
-    """``(planner, optimiser, options)`` with :data:`DEFAULT` filled in when ``planner`` is None:
-    its optimiser unless another is given, its options under those given.
+    """``(planner, optimiser, options)`` with :func:`default_for` ``space`` filled in when
+    ``planner`` is None: its optimiser unless another is given, its options under those given.
     """
     if planner is not None:
         return planner, optimiser, options
-    return DEFAULT.planner, optimiser or DEFAULT.optimiser, {**DEFAULT.options, **options}
+    default = default_for(space)
+    return default.planner, optimiser or default.optimiser, {**default.options, **options}
 
 
 def _options(cls, name: str, options: dict):
@@ -82,15 +107,15 @@ def make_planner(
     optimiser_options: dict | None = None,
     **options: Any,
 ) -> Planner:
-    """Build a planner by name (see :data:`PLANNERS`; None: :data:`DEFAULT`), optionally with a
-    path optimiser (see :data:`oirrt3d.optimisers.OPTIMISERS`), with the planner's options as
-    keywords.
+    """Build a planner by name (see :data:`PLANNERS`; None: :func:`default_for` the problem's
+    space), optionally with a path optimiser (see :data:`oirrt3d.optimisers.OPTIMISERS`), with the
+    planner's options as keywords.
 
     The planner works on its own clone of the problem's checker (``checker.clone()``), so a scene
     may be queried, or planned on by other planners, from other threads meanwhile.
     """
     problem = as_problem(problem)
-    planner, optimiser, options = resolve_default(planner, optimiser, options)
+    planner, optimiser, options = resolve_default(planner, optimiser, options, problem.space)
     if planner not in PLANNERS:
         raise ValueError(f"planner: expected one of {', '.join(PLANNERS)}, got {planner!r}")
     problem = problem.with_checker(problem.checker.clone())
@@ -137,9 +162,9 @@ def plan(
     ----------
     scene_or_problem : Scene or Problem
     planner : {"ib-rrt", "ikn-rrt", "i-rrt-star"}, optional
-        Default: :data:`DEFAULT` (WP OIB-RRT, ``first_tree="connect"``,
-        ``informed_cost="planner"``; ``optimiser`` and ``options`` given with it replace its
-        parts).
+        Default: :func:`default_for` the problem's space (WP OIB-RRT, ``first_tree="connect"``,
+        or ``"lazy-connect"`` for a rigid body, and ``informed_cost="planner"``; ``optimiser`` and
+        ``options`` given with it replace its parts).
     time_limit : float, optional
         Seconds; default 5 when no ``max_iterations`` is given.
     max_iterations : int, optional
@@ -163,6 +188,7 @@ def plan(
 __all__ = [
     "DEFAULT",
     "PLANNERS",
+    "RIGID_BODY_DEFAULT",
     "InformedRRT",
     "InformedRRTOptions",
     "InformedRRTStar",
@@ -170,6 +196,7 @@ __all__ = [
     "PlanResult",
     "Planner",
     "Progress",
+    "default_for",
     "make_planner",
     "plan",
     "planner_names",

@@ -14,11 +14,12 @@ import viser
 import viser.uplot
 
 from oirrt3d.loader import load_scene, scene_name, shipped_scenes
-from oirrt3d.planners import DEFAULT, planner_names
+from oirrt3d.planners import default_for, planner_names
 from oirrt3d.planners.options import parse_options
 from oirrt3d.results import PlanResult, costs_at, result_json
 from oirrt3d.sampling import InformedSampler
 from oirrt3d.scene import Scene, SceneError
+from oirrt3d.space import StateSpace
 from oirrt3d.viewer.drawing import COLOURS, RobotDrawing, draw_world, view_box
 from oirrt3d.viewer.ends import EndControls
 from oirrt3d.viewer.playback import PathPlayer
@@ -43,10 +44,22 @@ def _checks(stats: dict[str, float]) -> int:
 MAX_SECONDS = 3600.0
 """The longest time limit the page takes."""
 
-NAMES: dict[str, tuple[str, str | None, dict]] = {DEFAULT.name: (DEFAULT.planner, DEFAULT.optimiser, DEFAULT.options)}
+DEFAULT_LABEL = "Default: WP OIB-RRT, planner cost"
+"""The picker's first entry: :func:`~oirrt3d.planners.default_for` the open scene's space."""
+
+NAMES: dict[str, tuple[str | None, str | None, dict]] = {DEFAULT_LABEL: (None, None, {})}
 NAMES.update({name: (planner, optimiser, {}) for planner, optimiser, name in planner_names()})
-"""What the planner picker offers: the default first, then the fifteen, each ``(planner,
-optimiser, options)``."""
+"""What the planner picker offers: the default first (None: chosen by the space), then the
+fifteen, each ``(planner, optimiser, options)``."""
+
+
+def picked(label: str, space: StateSpace) -> tuple[str, str | None, dict]:
+    """``(planner, optimiser, options)`` that the picker's ``label`` runs on a scene in ``space``."""
+    planner, optimiser, options = NAMES[label]
+    if planner is None:
+        default = default_for(space)
+        return default.planner, default.optimiser, default.options
+    return planner, optimiser, options
 
 
 @dataclass
@@ -110,7 +123,7 @@ class Session:
             )
             open_button = gui.add_button("Open scene")
         with gui.add_folder("Planner"):
-            self.planner_pick = gui.add_dropdown("Planner", list(NAMES), initial_value=DEFAULT.name)
+            self.planner_pick = gui.add_dropdown("Planner", list(NAMES), initial_value=DEFAULT_LABEL)
             self.planner_options = gui.add_text(
                 "Planner options", "", hint="KEY=VALUE, comma-separated, e.g. informed_cost=planner (docs/planners.md)"
             )
@@ -302,7 +315,7 @@ class Session:
             if reason:
                 self.set_status(f"the {key} is **{reason}**: not planning")
                 return
-        planner, optimiser, preset = NAMES[self.planner_pick.value]
+        planner, optimiser, preset = picked(self.planner_pick.value, self.scene.space)
         try:
             time_limit = read_number(self.time_limit.value, "time limit (s)", 0.0, MAX_SECONDS)
             text = self.iterations.value.strip()
