@@ -292,3 +292,30 @@ def test_median_ratio_interval():
     a = np.where(np.arange(30) < 14, np.inf, b)
     assert median_ratio_interval(a, b, np.random.default_rng(3))[1] == np.inf
     assert all(np.isnan(median_ratio_interval(np.full(5, np.inf), np.full(5, np.inf), np.random.default_rng(4))))
+
+
+def test_vs_ompl_sets_the_named_configuration_against_ompls(small, tmp_path):
+    config = load_config(small)
+    config = type(config)(config.name, 0.3, 2, 1, 0.05, config.scenes[:1], config.planners, config.source)
+    db = tmp_path / "v.db"
+    run_benchmark(config, str(db), workers=1, quiet=True)
+    script = [sys.executable, "benchmarks/vs_ompl.py", str(db), "--config", str(small), "--times", "0.3"]
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+    def table(*extra: str) -> list[list[str]]:
+        r = subprocess.run(script + list(extra), capture_output=True, text=True, cwd=root)
+        assert r.returncode == 0, r.stderr
+        rows = [line.strip("|").split("|") for line in r.stdout.splitlines() if line.startswith("| default")]
+        return [[c.strip() for c in row] for row in rows]
+
+    conn = sqlite3.connect(db)
+    costs = {p.name: float(np.median(p.costs_by(0.3))) for p in read_experiment(conn, 1)}
+    conn.close()
+    ours = min(("RS OIB-RRT", "I-RRT* (radius)"), key=lambda name: (costs[name], name))
+    other = ({"RS OIB-RRT", "I-RRT* (radius)"} - {ours}).pop()
+    median, solved = table()
+    assert f"({ours})" in median[2] and "(InformedRRTstar)" in median[3] and f"({ours})" in solved[1]
+    median, solved = table("--ours", other)
+    assert f"({other})" in median[2] and f"({other})" in solved[1] and "(InformedRRTstar)" in median[3]
+    r = subprocess.run(script + ["--ours", "BITstar"], capture_output=True, text=True, cwd=root)
+    assert r.returncode == 2 and "--ours: 'BITstar' is not one of our planners" in r.stderr.splitlines()[-1]
