@@ -531,7 +531,9 @@ def normalise_quaternion(q, name: str, tolerance: float = 1e-3) -> np.ndarray:
     """A quaternion ``(x, y, z, w)`` as a unit one.
 
     Raises ``ValueError`` naming ``name`` for NaN, infinite or zero-length quaternions and for
-    lengths further than ``tolerance`` from 1 (a typo rather than rounding).
+    lengths further than ``tolerance`` from 1 (a typo rather than rounding). One whose length is
+    1 to within rounding is returned as it is, so that normalising twice (a path written and read
+    back) changes nothing: ``q / |q|`` of a unit ``q`` may move it by an ulp.
     """
     arr = as_vector(q, 4, name)
     norm = float(np.linalg.norm(arr))
@@ -542,6 +544,8 @@ def normalise_quaternion(q, name: str, tolerance: float = 1e-3) -> np.ndarray:
             f"{name}: expected a unit quaternion (x, y, z, w), got one of length {norm:.6g} "
             f"(lengths within {tolerance:g} of 1 are normalised)"
         )
+    if abs(norm - 1.0) <= 4 * np.finfo(float).eps:
+        return arr
     return arr / norm
 
 
