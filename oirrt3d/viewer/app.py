@@ -14,7 +14,7 @@ import viser
 import viser.uplot
 
 from oirrt3d.loader import load_scene, scene_name, shipped_scenes
-from oirrt3d.planners import default_for, planner_names
+from oirrt3d.planners import planner_names, resolve_default
 from oirrt3d.planners.options import parse_options
 from oirrt3d.results import PlanResult, costs_at, result_json
 from oirrt3d.sampling import InformedSampler
@@ -55,11 +55,7 @@ fifteen, each ``(planner, optimiser, options)``."""
 
 def picked(label: str, space: StateSpace) -> tuple[str, str | None, dict]:
     """``(planner, optimiser, options)`` that the picker's ``label`` runs on a scene in ``space``."""
-    planner, optimiser, options = NAMES[label]
-    if planner is None:
-        default = default_for(space)
-        return default.planner, default.optimiser, default.options
-    return planner, optimiser, options
+    return resolve_default(*NAMES[label], space)
 
 
 @dataclass
