@@ -685,10 +685,16 @@ class CompoundSpace(StateSpace):
     components : sequence of StateSpace
     weights : sequence of float, optional
         Each component's weight, default all ones (a component's own weights apply inside it).
+    fused : bool
+        For SE(3) (R^3 then SO(3)), interpolate one state in Python floats in one call (default)
+        rather than through the components: the same operations in the same order, so the same
+        state to the last bit, for the planners' steering steps and probes. False runs the
+        components' own methods, the reference.
     """
 
     __slots__ = (
-        "components", "component_weights", "slices", "tangent_slices", "lower", "upper", "tangent_weights", "parts"
+        "components", "component_weights", "slices", "tangent_slices", "lower", "upper", "tangent_weights", "parts",
+        "fused", "_se3",
     )  # fmt: skip
     components: tuple[StateSpace, ...]
     component_weights: tuple[float, ...]
@@ -697,7 +703,9 @@ class CompoundSpace(StateSpace):
     slices: tuple[slice, ...]
     tangent_slices: tuple[slice, ...]
 
-    def __init__(self, components: Sequence[StateSpace], weights: Sequence[float] | None = None) -> None:
+    def __init__(
+        self, components: Sequence[StateSpace], weights: Sequence[float] | None = None, fused: bool = True
+    ) -> None:
         parts = tuple(components)
         if not parts or not all(isinstance(c, StateSpace) for c in parts):
             raise ValueError("components: expected one or more StateSpace objects")
@@ -716,6 +724,8 @@ class CompoundSpace(StateSpace):
             ("slices", tuple(slices)),
             ("tangent_slices", tuple(tangent)),
             ("parts", tuple(zip(parts, ws, slices, strict=True))),
+            ("fused", bool(fused)),
+            ("_se3", fused and _is_se3(parts)),
         ):
             object.__setattr__(self, name, value)
         self._freeze(
@@ -725,7 +735,8 @@ class CompoundSpace(StateSpace):
         )
 
     def __repr__(self) -> str:
-        return f"CompoundSpace({list(self.components)!r}, weights={list(self.component_weights)})"
+        fused = "" if self.fused else ", fused=False"
+        return f"CompoundSpace({list(self.components)!r}, weights={list(self.component_weights)}{fused})"
 
     def describe(self) -> str:
         """The components' descriptions joined by ``x`` (with their weights when not 1)."""
@@ -777,6 +788,9 @@ class CompoundSpace(StateSpace):
     def interpolate(self, a: np.ndarray, b: np.ndarray, t) -> np.ndarray:
         """Each component along its own geodesic."""
         if isinstance(t, float) and a.ndim == 1 and b.ndim == 1:  # the hot case, one state
+            if self._se3:
+                x, y = a.tolist(), b.tolist()
+                return np.array([x[i] + t * (y[i] - x[i]) for i in range(3)] + _slerp(x[3:], y[3:], t))
             return np.concatenate([c.interpolate(a[s], b[s], t) for c, _, s in self.parts])
         a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
         return np.concatenate([c.interpolate(a[..., s], b[..., s], t) for c, _, s in self.parts], axis=-1)
@@ -828,6 +842,16 @@ class CompoundSpace(StateSpace):
 def se2_space(lower: ArrayLike, upper: ArrayLike, weights: ArrayLike | None = None) -> CompoundSpace:
     """SE(2) = R^2 x SO(2), states ``(x, y, yaw)``: ``weights = (wx, wy, w_yaw)``, default ones."""
     return _rigid(lower, upper, weights, 2, SO2Space)
+
+
+def _is_se3(parts: tuple[StateSpace, ...]) -> bool:
+    """Are ``parts`` R^3 then SO(3)?"""
+    return (
+        len(parts) == 2
+        and type(parts[0]) is ConfigurationSpace
+        and parts[0].dimension == 3
+        and type(parts[1]) is SO3Space
+    )
 
 
 def se3_space(lower: ArrayLike, upper: ArrayLike, weights: ArrayLike | None = None) -> CompoundSpace:

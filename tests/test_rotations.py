@@ -2,6 +2,7 @@
 themselves, exact nearest neighbours, informed sampling, certified motions along geodesics, scene
 files, every planner and optimiser, and OMPL's own spaces."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -125,6 +126,29 @@ def test_so3_antipodes_and_slerp():
     mid = space.interpolate(q[0], -other.as_quat()[0], 0.5)
     assert space.distance(q[0], mid) == pytest.approx(angles[0])
     assert space.measure == pytest.approx(8 * math.pi**2 * 8.0)
+
+
+def test_fused_se3_steps_equal_the_components_to_the_bit(rigid_scenes):
+    fused = CompoundSpace(se3_space([0, 0, 0], [4, 3, 2], [1.0, 2.0, 1.0, 3.0]).components, [1.3, 0.7])
+    plain = CompoundSpace(fused.components, [1.3, 0.7], fused=False)
+    assert fused.fused and not plain.fused and "fused=False" in repr(plain)
+    rng = np.random.default_rng(5)
+    a, b = _pairs(fused, rng)
+    b[:20, 3:] = -a[:20, 3:]  # the same rotation stored with the other sign
+    b[20:40, 3:] = a[20:40, 3:] * [1, 1, 1, -1]  # near-antipodal rotations
+    b[40:60] = a[40:60]
+    for t in (0.0, 0.25, 1.0, float(rng.random()), np.float64(0.6)):
+        for i in range(0, 200, 7):
+            assert np.array_equal(fused.interpolate(a[i], b[i], t), plain.interpolate(a[i], b[i], t))
+    # through a planner: the same run, state for state
+    problem = rigid_scenes["se3"].problem
+    space = problem.space
+    runs = [
+        plan(dataclasses.replace(problem, space=s), "ib-rrt", first_tree="lazy-connect", max_iterations=400, seed=3)
+        for s in (space, CompoundSpace(space.components, space.component_weights, fused=False))
+    ]
+    assert runs[0].solved and np.array_equal(runs[0].path, runs[1].path)
+    assert runs[0].stats["state_checks"] == runs[1].stats["state_checks"]
 
 
 def test_uniform_rotations_and_balls_have_haar_angles():
