@@ -428,6 +428,45 @@ def test_lazy_rrt_connect_returns_only_certified_paths():
     assert plain.stats["lazy_cuts"] == 0
 
 
+@pytest.mark.parametrize("tree", ["connect", "lazy-connect"])
+def test_the_greedy_phase_of_the_first_trees(tree):
+    """A wall from floor to ceiling keeps the trees apart. An iteration grows the start tree one
+    step toward its target; in the greedy phase (``first_greedy_after``) until it gets there, in
+    shorter steps (``first_greedy_step``)."""
+    wall = (np.array([4.99, -1.0]), np.array([5.01, 11.0]))
+    problem = Problem.from_functions(
+        [0, 0], [10, 10], [1, 5], [9, 5], lambda q: True, lambda a, b: not segment_hits_box(a, b, *wall)
+    )
+
+    def grown(iterations, seed, **options):
+        p = make_planner(problem, "ib-rrt", first_tree=tree, **options)
+        assert not p.solve(max_iterations=iterations, seed=seed).solved
+        edges = p.tree.edges()
+        return len(p.tree), np.linalg.norm(edges[:, 1] - edges[:, 0], axis=1), p.step
+
+    seeds = range(1, 6)
+    assert all(grown(1, seed)[0] == 2 for seed in seeds)
+    greedy = [grown(1, seed, first_greedy_after=0) for seed in seeds]
+    assert min(n for n, _, _ in greedy) >= 2 and max(n for n, _, _ in greedy) > 2
+    assert all(lengths.max() <= 0.5 * step * (1 + 1e-12) for _, lengths, step in greedy)
+    # before the phase every run is the plain one; in it, edges are at most the shorter step
+    plain, later = grown(200, 1), grown(200, 1, first_greedy_after=100, first_greedy_step=0.25)
+    assert plain[1].max() > 0.5 * plain[2]
+    assert np.array_equal(grown(100, 1)[1], grown(100, 1, first_greedy_after=100)[1])
+    assert np.sum(later[1] <= 0.25 * later[2] * (1 + 1e-12)) > np.sum(plain[1] <= 0.25 * plain[2] * (1 + 1e-12))
+    for options, message in (
+        ({"first_greedy_after": -1}, "first_greedy_after: expected a number of iterations >= 0 or None, got -1"),
+        ({"first_greedy_after": 2.5}, "first_greedy_after: expected a number of iterations"),
+        ({"first_greedy_step": 0.0}, r"first_greedy_step: expected a number in \(0, 1\], got 0.0"),
+        ({"first_greedy_step": 1.5}, r"first_greedy_step: expected a number in \(0, 1\]"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            make_planner(problem, "ib-rrt", first_tree=tree, **options)
+    for planner in ("ib-rrt", "i-rrt-star"):
+        with pytest.raises(ValueError, match="needs first_tree='connect' or 'lazy-connect', got first_tree='rrt'"):
+            make_planner(problem, planner, first_greedy_after=10)
+
+
 @pytest.mark.parametrize("planner", ["ib-rrt", "i-rrt-star"])
 def test_lazy_rrt_connect_on_a_rigid_body(scene_cache, planner):
     """In SE(3) among meshes (OMPL.app's Easy) the lazy trees motion-check a fraction of the

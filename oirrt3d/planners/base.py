@@ -70,16 +70,30 @@ def new_seed() -> int:
     return secrets.randbelow(2**31)
 
 
-def check_first_sampler(first_sampler: str | None, first_tree: str) -> None:
-    """Refuse a ``first_sampler`` that is no :data:`~oirrt3d.valid_states.VALID_STATE_SAMPLERS`
-    kind, or that is given without RRT-Connect's first tree (the only one that uses it).
+def check_first_tree_options(
+    first_tree: str, first_sampler: str | None, first_greedy_after: int | None, first_greedy_step: float
+) -> None:
+    """Refuse first-tree options a planner cannot run: a ``first_tree`` that is not in
+    :data:`FIRST_TREES`, a ``first_sampler`` that is no
+    :data:`~oirrt3d.valid_states.VALID_STATE_SAMPLERS` kind, a ``first_greedy_after`` that is
+    not a count of iterations, a ``first_greedy_step`` outside ``(0, 1]``, and a sampler or a
+    greedy phase without RRT-Connect's first trees (the only ones that use them).
     """
-    if first_sampler is None:
-        return
-    if first_sampler not in VALID_STATE_SAMPLERS:
+    if first_tree not in FIRST_TREES:
+        raise ValueError(f"first_tree: expected one of {FIRST_TREES}, got {first_tree!r}")
+    if first_sampler is not None and first_sampler not in VALID_STATE_SAMPLERS:
         raise ValueError(f"first_sampler: expected one of {VALID_STATE_SAMPLERS} or None, got {first_sampler!r}")
-    if first_tree not in ("connect", "lazy-connect"):
-        raise ValueError(f"first_sampler: needs first_tree='connect' or 'lazy-connect', got first_tree={first_tree!r}")
+    after = first_greedy_after
+    if after is not None and (isinstance(after, bool) or not isinstance(after, (int, np.integer)) or after < 0):
+        raise ValueError(f"first_greedy_after: expected a number of iterations >= 0 or None, got {after!r}")
+    step = first_greedy_step
+    if isinstance(step, bool) or not isinstance(step, (int, float)) or not 0 < step <= 1:
+        raise ValueError(f"first_greedy_step: expected a number in (0, 1], got {step!r}")
+    if first_tree in ("connect", "lazy-connect"):
+        return
+    for name, value in (("first_sampler", first_sampler), ("first_greedy_after", first_greedy_after)):
+        if value is not None:
+            raise ValueError(f"{name}: needs first_tree='connect' or 'lazy-connect', got first_tree={first_tree!r}")
 
 
 def default_step(problem: Problem) -> float:
@@ -139,6 +153,8 @@ class Planner:
     tree: Tree  # the current tree, set by the subclass
     step: float  # the steering step, set by the subclass
     first_sampler: str | None = None  # RRT-Connect's valid-state sampler, set by the subclass
+    first_greedy_after: int | None = None  # RRT-Connect's greedy phase, set by the subclass
+    first_greedy_step = 0.5  # its step as a multiple of ``step``, set by the subclass
     informed_cost = "optimised"  # or "planner"; see best_cost
 
     def __init__(self, problem: Problem, optimiser=None) -> None:
@@ -379,7 +395,10 @@ class Planner:
         """RRT-Connect (Kuffner & LaValle 2000): grow a start tree and a goal tree in turns until
         they meet, offer their path as a solution and return it; None when the run ended first.
         Each extends one step toward a uniform sample, then the other is grown straight toward
-        the new node until it reaches it or is blocked. The start tree becomes ``self.tree``.
+        the new node until it reaches it or is blocked. From iteration
+        :attr:`first_greedy_after` on (the greedy phase) the first also grows until it reaches
+        its sample or is blocked (their RRT-ConCon), both in steps of :attr:`first_greedy_step`
+        times the planner's. The start tree becomes ``self.tree``.
 
         ``lazy``: a new segment passes on state checks at :data:`LAZY_PROBES` alone. The
         checker's motion check comes later, for the segments between a node and the root before
@@ -398,6 +417,8 @@ class Planner:
         samples = np.empty((0, self.space.dimension))
         kind = self.first_sampler
         near = None if kind is None else ValidStateSampler(self.space, self.checker.is_valid, kind, self.step)
+        greedy_after = math.inf if self.first_greedy_after is None else self.first_greedy_after
+        step, grow_steps = self.step, 1
         while not self._done():
             if not len(samples):
                 samples = self.space.sample_uniform(self.rng, 64)
@@ -405,14 +426,16 @@ class Planner:
             if near is not None and run.iterations % 4 < 2:  # half the targets, each tree's turn alike
                 found = near.sample(self.rng)
                 q = q if found is None else found
+            if run.iterations == greedy_after:
+                step, grow_steps = self.step * self.first_greedy_step, None
             turn = run.iterations % 2
             grow, other = trees[turn], trees[1 - turn]
             run.iterations += 1
             mine, theirs = (None, None) if unchecked is None else (unchecked[turn], unchecked[1 - turn])
-            i = self._extend(grow, q, steps=1, unchecked=mine)
+            i = self._extend(grow, q, step, grow_steps, unchecked=mine)
             if i < 0:
                 continue
-            j = self._extend(other, grow.points[i], steps=None, unchecked=theirs)
+            j = self._extend(other, grow.points[i], step, None, unchecked=theirs)
             if j < 0 or not np.array_equal(other.points[j], grow.points[i]):
                 continue
             ia, ib = (i, j) if turn == 0 else (j, i)
@@ -426,10 +449,12 @@ class Planner:
             return path
         return None
 
-    def _extend(self, tree: Tree, q: np.ndarray, steps: int | None, unchecked: set[int] | None = None) -> int:
-        """Extend ``tree`` from its nearest node toward ``q`` by up to ``steps`` steps (None: until
-        ``q`` is reached or a segment is blocked). Returns the last node added (the nearest node
-        when ``q`` is in the tree already), or -1 when nothing was added.
+    def _extend(
+        self, tree: Tree, q: np.ndarray, step: float, steps: int | None, unchecked: set[int] | None = None
+    ) -> int:
+        """Extend ``tree`` from its nearest node toward ``q`` by up to ``steps`` steps of length
+        ``step`` (None: until ``q`` is reached or a segment is blocked). Returns the last node
+        added (the nearest node when ``q`` is in the tree already), or -1 when nothing was added.
 
         With ``unchecked`` (the lazy RRT-Connect's set of the tree's uncertified nodes) a segment
         passes on :meth:`_probes_free` and its new node joins the set.
@@ -445,15 +470,15 @@ class Planner:
         free = self.checker.check_motion if unchecked is None else self._probes_free
         while steps is None or steps > 0:
             p = tree.points[i]
-            new = q if d <= self.step else self.space.interpolate(p, q, self.step / d)
+            new = q if d <= step else self.space.interpolate(p, q, step / d)
             if not free(p, new):
                 return last
-            i = last = tree.add(new, i, float(tree.cost[i]) + min(d, self.step))
+            i = last = tree.add(new, i, float(tree.cost[i]) + min(d, step))
             if unchecked is not None:
                 unchecked.add(i)
             if tree is self.tree:
                 self._edge_added(i)
-            if d <= self.step:
+            if d <= step:
                 return last
             d = self.space.distance(new, q)
             steps = None if steps is None else steps - 1

@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from oirrt3d.planners.base import FIRST_TREES, Planner, check_first_sampler, default_step
+from oirrt3d.planners.base import Planner, check_first_tree_options, default_step
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 
@@ -71,6 +71,13 @@ class InformedRRTOptions:
         With RRT-Connect's first trees: half of RRT-Connect's targets from this valid-state
         sampler, which favours narrow passages (:mod:`oirrt3d.valid_states`); None (default):
         all uniform.
+    first_greedy_after : int or None
+        With RRT-Connect's first trees: from this iteration on, the tree whose turn it is grows
+        toward its target until it reaches it or is blocked, not one step (Kuffner & LaValle's
+        RRT-ConCon), in steps of ``first_greedy_step`` times ``step_size``; None (default):
+        never (their RRT-ExtCon, OMPL's RRTConnect).
+    first_greedy_step : float
+        The greedy phase's step as a multiple of ``step_size``, in ``(0, 1]`` (default 0.5).
     informed_cost : {"optimised", "planner"}
         With a path optimiser, whose cost bounds the informed set and the trees: the best
         optimised path's (``"optimised"``, the paper's framework, default) or the planner's own
@@ -90,6 +97,8 @@ class InformedRRTOptions:
     restart_on_improvement: bool = True
     first_tree: str = "rrt"
     first_sampler: str | None = None
+    first_greedy_after: int | None = None
+    first_greedy_step: float = 0.5
     informed_cost: str = "optimised"
     batched_targets: bool = True
 
@@ -104,9 +113,7 @@ class InformedRRTOptions:
             raise ValueError(f"tree_iterations: expected a positive integer, got {self.tree_iterations!r}")
         if self.max_time_per_tree is not None and not self.max_time_per_tree > 0:
             raise ValueError(f"max_time_per_tree: expected a positive number, got {self.max_time_per_tree!r}")
-        if self.first_tree not in FIRST_TREES:
-            raise ValueError(f"first_tree: expected one of {FIRST_TREES}, got {self.first_tree!r}")
-        check_first_sampler(self.first_sampler, self.first_tree)
+        check_first_tree_options(self.first_tree, self.first_sampler, self.first_greedy_after, self.first_greedy_step)
         if self.informed_cost not in INFORMED_COSTS:
             raise ValueError(f"informed_cost: expected one of {INFORMED_COSTS}, got {self.informed_cost!r}")
         if not isinstance(self.batched_targets, bool):
@@ -123,6 +130,8 @@ class InformedRRT(Planner):
         self.informed_cost = self.options.informed_cost
         self.step = self.options.step_size or default_step(problem)
         self.first_sampler = self.options.first_sampler
+        self.first_greedy_after = self.options.first_greedy_after
+        self.first_greedy_step = float(self.options.first_greedy_step)
         self.tree = Tree(self.space, problem.start)  # the current tree (a new one per tree grown)
         opts = self.options
         self.targets = self._targets(opts.goal_bias, self.step, opts.k, opts.batched_targets)

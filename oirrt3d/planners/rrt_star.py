@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from oirrt3d.planners.base import FIRST_TREES, Planner, check_first_sampler, default_step
+from oirrt3d.planners.base import Planner, check_first_tree_options, default_step
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 from oirrt3d.sampling import unit_ball_volume
@@ -56,6 +56,8 @@ class InformedRRTStarOptions:
         only once something grows from it or it is on a path between them), whose path then
         seeds the one tree.
     first_sampler : {None, "gaussian", "bridge", "obstacle"}
+    first_greedy_after : int or None
+    first_greedy_step : float
         As :class:`~oirrt3d.planners.rrt.InformedRRTOptions`'s.
     """
 
@@ -67,6 +69,8 @@ class InformedRRTStarOptions:
     batched_targets: bool = True
     first_tree: str = "rrt"
     first_sampler: str | None = None
+    first_greedy_after: int | None = None
+    first_greedy_step: float = 0.5
 
     def __post_init__(self) -> None:
         if self.step_size is not None and not (self.step_size > 0 and math.isfinite(self.step_size)):
@@ -81,9 +85,7 @@ class InformedRRTStarOptions:
             raise ValueError(f"prune_threshold: expected a number in [0, 1), got {self.prune_threshold!r}")
         if not isinstance(self.batched_targets, bool):
             raise ValueError(f"batched_targets: expected true or false, got {self.batched_targets!r}")
-        if self.first_tree not in FIRST_TREES:
-            raise ValueError(f"first_tree: expected one of {FIRST_TREES}, got {self.first_tree!r}")
-        check_first_sampler(self.first_sampler, self.first_tree)
+        check_first_tree_options(self.first_tree, self.first_sampler, self.first_greedy_after, self.first_greedy_step)
 
 
 class InformedRRTStar(Planner):
@@ -96,6 +98,8 @@ class InformedRRTStar(Planner):
         super().__init__(problem, optimiser)
         self.step = self.options.step_size or default_step(problem)
         self.first_sampler = self.options.first_sampler
+        self.first_greedy_after = self.options.first_greedy_after
+        self.first_greedy_step = float(self.options.first_greedy_step)
         self.tree = Tree(self.space, problem.start)
         self.targets = self._targets(self.options.goal_bias, self.step, 1, self.options.batched_targets)
         d = self.space.tangent_dimension
