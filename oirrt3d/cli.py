@@ -10,6 +10,7 @@ import argparse
 import json
 import logging
 import math
+import os
 import sys
 import time
 import traceback
@@ -422,9 +423,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         command = f"oirrt3d {args.command}"
         level = logging.WARNING if args.quiet else logging.DEBUG if args.verbose else logging.INFO
         logging.basicConfig(level=level, format="%(message)s", stream=sys.stderr, force=True)
-        return args.func(args)
+        status = args.func(args)
+        sys.stdout.flush()  # here, so that a reader gone away (``| head``) is caught below
+        return status
     except SystemExit as exc:  # --version and --help
         return int(exc.code or 0)
+    except BrokenPipeError:
+        # What was read was whole lines; the rest goes nowhere, and exit quietly as Python's
+        # documentation advises (without it, the interpreter's last flush fails again).
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except (SceneError, UsageError, ConfigError, DatabaseError, *_USER_FILE_ERRORS) as exc:
         print(f"{command}: error: {exc}", file=sys.stderr)
         return 2

@@ -1,4 +1,5 @@
 import json
+import os
 import subprocess
 import sys
 
@@ -108,6 +109,17 @@ def test_plan_with_an_optimiser_and_list_planners(tmp_path):
         "default for a rigid body (se2, se3, r3-so2): WP OIB-RRT (lazy connect, planner cost) = --planner ib-rrt"
         " --optimiser wrapping --option first_tree=lazy-connect --option informed_cost=planner"
     )
+
+
+def test_a_reader_that_goes_away_is_not_a_crash():
+    """``oirrt3d planners | head -1``: the pipe closes before the output is written."""
+    read, write = os.pipe()
+    os.close(read)
+    with os.fdopen(write, "w") as closed:
+        r = subprocess.run(
+            [sys.executable, "-m", "oirrt3d", "planners"], stdout=closed, stderr=subprocess.PIPE, text=True, timeout=300
+        )
+    assert r.returncode == 1 and r.stderr == ""
 
 
 def test_plan_names_the_default_it_chose_for_the_space():
