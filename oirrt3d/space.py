@@ -702,6 +702,8 @@ class CompoundSpace(StateSpace):
     """``(component, weight, slice of the state)`` of each component."""
     slices: tuple[slice, ...]
     tangent_slices: tuple[slice, ...]
+    fused: bool
+    _se3: bool  # fused, and the components are R^3 then SO(3)
 
     def __init__(
         self, components: Sequence[StateSpace], weights: Sequence[float] | None = None, fused: bool = True

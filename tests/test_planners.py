@@ -542,6 +542,7 @@ def test_the_default_is_chosen_by_the_space(scene_cache):
     assert default_for(None) is DEFAULT
     easy, default = scene_cache("Easy"), scene_cache("default")
     assert make_planner(easy).options.first_tree == "lazy-connect"
+    assert make_planner(easy).options.first_greedy_after == 3000
     assert make_planner(default).options.first_tree == "connect"
     # options given take precedence over the space's default; a named planner is left as it is
     assert make_planner(easy, first_tree="connect").options.first_tree == "connect"

@@ -5,8 +5,9 @@ run the default for the problem's space (:func:`default_for`): WP OIB-RRT with t
 cost as the informed bound and RRT-Connect's two trees for the first path, the best of our
 configurations in the side-by-side studies with OMPL (docs/performance.md). For a rigid body
 (SE(2), SE(3), R^3 x SO(2): :data:`RIGID_BODY_DEFAULT`) the first trees check their segments
-lazily; everywhere else (:data:`DEFAULT`: points and spheres in R^n, arms) they check each
-segment as it grows. The paper's plain IB-RRT is ``planner="ib-rrt"``.
+lazily and turn greedy after 3000 iterations; everywhere else (:data:`DEFAULT`: points and
+spheres in R^n, arms) they check each segment as it grows. The paper's plain IB-RRT is
+``planner="ib-rrt"``.
 """
 
 from __future__ import annotations
@@ -61,15 +62,18 @@ DEFAULT = Recommended(
 RIGID_BODY_DEFAULT = Recommended(
     "ib-rrt",
     "wrapping",
-    {"first_tree": "lazy-connect", "informed_cost": "planner"},
-    "WP OIB-RRT (lazy connect, planner cost)",
+    {"first_tree": "lazy-connect", "first_greedy_after": 3000, "informed_cost": "planner"},
+    "WP OIB-RRT (lazy connect, greedy after 3000, planner cost)",
 )
 """What runs when no planner is named for a rigid body (:func:`oirrt3d.space.is_rigid_body`).
 
 A rigid body's segment check is many clearance queries (conservative advancement), and most of
 the first trees' segments never join a path: checking them only when a node grows a child or a
 path forms found the first path sooner on the hard OMPL.app problems. A point's or sphere's
-segment is one capsule query, so R^n keeps the plain trees.
+segment is one capsule query, so R^n keeps the plain trees. After 3000 iterations without a path
+(about a second of an SE(3) problem) both trees grow greedily in half steps, which found the
+first path about twice as often by 10 s on the hard problems and leaves the quick ones as they
+were.
 """
 
 
@@ -163,8 +167,9 @@ def plan(
     scene_or_problem : Scene or Problem
     planner : {"ib-rrt", "ikn-rrt", "i-rrt-star"}, optional
         Default: :func:`default_for` the problem's space (WP OIB-RRT, ``first_tree="connect"``,
-        or ``"lazy-connect"`` for a rigid body, and ``informed_cost="planner"``; ``optimiser`` and
-        ``options`` given with it replace its parts).
+        or ``"lazy-connect"`` with ``first_greedy_after=3000`` for a rigid body, and
+        ``informed_cost="planner"``; ``optimiser`` and ``options`` given with it replace its
+        parts).
     time_limit : float, optional
         Seconds; default 5 when no ``max_iterations`` is given.
     max_iterations : int, optional

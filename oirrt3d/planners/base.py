@@ -8,6 +8,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
@@ -418,7 +419,7 @@ class Planner:
         kind = self.first_sampler
         near = None if kind is None else ValidStateSampler(self.space, self.checker.is_valid, kind, self.step)
         greedy_after = math.inf if self.first_greedy_after is None else self.first_greedy_after
-        step, grow_steps = self.step, 1
+        step, grow_steps = self.step, cast(int | None, 1)  # the grow tree's steps (None: greedy)
         while not self._done():
             if not len(samples):
                 samples = self.space.sample_uniform(self.rng, 64)
