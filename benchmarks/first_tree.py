@@ -30,11 +30,18 @@ from oirrt3d.planners.base import FIRST_TREES
 PROBLEMS = ("Home", "Apartment", "cubicles", "Easy", "alpha-1.5")
 
 
-def one(job: tuple[str, str, int, float]) -> tuple[str, str, int, float, dict[str, float]]:
+Variant = tuple[str, int | None]  # first_tree, first_greedy_after
+
+
+def label(variant: Variant) -> str:
+    tree, after = variant
+    return tree if after is None else f"{tree} greedy after {after}"
+
+
+def one(job: tuple[str, Variant, int, float]) -> tuple[str, Variant, int, float, dict[str, float]]:
     problem, variant, seed, limit = job
-    tree, _, after = variant.partition(" greedy after ")
-    greedy = {"first_greedy_after": int(after)} if after else {}
-    planner = make_planner(scene_for(problem), "ib-rrt", first_tree=tree, **greedy)
+    tree, after = variant
+    planner = make_planner(scene_for(problem), "ib-rrt", first_tree=tree, first_greedy_after=after)
     result = planner.solve(time_limit=limit, seed=seed, stop_when_solved=True)
     return problem, variant, seed, result.first_solution_time, result.stats
 
@@ -51,10 +58,11 @@ def main() -> None:
     )
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     args = parser.parse_args()
-    variants = list(args.trees) + [f"{t} greedy after {n}" for t in args.trees if t != "rrt" for n in args.greedy_after]
+    variants: list[Variant] = [(t, None) for t in args.trees]
+    variants += [(t, n) for t in args.trees if t != "rrt" for n in args.greedy_after]
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     jobs = [(p, v, seed, args.limit) for p in args.problems for seed in seeds for v in variants]
-    runs: dict[tuple[str, str], list[tuple[int, float, dict[str, float]]]] = {}
+    runs: dict[tuple[str, Variant], list[tuple[int, float, dict[str, float]]]] = {}
     with ProcessPoolExecutor(args.workers) as pool:
         for problem, tree, seed, first, stats in pool.map(one, jobs):
             runs.setdefault((problem, tree), []).append((seed, first, stats))
@@ -75,7 +83,7 @@ def main() -> None:
             solved = sum(math.isfinite(t) for t in times)
             seeds = " ".join("-" if not math.isfinite(t) else f"{t:.2f}" for t in times)
             print(
-                f"{problem:10s} {tree:29s} {f'{solved}/{len(rows)}':>7s} {float(run_median(times)):9.2f}"
+                f"{problem:10s} {label(tree):29s} {f'{solved}/{len(rows)}':>7s} {float(run_median(times)):9.2f}"
                 f" {motion:11.0f} {state:10.0f} {cuts:5.0f} {rate:6.0f}  {seeds}"
             )
 

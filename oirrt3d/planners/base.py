@@ -8,7 +8,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import cast
+from typing import Protocol, cast
 
 import numpy as np
 
@@ -71,28 +71,50 @@ def new_seed() -> int:
     return secrets.randbelow(2**31)
 
 
-def check_first_tree_options(
-    first_tree: str, first_sampler: str | None, first_greedy_after: int | None, first_greedy_step: float
-) -> None:
+class FirstTreeOptions(Protocol):
+    """What :meth:`Planner._connect` reads of a planner's options (both planners' have them)."""
+
+    @property
+    def first_tree(self) -> str:
+        """One of :data:`FIRST_TREES`."""
+        ...
+
+    @property
+    def first_sampler(self) -> str | None:
+        """A valid-state sampler for half the targets, or None."""
+        ...
+
+    @property
+    def first_greedy_after(self) -> int | None:
+        """The iteration the greedy phase starts at, or None."""
+        ...
+
+    @property
+    def first_greedy_step(self) -> float:
+        """The greedy phase's step as a multiple of the planner's."""
+        ...
+
+
+def check_first_tree_options(options: FirstTreeOptions) -> None:
     """Refuse first-tree options a planner cannot run: a ``first_tree`` that is not in
     :data:`FIRST_TREES`, a ``first_sampler`` that is no
     :data:`~oirrt3d.valid_states.VALID_STATE_SAMPLERS` kind, a ``first_greedy_after`` that is
     not a count of iterations, a ``first_greedy_step`` outside ``(0, 1]``, and a sampler or a
     greedy phase without RRT-Connect's first trees (the only ones that use them).
     """
+    first_tree, first_sampler = options.first_tree, options.first_sampler
+    after, step = options.first_greedy_after, options.first_greedy_step
     if first_tree not in FIRST_TREES:
         raise ValueError(f"first_tree: expected one of {FIRST_TREES}, got {first_tree!r}")
     if first_sampler is not None and first_sampler not in VALID_STATE_SAMPLERS:
         raise ValueError(f"first_sampler: expected one of {VALID_STATE_SAMPLERS} or None, got {first_sampler!r}")
-    after = first_greedy_after
     if after is not None and (isinstance(after, bool) or not isinstance(after, (int, np.integer)) or after < 0):
         raise ValueError(f"first_greedy_after: expected a number of iterations >= 0 or None, got {after!r}")
-    step = first_greedy_step
     if isinstance(step, bool) or not isinstance(step, (int, float)) or not 0 < step <= 1:
         raise ValueError(f"first_greedy_step: expected a number in (0, 1], got {step!r}")
     if first_tree in ("connect", "lazy-connect"):
         return
-    for name, value in (("first_sampler", first_sampler), ("first_greedy_after", first_greedy_after)):
+    for name, value in (("first_sampler", first_sampler), ("first_greedy_after", after)):
         if value is not None:
             raise ValueError(f"{name}: needs first_tree='connect' or 'lazy-connect', got first_tree={first_tree!r}")
 
@@ -153,9 +175,6 @@ class Planner:
     _run: _Run  # the solve in progress (or the last one)
     tree: Tree  # the current tree, set by the subclass
     step: float  # the steering step, set by the subclass
-    first_sampler: str | None = None  # RRT-Connect's valid-state sampler, set by the subclass
-    first_greedy_after: int | None = None  # RRT-Connect's greedy phase, set by the subclass
-    first_greedy_step = 0.5  # its step as a multiple of ``step``, set by the subclass
     informed_cost = "optimised"  # or "planner"; see best_cost
 
     def __init__(self, problem: Problem, optimiser=None) -> None:
@@ -392,16 +411,18 @@ class Planner:
         )
 
     # ------------------------------------------------------------------ RRT-Connect's first path
-    def _connect(self, lazy: bool = False) -> np.ndarray | None:
+    def _connect(self, options: FirstTreeOptions) -> np.ndarray | None:
         """RRT-Connect (Kuffner & LaValle 2000): grow a start tree and a goal tree in turns until
         they meet, offer their path as a solution and return it; None when the run ended first.
         Each extends one step toward a uniform sample, then the other is grown straight toward
         the new node until it reaches it or is blocked. From iteration
-        :attr:`first_greedy_after` on (the greedy phase) the first also grows until it reaches
-        its sample or is blocked (their RRT-ConCon), both in steps of :attr:`first_greedy_step`
-        times the planner's. The start tree becomes ``self.tree``.
+        ``options.first_greedy_after`` on (the greedy phase) the first also grows until it
+        reaches its sample or is blocked (their RRT-ConCon), both in steps of
+        ``options.first_greedy_step`` times the planner's; ``options.first_sampler`` draws half
+        the targets near obstacles. The start tree becomes ``self.tree``.
 
-        ``lazy``: a new segment passes on state checks at :data:`LAZY_PROBES` alone. The
+        ``options.first_tree == "lazy-connect"``: a new segment passes on state checks at
+        :data:`LAZY_PROBES` alone. The
         checker's motion check comes later, for the segments between a node and the root before
         the node grows a child, and for those of a path when the trees meet. The first that fails
         loses its end node and the nodes below it (at most the chain of one connect step), and
@@ -411,14 +432,15 @@ class Planner:
         problem, run = self.problem, self._run
         trees = (Tree(self.space, problem.start), Tree(self.space, problem.goal))
         # Per tree, the nodes whose segment from their parent is not certified yet.
+        lazy = options.first_tree == "lazy-connect"
         unchecked: tuple[set[int], set[int]] | None = (set(), set()) if lazy else None
         self.tree = trees[0]  # the one progress reports show
         run.trees += 1
         self._tree_reset()
         samples = np.empty((0, self.space.dimension))
-        kind = self.first_sampler
+        kind, after = options.first_sampler, options.first_greedy_after
         near = None if kind is None else ValidStateSampler(self.space, self.checker.is_valid, kind, self.step)
-        greedy_after = math.inf if self.first_greedy_after is None else self.first_greedy_after
+        greedy_after = math.inf if after is None else after
         step, grow_steps = self.step, cast(int | None, 1)  # the grow tree's steps (None: greedy)
         while not self._done():
             if not len(samples):
@@ -428,7 +450,7 @@ class Planner:
                 found = near.sample(self.rng)
                 q = q if found is None else found
             if run.iterations == greedy_after:
-                step, grow_steps = self.step * self.first_greedy_step, None
+                step, grow_steps = self.step * options.first_greedy_step, None
             turn = run.iterations % 2
             grow, other = trees[turn], trees[1 - turn]
             run.iterations += 1

@@ -113,7 +113,7 @@ class InformedRRTOptions:
             raise ValueError(f"tree_iterations: expected a positive integer, got {self.tree_iterations!r}")
         if self.max_time_per_tree is not None and not self.max_time_per_tree > 0:
             raise ValueError(f"max_time_per_tree: expected a positive number, got {self.max_time_per_tree!r}")
-        check_first_tree_options(self.first_tree, self.first_sampler, self.first_greedy_after, self.first_greedy_step)
+        check_first_tree_options(self)
         if self.informed_cost not in INFORMED_COSTS:
             raise ValueError(f"informed_cost: expected one of {INFORMED_COSTS}, got {self.informed_cost!r}")
         if not isinstance(self.batched_targets, bool):
@@ -129,9 +129,6 @@ class InformedRRT(Planner):
         super().__init__(problem, optimiser)
         self.informed_cost = self.options.informed_cost
         self.step = self.options.step_size or default_step(problem)
-        self.first_sampler = self.options.first_sampler
-        self.first_greedy_after = self.options.first_greedy_after
-        self.first_greedy_step = float(self.options.first_greedy_step)
         self.tree = Tree(self.space, problem.start)  # the current tree (a new one per tree grown)
         opts = self.options
         self.targets = self._targets(opts.goal_bias, self.step, opts.k, opts.batched_targets)
@@ -146,7 +143,7 @@ class InformedRRT(Planner):
         opts, run = self.options, self._run
         tree_iterations = opts.tree_iterations
         if opts.first_tree != "rrt":
-            self._connect(lazy=opts.first_tree == "lazy-connect")
+            self._connect(opts)
             if tree_iterations is None:
                 tree_iterations = max(500, 2 * run.iterations)
         while not self._done():

@@ -85,7 +85,7 @@ class InformedRRTStarOptions:
             raise ValueError(f"prune_threshold: expected a number in [0, 1), got {self.prune_threshold!r}")
         if not isinstance(self.batched_targets, bool):
             raise ValueError(f"batched_targets: expected true or false, got {self.batched_targets!r}")
-        check_first_tree_options(self.first_tree, self.first_sampler, self.first_greedy_after, self.first_greedy_step)
+        check_first_tree_options(self)
 
 
 class InformedRRTStar(Planner):
@@ -97,9 +97,6 @@ class InformedRRTStar(Planner):
         self.options = options or InformedRRTStarOptions()
         super().__init__(problem, optimiser)
         self.step = self.options.step_size or default_step(problem)
-        self.first_sampler = self.options.first_sampler
-        self.first_greedy_after = self.options.first_greedy_after
-        self.first_greedy_step = float(self.options.first_greedy_step)
         self.tree = Tree(self.space, problem.start)
         self.targets = self._targets(self.options.goal_bias, self.step, 1, self.options.batched_targets)
         d = self.space.tangent_dimension
@@ -127,7 +124,7 @@ class InformedRRTStar(Planner):
         self._goal_nodes: list[int] = []
         self._pruned_at = math.inf
         if self.options.first_tree != "rrt":
-            path = self._connect(lazy=self.options.first_tree == "lazy-connect")
+            path = self._connect(self.options)
             if path is None:
                 return
             self._seed(path)
