@@ -11,7 +11,7 @@ import pytest
 
 from oirrt3d.benchmark.config import ConfigError, load_config
 from oirrt3d.benchmark.database import RUN_COLUMNS, DatabaseError, load_run, open_database
-from oirrt3d.benchmark.report import median_ratio_interval, read_experiment, write_report
+from oirrt3d.benchmark.report import median_ratio_interval, read_experiment, run_median, write_report
 from oirrt3d.benchmark.runner import run_benchmark
 from oirrt3d.loader import load_scene
 from oirrt3d.problem import verify_path
@@ -309,7 +309,7 @@ def test_vs_ompl_sets_the_named_configuration_against_ompls(small, tmp_path):
         return [[c.strip() for c in row] for row in rows]
 
     conn = sqlite3.connect(db)
-    costs = {p.name: float(np.median(p.costs_by(0.3))) for p in read_experiment(conn, 1)}
+    costs = {p.name: float(run_median(p.costs_by(0.3))) for p in read_experiment(conn, 1)}  # vs_ompl.py's median
     conn.close()
     ours = min(("RS OIB-RRT", "I-RRT* (radius)"), key=lambda name: (costs[name], name))
     other = ({"RS OIB-RRT", "I-RRT* (radius)"} - {ours}).pop()
