@@ -467,6 +467,32 @@ def test_the_greedy_phase_of_the_first_trees(tree):
             make_planner(problem, planner, first_greedy_after=10)
 
 
+@pytest.mark.parametrize("tree, seed", [("rrt", 3), ("lazy-connect", 7)])  # first paths after 500 iterations
+def test_the_later_trees_budget_is_a_multiple_of_the_first_paths_iterations(tree, seed):
+    """A tree may go ``tree_iterations_factor`` times the iterations the first path took (at
+    least 500) without improving before a new one starts; a bigger budget, fewer trees."""
+    slit = [(np.array([4.9, -1.0]), np.array([5.1, 4.8])), (np.array([4.9, 5.2]), np.array([5.1, 11.0]))]
+    problem = Problem.from_functions(
+        [0, 0], [10, 10], [1, 1], [9, 9], lambda q: True, lambda a, b: not any(segment_hits_box(a, b, *w) for w in slit)
+    )
+
+    def run(iterations, stop=False, **options):
+        p = make_planner(problem, "ib-rrt", first_tree=tree, **options)
+        return p.solve(max_iterations=iterations, seed=seed, stop_when_solved=stop)
+
+    first = run(100000, stop=True).stats["iterations"]
+    assert first > 500
+    total = first + 30000
+    twice, same_twice = run(total), run(total, tree_iterations=2 * first)
+    assert twice.stats["trees"] == same_twice.stats["trees"] and np.array_equal(twice.path, same_twice.path)
+    five, same_five = run(total, tree_iterations_factor=5), run(total, tree_iterations=5 * first)
+    assert five.stats["trees"] == same_five.stats["trees"] and np.array_equal(five.path, same_five.path)
+    assert five.stats["trees"] < twice.stats["trees"]
+    for bad in (0, -1.0, math.inf, "5", True):
+        with pytest.raises(ValueError, match=f"tree_iterations_factor: expected a positive number, got {bad!r}"):
+            make_planner(problem, "ib-rrt", tree_iterations_factor=bad)
+
+
 @pytest.mark.parametrize("planner", ["ib-rrt", "i-rrt-star"])
 def test_lazy_rrt_connect_on_a_rigid_body(scene_cache, planner):
     """In SE(3) among meshes (OMPL.app's Easy) the lazy trees motion-check a fraction of the

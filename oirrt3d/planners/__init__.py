@@ -62,8 +62,8 @@ DEFAULT = Recommended(
 RIGID_BODY_DEFAULT = Recommended(
     "ib-rrt",
     "wrapping",
-    {"first_tree": "lazy-connect", "first_greedy_after": 3000, "informed_cost": "planner"},
-    "WP OIB-RRT (lazy connect, greedy after 3000, planner cost)",
+    {"first_tree": "lazy-connect", "first_greedy_after": 3000, "tree_iterations_factor": 5, "informed_cost": "planner"},
+    "WP OIB-RRT (lazy connect, greedy after 3000, 5x tree budget, planner cost)",
 )
 """What runs when no planner is named for a rigid body (:func:`oirrt3d.space.is_rigid_body`).
 
@@ -73,7 +73,9 @@ path forms found the first path sooner on the hard OMPL.app problems. A point's 
 segment is one capsule query, so R^n keeps the plain trees. After 3000 iterations without a path
 (about a second of an SE(3) problem) both trees grow greedily in half steps, which found the
 first path about twice as often by 10 s on the hard problems and leaves the quick ones as they
-were.
+were. The later one-tree RRTs need more iterations than the two trees did, so a tree may go five
+times the first path's iterations without improving (twice in R^n), which shortened Home's paths
+by 60 s.
 """
 
 

@@ -54,8 +54,12 @@ class InformedRRTOptions:
     goal_bias : float
         Probability of sampling the goal.
     tree_iterations : int or None
-        Iterations a tree may go without improving the solution; default twice the iterations
-        the first tree needed, and at least 500.
+        Iterations a tree may go without improving the solution; default
+        ``tree_iterations_factor`` times the iterations the first path needed, and at least 500.
+    tree_iterations_factor : float
+        See ``tree_iterations`` (default 2). RRT-Connect's two trees find a path in fewer
+        iterations than the one-tree RRTs that follow them need, so a larger factor suits them
+        where the first path is hard (measured on OMPL.app's Home).
     max_time_per_tree : float or None
         The paper's limit, in seconds, on the same (off by default: a time limit makes runs with
         an iteration limit depend on the machine's speed).
@@ -93,6 +97,7 @@ class InformedRRTOptions:
     step_size: float | None = None
     goal_bias: float = 0.05
     tree_iterations: int | None = None
+    tree_iterations_factor: float = 2.0
     max_time_per_tree: float | None = None
     restart_on_improvement: bool = True
     first_tree: str = "rrt"
@@ -111,6 +116,9 @@ class InformedRRTOptions:
             raise ValueError(f"goal_bias: expected a number in [0, 1), got {self.goal_bias!r}")
         if self.tree_iterations is not None and (not isinstance(self.tree_iterations, int) or self.tree_iterations < 1):
             raise ValueError(f"tree_iterations: expected a positive integer, got {self.tree_iterations!r}")
+        factor = self.tree_iterations_factor
+        if isinstance(factor, bool) or not isinstance(factor, (int, float)) or not (0 < factor < math.inf):
+            raise ValueError(f"tree_iterations_factor: expected a positive number, got {factor!r}")
         if self.max_time_per_tree is not None and not self.max_time_per_tree > 0:
             raise ValueError(f"max_time_per_tree: expected a positive number, got {self.max_time_per_tree!r}")
         check_first_tree_options(self)
@@ -145,7 +153,7 @@ class InformedRRT(Planner):
         if opts.first_tree != "rrt":
             self._connect(opts)
             if tree_iterations is None:
-                tree_iterations = max(500, 2 * run.iterations)
+                tree_iterations = self._budget(run.iterations)
         while not self._done():
             self.tree = Tree(self.space, self.problem.start)
             run.trees += 1
@@ -158,7 +166,7 @@ class InformedRRT(Planner):
                     limit = min(limit, tree_iterations - (run.iterations - born_iteration) - 1)
                 improved = self._iterate(limit)
                 if improved and not solved_before and tree_iterations is None:
-                    tree_iterations = max(500, 2 * (run.iterations - born_iteration))
+                    tree_iterations = self._budget(run.iterations - born_iteration)
                 if improved and opts.restart_on_improvement:
                     break
                 if self.best_cost < math.inf:
@@ -167,6 +175,10 @@ class InformedRRT(Planner):
                         break
                     if opts.max_time_per_tree is not None and self._elapsed() - born_time >= opts.max_time_per_tree:
                         break
+
+    def _budget(self, first_iterations: int) -> int:
+        """The default ``tree_iterations`` after a first path that took ``first_iterations``."""
+        return max(500, math.ceil(self.options.tree_iterations_factor * first_iterations))
 
     def _iterate(self, limit: int = 0) -> bool:
         """One iteration of Alg. 3's ``growInformedRRT``: an informed sample, then
