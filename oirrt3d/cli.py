@@ -213,7 +213,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 def _cmd_planners(args: argparse.Namespace) -> int:
     for label, default in (("default", DEFAULT), ("default for a rigid body (se2, se3, r3-so2)", RIGID_BODY_DEFAULT)):
-        options = " ".join(f"--option {k}={v}" for k, v in default.options.items())
+        options = " ".join(
+            [f"--option {k}={v}" for k, v in default.options.items()]
+            + [f"--optimiser-option {k}={v}" for k, v in default.optimiser_options.items()]
+        )
         print(f"{label}: {default.name} = --planner {default.planner} --optimiser {default.optimiser} {options}")
     for planner, optimiser, name in planner_names():
         flags = f"--planner {planner}" + (f" --optimiser {optimiser}" if optimiser else "")

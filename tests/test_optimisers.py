@@ -170,6 +170,24 @@ def test_pruning_reaches_its_fixed_point(scene_cache):
     assert not any(scene.check_motion(p[i], p[i + 2]) for i in range(len(p) - 2))
 
 
+def test_wrapping_with_prune_first_wraps_the_pruned_path(scene_cache):
+    """``prune_first`` is path pruning, then the wrapping process on what is left: the same path
+    as the two optimisers in a row, and on a densely sampled path fewer segment checks than
+    wrapping alone (the nodes a pruning removes are not pulled first)."""
+    scene = scene_cache("forest")
+    path = discretise(scene.problem, plan(scene, "ib-rrt", max_iterations=500, seed=4).path, 0.5)
+    both = optimise(scene, path, "wrapping", prune_first=True)
+    check(scene.problem, path, both)
+    in_a_row = optimise(scene, optimise(scene, path, "pruning").path, "wrapping")
+    assert np.array_equal(both.path, in_a_row.path)
+    plain = optimise(scene, path, "wrapping")
+    check(scene.problem, path, plain)
+    assert both.motion_checks < plain.motion_checks
+    assert np.array_equal(optimise(scene, path, "wrapping", prune_first=False).path, plain.path)
+    with pytest.raises(ValueError, match="prune_first: expected True or False, got 'yes'"):
+        optimise(scene, path, "wrapping", prune_first="yes")
+
+
 def test_random_shortcut_improves_with_more_budget(scene_cache):
     scene = scene_cache("default")
     path = plan(scene, "ib-rrt", max_iterations=300, seed=2).path

@@ -573,5 +573,11 @@ def test_the_default_is_chosen_by_the_space(scene_cache):
     # options given take precedence over the space's default; a named planner is left as it is
     assert make_planner(easy, first_tree="connect").options.first_tree == "connect"
     assert make_planner(easy, "ib-rrt").options.first_tree == "rrt"
+    # the default's optimiser options go with its optimiser only, under those given
+    assert make_planner(easy).optimiser.options == {"prune_first": True}
+    assert make_planner(default).optimiser.options == {}
+    assert make_planner(easy, optimiser="shortcut").optimiser.options == {}
+    assert make_planner(easy, optimiser_options={"prune_first": False}).optimiser.options == {"prune_first": False}
+    assert make_planner(easy, "ib-rrt", "wrapping").optimiser.options == {}
     result = make_planner(easy).solve(max_iterations=300, seed=1)
     assert result.planner == "WP OIB-RRT" and "lazy_cuts" in result.stats

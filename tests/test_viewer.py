@@ -569,9 +569,14 @@ def test_every_planner_name_is_offered_and_options_parse():
     assert next(iter(NAMES)) == DEFAULT_LABEL
     # the default entry is the space's default, the others are what they say
     box = ConfigurationSpace([0, 0, 0], [1, 1, 1])
-    assert picked(DEFAULT_LABEL, box) == ("ib-rrt", "wrapping", DEFAULT.options)
-    assert picked(DEFAULT_LABEL, se3_space([0, 0, 0], [1, 1, 1])) == ("ib-rrt", "wrapping", RIGID_BODY_DEFAULT.options)
-    assert picked("RS OI-RRT*", box) == ("i-rrt-star", "shortcut", {})
+    assert picked(DEFAULT_LABEL, box) == ("ib-rrt", "wrapping", DEFAULT.options, {})
+    assert picked(DEFAULT_LABEL, se3_space([0, 0, 0], [1, 1, 1])) == (
+        "ib-rrt",
+        "wrapping",
+        RIGID_BODY_DEFAULT.options,
+        {"prune_first": True},
+    )
+    assert picked("RS OI-RRT*", box) == ("i-rrt-star", "shortcut", {}, {})
     assert parse_options(" eps=1e-4, constraints = equality ") == {"eps": 1e-4, "constraints": "equality"}
     assert parse_options("") == {}
     # the page reads options as the command line does: dashes, bare words, commas inside values

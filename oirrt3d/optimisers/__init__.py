@@ -30,7 +30,7 @@ OPTIMISERS = {"pruning": "PP", "shortcut": "RS", "wrapping": "WP", "gradient": "
 _OPTIONS = {
     "pruning": set(),
     "shortcut": {"time_budget", "max_attempts", "max_checks", "resolution", "budget_scale"},
-    "wrapping": {"tolerance", "rel_tol", "max_passes"},
+    "wrapping": {"tolerance", "rel_tol", "max_passes", "prune_first"},
     "gradient": {"alpha_init", "eps", "max_iterations", "bisections", "constraints", "waypoints"},
 }
 
@@ -48,6 +48,8 @@ def _check(name: str, options: dict) -> None:
     budgets = sorted({"time_budget", "max_attempts", "max_checks"} & set(options))
     if budgets and scale != 1.0:
         raise ValueError(f"budget_scale: scales the regressed budget, so not with {budgets[0]}")
+    if not isinstance(options.get("prune_first", False), bool):
+        raise ValueError(f"prune_first: expected True or False, got {options['prune_first']!r}")
     check_waypoints(options.get("waypoints"))
 
 

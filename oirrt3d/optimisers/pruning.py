@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -25,16 +26,24 @@ def prune(problem: Problem, path, deadline: float = math.inf, listener: PathList
 
     def body(P: np.ndarray, clock: Deadline) -> tuple[np.ndarray, int]:
         nodes = list(P)
-        check = problem.checker.check_motion
-        i = steps = 0
-        while i + 2 < len(nodes) and not clock.passed():
-            steps += 1
-            if check(nodes[i], nodes[i + 2]):
-                del nodes[i + 1]
-                i = max(i - 1, 0)
-                clock.offer(lambda: np.array(nodes))
-            else:
-                i += 1
+        steps = collapse(nodes, problem.checker.check_motion, clock)
         return np.array(nodes), steps
 
     return run(problem, path, body, deadline, listener)
+
+
+def collapse(nodes: list, check: Callable[[np.ndarray, np.ndarray], bool], clock: Deadline) -> int:
+    """Path pruning in place on ``nodes`` (a list of (n,) float states): the loop of :func:`prune`,
+    also the wrapping process's first step with ``prune_first``. Offers each shorter path to
+    ``clock``; returns the number of segment checks.
+    """
+    i = steps = 0
+    while i + 2 < len(nodes) and not clock.passed():
+        steps += 1
+        if check(nodes[i], nodes[i + 2]):
+            del nodes[i + 1]
+            i = max(i - 1, 0)
+            clock.offer(lambda: np.array(nodes))
+        else:
+            i += 1
+    return steps

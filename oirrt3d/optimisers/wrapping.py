@@ -18,6 +18,12 @@ free segment is free along it as along a straight line. Pulling alone stalls onc
 on an obstacle's corner away from its nodes; sliding then carries the node onto the corner, which
 is what wraps the path tightly around it. Passes repeat until one shortens the path by less than
 ``rel_tol``.
+
+With ``prune_first``, path pruning (:func:`~oirrt3d.optimisers.pruning.prune`) runs before the
+first pass, as in the two-step description (remove the redundant nodes, then wrap the rest): a
+node that a later shortcut removes is then not pulled first. A first path of RRT-Connect has many
+such nodes (Home: 56-88 nodes, 20-21 after pruning), and a pull near contact costs dozens of
+segment checks where a removal costs one.
 """
 
 from __future__ import annotations
@@ -27,6 +33,7 @@ import math
 import numpy as np
 
 from oirrt3d.optimisers.base import Deadline, OptimiseResult, PathListener, run
+from oirrt3d.optimisers.pruning import collapse
 from oirrt3d.problem import Problem
 
 
@@ -38,6 +45,7 @@ def wrap(
     rel_tol: float = 1e-3,
     max_passes: int = 10,
     listener: PathListener | None = None,
+    prune_first: bool = False,
 ) -> OptimiseResult:
     """Wrap a path onto the obstacles; see the module docstring.
 
@@ -55,6 +63,8 @@ def wrap(
     max_passes : int
     listener : callable, optional
         Gets ``(path, cost)`` for shorter paths along the way (:class:`~oirrt3d.optimisers.base.Deadline`).
+    prune_first : bool
+        Prune the path before the first pass (see the module docstring; default False).
     """
     space, check = problem.space, problem.checker.check_motion
     delta = tolerance if tolerance is not None else 1e-3 * space.extent
@@ -92,6 +102,8 @@ def wrap(
 
     def body(P: np.ndarray, clock: Deadline) -> tuple[np.ndarray, int]:
         nodes = list(P)
+        if prune_first:
+            collapse(nodes, check, clock)
         passes = 0
         while passes < max_passes:
             passes += 1

@@ -43,12 +43,16 @@ class Recommended:
         Planner options; any given alongside take precedence.
     name : str
         How lists and pickers show it.
+    optimiser_options : dict
+        Options of its optimiser, used when that optimiser runs; any given alongside take
+        precedence.
     """
 
     planner: str
     optimiser: str
     options: dict
     name: str
+    optimiser_options: dict = dataclasses.field(default_factory=dict)
 
 
 DEFAULT = Recommended(
@@ -63,7 +67,8 @@ RIGID_BODY_DEFAULT = Recommended(
     "ib-rrt",
     "wrapping",
     {"first_tree": "lazy-connect", "first_greedy_after": 3000, "tree_iterations_factor": 5, "informed_cost": "planner"},
-    "WP OIB-RRT (lazy connect, greedy after 3000, 5x tree budget, planner cost)",
+    "WP OIB-RRT (lazy connect, greedy after 3000, 5x tree budget, prune first, planner cost)",
+    {"prune_first": True},
 )
 """What runs when no planner is named for a rigid body (:func:`oirrt3d.space.is_rigid_body`).
 
@@ -75,7 +80,8 @@ segment is one capsule query, so R^n keeps the plain trees. After 3000 iteration
 first path about twice as often by 10 s on the hard problems and leaves the quick ones as they
 were. The later one-tree RRTs need more iterations than the two trees did, so a tree may go five
 times the first path's iterations without improving (twice in R^n), which shortened Home's paths
-by 60 s.
+by 60 s. The wrapping prunes each path before it pulls nodes (``prune_first``), which shortens
+the first paths of Home and Apartment sooner.
 """
 
 
@@ -87,15 +93,23 @@ def default_for(space: StateSpace | None) -> Recommended:
 
 
 def resolve_default(
-    planner: str | None, optimiser: str | None, options: dict[str, Any], space: StateSpace | None = None
-) -> tuple[str, str | None, dict[str, Any]]:
-    """``(planner, optimiser, options)`` with :func:`default_for` ``space`` filled in when
-    ``planner`` is None: its optimiser unless another is given, its options under those given.
+    planner: str | None,
+    optimiser: str | None,
+    options: dict[str, Any],
+    space: StateSpace | None = None,
+    optimiser_options: dict[str, Any] | None = None,
+) -> tuple[str, str | None, dict[str, Any], dict[str, Any]]:
+    """``(planner, optimiser, options, optimiser_options)`` with :func:`default_for` ``space``
+    filled in when ``planner`` is None: its optimiser unless another is given, its options under
+    those given, and its optimiser's options under those given when its optimiser runs.
     """
+    optimiser_options = dict(optimiser_options or {})
     if planner is not None:
-        return planner, optimiser, options
+        return planner, optimiser, options, optimiser_options
     default = default_for(space)
-    return default.planner, optimiser or default.optimiser, {**default.options, **options}
+    if optimiser in (None, default.optimiser):
+        optimiser_options = {**default.optimiser_options, **optimiser_options}
+    return default.planner, optimiser or default.optimiser, {**default.options, **options}, optimiser_options
 
 
 def _options(cls, name: str, options: dict):
@@ -121,7 +135,9 @@ def make_planner(
     may be queried, or planned on by other planners, from other threads meanwhile.
     """
     problem = as_problem(problem)
-    planner, optimiser, options = resolve_default(planner, optimiser, options, problem.space)
+    planner, optimiser, options, optimiser_options = resolve_default(
+        planner, optimiser, options, problem.space, optimiser_options
+    )
     if planner not in PLANNERS:
         raise ValueError(f"planner: expected one of {', '.join(PLANNERS)}, got {planner!r}")
     problem = problem.with_checker(problem.checker.clone())

@@ -53,8 +53,10 @@ NAMES.update({name: (planner, optimiser, {}) for planner, optimiser, name in pla
 fifteen, each ``(planner, optimiser, options)``."""
 
 
-def picked(label: str, space: StateSpace) -> tuple[str, str | None, dict]:
-    """``(planner, optimiser, options)`` that the picker's ``label`` runs on a scene in ``space``."""
+def picked(label: str, space: StateSpace) -> tuple[str, str | None, dict, dict]:
+    """``(planner, optimiser, options, optimiser_options)`` that the picker's ``label`` runs on a
+    scene in ``space``.
+    """
     return resolve_default(*NAMES[label], space)
 
 
@@ -311,7 +313,7 @@ class Session:
             if reason:
                 self.set_status(f"the {key} is **{reason}**: not planning")
                 return
-        planner, optimiser, preset = picked(self.planner_pick.value, self.scene.space)
+        planner, optimiser, preset, optimiser_preset = picked(self.planner_pick.value, self.scene.space)
         try:
             time_limit = read_number(self.time_limit.value, "time limit (s)", 0.0, MAX_SECONDS)
             text = self.iterations.value.strip()
@@ -331,7 +333,7 @@ class Session:
                 self._progress,
                 self._done,
                 interval=self.progress_interval,
-                optimiser_options=options,
+                optimiser_options={**optimiser_preset, **options},
                 planner_options=planner_options,
                 max_iterations=iterations,
             )
