@@ -129,6 +129,30 @@ def test_a_killed_benchmark_resumes_exactly(small, tmp_path):
     assert f"{24 - len(done)} runs done now" in out.stdout
 
 
+def test_a_planner_added_later_joins_the_database(tmp_path):
+    """A config with more planners (the same name, seed, limit and interval) runs only the new
+    planner's runs into an existing database and leaves the stored runs as they were."""
+    head = 'name = "grow"\ntime_limit = 0.3\nruns = 2\nseed = 3\nprogress_interval = 0.1\nscenes = ["default"]\n'
+    first = '[[planners]]\nplanner = "ib-rrt"\n'
+    second = '[[planners]]\nplanner = "ib-rrt"\noptimiser = "pruning"\n'
+    (tmp_path / "one.toml").write_text(head + first)
+    (tmp_path / "two.toml").write_text(head + first + second)
+    db = str(tmp_path / "g.db")
+    assert run_benchmark(load_config(tmp_path / "one.toml"), db, workers=1, quiet=True)["done"] == 2
+    query = "SELECT c.name, r.run_index, r.seed, r.best_cost FROM runs r JOIN plannerConfigs c ON r.plannerid = c.id"
+    conn = sqlite3.connect(db)
+    before = sorted(conn.execute(query).fetchall())
+    conn.close()
+    two = load_config(tmp_path / "two.toml")
+    assert run_benchmark(two, db, workers=1, quiet=True) == {"runs": 2, "done": 2, "failed": 0}
+    conn = sqlite3.connect(db)
+    after = sorted(conn.execute(query).fetchall())
+    conn.close()
+    assert [r for r in after if r[0] == "IB-RRT"] == before
+    added = [r for r in after if r[0] == "PP OIB-RRT"]
+    assert [(r[1], r[2]) for r in added] == [(i, two.run_seed("default", "PP OIB-RRT", i)) for i in range(2)]
+
+
 @pytest.mark.slow
 def test_dask_local_cluster(small, tmp_path):
     pytest.importorskip("dask.distributed")
