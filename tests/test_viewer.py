@@ -252,6 +252,21 @@ def test_rigid_ends_have_rotation_handles_where_the_robot_turns(headless, scene_
     assert np.allclose(drawn_poses(session.ends.drawings["goal"])[:, :3, 3], robot.body_poses(q)[:, :3, 3])
 
 
+def test_the_default_entry_runs_the_spaces_default_with_its_optimiser_options(headless):
+    """On a rigid body the picker's Default runs the rigid-body default, whose wrapping prunes
+    first; an optimiser option typed on the page takes precedence."""
+    session = headless("piano")
+    session.iterations.value, session.seed.value, session.time_limit.value = "200", "1", "3600"
+    session.plan()
+    assert session.job.planner.options.first_tree == "lazy-connect"
+    assert session.job.planner.optimiser.options == {"prune_first": True}
+    finish(session)
+    session.optimiser_options.value = "prune_first=False"
+    session.plan()
+    assert session.job.planner.optimiser.options == {"prune_first": False}
+    finish(session)
+
+
 @pytest.mark.parametrize(("scene_name", "iterations"), [("default", "400"), ("piano", "400"), ("ur5_cell", "30")])
 def test_the_path_slider_and_play_move_the_robot_along_the_path(headless, scene_name, iterations):
     from oirrt3d.viewer.session import state_along
