@@ -5,9 +5,9 @@ run the default for the problem's space (:func:`default_for`): WP OIB-RRT with t
 cost as the informed bound and RRT-Connect's two trees for the first path, the best of our
 configurations in the side-by-side studies with OMPL (docs/performance.md). For a rigid body
 (SE(2), SE(3), R^3 x SO(2): :data:`RIGID_BODY_DEFAULT`) the first trees check their segments
-lazily and turn greedy after 3000 iterations; everywhere else (:data:`DEFAULT`: points and
-spheres in R^n, arms) they check each segment as it grows. The paper's plain IB-RRT is
-``planner="ib-rrt"``.
+lazily and turn greedy after 3000 iterations, and the wrapping prunes each path first;
+everywhere else (:data:`DEFAULT`: points and spheres in R^n, arms) they check each segment as it
+grows. The paper's plain IB-RRT is ``planner="ib-rrt"``.
 """
 
 from __future__ import annotations
@@ -185,7 +185,8 @@ def plan(
     scene_or_problem : Scene or Problem
     planner : {"ib-rrt", "ikn-rrt", "i-rrt-star"}, optional
         Default: :func:`default_for` the problem's space (WP OIB-RRT, ``first_tree="connect"``,
-        or ``"lazy-connect"`` with ``first_greedy_after=3000`` for a rigid body, and
+        or for a rigid body ``"lazy-connect"`` with ``first_greedy_after=3000``,
+        ``tree_iterations_factor=5`` and the wrapping's ``prune_first=True``, and
         ``informed_cost="planner"``; ``optimiser`` and ``options`` given with it replace its
         parts).
     time_limit : float, optional
