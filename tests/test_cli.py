@@ -107,9 +107,10 @@ def test_plan_with_an_optimiser_and_list_planners(tmp_path):
     assert lines[0].startswith("default: WP OIB-RRT (connect, planner cost) = --planner ib-rrt --optimiser wrapping")
     assert lines[1] == (
         "default for a rigid body (se2, se3, r3-so2):"
-        " WP OIB-RRT (lazy connect, greedy after 3000, 5x tree budget, prune first, planner cost)"
-        " = --planner ib-rrt --optimiser wrapping --option first_tree=lazy-connect --option first_greedy_after=3000"
-        " --option tree_iterations_factor=5 --option informed_cost=planner --optimiser-option prune_first=True"
+        " WP OIB-RRT (lazy connect to depth 6, greedy after 3000, 5x tree budget, prune first, planner cost)"
+        " = --planner ib-rrt --optimiser wrapping --option first_tree=lazy-connect --option first_lazy_depth=6"
+        " --option first_greedy_after=3000 --option tree_iterations_factor=5 --option informed_cost=planner"
+        " --optimiser-option prune_first=True"
     )
 
 
@@ -132,7 +133,8 @@ def test_plan_names_the_default_it_chose_for_the_space():
     assert r.returncode == 0, r.stderr
     assert (
         "with the default for a rigid body,"
-        " WP OIB-RRT (lazy connect, greedy after 3000, 5x tree budget, prune first, planner cost), for 300" in r.stderr
+        " WP OIB-RRT (lazy connect to depth 6, greedy after 3000, 5x tree budget, prune first, planner cost), for 300"
+        in r.stderr
     )
 
 

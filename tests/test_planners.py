@@ -428,6 +428,41 @@ def test_lazy_rrt_connect_returns_only_certified_paths():
     assert plain.stats["lazy_cuts"] == 0
 
 
+def test_the_lazy_depth_defers_certification_and_still_returns_certified_paths(scene_cache):
+    """With ``first_lazy_depth=K`` a node of the lazy trees grows children on up to K - 1
+    uncertified segments above it. Where segments that pass the probes mostly pass the check
+    (OMPL.app's Easy, SE(3)) that is fewer segment checks than certifying each node before it
+    grows (K = 1, the default); through a wall only the segment check sees, the trees are cut
+    as before; every path returned is certified. The other first trees do not read it."""
+    wall = (np.array([4.99, -1.0]), np.array([5.01, 7.0]))
+    problem = Problem.from_functions(
+        [0, 0], [10, 10], [1, 1], [9, 1], lambda q: True, lambda a, b: not segment_hits_box(a, b, *wall)
+    )
+    kw = {"max_iterations": 20000, "stop_when_solved": True}
+
+    def first(scene, seed, tree="lazy-connect", **options):
+        return make_planner(scene, "ib-rrt", first_tree=tree, **options).solve(seed=seed, **kw)
+
+    for seed in range(1, 4):
+        deep = first(problem, seed, first_lazy_depth=6)
+        check_result(problem, deep)
+        assert np.max(deep.path[:, 1]) > 7.0 and deep.stats["lazy_cuts"] > 0
+        assert np.array_equal(first(problem, seed, first_lazy_depth=1).path, first(problem, seed).path)
+    assert np.array_equal(first(problem, 1, "connect", first_lazy_depth=6).path, first(problem, 1, "connect").path)
+    easy, checks = scene_cache("Easy"), {1: 0, 6: 0}
+    for seed in range(1, 5):
+        for depth in checks:
+            run = first(easy, seed, first_lazy_depth=depth)
+            check_result(easy.problem, run)
+            checks[depth] += run.stats["motion_checks"]
+    assert checks[6] < 0.8 * checks[1]
+    for bad in (0, -2, 2.5, True, "6"):
+        with pytest.raises(ValueError, match=f"first_lazy_depth: expected a number of segments >= 1, got {bad!r}"):
+            make_planner(problem, "ib-rrt", first_tree="lazy-connect", first_lazy_depth=bad)
+        with pytest.raises(ValueError, match="first_lazy_depth: expected"):
+            make_planner(problem, "i-rrt-star", first_tree="lazy-connect", first_lazy_depth=bad)
+
+
 @pytest.mark.parametrize("tree", ["connect", "lazy-connect"])
 def test_the_greedy_phase_of_the_first_trees(tree):
     """A wall from floor to ceiling keeps the trees apart. An iteration grows the start tree one

@@ -66,8 +66,14 @@ DEFAULT = Recommended(
 RIGID_BODY_DEFAULT = Recommended(
     "ib-rrt",
     "wrapping",
-    {"first_tree": "lazy-connect", "first_greedy_after": 3000, "tree_iterations_factor": 5, "informed_cost": "planner"},
-    "WP OIB-RRT (lazy connect, greedy after 3000, 5x tree budget, prune first, planner cost)",
+    {
+        "first_tree": "lazy-connect",
+        "first_lazy_depth": 6,
+        "first_greedy_after": 3000,
+        "tree_iterations_factor": 5,
+        "informed_cost": "planner",
+    },
+    "WP OIB-RRT (lazy connect to depth 6, greedy after 3000, 5x tree budget, prune first, planner cost)",
     {"prune_first": True},
 )
 """What runs when no planner is named for a rigid body (:func:`oirrt3d.space.is_rigid_body`).

@@ -94,13 +94,20 @@ class FirstTreeOptions(Protocol):
         """The greedy phase's step as a multiple of the planner's."""
         ...
 
+    @property
+    def first_lazy_depth(self) -> int:
+        """How many uncertified segments may end a node's root path before it grows a child."""
+        ...
+
 
 def check_first_tree_options(options: FirstTreeOptions) -> None:
     """Refuse first-tree options a planner cannot run: a ``first_tree`` that is not in
     :data:`FIRST_TREES`, a ``first_sampler`` that is no
     :data:`~oirrt3d.valid_states.VALID_STATE_SAMPLERS` kind, a ``first_greedy_after`` that is
-    not a count of iterations, a ``first_greedy_step`` outside ``(0, 1]``, and a sampler or a
-    greedy phase without RRT-Connect's first trees (the only ones that use them).
+    not a count of iterations, a ``first_greedy_step`` outside ``(0, 1]``, a
+    ``first_lazy_depth`` that is not a count >= 1, and a sampler or a greedy phase without
+    RRT-Connect's first trees (the only ones that use them). The lazy depth is read by the lazy
+    RRT-Connect alone, so that a first tree given over the rigid-body default's runs as named.
     """
     first_tree, first_sampler = options.first_tree, options.first_sampler
     after, step = options.first_greedy_after, options.first_greedy_step
@@ -112,11 +119,23 @@ def check_first_tree_options(options: FirstTreeOptions) -> None:
         raise ValueError(f"first_greedy_after: expected a number of iterations >= 0 or None, got {after!r}")
     if isinstance(step, bool) or not isinstance(step, (int, float)) or not 0 < step <= 1:
         raise ValueError(f"first_greedy_step: expected a number in (0, 1], got {step!r}")
+    depth = options.first_lazy_depth
+    if isinstance(depth, bool) or not isinstance(depth, (int, np.integer)) or depth < 1:
+        raise ValueError(f"first_lazy_depth: expected a number of segments >= 1, got {depth!r}")
     if first_tree in ("connect", "lazy-connect"):
         return
     for name, value in (("first_sampler", first_sampler), ("first_greedy_after", after)):
         if value is not None:
             raise ValueError(f"{name}: needs first_tree='connect' or 'lazy-connect', got first_tree={first_tree!r}")
+
+
+def _uncertified_depth(tree: Tree, i: int, unchecked: set[int], limit: int) -> int:
+    """How many uncertified segments end node ``i``'s path from the root, counted up to ``limit``."""
+    n, parent = 0, tree.parent
+    while n < limit and i in unchecked:
+        n += 1
+        i = int(parent[i])
+    return n
 
 
 def default_step(problem: Problem) -> float:
@@ -422,12 +441,13 @@ class Planner:
         the targets near obstacles. The start tree becomes ``self.tree``.
 
         ``options.first_tree == "lazy-connect"``: a new segment passes on state checks at
-        :data:`LAZY_PROBES` alone. The
-        checker's motion check comes later, for the segments between a node and the root before
-        the node grows a child, and for those of a path when the trees meet. The first that fails
-        loses its end node and the nodes below it (at most the chain of one connect step), and
-        the trees grow on. Segments at the tips that nothing grows from are never certified; the
-        path returned is, segment by segment.
+        :data:`LAZY_PROBES` alone. The checker's motion check comes later: for the segments
+        between a node and the root before the node grows a child, once its path from the root
+        ends in ``options.first_lazy_depth`` uncertified segments (1: always), and for those of a
+        path when the trees meet. The first that fails loses its end node and the nodes below it
+        (at most the chains that grew from it before that depth), and the trees grow on.
+        Segments at the tips that nothing grows from are never certified; the path returned is,
+        segment by segment.
         """
         problem, run = self.problem, self._run
         trees = (Tree(self.space, problem.start), Tree(self.space, problem.goal))
@@ -455,10 +475,10 @@ class Planner:
             grow, other = trees[turn], trees[1 - turn]
             run.iterations += 1
             mine, theirs = (None, None) if unchecked is None else (unchecked[turn], unchecked[1 - turn])
-            i = self._extend(grow, q, step, grow_steps, unchecked=mine)
+            i = self._extend(grow, q, step, grow_steps, mine, options.first_lazy_depth)
             if i < 0:
                 continue
-            j = self._extend(other, grow.points[i], step, None, unchecked=theirs)
+            j = self._extend(other, grow.points[i], step, None, theirs, options.first_lazy_depth)
             if j < 0 or not np.array_equal(other.points[j], grow.points[i]):
                 continue
             ia, ib = (i, j) if turn == 0 else (j, i)
@@ -473,20 +493,32 @@ class Planner:
         return None
 
     def _extend(
-        self, tree: Tree, q: np.ndarray, step: float, steps: int | None, unchecked: set[int] | None = None
+        self,
+        tree: Tree,
+        q: np.ndarray,
+        step: float,
+        steps: int | None,
+        unchecked: set[int] | None = None,
+        lazy_depth: int = 1,
     ) -> int:
         """Extend ``tree`` from its nearest node toward ``q`` by up to ``steps`` steps of length
         ``step`` (None: until ``q`` is reached or a segment is blocked). Returns the last node
         added (the nearest node when ``q`` is in the tree already), or -1 when nothing was added.
 
         With ``unchecked`` (the lazy RRT-Connect's set of the tree's uncertified nodes) a segment
-        passes on :meth:`_probes_free` and its new node joins the set.
+        passes on :meth:`_probes_free` and its new node joins the set; a node whose path from the
+        root ends in ``lazy_depth`` uncertified segments has its path certified first.
         """
         (i,), (d,) = tree.nn.nearest(q)
         i, d, last = int(i), float(d), -1
-        # A node grows children only once its path from the root is certified, so a segment that
-        # would fail (through a wall too thin for the probes) costs at most the chain beyond it.
-        if unchecked is not None and i in unchecked and not self._certify(tree, i, unchecked):
+        # Certifying before a node grows bounds what a segment that fails (through a wall too
+        # thin for the probes) costs: the nodes that grew from it within ``lazy_depth``.
+        if (
+            unchecked is not None
+            and i in unchecked
+            and _uncertified_depth(tree, i, unchecked, lazy_depth) >= lazy_depth
+            and not self._certify(tree, i, unchecked)
+        ):
             return -1
         if d == 0.0:
             return i

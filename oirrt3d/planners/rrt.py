@@ -82,6 +82,12 @@ class InformedRRTOptions:
         never (their RRT-ExtCon, OMPL's RRTConnect).
     first_greedy_step : float
         The greedy phase's step as a multiple of ``step_size``, in ``(0, 1]`` (default 0.5).
+    first_lazy_depth : int
+        With ``first_tree="lazy-connect"``: how many uncertified segments may end a node's path
+        from the root before the node grows a child and has them certified first (default 1:
+        every node is certified before it grows). Deeper certifies fewer of the segments that
+        never join a path; a segment that fails then loses more nodes with it. The other first
+        trees check every segment as it grows and do not read it.
     informed_cost : {"optimised", "planner"}
         With a path optimiser, whose cost bounds the informed set and the trees: the best
         optimised path's (``"optimised"``, the paper's framework, default) or the planner's own
@@ -104,6 +110,7 @@ class InformedRRTOptions:
     first_sampler: str | None = None
     first_greedy_after: int | None = None
     first_greedy_step: float = 0.5
+    first_lazy_depth: int = 1
     informed_cost: str = "optimised"
     batched_targets: bool = True
 

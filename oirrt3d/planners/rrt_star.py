@@ -58,6 +58,7 @@ class InformedRRTStarOptions:
     first_sampler : {None, "gaussian", "bridge", "obstacle"}
     first_greedy_after : int or None
     first_greedy_step : float
+    first_lazy_depth : int
         As :class:`~oirrt3d.planners.rrt.InformedRRTOptions`'s.
     """
 
@@ -71,6 +72,7 @@ class InformedRRTStarOptions:
     first_sampler: str | None = None
     first_greedy_after: int | None = None
     first_greedy_step: float = 0.5
+    first_lazy_depth: int = 1
 
     def __post_init__(self) -> None:
         if self.step_size is not None and not (self.step_size > 0 and math.isfinite(self.step_size)):
