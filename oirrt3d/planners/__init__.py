@@ -5,7 +5,8 @@ run the default for the problem's space (:func:`default_for`): WP OIB-RRT with t
 cost as the informed bound and RRT-Connect's two trees for the first path, the best of our
 configurations in the side-by-side studies with OMPL (docs/performance.md). For a rigid body
 (SE(2), SE(3), R^3 x SO(2): :data:`RIGID_BODY_DEFAULT`) the first trees check their segments
-lazily and turn greedy after 3000 iterations, and the wrapping prunes each path first;
+lazily, up to six deep, and turn greedy after 3000 iterations, and the wrapping prunes each path
+first;
 everywhere else (:data:`DEFAULT`: points and spheres in R^n, arms) they check each segment as it
 grows. The paper's plain IB-RRT is ``planner="ib-rrt"``.
 """
@@ -80,7 +81,9 @@ RIGID_BODY_DEFAULT = Recommended(
 
 A rigid body's segment check is many clearance queries (conservative advancement), and most of
 the first trees' segments never join a path: checking them only when a node grows a child or a
-path forms found the first path sooner on the hard OMPL.app problems. A point's or sphere's
+path forms found the first path sooner on the hard OMPL.app problems, and letting a node grow on
+up to five uncertified segments above it (``first_lazy_depth=6``) sooner still (Apartment's
+median about 5.2 -> 2 s, alpha-1.5's 7.6 -> 4.6 s). A point's or sphere's
 segment is one capsule query, so R^n keeps the plain trees. After 3000 iterations without a path
 (about a second of an SE(3) problem) both trees grow greedily in half steps, which found the
 first path about twice as often by 10 s on the hard problems and leaves the quick ones as they
@@ -191,10 +194,10 @@ def plan(
     scene_or_problem : Scene or Problem
     planner : {"ib-rrt", "ikn-rrt", "i-rrt-star"}, optional
         Default: :func:`default_for` the problem's space (WP OIB-RRT, ``first_tree="connect"``,
-        or for a rigid body ``"lazy-connect"`` with ``first_greedy_after=3000``,
-        ``tree_iterations_factor=5`` and the wrapping's ``prune_first=True``, and
-        ``informed_cost="planner"``; ``optimiser`` and ``options`` given with it replace its
-        parts).
+        or for a rigid body ``"lazy-connect"`` with ``first_lazy_depth=6``,
+        ``first_greedy_after=3000``, ``tree_iterations_factor=5`` and the wrapping's
+        ``prune_first=True``, and ``informed_cost="planner"``; ``optimiser`` and ``options``
+        given with it replace its parts).
     time_limit : float, optional
         Seconds; default 5 when no ``max_iterations`` is given.
     max_iterations : int, optional
