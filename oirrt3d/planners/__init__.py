@@ -6,9 +6,8 @@ cost as the informed bound and RRT-Connect's two trees for the first path, the b
 configurations in the side-by-side studies with OMPL (docs/performance.md). For a rigid body
 (SE(2), SE(3), R^3 x SO(2): :data:`RIGID_BODY_DEFAULT`) the first trees check their segments
 lazily, up to six deep, and turn greedy after 3000 iterations, and the wrapping prunes each path
-first;
-everywhere else (:data:`DEFAULT`: points and spheres in R^n, arms) they check each segment as it
-grows. The paper's plain IB-RRT is ``planner="ib-rrt"``.
+first; everywhere else (:data:`DEFAULT`: points and spheres in R^n, arms) they check each segment
+as it grows. The paper's plain IB-RRT is ``planner="ib-rrt"``.
 """
 
 from __future__ import annotations

@@ -115,18 +115,23 @@ def check_first_tree_options(options: FirstTreeOptions) -> None:
         raise ValueError(f"first_tree: expected one of {FIRST_TREES}, got {first_tree!r}")
     if first_sampler is not None and first_sampler not in VALID_STATE_SAMPLERS:
         raise ValueError(f"first_sampler: expected one of {VALID_STATE_SAMPLERS} or None, got {first_sampler!r}")
-    if after is not None and (isinstance(after, bool) or not isinstance(after, (int, np.integer)) or after < 0):
+    if after is not None and not _is_count(after, 0):
         raise ValueError(f"first_greedy_after: expected a number of iterations >= 0 or None, got {after!r}")
     if isinstance(step, bool) or not isinstance(step, (int, float)) or not 0 < step <= 1:
         raise ValueError(f"first_greedy_step: expected a number in (0, 1], got {step!r}")
     depth = options.first_lazy_depth
-    if isinstance(depth, bool) or not isinstance(depth, (int, np.integer)) or depth < 1:
+    if not _is_count(depth, 1):
         raise ValueError(f"first_lazy_depth: expected a number of segments >= 1, got {depth!r}")
     if first_tree in ("connect", "lazy-connect"):
         return
     for name, value in (("first_sampler", first_sampler), ("first_greedy_after", after)):
         if value is not None:
             raise ValueError(f"{name}: needs first_tree='connect' or 'lazy-connect', got first_tree={first_tree!r}")
+
+
+def _is_count(value: object, least: int) -> bool:
+    """Is ``value`` an integer (not a bool) of at least ``least``?"""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, bool) and bool(value >= least)
 
 
 def _uncertified_depth(tree: Tree, i: int, unchecked: set[int], limit: int) -> int:
