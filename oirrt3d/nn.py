@@ -153,7 +153,7 @@ class NearestNeighbours:
         """
         q = np.asarray(q, dtype=float)
         if k == 1 and not self._exact and self.size:  # the RRTs' question, without the batch's wrapping
-            idx, dist = self._refined_one(q, self._embed(q))
+            idx, dist = self._refined_one(q, None)
         else:
             idx, dist = self.nearest_many(q[None], k)
         return idx[0], dist[0]
@@ -206,17 +206,19 @@ class NearestNeighbours:
                 out_d[rows] = d[keep].reshape(len(rows), k)
         return out_i, out_d
 
-    def _refined_one(self, q: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`_refined` for one query and k = 1, the RRTs' usual question, with fewer numpy
-        calls: each kd-tree's nearest ``(1 + SPARE)`` points' rows and the tail are the
-        candidates, and a ball is needed only when a kd-tree's last candidate is nearer in the
-        embedding than the best true distance.
+    def _refined_one(self, q: np.ndarray, y: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_refined` for one query ``q`` (embedded: ``y``, None to embed it here) and
+        k = 1, the RRTs' usual question, with fewer numpy calls: each kd-tree's nearest
+        ``(1 + SPARE)`` points' rows and the tail are the candidates, and a ball is needed only
+        when a kd-tree's last candidate is nearer in the embedding than the best true distance.
         """
         distances, c = self.space.distances, self._copies
         if self.size <= BRUTE_FORCE:
             d = distances(q, self._raw[: self.size])
             i = int(np.argmin(d))
             return np.array([[i]]), np.array([[d[i]]])
+        if y is None:
+            y = self._embed(q)
         cand, bound = [], np.inf
         for tree, first in self._parts():
             m = min((1 + SPARE) * c, tree.n)

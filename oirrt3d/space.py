@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -504,27 +505,37 @@ def rotation_angles(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def quaternion_angle(a: list[float], b: list[float]) -> float:
     """:func:`rotation_angles` of two quaternions given as Python floats (numpy costs more on one
-    pair).
+    pair), written out term by term: the same operations in the same order, so the same bits.
     """
-    s = -1.0 if a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] < 0 else 1.0
-    minus = math.sqrt(sum((x - s * y) ** 2 for x, y in zip(a, b, strict=True)))
-    plus = math.sqrt(sum((x + s * y) ** 2 for x, y in zip(a, b, strict=True)))
-    return 4.0 * math.atan2(minus, plus)
+    a0, a1, a2, a3 = a
+    b0, b1, b2, b3 = b
+    if a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3 < 0:
+        b0, b1, b2, b3 = -b0, -b1, -b2, -b3
+    return 4.0 * _half_turns(a0, a1, a2, a3, b0, b1, b2, b3)
+
+
+def _half_turns(a0: float, a1: float, a2: float, a3: float, b0: float, b1: float, b2: float, b3: float) -> float:
+    """``atan2(|a - b|, |a + b|)`` for quaternions already on the same side (``a . b >= 0``)."""
+    minus = math.sqrt((a0 - b0) ** 2 + (a1 - b1) ** 2 + (a2 - b2) ** 2 + (a3 - b3) ** 2)
+    plus = math.sqrt((a0 + b0) ** 2 + (a1 + b1) ** 2 + (a2 + b2) ** 2 + (a3 + b3) ** 2)
+    return math.atan2(minus, plus)
 
 
 def _slerp(a: list[float], b: list[float], t: float) -> list[float]:
     """:meth:`SO3Space.interpolate` of one pair, in Python floats."""
-    if a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] < 0:
-        b = [-y for y in b]
-    omega = 0.5 * quaternion_angle(a, b)  # the angle between a and b on S^3
+    a0, a1, a2, a3 = a
+    b0, b1, b2, b3 = b
+    if a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3 < 0:
+        b0, b1, b2, b3 = -b0, -b1, -b2, -b3
+    omega = 0.5 * (4.0 * _half_turns(a0, a1, a2, a3, b0, b1, b2, b3))  # the angle between a and b on S^3
     sin_omega = math.sin(omega)
     if sin_omega < 1e-9:
         wa, wb = 1.0 - t, t
     else:
         wa, wb = math.sin((1.0 - t) * omega) / sin_omega, math.sin(t * omega) / sin_omega
-    q = [wa * x + wb * y for x, y in zip(a, b, strict=True)]
-    norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    return [x / norm for x in q]
+    q0, q1, q2, q3 = wa * a0 + wb * b0, wa * a1 + wb * b1, wa * a2 + wb * b2, wa * a3 + wb * b3
+    norm = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
+    return [q0 / norm, q1 / norm, q2 / norm, q3 / norm]
 
 
 def normalise_quaternion(q, name: str, tolerance: float = 1e-3) -> np.ndarray:
@@ -688,13 +699,14 @@ class CompoundSpace(StateSpace):
     fused : bool
         For SE(3) (R^3 then SO(3)), interpolate one state in Python floats in one call (default)
         rather than through the components: the same operations in the same order, so the same
-        state to the last bit, for the planners' steering steps and probes. False runs the
-        components' own methods, the reference.
+        state to the last bit, for the planners' steering steps and probes; distances likewise
+        (one pair in Python floats, stacks in fewer numpy calls). False runs the components' own
+        methods, the reference.
     """
 
     __slots__ = (
         "components", "component_weights", "slices", "tangent_slices", "lower", "upper", "tangent_weights", "parts",
-        "fused", "_se3",
+        "fused", "_se3", "_se3_scales", "_se3_box_weights",
     )  # fmt: skip
     components: tuple[StateSpace, ...]
     component_weights: tuple[float, ...]
@@ -704,6 +716,8 @@ class CompoundSpace(StateSpace):
     tangent_slices: tuple[slice, ...]
     fused: bool
     _se3: bool  # fused, and the components are R^3 then SO(3)
+    _se3_scales: tuple[float, ...]  # SE(3): the box's three weights, its weight, SO(3)'s two
+    _se3_box_weights: np.ndarray | None  # SE(3): the box's weights
 
     def __init__(
         self, components: Sequence[StateSpace], weights: Sequence[float] | None = None, fused: bool = True
@@ -728,6 +742,7 @@ class CompoundSpace(StateSpace):
             ("parts", tuple(zip(parts, ws, slices, strict=True))),
             ("fused", bool(fused)),
             ("_se3", fused and _is_se3(parts)),
+            *_se3_constants(parts, ws),
         ):
             object.__setattr__(self, name, value)
         self._freeze(
@@ -773,26 +788,51 @@ class CompoundSpace(StateSpace):
 
     def distance(self, a: np.ndarray, b: np.ndarray) -> float:
         """The weighted sum of the components' distances."""
+        if self._se3:
+            return self._se3_distance(a.tolist(), b.tolist())
         total = 0.0
         for c, w, s in self.parts:
             total += w * c.distance(a[s], b[s])
         return total
 
+    def _se3_distance(self, x: list[float], y: list[float]) -> float:
+        """:meth:`distance` in SE(3), in Python floats."""
+        u0, u1, u2, w0, w1, w_rotation = self._se3_scales
+        v0, v1, v2 = u0 * (y[0] - x[0]), u1 * (y[1] - x[1]), u2 * (y[2] - x[2])
+        return w0 * math.sqrt(v0 * v0 + v1 * v1 + v2 * v2) + w1 * (w_rotation * quaternion_angle(x[3:], y[3:]))
+
     def distances(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """The weighted sums of the components' distances, for stacks."""
         a, b = np.asarray(a), np.asarray(b)
+        if self._se3:
+            return self._se3_distances(a, b)
         (c0, w0, s0), *rest = self.parts
         total = w0 * c0.distances(a[..., s0], b[..., s0])
         for c, w, s in rest:
             total = total + w * c.distances(a[..., s], b[..., s])
         return total
 
+    def _se3_distances(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """:meth:`distances` in SE(3): the components' numpy operations in their order, with
+        fewer calls (the nearest-neighbour refinement's hot case).
+        """
+        u0, u1, u2, w0, w1, w_rotation = self._se3_scales
+        v = self._se3_box_weights * (b[..., :3] - a[..., :3])
+        qa, qb = a[..., 3:], b[..., 3:]
+        qb = np.where(np.einsum("...i,...i->...", qa, qb)[..., None] < 0, -qb, qb)
+        minus, plus = qa - qb, qa + qb
+        angles = 4.0 * np.arctan2(
+            np.sqrt(np.einsum("...i,...i->...", minus, minus)), np.sqrt(np.einsum("...i,...i->...", plus, plus))
+        )
+        return w0 * np.sqrt(np.einsum("...i,...i->...", v, v)) + w1 * (w_rotation * angles)
+
     def interpolate(self, a: np.ndarray, b: np.ndarray, t) -> np.ndarray:
         """Each component along its own geodesic."""
         if isinstance(t, float) and a.ndim == 1 and b.ndim == 1:  # the hot case, one state
             if self._se3:
-                x, y = a.tolist(), b.tolist()
-                return np.array([x[i] + t * (y[i] - x[i]) for i in range(3)] + _slerp(x[3:], y[3:], t))
+                x0, x1, x2, *r = a.tolist()
+                y0, y1, y2, *s = b.tolist()
+                return np.array([x0 + t * (y0 - x0), x1 + t * (y1 - x1), x2 + t * (y2 - x2), *_slerp(r, s, t)])
             return np.concatenate([c.interpolate(a[s], b[s], t) for c, _, s in self.parts])
         a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
         return np.concatenate([c.interpolate(a[..., s], b[..., s], t) for c, _, s in self.parts], axis=-1)
@@ -854,6 +894,15 @@ def _is_se3(parts: tuple[StateSpace, ...]) -> bool:
         and parts[0].dimension == 3
         and type(parts[1]) is SO3Space
     )
+
+
+def _se3_constants(parts: tuple[StateSpace, ...], ws: tuple[float, ...]) -> tuple[tuple[str, object], ...]:
+    """A compound space's fused SE(3) constants (empty ones unless ``parts`` are R^3, SO(3))."""
+    if not _is_se3(parts):
+        return ("_se3_scales", ()), ("_se3_box_weights", None)
+    box, rotations = cast(ConfigurationSpace, parts[0]), cast(SO3Space, parts[1])
+    scales = (*box.weights.tolist(), ws[0], ws[1], rotations.weight)
+    return ("_se3_scales", scales), ("_se3_box_weights", box.weights)
 
 
 def se3_space(lower: ArrayLike, upper: ArrayLike, weights: ArrayLike | None = None) -> CompoundSpace:

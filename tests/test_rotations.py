@@ -128,7 +128,7 @@ def test_so3_antipodes_and_slerp():
     assert space.measure == pytest.approx(8 * math.pi**2 * 8.0)
 
 
-def test_fused_se3_steps_equal_the_components_to_the_bit(rigid_scenes):
+def test_fused_se3_steps_and_distances_equal_the_components_to_the_bit(rigid_scenes):
     fused = CompoundSpace(se3_space([0, 0, 0], [4, 3, 2], [1.0, 2.0, 1.0, 3.0]).components, [1.3, 0.7])
     plain = CompoundSpace(fused.components, [1.3, 0.7], fused=False)
     assert fused.fused and not plain.fused and "fused=False" in repr(plain)
@@ -140,6 +140,18 @@ def test_fused_se3_steps_equal_the_components_to_the_bit(rigid_scenes):
     for t in (0.0, 0.25, 1.0, float(rng.random()), np.float64(0.6)):
         for i in range(0, 200, 7):
             assert np.array_equal(fused.interpolate(a[i], b[i], t), plain.interpolate(a[i], b[i], t))
+    # distances: of one pair, of one state to a stack (the nearest neighbours' question), of stacks
+    assert all(fused.distance(a[i], b[i]) == plain.distance(a[i], b[i]) for i in range(200))
+    assert np.array_equal(fused.distances(a[3], b), plain.distances(a[3], b))
+    assert np.array_equal(fused.distances(a, b), plain.distances(a, b))
+    assert np.array_equal(fused.distances(a[:, None], b[:5]), plain.distances(a[:, None], b[:5]))
+    # the Python-float slerp and angle of one pair agree with the numpy forms of stacks
+    for t in (0.0, 0.3, 1.0):
+        stacked = plain.components[1].interpolate(a[:, 3:], b[:, 3:], np.full(200, t))
+        single = [plain.components[1].interpolate(a[i, 3:], b[i, 3:], t) for i in range(200)]
+        assert np.allclose(single, stacked, rtol=0, atol=1e-14)
+    angles = [plain.components[1].distance(a[i, 3:], b[i, 3:]) for i in range(200)]
+    assert np.allclose(angles, plain.components[1].distances(a[:, 3:], b[:, 3:]), rtol=1e-13, atol=1e-15)
     # through a planner: the same run, state for state
     problem = rigid_scenes["se3"].problem
     space = problem.space
