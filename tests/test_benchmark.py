@@ -5,6 +5,7 @@ import sqlite3
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +15,7 @@ from oirrt3d.benchmark.database import RUN_COLUMNS, DatabaseError, load_run, ope
 from oirrt3d.benchmark.report import median_ratio_interval, read_experiment, run_median, write_report
 from oirrt3d.benchmark.runner import run_benchmark
 from oirrt3d.loader import load_scene
+from oirrt3d.planners import DEFAULT, RIGID_BODY_DEFAULT
 from oirrt3d.problem import verify_path
 
 SMALL = """
@@ -343,3 +345,20 @@ def test_vs_ompl_sets_the_named_configuration_against_ompls(small, tmp_path):
     assert f"({other})" in median[2] and f"({other})" in solved[1] and "(InformedRRTstar)" in median[3]
     r = subprocess.run(script + ["--ours", "BITstar"], capture_output=True, text=True, cwd=root)
     assert r.returncode == 2 and "--ours: 'BITstar' is not one of our planners" in r.stderr.splitlines()[-1]
+
+
+def test_the_shipped_studies_load_and_run_the_defaults_they_name():
+    """Every study in benchmarks/ is a valid benchmark file, and a row named as a default runs
+    that default's planner and options: the published figures are the shipped default's."""
+    studies = sorted((Path(__file__).parent.parent / "benchmarks").glob("*.toml"))
+    named = 0
+    assert len(studies) >= 5
+    for path in studies:
+        config = load_config(path)
+        for entry in config.planners:
+            for default in (DEFAULT, RIGID_BODY_DEFAULT):
+                if entry.name == default.name:
+                    named += 1
+                    ran = (entry.planner, entry.optimiser, entry.options, entry.optimiser_options)
+                    assert ran == (default.planner, default.optimiser, default.options, default.optimiser_options), path
+    assert named >= 3  # the rotation, hard and bugtrap studies at least
