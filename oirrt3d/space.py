@@ -716,7 +716,7 @@ class CompoundSpace(StateSpace):
     tangent_slices: tuple[slice, ...]
     fused: bool
     _se3: bool  # fused, and the components are R^3 then SO(3)
-    _se3_scales: tuple[float, ...]  # SE(3): the box's three weights, its weight, SO(3)'s two
+    _se3_scales: tuple[float, ...]  # SE(3): the two components' weights, then SO(3)'s own
     _se3_box_weights: np.ndarray | None  # SE(3): the box's weights
 
     def __init__(
@@ -789,17 +789,20 @@ class CompoundSpace(StateSpace):
     def distance(self, a: np.ndarray, b: np.ndarray) -> float:
         """The weighted sum of the components' distances."""
         if self._se3:
-            return self._se3_distance(a.tolist(), b.tolist())
+            return self._se3_distance(a, b)
         total = 0.0
         for c, w, s in self.parts:
             total += w * c.distance(a[s], b[s])
         return total
 
-    def _se3_distance(self, x: list[float], y: list[float]) -> float:
-        """:meth:`distance` in SE(3), in Python floats."""
-        u0, u1, u2, w0, w1, w_rotation = self._se3_scales
-        v0, v1, v2 = u0 * (y[0] - x[0]), u1 * (y[1] - x[1]), u2 * (y[2] - x[2])
-        return w0 * math.sqrt(v0 * v0 + v1 * v1 + v2 * v2) + w1 * (w_rotation * quaternion_angle(x[3:], y[3:]))
+    def _se3_distance(self, a: np.ndarray, b: np.ndarray) -> float:
+        """:meth:`distance` in SE(3) in one call: the translation's dot product in numpy, as the
+        box computes it (BLAS may order its sum otherwise than Python), the angle in floats.
+        """
+        w0, w1, w_rotation = self._se3_scales
+        v = self._se3_box_weights * (b[:3] - a[:3])
+        angle = quaternion_angle(a[3:].tolist(), b[3:].tolist())
+        return w0 * math.sqrt(float(v @ v)) + w1 * (w_rotation * angle)
 
     def distances(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """The weighted sums of the components' distances, for stacks."""
@@ -816,7 +819,7 @@ class CompoundSpace(StateSpace):
         """:meth:`distances` in SE(3): the components' numpy operations in their order, with
         fewer calls (the nearest-neighbour refinement's hot case).
         """
-        u0, u1, u2, w0, w1, w_rotation = self._se3_scales
+        w0, w1, w_rotation = self._se3_scales
         v = self._se3_box_weights * (b[..., :3] - a[..., :3])
         qa, qb = a[..., 3:], b[..., 3:]
         qb = np.where(np.einsum("...i,...i->...", qa, qb)[..., None] < 0, -qb, qb)
@@ -901,7 +904,7 @@ def _se3_constants(parts: tuple[StateSpace, ...], ws: tuple[float, ...]) -> tupl
     if not _is_se3(parts):
         return ("_se3_scales", ()), ("_se3_box_weights", None)
     box, rotations = cast(ConfigurationSpace, parts[0]), cast(SO3Space, parts[1])
-    scales = (*box.weights.tolist(), ws[0], ws[1], rotations.weight)
+    scales = (ws[0], ws[1], rotations.weight)
     return ("_se3_scales", scales), ("_se3_box_weights", box.weights)
 
 
