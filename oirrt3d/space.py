@@ -816,17 +816,12 @@ class CompoundSpace(StateSpace):
         return total
 
     def _se3_distances(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """:meth:`distances` in SE(3): the components' numpy operations in their order, with
-        fewer calls (the nearest-neighbour refinement's hot case).
+        """:meth:`distances` in SE(3): the components' numpy operations in their order, without
+        the calls around them (the nearest-neighbour refinement's hot case).
         """
         w0, w1, w_rotation = self._se3_scales
         v = self._se3_box_weights * (b[..., :3] - a[..., :3])
-        qa, qb = a[..., 3:], b[..., 3:]
-        qb = np.where(np.einsum("...i,...i->...", qa, qb)[..., None] < 0, -qb, qb)
-        minus, plus = qa - qb, qa + qb
-        angles = 4.0 * np.arctan2(
-            np.sqrt(np.einsum("...i,...i->...", minus, minus)), np.sqrt(np.einsum("...i,...i->...", plus, plus))
-        )
+        angles = rotation_angles(a[..., 3:], b[..., 3:])
         return w0 * np.sqrt(np.einsum("...i,...i->...", v, v)) + w1 * (w_rotation * angles)
 
     def interpolate(self, a: np.ndarray, b: np.ndarray, t) -> np.ndarray:
