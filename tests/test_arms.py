@@ -460,7 +460,19 @@ def test_a_planar_base_moves_the_arm_and_bounds_hold(toy):
 def test_the_command_line_plans_an_arm_and_draws_it(toy, tmp_path):
     path = toy()
     out, png = tmp_path / "plan.json", tmp_path / "plan.png"
-    cmd = [sys.executable, "-m", "oirrt3d", "plan", str(path), "--planner", "ib-rrt", "--max-iterations", "150"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "oirrt3d",
+        "plan",
+        str(path),
+        "--planner",
+        "ib-rrt",
+        "--max-iterations",
+        "150",
+        "--seed",
+        "1",
+    ]
     r = subprocess.run([*cmd, "--out", str(out), "--png", str(png)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     import json
