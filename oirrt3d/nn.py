@@ -13,6 +13,12 @@ small kd-tree is rebuilt whenever the tail reaches ``min_tail`` points, and the 
 points outside it reach ``rebuild_fraction`` of it. A query is two kd-tree searches and a scan of
 at most ``min_tail`` points whatever the size, and insertion stays amortised O(log n): without the
 middle part the scan would grow with the set (5 % of 100k points is a 5,000-point scan).
+
+A single nearest query under an inexact embedding (the RRTs' extension step) searches the
+kd-trees only above ``scan_limit`` points: below it, one pass over the embedded rows bounds
+every point from below, and the true metric is evaluated only where that bound does not rule a
+point out. A kd-tree search costs more per call than such a scan of a few thousand rows, and
+the answer is the same (tested).
 """
 
 from __future__ import annotations
@@ -29,6 +35,9 @@ SPARE = 16
 """Candidates beyond k that a refined query takes from the embedding before it needs a ball."""
 BRUTE_FORCE = 256
 """Up to this many points a refined single query computes every true distance instead."""
+SCAN_LIMIT = 4096
+"""Up to this many points a refined single query scans every embedded row instead of searching
+the kd-trees (whose fixed cost per call exceeds a scan's until then)."""
 
 
 class NearestNeighbours:
@@ -47,9 +56,20 @@ class NearestNeighbours:
     min_tail : int
         Rebuild the small kd-tree when this many points are outside both (below that a scan is
         cheaper than a rebuild).
+    scan_limit : int
+        Up to this many points a single nearest query under an inexact embedding (rotations)
+        scans the embedded rows and computes true distances only where the embedding cannot rule
+        a point out; 0 always searches the kd-trees. The answers are the same either way.
     """
 
-    def __init__(self, space: StateSpace, capacity: int = 1024, rebuild_fraction: float = 0.1, min_tail: int = 128):
+    def __init__(
+        self,
+        space: StateSpace,
+        capacity: int = 1024,
+        rebuild_fraction: float = 0.1,
+        min_tail: int = 128,
+        scan_limit: int = SCAN_LIMIT,
+    ):
         self.space = space
         self._embed, self._stored = space.embed, space.embed_stored
         self._exact = space.exact_embedding
@@ -61,6 +81,7 @@ class NearestNeighbours:
         self.size = 0
         self._fraction = rebuild_fraction
         self._min_tail = min_tail
+        self._scan_limit = scan_limit
         self._clear_index()
 
     def _clear_index(self) -> None:
@@ -211,12 +232,15 @@ class NearestNeighbours:
         k = 1, the RRTs' usual question, with fewer numpy calls: each kd-tree's nearest
         ``(1 + SPARE)`` points' rows and the tail are the candidates, and a ball is needed only
         when a kd-tree's last candidate is nearer in the embedding than the best true distance.
+        Up to ``scan_limit`` points, :meth:`_scanned_one` answers instead.
         """
         distances, c = self.space.distances, self._copies
         if self.size <= BRUTE_FORCE:
             d = distances(q, self._raw[: self.size])
             i = int(np.argmin(d))
             return np.array([[i]]), np.array([[d[i]]])
+        if self.size <= self._scan_limit:
+            return self._scanned_one(q, y)
         if y is None:
             y = self._embed(q)
         cand, bound = [], np.inf
@@ -236,6 +260,24 @@ class NearestNeighbours:
             d = distances(q, self._raw[idx])
             best = float(d.min())
         i = int(idx[d == best].min())  # a tie goes to the lower index
+        return np.array([[i]]), np.array([[best]])
+
+    def _scanned_one(self, q: np.ndarray, y: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_refined_one` by a scan: the embedded distance to every row, the true distance
+        ``d0`` of the point nearest in the embedding, then the true distances of the points with
+        a row within ``d0`` in the embedding (the embedding bounds them from below, so no other
+        point can be nearer). Ties go to the lower index.
+        """
+        c = self._copies
+        if y is None:
+            y = self._embed(q)
+        e = cdist(y[None], self._pts[: self.size * c], "sqeuclidean")[0]
+        row = int(e.argmin())
+        d0 = self.space.distance(q, self._raw[row // c])
+        cand = np.flatnonzero(e <= max(float(e[row]), (d0 * (1.0 + 1e-12)) ** 2)) // c
+        d = self.space.distances(q, self._raw[cand])
+        best = float(d.min())
+        i = int(cand[d == best].min())
         return np.array([[i]]), np.array([[best]])
 
     def _nearest_embedded(self, ys: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:

@@ -216,6 +216,39 @@ def test_nearest_neighbours_are_exact_under_the_true_metric(name):
             assert np.allclose(dist, np.sort(space.distances_to(queries, P), axis=1)[:, :4], atol=1e-12)
 
 
+@pytest.mark.parametrize("name", ["SE3", "R3xSO2", "SO3xSO2", "mobile"])
+def test_a_single_nearest_query_is_the_same_whether_scanned_or_searched(name):
+    """One query, k = 1 (the RRTs' question), on each of its paths: every true distance (up to
+    256 points), the scan of the embedding (up to ``scan_limit``) and the kd-trees. All three give
+    the exact nearest under the true metric, the lower index on a tie, and its distance to the bit.
+    """
+    space, rng = SPACES[name], np.random.default_rng(17)
+    pts = space.sample_uniform(rng, 1200)
+    pts[300::7] = pts[299:-1:7]  # ties: some states twice, the copy at the higher index
+    if name == "SE3":
+        pts[1::3, 3:] *= -1.0  # quaternions stored with both signs
+    scanned, searched = NearestNeighbours(space, scan_limit=800), NearestNeighbours(space, scan_limit=0)
+    paths = set()
+    for i, q in enumerate(pts):
+        scanned.add(q)
+        searched.add(q)
+        if i % 97 != 96:
+            continue
+        P = pts[: i + 1]
+        queries = np.vstack([space.sample_uniform(rng, 4), P[rng.integers(0, i + 1, 2)]])
+        if name == "SE3":
+            queries[-1, 3:] *= -1.0  # a stored rotation, asked for antipodally
+        for x in queries:
+            d = space.distances(x, P)
+            best = int(np.lexsort((np.arange(len(P)), d))[0])
+            for nn in (scanned, searched):
+                idx, dist = nn.nearest(x)
+                assert idx.tolist() == [best]
+                assert dist.tolist() == [d[best]]
+        paths.add("all" if i < 256 else "scan" if i < 800 else "kd-trees")
+    assert paths == {"all", "scan", "kd-trees"}
+
+
 @pytest.mark.parametrize("name", ["SE3", "R3xSO2"])
 def test_batched_queries_far_from_a_clustered_tree_are_exact(name, monkeypatch):
     """Queries far from a tree bunched in a corner, as an RRT's early samples are: the
