@@ -496,11 +496,12 @@ def rotation_angles(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     precision for small angles (``acos`` near 1 loses half the digits).
     """
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    b = np.where(np.einsum("...i,...i->...", a, b)[..., None] < 0, -b, b)
+    flip = np.einsum("...i,...i->...", a, b) < 0
+    # For a flipped b, a - (-b) and a + (-b) are a + b and a - b to the bit (IEEE subtraction
+    # adds the negation), so the two squared norms swap instead of b being negated.
     minus, plus = a - b, a + b
-    return 4.0 * np.arctan2(
-        np.sqrt(np.einsum("...i,...i->...", minus, minus)), np.sqrt(np.einsum("...i,...i->...", plus, plus))
-    )
+    mm, pp = np.einsum("...i,...i->...", minus, minus), np.einsum("...i,...i->...", plus, plus)
+    return 4.0 * np.arctan2(np.sqrt(np.where(flip, pp, mm)), np.sqrt(np.where(flip, mm, pp)))
 
 
 def quaternion_angle(a: list[float], b: list[float]) -> float:

@@ -24,6 +24,7 @@ from oirrt3d.space import (
     SO2Space,
     SO3Space,
     r3_so2_space,
+    rotation_angles,
     se2_space,
     se3_space,
     wrap_angle,
@@ -126,6 +127,27 @@ def test_so3_antipodes_and_slerp():
     mid = space.interpolate(q[0], -other.as_quat()[0], 0.5)
     assert space.distance(q[0], mid) == pytest.approx(angles[0])
     assert space.measure == pytest.approx(8 * math.pi**2 * 8.0)
+
+
+def test_rotation_angles_swap_norms_as_negating_the_far_quaternion_would():
+    """``rotation_angles`` swaps ``|a - b|`` and ``|a + b|`` where ``a . b < 0`` instead of
+    negating ``b``: the same bits, near the identity, at a half turn (``a . b`` about 0) and
+    with ``b`` stored as ``-a``."""
+    rng = np.random.default_rng(8)
+    a = rng.normal(size=(3000, 4))
+    a /= np.linalg.norm(a, axis=1, keepdims=True)
+    b = rng.normal(size=(3000, 4))
+    b[::4] = a[::4] + rng.normal(scale=1e-9, size=(750, 4))
+    b[1::4] = -a[1::4] + rng.normal(scale=1e-9, size=(750, 4))
+    b[2::4] -= np.einsum("ij,ij->i", b[2::4], a[2::4])[:, None] * a[2::4]  # a . b within rounding of 0
+    b /= np.linalg.norm(b, axis=1, keepdims=True)
+    near = np.where(np.einsum("...i,...i->...", a, b)[:, None] < 0, -b, b)
+    minus, plus = a - near, a + near
+    plain = 4.0 * np.arctan2(
+        np.sqrt(np.einsum("...i,...i->...", minus, minus)), np.sqrt(np.einsum("...i,...i->...", plus, plus))
+    )
+    assert rotation_angles(a, b).tobytes() == plain.tobytes()
+    assert rotation_angles(a[5], b).tobytes() == rotation_angles(np.broadcast_to(a[5], b.shape), b).tobytes()
 
 
 def test_fused_se3_steps_and_distances_equal_the_components_to_the_bit(rigid_scenes):
