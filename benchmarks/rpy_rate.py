@@ -25,8 +25,7 @@ from oirrt3d.scene import Scene, build_scene
 def rpy_twin(scene: Scene) -> Scene:
     """``scene`` (a rigid body in SE(3)) with the robot's dofs and the space as ``xyz-rpy``."""
     robot = Robot("mesh", "xyz-rpy", scene.robot.radius, scene.robot.mesh, solid=scene.robot.solid)
-    box = scene.space.components[0]
-    (_, w_box, _), (so3, w_so3, _) = scene.space.parts
+    (box, w_box, _), (so3, w_so3, _) = scene.space.parts
     rotation_weight = float(so3.weight * w_so3)
     lower = np.concatenate([box.lower, [-np.pi] * 3])
     upper = np.concatenate([box.upper, [np.pi] * 3])

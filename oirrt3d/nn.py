@@ -254,13 +254,10 @@ class NearestNeighbours:
             cand.append(np.arange(self._scanned, self.size))
         idx = np.concatenate(cand)
         d = distances(q, self._raw[idx])
-        best = float(d.min())
-        if bound < best:
-            idx = self._ball_points(y, best * (1.0 + 1e-12))
+        if bound < float(d.min()):
+            idx = self._ball_points(y, float(d.min()) * (1.0 + 1e-12))
             d = distances(q, self._raw[idx])
-            best = float(d.min())
-        i = int(idx[d == best].min())  # a tie goes to the lower index
-        return np.array([[i]]), np.array([[best]])
+        return _closest(idx, d)
 
     def _scanned_one(self, q: np.ndarray, y: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`_refined_one` by a scan: the embedded distance to every row, the true distance
@@ -275,10 +272,7 @@ class NearestNeighbours:
         row = int(e.argmin())
         d0 = self.space.distance(q, self._raw[row // c])
         cand = np.flatnonzero(e <= max(float(e[row]), (d0 * (1.0 + 1e-12)) ** 2)) // c
-        d = self.space.distances(q, self._raw[cand])
-        best = float(d.min())
-        i = int(cand[d == best].min())
-        return np.array([[i]]), np.array([[best]])
+        return _closest(cand, self.space.distances(q, self._raw[cand]))
 
     def _nearest_embedded(self, ys: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
         """The k nearest embedded rows of embedded queries ``ys`` (for one copy per point, the
@@ -380,6 +374,14 @@ class NearestNeighbours:
         """The points one of whose rows is within ``radius`` of ``y``: sorted, each once."""
         rows = self._ball(y, radius)
         return _distinct(rows // self._copies) if self._copies > 1 else rows
+
+
+def _closest(idx: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The candidate of ``idx (m,)`` nearest by ``d (m,)``, a tie to the lower index, as a single
+    query's answer: ``(index (1, 1), distance (1, 1))``.
+    """
+    best = float(d.min())
+    return np.array([[int(idx[d == best].min())]]), np.array([[best]])
 
 
 def _distinct(values: np.ndarray) -> np.ndarray:
