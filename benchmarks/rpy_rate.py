@@ -60,8 +60,7 @@ def main() -> None:
             result = planner.solve(time_limit=args.limit, seed=seed, stop_when_solved=True)
             n, t = result.stats["iterations"], result.stats["time"]
             rates[name].append(n / t)
-            solved = result.first_solution_time is not None
-            print(f"{name:8s} {seed:4d} {n:10.0f} {t:8.2f} {n / t:7.0f} {solved}")
+            print(f"{name:8s} {seed:4d} {n:10.0f} {t:8.2f} {n / t:7.0f} {result.solved}")
     for name, r in rates.items():
         print(f"{name:8s} iterations/s: median {np.median(r):.0f}, range {min(r):.0f}-{max(r):.0f}")
 
