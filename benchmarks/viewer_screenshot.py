@@ -22,7 +22,7 @@ def main() -> None:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path="/usr/bin/chromium", headless=True, args=ARGS)
             page = browser.new_page(viewport={"width": 1400, "height": 850})
-            page.goto(f"http://127.0.0.1:{app.port}/")
+            page.goto(app.url)
             # Ready when the server's session has opened its scene and the page shows the GUI and
             # the 3-D view (the page has other canvases: take the three.js one).
             while not app.sessions:

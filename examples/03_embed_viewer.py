@@ -10,6 +10,7 @@ Run: ``python examples/03_embed_viewer.py [--seconds 60] [--port 8080]``.
 
 import argparse
 import time
+import urllib.error
 import urllib.request
 
 import oirrt3d
@@ -21,11 +22,15 @@ parser.add_argument("--port", type=int, default=8080, help="0 picks a free port"
 args = parser.parse_args()
 
 app = ViewerApp("default", port=args.port, scene_root=".")
-url = f"http://127.0.0.1:{app.port}"
+url = app.url  # with the launch's token: a page or script without it is refused
 print(f"viewer on {url} for {args.seconds:g} s")
 try:
     page = urllib.request.urlopen(url, timeout=30).read()
     print(f"it serves its page ({len(page)} bytes)")
+    try:
+        urllib.request.urlopen(f"http://127.0.0.1:{app.port}/", timeout=30)
+    except urllib.error.HTTPError as exc:
+        print(f"and refuses a request without the token (HTTP {exc.code})")
     scene = oirrt3d.load_scene("default")
     result = oirrt3d.plan(scene, time_limit=min(2.0, args.seconds), seed=0)
     print(f"meanwhile, from this thread: {result.planner} cost {result.cost:.4f}")

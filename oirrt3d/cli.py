@@ -282,6 +282,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 def _cmd_view(args: argparse.Namespace) -> int:
     try:
         from oirrt3d.viewer import Replay, ViewerApp
+        from oirrt3d.viewer.access import is_loopback as _is_loopback
     except ImportError:
         raise UsageError("the viewer needs viser: pip install 'oirrt3d[viewer]'") from None
     replay = None
@@ -304,7 +305,17 @@ def _cmd_view(args: argparse.Namespace) -> int:
     if not root.is_dir():
         raise UsageError(f"--scene-root: {root} is not a folder")
     app = ViewerApp(args.scene, host=args.host, port=args.port, replay=replay, scene_root=root)
-    print(f"oirrt3d viewer on http://{args.host}:{app.port} (Ctrl-C to stop)", flush=True)
+    print(f"oirrt3d viewer on {app.url} (Ctrl-C to stop)", flush=True)
+    if not _is_loopback(args.host):
+        print(
+            f"oirrt3d view: listening on {args.host}: anyone who can reach this machine and has the address above,"
+            " token included, can use the viewer",
+            file=sys.stderr,
+        )
+    if not args.no_browser:
+        import webbrowser
+
+        webbrowser.open(app.url)
     try:
         while True:
             time.sleep(1.0)
@@ -396,7 +407,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("view", help="open the browser viewer")
     p.add_argument("scene", nargs="?", default=None, help="scene to open (default: default)")
     p.add_argument("--port", type=int, default=8080)
-    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)")
+    p.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="address to bind (default 127.0.0.1: this machine); on any host the page needs the printed URL's token",
+    )
+    p.add_argument("--no-browser", action="store_true", help="print the address, do not open a browser")
     p.add_argument("--db", help="results database, with --run: replay a stored benchmark run")
     p.add_argument("--run", type=int, help="run id in the database")
     p.add_argument(

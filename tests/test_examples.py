@@ -18,7 +18,11 @@ RUNS = [
         ["scene      forest", "WP OIB-RRT: solved True", "re-checked: True"],
     ),
     ("02_own_problem_nd.py", ["--iterations", "3000"], ["IB-RRT", "I-RRT*", "WP OIB-RRT", "re-checked True"]),
-    ("03_embed_viewer.py", ["--seconds", "0.5", "--port", "0"], ["viewer on http://127.0.0.1:", "it serves its page"]),
+    (
+        "03_embed_viewer.py",
+        ["--seconds", "0.5", "--port", "0"],
+        ["viewer on http://127.0.0.1:", "it serves its page", "refuses a request without the token (HTTP 403)"],
+    ),
     (
         "04_benchmark_vs_ompl.py",
         ["--seconds", "0.3", "--runs", "1"],

@@ -18,6 +18,7 @@ from oirrt3d import load_scene
 from oirrt3d.benchmark.config import ConfigError, load_config
 from oirrt3d.benchmark.database import load_run, open_database
 from oirrt3d.benchmark.runner import Job, execute, run_benchmark
+from oirrt3d.loader import shipped_scenes
 from oirrt3d.problem import verify_path
 from oirrt3d.scene import SceneError
 
@@ -170,7 +171,8 @@ def test_scene_root_refuses_everything_outside_it(own_scenes, tmp_path):
     served = SceneRoot(root)
     assert served.resolve("scene.toml") == root / "scene.toml"
     assert served.resolve(str(root / "sub" / ".." / "scene.toml")) == root / "scene.toml"
-    assert served.resolve("forest") == "forest"  # a shipped scene's name
+    (root / "forest").write_text("not the shipped forest")
+    assert served.resolve("forest") == shipped_scenes()["forest"].resolve()  # a name is a shipped scene
     for text in ("../b/scene.toml", str(outside), "link.toml", "sub/../../b/scene.toml", "/etc/passwd", "/nope.toml"):
         with pytest.raises(ValueError, match="outside the scene root"):
             served.resolve(text)

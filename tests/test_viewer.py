@@ -161,6 +161,185 @@ def test_a_run_in_the_viewer_is_the_run_the_cli_makes(headless):
         assert shown.stats["informed_acceptance"] == cli.stats["informed_acceptance"]
 
 
+def planning_threads() -> list[threading.Thread]:
+    return [t for t in threading.enumerate() if t.name == "oirrt3d-plan" and t.is_alive()]
+
+
+def test_a_burst_of_plan_clicks_runs_one_planner_and_stop_and_close_end_it(headless):
+    """20 Plan clicks at once (and the replan timer among them): never two planning threads,
+    one run at the end, which Stop ends; an older run's callbacks touch nothing."""
+    session = headless("maze")
+    session.time_limit.value = "3600"
+    before = set(planning_threads())
+    most, go, watching = [0], threading.Barrier(21), [True]
+
+    def watch():
+        while watching[0]:
+            most[0] = max(most[0], len(set(planning_threads()) - before))
+
+    watcher = threading.Thread(target=watch)
+    watcher.start()
+    clicks = [threading.Thread(target=lambda: (go.wait(), session.plan())) for _ in range(20)]
+    for c in clicks:
+        c.start()
+    go.wait()
+    session._replan_soon(0.0)
+    for c in clicks:
+        c.join(120)
+    assert wait_for(lambda: session.job is not None and session.job.running)
+    time.sleep(0.3)  # the timer's plan, if it came last, restarts the run: let it
+    watching[0] = False
+    watcher.join()
+    assert most[0] == 1, f"{most[0]} planning threads at once"
+    assert 1 <= session.jobs_started <= 3  # the burst coalesced: the first, the newest, the timer's
+    assert len(set(planning_threads()) - before) == 1
+    session.stop()
+    assert not set(planning_threads()) - before and not session.job.running
+    assert wait_for(lambda: not session.plan_button.disabled)
+    assert session.result is session.job.result  # the newest run's, not an older one's
+    session.plan()
+    assert session.job.running
+    session.close()
+    assert not set(planning_threads()) - before, "closing the tab left a planner running"
+
+
+def test_stopping_the_app_ends_every_tabs_planner():
+    app = ViewerApp("maze", port=0)
+    before = set(planning_threads())
+    sessions = [Session(app, HeadlessTab(app.server)) for _ in range(2)]
+    app.sessions.update(enumerate(sessions))
+    for session in sessions:
+        assert session.open_scene(app.catalogue()[app.initial])
+        session.time_limit.value = "3600"
+        session.plan()
+    assert len(set(planning_threads()) - before) == 2
+    app.stop()
+    assert not set(planning_threads()) - before
+
+
+def test_each_tab_keeps_its_own_list_of_opened_files(own_scenes):
+    app = ViewerApp("forest", port=0, scene_root=own_scenes["root"])
+    try:
+        one, two = Session(app, HeadlessTab(app.server)), Session(app, HeadlessTab(app.server))
+        one.scene_file.value = "a/scene.toml"
+        assert one.open_from_page(), one.status.content
+        assert "alpha (a/scene.toml)" in one.catalogue() and "alpha (a/scene.toml)" in one.scene_pick.options
+        assert "alpha (a/scene.toml)" not in two.catalogue() and "alpha (a/scene.toml)" not in app.catalogue()
+        assert "alpha (a/scene.toml)" not in two.scene_pick.options
+        one.close()
+        two.close()
+    finally:
+        app.stop()
+
+
+def test_a_shipped_name_never_opens_a_file_of_that_name_elsewhere(own_scenes, tmp_path, monkeypatch):
+    """With ``--scene-root DIR``, ``forest`` typed in the page is the shipped forest, not
+    ``./forest`` in the directory the viewer started in (outside DIR)."""
+    from oirrt3d.loader import shipped_scenes
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "forest").write_text((own_scenes["root"] / "b" / "scene.toml").read_text())
+    app = ViewerApp("default", port=0, scene_root=own_scenes["root"] / "a")
+    try:
+        session = Session(app, HeadlessTab(app.server))
+        session.scene_file.value = "forest"
+        assert session.open_from_page(), session.status.content
+        assert session.scene.name == "forest" and session.scene.path == shipped_scenes()["forest"].resolve()
+        assert session.scene_pick.value == "forest"
+        session.close()
+    finally:
+        app.stop()
+
+
+def ws_handshake(url: str, headers: dict) -> str:
+    """Open a WebSocket as viser's client does; "open" and the first message's size, or why not."""
+    from websockets.sync.client import connect
+
+    try:
+        with connect(
+            url, subprotocols=[f"viser-v{viser.__version__}"], additional_headers=headers, open_timeout=30
+        ) as c:
+            return f"open {len(c.recv(timeout=30))}"
+    except Exception as exc:  # the refusal's type and text are what the test reads
+        return f"{type(exc).__name__}: {exc}"
+
+
+def http_get(port: int, target: str, headers: dict) -> str:
+    """A raw GET to this machine's ``port`` with exactly the ``headers`` given; the answer's head."""
+    import socket
+
+    with socket.create_connection(("127.0.0.1", port), timeout=30) as sock:
+        lines = [f"GET {target} HTTP/1.1", *(f"{k}: {v}" for k, v in headers.items()), "Connection: close", "", ""]
+        sock.sendall("\r\n".join(lines).encode())
+        return sock.recv(4096).decode(errors="replace")
+
+
+def test_a_foreign_origin_a_missing_token_or_a_rebound_host_is_refused():
+    import urllib.error
+    import urllib.request
+
+    app = ViewerApp("default", port=0)
+    try:
+        here = f"127.0.0.1:{app.port}"
+        ws, token = f"ws://{here}/", app.token
+        assert app.url == f"http://{here}/?token={token}"
+        same = {"Origin": f"http://{here}"}
+        for url, headers in (
+            (ws + f"?token={token}", {"Origin": "https://evil.example"}),
+            (ws + f"?token={token}", {"Origin": "null"}),
+            (ws + f"?token={token}", {"Origin": f"http://127.0.0.1:{app.port + 1}"}),
+            (ws, same),
+            (ws + "?token=guess", same),
+            (ws, {"Cookie": f"{app.server_cookie}=guess"}),
+            (ws + f"?token={token}", {"Origin": f"http://{here}", "Host": f"127.0.0.1:{app.port}"}),  # two Hosts
+        ):
+            assert "HTTP 403" in ws_handshake(url, headers), (url, headers)
+        assert ws_handshake(ws + f"?token={token}", same).startswith("open")
+        assert ws_handshake(ws, {"Authorization": f"token {token}"}).startswith("open")  # a script
+        assert ws_handshake(ws, {**same, "Cookie": f"{app.server_cookie}={token}"}).startswith("open")
+        with pytest.raises(urllib.error.HTTPError) as refused:
+            urllib.request.urlopen(f"http://{here}/", timeout=30)
+        assert refused.value.code == 403 and b"token" in refused.value.read()
+        page = urllib.request.urlopen(app.url, timeout=30)
+        assert page.status == 200 and b'<div id="root">' in page.read()
+        cookie = page.headers["Set-Cookie"]
+        assert (
+            cookie.startswith(f"{app.server_cookie}={token};") and "HttpOnly" in cookie and "SameSite=Strict" in cookie
+        )
+        # a DNS-rebound name: the page of evil.example, which now points here, asks for itself
+        rebound = http_get(app.port, f"/?token={token}", {"Host": f"evil.example:{app.port}"})
+        assert rebound.startswith("HTTP/1.1 403") and "loopback" in rebound
+        assert http_get(app.port, f"/?token={token}", {"Host": f"localhost:{app.port}"}).startswith("HTTP/1.1 200")
+        assert not app.sessions  # nothing refused got a session
+    finally:
+        app.stop()
+
+
+def test_a_server_on_every_interface_keeps_the_token():
+    import socket
+    import urllib.error
+    import urllib.request
+
+    app = ViewerApp("default", host="0.0.0.0", port=0)
+    try:
+        assert app.url == f"http://{socket.gethostname()}:{app.port}/?token={app.token}"
+        with pytest.raises(urllib.error.HTTPError) as refused:
+            urllib.request.urlopen(f"http://127.0.0.1:{app.port}/", timeout=30)
+        assert refused.value.code == 403
+        assert urllib.request.urlopen(f"http://127.0.0.1:{app.port}/?token={app.token}", timeout=30).status == 200
+        assert "HTTP 403" in ws_handshake(f"ws://127.0.0.1:{app.port}/", {})
+    finally:
+        app.stop()
+
+
+def test_a_viser_without_the_hook_fails_closed(monkeypatch):
+    from oirrt3d.viewer import access
+
+    monkeypatch.setattr(access, "_serve", access._original_serve)  # as if viser no longer called serve
+    with pytest.raises(RuntimeError, match="without oirrt3d's access check"):
+        access.guarded_server("127.0.0.1", 0, access.AccessGuard("secret", loopback=True))
+
+
 @pytest.mark.parametrize(
     ("field", "text", "says"),
     [
@@ -419,7 +598,7 @@ def open_page(browser, app):
     and the page shows it."""
     before = set(app.sessions)
     page = browser.new_page()
-    page.goto(f"http://127.0.0.1:{app.port}/")
+    page.goto(app.url)
     assert wait_for(lambda: set(app.sessions) - before), "the server registered no session for the page"
     session = app.sessions[(set(app.sessions) - before).pop()]
     assert session.ready.wait(120), "the session did not open its scene"
@@ -614,7 +793,7 @@ def test_view_command_serves_a_replay(tmp_path):
     config.write_text("time_limit = 0.3\nruns = 1\nscenes = ['default']\n[[planners]]\nplanner = 'ib-rrt'\n")
     db = tmp_path / "r.db"
     run_benchmark(load_config(config), str(db), workers=1, quiet=True)
-    cmd = [sys.executable, "-m", "oirrt3d", "view", "--db", str(db), "--run", "1", "--port", "0"]
+    cmd = [sys.executable, "-m", "oirrt3d", "view", "--db", str(db), "--run", "1", "--port", "0", "--no-browser"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
         url = None
@@ -642,7 +821,7 @@ def test_a_scene_file_from_the_command_line_plans_in_the_page(browser, own_scene
     import sys
 
     root = own_scenes["root"]
-    cmd = [sys.executable, "-m", "oirrt3d", "view", "a/scene.toml", "--port", "0"]
+    cmd = [sys.executable, "-m", "oirrt3d", "view", "a/scene.toml", "--port", "0", "--no-browser"]
     proc = subprocess.Popen(cmd, cwd=root, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         url = None

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import socket
 import threading
 import time
 from dataclasses import dataclass
@@ -13,13 +14,14 @@ import numpy as np
 import viser
 import viser.uplot
 
-from oirrt3d.loader import load_scene, scene_name, shipped_scenes
+from oirrt3d.loader import load_scene, resolve_scene, scene_name, shipped_scenes
 from oirrt3d.planners import planner_names, resolve_default
 from oirrt3d.planners.options import parse_options
 from oirrt3d.results import PlanResult, costs_at, result_json
 from oirrt3d.sampling import InformedSampler
 from oirrt3d.scene import Scene, SceneError
 from oirrt3d.space import StateSpace
+from oirrt3d.viewer.access import AccessGuard, guarded_server, is_loopback, new_token
 from oirrt3d.viewer.drawing import COLOURS, RobotDrawing, draw_world, view_box
 from oirrt3d.viewer.ends import EndControls
 from oirrt3d.viewer.playback import PathPlayer
@@ -81,7 +83,10 @@ class Session:
 
     Threads: viser calls the callbacks from its own threads and the planning thread reports
     progress; drawing holds :attr:`lock` (re-entrant), state checks hold :attr:`check_lock` (the
-    scene's checker serves one thread; planning works on a clone of it).
+    scene's checker serves one thread; planning works on a clone of it). Starting and stopping
+    runs holds :attr:`plan_lock`: a tab has at most one planning thread, the newest request wins
+    (a burst of Plan clicks, or a click and the replan timer, starts one run), a new run starts
+    only once the old one's thread has ended, and a report or result of an older run is dropped.
     """
 
     def __init__(self, app: ViewerApp, client: viser.ClientHandle) -> None:
@@ -100,6 +105,15 @@ class Session:
         self.raw_path: np.ndarray | None = None
         self.lock = threading.RLock()
         self.check_lock = threading.Lock()
+        self.plan_lock = threading.Lock()
+        self._generation = 0
+        """Counts runs asked for; a job's callbacks act only while theirs is the newest."""
+        self._requests = 0
+        self._request_lock = threading.Lock()
+        self.jobs_started = 0
+        """Planning threads this tab has started (each ended before the next began)."""
+        self._catalogue = app.catalogue()
+        """This tab's picker: the app's scenes and the files this tab opened."""
         self.closed = False
         self.ready = threading.Event()
         """Set once the tab's first scene (or replay) has been opened and sent: from then on
@@ -115,7 +129,7 @@ class Session:
     def _build_gui(self) -> None:
         gui = self.client.gui
         with gui.add_folder("Scene"):
-            self.scene_pick = gui.add_dropdown("Scene", list(self.app.catalogue()), initial_value=self.app.initial)
+            self.scene_pick = gui.add_dropdown("Scene", list(self._catalogue), initial_value=self.app.initial)
             self.scene_file = gui.add_text(
                 "Or a file", "", hint=f"a scene file under {self.app.scene_root.root} (relative to it), or a name"
             )
@@ -205,23 +219,34 @@ class Session:
         """
         text = self.scene_file.value.strip()
         if not text:
-            return self.open_scene(self.app.catalogue()[self.scene_pick.value])
+            return self.open_scene(self._catalogue[self.scene_pick.value])
         try:
             target = self.app.scene_root.resolve(text)
         except ValueError as exc:
             return self._not_opened(text, exc)
-        label = self.app.add_scene(target)
-        if not self.open_scene(self.app.catalogue()[label]):
+        label = self.app.label(target)
+        if not self.open_scene(str(target)):
             return False
-        self.scene_pick.options = tuple(self.app.catalogue())
+        self._catalogue.setdefault(label, str(target))
+        self.scene_pick.options = tuple(self._catalogue)
         self.scene_pick.value = label  # type: ignore[misc]  # viser's typing hides the setter it has
         return True
+
+    def catalogue(self) -> dict[str, str]:
+        """The picker of this tab: label -> scene file, in the order added."""
+        return dict(self._catalogue)
 
     def open_scene(self, name: str) -> bool:
         """Load and draw a scene (a shipped name or a path; the caller has checked where it may
         come from); an error is shown in the page and the old scene stays.
         """
-        self.stop()
+        with self.plan_lock:  # no run may start on the old scene while the new one opens
+            self._end_job()
+            self._generation += 1  # drop whatever the old run still reports
+            self.plan_button.disabled, self.stop_button.disabled = False, True
+            return self._open(name)
+
+    def _open(self, name: str) -> bool:
         try:
             scene = load_scene(name, validate=False)
         except (SceneError, ValueError, OSError) as exc:
@@ -285,11 +310,14 @@ class Session:
 
     def _replan_soon(self, delay: float = 0.5) -> None:
         """Plan once the sliders have rested for ``delay`` seconds (each change restarts it)."""
-        if self._replan_timer is not None:
-            self._replan_timer.cancel()
-        self._replan_timer = threading.Timer(delay, self.plan)
-        self._replan_timer.daemon = True
-        self._replan_timer.start()
+        with self.plan_lock:
+            if self.closed:
+                return
+            if self._replan_timer is not None:
+                self._replan_timer.cancel()
+            self._replan_timer = threading.Timer(delay, self.plan)
+            self._replan_timer.daemon = True
+            self._replan_timer.start()
 
     def _why_invalid(self, q: np.ndarray) -> str:
         """Why ``q`` is not a valid state, in words (empty when valid), from any of viser's
@@ -304,16 +332,31 @@ class Session:
         return self.current.problem.with_ends(self.start, self.goal)
 
     def plan(self) -> None:
-        """Plan with the page's settings, in the planning thread (an error is shown in the page)."""
-        if self.scene is None or self.closed:
-            return
-        self.stop()
+        """Plan with the page's settings, in the planning thread (an error is shown in the page).
+
+        Any thread may call it. A run already going is stopped, and its thread has ended, before
+        the new one starts; of several calls that overlap, only the newest plans.
+        """
+        with self._request_lock:  # not plan_lock, held by the run being started: overlapping
+            self._requests += 1  # calls all take a ticket at once, and only the newest plans
+            ticket = self._requests
+        with self.plan_lock:
+            if ticket != self._requests or self.scene is None or self.closed:
+                return  # a newer request supersedes this one, or the tab is gone
+            self._end_job()
+            self._start_job()
+
+    def _start_job(self) -> None:
+        """Under :attr:`plan_lock`, with no run going: start one with the page's settings."""
+        assert self.scene is not None
         for key in ("start", "goal"):
             reason = self._why_invalid(getattr(self, key))
             if reason:
                 self.set_status(f"the {key} is **{reason}**: not planning")
                 return
         planner, optimiser, preset, optimiser_preset = picked(self.planner_pick.value, self.scene.space)
+        self._generation += 1
+        generation = self._generation
         try:
             time_limit = read_number(self.time_limit.value, "time limit (s)", 0.0, MAX_SECONDS)
             text = self.iterations.value.strip()
@@ -330,8 +373,8 @@ class Session:
                 optimiser,
                 time_limit,
                 seed,
-                self._progress,
-                self._done,
+                lambda p: self._progress(generation, p),
+                lambda result, error: self._done(generation, result, error),
                 interval=self.progress_interval,
                 optimiser_options={**optimiser_preset, **options},
                 planner_options=planner_options,
@@ -352,13 +395,26 @@ class Session:
         self.job = job
         self.plan_button.disabled, self.stop_button.disabled = True, False
         self.set_status(f"planning with **{self.planner_pick.value}** ...")
-        self.job.start()
+        self.jobs_started += 1
+        job.start()
 
-    def stop(self) -> None:
-        """Stop the planning run, if any."""
+    def _end_job(self) -> None:
+        """Under :attr:`plan_lock`: stop the run, if any, and wait for its thread to end."""
         job = self.job
         if job is not None and job.running:
-            job.stop()
+            job.stop(wait=None)
+            job.thread.join()
+
+    def stop(self) -> None:
+        """Stop the planning run, if any, and wait until its thread has ended (any thread but the
+        planning thread itself may call it).
+        """
+        with self.plan_lock:
+            self._end_job()
+
+    def _current(self, generation: int) -> bool:
+        """Is ``generation`` the newest run, in a tab still open?"""
+        return generation == self._generation and not self.closed
 
     def _clear_tree(self) -> None:
         for handle in self.tree_nodes:
@@ -366,12 +422,14 @@ class Session:
         self.tree_nodes = []
         self.chunker = EdgeChunker()
 
-    def _progress(self, p) -> None:
+    def _progress(self, generation: int, p) -> None:
         """From the planning thread, at most every :attr:`progress_interval` seconds."""
-        if self.closed:
+        if not self._current(generation):
             return
         robot = self.current.robot
         with self.lock, self.client.atomic():
+            if not self._current(generation):
+                return
             if p.tree_edges is not None:
                 old, updates = self.chunker.reset(edges_to_world(robot, p.tree_edges))
                 self._draw_chunks(updates, drop_from=len(self.chunker.chunks))
@@ -463,9 +521,13 @@ class Session:
         raw[~np.isfinite(raw)] = np.nan  # uPlot leaves gaps for NaN, not inf
         self.plot.data = (np.array(xs), np.array(ys), raw)
 
-    def _done(self, result, error) -> None:
-        if self.closed:
-            return
+    def _done(self, generation: int, result, error) -> None:
+        with self.lock:
+            if not self._current(generation):
+                return
+            self._finished(result, error)
+
+    def _finished(self, result, error) -> None:
         self.plan_button.disabled, self.stop_button.disabled = False, True
         if error is not None:
             self.set_status(f"planning failed: {error}")
@@ -538,7 +600,8 @@ class Session:
         """A standalone HTML page of the current view (obstacles, tree, paths, the robot at the
         start and the goal).
         """
-        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+        # a server of its own only to serialise the scene: guarded by a token nobody is told
+        server = guarded_server("127.0.0.1", 0, AccessGuard(new_token(), loopback=True))
         try:
             ser = server.get_scene_serializer()
             s = server.scene
@@ -560,11 +623,14 @@ class Session:
             self.client.send_file_download("snapshot.html", self.snapshot_html().encode())
 
     def close(self) -> None:
-        """The tab closed: stop its planner and player and drop its state."""
-        self.closed = True
-        if self._replan_timer is not None:
-            self._replan_timer.cancel()
-        self.stop()
+        """The tab closed: stop its planner (its thread has ended when this returns) and player,
+        and drop its state.
+        """
+        with self.plan_lock:
+            self.closed = True
+            if self._replan_timer is not None:
+                self._replan_timer.cancel()
+            self._end_job()
         if self.player is not None:
             self.player.pause()
         self.job = None
@@ -581,13 +647,16 @@ class ViewerApp:
     scene : str or path, optional
         The scene each new tab opens (a shipped name or any file; default ``"default"``).
     host, port
-        Where to listen; 127.0.0.1 (this machine only) unless another host is asked for.
+        Where to listen; 127.0.0.1 (this machine) unless another host is asked for. Whatever the
+        host, a request must be same-origin and carry :attr:`token` (:mod:`.access`).
     replay : Replay, optional
         A stored benchmark run that each new tab shows instead.
     scene_root : path, optional
         The folder whose scene files the page's file box may open (and the shipped scenes);
         default the current directory. Scenes given here in Python or on the command line may be
         anywhere.
+    token : str, optional
+        The secret a page must hold (default: a fresh random one per app); open :attr:`url`.
 
     Threads: viser calls each session's callbacks from its own threads; planning runs in one more
     thread per session on a clone of the scene's checker, and the session's own queries (a dragged
@@ -601,16 +670,23 @@ class ViewerApp:
         port: int = 8080,
         replay: Replay | None = None,
         scene_root: str | Path | None = None,
+        token: str | None = None,
     ) -> None:
         self.replay = replay
+        self.host = host
+        self.token = token if token is not None else new_token()
+        """The launch's secret: every request must carry it (see :mod:`.access`)."""
         self.scene_root = SceneRoot(Path.cwd() if scene_root is None else scene_root)
         self._lock = threading.Lock()
-        self._catalogue = {name: str(path) for name, path in shipped_scenes().items()}
+        self._stopped = False
+        shipped = shipped_scenes()
+        self._catalogue = {name: str(path.resolve()) for name, path in shipped.items()}
+        self._shipped = {path.resolve(): name for name, path in shipped.items()}
         first = replay.scene if replay is not None else (scene or "default")
         load_scene(first, validate=False)  # fail now, on the command line, for a bad scene
         self.initial = self.add_scene(first)
         """The picker's label of the scene each new tab opens."""
-        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.server = guarded_server(host, port, AccessGuard(self.token, is_loopback(host)))
         self.sessions: dict[int, Session] = {}
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
@@ -620,31 +696,57 @@ class ViewerApp:
         """The port the server listens on."""
         return self.server.get_port()
 
-    def add_scene(self, name_or_path: str | Path) -> str:
-        """The picker's label of a scene, added to the picker if new: a shipped scene's name, or
-        ``"NAME (path)"`` for a file (its path relative to the scene root where it lies there).
+    @property
+    def server_cookie(self) -> str:
+        """The name of the cookie in which a page holds :attr:`token`."""
+        return AccessGuard.cookie_name(self.port)
+
+    @property
+    def url(self) -> str:
+        """The page's address, token included: what a browser opens. For a server on every
+        interface (``0.0.0.0``, ``::``) it names this machine by its host name.
         """
-        text = str(name_or_path)
-        if text in self._catalogue and not Path(text).is_file():
-            return text
-        path = Path(text).resolve()
-        shipped = {Path(p): name for name, p in self._catalogue.items()}
-        if path in shipped:
-            return shipped[path]
+        host = self.host
+        if host in ("0.0.0.0", "::", ""):
+            host = socket.gethostname()
+        elif ":" in host:
+            host = f"[{host}]"
+        return f"http://{host}:{self.port}/?token={self.token}"
+
+    def label(self, name_or_path: str | Path) -> str:
+        """The picker's label of a scene: a shipped scene's name (given by name or by its file),
+        or ``"NAME (path)"`` for another file (its path relative to the scene root where it lies
+        there). A name is looked up as a path first, as ``oirrt3d view NAME`` does.
+        """
+        path = resolve_scene(name_or_path).resolve()
+        if path in self._shipped:
+            return self._shipped[path]
         shown = path.relative_to(self.scene_root.root) if path.is_relative_to(self.scene_root.root) else path
-        label = f"{scene_name(path)} ({shown})"
+        return f"{scene_name(path)} ({shown})"
+
+    def add_scene(self, name_or_path: str | Path) -> str:
+        """Add a scene to the picker every new tab starts with; returns its label."""
+        label = self.label(name_or_path)
         with self._lock:
-            self._catalogue.setdefault(label, str(path))
+            self._catalogue.setdefault(label, str(resolve_scene(name_or_path).resolve()))
         return label
 
     def catalogue(self) -> dict[str, str]:
-        """Picker label -> scene (shipped name's file, or path), in the order added."""
+        """The picker a new tab starts with: label -> scene file, in the order added (each tab
+        then adds the files it opens to its own, :meth:`Session.catalogue`).
+        """
         with self._lock:
             return dict(self._catalogue)
 
     def _connect(self, client: viser.ClientHandle) -> None:
         session = Session(self, client)
-        self.sessions[client.client_id] = session
+        with self._lock:
+            stopped = self._stopped
+            if not stopped:
+                self.sessions[client.client_id] = session
+        if stopped:  # a tab that connected while the app stopped
+            session.close()
+            return
         try:
             if self.replay is not None:
                 session.show_replay(self.replay)
@@ -654,13 +756,19 @@ class ViewerApp:
             session.ready.set()
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
-        session = self.sessions.pop(client.client_id, None)
+        with self._lock:
+            session = self.sessions.pop(client.client_id, None)
         if session is not None:
             session.close()
 
     def stop(self) -> None:
-        """Close every session and stop the server."""
-        for session in list(self.sessions.values()):
+        """Close every session (each planning thread has ended when this returns) and stop the
+        server.
+        """
+        with self._lock:
+            self._stopped = True
+            sessions = list(self.sessions.values())
+            self.sessions.clear()
+        for session in sessions:
             session.close()
-        self.sessions.clear()
         self.server.stop()

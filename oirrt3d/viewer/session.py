@@ -253,24 +253,23 @@ class SceneRoot:
         self.root = root.resolve()
         self.shipped = scenes_dir().resolve()
 
-    def resolve(self, text: str) -> Path | str:
-        """The scene a user typed: a shipped scene's name, or a file under the root (relative
-        paths are relative to it). Raises ValueError with the reason otherwise.
+    def resolve(self, text: str) -> Path:
+        """The scene file a user typed: a shipped scene's name (only ever the shipped file, never a
+        file of that name elsewhere), or a file under the root (relative paths are relative to
+        it). Raises ValueError with the reason otherwise.
         """
         text = text.strip()
         if not text:
             raise ValueError("no file given")
         shipped = shipped_scenes()
+        if text in shipped:
+            return shipped[text].resolve()
         candidate = Path(text).expanduser()
         if not candidate.is_absolute():
             candidate = self.root / candidate
         real = candidate.resolve()
         if not (real.is_relative_to(self.root) or real.is_relative_to(self.shipped)):
-            if text in shipped:
-                return text
             raise ValueError(f"{text}: outside the scene root {self.root}; the viewer opens files only there")
         if not real.is_file():
-            if text in shipped:
-                return text
             raise ValueError(f"{text}: no such scene file under {self.root}")
         return real
