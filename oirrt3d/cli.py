@@ -291,11 +291,16 @@ def _cmd_view(args: argparse.Namespace) -> int:
     if args.db is not None:
         import numpy as np
 
-        from oirrt3d.benchmark.database import load_run, open_database, scene_changed
+        from oirrt3d.benchmark.database import database_errors, load_run, open_database, scene_changed
 
         if not Path(args.db).is_file():
             raise UsageError(f"{args.db}: no such results database")
-        run = load_run(open_database(args.db), args.run)
+        conn = open_database(args.db)
+        try:
+            with database_errors(args.db):
+                run = load_run(conn, args.run)
+        finally:
+            conn.close()
         warning = scene_changed(run["scene"], run["scene_hash"])
         if warning:
             print(f"oirrt3d view: warning: {warning}", file=sys.stderr)

@@ -362,3 +362,166 @@ def test_the_shipped_studies_load_and_run_the_defaults_they_name():
                     ran = (entry.planner, entry.optimiser, entry.options, entry.optimiser_options)
                     assert ran == (default.planner, default.optimiser, default.options, default.optimiser_options), path
     assert named >= 3  # the rotation, hard and bugtrap studies at least
+
+
+OURS = """
+name = "ours"
+time_limit = {time}
+runs = {runs}
+seed = 1
+scenes = ["default"]
+[[planners]]
+planner = "ib-rrt"
+"""
+
+
+def bench_cmd(config, db, *extra):
+    return [sys.executable, "-m", "oirrt3d", "bench", str(config), "--db", str(db), *extra]
+
+
+def wait_until(condition, timeout=120.0):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if condition():
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def stored_runs(db) -> int:
+    try:
+        return len(counts(db)[0])
+    except sqlite3.Error:
+        return 0
+
+
+@pytest.mark.slow
+def test_a_second_bench_on_a_database_in_use_says_so_and_stores_nothing_twice(tmp_path):
+    config = tmp_path / "ours.toml"
+    config.write_text(OURS.format(time=0.4, runs=12))
+    db = tmp_path / "r.db"
+    first = subprocess.Popen(bench_cmd(config, db, "--workers", "1"), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        assert wait_until(lambda: stored_runs(db) >= 1), "the first bench stored no run"
+        second = subprocess.run(bench_cmd(config, db, "--workers", "1"), capture_output=True, text=True, timeout=300)
+        assert first.poll() is None, "the first bench ended before the second started: make it longer"
+        assert second.returncode == 2, second.stderr
+        assert "another oirrt3d bench is writing this database" in second.stderr and second.stderr.count("\n") == 1
+        assert str(db) in second.stderr and "Traceback" not in second.stderr
+    finally:
+        out, err = first.communicate(timeout=300)
+    assert first.returncode == 0, err
+    rows, orphans = counts(db)
+    assert len(rows) == 12 and len(set(rows)) == 12 and orphans == 0
+    conn = sqlite3.connect(db)
+    assert conn.execute("SELECT COUNT(*), COUNT(DISTINCT name) FROM experiments").fetchone() == (1, 1)
+    conn.close()
+
+
+def test_two_writers_that_meet_share_the_experiment_and_store_a_run_once(tmp_path):
+    """Without the benchmark's lock (a file system that does not honour it), the unique indexes
+    keep one experiment, one planner row and one copy of each run."""
+    from oirrt3d.benchmark.database import RunRecord, ensure_experiment, ensure_planner, insert_run
+
+    path = tmp_path / "ours.toml"
+    path.write_text(OURS.format(time=0.4, runs=2))
+    config = load_config(path)
+    db = tmp_path / "r.db"
+    one, two = open_database(db), open_database(db)
+    ids = [
+        (ensure_experiment(c, config, "default", "default", 3, "v"), ensure_planner(c, "IB-RRT", "{}"))
+        for c in (one, two)
+    ]
+    assert ids[0] == ids[1]
+    record = RunRecord("default", "IB-RRT", 0, 7, 6, {"time": 0.1, "solved": True}, [(0.1, 1.0, 1.0, 5)], None, [], [])
+    assert insert_run(one, *ids[0], record) is not None
+    assert insert_run(two, *ids[1], record) is None  # stored already: nothing written
+    rows, orphans = counts(db)
+    assert rows == [(ids[0][0], ids[0][1], 0)] and orphans == 0
+    assert one.execute("SELECT runcount FROM experiments").fetchone() == (1,)
+
+
+def damage(db: Path, where: str) -> None:
+    """Overwrite one page of an SQLite file with junk: a middle page or the last."""
+    data = bytearray(db.read_bytes())
+    page = int.from_bytes(data[16:18], "big")
+    pages = len(data) // page
+    index = pages // 2 if where == "middle" else pages - 1
+    data[index * page : (index + 1) * page] = bytes(range(256)) * (page // 256)
+    db.write_bytes(bytes(data))
+
+
+@pytest.mark.parametrize("where", ["middle", "last"])
+def test_a_damaged_database_is_one_line_and_exit_2_before_any_run(tmp_path, where):
+    config = tmp_path / "ours.toml"
+    config.write_text(OURS.format(time=0.2, runs=6))
+    db = tmp_path / "r.db"
+    run_benchmark(load_config(config), str(db), workers=1, quiet=True)
+    damage(db, where)
+    before = db.read_bytes()
+    config.write_text(OURS.format(time=0.2, runs=60))
+    for args in (
+        bench_cmd(config, db),
+        [sys.executable, "-m", "oirrt3d", "report", str(db), "--out", str(tmp_path / "o")],
+    ):
+        r = subprocess.run(args, capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr, r.stderr
+        assert str(db) in r.stderr and ("damaged" in r.stderr or "not an SQLite" in r.stderr), r.stderr
+    assert db.read_bytes() == before
+
+
+def alive(pid: int) -> bool:
+    """Is ``pid`` a live process (not gone, not a zombie)?"""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def children(pid: int) -> list[int]:
+    found = []
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            found += [int(c) for c in (task / "children").read_text().split()]
+        except OSError:
+            pass
+    return found
+
+
+@pytest.mark.slow
+def test_workers_of_a_killed_bench_exit_with_it(tmp_path):
+    config = tmp_path / "ours.toml"
+    config.write_text(OURS.format(time=30.0, runs=4))
+    proc = subprocess.Popen(bench_cmd(config, tmp_path / "r.db", "--workers", "2"), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)  # fmt: skip
+    try:
+        assert wait_until(lambda: len(children(proc.pid)) >= 2), "the bench started no workers"
+        workers = children(proc.pid)
+        os.kill(proc.pid, signal.SIGKILL)  # the parent alone, as a crash or the OOM killer would
+        proc.wait()
+        assert wait_until(lambda: not any(alive(w) for w in workers), timeout=60), "workers outlived their bench"
+    finally:
+        for w in children(proc.pid):
+            os.kill(w, signal.SIGKILL)
+
+
+def test_runs_on_a_threaded_dask_worker_recheck_on_their_own_checker(tmp_path):
+    """Dask's workers run tasks in several threads: a run's re-check must not use the cached
+    scene's checker, which another run may be using at the same moment."""
+    pytest.importorskip("dask.distributed")
+    from dask.distributed import LocalCluster
+
+    from oirrt3d.benchmark import runner
+
+    config = tmp_path / "ours.toml"
+    config.write_text(OURS.format(time=0.3, runs=6))
+    db = tmp_path / "r.db"
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster:
+        run_benchmark(load_config(config), str(db), scheduler=cluster.scheduler_address, quiet=True)
+        used = runner._SCENES["default"].checker.stats.snapshot()
+        loaded = load_scene("default").checker.stats.snapshot()  # loading checks the start and goal
+        for key in ("state_checks", "motion_checks"):
+            assert used[key] == loaded[key], f"a run used the shared checker ({key})"
+    conn = sqlite3.connect(db)
+    assert conn.execute("SELECT COUNT(*), SUM(correct_solution) FROM runs WHERE solved = 1").fetchone() == (6, 6)
+    conn.close()

@@ -10,6 +10,12 @@ keeps each run's path and exact cost traces for reports and replay; Planner Aren
 Each run is written in one transaction, together with its progress rows and path, so a benchmark
 killed at any moment leaves only whole runs; a unique index on (experiment, planner, run index)
 makes a resumed benchmark skip what is there.
+
+Concurrency: any number of readers (``report``, ``view --run``) may open a database while one
+benchmark writes it. A second benchmark on the same file is refused (:func:`lock_for_writing`,
+:class:`DatabaseInUse`); and should two writers meet anyway (a lock that a network file system
+does not honour), unique indexes on experiment names, planner settings and runs, with
+insert-or-ignore and a 30 s busy timeout, make them store each run at most once.
 """
 
 from __future__ import annotations
@@ -20,6 +26,8 @@ import platform
 import socket
 import sqlite3
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -77,6 +85,8 @@ CREATE TABLE IF NOT EXISTS runs (id INTEGER PRIMARY KEY AUTOINCREMENT, experimen
   FOREIGN KEY (experimentid) REFERENCES experiments(id) ON DELETE CASCADE,
   FOREIGN KEY (plannerid) REFERENCES plannerConfigs(id) ON DELETE CASCADE);
 CREATE UNIQUE INDEX IF NOT EXISTS runs_unique ON runs (experimentid, plannerid, run_index);
+CREATE UNIQUE INDEX IF NOT EXISTS experiments_unique ON experiments (name);
+CREATE UNIQUE INDEX IF NOT EXISTS planners_unique ON plannerConfigs (name, settings);
 CREATE TABLE IF NOT EXISTS progress (runid INTEGER, time REAL, {", ".join(f"{n} {t}" for n, t in PROGRESS_COLUMNS)},
   PRIMARY KEY (runid, time), FOREIGN KEY (runid) REFERENCES runs(id) ON DELETE CASCADE);
 CREATE TABLE IF NOT EXISTS paths (runid INTEGER PRIMARY KEY, path TEXT, trace TEXT, raw_trace TEXT,
@@ -86,6 +96,30 @@ CREATE TABLE IF NOT EXISTS paths (runid INTEGER PRIMARY KEY, path TEXT, trace TE
 
 class DatabaseError(ValueError):
     """A results file that cannot be used; the message names the file."""
+
+
+class DatabaseInUse(DatabaseError):
+    """Another benchmark is writing the database."""
+
+
+def lock_for_writing(path: str | Path):
+    """Hold the right to run a benchmark into ``path`` until the returned file is closed.
+
+    An advisory ``flock`` on the database file itself (SQLite's own locks are POSIX record locks,
+    which Linux keeps apart from it); it ends with the process, however it ends. Raises
+    :class:`DatabaseInUse` when another process holds it.
+    """
+    import fcntl
+
+    handle = open(path, "rb")  # noqa: SIM115  # held open for the lock's lifetime by the caller
+    try:
+        fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        handle.close()
+        raise DatabaseInUse(
+            f"{path}: another oirrt3d bench is writing this database; wait for it to finish or use another --db"
+        ) from None
+    return handle
 
 
 @dataclass(frozen=True)
@@ -132,7 +166,13 @@ def _row_id(cursor: sqlite3.Cursor) -> int:
 
 
 def open_database(path: str | Path) -> sqlite3.Connection:
-    """Open (or create) a results database; raises DatabaseError for a file that is not one."""
+    """Open (or create) a results database, checked whole (``PRAGMA quick_check``) before use.
+
+    Raises
+    ------
+    DatabaseError
+        Naming the file: not an SQLite database, another tool's, or damaged.
+    """
     path = Path(path)
     if path.exists() and path.is_dir():
         raise DatabaseError(f"{path}: is a folder, expected a database file")
@@ -140,21 +180,49 @@ def open_database(path: str | Path) -> sqlite3.Connection:
         conn = sqlite3.connect(path, timeout=30.0)
         conn.execute("PRAGMA foreign_keys = ON")
         tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        problems = [r[0] for r in conn.execute("PRAGMA quick_check")]
     except sqlite3.DatabaseError as exc:
-        raise DatabaseError(f"{path}: not an SQLite database ({exc})") from None
+        raise DatabaseError(f"{path}: not an SQLite database or damaged ({exc})") from None
+    if problems != ["ok"]:
+        conn.close()
+        raise DatabaseError(
+            f"{path}: the database is damaged ({' '.join(problems[0].split())}); restore it from a copy or use"
+            " a new --db"
+        )
     if tables and not {"experiments", "plannerConfigs", "runs", "progress"} <= tables:
         raise DatabaseError(f"{path}: an SQLite database, but not a Planner Arena results database")
-    if "runs" in tables:
-        have = {r[1] for r in conn.execute("PRAGMA table_info(runs)")}
-        missing = [n for n, _ in RUN_COLUMNS if n not in have]
-        if missing:
-            raise DatabaseError(f"{path}: a results database from another tool (runs lacks {missing[0]})")
-    with conn:
-        conn.executescript(SCHEMA)
-        conn.executemany(
-            "INSERT OR IGNORE INTO enums (name, value, description) VALUES ('status', ?, ?)", list(enumerate(STATUS))
-        )
+    with database_errors(path):
+        if "runs" in tables:
+            have = {r[1] for r in conn.execute("PRAGMA table_info(runs)")}
+            missing = [n for n, _ in RUN_COLUMNS if n not in have]
+            if missing:
+                raise DatabaseError(f"{path}: a results database from another tool (runs lacks {missing[0]})")
+        with conn:
+            try:
+                conn.executescript(SCHEMA)
+            except sqlite3.IntegrityError:
+                raise DatabaseError(
+                    f"{path}: holds experiments or planner configurations stored twice (by two benchmarks"
+                    " that ran at once before oirrt3d 0.4); copy the runs you need into a new --db"
+                ) from None
+            conn.executemany(
+                "INSERT OR IGNORE INTO enums (name, value, description) VALUES ('status', ?, ?)",
+                list(enumerate(STATUS)),
+            )
     return conn
+
+
+@contextmanager
+def database_errors(path: str | Path) -> Iterator[None]:
+    """Turn SQLite's errors inside the block into a :class:`DatabaseError` naming ``path``."""
+    try:
+        yield
+    except sqlite3.OperationalError as exc:
+        if "locked" in str(exc) or "busy" in str(exc):
+            raise DatabaseInUse(f"{path}: the database stayed locked by another process for 30 s ({exc})") from None
+        raise DatabaseError(f"{path}: cannot use the database ({exc})") from None
+    except sqlite3.DatabaseError as exc:
+        raise DatabaseError(f"{path}: the database is damaged or unreadable ({exc})") from None
 
 
 def ensure_experiment(
@@ -173,34 +241,35 @@ def ensure_experiment(
     """
     name = f"{config.name}: {label}"
     setup = json.dumps({"benchmark": config.source, "fingerprint": config.fingerprint(), "scene_hash": scene_hash})
-    row = conn.execute("SELECT id, setup FROM experiments WHERE name = ?", (name,)).fetchone()
-    if row is not None:
-        stored = json.loads(row[1] or "{}").get("fingerprint")
-        if stored != config.fingerprint():
-            raise DatabaseError(
-                f"experiment {name!r} in the database was run with another time limit, seed or progress "
-                "interval; use a new database file"
+    row = conn.execute("SELECT id FROM experiments WHERE name = ?", (name,)).fetchone()
+    with conn:  # insert-or-ignore, then read: two writers that meet here share one row
+        if row is None:
+            conn.execute(
+                "INSERT INTO experiments (name, totaltime, timelimit, memorylimit, runcount, version, hostname,"
+                " cpuinfo, date, seed, setup, scene, dimension) VALUES (?, 0, ?, 0, ?, ?, ?, ?, ?, ?, ?, ?, ?)"
+                " ON CONFLICT (name) DO NOTHING",
+                (
+                    name,
+                    config.time_limit,
+                    config.runs,
+                    version,
+                    socket.gethostname(),
+                    f"{platform.processor() or platform.machine()}",
+                    time.strftime("%Y-%m-%d %H:%M:%S"),
+                    str(config.seed),
+                    setup,
+                    scene,
+                    dimension,
+                ),
             )
-        return int(row[0])
-    with conn:
-        cur = conn.execute(
-            "INSERT INTO experiments (name, totaltime, timelimit, memorylimit, runcount, version, hostname, cpuinfo,"
-            " date, seed, setup, scene, dimension) VALUES (?, 0, ?, 0, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-            (
-                name,
-                config.time_limit,
-                config.runs,
-                version,
-                socket.gethostname(),
-                f"{platform.processor() or platform.machine()}",
-                time.strftime("%Y-%m-%d %H:%M:%S"),
-                str(config.seed),
-                setup,
-                scene,
-                dimension,
-            ),
+    row_id, stored_setup = conn.execute("SELECT id, setup FROM experiments WHERE name = ?", (name,)).fetchone()
+    stored = json.loads(stored_setup or "{}").get("fingerprint")
+    if stored != config.fingerprint():
+        raise DatabaseError(
+            f"experiment {name!r} in the database was run with another time limit, seed or progress "
+            "interval; use a new database file"
         )
-    return _row_id(cur)
+    return int(row_id)
 
 
 class ConfigurationClash(DatabaseError):
@@ -223,9 +292,13 @@ def ensure_planner(conn: sqlite3.Connection, name: str, settings: str) -> int:
             f"planner {name!r} is in this database already with other settings (stored: {stored}; "
             f"now: {now}); give this entry another name or use a new database"
         )
-    with conn:
-        cur = conn.execute("INSERT INTO plannerConfigs (name, settings) VALUES (?, ?)", (name, settings))
-    return _row_id(cur)
+    with conn:  # as for experiments: the row is one, whoever inserts it
+        conn.execute(
+            "INSERT INTO plannerConfigs (name, settings) VALUES (?, ?) ON CONFLICT (name, settings) DO NOTHING",
+            (name, settings),
+        )
+    row = conn.execute("SELECT id FROM plannerConfigs WHERE name = ? AND settings = ?", (name, settings)).fetchone()
+    return int(row[0])
 
 
 def done_runs(conn: sqlite3.Connection, experiment_id: int, planner_id: int) -> set[int]:
@@ -236,16 +309,21 @@ def done_runs(conn: sqlite3.Connection, experiment_id: int, planner_id: int) -> 
     return {int(r[0]) for r in rows}
 
 
-def insert_run(conn: sqlite3.Connection, experiment_id: int, planner_id: int, record: RunRecord) -> int:
-    """Write one run with its progress and path in a single transaction."""
+def insert_run(conn: sqlite3.Connection, experiment_id: int, planner_id: int, record: RunRecord) -> int | None:
+    """Write one run with its progress and path in a single transaction; None (and nothing
+    written) when the database holds that run already (another writer stored it).
+    """
     values = {**record.values, "run_index": record.run_index, "seed": record.seed, "status": record.status}
     names = [n for n, _ in RUN_COLUMNS if n in values]
     with conn:
         marks = ", ".join("?" * len(names))
         cur = conn.execute(
-            f"INSERT INTO runs (experimentid, plannerid, {', '.join(names)}) VALUES (?, ?, {marks})",
+            f"INSERT INTO runs (experimentid, plannerid, {', '.join(names)}) VALUES (?, ?, {marks})"
+            " ON CONFLICT (experimentid, plannerid, run_index) DO NOTHING",
             (experiment_id, planner_id, *[_finite(values[n]) for n in names]),
         )
+        if cur.rowcount == 0:
+            return None
         run_id = _row_id(cur)
         conn.executemany(
             "INSERT OR IGNORE INTO progress (runid, time, best_cost, raw_cost, iterations) VALUES (?, ?, ?, ?, ?)",

@@ -34,7 +34,7 @@ import numpy as np
 
 from oirrt3d.benchmark.config import PlannerEntry
 from oirrt3d.benchmark.database import EXACT, TIMEOUT, RunRecord
-from oirrt3d.benchmark.runner import Job, crash_record, peak_memory_mb, sample_progress, scene_for
+from oirrt3d.benchmark.runner import Job, crash_record, exit_with_parent, peak_memory_mb, sample_progress, scene_for
 from oirrt3d.space import ConfigurationSpace, SO2Space, SO3Space
 
 _KEEP_ALIVE: list = []  # AORRTC segfaults when destroyed in some states: keep every planner
@@ -345,6 +345,9 @@ def run_ompl(job: Job) -> RunRecord:
 
 def main() -> None:
     """A job as JSON on stdin, its record as JSON on stdout (``python -m oirrt3d.benchmark.ompl_harness``)."""
+    import os
+
+    exit_with_parent(os.getppid())  # the worker that started it may be killed mid-run
     data = json.loads(sys.stdin.read())["job"]
     data["entry"] = PlannerEntry(**data["entry"])
     job = Job(**data)

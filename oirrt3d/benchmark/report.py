@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from oirrt3d.benchmark.database import CRASH, open_database, scene_changed, stored_scene_hash
+from oirrt3d.benchmark.database import CRASH, database_errors, open_database, scene_changed, stored_scene_hash
 from oirrt3d.files import write_atomic
 from oirrt3d.results import costs_at
 
@@ -245,6 +245,14 @@ def write_report(db_path: str | Path, out_dir: str | Path, times: list[float] | 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     conn = open_database(db_path)
+    try:
+        with database_errors(db_path):
+            return _write_report(conn, out, times)
+    finally:
+        conn.close()
+
+
+def _write_report(conn: sqlite3.Connection, out: Path, times: list[float] | None) -> list[Path]:
     written: list[Path] = []
     md = ["# Benchmark report", ""]
     table_rows = []
@@ -276,7 +284,6 @@ def write_report(db_path: str | Path, out_dir: str | Path, times: list[float] | 
             ranked = ", ".join(f"{i + 1}. {n}" for i, n in enumerate(order)) or "no planner has a path yet"
             md.append(f"Ranking at {t:g} s (most runs solved, then median cost): {ranked}")
             md.append("")
-    conn.close()
     summary_md = out / "summary.md"
     write_atomic(summary_md, "\n".join(md) + "\n")
     buf = io.StringIO()

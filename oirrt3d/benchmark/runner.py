@@ -22,10 +22,12 @@ from oirrt3d.benchmark.database import (
     EXACT,
     TIMEOUT,
     RunRecord,
+    database_errors,
     done_runs,
     ensure_experiment,
     ensure_planner,
     insert_run,
+    lock_for_writing,
     open_database,
 )
 from oirrt3d.results import costs_at
@@ -116,7 +118,10 @@ def execute(job: Job) -> RunRecord:
         progress_interval=job.progress_interval,
     )
     s = result.stats
-    correct = bool(result.solved and verify_path(scene.problem, result.path))
+    # on a clone: runs in the threads of one Dask worker share the cached scene, and a checker
+    # serves one thread at a time
+    checked = scene.problem.with_checker(scene.checker.clone())
+    correct = bool(result.solved and verify_path(checked, result.path))
     values = {
         "time": s["time"],
         "memory": peak_memory_mb(),
@@ -276,7 +281,22 @@ def run_benchmark(
     from oirrt3d import __version__
 
     conn = open_database(db_path)
-    jobs, ids = plan_jobs(config, conn, f"oirrt3d {__version__}")
+    try:
+        lock = lock_for_writing(db_path)
+    except BaseException:
+        conn.close()
+        raise
+    try:
+        with database_errors(db_path):
+            return _run_locked(config, conn, db_path, workers, scheduler, quiet, f"oirrt3d {__version__}")
+    finally:
+        conn.close()
+        lock.close()
+
+
+def _run_locked(config: BenchmarkConfig, conn, db_path: str, workers, scheduler, quiet: bool, version: str) -> dict:
+    """:func:`run_benchmark` once the database is open and locked for this process."""
+    jobs, ids = plan_jobs(config, conn, version)
     cores = os.cpu_count() or 1
     workers = min(workers or cores, cores)
     bar = ProgressBar(len(jobs), workers, config.time_limit, quiet)
@@ -292,26 +312,40 @@ def run_benchmark(
         counts["failed"] += failed
         bar.update(failed, final=counts["done"] == len(jobs))
 
-    try:
-        if scheduler:
-            _run_dask(jobs, scheduler, store, bar)
-        elif workers == 1:
-            for job in jobs:
-                store(execute(job))
-        else:
-            with ProcessPoolExecutor(workers) as pool:
-                pending = {pool.submit(execute, job) for job in jobs[: 2 * workers]}
-                queue = iter(jobs[2 * workers :])
-                while pending:
-                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                    for fut in finished:
-                        store(fut.result())
-                        nxt = next(queue, None)
-                        if nxt is not None:
-                            pending.add(pool.submit(execute, nxt))
-    finally:
-        conn.close()
+    if scheduler:
+        _run_dask(jobs, scheduler, store, bar)
+    elif workers == 1:
+        for job in jobs:
+            store(execute(job))
+    else:
+        with ProcessPoolExecutor(workers, initializer=exit_with_parent, initargs=(os.getpid(),)) as pool:
+            pending = {pool.submit(execute, job) for job in jobs[: 2 * workers]}
+            queue = iter(jobs[2 * workers :])
+            while pending:
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    store(fut.result())
+                    nxt = next(queue, None)
+                    if nxt is not None:
+                        pending.add(pool.submit(execute, nxt))
     return counts
+
+
+def exit_with_parent(parent: int, interval: float = 0.5) -> None:
+    """Watch from a daemon thread for the process ``parent`` to end, and then end this one.
+
+    A local worker (or the OMPL harness's process) whose benchmark was killed (SIGKILL, which
+    the pool cannot see coming) would otherwise run on for nobody, holding its memory; once its
+    parent is gone the system re-parents it, and :func:`os.getppid` tells.
+    """
+    import threading
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(interval)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="oirrt3d-exit-with-parent", daemon=True).start()
 
 
 def _run_dask(jobs: list[Job], scheduler: str, store, bar: ProgressBar) -> None:
