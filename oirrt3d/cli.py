@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from oirrt3d import __version__
-from oirrt3d.files import write_atomic
+from oirrt3d.files import check_writable, destination, write_atomic
 from oirrt3d.loader import load_scene, scene_header, shipped_scenes
 from oirrt3d.optimisers import OPTIMISERS
 from oirrt3d.planners import DEFAULT, PLANNERS, RIGID_BODY_DEFAULT, Progress, default_for, make_planner, planner_names
@@ -69,13 +69,19 @@ def _parse_option(text: str, flag: str) -> tuple[str, object]:
 
 
 def _writable(path: str | None, flag: str) -> Path | None:
+    """The file a flag names, checked writable before any work (a symbolic link: its target)."""
     if path is None or (path == "-" and flag == "--out"):
         return None
     p = Path(path)
-    if not p.parent.is_dir():
-        raise UsageError(f"{flag}: folder {p.parent} does not exist")
-    if p.is_dir():
+    target = destination(p)
+    if not target.parent.is_dir():
+        raise UsageError(f"{flag}: folder {target.parent} does not exist")
+    if target.is_dir():
         raise UsageError(f"{flag}: {p} is a folder, expected a file name")
+    try:
+        check_writable(p)
+    except OSError as exc:
+        raise UsageError(f"{flag}: {p}: {exc.strerror}") from None
     return p
 
 
@@ -266,6 +272,11 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
     if not Path(args.db).is_file():
         raise UsageError(f"{args.db}: no such results database")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {out} is a file, expected a folder")
+    if out.is_dir():
+        _writable(str(out / "summary.md"), "--out")
     times = None
     if args.times:
         try:

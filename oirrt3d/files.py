@@ -11,6 +11,7 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
 from pathlib import Path
+from typing import Any
 
 _READ: ContextVar[list[Path] | None] = ContextVar("oirrt3d_files_read", default=None)
 
@@ -51,28 +52,83 @@ def hash_files(paths: Iterable[str | Path]) -> str:
     return "sha256:" + digest.hexdigest()
 
 
+def current_umask() -> int:
+    """The process's umask, read without setting it (``os.umask`` can only set it, which would
+    race with other threads); 0o022 where the system does not tell (no ``/proc``).
+    """
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    return 0o022
+
+
+def destination(path: str | Path) -> Path:
+    """Where writing ``path`` puts the data: the file itself, or the file a symbolic link at
+    ``path`` points to (written through; the link stays a link).
+    """
+    path = Path(path)
+    return Path(os.path.realpath(path)) if path.is_symlink() else path
+
+
+def check_writable(path: str | Path) -> None:
+    """Raise the ``OSError`` that :func:`write_atomic` would meet in ``path``'s folder (for
+    instance ``PermissionError``), naming ``path``: so that a command finds out before it works,
+    not after.
+    """
+    fd, tmp = _temporary(destination(path), path)
+    os.close(fd)
+    os.unlink(tmp)
+
+
+def _temporary(target: Path, path: str | Path) -> tuple[int, str]:
+    """A new temporary file beside ``target``; an error names ``path``, what the user gave."""
+    try:
+        return tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    except OSError as exc:
+        raise type(exc)(exc.errno, f"cannot write there ({exc.strerror})", str(path)) from None
+
+
 def write_atomic(path: str | Path, text: str | bytes) -> None:
     """Write a file (text as UTF-8, or bytes) whole or not at all: a crash never leaves half a
     file in its place, and once this returns the data is on the disk.
 
+    A new file gets the usual mode under the process's umask (0644 under 022), an existing one
+    keeps its mode; a symbolic link at ``path`` is written through to its target. An error names
+    ``path``, not the temporary file.
+
     Safe from any thread: it touches only its own temporary file, and no process-wide state
     such as the umask.
     """
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    target = destination(path)
+    fd, tmp = _temporary(target, path)
     try:
-        # mkstemp makes 0600; give the mode the file already has, else the usual 0644
-        mode = path.stat().st_mode & 0o777 if path.exists() else 0o644
+        # mkstemp makes 0600; give the mode the file already has, else the umask's
+        mode = target.stat().st_mode & 0o777 if target.exists() else 0o666 & ~current_umask()
         os.fchmod(fd, mode)
         with os.fdopen(fd, "wb") as f:
             f.write(text if isinstance(text, bytes) else text.encode("utf-8"))
             f.flush()
             os.fsync(f.fileno())
-        os.replace(tmp, path)
-        _sync_folder(path.parent)
+        os.replace(tmp, target)
+        _sync_folder(target.parent)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise type(exc)(exc.errno, exc.strerror, str(path)) from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def save_figure(figure, path: str | Path, **savefig: Any) -> None:
+    """Save a matplotlib figure as PNG through :func:`write_atomic` (``savefig``: its keywords)."""
+    import io
+
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", **savefig)
+    write_atomic(path, buffer.getvalue())
 
 
 def _sync_folder(folder: Path) -> None:

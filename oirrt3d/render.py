@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from oirrt3d.files import save_figure
 from oirrt3d.results import Trace
 from oirrt3d.scene import Scene
 from oirrt3d.trajectory import Trajectory
@@ -82,7 +83,7 @@ def save_picture(
     ax.legend(loc="upper left")
     ax.set_title(title or scene.name)
     fig.tight_layout()
-    fig.savefig(out)
+    save_figure(fig, out)
     plt.close(fig)
 
 

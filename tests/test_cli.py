@@ -148,3 +148,41 @@ def test_calibrate_writes_a_model(tmp_path):
     from oirrt3d.optimisers.shortcut_budget import load_model
 
     assert load_model(out).t_max > 0
+
+
+def test_an_unwritable_out_is_refused_before_planning(tmp_path):
+    """/sys refuses new files even to root: the error names the flag and the file, and comes
+    before any planning (the banner "planning on" is never printed)."""
+    for flag in ("--out", "--png", "--trajectory"):
+        target = "/sys/oirrt3d-out.csv" if flag == "--trajectory" else "/sys/oirrt3d-out.json"
+        r = cli("plan", "default", "--time", "30", flag, target)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+        assert f"{flag}: {target}:" in r.stderr and ".tmp" not in r.stderr and "planning on" not in r.stderr
+
+
+def test_outputs_honour_the_umask_and_write_through_a_link(tmp_path):
+    target, link = tmp_path / "real.json", tmp_path / "link.json"
+    target.write_text("old")
+    link.symlink_to(target)
+    png, csv = tmp_path / "p.png", tmp_path / "t.csv"
+    args = ["plan", "default", "--max-iterations", "300", "--seed", "1"]
+    args += ["--out", str(link), "--png", str(png), "--trajectory", str(csv), "--max-velocity", "1"]
+    r = subprocess.run(
+        [sys.executable, "-m", "oirrt3d", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        preexec_fn=lambda: os.umask(0o027),
+    )
+    assert r.returncode == 0, r.stderr
+    assert link.is_symlink() and json.loads(target.read_text())["solved"]  # through the link, which stays
+    assert (target.stat().st_mode & 0o777) == 0o644  # an existing file keeps its mode
+    for new in (png, csv):
+        assert (new.stat().st_mode & 0o777) == 0o640, new  # 0666 under the umask 027
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "link.json",
+        "p.png",
+        "real.json",
+        "t.csv",
+    ]  # no temporary left

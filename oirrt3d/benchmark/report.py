@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from oirrt3d.benchmark.database import CRASH, database_errors, open_database, scene_changed, stored_scene_hash
-from oirrt3d.files import write_atomic
+from oirrt3d.files import save_figure, write_atomic
 from oirrt3d.results import costs_at
 
 log = logging.getLogger(__name__)
@@ -211,7 +211,7 @@ def plot_experiment(name: str, planners: list[PlannerRuns], time_limit: float, o
     fig.suptitle(f"{name}: cost over time over {len(planners[0].traces)} runs (green: fraction solved)", fontsize=11)
     fig.tight_layout()
     panels = out / f"{_slug(name)}-convergence.png"
-    fig.savefig(panels, dpi=110)
+    save_figure(fig, panels, dpi=110)
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
@@ -227,7 +227,7 @@ def plot_experiment(name: str, planners: list[PlannerRuns], time_limit: float, o
     ax.set_title(f"{name}: median cost over time")
     fig.tight_layout()
     median = out / f"{_slug(name)}-median.png"
-    fig.savefig(median, dpi=110)
+    save_figure(fig, median, dpi=110)
     plt.close(fig)
     return [panels, median]
 
