@@ -348,6 +348,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"oirrt3d {__version__}")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress or information on stderr")
     parser.add_argument("-v", "--verbose", action="store_true", help="more information on stderr (debug logging)")
+    parser.add_argument(
+        "--max-file-mb",
+        type=float,
+        metavar="MB",
+        help="refuse an input file (scene, URDF, SRDF, mesh) over this size (default 100, or OIRRT3D_MAX_FILE_MB)",
+    )
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
 
     p = sub.add_parser("scenes", help="list the shipped scenes")
@@ -456,6 +462,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             parser.print_help()
             return 0
         command = f"oirrt3d {args.command}"
+        if args.max_file_mb is not None:
+            if not (args.max_file_mb > 0 and math.isfinite(args.max_file_mb)):
+                raise UsageError(f"--max-file-mb: expected a positive number of MB, got {args.max_file_mb}")
+            os.environ["OIRRT3D_MAX_FILE_MB"] = repr(args.max_file_mb)  # bench workers inherit it
         level = logging.WARNING if args.quiet else logging.DEBUG if args.verbose else logging.INFO
         logging.basicConfig(level=level, format="%(message)s", stream=sys.stderr, force=True)
         status = args.func(args)

@@ -52,6 +52,52 @@ def hash_files(paths: Iterable[str | Path]) -> str:
     return "sha256:" + digest.hexdigest()
 
 
+MAX_FILE_MB_DEFAULT = 100.0
+"""The default cap on any one input file (scene, URDF, SRDF, mesh), in MB."""
+
+
+class InputTooLarge(ValueError):
+    """An input file over the size cap (:func:`max_file_bytes`); the message names the file, the
+    cap and how to raise it.
+    """
+
+
+def max_file_bytes() -> int:
+    """The cap on one input file: ``OIRRT3D_MAX_FILE_MB`` (what ``oirrt3d --max-file-mb`` sets),
+    else :data:`MAX_FILE_MB_DEFAULT`. Reading a huge file is refused at once rather than taking
+    minutes and gigabytes (a 5.2 M-triangle STL took 68 s and 7.1 GB).
+    """
+    text = os.environ.get("OIRRT3D_MAX_FILE_MB")
+    try:
+        mb = float(text) if text else MAX_FILE_MB_DEFAULT
+    except ValueError:
+        raise ValueError(f"OIRRT3D_MAX_FILE_MB: expected a number of MB, got {text!r}") from None
+    if not mb > 0:
+        raise ValueError(f"OIRRT3D_MAX_FILE_MB: expected a positive number of MB, got {text!r}")
+    return int(mb * 1e6)
+
+
+def check_size(path: str | Path) -> None:
+    """Raise :class:`InputTooLarge` when ``path`` is over :func:`max_file_bytes`."""
+    size, cap = Path(path).stat().st_size, max_file_bytes()
+    if size > cap:
+        raise InputTooLarge(
+            f"{path}: {size / 1e6:.1f} MB is over the {cap / 1e6:g} MB limit on an input file; raise it with"
+            " oirrt3d --max-file-mb N (or OIRRT3D_MAX_FILE_MB=N)"
+        )
+
+
+def read_bytes_limited(path: str | Path) -> bytes:
+    """A file's bytes, after :func:`check_size`."""
+    check_size(path)
+    return Path(path).read_bytes()
+
+
+def read_text_limited(path: str | Path) -> str:
+    """A UTF-8 file's text, after :func:`check_size`."""
+    return read_bytes_limited(path).decode("utf-8")
+
+
 def current_umask() -> int:
     """The process's umask, read without setting it (``os.umask`` can only set it, which would
     race with other threads); 0o022 where the system does not tell (no ``/proc``).

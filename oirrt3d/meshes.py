@@ -1,9 +1,24 @@
-"""Triangle-mesh helpers for solid bodies: connected parts and exact point-in-solid tests."""
+"""Triangle meshes: reading mesh files, and for solid bodies connected parts and exact
+point-in-solid tests.
+
+Reading: any format trimesh knows, as one triangle mesh, refused when too large or when a vertex
+is not a finite number. trimesh drops the faces of a NaN vertex while it processes a mesh, so a
+box with one bad vertex would quietly lose triangles (and a robot inside it pass as valid). The
+file is read unprocessed and checked; the mesh returned is the one ``trimesh.load(path,
+force="mesh")`` gives, the same vertices and faces as before the check. For formats of one mesh
+(STL, PLY, OFF) that is the checked mesh processed in place; the others (COLLADA, OBJ, glTF:
+scenes of several meshes, which trimesh processes one by one before it joins them) are read a
+second time.
+"""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import trimesh
+
+from oirrt3d.files import check_size, note_read
 
 
 def component_points(mesh: trimesh.Trimesh) -> np.ndarray:
@@ -81,3 +96,46 @@ def winding_numbers(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
         )
         out[i] = np.sum(np.arctan2(det, den)) / (2.0 * np.pi)
     return out
+
+
+_ONE_MESH = {".stl", ".ply", ".off"}
+"""Formats trimesh reads as one mesh: processing the unprocessed file gives its processed load."""
+
+
+class MeshFileError(ValueError):
+    """A mesh file that cannot be used; the message says why (the caller adds the file's field)."""
+
+
+def read_mesh(path: str | Path) -> trimesh.Trimesh:
+    """The file's triangles as one mesh (a scene of several meshes is concatenated).
+
+    Raises
+    ------
+    MeshFileError
+        The file is over the input size cap (:func:`oirrt3d.files.max_file_bytes`), unreadable,
+        holds no triangles, or has a vertex that is not finite.
+    """
+    path = Path(path)
+    try:
+        check_size(path)
+    except ValueError as exc:
+        raise MeshFileError(str(exc)) from None
+    note_read(path)
+    try:
+        mesh = trimesh.load(path, force="mesh", process=False)
+    except Exception as exc:  # trimesh raises many types for unreadable files
+        raise MeshFileError(f"cannot read mesh {path}: {exc}") from None
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise MeshFileError(f"{path} holds no triangles")
+    bad = ~np.isfinite(mesh.vertices).all(axis=1)
+    if bad.any():
+        raise MeshFileError(
+            f"{path}: vertex {int(np.argmax(bad))} is not finite ({int(bad.sum())} such vertices); "
+            "expected finite coordinates"
+        )
+    if path.suffix.lower() in _ONE_MESH:
+        mesh.process()
+        return mesh
+    again = trimesh.load(path, force="mesh")
+    assert isinstance(again, trimesh.Trimesh)  # force="mesh" joins a scene's meshes into one
+    return again

@@ -15,7 +15,8 @@ import trimesh
 
 from oirrt3d.collision import Contact, FCLChecker
 from oirrt3d.collision.arm import ArmChecker
-from oirrt3d.files import hash_files, note_read
+from oirrt3d.files import hash_files
+from oirrt3d.meshes import MeshFileError, read_mesh
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.problem import Problem
 from oirrt3d.robot import Robot
@@ -243,14 +244,10 @@ def load_mesh(path: Path, field_name: str, source: Path) -> trimesh.Trimesh:
     """
     if not path.is_file():
         raise SceneError(f"{source}: {field_name}: mesh file {path} does not exist")
-    note_read(path)
     try:
-        mesh = trimesh.load(path, force="mesh")
-    except Exception as exc:  # trimesh raises many types for unreadable files
-        raise SceneError(f"{source}: {field_name}: cannot read mesh {path}: {exc}") from None
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise SceneError(f"{source}: {field_name}: {path} holds no triangles")
-    return mesh
+        return read_mesh(path)
+    except MeshFileError as exc:
+        raise SceneError(f"{source}: {field_name}: {exc}") from None
 
 
 def build_scene(

@@ -13,14 +13,14 @@ from typing import Any
 
 import numpy as np
 
-from oirrt3d.files import note_read
+from oirrt3d.files import InputTooLarge, note_read, read_text_limited
 from oirrt3d.geometry import rpy_matrix, rpy_quaternion
 from oirrt3d.obstacles import Obstacle, make_mesh, make_primitive
 from oirrt3d.robot import DOF_KINDS, SHAPES, Robot
 from oirrt3d.robots.arm import BASES, ArmRobot, build_arm
 from oirrt3d.robots.model import RobotFileError, load_urdf
 from oirrt3d.scene import Scene, SceneError, build_scene, fmt, load_mesh
-from oirrt3d.space import StateSpace, normalise_quaternion, wrap_angle
+from oirrt3d.space import MAX_BOUND, StateSpace, normalise_quaternion, wrap_angle
 from oirrt3d.trajectory import limit_vector, norm_limits
 
 _TOP = {"name", "description", "robot", "space", "problem", "obstacles", "limits"}
@@ -104,9 +104,13 @@ def _top(path: Path) -> _Reader:
     """The file's top-level table (malformed or unreadable files raise SceneError)."""
     note_read(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(read_text_limited(path))
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{path}: malformed TOML: {exc}") from None
+    except RecursionError:
+        raise SceneError(f"{path}: malformed TOML: arrays or tables nested too deeply to read") from None
+    except InputTooLarge as exc:
+        raise SceneError(str(exc)) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise SceneError(f"{path}: cannot read: {exc}") from None
     return _Reader(path, data, "", _TOP)
@@ -285,6 +289,9 @@ def _space_and_ends(path: Path, top: _Reader, robot: Robot) -> tuple[StateSpace,
     lower, upper = sp.vector("lower", lengths), sp.vector("upper", lengths)
     if len(lower) != len(upper):
         raise sp.error("upper", f"expected {len(lower)} numbers, as many as space.lower, got {len(upper)}")
+    for key, v in (("lower", lower), ("upper", upper)):
+        if np.any(np.abs(v) > MAX_BOUND):
+            raise sp.error(key, f"expected numbers within ±{MAX_BOUND:g}, got {fmt(v)}")
     bad = np.flatnonzero(lower >= upper)
     if bad.size:
         i = int(bad[0])

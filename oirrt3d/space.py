@@ -240,6 +240,11 @@ class StateSpace:
         return self.embed(qs)
 
 
+MAX_BOUND = 1e12
+"""The largest bound a space takes: beyond it, spans and squared distances lose their meaning in
+floats long before they overflow to infinity (which sampling would then draw)."""
+
+
 class ConfigurationSpace(StateSpace):
     """An axis-aligned box ``[lower, upper]`` in R^n with a diagonal weighted metric (OMPL's
     ``RealVectorStateSpace``, with weights).
@@ -267,6 +272,9 @@ class ConfigurationSpace(StateSpace):
         if n < 1:
             raise ValueError("lower: expected at least one dimension")
         high = as_vector(upper, n, "upper")
+        for name, v in (("lower", low), ("upper", high)):
+            if np.any(np.abs(v) > MAX_BOUND):
+                raise ValueError(f"{name}: expected numbers within ±{MAX_BOUND:g}, got {v.tolist()}")
         if np.any(low >= high):
             i = int(np.argmax(low >= high))
             raise ValueError(

@@ -514,3 +514,51 @@ def test_ompl_plans_an_arm_in_the_same_joint_space(toy, tmp_path):
     assert len(rows) == 2
     for solved, correct, length in rows:
         assert solved == 1 and correct == 1 and length >= scene.space.distance(scene.start, scene.goal)
+
+
+def test_a_locked_joint_is_held_outside_the_group_and_refused_in_it(toy, tmp_path):
+    """A revolute joint with lower == upper, as published URDFs hold a joint still."""
+    from oirrt3d.robots.arm import build_arm
+
+    locked = TOY.replace(
+        '<limit lower="-2.0" upper="2.0" velocity="2"/>', '<limit lower="0.4" upper="0.4" velocity="2"/>'
+    )
+    path = toy(start="[2.0, 0.3]", goal="[-2.6, 0.3]")
+    urdf = path.parent / "toy.urdf"
+    urdf.write_text(locked)
+    model = load_urdf(urdf)
+    assert build_arm(model).joint_names == ("j1", "j2", "g1")  # the default group leaves it out
+    text = path.read_text()
+    path.write_text(text.replace('group = ["j1", "j2", "j3"]', 'group = ["j1", "j2"]'))
+    scene = load_scene(path)
+    assert scene.robot.joint_names == ("j1", "j2")
+    poses = scene.robot.link_poses(scene.start)
+    u = _yourdfpy(urdf)
+    u.update_cfg({"j1": 2.0, "j2": 0.3, "j3": 0.4, "g1": 0.02})  # held at its one value
+    base = scene.robot.kinematics.base
+    assert np.allclose(poses["l3"], base @ u.get_transform("l3", u.base_link), atol=1e-12)
+    path.write_text(text.replace("[2.0, 0.3]", "[2.0, 0.3, 0.4]").replace("[-2.6, 0.3]", "[-2.6, 0.3, 0.4]"))
+    r = subprocess.run([sys.executable, "-m", "oirrt3d", "check", str(path)], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "joint 'j3' is locked" in r.stderr, r.stderr
+
+
+def test_a_urdf_with_a_huge_comment_parses_in_linear_time_and_a_huge_text_node_is_named(toy, tmp_path):
+    """Read in one pass: a 30 MB comment costs about one parse of 30 MB (the old pre-parse grew
+    with the square of the size), and yourdfpy is given the file without it."""
+    from oirrt3d.robots.model import RobotFileError
+
+    urdf = tmp_path / "big.urdf"
+    urdf.write_text(TOY.replace('<robot name="toy">', '<robot name="toy"><!-- ' + "x" * 30_000_000 + " -->"))
+    model = load_urdf(urdf)
+    assert {j.name for j in model.joints} >= {"j1", "j2", "j3"}
+    urdf.write_text(TOY.replace('<link name="tip"/>', '<link name="tip">' + "y" * 12_000_000 + "</link>"))
+    with pytest.raises(RobotFileError, match=r"yourdfpy read \d+ of the \d+ (link|joint)s .a text node of over 10 MB"):
+        load_urdf(urdf)
+    import os
+
+    os.environ["OIRRT3D_MAX_FILE_MB"] = "5"
+    try:
+        with pytest.raises(RobotFileError, match=r"big.urdf: 12.0 MB is over the 5 MB limit"):
+            load_urdf(urdf)
+    finally:
+        del os.environ["OIRRT3D_MAX_FILE_MB"]

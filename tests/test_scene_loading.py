@@ -257,3 +257,95 @@ def test_cli_errors_are_one_line_exit_2(write_scene):
     path = write_scene(MINIMAL + "\n[[obstacles]]\nsphere = 0.5\nposition = [1.0, 1.0, 1.0]\n")
     out = _cli("check", str(path))
     assert out.returncode == 2 and "problem.start" in out.stderr and "collision" in out.stderr
+
+
+# ----------------------------------------------------------------------------- hostile inputs
+def _cli(*args, env=None, timeout=300):
+    import os
+    import subprocess
+    import sys
+
+    return subprocess.run(
+        [sys.executable, "-m", "oirrt3d", *args], capture_output=True, text=True, timeout=timeout,
+        env={**os.environ, **(env or {})},
+    )  # fmt: skip
+
+
+BOX_SCENE = """
+[robot]
+shape = "sphere"
+radius = 0.1
+dofs = "xyz"
+[space]
+lower = {lower}
+upper = {upper}
+[problem]
+start = [0.0, 0.0, 0.0]
+goal = [0.5, 0.5, 0.5]
+[[obstacles]]
+mesh = "{mesh}"
+solid = {solid}
+"""
+
+
+def _scene(tmp_path, mesh="box.stl", solid="true", lower="[-1.0, -1.0, -1.0]", upper="[1.0, 1.0, 1.0]"):
+    path = tmp_path / "scene.toml"
+    path.write_text(BOX_SCENE.format(mesh=mesh, solid=solid, lower=lower, upper=upper))
+    return path
+
+
+@pytest.mark.parametrize(("suffix", "solid"), [(".stl", "true"), (".obj", "false")])
+def test_a_mesh_with_a_nan_vertex_is_refused_naming_the_file(tmp_path, suffix, solid):
+    import trimesh
+
+    mesh = trimesh.creation.box(extents=(0.2, 0.2, 0.2)) if suffix == ".stl" else trimesh.creation.icosphere(0)
+    mesh.apply_translation((-0.7, -0.7, -0.7))
+    text = mesh.export(file_type=suffix[1:])
+    if suffix == ".stl":  # binary STL: the first vertex of the first triangle at byte 84 + 12
+        data = bytearray(text)
+        data[96:100] = np.float32(np.nan).tobytes()
+        (tmp_path / f"m{suffix}").write_bytes(bytes(data))
+    else:
+        lines = text.splitlines()
+        first = next(i for i, line in enumerate(lines) if line.startswith("v "))
+        lines[first] = "v nan 0.0 0.0"
+        (tmp_path / f"m{suffix}").write_text("\n".join(lines) + "\n")
+    path = _scene(tmp_path, mesh=f"m{suffix}", solid=solid)
+    with pytest.raises(SceneError, match=rf"obstacles\[0\]\.mesh: .*m\{suffix}: vertex \d+ is not finite"):
+        load_scene(path)
+    r = _cli("check", str(path))
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "not finite" in r.stderr, r.stderr
+
+
+def test_a_toml_nested_too_deep_or_bounds_past_1e12_exit_2(tmp_path):
+    deep = tmp_path / "deep.toml"
+    deep.write_text("x = " + "[" * 5000 + "]" * 5000 + "\n")
+    r = _cli("check", str(deep))
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "nested too deeply" in r.stderr, r.stderr
+    import trimesh
+
+    trimesh.creation.box(extents=(0.2, 0.2, 0.2)).apply_translation((-0.7, -0.7, -0.7)).export(tmp_path / "box.stl")
+    huge = _scene(tmp_path, lower="[-1e308, -1.0, -1.0]", upper="[1e308, 1.0, 1.0]")
+    r = _cli("plan", str(huge), "--max-iterations", "100")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert "space.lower: expected numbers within ±1e+12" in r.stderr
+    from oirrt3d.space import ConfigurationSpace
+
+    with pytest.raises(ValueError, match="upper: expected numbers within"):
+        ConfigurationSpace([0.0], [1e300])
+
+
+def test_inputs_over_the_size_cap_are_refused_at_once_naming_the_option(tmp_path):
+    import trimesh
+
+    trimesh.creation.box(extents=(0.2, 0.2, 0.2)).apply_translation((-0.7, -0.7, -0.7)).export(tmp_path / "box.stl")
+    path = _scene(tmp_path)
+    size = (tmp_path / "box.stl").stat().st_size
+    cap = f"{0.5 * size / 1e6:g}"
+    for args, env in ((["--max-file-mb", cap], None), ([], {"OIRRT3D_MAX_FILE_MB": cap})):
+        r = _cli(*args, "check", str(path), env=env)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+        assert "box.stl" in r.stderr and f"over the {cap} MB limit" in r.stderr and "--max-file-mb" in r.stderr
+    assert _cli("--max-file-mb", "1", "check", str(path)).returncode == 0
+    r = _cli("--max-file-mb", "0", "check", str(path))
+    assert r.returncode == 2 and "--max-file-mb: expected a positive number" in r.stderr

@@ -381,7 +381,8 @@ def build_arm(
     model : RobotModel
     group : str or sequence of str, optional
         An SRDF group's name or a list of joint names; default every revolute, continuous and
-        prismatic joint that mimics no other, in tree order.
+        prismatic joint that mimics no other and is not locked (``lower == upper``: held at that
+        value), in tree order.
     fixed : mapping of str to float, optional
         Values of the joints outside the group (default the SRDF's group state ``"default"``
         where it has one, else 0 or the nearest limit).
@@ -427,11 +428,18 @@ def build_arm(
     return ArmRobot(model, kin, space, base, kin.base, tuple(parts), pairs, origin, motion, pair_motion, reach)
 
 
+def _locked(joint) -> bool:
+    """A revolute or prismatic joint whose limits allow one value only (common in published
+    URDFs for a joint held still).
+    """
+    return joint.kind in ("revolute", "prismatic") and joint.lower == joint.upper
+
+
 def _group_joints(model: RobotModel, group: str | Sequence[str] | None) -> tuple[str, ...]:
     """The planned joints of ``group`` (see :func:`build_arm`), checked against the model."""
     source, sem = model.source, model.semantics
-    if group is None:
-        names = tuple(j.name for j in model.joints if j.kind != "fixed" and j.mimic is None)
+    if group is None:  # a locked joint (lower == upper) is held at its one value
+        names = tuple(j.name for j in model.joints if j.kind != "fixed" and j.mimic is None and not _locked(j))
     elif isinstance(group, str):
         if group not in sem.groups:
             known = ", ".join(sem.groups) or "none: no SRDF given"
@@ -447,6 +455,12 @@ def _group_joints(model: RobotModel, group: str | Sequence[str] | None) -> tuple
             raise RobotFileError(f"{source}: group: joint {n!r} is fixed and cannot be planned")
         if model.joint(n).mimic is not None:
             raise RobotFileError(f"{source}: group: joint {n!r} mimics another joint and cannot be planned")
+        if _locked(model.joint(n)):
+            j = model.joint(n)
+            raise RobotFileError(
+                f"{source}: group: joint {n!r} is locked (limit lower = upper = {j.lower:g}) and cannot be planned;"
+                " leave it out of the group, where it is held at that value"
+            )
     if len(set(names)) != len(names):
         raise RobotFileError(f"{source}: group: a joint is listed twice in {list(names)}")
     if not names:

@@ -8,6 +8,7 @@ read: the collision geometry is what is checked and drawn.
 
 from __future__ import annotations
 
+import io
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
@@ -17,7 +18,8 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from oirrt3d.files import note_read
+from oirrt3d.files import InputTooLarge, note_read, read_bytes_limited
+from oirrt3d.meshes import MeshFileError, read_mesh
 
 JOINT_KINDS = ("revolute", "continuous", "prismatic", "fixed")
 """The joint kinds of an arm's tree (a planar or floating base is the scene's ``base``)."""
@@ -177,13 +179,10 @@ def _geometry(collision, base: Path, packages: Mapping[str, Path], source: Path,
         return Geometry("sphere", size, origin, trimesh.creation.icosphere(subdivisions=2, radius=size[0]))
     if g.mesh is not None:
         path = resolve_uri(g.mesh.filename, base, packages, source)
-        note_read(path)
         try:
-            mesh = trimesh.load(path, force="mesh")
-        except Exception as exc:  # trimesh raises many types for unreadable files
-            raise RobotFileError(f"{source}: link {link}: cannot read mesh {path}: {exc}") from None
-        if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-            raise RobotFileError(f"{source}: link {link}: {path} holds no triangles")
+            mesh = read_mesh(path)
+        except MeshFileError as exc:
+            raise RobotFileError(f"{source}: link {link}: {exc}") from None
         if g.mesh.scale is not None:
             mesh.apply_scale(np.broadcast_to(np.asarray(g.mesh.scale, dtype=float), 3))
         return Geometry("mesh", np.zeros(0), origin, mesh)
@@ -214,16 +213,24 @@ def load_urdf(
     path = Path(path)
     if not path.is_file():
         raise RobotFileError(f"{path}: no such URDF file")
-    note_read(path)
-    try:  # yourdfpy would recover from broken XML and read what it could: refuse it instead
-        ET.parse(path)
-    except ET.ParseError as exc:
-        raise RobotFileError(f"{path}: malformed XML: {exc}") from None
+    # yourdfpy would recover from broken XML and read what it could: refuse it instead. The
+    # file is parsed once, from its bytes (expat fed in pieces is quadratic in a long comment),
+    # and yourdfpy gets it without comments (lxml refuses a comment over 10 MB)
+    document = _xml_root(path)
     try:
-        urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False, load_collision_meshes=False)
+        urdf = yourdfpy.URDF.load(
+            io.BytesIO(ET.tostring(document)), build_scene_graph=False, load_meshes=False, load_collision_meshes=False
+        )
     except Exception as exc:  # lxml and yourdfpy raise their own types for bad files
         raise RobotFileError(f"{path}: not a URDF file yourdfpy can read: {exc}") from None
     robot = urdf.robot
+    for tag, read in (("link", robot.links), ("joint", robot.joints)):
+        count = len(document.findall(tag))
+        if len(read) != count:  # yourdfpy fell back to a lenient parse, as when lxml gives up
+            raise RobotFileError(
+                f"{path}: yourdfpy read {len(read)} of the {count} {tag}s (a text node of over 10 MB, which its"
+                " XML parser refuses?)"
+            )
     if not robot.links:
         raise RobotFileError(f"{path}: the URDF has no links")
     pkgs = {k: Path(v) for k, v in (packages or {}).items()}
@@ -308,19 +315,30 @@ def _tree_order(joints: list[Joint], links: Mapping[str, Link], path: Path) -> t
     return roots[0], tuple(ordered)
 
 
+def _xml_root(path: Path) -> ET.Element:
+    """The root element of an XML file (under the input size cap), parsed in one call: linear
+    in the file's size, whatever its comments.
+    """
+    note_read(path)
+    try:
+        data = read_bytes_limited(path)
+    except InputTooLarge as exc:
+        raise RobotFileError(str(exc)) from None
+    try:
+        return ET.fromstring(data)
+    except ET.ParseError as exc:
+        raise RobotFileError(f"{path}: malformed XML: {exc}") from None
+
+
 def load_srdf(path: str | Path, model: RobotModel) -> Semantics:
     """Read an SRDF's groups (``<joint>``, ``<chain base_link tip_link>`` and nested
     ``<group>`` entries, in file order), group states and ``disable_collisions`` pairs, checked
     against ``model``.
     """
     path = Path(path)
-    note_read(path)
-    try:
-        root = ET.parse(path).getroot()
-    except FileNotFoundError:
-        raise RobotFileError(f"{path}: no such SRDF file") from None
-    except ET.ParseError as exc:
-        raise RobotFileError(f"{path}: malformed XML: {exc}") from None
+    if not path.is_file():
+        raise RobotFileError(f"{path}: no such SRDF file")
+    root = _xml_root(path)
     joint_names = set(model.joint_names)
     by_child = {j.child: j for j in model.joints}
     raw = {g.get("name", ""): g for g in root.findall("group")}
