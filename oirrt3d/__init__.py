@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-__version__ = "0.3.0"
+from oirrt3d.version import __version__ as __version__
 
 _EXPORTS = {
     "CheckStats": "oirrt3d.validity",

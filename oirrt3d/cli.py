@@ -17,7 +17,6 @@ import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
-from oirrt3d import __version__
 from oirrt3d.files import check_writable, destination, write_atomic
 from oirrt3d.loader import load_scene, scene_header, shipped_scenes
 from oirrt3d.optimisers import OPTIMISERS
@@ -26,6 +25,7 @@ from oirrt3d.planners.base import new_seed
 from oirrt3d.planners.options import parse_option
 from oirrt3d.results import result_json
 from oirrt3d.scene import SceneError
+from oirrt3d.version import __version__
 
 
 class UsageError(Exception):

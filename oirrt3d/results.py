@@ -131,7 +131,7 @@ def result_json(
     ``provenance`` is the scene's (:meth:`oirrt3d.scene.Scene.provenance`: its file, the hash of
     its content, its space and coordinate names), stored as ``scene_file``.
     """
-    from oirrt3d import __version__
+    from oirrt3d.version import __version__
 
     return {
         "format": RESULT_FORMAT[0],

@@ -925,17 +925,18 @@ def r3_so2_space(lower: ArrayLike, upper: ArrayLike, weights: ArrayLike | None =
 
 
 def is_rigid_body(space: StateSpace) -> bool:
-    """Whether ``space`` moves one rigid body: a translation of 2 or 3 coordinates and one
-    rotation, as :func:`se2_space`, :func:`se3_space` and :func:`r3_so2_space` build (an arm's
-    joints, a mobile base with joints, and boxes with roll, pitch, yaw coordinates are not).
+    """Whether ``space`` moves one rigid body as OMPL's SE(2), SE(3) and R^3 x SO(2) do: a
+    translation of 3 coordinates and one rotation, or of 2 and a turn in the plane, as
+    :func:`se2_space`, :func:`se3_space` and :func:`r3_so2_space` build (an arm's joints, a mobile
+    base with joints, boxes with roll, pitch, yaw coordinates and R^2 x SO(3) are not).
     """
     if not isinstance(space, CompoundSpace) or len(space.components) != 2:
         return False
     translation, rotation = space.components
-    return (
-        type(translation) is ConfigurationSpace
-        and translation.dimension in (2, 3)
-        and isinstance(rotation, (SO2Space, SO3Space))
+    if type(translation) is not ConfigurationSpace:
+        return False
+    return (translation.dimension == 3 and isinstance(rotation, (SO2Space, SO3Space))) or (
+        translation.dimension == 2 and isinstance(rotation, SO2Space)
     )
 
 

@@ -29,6 +29,7 @@ LAYERS: dict[str, set[str]] = {
     "cli": {"base", "problem", "search", "optimisers", "planners", "world", "collision", "scenes", "app"},
 }
 MODULES = {
+    "oirrt3d.version": "base",
     "oirrt3d.files": "base",
     "oirrt3d.space": "base",
     "oirrt3d.geometry": "base",
@@ -91,10 +92,15 @@ ALL = {module_name(p) for p in PACKAGE.rglob("*.py")}
 
 
 def graph() -> dict[str, set[str]]:
+    """Module -> the oirrt3d modules it imports; the package root's lazy re-exports count as its
+    imports (``import oirrt3d`` loads none, but ``oirrt3d.plan`` loads the planners)."""
+    import oirrt3d
+
     edges = {}
     for path in PACKAGE.rglob("*.py"):
         name = module_name(path)
         edges[name] = {m for m in imports_of(path) if m != name}
+    edges["oirrt3d"] |= set(oirrt3d._EXPORTS.values())
     return edges
 
 
@@ -104,9 +110,7 @@ def test_every_import_points_down():
         if source == "oirrt3d":  # the lazy re-exports of the package's front door
             continue
         for target in targets:
-            if target == "oirrt3d":
-                if source.endswith(("runner", "results", "cli")):  # __version__ only
-                    continue
+            if target == "oirrt3d":  # the front door is the top: nothing inside may import it
                 upward.append(f"{source} -> {target}")
                 continue
             a, b = layer_of(source), layer_of(target)
@@ -116,7 +120,7 @@ def test_every_import_points_down():
 
 
 def test_no_import_cycles():
-    edges = {k: {t for t in v if t in ALL and t != "oirrt3d"} for k, v in graph().items() if k != "oirrt3d"}
+    edges = {k: {t for t in v if t in ALL} for k, v in graph().items()}
     state: dict[str, int] = {}
     stack: list[str] = []
 

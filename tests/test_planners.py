@@ -585,6 +585,7 @@ def test_the_default_is_chosen_by_the_space(scene_cache):
         CompoundSpace,
         ConfigurationSpace,
         SO2Space,
+        SO3Space,
         is_rigid_body,
         r3_so2_space,
         se2_space,
@@ -597,6 +598,7 @@ def test_the_default_is_chosen_by_the_space(scene_cache):
         ConfigurationSpace(np.zeros(6), np.ones(6)),  # a box with roll, pitch and yaw coordinates
         CompoundSpace([ConfigurationSpace([0, 0], [1, 1]), SO2Space(), ConfigurationSpace(np.zeros(6), np.ones(6))]),
         CompoundSpace([ConfigurationSpace([0], [1]), SO2Space()]),
+        CompoundSpace([ConfigurationSpace([0, 0], [1, 1]), SO3Space()]),  # R^2 x SO(3): no rigid body OMPL has
     ]
     assert all(is_rigid_body(s) and default_for(s) is RIGID_BODY_DEFAULT for s in rigid)
     assert not any(is_rigid_body(s) for s in others) and all(default_for(s) is DEFAULT for s in others)
@@ -616,3 +618,25 @@ def test_the_default_is_chosen_by_the_space(scene_cache):
     assert make_planner(easy, "ib-rrt", "wrapping").optimiser.options == {}
     result = make_planner(easy).solve(max_iterations=300, seed=1)
     assert result.planner == "WP OIB-RRT" and "lazy_cuts" in result.stats
+
+
+def test_with_a_goal_region_the_early_stop_waits_for_the_regions_own_bound():
+    """Paths into a goal region of radius r cost down to c_min - r, not c_min + r: a run that
+    stopped at c_min + r ("nothing left to improve") could stop 2 r early."""
+    import oirrt3d.planners.base as base
+
+    problem = Problem.from_functions([0, 0], [10, 10], [1, 1], [9, 9], lambda q: True, goal_tolerance=0.5)
+    c_min = 8 * math.sqrt(2)
+    result = plan(problem, "ib-rrt", optimiser="shortcut", max_iterations=3000, seed=0)
+    assert verify_path(problem, result.path) and c_min - 0.5 < result.cost <= c_min + 0.5
+    assert result.stats["iterations"] == 3000  # not stopped: shorter paths were still possible
+    planner = base.Planner.__new__(base.Planner)  # the stop rule alone, at the bounds that matter
+    planner._run = base._Run(start=0.0, deadline=math.inf, max_iterations=math.inf)
+    planner._stop, planner._stop_when_solved, planner._progress = threading.Event(), False, None
+    planner.problem = problem
+    planner.sampler = base.InformedSampler(problem.space, problem.start, problem.goal, 0.5)
+    planner._incumbent = base._Incumbent()
+    planner._incumbent.cost = c_min  # as short as the straight line to the goal itself: not optimal yet
+    assert not planner._done()
+    planner._incumbent.cost = c_min - 0.5
+    assert planner._done()

@@ -68,6 +68,15 @@ def test_world_mapping_and_ellipsoid():
     assert np.allclose(h, 1.2 * sampler.c_min, rtol=1e-4)
     assert ellipsoid_mesh(sampler, np.inf) is None
     assert ellipsoid_mesh(InformedSampler(scene.space, scene.start, scene.goal), 30.0) is None  # 2-D
+    from oirrt3d.space import ConfigurationSpace, se2_space
+
+    se2 = InformedSampler(se2_space([0.0, 0.0], [4.0, 4.0]), np.array([0.5, 0.5, 0.0]), np.array([3.0, 3.0, 1.0]))
+    assert ellipsoid_mesh(se2, 2.0 * se2.c_min) is None  # SE(2): no ellipsoid, not a broken mesh
+    joints = ConfigurationSpace([-3.0] * 3, [3.0] * 3)  # a 3-joint arm: R^3, but of joint angles
+    arm = types.SimpleNamespace(translation=lambda qs: np.column_stack([np.cos(qs[:, 0]), np.sin(qs[:, 0]), qs[:, 1]]))
+    sampler = InformedSampler(joints, np.zeros(3), np.ones(3))
+    assert ellipsoid_mesh(sampler, 2.0 * sampler.c_min, arm) is None
+    assert ellipsoid_mesh(sampler, 2.0 * sampler.c_min, default.robot) is not None  # a point robot in R^3
 
 
 def test_planning_job_runs_off_thread_is_throttled_and_stops():

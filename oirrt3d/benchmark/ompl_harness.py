@@ -35,7 +35,7 @@ import numpy as np
 from oirrt3d.benchmark.config import PlannerEntry
 from oirrt3d.benchmark.database import EXACT, TIMEOUT, RunRecord
 from oirrt3d.benchmark.runner import Job, crash_record, exit_with_parent, peak_memory_mb, sample_progress, scene_for
-from oirrt3d.space import ConfigurationSpace, SO2Space, SO3Space
+from oirrt3d.space import ConfigurationSpace, SO2Space, SO3Space, is_rigid_body
 
 _KEEP_ALIVE: list = []  # AORRTC segfaults when destroyed in some states: keep every planner
 
@@ -55,7 +55,7 @@ def _state_space(ob: Any, space: Any) -> tuple[Any, Any, Any]:
     """OMPL's state space for ours, and the maps ``q_of(state)`` and ``set_state(state, q)``."""
     if space.euclidean:
         return _real_vector(ob, space)
-    if not _rigid_body(space):
+    if not is_rigid_body(space):
         return _compound(ob, space)
     translation, rotation = space.components
     c_t, c_r = space.component_weights
@@ -66,17 +66,6 @@ def _state_space(ob: Any, space: Any) -> tuple[Any, Any, Any]:
     if translation.dimension == 2:
         return _se2(ob, bounds, w, c_r * rotation.weight)
     return _rn_so2(ob, bounds, w, c_r * rotation.weight)
-
-
-def _rigid_body(space: Any) -> bool:
-    """Is the space a translation and one rotation (what OMPL's SE(2), SE(3) and R^3 x SO(2) are)?"""
-    parts: tuple[Any, ...] = tuple(getattr(space, "components", ()))
-    return (
-        len(parts) == 2
-        and isinstance(parts[0], ConfigurationSpace)
-        and isinstance(parts[1], (SO2Space, SO3Space))
-        and (parts[0].dimension == 3 or (parts[0].dimension == 2 and isinstance(parts[1], SO2Space)))
-    )
 
 
 def _compound(ob: Any, space: Any) -> tuple[Any, Any, Any]:

@@ -278,7 +278,7 @@ def run_benchmark(
     timed). ``scheduler`` (``tcp://host:8786``) sends the runs to a Dask distributed cluster
     instead; results are written here as they arrive, either way.
     """
-    from oirrt3d import __version__
+    from oirrt3d.version import __version__
 
     conn = open_database(db_path)
     try:

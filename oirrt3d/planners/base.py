@@ -345,8 +345,10 @@ class Planner:
             return True
         if self._progress is not None and now - self._last_report >= self._progress_interval:
             self._report()
-        # The straight start-goal segment is the best possible path: nothing left to improve.
-        return self._incumbent.cost <= self.sampler.c_min * (1.0 + 1e-9) + self.problem.goal_tolerance
+        # No path costs less than the straight one to the goal region's nearest point, which can
+        # be the goal's distance less the tolerance: there is nothing left to improve.
+        best = max(self.sampler.c_min - self.problem.goal_tolerance, 0.0)
+        return self._incumbent.cost <= best * (1.0 + 1e-9)
 
     def _solution(self, path: np.ndarray, cost: float) -> bool:
         """Offer a new planner path; returns True when it improved on :attr:`best_cost`.

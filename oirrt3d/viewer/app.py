@@ -495,7 +495,7 @@ class Session:
         sampler = self.informed
         if sampler is None:
             return
-        mesh = ellipsoid_mesh(sampler, cost) if self.show_ellipsoid.value else None
+        mesh = ellipsoid_mesh(sampler, cost, self.current.robot) if self.show_ellipsoid.value else None
         if mesh is not None:
             self.nodes["ellipsoid"] = self.client.scene.add_mesh_simple(
                 "/informed/ellipsoid", mesh[0], mesh[1], color=(120, 200, 120), opacity=0.15, side="double"

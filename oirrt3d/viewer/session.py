@@ -15,6 +15,7 @@ import numpy as np
 from oirrt3d.loader import scenes_dir, shipped_scenes
 from oirrt3d.planners import Progress, make_planner
 from oirrt3d.results import PlanResult
+from oirrt3d.space import ConfigurationSpace
 
 CHUNK = 2000
 """Edges per tree chunk: a growing ("hot") chunk is resent while it fills, then frozen, so the
@@ -152,14 +153,27 @@ def read_number(text: str, what: str, low: float, high: float, integer: bool = F
     return value
 
 
-def ellipsoid_mesh(sampler, cost: float, subdivisions: int = 2) -> tuple[np.ndarray, np.ndarray] | None:
-    """The informed set's boundary for ``cost`` as a mesh (vertices, faces), 3-D problems only."""
+def ellipsoid_mesh(sampler, cost: float, robot=None, subdivisions: int = 2) -> tuple[np.ndarray, np.ndarray] | None:
+    """The informed set's boundary for ``cost`` as a mesh (vertices, faces) in world
+    coordinates, or None where it is not a 3-D ellipsoid of the world: a space that is not
+    R^3 (SE(2), rotations), or one whose state is not the robot frame's position (``robot``: a
+    3-joint arm's joint space would be drawn as if it were positions).
+    """
     import trimesh
 
     if sampler.n != 3 or not math.isfinite(cost) or cost + sampler.tolerance <= sampler.c_min:
         return None
+    if not isinstance(sampler.space, ConfigurationSpace):
+        return None
+    if robot is not None:
+        probes = np.array([sampler.space.lower, sampler.space.upper, sampler.start, sampler.goal])
+        if not np.allclose(to_world(robot, probes), probes, atol=1e-6):
+            return None
     sphere = trimesh.creation.icosphere(subdivisions=subdivisions)
-    return sampler.boundary(cost, sphere.vertices).astype(np.float32), sphere.faces.astype(np.int32)
+    vertices = sampler.boundary(cost, sphere.vertices)
+    if len(vertices) != len(sphere.vertices):
+        return None
+    return vertices.astype(np.float32), sphere.faces.astype(np.int32)
 
 
 class PlanningJob:
