@@ -1,7 +1,8 @@
-"""Independent geometric oracles for the tests (no oirrt3d code)."""
+"""Independent geometric oracles for the tests (no oirrt3d code), and waiting on a condition."""
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -63,3 +64,13 @@ def vertex_travel(robot, space, a: np.ndarray, b: np.ndarray, steps: int = 2000)
             total += np.linalg.norm(world - last, axis=1)
         last = world
     return float(total.max())
+
+
+def wait_for(condition, timeout=120.0):
+    """Poll ``condition`` until it holds; the timeout only ends a test that would never pass."""
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if condition():
+            return True
+        time.sleep(0.1)
+    return False

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from oracles import wait_for
 
 from oirrt3d.benchmark.config import ConfigError, load_config
 from oirrt3d.benchmark.database import RUN_COLUMNS, DatabaseError, load_run, open_database
@@ -379,15 +380,6 @@ def bench_cmd(config, db, *extra):
     return [sys.executable, "-m", "oirrt3d", "bench", str(config), "--db", str(db), *extra]
 
 
-def wait_until(condition, timeout=120.0):
-    deadline = time.time() + timeout
-    while time.time() < deadline:
-        if condition():
-            return True
-        time.sleep(0.1)
-    return False
-
-
 def stored_runs(db) -> int:
     try:
         return len(counts(db)[0])
@@ -402,7 +394,7 @@ def test_a_second_bench_on_a_database_in_use_says_so_and_stores_nothing_twice(tm
     db = tmp_path / "r.db"
     first = subprocess.Popen(bench_cmd(config, db, "--workers", "1"), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
-        assert wait_until(lambda: stored_runs(db) >= 1), "the first bench stored no run"
+        assert wait_for(lambda: stored_runs(db) >= 1), "the first bench stored no run"
         second = subprocess.run(bench_cmd(config, db, "--workers", "1"), capture_output=True, text=True, timeout=300)
         assert first.poll() is None, "the first bench ended before the second started: make it longer"
         assert second.returncode == 2, second.stderr
@@ -495,11 +487,11 @@ def test_workers_of_a_killed_bench_exit_with_it(tmp_path):
     proc = subprocess.Popen(bench_cmd(config, tmp_path / "r.db", "--workers", "2"), stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)  # fmt: skip
     try:
-        assert wait_until(lambda: len(children(proc.pid)) >= 2), "the bench started no workers"
+        assert wait_for(lambda: len(children(proc.pid)) >= 2), "the bench started no workers"
         workers = children(proc.pid)
         os.kill(proc.pid, signal.SIGKILL)  # the parent alone, as a crash or the OOM killer would
         proc.wait()
-        assert wait_until(lambda: not any(alive(w) for w in workers), timeout=60), "workers outlived their bench"
+        assert wait_for(lambda: not any(alive(w) for w in workers), timeout=60), "workers outlived their bench"
     finally:
         for w in children(proc.pid):
             os.kill(w, signal.SIGKILL)

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from oracles import wait_for
 
 from oirrt3d import load_scene
 from oirrt3d.planners import PLANNERS
@@ -617,16 +618,6 @@ def open_page(browser, app):
 
 def nodes(page):
     return set(page.evaluate("() => Object.keys(window.__viserMutable.nodeRefFromName)"))
-
-
-def wait_for(condition, timeout=120.0):
-    """Poll ``condition`` until it holds; the timeout only ends a test that would never pass."""
-    deadline = time.time() + timeout
-    while time.time() < deadline:
-        if condition():
-            return True
-        time.sleep(0.1)
-    return False
 
 
 def view_drawn(page, shot: Path) -> bool:
