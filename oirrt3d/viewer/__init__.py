@@ -4,7 +4,7 @@ Start it with ``oirrt3d view SCENE`` or::
 
     from oirrt3d.viewer import ViewerApp
     app = ViewerApp("forest", port=8080)
-    print(app.url)   # http://127.0.0.1:8080/?token=...: open this one, token included
+    app.url   # http://127.0.0.1:8080/?token=...: open this address, token included
 """
 
 from oirrt3d.viewer.app import Replay, Session, ViewerApp
