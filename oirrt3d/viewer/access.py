@@ -30,6 +30,7 @@ from __future__ import annotations
 import hmac
 import http
 import ipaddress
+import logging
 import secrets
 import threading
 from http.cookies import CookieError, SimpleCookie
@@ -144,6 +145,17 @@ class AccessGuard:
         self.installed = True
         return process_request
 
+
+class _QuietHandshakes(logging.Filter):
+    """Drop websockets' report of a connection closed before its request (browsers open spare
+    sockets): viser filters it only once a request has reached it, which a refused one never does.
+    """
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return record.getMessage() != "opening handshake failed"
+
+
+logging.getLogger("websockets.server").addFilter(_QuietHandshakes())
 
 _build_lock = threading.Lock()
 _armed: AccessGuard | None = None
