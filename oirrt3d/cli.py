@@ -17,7 +17,7 @@ import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
-from oirrt3d.files import check_writable, destination, write_atomic
+from oirrt3d.files import check_writable, destination, max_file_bytes, write_atomic
 from oirrt3d.loader import load_scene, scene_header, shipped_scenes
 from oirrt3d.optimisers import OPTIMISERS
 from oirrt3d.planners import DEFAULT, PLANNERS, RIGID_BODY_DEFAULT, Progress, default_for, make_planner, planner_names
@@ -466,6 +466,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             if not (args.max_file_mb > 0 and math.isfinite(args.max_file_mb)):
                 raise UsageError(f"--max-file-mb: expected a positive number of MB, got {args.max_file_mb}")
             os.environ["OIRRT3D_MAX_FILE_MB"] = repr(args.max_file_mb)  # bench workers inherit it
+        _input(max_file_bytes)  # a bad OIRRT3D_MAX_FILE_MB: one line now, not a traceback mid-load
         level = logging.WARNING if args.quiet else logging.DEBUG if args.verbose else logging.INFO
         logging.basicConfig(level=level, format="%(message)s", stream=sys.stderr, force=True)
         status = args.func(args)

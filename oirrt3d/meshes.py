@@ -4,11 +4,8 @@ point-in-solid tests.
 Reading: any format trimesh knows, as one triangle mesh, refused when too large or when a vertex
 is not a finite number. trimesh drops the faces of a NaN vertex while it processes a mesh, so a
 box with one bad vertex would quietly lose triangles (and a robot inside it pass as valid). The
-file is read unprocessed and checked; the mesh returned is the one ``trimesh.load(path,
-force="mesh")`` gives, the same vertices and faces as before the check. For formats of one mesh
-(STL, PLY, OFF) that is the checked mesh processed in place; the others (COLLADA, OBJ, glTF:
-scenes of several meshes, which trimesh processes one by one before it joins them) are read a
-second time.
+file is read once, unprocessed; each of its meshes is checked, then processed as loading would
+have, and they are joined: the same vertices and faces as ``trimesh.load(path, force="mesh")``.
 """
 
 from __future__ import annotations
@@ -98,16 +95,12 @@ def winding_numbers(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
     return out
 
 
-_ONE_MESH = {".stl", ".ply", ".off"}
-"""Formats trimesh reads as one mesh: processing the unprocessed file gives its processed load."""
-
-
 class MeshFileError(ValueError):
     """A mesh file that cannot be used; the message says why (the caller adds the file's field)."""
 
 
 def read_mesh(path: str | Path) -> trimesh.Trimesh:
-    """The file's triangles as one mesh (a scene of several meshes is concatenated).
+    """The file's triangles as one mesh (a scene of several meshes is joined).
 
     Raises
     ------
@@ -122,20 +115,20 @@ def read_mesh(path: str | Path) -> trimesh.Trimesh:
         raise MeshFileError(str(exc)) from None
     note_read(path)
     try:
-        mesh = trimesh.load(path, force="mesh", process=False)
+        scene = trimesh.load_scene(path, process=False)
     except Exception as exc:  # trimesh raises many types for unreadable files
         raise MeshFileError(f"cannot read mesh {path}: {exc}") from None
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+    for geometry in scene.geometry.values():
+        if not isinstance(geometry, trimesh.Trimesh):
+            continue
+        bad = ~np.isfinite(geometry.vertices).all(axis=1)
+        if bad.any():
+            raise MeshFileError(
+                f"{path}: vertex {int(np.argmax(bad))} is not finite ({int(bad.sum())} such vertices); "
+                "expected finite coordinates"
+            )
+        geometry.process()  # what loading with process=True does to each mesh
+    mesh = scene.to_mesh()
+    if len(mesh.faces) == 0:
         raise MeshFileError(f"{path} holds no triangles")
-    bad = ~np.isfinite(mesh.vertices).all(axis=1)
-    if bad.any():
-        raise MeshFileError(
-            f"{path}: vertex {int(np.argmax(bad))} is not finite ({int(bad.sum())} such vertices); "
-            "expected finite coordinates"
-        )
-    if path.suffix.lower() in _ONE_MESH:
-        mesh.process()
-        return mesh
-    again = trimesh.load(path, force="mesh")
-    assert isinstance(again, trimesh.Trimesh)  # force="mesh" joins a scene's meshes into one
-    return again
+    return mesh

@@ -349,3 +349,5 @@ def test_inputs_over_the_size_cap_are_refused_at_once_naming_the_option(tmp_path
     assert _cli("--max-file-mb", "1", "check", str(path)).returncode == 0
     r = _cli("--max-file-mb", "0", "check", str(path))
     assert r.returncode == 2 and "--max-file-mb: expected a positive number" in r.stderr
+    r = _cli("check", str(path), env={"OIRRT3D_MAX_FILE_MB": "lots"})
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "OIRRT3D_MAX_FILE_MB: expected a number" in r.stderr

@@ -241,9 +241,8 @@ def ensure_experiment(
     """
     name = f"{config.name}: {label}"
     setup = json.dumps({"benchmark": config.source, "fingerprint": config.fingerprint(), "scene_hash": scene_hash})
-    row = conn.execute("SELECT id FROM experiments WHERE name = ?", (name,)).fetchone()
-    with conn:  # insert-or-ignore, then read: two writers that meet here share one row
-        if row is None:
+    if conn.execute("SELECT id FROM experiments WHERE name = ?", (name,)).fetchone() is None:
+        with conn:  # insert-or-ignore, then read: two writers that meet here share one row
             conn.execute(
                 "INSERT INTO experiments (name, totaltime, timelimit, memorylimit, runcount, version, hostname,"
                 " cpuinfo, date, seed, setup, scene, dimension) VALUES (?, 0, ?, 0, ?, ?, ?, ?, ?, ?, ?, ?, ?)"
