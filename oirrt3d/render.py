@@ -41,7 +41,7 @@ def save_picture(
     import matplotlib.pyplot as plt
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    robot = scene.robot
+    kind = scene.kind
     side = bool(trace) or trajectory is not None
     fig = plt.figure(figsize=(14 if side else 8, 7), dpi=110)
     grid = fig.add_gridspec(2, 2, width_ratios=(1.3, 1)) if side else fig.add_gridspec(1, 1)
@@ -54,25 +54,17 @@ def save_picture(
             tris = tris[np.random.default_rng(0).choice(len(tris), _MAX_TRIANGLES, replace=False)]
         faces = Poly3DCollection(tris, facecolor=(0.55, 0.6, 0.7, 0.35), edgecolor=(0.3, 0.3, 0.4, 0.15), linewidth=0.2)
         ax.add_collection3d(faces)
-    ends = robot.translation(np.array([scene.start, scene.goal]))
+    ends = kind.translation(np.array([scene.start, scene.goal]))
     ax.scatter(*ends[0], color="tab:green", s=60, label="start", depthshade=False)
     ax.scatter(*ends[1], color="tab:red", s=60, label="goal", depthshade=False)
     if path is not None:
-        xyz = robot.translation(path)
-        ax.plot(*xyz.T, color="tab:orange", linewidth=2.5, label="path")
-        ax.scatter(*xyz[1:-1].T, color="tab:orange", s=8, depthshade=False)
-    if robot.shape == "urdf":  # an arm: its tool's path, the arm drawn at the start and the goal
+        ax.plot(*kind.trace(path).T, color="tab:orange", linewidth=2.5, label="path")
+        ax.scatter(*kind.translation(path)[1:-1].T, color="tab:orange", s=8, depthshade=False)
+    if kind.bodies_in_picture:  # the robot drawn at the start and the goal
         for q, colour in ((scene.start, (0.2, 0.7, 0.3, 0.25)), (scene.goal, (0.85, 0.25, 0.25, 0.25))):
-            body = robot.world_mesh(q)
+            body = kind.world_mesh(q)
             ax.add_collection3d(Poly3DCollection(body.triangles, facecolor=colour, edgecolor=(0, 0, 0, 0.05)))
-        corners = np.vstack([robot.world_mesh(scene.start).bounds, robot.world_mesh(scene.goal).bounds])
-        corners = np.vstack([corners, *(o.bounds for o in scene.obstacles)])
-    else:
-        corners = robot.translation(np.array([scene.lower, scene.upper]))
-    lo, hi = corners.min(axis=0), corners.max(axis=0)
-    if robot.planar:  # show the obstacles' height too
-        lo[2] = min(lo[2], min((o.bounds[0, 2] for o in scene.obstacles), default=lo[2]))
-        hi[2] = max(hi[2], max((o.bounds[1, 2] for o in scene.obstacles), default=hi[2]))
+    lo, hi = kind.frame_box(scene.start, scene.goal, scene.obstacles)
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_zlim(lo[2], hi[2])

@@ -199,6 +199,14 @@ class Robot:
         return np.array(self.kind.rotation, dtype=int)
 
     @property
+    def sweeps_capsules(self) -> bool:
+        """True when a segment's motion is the capsule the robot's sphere sweeps: a point or
+        sphere, whose frame's origin moves in a straight line along the space's interpolation
+        (so :class:`~oirrt3d.collision.motion.CapsuleMotion` certifies it in one query).
+        """
+        return self.mesh is None
+
+    @property
     def rotates(self) -> bool:
         """True when the robot's body changes with its orientation (a rotating mesh)."""
         return self.shape == "mesh" and self.rotation_dofs.size > 0

@@ -11,32 +11,16 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import trimesh
 
-from oirrt3d.collision import Contact, FCLChecker
-from oirrt3d.collision.arm import ArmChecker
+from oirrt3d.collision import Contact
 from oirrt3d.files import hash_files
-from oirrt3d.meshes import MeshFileError, read_mesh
+from oirrt3d.kinds import RobotKind, WorldChecker, kind_of
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.problem import Problem
-from oirrt3d.robot import Robot
-from oirrt3d.robots.arm import ArmRobot
 from oirrt3d.space import StateSpace
+from oirrt3d.tables import SceneError, fmt, load_mesh
 from oirrt3d.trajectory import Limits, limit_vector
 from oirrt3d.trajectory_files import Layout
-
-_RIGID_NAMES = {
-    "xy": (("x", "y"), ("x", "y")),
-    "xyz": (("x", "y", "z"), ("x", "y", "z")),
-    "xy-yaw": (("x", "y", "yaw"), ("x", "y", "yaw")),
-    "xyz-yaw": (("x", "y", "z", "yaw"), ("x", "y", "z", "yaw")),
-    "xyz-rpy": (("x", "y", "z", "roll", "pitch", "yaw"), ("x", "y", "z", "roll", "pitch", "yaw")),
-    "se3": (("x", "y", "z", "qx", "qy", "qz", "qw"), ("x", "y", "z", "wx", "wy", "wz")),
-}
-
-
-class SceneError(ValueError):
-    """A scene file that cannot be loaded; the message names the file and the field."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,15 +32,17 @@ class Scene:
     name, description : str
     path : pathlib.Path or None
         The file it was loaded from.
-    robot : Robot or ArmRobot
-        A rigid body, or a URDF robot planned in a group's joints (``scene.robot.joint_names``,
-        ``scene.robot.link_poses(q)``).
+    robot
+        The robot model: a rigid :class:`~oirrt3d.robot.Robot`, a URDF robot planned in a
+        group's joints (:class:`~oirrt3d.robots.arm.ArmRobot`: ``scene.robot.joint_names``,
+        ``scene.robot.link_poses(q)``), or another kind's (:mod:`oirrt3d.kinds`).
     space : StateSpace
     start, goal : (n,) float
     goal_tolerance : float
     obstacles : list of Obstacle
-    checker : FCLChecker or ArmChecker
-        For the thread that loaded the scene; another thread takes ``checker.clone()``.
+    checker : WorldChecker
+        The robot kind's certified checker, for the thread that loaded the scene; another thread
+        takes ``checker.clone()``.
     velocity_limits, acceleration_limits : (d,) float or None
         Limits on each tangent coordinate for timing paths, from the file's ``[limits]`` and a
         URDF's ``<limit velocity>`` (inf where a coordinate has none).
@@ -65,26 +51,30 @@ class Scene:
         :func:`~oirrt3d.loader.load_scene` found them.
     problem : Problem
         The scene as a planning problem (built once, with ``checker``).
+    kind : RobotKind
+        What the scene asks of its robot (:func:`oirrt3d.kinds.kind_of` the robot).
     """
 
     name: str
     description: str
     path: Path | None
-    robot: Robot | ArmRobot
+    robot: Any
     space: StateSpace
     start: np.ndarray
     goal: np.ndarray
     goal_tolerance: float
     obstacles: list[Obstacle]
-    checker: FCLChecker | ArmChecker
+    checker: WorldChecker
     velocity_limits: np.ndarray | None = None
     acceleration_limits: np.ndarray | None = None
     sources: tuple[Path, ...] = ()
     problem: Problem = field(init=False)
+    kind: RobotKind = field(init=False)
 
     def __post_init__(self) -> None:
         problem = Problem(self.space, self.start, self.goal, self.checker, self.goal_tolerance, self.name)
         object.__setattr__(self, "problem", problem)
+        object.__setattr__(self, "kind", kind_of(self.robot, self.space))
 
     @property
     def dimension(self) -> int:
@@ -134,18 +124,14 @@ class Scene:
     @property
     def coordinate_names(self) -> tuple[str, ...]:
         """The name of each state coordinate (an arm's joints; ``x, y, z, qx, qy, qz, qw`` for se3)."""
-        if isinstance(self.robot, ArmRobot):
-            return self.robot.coordinate_names
-        return _RIGID_NAMES[self.robot.dofs][0]
+        return self.kind.coordinate_names
 
     @property
     def tangent_names(self) -> tuple[str, ...]:
         """The name of each chart coordinate, what velocities are given in (``wx, wy, wz``: se3's
         rotation vector).
         """
-        if isinstance(self.robot, ArmRobot):
-            return self.robot.coordinate_names
-        return _RIGID_NAMES[self.robot.dofs][1]
+        return self.kind.tangent_names
 
     def limits(self, velocity=None, acceleration=None, names=("--max-velocity", "--max-acceleration")) -> Limits:
         """The scene's timing limits, ``velocity`` or ``acceleration`` (one number or d) replacing
@@ -167,13 +153,7 @@ class Scene:
 
     def layout(self, states: np.ndarray) -> Layout:
         """What a trajectory's numbers are, for its files (the frame's poses for a rigid body)."""
-        if isinstance(self.robot, ArmRobot):
-            return Layout(self.coordinate_names, self.tangent_names)
-        states = np.asarray(states, dtype=float)
-        kind = self.robot.kind
-        wxyz = np.array([kind.quaternion(q.tolist()) for q in states]).reshape(len(states), 4)
-        return Layout(self.coordinate_names, self.tangent_names, True, self.robot.translation(states),
-                      wxyz[:, [1, 2, 3, 0]])  # fmt: skip
+        return self.kind.layout(states)
 
     @property
     def triangles(self) -> int:
@@ -188,10 +168,8 @@ class Scene:
         if self.is_valid(q):
             return ""
         if not self.space.contains(q):
-            return "outside the bounds" if isinstance(self.robot, Robot) else "outside the joint limits"
-        if isinstance(self.checker, ArmChecker):
-            return "in collision: " + ", ".join(self.checker.touching(q))
-        return "in collision"
+            return f"outside the {self.kind.bounds_word}"
+        return self.kind.explain(self.checker, q)
 
     def summary(self) -> str:
         """A few lines about the scene, as ``oirrt3d check`` prints them."""
@@ -201,9 +179,9 @@ class Scene:
         lines = [
             f"scene      {self.name}" + (f" - {self.description}" if self.description else ""),
             f"file       {self.path}" if self.path is not None else "file       (none)",
-            f"dimension  {self.dimension} ({self.robot.dofs})",
+            f"dimension  {self.dimension} ({self.kind.dofs})",
             f"space      {self.space.describe()}",
-            f"robot      {self.robot.describe()}",
+            f"robot      {self.kind.describe()}",
             "obstacles  "
             + (", ".join(f"{v} {k}" for k, v in sorted(kinds.items())) or "none")
             + f" ({self.triangles} mesh triangles)",
@@ -211,50 +189,19 @@ class Scene:
             f"goal       {fmt(self.goal)} {self._verdict(self.goal)}"
             + (f" (tolerance {self.goal_tolerance:g})" if self.goal_tolerance else ""),
         ]
-        if isinstance(self.robot, ArmRobot):
-            lines[5:5] = self._arm_lines(self.robot)
+        lines[5:5] = self.kind.summary_lines()
         return "\n".join(lines)
 
     def _verdict(self, q: np.ndarray) -> str:
         why = self.why_invalid(q)
         return f"INVALID ({why})" if why else "valid"
 
-    def _arm_lines(self, arm: ArmRobot) -> list[str]:
-        lo, hi = self.space.lower, self.space.upper
-        lines = [f"coordinate {name:<24} [{lo[i]:.4g}, {hi[i]:.4g}]" for i, name in enumerate(arm.coordinate_names)]
-        lines.append(f"links      {', '.join(arm.link_names)}")
-        how = (
-            "every link pair the SRDF does not disable"
-            if arm.self_pairs_from == "srdf"
-            else "no SRDF: every pair of links not joined by one joint"
-        )
-        lines.append(f"self pairs {len(arm.self_pairs)} shape pairs tested ({how}; rigidly joined links skipped)")
-        return lines
-
-
-def fmt(v: Any) -> str:
-    """A vector for messages: ``[1, 2.5, 3]``."""
-    return "[" + ", ".join(f"{x:.4g}" for x in v) + "]"
-
-
-def load_mesh(path: Path, field_name: str, source: Path) -> trimesh.Trimesh:
-    """Read any mesh format trimesh knows (COLLADA needs pycollada) as one triangle mesh.
-
-    Errors name the scene file ``source`` and the field that gave the mesh's path.
-    """
-    if not path.is_file():
-        raise SceneError(f"{source}: {field_name}: mesh file {path} does not exist")
-    try:
-        return read_mesh(path)
-    except MeshFileError as exc:
-        raise SceneError(f"{source}: {field_name}: {exc}") from None
-
 
 def build_scene(
     name: str,
     description: str,
     path: Path | None,
-    robot: Robot | ArmRobot,
+    robot: Any,
     space: StateSpace,
     start: np.ndarray,
     goal: np.ndarray,
@@ -264,13 +211,12 @@ def build_scene(
     acceleration_limits: np.ndarray | None = None,
     **checker_options: Any,
 ) -> Scene:
-    """A scene with its FCL checker (``checker_options``: ``motion``, ``resolution``,
+    """A scene with its robot kind's checker (``checker_options``: ``motion``, ``resolution``,
     ``contact_tolerance``; see :class:`~oirrt3d.collision.FCLChecker`).
     """
-    checker: FCLChecker | ArmChecker
-    if isinstance(robot, ArmRobot):
-        checker = ArmChecker(robot, obstacles, **checker_options)
-    else:
-        checker = FCLChecker(space, robot, obstacles, **checker_options)
+    checker = kind_of(robot, space).checker(obstacles, **checker_options)
     return Scene(name, description, path, robot, space, start, goal, goal_tolerance, obstacles, checker,
                  velocity_limits, acceleration_limits)  # fmt: skip
+
+
+__all__ = ["Scene", "SceneError", "build_scene", "fmt", "load_mesh"]

@@ -7,6 +7,7 @@ included (a lazy import is still a dependency).
 from __future__ import annotations
 
 import ast
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -24,7 +25,8 @@ LAYERS: dict[str, set[str]] = {
     "planners": {"base", "problem", "search", "optimisers"},
     "world": {"base"},
     "collision": {"base", "problem", "world"},
-    "scenes": {"base", "problem", "world", "collision"},
+    # a robot kind names its default planner
+    "scenes": {"base", "problem", "planners", "world", "collision"},
     "app": {"base", "problem", "search", "optimisers", "planners", "world", "collision", "scenes"},
     "cli": {"base", "problem", "search", "optimisers", "planners", "world", "collision", "scenes", "app"},
 }
@@ -48,6 +50,8 @@ MODULES = {
     "oirrt3d.robots": "world",
     "oirrt3d.obstacles": "world",
     "oirrt3d.collision": "collision",
+    "oirrt3d.tables": "scenes",
+    "oirrt3d.kinds": "scenes",
     "oirrt3d.scene": "scenes",
     "oirrt3d.scene_toml": "scenes",
     "oirrt3d.omplapp": "scenes",
@@ -154,3 +158,24 @@ def test_planning_without_a_collision_library(module):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "", f"import {module} loaded {out.stdout.strip()}"
+
+
+# What asks which kind a robot is: a test on its class, its shape or its dofs string.
+KIND_TESTS = re.compile(
+    r"isinstance\([^)]*\b(Robot|ArmRobot|CarRobot|FCLChecker|ArmChecker)\b"
+    r"|\.shape\s*[!=]=|\bdofs\s*[!=]=|\bbase\s*[!=]=\s*\"planar\"|\bkind\.name\s*[!=]=|==\s*\"urdf\""
+)
+# The kinds and the robot models themselves, which are where such tests belong.
+KIND_HOMES = ("kinds/", "robot.py", "robots/")
+
+
+def test_no_module_outside_the_kinds_asks_which_kind_a_robot_is():
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        rel = path.relative_to(PACKAGE).as_posix()
+        if rel.startswith(KIND_HOMES):
+            continue
+        for number, line in enumerate(path.read_text().splitlines(), 1):
+            if KIND_TESTS.search(line.split("#")[0]):
+                found.append(f"{rel}:{number}: {line.strip()}")
+    assert not found, "ask the robot kind (oirrt3d.kinds) instead:\n" + "\n".join(found)

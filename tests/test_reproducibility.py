@@ -253,8 +253,10 @@ def test_scenes_lists_without_building_a_checker(monkeypatch, capsys):
     def no_checker(*args, **kwargs):
         raise AssertionError("oirrt3d scenes built a collision checker")
 
-    monkeypatch.setattr("oirrt3d.scene.FCLChecker", no_checker)
-    monkeypatch.setattr("oirrt3d.scene.ArmChecker", no_checker)
+    from oirrt3d.kinds import KINDS
+
+    for kind in KINDS:
+        monkeypatch.setattr(kind, "checker", no_checker)
     assert main(["scenes"]) == 0
     lines = capsys.readouterr().out.splitlines()
     names = [line.split()[0] for line in lines]

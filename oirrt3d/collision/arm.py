@@ -135,14 +135,7 @@ class ArmWorld:
 
     def extent(self) -> float:
         """The diagonal of a box that holds the obstacles and everywhere the robot can reach."""
-        robot = self.robot
-        base = robot.base_pose[:3, 3]
-        reach = robot.reach
-        lo, hi = base - reach, base + reach
-        if robot.base == "planar":
-            corners = np.array([[*robot.space.lower[:2], 0.0], [*robot.space.upper[:2], 0.0]])
-            world = corners @ robot.base_pose[:3, :3].T + base
-            lo, hi = np.minimum(lo, world.min(axis=0) - reach), np.maximum(hi, world.max(axis=0) + reach)
+        lo, hi = self.robot.reach_box()
         if len(self.obstacles):
             lo = np.minimum(lo, self.obstacles.boxes[:, :3].min(axis=0))
             hi = np.maximum(hi, self.obstacles.boxes[:, 3:].max(axis=0))

@@ -79,10 +79,10 @@ class FCLChecker:
             self._motion: CapsuleMotion | AdvancementMotion | DiscreteMotion = DiscreteMotion(
                 self._state, self.resolution
             )
-        elif robot.shape == "mesh":
-            self._motion = AdvancementMotion(self._state, self._clearance, self.contact_tolerance)
-        else:
+        elif robot.sweeps_capsules:
             self._motion = CapsuleMotion(self._state)
+        else:
+            self._motion = AdvancementMotion(self._state, self._clearance, self.contact_tolerance)
         self._in_bounds, self._check = self._state.in_bounds, self._motion.check
         self.specs = CheckerSpecs(
             certified_motions=motion == "certified",

@@ -80,7 +80,7 @@ class Clearance:
         i = int(np.argmin(distances))
         ob = self.world.obstacle_list[i]
         t = self.robot.placement(q)[1]
-        if self.robot.shape != "mesh":
+        if self.robot.mesh is None:  # a point or sphere: the closest point is along the normal
             p_obstacle = closest_point_on(ob, t)
             p_robot = t + self.robot.radius * _unit(p_obstacle - t)
         elif ob.kind == "sphere":
@@ -109,7 +109,7 @@ class Clearance:
             g[:2] = n[:2]
         else:
             g[:3] = n
-        if robot.shape != "mesh":
+        if robot.mesh is None:
             return contact.distance, g
         R, t = robot.pose(q)
         axes = robot.rotation_axes()

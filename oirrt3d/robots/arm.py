@@ -142,11 +142,6 @@ class ArmRobot:
     pair_motion: np.ndarray
     reach: float
 
-    shape = "urdf"
-    planar = False
-    radius = 0.0
-    mesh = None
-
     @property
     def dofs(self) -> str:
         """``"joints"``, or ``"planar+joints"`` on a planar base: the kind of state."""
@@ -304,6 +299,16 @@ class ArmRobot:
             growth=growth,
             sliding=sliding,
         )
+
+    def reach_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """A box of the world that holds the robot at every state: ``(lo (3,), hi (3,))``."""
+        base = self.base_pose[:3, 3]
+        lo, hi = base - self.reach, base + self.reach
+        if self.base == "planar":
+            corners = np.array([[*self.space.lower[:2], 0.0], [*self.space.upper[:2], 0.0]])
+            world = corners @ self.base_pose[:3, :3].T + base
+            lo, hi = np.minimum(lo, world.min(axis=0) - self.reach), np.maximum(hi, world.max(axis=0) + self.reach)
+        return lo, hi
 
     def body_meshes(self) -> tuple[trimesh.Trimesh, ...]:
         """Every part's shape in its own frame, for drawing (:meth:`body_poses` places them)."""

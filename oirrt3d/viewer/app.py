@@ -274,7 +274,7 @@ class Session:
             self.trace, self.raw_trace, self.best_path, self.raw_path = [], [], None, None
             self.result = None
             self.plot.data = (np.zeros(1), np.full(1, np.nan), np.full(1, np.nan))
-        self.set_status(f"scene **{scene.name}** ({scene.dimension}-D, {scene.robot.describe()})")
+        self.set_status(f"scene **{scene.name}** ({scene.dimension}-D, {scene.kind.describe()})")
         return True
 
     def look(self) -> None:
@@ -426,7 +426,7 @@ class Session:
         """From the planning thread, at most every :attr:`progress_interval` seconds."""
         if not self._current(generation):
             return
-        robot = self.current.robot
+        robot = self.current.kind
         with self.lock, self.client.atomic():
             if not self._current(generation):
                 return
@@ -470,7 +470,7 @@ class Session:
 
     def _add_paths(self, scene_api, visible: bool = True) -> dict:
         """The planner's path and the optimised path as line segments in ``scene_api``."""
-        robot = self.current.robot
+        robot = self.current.kind
         handles = {}
         for key, path, width, box in (
             ("raw", self.raw_path, 3.0, self.show_raw),
@@ -495,7 +495,7 @@ class Session:
         sampler = self.informed
         if sampler is None:
             return
-        mesh = ellipsoid_mesh(sampler, cost, self.current.robot) if self.show_ellipsoid.value else None
+        mesh = ellipsoid_mesh(sampler, cost, self.current.kind) if self.show_ellipsoid.value else None
         if mesh is not None:
             self.nodes["ellipsoid"] = self.client.scene.add_mesh_simple(
                 "/informed/ellipsoid", mesh[0], mesh[1], color=(120, 200, 120), opacity=0.15, side="double"
@@ -506,7 +506,7 @@ class Session:
         if len(pts):
             self.nodes["samples"] = self.client.scene.add_point_cloud(
                 "/informed/samples",
-                to_world(self.current.robot, pts),
+                to_world(self.current.kind, pts),
                 COLOURS["samples"],
                 point_size=0.15 * self.handle_scale,
                 precision="float32",
@@ -611,7 +611,7 @@ class Session:
                 s.add_line_segments(f"/tree/{i:05d}", chunk, COLOURS["tree"], thickness=1.0, thickness_units="screen")
             self._add_paths(s, visible=False)
             for key in ("start", "goal"):
-                drawing = RobotDrawing(s, scene.robot, f"/{key}", 0.08 * self.handle_scale)
+                drawing = RobotDrawing(s, scene.kind, f"/{key}", 0.08 * self.handle_scale)
                 drawing.show(getattr(self, key), COLOURS[key])
             return ser.as_html()
         finally:

@@ -10,7 +10,6 @@ import numpy as np
 import trimesh
 import viser
 
-from oirrt3d.robot import Robot
 from oirrt3d.scene import Scene
 
 COLOURS = {
@@ -33,16 +32,10 @@ def wxyz(R: np.ndarray) -> tuple[float, float, float, float]:
 
 
 def view_box(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
-    """The part of the world to frame, ``(lo (3,), hi (3,))``: a rigid robot's position bounds;
-    for a URDF robot, its obstacles and the robot at the start and the goal.
+    """The part of the world to frame, ``(lo (3,), hi (3,))``: the robot kind's
+    (:meth:`~oirrt3d.kinds.base.RobotKind.frame_box`).
     """
-    if isinstance(scene.robot, Robot):
-        corners = scene.robot.translation(np.array([scene.lower, scene.upper]))
-        return corners.min(axis=0), corners.max(axis=0)
-    boxes = [scene.robot.world_mesh(q).bounds for q in (scene.start, scene.goal)]
-    boxes += [ob.mesh.bounds for ob in scene.obstacles]
-    stacked = np.vstack(boxes)
-    return stacked.min(axis=0), stacked.max(axis=0)
+    return scene.kind.frame_box(scene.start, scene.goal, scene.obstacles)
 
 
 def draw_world(scene_api, scene: Scene) -> None:
@@ -59,8 +52,9 @@ def draw_world(scene_api, scene: Scene) -> None:
             side="double",
             opacity=0.9,
         )
-    if isinstance(scene.robot, Robot):
-        lo, hi = view_box(scene)
+    bounds = scene.kind.bounds_box()
+    if bounds is not None:
+        lo, hi = bounds
         box = trimesh.creation.box(bounds=np.array([lo, hi + 1e-3]))
         scene_api.add_mesh_simple(
             "/bounds", box.vertices.astype(np.float32), box.faces.astype(np.int32), color=(90, 90, 90), wireframe=True
@@ -75,7 +69,7 @@ class RobotDrawing:
     ----------
     scene_api
         The viser scene to draw in.
-    robot : Robot or ArmRobot
+    robot : RobotKind
         Anything with ``body_meshes()`` and ``body_poses(q)``; a point robot (no shapes) is drawn
         as a sphere of ``marker_radius``.
     prefix : str

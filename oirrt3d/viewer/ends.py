@@ -1,8 +1,9 @@
 """The start and the goal in a viewer tab: the robot drawn at each, and the handles that move
 them.
 
-A rigid robot gets a transform gizmo per end (``/start``, ``/goal``) with rotation rings where its
-dofs turn it: about z for yaw, about every axis for ``xyz-rpy`` and ``se3``. A URDF robot gets a
+The robot kind says how an end moves (:meth:`~oirrt3d.kinds.base.RobotKind.handle`): a rigid
+robot gets a transform gizmo per end (``/start``, ``/goal``) with rotation rings where its dofs
+turn it (about z for yaw, about every axis for ``xyz-rpy`` and ``se3``); a URDF robot gets a
 slider per state coordinate (the base's ``x, y, yaw``, then the joints) in a folder per end, and
 ``/start`` and ``/goal`` mark its tool link. Either way the robot is drawn at each end, red where
 the state is invalid.
@@ -18,8 +19,6 @@ from collections.abc import Callable
 import numpy as np
 import viser
 
-from oirrt3d.robot import Robot
-from oirrt3d.robots.arm import ArmRobot
 from oirrt3d.scene import Scene
 from oirrt3d.viewer.drawing import COLOURS, RobotDrawing, wxyz
 
@@ -45,9 +44,9 @@ class EndControls:
     q : dict
         ``"start"`` and ``"goal"`` -> the state ``(n,)`` shown.
     gizmos : dict
-        The transform gizmos (rigid robots).
+        The transform gizmos (a gizmo handle), or the frames that mark the handle's pose (sliders).
     sliders : dict
-        ``"start"`` and ``"goal"`` -> one slider per state coordinate (URDF robots).
+        ``"start"`` and ``"goal"`` -> one slider per state coordinate (a sliders handle).
     """
 
     def __init__(self, client, scene: Scene, handle_scale: float, on_change: Callable[[str, str], None]) -> None:
@@ -57,27 +56,28 @@ class EndControls:
         self.gizmos: dict = {}
         self.sliders: dict[str, list] = {}
         self.folders: list = []
-        robot = scene.robot
-        self.drawings = {key: RobotDrawing(client.scene, robot, f"/robots/{key}", 0.08 * handle_scale) for key in ENDS}
-        if isinstance(robot, Robot):
-            self._add_gizmos(robot, handle_scale)
+        kind = scene.kind
+        self.handle = kind.handle()
+        self.drawings = {key: RobotDrawing(client.scene, kind, f"/robots/{key}", 0.08 * handle_scale) for key in ENDS}
+        if self.handle.kind == "gizmo":
+            self._add_gizmos(handle_scale)
         else:
-            self._add_sliders(robot, scene)
+            self._add_sliders(scene)
             for key in ENDS:
                 self.gizmos[key] = client.scene.add_frame(
                     f"/{key}", show_axes=True, axes_length=0.6 * handle_scale, axes_radius=0.02 * handle_scale
                 )
 
     # ----------------------------------------------------------------- handles
-    def _add_gizmos(self, robot: Robot, scale: float) -> None:
+    def _add_gizmos(self, scale: float) -> None:
         for key in ENDS:
-            R, t = robot.pose(self.q[key])
+            R, t = self.scene.kind.handle_pose(self.q[key])
             gizmo = self.client.scene.add_transform_controls(
                 f"/{key}",
                 scale=scale,
-                disable_rotations=robot.rotation_dofs.size == 0,
+                disable_rotations=not self.handle.rotations,
                 # on the plane: the x and y arrows and the ring about z only
-                active_axes=(True, True, not robot.planar),
+                active_axes=(True, True, not self.handle.planar),
                 depth_test=False,
                 position=tuple(t),
                 wxyz=wxyz(R),
@@ -85,8 +85,8 @@ class EndControls:
             gizmo.on_update(lambda event, key=key: self.dragged(key, getattr(event, "phase", "end")))
             self.gizmos[key] = gizmo
 
-    def _add_sliders(self, robot: ArmRobot, scene: Scene) -> None:
-        names = robot.coordinate_names
+    def _add_sliders(self, scene: Scene) -> None:
+        names = scene.coordinate_names
         lower, upper = scene.space.lower, scene.space.upper
         for key in ENDS:
             folder = self.client.gui.add_folder(f"{key.capitalize()} state", expand_by_default=False)
@@ -109,13 +109,12 @@ class EndControls:
     def dragged(self, key: str, phase: str) -> None:
         """A gizmo moved: the robot follows while it is dragged; ``"end"`` settles the state."""
         gizmo = self.gizmos[key]
-        robot = self.scene.robot
-        assert isinstance(robot, Robot)
+        kind = self.scene.kind
         turn = viser.transforms.SO3(np.asarray(gizmo.wxyz, dtype=float)).normalize().as_matrix()
-        q = self.scene.space.clip(robot.with_pose(self.q[key], gizmo.position, turn))
+        q = self.scene.space.clip(kind.with_pose(self.q[key], gizmo.position, turn))
         self.q[key] = q
         if phase == "end":
-            R, t = robot.pose(q)  # snap the gizmo to the state it stands for
+            R, t = kind.handle_pose(q)  # snap the gizmo to the state it stands for
             gizmo.position, gizmo.wxyz = tuple(t), wxyz(R)
         self.on_change(key, "end" if phase == "end" else "drag")
 
@@ -131,10 +130,9 @@ class EndControls:
         self.valid[key] = valid
         q = self.q[key]
         self.drawings[key].show(q, COLOURS[key] if valid else COLOURS["invalid"])
-        robot = self.scene.robot
-        if not isinstance(robot, Robot):
-            T = robot.link_pose_array(q)[robot.tool_link]
-            self.gizmos[key].position, self.gizmos[key].wxyz = tuple(T[:3, 3]), wxyz(T[:3, :3])
+        if self.handle.kind == "sliders":
+            R, t = self.scene.kind.handle_pose(q)
+            self.gizmos[key].position, self.gizmos[key].wxyz = tuple(t), wxyz(R)
 
     def remove(self) -> None:
         """Take the sliders' folders out of the page (the scene nodes go with ``scene.reset``)."""

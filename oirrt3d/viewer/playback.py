@@ -58,7 +58,7 @@ class PathPlayer:
         self._trajectory: Trajectory | None = None
         self._timing_lock = threading.Lock()
         self._checker: Checker | None = None  # cloned on first use: this tab's own, for the blends' checks
-        self.drawing = RobotDrawing(client.scene, scene.robot, "/robots/along", marker_radius, opacity=0.8)
+        self.drawing = RobotDrawing(client.scene, scene.kind, "/robots/along", marker_radius, opacity=0.8)
         self.folder = client.gui.add_folder("Path")
         with self.folder:
             self.slider = client.gui.add_slider("Along the path", min=0.0, max=1.0, step=0.001, initial_value=0.0)

@@ -94,24 +94,30 @@ class EdgeChunker:
         return updates
 
 
-def to_world(robot, qs: np.ndarray) -> np.ndarray:
-    """Where the robot frame is for each configuration: ``(m, n) -> (m, 3)``."""
-    return robot.translation(np.atleast_2d(qs)).astype(np.float32)
+def to_world(kind, qs: np.ndarray) -> np.ndarray:
+    """Where the robot's traced point is for each configuration: ``(m, n) -> (m, 3)`` (``kind``:
+    the scene's :class:`~oirrt3d.kinds.base.RobotKind`, or any robot model with ``translation``).
+    """
+    return kind.translation(np.atleast_2d(qs)).astype(np.float32)
 
 
-def edges_to_world(robot, edges: np.ndarray) -> np.ndarray:
-    """Configuration-space edges ``(k, 2, n)`` as world segments ``(k, 2, 3)``."""
+def edges_to_world(kind, edges: np.ndarray) -> np.ndarray:
+    """Configuration-space edges ``(k, 2, n)`` as world segments ``(k, 2, 3)``: the chords
+    between their ends' traced points (a tree has too many edges to draw each along its curve).
+    """
     if len(edges) == 0:
         return np.empty((0, 2, 3), dtype=np.float32)
-    flat = to_world(robot, edges.reshape(-1, edges.shape[-1]))
+    flat = to_world(kind, edges.reshape(-1, edges.shape[-1]))
     return flat.reshape(-1, 2, 3)
 
 
-def path_segments(robot, path: np.ndarray | None) -> np.ndarray:
-    """A path ``(m, n)`` as world segments of the robot frame's origin, ``(m - 1, 2, 3)``."""
+def path_segments(kind, path: np.ndarray | None) -> np.ndarray:
+    """A path ``(m, n)`` as world segments ``(k, 2, 3)`` of the traced point, each segment on the
+    space's own interpolation (:meth:`~oirrt3d.kinds.base.RobotKind.trace`).
+    """
     if path is None or len(path) < 2:
         return np.empty((0, 2, 3), dtype=np.float32)
-    xyz = to_world(robot, path)
+    xyz = kind.trace(np.asarray(path, dtype=float)).astype(np.float32)
     return np.stack([xyz[:-1], xyz[1:]], axis=1)
 
 
@@ -156,8 +162,9 @@ def read_number(text: str, what: str, low: float, high: float, integer: bool = F
 def ellipsoid_mesh(sampler, cost: float, robot=None, subdivisions: int = 2) -> tuple[np.ndarray, np.ndarray] | None:
     """The informed set's boundary for ``cost`` as a mesh (vertices, faces) in world
     coordinates, or None where it is not a 3-D ellipsoid of the world: a space that is not
-    R^3 (SE(2), rotations), or one whose state is not the robot frame's position (``robot``: a
-    3-joint arm's joint space would be drawn as if it were positions).
+    R^3 (SE(2), rotations), or one whose state is not the robot frame's position (``robot``: the
+    kind or model whose ``translation`` places states; a 3-joint arm's joint space would be drawn
+    as if it were positions).
     """
     import trimesh
 

@@ -1,0 +1,196 @@
+"""The URDF robot kind: a robot tree planned in one group's joints, on a fixed or planar base
+(``shape = "urdf"``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from oirrt3d.collision.arm import ArmChecker
+from oirrt3d.geometry import rpy_matrix
+from oirrt3d.kinds.base import Box, Handle, KindBase, Loaded, WorldChecker
+from oirrt3d.obstacles import Obstacle
+from oirrt3d.robots.arm import BASES, ArmRobot, build_arm
+from oirrt3d.robots.model import RobotFileError, load_urdf
+from oirrt3d.space import wrap_angle
+from oirrt3d.tables import PROBLEM_KEYS, SPACE_KEYS, SceneError, TableReader, fmt, read_limits
+from oirrt3d.trajectory_files import Layout
+from oirrt3d.validity import Checker
+
+ROBOT_KEYS = {"shape", "urdf", "srdf", "packages", "group", "fixed", "base"}
+BASE_KEYS = {"position", "rpy", "moves"}
+
+
+class ArmKind(KindBase):
+    """An :class:`~oirrt3d.robots.arm.ArmRobot` in its joint space."""
+
+    name = "urdf"
+    model = ArmRobot
+    table_keys = ROBOT_KEYS
+    shapes = ("urdf",)
+    dofs_values: tuple[str, ...] = ()
+    robot: ArmRobot
+    bounds_word = "joint limits"
+    bodies_in_picture = True
+
+    @classmethod
+    def reads(cls, table: dict) -> bool:
+        """``shape = "urdf"``."""
+        return table.get("shape") == "urdf"
+
+    @classmethod
+    def label(cls, table: dict) -> str:
+        """``"urdf FILE"``."""
+        return f"urdf {table.get('urdf', '?')}"
+
+    @classmethod
+    def read(cls, path: Path, top: TableReader) -> Loaded:
+        """The robot table, the optional ``[space]`` (a planar base's bounds, weights), the
+        problem's start and goal (joint vectors or SRDF group states) and ``[limits]`` (the
+        velocity defaults to the URDF's).
+        """
+        arm = _read_arm(path, top)
+        start, goal = (_arm_state(top, arm, key) for key in ("start", "goal"))
+        velocity, acceleration = read_limits(top, arm.space, arm.velocity_limits, rigid=False)
+        return Loaded(arm, arm.space, start, goal, velocity, acceleration)
+
+    @property
+    def dofs(self) -> str:
+        """``"joints"``, or ``"planar+joints"`` on a planar base."""
+        return self.robot.dofs
+
+    @property
+    def coordinate_names(self) -> tuple[str, ...]:
+        """The base's ``x, y, yaw`` if any, then the joints."""
+        return self.robot.coordinate_names
+
+    @property
+    def tangent_names(self) -> tuple[str, ...]:
+        """The same as :attr:`coordinate_names`."""
+        return self.robot.coordinate_names
+
+    def summary_lines(self) -> list[str]:
+        """Each coordinate's limits, the links and the self-collision pairs."""
+        arm, lo, hi = self.robot, self.space.lower, self.space.upper
+        lines = [f"coordinate {name:<24} [{lo[i]:.4g}, {hi[i]:.4g}]" for i, name in enumerate(arm.coordinate_names)]
+        lines.append(f"links      {', '.join(arm.link_names)}")
+        how = (
+            "every link pair the SRDF does not disable"
+            if arm.self_pairs_from == "srdf"
+            else "no SRDF: every pair of links not joined by one joint"
+        )
+        lines.append(f"self pairs {len(arm.self_pairs)} shape pairs tested ({how}; rigidly joined links skipped)")
+        return lines
+
+    def layout(self, states: np.ndarray) -> Layout:
+        """The joint values only."""
+        return Layout(self.coordinate_names, self.tangent_names)
+
+    def checker(self, obstacles: list[Obstacle], **options: Any) -> WorldChecker:
+        """:class:`~oirrt3d.collision.arm.ArmChecker` (``advancement`` among the options)."""
+        return ArmChecker(self.robot, obstacles, **options)
+
+    def explain(self, checker: Checker, q: np.ndarray) -> str:
+        """Which links touch what."""
+        assert isinstance(checker, ArmChecker)
+        return "in collision: " + ", ".join(checker.touching(q))
+
+    def frame_box(self, start: np.ndarray, goal: np.ndarray, obstacles: list[Obstacle]) -> Box:
+        """The obstacles and the robot at the start and the goal."""
+        boxes = [self.robot.world_mesh(q).bounds for q in (start, goal)] + [o.bounds for o in obstacles]
+        stacked = np.vstack(boxes)
+        return stacked.min(axis=0), stacked.max(axis=0)
+
+    def bounds_box(self) -> None:
+        """None: a joint space has no box in the world."""
+        return None
+
+    def handle(self) -> Handle:
+        """A slider per coordinate."""
+        return Handle("sliders")
+
+    def handle_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The tool link's pose."""
+        T = self.robot.link_pose_array(q)[self.robot.tool_link]
+        return T[:3, :3], T[:3, 3]
+
+    def with_pose(self, q: np.ndarray, position: np.ndarray, R: np.ndarray) -> np.ndarray:
+        """``q`` itself: an arm's ends move by their sliders, not by a pose."""
+        return np.array(q, dtype=float)
+
+
+def _read_arm(path: Path, top: TableReader) -> ArmRobot:
+    rob = top.sub("robot", ROBOT_KEYS)
+    try:
+        packages = {k: path.parent / v for k, v in _string_table(rob, "packages").items()}
+        srdf = path.parent / rob.string("srdf") if rob.has("srdf") else None
+        model = load_urdf(path.parent / rob.string("urdf"), packages, srdf)
+    except RobotFileError as exc:
+        raise SceneError(f"{path}: robot: {exc}") from None
+    group = rob.table.get("group")
+    if group is not None and not (
+        isinstance(group, str) or (isinstance(group, list) and all(isinstance(g, str) for g in group))
+    ):
+        raise rob.error("group", f"expected an SRDF group name or a list of joint names, got {group!r}")
+    fixed = rob.table.get("fixed", {})
+    if not isinstance(fixed, dict) or not all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in fixed.values()
+    ):
+        raise rob.error("fixed", f"expected a table of joint = number, got {fixed!r}")
+    base = rob.sub("base", BASE_KEYS, required=False)
+    pose = np.eye(4)
+    pose[:3, :3] = rpy_matrix(base.vector("rpy", 3, [0.0, 0.0, 0.0]))
+    pose[:3, 3] = base.vector("position", 3, [0.0, 0.0, 0.0])
+    moves = base.string("moves", "fixed", choices=BASES)
+    bounds: tuple[list[float], list[float]] | None = None
+    sp = top.sub("space", SPACE_KEYS, required=False)
+    if moves == "planar":
+        bounds = (sp.vector("lower", 2).tolist(), sp.vector("upper", 2).tolist())
+        if np.any(np.array(bounds[0]) >= np.array(bounds[1])):
+            raise sp.error("upper", "expected upper > lower for the base's x and y")
+    elif sp.has("lower") or sp.has("upper"):
+        raise sp.error("lower", "a fixed-base robot's bounds are its joint limits (give space.weights only)")
+    try:
+        arm = build_arm(model, group, fixed, pose, moves, bounds)
+        if sp.has("weights"):
+            weights = sp.vector("weights", arm.dimension, positive=True).tolist()
+            arm = build_arm(model, group, fixed, pose, moves, bounds, weights)
+    except RobotFileError as exc:
+        raise SceneError(f"{path}: robot: {exc}") from None
+    return arm
+
+
+def _arm_state(top: TableReader, arm: ArmRobot, key: str) -> np.ndarray:
+    """``problem.start`` or ``problem.goal`` of a URDF robot: numbers, or an SRDF group state."""
+    pr = top.sub("problem", PROBLEM_KEYS)
+    space, value = arm.space, pr.required(key)
+    if isinstance(value, str):
+        states = arm.model.semantics.group_states
+        if value not in states:
+            raise pr.error(key, f"{value!r} is not an SRDF group_state (there are: {', '.join(states) or 'none'})")
+        if arm.base == "planar":
+            raise pr.error(key, "a planar base needs x, y, yaw: give the state as numbers")
+        missing = [j for j in arm.joint_names if j not in states[value]]
+        if missing:
+            raise pr.error(key, f"group_state {value!r} has no value for {', '.join(missing)}")
+        q = np.array([states[value][j] for j in arm.joint_names])
+    else:
+        q = pr.vector(key, space.dimension)
+    if arm.base == "planar":
+        q[2] = wrap_angle(float(q[2]))
+    if not space.contains(q):
+        names = arm.coordinate_names
+        out = [f"{names[i]} = {q[i]:.4g} not in [{space.lower[i]:.4g}, {space.upper[i]:.4g}]"
+               for i in np.flatnonzero((q < space.lower) | (q > space.upper))]  # fmt: skip
+        raise pr.error(key, f"{fmt(q)} is outside the joint limits: {'; '.join(out)}")
+    return q
+
+
+def _string_table(r: TableReader, key: str) -> dict[str, str]:
+    value = r.table.get(key, {})
+    if not isinstance(value, dict) or not all(isinstance(v, str) for v in value.values()):
+        raise r.error(key, f'expected a table of NAME = "folder", got {value!r}')
+    return value
