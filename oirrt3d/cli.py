@@ -164,6 +164,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         raise UsageError("--optimiser-option: given without --optimiser")
     scene = load_scene(args.scene)
     limits = None
+    if trajectory_out is not None and not scene.space.straight_in_chart:
+        raise UsageError(f"--trajectory: {scene.name} moves along curves, which timing does not follow yet")
     if trajectory_out is not None:
         velocity = _numbers(args.max_velocity, "--max-velocity")
         limits = _input(scene.limits, velocity, _numbers(args.max_acceleration, "--max-acceleration"))

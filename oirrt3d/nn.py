@@ -24,6 +24,7 @@ the answer is the same (tested).
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -71,6 +72,13 @@ class NearestNeighbours:
         scan_limit: int = SCAN_LIMIT,
     ):
         self.space = space
+        # A query asks how far each stored state is from it along the space's motions: from the
+        # stored state to the query (the same either way round in a symmetric space).
+        self._distances: Callable[[np.ndarray, np.ndarray], np.ndarray] = space.distances
+        self._distance: Callable[[np.ndarray, np.ndarray], float] = space.distance
+        if not space.symmetric:
+            self._distances = lambda q, stored: space.distances(stored, q)
+            self._distance = lambda q, stored: space.distance(stored, q)
         self._embed, self._stored = space.embed, space.embed_stored
         self._exact = space.exact_embedding
         self._copies = c = space.embedding_copies  # embedded rows per stored state: row r is state r // c
@@ -203,7 +211,7 @@ class NearestNeighbours:
         m = min(self.size, k + SPARE) * c
         rows, d_e = self._nearest_embedded(ys, m)
         cand = rows // c
-        true = self.space.distances(qs[:, None, :], self._raw[cand])  # (queries, m)
+        true = self._distances(qs[:, None, :], self._raw[cand])  # (queries, m)
         order = np.lexsort((cand, true), axis=1)
         cand, true = np.take_along_axis(cand, order, 1), np.take_along_axis(true, order, 1)
         if c > 1:  # a point's other rows: the same point again, adjacent after the sort
@@ -216,7 +224,7 @@ class NearestNeighbours:
             rows = np.flatnonzero(d_e[:, -1] < out_d[:, -1])
             if len(rows):
                 owner, found = self._balls_points(ys[rows], out_d[rows, -1] * (1.0 + 1e-12))
-                d = self.space.distances(qs[rows[owner]], self._raw[found])
+                d = self._distances(qs[rows[owner]], self._raw[found])
                 # Each ball holds its row's k candidates: sorted by row, then distance, then index,
                 # a row's first k entries are its answer.
                 order = np.lexsort((found, d, owner))
@@ -234,7 +242,7 @@ class NearestNeighbours:
         when a kd-tree's last candidate is nearer in the embedding than the best true distance.
         Up to ``scan_limit`` points, :meth:`_scanned_one` answers instead.
         """
-        distances, c = self.space.distances, self._copies
+        distances, c = self._distances, self._copies
         if self.size <= BRUTE_FORCE:
             d = distances(q, self._raw[: self.size])
             i = int(np.argmin(d))
@@ -270,9 +278,9 @@ class NearestNeighbours:
             y = self._embed(q)
         e = cdist(y[None], self._pts[: self.size * c], "sqeuclidean")[0]
         row = int(e.argmin())
-        d0 = self.space.distance(q, self._raw[row // c])
+        d0 = self._distance(q, self._raw[row // c])
         cand = np.flatnonzero(e <= max(float(e[row]), (d0 * (1.0 + 1e-12)) ** 2)) // c
-        return _closest(cand, self.space.distances(q, self._raw[cand]))
+        return _closest(cand, self._distances(q, self._raw[cand]))
 
     def _nearest_embedded(self, ys: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
         """The k nearest embedded rows of embedded queries ``ys`` (for one copy per point, the
@@ -330,7 +338,7 @@ class NearestNeighbours:
         if self._exact:
             dist = cdist(y[None], self._pts[idx])[0]
         else:
-            dist = self.space.distances(q, self._raw[idx])
+            dist = self._distances(q, self._raw[idx])
             keep = dist <= radius
             idx, dist = idx[keep], dist[keep]
         order = np.lexsort((idx, dist))

@@ -14,7 +14,9 @@ vector part's prolate hyperspheroid for the cost ``c_i`` left to it after the ot
 start-goal distances (by the triangle inequality no part can do with less), each rotation's ball
 about its start that ``c_i`` allows (``d(s, q) <= (c_i + d(s, g)) / 2``, from ``d(s, q) + d(q, g)
 <= c_i`` and ``d(q, g) >= d(s, q) - d(s, g)``), and any other part whole. For any other space it
-is the whole space. :attr:`InformedSampler.acceptance_rate`
+is the whole space, but for a space with a :attr:`~oirrt3d.space.StateSpace.position_bound` (a
+car's ``x, y``, whose chord no curve undercuts): there those coordinates take their PHS for the
+whole cost and the rest is drawn uniformly. :attr:`InformedSampler.acceptance_rate`
 reports the fraction of superset draws kept.
 """
 
@@ -77,6 +79,8 @@ class InformedSampler:
         self.max_attempts = int(max_attempts)
         self._drawn, self._kept = 0, 0
         self._parts: list[tuple[StateSpace, float, slice, InformedSampler | None]] | None = None
+        # a space with a position bound: its slice, that part's PHS, the measure of the rest
+        self._position: tuple[slice, InformedSampler, float] | None = None
         if not isinstance(space, ConfigurationSpace):
             self._init_superset(space)
             return
@@ -94,6 +98,13 @@ class InformedSampler:
     def _init_superset(self, space: StateSpace) -> None:
         self.c_min = space.distance(self.start, self.goal)
         self._box_measure = space.measure
+        if space.position_bound is not None and not isinstance(space, CompoundSpace):
+            # every informed state has its bounded coordinates in their own PHS for the whole
+            # cost (their distance is a lower bound); the rest of the state is drawn whole
+            sl = space.position_bound
+            box = ConfigurationSpace(space.lower[sl], space.upper[sl])
+            self._position = (sl, InformedSampler(box, self.start[sl], self.goal[sl]), space.measure / box.measure)
+            return
         if isinstance(space, CompoundSpace):
             # each component's weighted start-goal distance: what the others leave to it
             self._mins = [w * c.distance(self.start[s], self.goal[s]) for c, w, s in space.parts]
@@ -129,6 +140,9 @@ class InformedSampler:
         return (c - sum(self._mins) + 2.0 * self._mins[i]) / (2.0 * self._parts[i][1])  # type: ignore[index]
 
     def _superset_measure(self, c: float) -> float:
+        if self._position is not None:
+            _, position, rest = self._position
+            return position.informed_measure(c) * rest
         if self._parts is None:
             return self._box_measure
         measure = 1.0
@@ -142,6 +156,12 @@ class InformedSampler:
         return measure
 
     def _draw_superset(self, rng: np.random.Generator, c: float, count: int) -> np.ndarray:
+        if self._position is not None:
+            where, position, _ = self._position
+            drawn = position.sample_many(rng, c, count)
+            q = self.space.sample_uniform(rng, len(drawn))
+            q[:, where] = drawn
+            return q
         if self._parts is None:
             return self.space.sample_uniform(rng, count)
         q = np.empty((count, self.n))

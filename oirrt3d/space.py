@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import cast
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -78,6 +78,18 @@ class StateSpace:
     euclidean : bool
         True for a real vector space: states are points of R^n and the chart is the identity,
         which the accelerated code paths rely on.
+    symmetric : bool
+        ``d(a, b) == d(b, a)`` and the motion from ``b`` to ``a`` is the one from ``a`` to ``b``
+        reversed (every space here but a forward-only car's, :mod:`oirrt3d.kinds.car_space`).
+        Where it is False, distances are taken in the direction of motion (from a tree's node to
+        a new state), only one tree grows, and the accelerators for symmetric metrics stand aside.
+    position_bound : slice or None
+        Coordinates whose Euclidean distance never exceeds the space's own (a car's ``x, y``: no
+        curve is shorter than its chord), for informed sampling in a space that is no product;
+        None elsewhere.
+    straight_in_chart : bool
+        :meth:`interpolate` is the chart's straight line, ``exp(a, t log(a, b))``, which timing a
+        path relies on (False for a car's curves).
     """
 
     dimension: int
@@ -86,6 +98,9 @@ class StateSpace:
     upper: np.ndarray
     tangent_weights: np.ndarray
     euclidean: bool = False
+    symmetric: bool = True
+    position_bound: slice | None = None
+    straight_in_chart: bool = True
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError(f"{type(self).__name__} is immutable (cannot set {name})")
@@ -227,6 +242,13 @@ class StateSpace:
 
     exact_embedding: bool = False
     """True when :meth:`embed` preserves distances exactly (no refinement needed)."""
+
+    def ompl_space(self, ob: Any) -> tuple[Any, Any, Any] | None:
+        """OMPL's own space for this one, when OMPL has it under its own name (``ob``: the
+        ``ompl.base`` module): ``(state_space, q_of(state), set_state(state, q))``; None for the
+        spaces the OMPL harness builds from their parts.
+        """
+        return None
 
     embedding_copies: int = 1
     """How many points :meth:`embed_stored` gives each state."""

@@ -474,6 +474,8 @@ def time_parameterise(
     -------
     Trajectory
     """
+    if not space.straight_in_chart:
+        raise ValueError(f"path: timing follows straight lines in the chart, and {space.describe()} moves along curves")
     path = space.check_many(path, "path")
     if not len(path):
         raise ValueError("path: expected at least one state")

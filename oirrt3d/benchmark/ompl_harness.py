@@ -53,6 +53,9 @@ _SETTERS = {
 
 def _state_space(ob: Any, space: Any) -> tuple[Any, Any, Any]:
     """OMPL's state space for ours, and the maps ``q_of(state)`` and ``set_state(state, q)``."""
+    own = space.ompl_space(ob)
+    if own is not None:
+        return own
     if space.euclidean:
         return _real_vector(ob, space)
     if not is_rigid_body(space):

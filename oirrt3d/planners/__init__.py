@@ -93,10 +93,24 @@ the first paths of Home and Apartment sooner.
 """
 
 
+ONE_WAY_DEFAULT = Recommended(
+    "ib-rrt",
+    "shortcut",
+    {"informed_cost": "planner"},
+    "RS OIB-RRT (one tree, planner cost)",
+)
+"""What runs when no planner is named in a space whose motions go one way
+(:attr:`~oirrt3d.space.StateSpace.symmetric` false: a forward-only car): one tree from the start,
+since a goal tree's edges would be driven backwards, and the random shortcut, which joins states
+along the path by the space's own curves."""
+
+
 def default_for(space: StateSpace | None) -> Recommended:
     """The configuration run when no planner is named, for a problem in ``space`` (None: the
-    one for every space but a rigid body's).
+    one for every space but a rigid body's and a one-way space's).
     """
+    if space is not None and not space.symmetric:
+        return ONE_WAY_DEFAULT
     return RIGID_BODY_DEFAULT if space is not None and is_rigid_body(space) else DEFAULT
 
 
@@ -220,6 +234,7 @@ def plan(
 __all__ = [
     "DEFAULT",
     "PLANNERS",
+    "ONE_WAY_DEFAULT",
     "RIGID_BODY_DEFAULT",
     "InformedRRT",
     "InformedRRTOptions",

@@ -298,6 +298,16 @@ class Planner:
         )
 
     # ----------------------------------------------------------------- for subclasses
+    def _one_way_check(self, first_tree: str) -> None:
+        """Refuse RRT-Connect's two trees where the motions go one way: the goal tree's edges
+        would be driven backwards.
+        """
+        if first_tree != "rrt" and not self.space.symmetric:
+            raise ValueError(
+                f"first_tree: {first_tree!r} grows a tree from the goal, which needs motions that can be "
+                f"reversed; {self.space.describe()} drives one way: use first_tree='rrt'"
+            )
+
     def _targets(self, goal_bias: float, step: float, k: int, batched: bool) -> Targets:
         """Where the iterations' targets come from: the plain :class:`ReferenceTargets`, or its
         batched accelerator (``batched``), which checks segments ahead in batches when the checker
@@ -305,7 +315,7 @@ class Planner:
         """
         problem = self.problem
         samples = SampleBatches(self.sampler, problem.goal, goal_bias)
-        if not batched:
+        if not batched or not self.space.symmetric:  # the stream measures both ways alike
             return ReferenceTargets(samples, problem.start, problem.goal, step, k)
         checker = self.checker
         ahead = checker.check_motions if checker.specs.batched_motions else None

@@ -142,6 +142,7 @@ class InformedRRT(Planner):
         self.options = options or InformedRRTOptions()
         self.name = "IB-RRT" if self.options.k == 1 else "IKN-RRT"  # before the base builds display_name
         super().__init__(problem, optimiser)
+        self._one_way_check(self.options.first_tree)
         self.informed_cost = self.options.informed_cost
         self.step = self.options.step_size or default_step(problem)
         self.tree = Tree(self.space, problem.start)  # the current tree (a new one per tree grown)

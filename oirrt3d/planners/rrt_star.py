@@ -98,6 +98,7 @@ class InformedRRTStar(Planner):
     def __init__(self, problem: Problem, options: InformedRRTStarOptions | None = None, optimiser=None) -> None:
         self.options = options or InformedRRTStarOptions()
         super().__init__(problem, optimiser)
+        self._one_way_check(self.options.first_tree)
         self.step = self.options.step_size or default_step(problem)
         self.tree = Tree(self.space, problem.start)
         self.targets = self._targets(self.options.goal_bias, self.step, 1, self.options.batched_targets)
@@ -178,6 +179,8 @@ class InformedRRTStar(Planner):
         )
         new = tree.add(q_new, parent, parent_cost)
         self._edge_added(new)
+        if not self.space.symmetric:  # the neighbours' distances from the new node, not to it
+            dist = self.space.distances(q_new, tree.points[near])
         if self._rewire(new, parent, parent_cost, near, dist):
             self._tree_rewired()
         if is_goal:

@@ -132,8 +132,13 @@ def extensions(
     new = space.interpolate(parent_pts, toward, step / np.maximum(dist, step))
     np.copyto(new, toward, where=(dist <= step)[..., None])  # the target itself, not a rounding of it
     length = np.minimum(dist, step)
-    to_ends = space.distances_to(new.reshape(-1, n), ends).reshape(*idx.shape, 2)
-    to_goal, from_start = to_ends[..., 0], to_ends[..., 1]
+    if space.symmetric:
+        to_ends = space.distances_to(new.reshape(-1, n), ends).reshape(*idx.shape, 2)
+        to_goal, from_start = to_ends[..., 0], to_ends[..., 1]
+    else:  # each in the direction of motion
+        flat = new.reshape(-1, n)
+        to_goal = space.distances(flat, ends[0]).reshape(idx.shape)
+        from_start = space.distances(ends[1], flat).reshape(idx.shape)
     come = tree.cost[idx] + length
     if idx.shape[1] > 1:
         order = np.argsort(come, axis=1, kind="stable")
