@@ -49,6 +49,18 @@ def meshes() -> None:
     # An open sheet (two triangles): usable only with solid = false.
     sheet = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]], process=False)
     sheet.export(MESHES / "sheet.stl")
+    car().export(MESHES / "car.stl")
+
+
+def car() -> trimesh.Trimesh:
+    """A car's body, 4.2 m long and 1.8 m wide, its side profile (bonnet, cabin, boot) extruded
+    across its width: the frame's origin at its centre on the ground, x forward.
+    """
+    side = [(-2.1, 0.15), (2.1, 0.15), (2.1, 0.8), (0.8, 0.9), (0.3, 1.5), (-1.3, 1.5), (-1.8, 0.95), (-2.1, 0.9)]
+    body = prism(side, [(0, i, i + 1) for i in range(1, len(side) - 1)], 1.8)
+    body.apply_translation([0.0, 0.0, -0.9])
+    body.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))  # extruded z -> -y
+    return body
 
 
 def _fmt(v) -> str:

@@ -15,6 +15,7 @@ from oirrt3d.tables import read_top
 EXAMPLES = {
     "rigid": ["default", "ground", "piano", "Easy"],
     "urdf": ["panda_shelf", "mobile_room"],
+    "car": ["parking"],
 }
 
 
@@ -75,6 +76,7 @@ def test_the_registry_reads_each_kind_from_its_table(tmp_path):
     for kinds, table in (
         ("rigid", {"shape": "sphere", "dofs": "xyz", "radius": 1.0}),
         ("urdf", {"shape": "urdf", "urdf": "arm.urdf"}),
+        ("car", {"shape": "mesh", "dofs": "dubins", "turning_radius": 2.0}),
     ):
         owner = [k.name for k in KINDS if k.reads(table)]
         assert owner[0] == kinds
@@ -87,7 +89,7 @@ def test_the_registry_reads_each_kind_from_its_table(tmp_path):
     ("robot", "message"),
     [
         ('shape = "cube"\ndofs = "xyz"', r"robot\.shape: expected one of .*'point'.*got 'cube'"),
-        ('shape = "point"\ndofs = "xyzw"', r"robot\.dofs: expected one of 'xy', 'xyz'"),
+        ('shape = "point"\ndofs = "xyzw"', r"robot\.dofs: expected one of .*'reeds-shepp'.*'se3', got 'xyzw'"),
         ('shape = "point"', r"robot\.dofs: missing required key"),
         ('shape = "point"\ndofs = "xyz"\nwheels = 4', r"robot\.wheels: unknown key"),
     ],

@@ -63,11 +63,13 @@ def test_a_run_without_a_seed_draws_one_and_can_be_repeated():
 def test_the_cli_prints_and_stores_the_seed_it_drew(tmp_path):
     out = tmp_path / "r.json"
     r = oirrt3d_cli("plan", "default", "--max-iterations", "200", "--out", str(out))
-    assert r.returncode == 0, r.stderr
+    # the drawn seed may or may not find a path in 200 iterations (exit 1 without one); either way
+    # the result stores the seed and the same seed gives the same outcome
+    assert r.returncode in (0, 1), r.stderr
     seed = json.loads(out.read_text())["seed"]
     assert isinstance(seed, int) and f"(seed {seed})" in r.stderr
     again = oirrt3d_cli("plan", "default", "--max-iterations", "200", "--seed", str(seed), "--out", "-")
-    assert again.returncode == 0, again.stderr
+    assert again.returncode == r.returncode, again.stderr
     assert json.loads(again.stdout)["path"] == json.loads(out.read_text())["path"]
 
 

@@ -13,12 +13,14 @@ from typing import Any
 
 from oirrt3d.kinds.arm import ArmKind
 from oirrt3d.kinds.base import Handle, KindBase, Loaded, RobotKind, WorldChecker
+from oirrt3d.kinds.car import CarKind
 from oirrt3d.kinds.rigid import RigidKind
 from oirrt3d.space import StateSpace
 from oirrt3d.tables import TableReader
 
 KINDS: tuple[Any, ...] = (
     ArmKind,
+    CarKind,
     RigidKind,
 )
 """Every robot kind, most specific first (the first whose model a robot is an instance of, or

@@ -37,11 +37,6 @@ class ArmKind(KindBase):
     bodies_in_picture = True
 
     @classmethod
-    def reads(cls, table: dict) -> bool:
-        """``shape = "urdf"``."""
-        return table.get("shape") == "urdf"
-
-    @classmethod
     def label(cls, table: dict) -> str:
         """``"urdf FILE"``."""
         return f"urdf {table.get('urdf', '?')}"

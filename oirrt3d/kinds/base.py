@@ -82,6 +82,10 @@ class RobotKind(Protocol):
         The kind's name in summaries and docs (``"rigid"``, ``"urdf"``, ``"car"``).
     model : type
         The robot model class it wraps (:func:`oirrt3d.kinds.kind_of` dispatches on it).
+    table_keys : set of str
+        The keys its ``[robot]`` table takes.
+    shapes, dofs_values : tuple of str
+        The ``shape`` and ``dofs`` values it reads (no ``dofs`` values: any).
     robot
         The wrapped model.
     space : StateSpace
@@ -89,6 +93,9 @@ class RobotKind(Protocol):
 
     name: ClassVar[str]
     model: ClassVar[type]
+    table_keys: ClassVar[set[str]]
+    shapes: ClassVar[tuple[str, ...]]
+    dofs_values: ClassVar[tuple[str, ...]]
     robot: Any
     space: StateSpace
 
@@ -207,8 +214,8 @@ class RobotKind(Protocol):
 
 
 class KindBase:
-    """What most kinds share: the space's default planner, the traced polyline through the
-    states themselves, no extra summary lines.
+    """What most kinds share: a label from the dofs, the space's default planner, the traced
+    polyline through the states themselves, no extra summary lines.
     """
 
     robot: Any
@@ -218,6 +225,21 @@ class KindBase:
 
     def __init__(self, robot: Any, space: StateSpace) -> None:
         self.robot, self.space = robot, space
+
+    shapes: tuple[str, ...]
+    dofs_values: tuple[str, ...]
+
+    @classmethod
+    def reads(cls, table: dict) -> bool:
+        """A table whose ``shape`` is one of :attr:`shapes` and, where the kind names any,
+        whose ``dofs`` is one of :attr:`dofs_values`.
+        """
+        return table.get("shape") in cls.shapes and (not cls.dofs_values or table.get("dofs") in cls.dofs_values)
+
+    @classmethod
+    def label(cls, table: dict) -> str:
+        """The table's dofs."""
+        return str(table.get("dofs", "?"))
 
     def default_planner(self) -> Recommended:
         """:func:`oirrt3d.planners.default_for` the space."""

@@ -87,16 +87,6 @@ class RigidKind(KindBase):
     robot: Robot
 
     @classmethod
-    def reads(cls, table: dict) -> bool:
-        """A point, sphere or mesh with one of :data:`~oirrt3d.robot.DOF_KINDS`' dofs."""
-        return table.get("shape") in SHAPES and table.get("dofs") in DOF_KINDS
-
-    @classmethod
-    def label(cls, table: dict) -> str:
-        """The dofs."""
-        return str(table["dofs"])
-
-    @classmethod
     def read(cls, path: Path, top: TableReader) -> Loaded:
         """The ``[robot]`` table, ``[space]`` and the ends (see docs/scene-format.md: yaw wraps and
         takes no bounds; se3 bounds only the position).
