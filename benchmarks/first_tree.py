@@ -26,7 +26,7 @@ import numpy as np
 from oirrt3d.benchmark.report import run_median
 from oirrt3d.benchmark.runner import scene_for
 from oirrt3d.planners import make_planner
-from oirrt3d.planners.base import FIRST_TREES
+from oirrt3d.planners.first_path import FIRST_TREES
 
 PROBLEMS = ("Home", "Apartment", "cubicles", "Easy", "alpha-1.5")
 

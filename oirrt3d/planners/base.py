@@ -8,17 +8,16 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol, cast
 
 import numpy as np
 
 from oirrt3d.planners.batched_targets import TargetStream
+from oirrt3d.planners.first_path import FirstTreeOptions, TwoTrees
 from oirrt3d.planners.targets import ReferenceTargets, SampleBatches, Targets
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 from oirrt3d.results import PlanResult
 from oirrt3d.sampling import InformedSampler
-from oirrt3d.valid_states import VALID_STATE_SAMPLERS, ValidStateSampler
 
 
 @dataclass(frozen=True)
@@ -59,88 +58,10 @@ class Progress:
 
 ProgressCallback = Callable[[Progress], None]
 
-# How a planner finds its first path: its own tree, or RRT-Connect's two (Planner._connect),
-# checking each segment as it grows or, lazily, only those of a path between the trees.
-FIRST_TREES = ("rrt", "connect", "lazy-connect")
-# Where the lazy RRT-Connect probes a new segment with state checks: its end, then bisection order.
-LAZY_PROBES = (1.0, 0.5, 0.25, 0.75)
-
 
 def new_seed() -> int:
     """A seed drawn from the operating system's entropy (what a run without one uses)."""
     return secrets.randbelow(2**31)
-
-
-class FirstTreeOptions(Protocol):
-    """What :meth:`Planner._connect` reads of a planner's options (both planners' have them)."""
-
-    @property
-    def first_tree(self) -> str:
-        """One of :data:`FIRST_TREES`."""
-        ...
-
-    @property
-    def first_sampler(self) -> str | None:
-        """A valid-state sampler for half the targets, or None."""
-        ...
-
-    @property
-    def first_greedy_after(self) -> int | None:
-        """The iteration the greedy phase starts at, or None."""
-        ...
-
-    @property
-    def first_greedy_step(self) -> float:
-        """The greedy phase's step as a multiple of the planner's."""
-        ...
-
-    @property
-    def first_lazy_depth(self) -> int:
-        """How many uncertified segments may end a node's root path before it grows a child."""
-        ...
-
-
-def check_first_tree_options(options: FirstTreeOptions) -> None:
-    """Refuse first-tree options a planner cannot run: a ``first_tree`` that is not in
-    :data:`FIRST_TREES`, a ``first_sampler`` that is no
-    :data:`~oirrt3d.valid_states.VALID_STATE_SAMPLERS` kind, a ``first_greedy_after`` that is
-    not a count of iterations, a ``first_greedy_step`` outside ``(0, 1]``, a
-    ``first_lazy_depth`` that is not a count >= 1, and a sampler or a greedy phase without
-    RRT-Connect's first trees (the only ones that use them). The lazy depth is read by the lazy
-    RRT-Connect alone, so that a first tree given over the rigid-body default's runs as named.
-    """
-    first_tree, first_sampler = options.first_tree, options.first_sampler
-    after, step = options.first_greedy_after, options.first_greedy_step
-    if first_tree not in FIRST_TREES:
-        raise ValueError(f"first_tree: expected one of {FIRST_TREES}, got {first_tree!r}")
-    if first_sampler is not None and first_sampler not in VALID_STATE_SAMPLERS:
-        raise ValueError(f"first_sampler: expected one of {VALID_STATE_SAMPLERS} or None, got {first_sampler!r}")
-    if after is not None and not _is_count(after, 0):
-        raise ValueError(f"first_greedy_after: expected a number of iterations >= 0 or None, got {after!r}")
-    if isinstance(step, bool) or not isinstance(step, (int, float)) or not 0 < step <= 1:
-        raise ValueError(f"first_greedy_step: expected a number in (0, 1], got {step!r}")
-    depth = options.first_lazy_depth
-    if not _is_count(depth, 1):
-        raise ValueError(f"first_lazy_depth: expected a number of segments >= 1, got {depth!r}")
-    if first_tree in ("connect", "lazy-connect"):
-        return
-    for name, value in (("first_sampler", first_sampler), ("first_greedy_after", after)):
-        if value is not None:
-            raise ValueError(f"{name}: needs first_tree='connect' or 'lazy-connect', got first_tree={first_tree!r}")
-
-
-def _is_count(value: object, least: int) -> bool:
-    """Is ``value`` an integer (not a bool) of at least ``least``?"""
-    return isinstance(value, (int, np.integer)) and not isinstance(value, bool) and bool(value >= least)
-
-
-def _uncertified_depth(tree: Tree, i: int, unchecked: set[int], limit: int) -> int:
-    """How many uncertified segments end node ``i``'s path from the root, counted up to ``limit``."""
-    n, parent = 0, tree.parent
-    while n < limit and i in unchecked:
-        n += 1
-        i = int(parent[i])
-    return n
 
 
 def default_step(problem: Problem) -> float:
@@ -447,150 +368,10 @@ class Planner:
         )
 
     # ------------------------------------------------------------------ RRT-Connect's first path
+
     def _connect(self, options: FirstTreeOptions) -> np.ndarray | None:
-        """RRT-Connect (Kuffner & LaValle 2000): grow a start tree and a goal tree in turns until
-        they meet, offer their path as a solution and return it; None when the run ended first.
-        Each extends one step toward a uniform sample, then the other is grown straight toward
-        the new node until it reaches it or is blocked. From iteration
-        ``options.first_greedy_after`` on (the greedy phase) the first also grows until it
-        reaches its sample or is blocked (their RRT-ConCon), both in steps of
-        ``options.first_greedy_step`` times the planner's; ``options.first_sampler`` draws half
-        the targets near obstacles. The start tree becomes ``self.tree``.
-
-        ``options.first_tree == "lazy-connect"``: a new segment passes on state checks at
-        :data:`LAZY_PROBES` alone. The checker's motion check comes later: for the segments
-        between a node and the root before the node grows a child, once its path from the root
-        ends in ``options.first_lazy_depth`` uncertified segments (1: always), and for those of a
-        path when the trees meet. The first that fails loses its end node and the nodes below it
-        (at most the chains that grew from it before that depth), and the trees grow on.
-        Segments at the tips that nothing grows from are never certified; the path returned is,
-        segment by segment.
+        """RRT-Connect's first path (:class:`~oirrt3d.planners.first_path.TwoTrees`), offered as
+        a solution and returned; None when the run ended first. The start tree becomes
+        ``self.tree``.
         """
-        problem, run = self.problem, self._run
-        trees = (Tree(self.space, problem.start), Tree(self.space, problem.goal))
-        # Per tree, the nodes whose segment from their parent is not certified yet.
-        lazy = options.first_tree == "lazy-connect"
-        unchecked: tuple[set[int], set[int]] | None = (set(), set()) if lazy else None
-        self.tree = trees[0]  # the one progress reports show
-        run.trees += 1
-        self._tree_reset()
-        samples = np.empty((0, self.space.dimension))
-        kind, after = options.first_sampler, options.first_greedy_after
-        near = None if kind is None else ValidStateSampler(self.space, self.checker.is_valid, kind, self.step)
-        greedy_after = math.inf if after is None else after
-        step, grow_steps = self.step, cast(int | None, 1)  # the grow tree's steps (None: greedy)
-        while not self._done():
-            if not len(samples):
-                samples = self.space.sample_uniform(self.rng, 64)
-            q, samples = samples[0], samples[1:]
-            if near is not None and run.iterations % 4 < 2:  # half the targets, each tree's turn alike
-                found = near.sample(self.rng)
-                q = q if found is None else found
-            if run.iterations == greedy_after:
-                step, grow_steps = self.step * options.first_greedy_step, None
-            turn = run.iterations % 2
-            grow, other = trees[turn], trees[1 - turn]
-            run.iterations += 1
-            mine, theirs = (None, None) if unchecked is None else (unchecked[turn], unchecked[1 - turn])
-            i = self._extend(grow, q, step, grow_steps, mine, options.first_lazy_depth)
-            if i < 0:
-                continue
-            j = self._extend(other, grow.points[i], step, None, theirs, options.first_lazy_depth)
-            if j < 0 or not np.array_equal(other.points[j], grow.points[i]):
-                continue
-            ia, ib = (i, j) if turn == 0 else (j, i)
-            if unchecked is not None and not (
-                self._certify(trees[0], ia, unchecked[0]) and self._certify(trees[1], ib, unchecked[1])
-            ):
-                continue
-            a, b = trees
-            path = np.vstack([a.path_to(ia), b.path_to(ib)[::-1][1:]])
-            self._solution(path, float(a.cost[ia] + b.cost[ib]))
-            return path
-        return None
-
-    def _extend(
-        self,
-        tree: Tree,
-        q: np.ndarray,
-        step: float,
-        steps: int | None,
-        unchecked: set[int] | None = None,
-        lazy_depth: int = 1,
-    ) -> int:
-        """Extend ``tree`` from its nearest node toward ``q`` by up to ``steps`` steps of length
-        ``step`` (None: until ``q`` is reached or a segment is blocked). Returns the last node
-        added (the nearest node when ``q`` is in the tree already), or -1 when nothing was added.
-
-        With ``unchecked`` (the lazy RRT-Connect's set of the tree's uncertified nodes) a segment
-        passes on :meth:`_probes_free` and its new node joins the set; a node whose path from the
-        root ends in ``lazy_depth`` uncertified segments has its path certified first.
-        """
-        (i,), (d,) = tree.nn.nearest(q)
-        i, d, last = int(i), float(d), -1
-        # Certifying before a node grows bounds what a segment that fails (through a wall too
-        # thin for the probes) costs: the nodes that grew from it within ``lazy_depth``.
-        if (
-            unchecked is not None
-            and i in unchecked
-            and _uncertified_depth(tree, i, unchecked, lazy_depth) >= lazy_depth
-            and not self._certify(tree, i, unchecked)
-        ):
-            return -1
-        if d == 0.0:
-            return i
-        free = self.checker.check_motion if unchecked is None else self._probes_free
-        while steps is None or steps > 0:
-            p = tree.points[i]
-            new = q if d <= step else self.space.interpolate(p, q, step / d)
-            if not free(p, new):
-                return last
-            i = last = tree.add(new, i, float(tree.cost[i]) + min(d, step))
-            if unchecked is not None:
-                unchecked.add(i)
-            if tree is self.tree:
-                self._edge_added(i)
-            if d <= step:
-                return last
-            d = self.space.distance(new, q)
-            steps = None if steps is None else steps - 1
-        return last
-
-    def _probes_free(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Are the states at :data:`LAZY_PROBES` along ``a -> b`` valid (not a certificate)?"""
-        is_valid, interpolate = self.checker.is_valid, self.space.interpolate
-        return all(is_valid(interpolate(a, b, s)) for s in LAZY_PROBES)
-
-    def _certify(self, tree: Tree, i: int, unchecked: set[int]) -> bool:
-        """Motion-check the uncertified segments on ``tree``'s path from node ``i`` to its root.
-
-        True when they all pass (they leave ``unchecked``). Otherwise the first that fails loses
-        its end node and every node below it (``tree`` is pruned, ``unchecked`` renumbered with
-        it) and the answer is False.
-        """
-        parent, points, check = tree.parent, tree.points, self.checker.check_motion
-        while i > 0:
-            up = int(parent[i])
-            if i in unchecked:
-                if not check(points[up], points[i]):
-                    self._cut(tree, i, unchecked)
-                    return False
-                unchecked.discard(i)
-            i = up
-        return True
-
-    def _cut(self, tree: Tree, i: int, unchecked: set[int]) -> None:
-        """Remove node ``i`` of ``tree`` and its subtree."""
-        keep = np.ones(len(tree), dtype=bool)
-        below = [i]
-        while below:
-            j = below.pop()
-            keep[j] = False
-            below += tree.children(j)
-        remap = tree.prune(keep)
-        kept = {int(remap[j]) for j in unchecked}
-        unchecked.clear()
-        unchecked.update(kept - {-1})
-        self._run.lazy_cuts += 1
-        if tree is self.tree:
-            self._tree_reset()
+        return TwoTrees(self, options).grow()

@@ -31,7 +31,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from oirrt3d.planners.base import Planner, check_first_tree_options, default_step
+from oirrt3d.planners.base import Planner, default_step
+from oirrt3d.planners.first_path import check_first_tree_options
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 

@@ -27,7 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from oirrt3d.planners.base import Planner, check_first_tree_options, default_step
+from oirrt3d.planners.base import Planner, default_step
+from oirrt3d.planners.first_path import check_first_tree_options
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 from oirrt3d.sampling import unit_ball_volume
