@@ -20,7 +20,15 @@ from pathlib import Path
 from oirrt3d.files import check_writable, destination, max_file_bytes, write_atomic
 from oirrt3d.loader import load_scene, scene_header, shipped_scenes
 from oirrt3d.optimisers import OPTIMISERS
-from oirrt3d.planners import DEFAULT, PLANNERS, RIGID_BODY_DEFAULT, Progress, default_for, make_planner, planner_names
+from oirrt3d.planners import (
+    DEFAULT,
+    ONE_WAY_DEFAULT,
+    PLANNERS,
+    RIGID_BODY_DEFAULT,
+    Progress,
+    make_planner,
+    planner_names,
+)
 from oirrt3d.planners.base import new_seed
 from oirrt3d.planners.options import parse_option
 from oirrt3d.results import result_json
@@ -185,8 +193,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(("\r" + line) if live else line, end="" if live else "\n", file=sys.stderr, flush=True)
 
     limit = f"{time_limit:g} s" if time_limit else f"{args.max_iterations} iterations"
-    chosen = default_for(scene.space)
-    which = "the default for a rigid body" if chosen is RIGID_BODY_DEFAULT else "the default"
+    chosen = scene.kind.default_planner()
+    which = _default_label(chosen)
     default = args.planner is None and args.optimiser is None and not options
     name = f"{which}, {chosen.name}," if default else planner.display_name
     if not args.quiet:
@@ -219,8 +227,21 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _default_label(chosen: object) -> str:
+    """How the summary names the default that runs."""
+    if chosen is RIGID_BODY_DEFAULT:
+        return "the default for a rigid body"
+    if chosen is ONE_WAY_DEFAULT:
+        return "the default for a car that drives forward only"
+    return "the default"
+
+
 def _cmd_planners(args: argparse.Namespace) -> int:
-    for label, default in (("default", DEFAULT), ("default for a rigid body (se2, se3, r3-so2)", RIGID_BODY_DEFAULT)):
+    for label, default in (
+        ("default", DEFAULT),
+        ("default for a rigid body (se2, se3, r3-so2)", RIGID_BODY_DEFAULT),
+        ("default for a car that drives forward only (dubins)", ONE_WAY_DEFAULT),
+    ):
         options = " ".join(
             [f"--option {k}={v}" for k, v in default.options.items()]
             + [f"--optimiser-option {k}={v}" for k, v in default.optimiser_options.items()]

@@ -34,6 +34,10 @@ class Problem:
     goal_tolerance : float
         Any configuration within this distance of ``goal`` is a goal (0: the goal itself).
     name : str
+    default_planner : Recommended or None
+        What runs when no planner is named, as the problem's maker recommends it (a scene's robot
+        kind, :meth:`~oirrt3d.kinds.base.RobotKind.default_planner`); None: the planners' default
+        for the space (:func:`~oirrt3d.planners.default_for`).
     """
 
     space: StateSpace
@@ -42,6 +46,7 @@ class Problem:
     checker: Checker
     goal_tolerance: float = 0.0
     name: str = field(default="problem")
+    default_planner: Any = None
 
     def __post_init__(self) -> None:
         for key in ("start", "goal"):

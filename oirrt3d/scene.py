@@ -50,7 +50,8 @@ class Scene:
         Every file the scene was read from (the scene file, meshes, URDF, SRDF), as
         :func:`~oirrt3d.loader.load_scene` found them.
     problem : Problem
-        The scene as a planning problem (built once, with ``checker``).
+        The scene as a planning problem (built once, with ``checker`` and the kind's default
+        planner).
     kind : RobotKind
         What the scene asks of its robot (:func:`oirrt3d.kinds.kind_of` the robot).
     """
@@ -72,9 +73,11 @@ class Scene:
     kind: RobotKind = field(init=False)
 
     def __post_init__(self) -> None:
-        problem = Problem(self.space, self.start, self.goal, self.checker, self.goal_tolerance, self.name)
+        kind = kind_of(self.robot, self.space)
+        object.__setattr__(self, "kind", kind)
+        problem = Problem(self.space, self.start, self.goal, self.checker, self.goal_tolerance, self.name,
+                          kind.default_planner())  # fmt: skip
         object.__setattr__(self, "problem", problem)
-        object.__setattr__(self, "kind", kind_of(self.robot, self.space))
 
     @property
     def dimension(self) -> int:

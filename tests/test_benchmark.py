@@ -211,6 +211,11 @@ ONE = "[[planners]]\nplanner = 'ib-rrt'\n"
         (HEAD + ONE.replace("ib-rrt", "rrt"), r"planners\[0\]\.planner"),
         (HEAD + ONE.replace("ib-rrt", "ompl:Nope"), r"planners\[0\]\.planner: expected ompl"),
         (HEAD + ONE + "optimiser = 'x'\n", r"planners\[0\]\.optimiser"),
+        (
+            HEAD + ONE.replace("ib-rrt", "default") + "optimiser = 'shortcut'\n",
+            r"planners\[0\]\.optimiser: the default",
+        ),
+        (HEAD + ONE.replace("ib-rrt", "default") + "options = { k = 3 }\n", r"planners\[0\]: k: IB-RRT"),
         (HEAD + ONE + ONE, "two planners are named"),
         (HEAD + ONE + "options = { k = 3 }\n", r"planners\[0\]: k: IB-RRT"),
         (
@@ -517,3 +522,34 @@ def test_runs_on_a_threaded_dask_worker_recheck_on_their_own_checker(tmp_path):
     conn = sqlite3.connect(db)
     assert conn.execute("SELECT COUNT(*), SUM(correct_solution) FROM runs WHERE solved = 1").fetchone() == (6, 6)
     conn.close()
+
+
+def test_the_default_planner_resolves_per_robot_kind_and_is_stored_so(tmp_path):
+    config = tmp_path / "defaults.toml"
+    config.write_text(
+        "time_limit = 0.5\nruns = 1\nseed = 2\nscenes = ['default', 'parking_forward']\n"
+        "[[planners]]\nplanner = 'default'\n[[planners]]\nplanner = 'default'\nname = 'default, prune'\n"
+        "options = { step_size = 4.0 }\n"
+    )
+    loaded = load_config(config)
+    assert [p.name for p in loaded.planners] == ["default", "default, prune"]
+    db = tmp_path / "d.db"
+    assert run_benchmark(loaded, str(db), workers=1, quiet=True)["done"] == 4
+    conn = sqlite3.connect(db)
+    try:
+        rows = conn.execute(
+            "SELECT e.name, c.name, c.settings FROM runs r JOIN experiments e ON r.experimentid = e.id "
+            "JOIN plannerConfigs c ON r.plannerid = c.id"
+        ).fetchall()
+    finally:
+        conn.close()
+    settings = {(scene.split(": ")[-1], name): text for scene, name, text in rows}
+    assert len(settings) == 4
+    # each run stores what the default resolved to on its scene: the R^3 default, the one-way car's
+    from oirrt3d.planners import DEFAULT, ONE_WAY_DEFAULT
+
+    point, car = settings[("default", "default")], settings[("parking_forward", "default")]
+    assert "optimiser = wrapping" in point and "option.first_tree = connect" in point
+    assert f"default = {DEFAULT.name}" in point
+    assert "optimiser = shortcut" in car and "first_tree" not in car and f"default = {ONE_WAY_DEFAULT.name}" in car
+    assert "option.step_size = 4.0" in settings[("parking_forward", "default, prune")]

@@ -216,6 +216,15 @@ def test_a_forward_only_car_grows_one_tree(write_scene):
         make_planner(scene, "ib-rrt", first_tree="connect")
     with pytest.raises(ValueError, match="first_tree: 'lazy-connect'"):
         make_planner(scene, "i-rrt-star", first_tree="lazy-connect")
+    # plan, the CLI and make_planner without a planner all take the kind's default
+    assert make_planner(scene).options.first_tree == "rrt"
+
+
+def test_the_cli_says_which_default_runs_on_a_car(capsys):
+    from oirrt3d.cli import main
+
+    main(["plan", "parking_forward", "--max-iterations", "20", "--seed", "1"])
+    assert "the default for a car that drives forward only, RS OIB-RRT" in capsys.readouterr().err
 
 
 def test_i_rrt_star_on_a_forward_only_car_keeps_true_costs(write_scene):

@@ -103,7 +103,7 @@ def test_plan_with_an_optimiser_and_list_planners(tmp_path):
     assert r.returncode == 2 and "bogus" in r.stderr
     r = cli("planners")
     lines = r.stdout.strip().splitlines()
-    assert r.returncode == 0 and len(lines) == 17 and any(line.startswith("RS OIB-RRT") for line in lines)
+    assert r.returncode == 0 and len(lines) == 18 and any(line.startswith("RS OIB-RRT") for line in lines)
     assert lines[0].startswith("default: WP OIB-RRT (connect, planner cost) = --planner ib-rrt --optimiser wrapping")
     assert lines[1] == (
         "default for a rigid body (se2, se3, r3-so2):"
@@ -111,6 +111,10 @@ def test_plan_with_an_optimiser_and_list_planners(tmp_path):
         " = --planner ib-rrt --optimiser wrapping --option first_tree=lazy-connect --option first_lazy_depth=6"
         " --option first_greedy_after=3000 --option tree_iterations_factor=5 --option informed_cost=planner"
         " --optimiser-option prune_first=True"
+    )
+    assert lines[2] == (
+        "default for a car that drives forward only (dubins): RS OIB-RRT (one tree, planner cost)"
+        " = --planner ib-rrt --optimiser shortcut --option informed_cost=planner"
     )
 
 

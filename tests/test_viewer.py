@@ -754,22 +754,18 @@ def test_errors_invalid_placements_and_replay(browser, app, tmp_path):
 
 
 def test_every_planner_name_is_offered_and_options_parse():
-    from oirrt3d.planners import DEFAULT, RIGID_BODY_DEFAULT
+    from oirrt3d import load_scene
+    from oirrt3d.planners import DEFAULT, ONE_WAY_DEFAULT, RIGID_BODY_DEFAULT
     from oirrt3d.planners.options import parse_option, parse_options
-    from oirrt3d.space import ConfigurationSpace, se3_space
     from oirrt3d.viewer.app import DEFAULT_LABEL, NAMES, picked
 
     assert len(NAMES) == 16 and {p for p, _, _ in NAMES.values()} == set(PLANNERS) | {None}
     assert next(iter(NAMES)) == DEFAULT_LABEL
-    # the default entry is the space's default, the others are what they say
-    box = ConfigurationSpace([0, 0, 0], [1, 1, 1])
+    # the default entry is the scene's robot kind's default, the others are what they say
+    box, easy, car = load_scene("default"), load_scene("Easy"), load_scene("parking_forward")
     assert picked(DEFAULT_LABEL, box) == ("ib-rrt", "wrapping", DEFAULT.options, {})
-    assert picked(DEFAULT_LABEL, se3_space([0, 0, 0], [1, 1, 1])) == (
-        "ib-rrt",
-        "wrapping",
-        RIGID_BODY_DEFAULT.options,
-        {"prune_first": True},
-    )
+    assert picked(DEFAULT_LABEL, easy) == ("ib-rrt", "wrapping", RIGID_BODY_DEFAULT.options, {"prune_first": True})
+    assert picked(DEFAULT_LABEL, car) == ("ib-rrt", "shortcut", ONE_WAY_DEFAULT.options, {})
     assert picked("RS OI-RRT*", box) == ("i-rrt-star", "shortcut", {}, {})
     assert parse_options(" eps=1e-4, constraints = equality ") == {"eps": 1e-4, "constraints": "equality"}
     assert parse_options("") == {}

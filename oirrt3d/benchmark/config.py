@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from oirrt3d.benchmark.database import RESOLVED
 from oirrt3d.loader import resolve_scene, scene_name
 from oirrt3d.optimisers import OPTIMISERS
 from oirrt3d.planners import PLANNERS
@@ -59,6 +60,12 @@ class PlannerEntry:
     options, optimiser_options : dict
     simplify : bool
         OMPL planners only: run OMPL's PathSimplifier on the result.
+    default_of : str or None
+        The default it was resolved from (:meth:`resolved`), by name; None for an entry that
+        names its planner.
+    given : str or None
+        A resolved default's :meth:`settings` as the file gave it (``planner = default`` and
+        its options).
     """
 
     planner: str
@@ -67,11 +74,29 @@ class PlannerEntry:
     options: dict = field(default_factory=dict)
     optimiser_options: dict = field(default_factory=dict)
     simplify: bool = False
+    default_of: str | None = None
+    given: str | None = None
 
     @property
     def is_ompl(self) -> bool:
         """True for an OMPL planner (``"ompl:<Class>"``)."""
         return self.planner.startswith("ompl:")
+
+    def resolved(self, default: Any) -> PlannerEntry:
+        """The entry as it runs on a scene whose robot kind recommends ``default`` (a
+        :class:`~oirrt3d.planners.Recommended`): for ``planner = "default"`` its planner,
+        optimiser and options under those given, remembered in :meth:`settings`; any other entry
+        as it is.
+        """
+        if self.planner != "default":
+            return self
+        from oirrt3d.planners import resolve_default
+
+        planner, optimiser, options, optimiser_options = resolve_default(
+            None, None, dict(self.options), None, dict(self.optimiser_options), default
+        )
+        return PlannerEntry(planner, optimiser, self.name, options, optimiser_options, False, default.name,
+                            self.settings())  # fmt: skip
 
     def settings(self) -> str:
         """The configuration as text (Planner Arena's ``plannerConfigs.settings``)."""
@@ -83,7 +108,11 @@ class PlannerEntry:
         items.update({f"optimiser.{k}": v for k, v in self.optimiser_options.items()})
         if self.is_ompl:
             items["simplify"] = self.simplify
-        return "\n;".join(f"{k} = {v}" for k, v in sorted(items.items()))
+        if self.default_of is not None:
+            items["default"] = self.default_of
+        text = "\n;".join(f"{k} = {v}" for k, v in sorted(items.items()))
+        # a resolved default: what the file gave, then what it ran as (RESOLVED and after)
+        return text if self.given is None else f"{self.given}{RESOLVED}{text}"
 
 
 @dataclass(frozen=True)
@@ -184,6 +213,29 @@ def _scenes(f: _File) -> tuple[list[str], list[str]]:
     return resolved, labels
 
 
+def _default_name(f: _File, where: str, planner: Any, optimiser: Any, e: dict) -> str:
+    """The name an entry gets when it gives none, once its planner and optimiser are checked."""
+    if isinstance(planner, str) and planner.startswith("ompl:"):
+        if planner[5:] not in OMPL_PLANNERS:
+            raise f.error(f"{where}.planner", f"expected ompl:<one of {', '.join(OMPL_PLANNERS)}>, got {planner!r}")
+        if optimiser is not None:
+            raise f.error(f"{where}.optimiser", "OMPL planners take simplify = true instead of an optimiser")
+        return planner[5:] + (" + simplify" if e.get("simplify", planner == "ompl:RRTConnect") else "")
+    if "simplify" in e:
+        raise f.error(f"{where}.simplify", "only for OMPL planners")
+    if planner == "default":
+        if optimiser is not None:
+            raise f.error(f"{where}.optimiser", "the default names its own optimiser: give options only")
+        return "default"
+    if planner not in PLANNERS:
+        raise f.error(
+            f"{where}.planner", f"expected one of {', '.join(PLANNERS)}, default or ompl:<Class>, got {planner!r}"
+        )
+    if optimiser is not None and optimiser not in OPTIMISERS:
+        raise f.error(f"{where}.optimiser", f"expected one of {', '.join(OPTIMISERS)}, got {optimiser!r}")
+    return f"{OPTIMISERS[optimiser]} O{PLANNERS[planner]}" if optimiser else PLANNERS[planner]
+
+
 def _planner(f: _File, i: int, e: Any) -> PlannerEntry:
     """Entry ``i`` of ``[[planners]]``."""
     where = f"planners[{i}]"
@@ -196,20 +248,7 @@ def _planner(f: _File, i: int, e: Any) -> PlannerEntry:
     if planner is None:
         raise f.error(f"{where}.planner", "missing required key")
     optimiser = e.get("optimiser")
-    if isinstance(planner, str) and planner.startswith("ompl:"):
-        if planner[5:] not in OMPL_PLANNERS:
-            raise f.error(f"{where}.planner", f"expected ompl:<one of {', '.join(OMPL_PLANNERS)}>, got {planner!r}")
-        if optimiser is not None:
-            raise f.error(f"{where}.optimiser", "OMPL planners take simplify = true instead of an optimiser")
-        default_name = planner[5:] + (" + simplify" if e.get("simplify", planner == "ompl:RRTConnect") else "")
-    else:
-        if planner not in PLANNERS:
-            raise f.error(f"{where}.planner", f"expected one of {', '.join(PLANNERS)} or ompl:<Class>, got {planner!r}")
-        if optimiser is not None and optimiser not in OPTIMISERS:
-            raise f.error(f"{where}.optimiser", f"expected one of {', '.join(OPTIMISERS)}, got {optimiser!r}")
-        if "simplify" in e:
-            raise f.error(f"{where}.simplify", "only for OMPL planners")
-        default_name = f"{OPTIMISERS[optimiser]} O{PLANNERS[planner]}" if optimiser else PLANNERS[planner]
+    default_name = _default_name(f, where, planner, optimiser, e)
     display = e.get("name", default_name)
     if not isinstance(display, str) or not display:
         raise f.error(f"{where}.name", f"expected a non-empty string, got {display!r}")
@@ -232,7 +271,8 @@ def _check_options(f: _File, planners: list[PlannerEntry]) -> None:
     for i, p in enumerate(planners):
         if not p.is_ompl:
             try:
-                make_planner(probe, p.planner, p.optimiser, p.optimiser_options or None, **p.options)
+                planner = None if p.planner == "default" else p.planner
+                make_planner(probe, planner, p.optimiser, p.optimiser_options or None, **p.options)
             except ValueError as exc:
                 raise f.error(f"planners[{i}]", str(exc)) from None
 

@@ -275,17 +275,26 @@ class ConfigurationClash(DatabaseError):
     """A planner entry whose name the database holds already with other settings."""
 
 
+RESOLVED = "\n;resolved to:\n;"
+"""In a resolved default's settings, where what the benchmark file gave ends and what ran begins."""
+
+
 def ensure_planner(conn: sqlite3.Connection, name: str, settings: str) -> int:
     """The id of a planner configuration, created on first use.
 
     Reports group runs by name, so a name stored with other settings is refused
-    (:class:`ConfigurationClash`, naming the entry and both settings) rather than merged.
+    (:class:`ConfigurationClash`, naming the entry and both settings) rather than merged; but
+    ``planner = "default"`` as the same entry gave it may resolve to other settings on another
+    robot kind's scene (the settings after :data:`RESOLVED`).
     """
     rows = conn.execute("SELECT id, settings FROM plannerConfigs WHERE name = ?", (name,)).fetchall()
     for row_id, stored in rows:
         if stored == settings:
             return int(row_id)
-    if rows:
+    given = settings.split(RESOLVED)[0]
+    if any(RESOLVED not in stored or stored.split(RESOLVED)[0] != given for _, stored in rows) or (
+        rows and RESOLVED not in settings
+    ):
         stored, now = (" ".join(str(s).split()) for s in (rows[0][1], settings))
         raise ConfigurationClash(
             f"planner {name!r} is in this database already with other settings (stored: {stored}; "

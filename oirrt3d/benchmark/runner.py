@@ -198,7 +198,9 @@ def plan_jobs(config: BenchmarkConfig, conn, version: str) -> tuple[list[Job], d
         label = config.scene_label(scene)
         loaded = load_scene(scene, validate=False)
         exp = ensure_experiment(conn, config, scene, label, loaded.dimension, version, loaded.content_hash)
-        for entry in config.planners:
+        for named in config.planners:
+            # planner = "default" is the scene's robot kind's, stored with what it resolved to
+            entry = named.resolved(loaded.kind.default_planner())
             pid = ensure_planner(conn, entry.name, entry.settings())
             ids[(label, entry.name)] = (exp, pid)
             have = done_runs(conn, exp, pid)
@@ -215,7 +217,8 @@ def plan_jobs(config: BenchmarkConfig, conn, version: str) -> tuple[list[Job], d
                             config.progress_interval,
                         )
                     )
-    jobs.sort(key=lambda j: (j.run_index, config.scenes.index(j.scene), config.planners.index(j.entry)))
+    names = [p.name for p in config.planners]
+    jobs.sort(key=lambda j: (j.run_index, config.scenes.index(j.scene), names.index(j.entry.name)))
     return jobs, ids
 
 

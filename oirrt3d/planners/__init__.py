@@ -120,15 +120,17 @@ def resolve_default(
     options: dict[str, Any],
     space: StateSpace | None = None,
     optimiser_options: dict[str, Any] | None = None,
+    default: Recommended | None = None,
 ) -> tuple[str, str | None, dict[str, Any], dict[str, Any]]:
-    """``(planner, optimiser, options, optimiser_options)`` with :func:`default_for` ``space``
-    filled in when ``planner`` is None: its optimiser unless another is given, its options under
-    those given, and its optimiser's options under those given when its optimiser runs.
+    """``(planner, optimiser, options, optimiser_options)`` with the default filled in when
+    ``planner`` is None: ``default`` (a robot kind's, :meth:`~oirrt3d.kinds.base.RobotKind.default_planner`)
+    or else :func:`default_for` ``space``; its optimiser unless another is given, its options
+    under those given, and its optimiser's options under those given when its optimiser runs.
     """
     optimiser_options = dict(optimiser_options or {})
     if planner is not None:
         return planner, optimiser, options, optimiser_options
-    default = default_for(space)
+    default = default or default_for(space)
     if optimiser in (None, default.optimiser):
         optimiser_options = {**default.optimiser_options, **optimiser_options}
     return default.planner, optimiser or default.optimiser, {**default.options, **options}, optimiser_options
@@ -149,16 +151,16 @@ def make_planner(
     optimiser_options: dict | None = None,
     **options: Any,
 ) -> Planner:
-    """Build a planner by name (see :data:`PLANNERS`; None: :func:`default_for` the problem's
-    space), optionally with a path optimiser (see :data:`oirrt3d.optimisers.OPTIMISERS`), with the
-    planner's options as keywords.
+    """Build a planner by name (see :data:`PLANNERS`; None: the problem's ``default_planner``, else
+    :func:`default_for` its space), optionally with a path optimiser (see
+    :data:`oirrt3d.optimisers.OPTIMISERS`), with the planner's options as keywords.
 
     The planner works on its own clone of the problem's checker (``checker.clone()``), so a scene
     may be queried, or planned on by other planners, from other threads meanwhile.
     """
     problem = as_problem(problem)
     planner, optimiser, options, optimiser_options = resolve_default(
-        planner, optimiser, options, problem.space, optimiser_options
+        planner, optimiser, options, problem.space, optimiser_options, problem.default_planner
     )
     if planner not in PLANNERS:
         raise ValueError(f"planner: expected one of {', '.join(PLANNERS)}, got {planner!r}")

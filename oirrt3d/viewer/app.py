@@ -20,7 +20,6 @@ from oirrt3d.planners.options import parse_options
 from oirrt3d.results import PlanResult, costs_at, result_json
 from oirrt3d.sampling import InformedSampler
 from oirrt3d.scene import Scene, SceneError
-from oirrt3d.space import StateSpace
 from oirrt3d.viewer.access import AccessGuard, guarded_server, is_loopback, new_token
 from oirrt3d.viewer.drawing import COLOURS, RobotDrawing, draw_world, view_box
 from oirrt3d.viewer.ends import EndControls
@@ -47,7 +46,8 @@ MAX_SECONDS = 3600.0
 """The longest time limit the page takes."""
 
 DEFAULT_LABEL = "Default: WP OIB-RRT, planner cost"
-"""The picker's first entry: :func:`~oirrt3d.planners.default_for` the open scene's space."""
+"""The picker's first entry: the open scene's robot kind's default
+(:meth:`~oirrt3d.kinds.base.RobotKind.default_planner`)."""
 
 NAMES: dict[str, tuple[str | None, str | None, dict]] = {DEFAULT_LABEL: (None, None, {})}
 NAMES.update({name: (planner, optimiser, {}) for planner, optimiser, name in planner_names()})
@@ -55,11 +55,12 @@ NAMES.update({name: (planner, optimiser, {}) for planner, optimiser, name in pla
 fifteen, each ``(planner, optimiser, options)``."""
 
 
-def picked(label: str, space: StateSpace) -> tuple[str, str | None, dict, dict]:
-    """``(planner, optimiser, options, optimiser_options)`` that the picker's ``label`` runs on a
-    scene in ``space``.
+def picked(label: str, scene: Scene) -> tuple[str, str | None, dict, dict]:
+    """``(planner, optimiser, options, optimiser_options)`` that the picker's ``label`` runs on
+    ``scene``.
     """
-    return resolve_default(*NAMES[label], space)
+    planner, optimiser, options = NAMES[label]
+    return resolve_default(planner, optimiser, options, scene.space, default=scene.kind.default_planner())
 
 
 @dataclass
@@ -354,7 +355,7 @@ class Session:
             if reason:
                 self.set_status(f"the {key} is **{reason}**: not planning")
                 return
-        planner, optimiser, preset, optimiser_preset = picked(self.planner_pick.value, self.scene.space)
+        planner, optimiser, preset, optimiser_preset = picked(self.planner_pick.value, self.scene)
         self._generation += 1
         generation = self._generation
         try:
