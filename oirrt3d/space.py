@@ -243,6 +243,14 @@ class StateSpace:
     exact_embedding: bool = False
     """True when :meth:`embed` preserves distances exactly (no refinement needed)."""
 
+    def contains_segment(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Does the segment from ``a`` to ``b``, both inside the bounds, stay inside them? Always,
+        where :attr:`straight_in_chart` (a straight line between two points of a box stays in
+        it; rotations have no bounds); a space that moves along curves says so itself. The
+        checkers ask only where :attr:`straight_in_chart` is False.
+        """
+        return True
+
     def ompl_space(self, ob: Any) -> tuple[Any, Any, Any] | None:
         """OMPL's own space for this one, when OMPL has it under its own name (``ob``: the
         ``ompl.base`` module): ``(state_space, q_of(state), set_state(state, q))``; None for the

@@ -86,6 +86,38 @@ def test_curves_end_at_their_goal_and_are_shortest_at_every_fraction(dofs):
     assert np.array_equal(ours.interpolate(a, b, 1.0), b) and np.array_equal(ours.interpolate(a, b, 0.0), a)
 
 
+@pytest.mark.parametrize("space_class", [DubinsSpace, ReedsSheppSpace])
+def test_a_curve_is_inside_the_bounds_exactly_when_every_state_on_it_is(space_class):
+    space = space_class([0.0, 0.0], [6.0, 4.0], 1.5)
+    rng = np.random.default_rng(8)
+    inside = outside = 0
+    for _ in range(400):
+        a, b = space.sample_uniform(rng), space.sample_uniform(rng)
+        a[:2] = np.clip(a[:2] + rng.choice([-1, 1], 2) * 2.0, [0, 0], [6, 4])  # ends near the walls
+        dense = space.interpolate(a, b, np.linspace(0.0, 1.0, 3001))
+        lo = dense[:, :2].min(axis=0) - space.lower[:2]
+        hi = space.upper[:2] - dense[:, :2].max(axis=0)
+        if space.contains_segment(a, b):
+            inside += 1
+            assert np.all(lo >= -1e-9) and np.all(hi >= -1e-9), (a, b)
+        else:
+            outside += 1
+            # off the box by more than the sampling can miss (an arc's bulge between samples)
+            assert min(lo.min(), hi.min()) < 1e-5, (a, b)
+    assert inside > 50 and outside > 50
+
+
+def test_a_car_that_would_reverse_out_of_its_bounds_is_stopped(scene_cache):
+    scene = scene_cache("parking")
+    # from the start, reverse round to the north: both ends inside the bounds, the curve is not
+    # (OMPL's RRTConnect returned this segment when the checker missed it)
+    a, b = scene.start, np.array([43.1881277, 13.01176561, 1.55541083])
+    assert scene.is_valid(a) and scene.is_valid(b)
+    states = scene.space.interpolate(a, b, np.linspace(0, 1, 501))
+    assert states[:, 0].max() > scene.space.upper[0]
+    assert not scene.check_motion(a, b) and not scene.checker.check_motions(a[None], b[None])[0]
+
+
 def test_the_embedding_never_exceeds_the_distance():
     rng = np.random.default_rng(5)
     for space in (DubinsSpace([0, 0], [6, 6], 2.0), ReedsSheppSpace([0, 0], [6, 6], 0.7)):
@@ -176,18 +208,21 @@ def test_certified_curves_never_clip_an_obstacle(dofs, write_scene, scene_cache)
     car, obstacles = _independent_body(scene)
     rng = np.random.default_rng(11)
     free = blocked = 0
-    valid = [q for q in scene.space.sample_uniform(rng, 600) if scene.is_valid(q)]
+    valid = [q for q in scene.space.sample_uniform(rng, 2000) if scene.is_valid(q)]
     for a in valid:
         if free >= 20 and blocked >= 5:
             break
-        # partners within a few metres: curves that pass close to the parked cars
-        b = scene.space.enforce_bounds(a + rng.normal(scale=[4.0, 4.0, 1.0]))
+        # partners a few metres ahead, turned a little: curves a car drives, past the parked cars
+        ahead = 5.0 * np.array([np.cos(a[2]), np.sin(a[2]), 0.0])
+        b = scene.space.enforce_bounds(a + ahead + rng.normal(scale=[2.0, 2.0, 0.6]))
         if not scene.is_valid(b):
             continue
         if scene.check_motion(a, b):
             free += 1
+            lo, hi = scene.space.lower[:2], scene.space.upper[:2]
             for q in _dense(theirs, a, b, 0.01):
                 assert not _touches(car, obstacles, q, scene.robot.z), (a, b, q)
+                assert np.all(q[:2] >= lo - 1e-9) and np.all(q[:2] <= hi + 1e-9), (a, b, q)  # in the bounds too
         else:
             blocked += 1
     assert free >= 20 and blocked >= 5  # both verdicts were tried

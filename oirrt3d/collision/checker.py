@@ -84,6 +84,11 @@ class FCLChecker:
         else:
             self._motion = AdvancementMotion(self._state, self._clearance, self.contact_tolerance)
         self._in_bounds, self._check = self._state.in_bounds, self._motion.check
+        # A curve between two states inside the bounds may leave them (a car reversing by a wall).
+        self._curves = not space.straight_in_chart
+        if self._curves:
+            inside, along = space.contains_segment, self._motion.check
+            self._check = lambda a, b: inside(a, b) and along(a, b)
         self.specs = CheckerSpecs(
             certified_motions=motion == "certified",
             batched_motions=self._motion.batched,
@@ -130,6 +135,9 @@ class FCLChecker:
         t0 = time.perf_counter()
         self.stats.motion_checks += len(a)
         try:
+            if self._curves:
+                in_bounds, check = self._in_bounds, self._check
+                return np.array([in_bounds(x) and in_bounds(y) and check(x, y) for x, y in zip(a, b, strict=True)])
             return self._motion.check_many(a, b)
         finally:
             self.stats.check_time += time.perf_counter() - t0

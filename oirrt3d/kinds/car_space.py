@@ -481,6 +481,37 @@ class CarSpace(StateSpace):
         x, y, yaw = walk(0.0, 0.0, float(a[2]), path, t * path.length)
         return np.array([a[0] + rho * x, a[1] + rho * y, wrap_angle(yaw)])
 
+    def contains_segment(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Does the curve from ``a`` to ``b`` (both inside the bounds) stay inside the ``x, y``
+        box? Exactly, from each arc's extremes: a turn reaches its furthest ``x`` or ``y`` where
+        its heading passes a multiple of a quarter turn, or at its ends.
+        """
+        path, rho = self.path(a, b), self.turning_radius
+        x0, y0 = float(a[0]), float(a[1])
+        (xl, yl), (xh, yh) = self.lower[:2].tolist(), self.upper[:2].tolist()
+        slack = 1e-9 * max(1.0, abs(xl), abs(yl), abs(xh), abs(yh))  # rounding of the far end
+        x = y = 0.0
+        yaw = float(a[2])
+        points: list[tuple[float, float]] = []
+        for kind, v in zip(path.segments, path.lengths, strict=True):
+            if kind == "S":
+                x, y = x + v * math.cos(yaw), y + v * math.sin(yaw)
+                points.append((x, y))
+                continue
+            side = 1.0 if kind == "L" else -1.0
+            cx, cy = x - side * math.sin(yaw), y + side * math.cos(yaw)  # the turn's centre
+            end = yaw + side * v
+            k = math.ceil(min(yaw, end) / _HALF_PI)
+            while k * _HALF_PI <= max(yaw, end):
+                phi = k * _HALF_PI
+                points.append((cx + side * math.sin(phi), cy - side * math.cos(phi)))
+                k += 1
+            x, y, yaw = cx + side * math.sin(end), cy - side * math.cos(end), end
+            points.append((x, y))
+        return all(
+            xl - slack <= x0 + rho * px <= xh + slack and yl - slack <= y0 + rho * py <= yh + slack for px, py in points
+        )
+
     def sample_uniform(self, rng: np.random.Generator, count: int | None = None) -> np.ndarray:
         """``x, y`` uniform in the box, yaw uniform."""
         shape = (3,) if count is None else (count, 3)
