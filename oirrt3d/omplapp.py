@@ -26,8 +26,9 @@ import trimesh
 from oirrt3d.files import note_read, write_atomic
 from oirrt3d.obstacles import make_mesh
 from oirrt3d.robot import Robot
+from oirrt3d.rotations import rotation_vector_quaternion
 from oirrt3d.scene import Scene, SceneError, build_scene, load_mesh
-from oirrt3d.space import normalise_quaternion, rotation_vector_quaternion, se3_space
+from oirrt3d.space import normalise_quaternion, se3_space
 
 # OMPL.app's own descriptions of the problems shipped in scenes/omplapp.
 DESCRIPTIONS = {

@@ -10,16 +10,8 @@ from functools import cached_property
 import numpy as np
 import trimesh
 
-from oirrt3d.geometry import matrix_to_rpy, rpy_quaternion, wxyz_matrix
-from oirrt3d.space import (
-    ConfigurationSpace,
-    StateSpace,
-    quaternion_angle,
-    r3_so2_space,
-    se2_space,
-    se3_space,
-    wrap_angle,
-)
+from oirrt3d.rotations import matrix_to_rpy, matrix_xyzw, quaternion_angle, rpy_quaternion, unit_wxyz, wxyz_matrix
+from oirrt3d.space import ConfigurationSpace, StateSpace, r3_so2_space, se2_space, se3_space, wrap_angle
 
 SHAPES = ("point", "sphere", "mesh")
 
@@ -45,9 +37,7 @@ def _yaw(i: int) -> tuple[Callable, Callable]:
 
 
 def _se3_quaternion(x: list[float]) -> list[float]:
-    qx, qy, qz, qw = x[3:7]
-    norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-    return [qw / norm, qx / norm, qy / norm, qz / norm]
+    return unit_wxyz(x[3:7])
 
 
 def _se3_turn(a: list[float], b: list[float]) -> float:
@@ -240,8 +230,7 @@ class Robot:
         if kind.turning == "yaw":
             q[kind.rotation[0]] = math.atan2(R[1, 0], R[0, 0])
         elif kind.name == "se3":
-            w, x, y, z = rpy_quaternion(*matrix_to_rpy(R).tolist())
-            q[3:7] = (x, y, z, w)
+            q[3:7] = matrix_xyzw(R)
         elif kind.name == "xyz-rpy":
             q[3:6] = matrix_to_rpy(R)
         return q

@@ -12,9 +12,9 @@ from typing import Any
 
 import numpy as np
 
-from oirrt3d.geometry import rpy_matrix
 from oirrt3d.kinds import read_robot, robot_label
 from oirrt3d.obstacles import Obstacle, make_mesh, make_primitive
+from oirrt3d.rotations import rpy_matrix
 from oirrt3d.scene import Scene, SceneError, build_scene, load_mesh
 from oirrt3d.tables import PROBLEM_KEYS, TableReader, read_top
 

@@ -19,11 +19,13 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple, Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
 from oirrt3d.space import StateSpace
+
+T = TypeVar("T")
 
 
 @dataclass
@@ -194,6 +196,18 @@ def bisect_last_valid(
         else:
             hi = mid
     return LastValid(False, lo)
+
+
+def counted_distance(stats: CheckStats, query: Callable[[np.ndarray], T], q: np.ndarray) -> T:
+    """``query(q)``, counted as one distance query of ``stats`` and timed into its check time
+    (what every checker's ``clearance``, ``nearest`` and ``clearance_gradient`` share).
+    """
+    t0 = time.perf_counter()
+    stats.distance_queries += 1
+    try:
+        return query(q)
+    finally:
+        stats.check_time += time.perf_counter() - t0
 
 
 class CheckerBase:

@@ -521,8 +521,8 @@ def test_many_obstacles_go_through_fcls_broad_phase(write_scene):
 
 def test_world_boxes_hold_the_exact_primitives():
     from oirrt3d.collision.world import world_box as _world_box
-    from oirrt3d.geometry import rpy_matrix
     from oirrt3d.obstacles import make_primitive
+    from oirrt3d.rotations import rpy_matrix
 
     rng = np.random.default_rng(2)
     for kind, size in (("box", [2.0, 1.0, 0.5]), ("sphere", [1.5]), ("cylinder", [0.7, 3.0])):

@@ -51,7 +51,7 @@ def test_relative_links_resolve(page):
 
 def test_readme_is_a_front_door():
     text = (REPO / "README.md").read_text(encoding="utf-8")
-    assert len(text.splitlines()) < 250
+    assert len(text.splitlines()) <= 150, "the README is the front door: reference goes in docs/"
     first_block = text.split("```")[1].strip().splitlines()
     assert first_block[0] == "bash" and len(first_block) == 3, "two commands, one line each, in the first block"
     ci = (REPO / ".ci" / "run").read_text(encoding="utf-8")

@@ -4,9 +4,9 @@ from oracles import SCENES
 from scipy.spatial.transform import Rotation
 
 from oirrt3d import SceneError, load_scene
-from oirrt3d.geometry import axis_angle_matrix, matrix_to_rpy, quaternion_matrix, rpy_matrix
 from oirrt3d.omplapp import load_path, write_path
 from oirrt3d.robot import Robot
+from oirrt3d.rotations import axis_angle_matrix, matrix_to_rpy, quaternion_matrix, rpy_matrix
 
 
 def test_rotation_conventions_match_scipy():

@@ -17,14 +17,15 @@ from oirrt3d.nn import NearestNeighbours
 from oirrt3d.omplapp import load_path, write_path
 from oirrt3d.planners import OPTIMISERS, PLANNERS
 from oirrt3d.robot import Robot
+from oirrt3d.rotations import matrix_xyzw, quaternion_matrix, rotation_angles, rpy_matrix, to_wxyz, to_xyzw
 from oirrt3d.sampling import InformedSampler
 from oirrt3d.space import (
     CompoundSpace,
     ConfigurationSpace,
+    SE3Space,
     SO2Space,
     SO3Space,
     r3_so2_space,
-    rotation_angles,
     se2_space,
     se3_space,
     wrap_angle,
@@ -151,9 +152,10 @@ def test_rotation_angles_swap_norms_as_negating_the_far_quaternion_would():
 
 
 def test_fused_se3_steps_and_distances_equal_the_components_to_the_bit(rigid_scenes):
-    fused = CompoundSpace(se3_space([0, 0, 0], [4, 3, 2], [1.0, 2.0, 1.0, 3.0]).components, [1.3, 0.7])
-    plain = CompoundSpace(fused.components, [1.3, 0.7], fused=False)
-    assert fused.fused and not plain.fused and "fused=False" in repr(plain)
+    fused = SE3Space(*se3_space([0, 0, 0], [4, 3, 2], [1.0, 2.0, 1.0, 3.0]).components, [1.3, 0.7])
+    plain = CompoundSpace(fused.components, [1.3, 0.7])
+    assert type(plain) is CompoundSpace and repr(fused).startswith("SE3Space(")
+    assert fused.describe() == plain.describe()
     rng = np.random.default_rng(5)
     a, b = _pairs(fused, rng)
     b[:20, 3:] = -a[:20, 3:]  # the same rotation stored with the other sign
@@ -179,7 +181,7 @@ def test_fused_se3_steps_and_distances_equal_the_components_to_the_bit(rigid_sce
     space = problem.space
     runs = [
         plan(dataclasses.replace(problem, space=s), "ib-rrt", first_tree="lazy-connect", max_iterations=400, seed=3)
-        for s in (space, CompoundSpace(space.components, space.component_weights, fused=False))
+        for s in (space, CompoundSpace(space.components, space.component_weights))
     ]
     assert runs[0].solved and np.array_equal(runs[0].path, runs[1].path)
     assert runs[0].stats["state_checks"] == runs[1].stats["state_checks"]
@@ -721,3 +723,28 @@ def test_the_clearance_gradient_is_the_derivative_in_the_chart(rigid_scenes, dof
         if tried == 40:
             break
     assert tried >= 20 and agree >= 0.8 * tried
+
+
+def test_one_quaternion_convention_and_its_conversions():
+    rng = np.random.default_rng(4)
+    rotations = Rotation.random(300, random_state=9)
+    for R, xyzw in zip(rotations.as_matrix(), rotations.as_quat(), strict=True):  # scipy: x, y, z, w
+        q = matrix_xyzw(R)
+        assert q[3] >= 0 and abs(np.linalg.norm(q) - 1.0) < 1e-15
+        assert np.allclose(q, xyzw if xyzw[3] >= 0 else -xyzw, atol=1e-12)
+        assert np.allclose(quaternion_matrix(q), R, atol=1e-12)
+    assert np.array_equal(to_xyzw(to_wxyz([0.1, 0.2, 0.3, 0.9])), [0.1, 0.2, 0.3, 0.9])
+    assert np.array_equal(to_wxyz([[1.0, 2.0, 3.0, 4.0]]), [[4.0, 1.0, 2.0, 3.0]])
+    # at gimbal lock the matrix goes to the quaternion directly, without losing digits on the way
+    for pitch in (np.pi / 2, -np.pi / 2, np.pi / 2 - 1e-9):
+        R = rpy_matrix([float(rng.uniform(-3, 3)), pitch, float(rng.uniform(-3, 3))])
+        assert np.abs(quaternion_matrix(matrix_xyzw(R)) - R).max() < 1e-14
+
+
+def test_a_dragged_se3_handle_keeps_its_rotation_to_rounding(rigid_scenes):
+    scene = rigid_scenes["se3"]
+    q = scene.start.copy()
+    for pitch in (np.pi / 2, 0.3, -np.pi / 2 + 1e-8):
+        R = rpy_matrix([0.4, pitch, -1.1])
+        moved = scene.kind.with_pose(q, np.array([1.0, 2.0, 3.0]), R)
+        assert np.abs(scene.kind.handle_pose(moved)[0] - R).max() < 1e-14

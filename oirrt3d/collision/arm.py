@@ -26,24 +26,21 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TypeVar
 
 import fcl
 import numpy as np
 
 from oirrt3d.collision.distance import Contact
+from oirrt3d.collision.motion import PROBES
 from oirrt3d.collision.world import Obstacles, SolidObstacles, bvh
 from oirrt3d.meshes import Solid, component_points
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robots.arm import ArmRobot, Part
-from oirrt3d.validity import CheckerBase, CheckerSpecs, CheckStats
+from oirrt3d.validity import CheckerBase, CheckerSpecs, CheckStats, counted_distance
 
-T = TypeVar("T")
-PROBES = (0.5, 0.25, 0.75)
 ADVANCEMENTS = ("pose", "joint-sums")
-"""Where a segment is probed with state checks before advancement, bisection order."""
+"""How a shape's motion along the rest of a segment is bounded (see :class:`ArmChecker`)."""
 
 
 def hull_geometry(part: Part) -> fcl.CollisionGeometry:
@@ -489,14 +486,6 @@ class ArmChecker(CheckerBase):
         return float(d)
 
     # ------------------------------------------------------------------ distances
-    def _distance_query(self, query: Callable[[np.ndarray], T], q: np.ndarray) -> T:
-        t0 = time.perf_counter()
-        self.stats.distance_queries += 1
-        try:
-            return query(q)
-        finally:
-            self.stats.check_time += time.perf_counter() - t0
-
     def _closest(self, q: np.ndarray, with_self: bool = True):
         """At a free ``q``: ``(distance, part, point on it, other part or -1, point on the other or
         on the obstacle, obstacle index or -1)`` of the closest pair, world frame; None in
@@ -535,7 +524,7 @@ class ArmChecker(CheckerBase):
                 return 0.0 if self._touching(self._place(q), True) else math.inf
             return max(float(best[0]), 0.0)
 
-        return self._distance_query(query, q)
+        return counted_distance(self.stats, query, q)
 
     def nearest(self, q: np.ndarray) -> Contact | None:
         """Closest points between the robot and the obstacles at a collision-free ``q`` (world
@@ -550,7 +539,7 @@ class ArmChecker(CheckerBase):
             n = p - o
             return Contact(float(d), p, o, n / max(float(np.linalg.norm(n)), 1e-300), k)
 
-        return self._distance_query(query, q)
+        return counted_distance(self.stats, query, q)
 
     def clearance_gradient(self, q: np.ndarray) -> tuple[float, np.ndarray] | None:
         """Clearance at a collision-free ``q`` and its gradient ``(n,)`` in the chart: the unit
@@ -571,4 +560,4 @@ class ArmChecker(CheckerBase):
                 J = J - self.robot.point_jacobian(q, parts[j].link, o)
             return float(d), n @ J
 
-        return self._distance_query(query, q)
+        return counted_distance(self.stats, query, q)

@@ -5,7 +5,6 @@ parts (state validity, a motion validator, the distance provider) over one share
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from typing import TypeVar
 
 import numpy as np
@@ -17,7 +16,7 @@ from oirrt3d.collision.world import CollisionWorld
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robot import Robot
 from oirrt3d.space import StateSpace
-from oirrt3d.validity import CheckerSpecs, CheckStats, LastValid, bisect_last_valid
+from oirrt3d.validity import CheckerSpecs, CheckStats, LastValid, bisect_last_valid, counted_distance
 
 MOTION_MODES = ("certified", "discrete")
 T = TypeVar("T")
@@ -151,25 +150,16 @@ class FCLChecker:
         return bisect_last_valid(self.check_motion, self.space, a, b, tol)
 
     # ------------------------------------------------------------------ distances
-    def _distance_query(self, query: Callable[[np.ndarray], T], q: np.ndarray) -> T:
-        """Run one distance query, counted and timed."""
-        t0 = time.perf_counter()
-        self.stats.distance_queries += 1
-        try:
-            return query(q)
-        finally:
-            self.stats.check_time += time.perf_counter() - t0
-
     def clearance(self, q: np.ndarray) -> float:
         """Distance from the robot at ``q`` to the nearest obstacle (0 when in collision)."""
-        return self._distance_query(self._clearance.clearance, q)
+        return counted_distance(self.stats, self._clearance.clearance, q)
 
     def nearest(self, q: np.ndarray) -> Contact | None:
         """Closest points and separating normal at a collision-free ``q``, world frame (None in
         collision or without obstacles).
         """
-        return self._distance_query(self._clearance.nearest, q)
+        return counted_distance(self.stats, self._clearance.nearest, q)
 
     def clearance_gradient(self, q: np.ndarray) -> tuple[float, np.ndarray] | None:
         """Clearance at a collision-free ``q`` and its gradient ``(n,)`` (None in collision)."""
-        return self._distance_query(self._clearance.gradient, q)
+        return counted_distance(self.stats, self._clearance.gradient, q)

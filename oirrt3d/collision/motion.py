@@ -27,8 +27,11 @@ import numpy as np
 from oirrt3d.collision.distance import Clearance
 from oirrt3d.collision.state import StateValidity
 
-PROBES = (1.0, 0.5, 0.25, 0.75)
-"""Where a mesh robot's segment is probed before advancement: the end, then bisection order."""
+PROBES = (0.5, 0.25, 0.75)
+"""Where a segment is probed with state checks before conservative advancement, bisection
+order (a rigid body's end first, which an arm's check has tested already): most blocked
+segments are blocked at one of these, and a state check costs far less than advancing to the
+contact."""
 
 _IDENTITY = (1.0, 0.0, 0.0, 0.0)  # a quaternion (w, x, y, z)
 
@@ -211,7 +214,7 @@ class AdvancementMotion(_OneByOne):
         (it creeps up to the contact), most of which these states catch.
         """
         interpolate, collides = self.state.space.interpolate, self.state.collides
-        for s in PROBES:
+        for s in (1.0, *PROBES):
             if collides(interpolate(a, b, s)):
                 return False
         return True

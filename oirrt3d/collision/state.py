@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from oirrt3d.collision.world import CollisionWorld, QueryObjects
-from oirrt3d.geometry import wxyz_matrix, wxyz_transform
+from oirrt3d.rotations import wxyz_matrix, wxyz_transform
 from oirrt3d.space import StateSpace
 from oirrt3d.validity import CheckStats
 

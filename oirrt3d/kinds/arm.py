@@ -10,11 +10,11 @@ from typing import Any
 import numpy as np
 
 from oirrt3d.collision.arm import ArmChecker
-from oirrt3d.geometry import rpy_matrix
 from oirrt3d.kinds.base import Box, Handle, KindBase, Loaded, WorldChecker
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robots.arm import BASES, ArmRobot, build_arm
 from oirrt3d.robots.model import RobotFileError, load_urdf
+from oirrt3d.rotations import rpy_matrix
 from oirrt3d.space import wrap_angle
 from oirrt3d.tables import PROBLEM_KEYS, SPACE_KEYS, SceneError, TableReader, fmt, read_limits
 from oirrt3d.trajectory_files import Layout

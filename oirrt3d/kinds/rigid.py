@@ -11,10 +11,10 @@ from typing import Any
 import numpy as np
 
 from oirrt3d.collision import FCLChecker
-from oirrt3d.geometry import rpy_quaternion
 from oirrt3d.kinds.base import Box, Handle, KindBase, Loaded, WorldChecker
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robot import DOF_KINDS, SHAPES, Robot
+from oirrt3d.rotations import rpy_quaternion, to_xyzw
 from oirrt3d.space import MAX_BOUND, StateSpace, normalise_quaternion, wrap_angle
 from oirrt3d.tables import PROBLEM_KEYS, SPACE_KEYS, TableReader, fmt, load_mesh, read_limits
 from oirrt3d.trajectory_files import Layout
@@ -118,8 +118,7 @@ class RigidKind(KindBase):
         states = np.asarray(states, dtype=float)
         kind = self.robot.kind
         wxyz = np.array([kind.quaternion(q.tolist()) for q in states]).reshape(len(states), 4)
-        return Layout(self.coordinate_names, self.tangent_names, True, self.robot.translation(states),
-                      wxyz[:, [1, 2, 3, 0]])  # fmt: skip
+        return Layout(self.coordinate_names, self.tangent_names, True, self.robot.translation(states), to_xyzw(wxyz))
 
     def checker(self, obstacles: list[Obstacle], **options: Any) -> WorldChecker:
         """:class:`~oirrt3d.collision.FCLChecker`."""
@@ -179,8 +178,7 @@ def _space_and_ends(top: TableReader, robot: Robot) -> tuple[StateSpace, np.ndar
         if se3:
             q = pr.vector(key, (7, 6))
             if len(q) == 6:  # x, y, z, roll, pitch, yaw
-                w, x, y, z = rpy_quaternion(*q[3:].tolist())
-                q = np.concatenate([q[:3], [x, y, z, w]])
+                q = np.concatenate([q[:3], to_xyzw(rpy_quaternion(*q[3:].tolist()))])
             else:
                 try:
                     q = np.concatenate([q[:3], normalise_quaternion(q[3:], "its quaternion (qx, qy, qz, qw)")])

@@ -15,12 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from oirrt3d.robots.model import RobotModel
-
-
-def _cross_matrix(axis: np.ndarray) -> np.ndarray:
-    """``K`` with ``K v = axis x v``: a turn by ``theta`` is ``I + sin K + (1 - cos) K^2``."""
-    x, y, z = axis
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+from oirrt3d.rotations import cross_matrix
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,7 +86,7 @@ class Kinematics:
             if j.kind == "prismatic":
                 d1[:3, 3] = R @ j.axis
             elif j.kind != "fixed":
-                K = _cross_matrix(j.axis)
+                K = cross_matrix(j.axis)
                 d1[:3, :3], d2[:3, :3] = R @ K, R @ K @ K
             held = None
             if j.kind == "fixed" or source < 0:

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 import trimesh
-import viser
 
+from oirrt3d.rotations import matrix_xyzw, to_wxyz
 from oirrt3d.scene import Scene
 
 COLOURS = {
@@ -27,7 +27,7 @@ COLOURS = {
 
 def wxyz(R: np.ndarray) -> tuple[float, float, float, float]:
     """A rotation matrix ``(3, 3)`` as viser's unit quaternion ``(w, x, y, z)``."""
-    w, x, y, z = (float(v) for v in viser.transforms.SO3.from_matrix(R).wxyz)
+    w, x, y, z = (float(v) for v in to_wxyz(matrix_xyzw(R)))
     return w, x, y, z
 
 

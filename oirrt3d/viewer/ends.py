@@ -16,9 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import numpy as np
-import viser
-
+from oirrt3d.rotations import quaternion_matrix, to_xyzw
 from oirrt3d.scene import Scene
 from oirrt3d.viewer.drawing import COLOURS, RobotDrawing, wxyz
 
@@ -110,7 +108,7 @@ class EndControls:
         """A gizmo moved: the robot follows while it is dragged; ``"end"`` settles the state."""
         gizmo = self.gizmos[key]
         kind = self.scene.kind
-        turn = viser.transforms.SO3(np.asarray(gizmo.wxyz, dtype=float)).normalize().as_matrix()
+        turn = quaternion_matrix(to_xyzw(gizmo.wxyz))
         q = self.scene.space.clip(kind.with_pose(self.q[key], gizmo.position, turn))
         self.q[key] = q
         if phase == "end":
