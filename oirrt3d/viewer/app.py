@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import json
-import math
 import socket
 import threading
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,30 +15,19 @@ import viser.uplot
 from oirrt3d.loader import load_scene, resolve_scene, scene_name, shipped_scenes
 from oirrt3d.planners import planner_names, resolve_default
 from oirrt3d.planners.options import parse_options
-from oirrt3d.results import PlanResult, costs_at, result_json
+from oirrt3d.results import PlanResult, result_json
 from oirrt3d.sampling import InformedSampler
 from oirrt3d.scene import Scene, SceneError
 from oirrt3d.viewer.access import AccessGuard, guarded_server, is_loopback, new_token
 from oirrt3d.viewer.drawing import COLOURS, RobotDrawing, draw_world, view_box
 from oirrt3d.viewer.ends import EndControls
 from oirrt3d.viewer.playback import PathPlayer
+from oirrt3d.viewer.run_view import RunView, ShowBoxes
 from oirrt3d.viewer.session import (
-    CheckRate,
-    EdgeChunker,
     PlanningJob,
     SceneRoot,
-    edges_to_world,
-    ellipsoid_mesh,
-    path_segments,
     read_number,
-    to_world,
 )
-
-
-def _checks(stats: dict[str, float]) -> int:
-    """State and segment checks in a checker's counters."""
-    return int(stats.get("motion_checks", 0) + stats.get("state_checks", 0))
-
 
 MAX_SECONDS = 3600.0
 """The longest time limit the page takes."""
@@ -77,10 +64,12 @@ class Replay:
 class Session:
     """One browser tab: its own scene nodes, GUI, planner thread, tree and path.
 
-    The tab's parts, each in its own module: the world and robots drawn (:mod:`.drawing`), the
-    start and goal handles (:mod:`.ends`), moving along the path (:mod:`.playback`) and the
-    planning thread (:class:`~oirrt3d.viewer.session.PlanningJob`); this class builds the GUI and
-    wires them together.
+    The tab's parts, each in its own module and each the one owner of its state: the world and
+    robots drawn (:mod:`.drawing`), the start and goal handles (:mod:`.ends`), the run shown
+    (:class:`~oirrt3d.viewer.run_view.RunView`: its result, traces, paths, tree, informed set
+    and plot), moving along the path (:mod:`.playback`) and the planning thread
+    (:class:`~oirrt3d.viewer.session.PlanningJob`); this class builds the GUI, opens scenes and
+    starts and stops runs.
 
     Threads: viser calls the callbacks from its own threads and the planning thread reports
     progress; drawing holds :attr:`lock` (re-entrant), state checks hold :attr:`check_lock` (the
@@ -94,16 +83,8 @@ class Session:
         self.app, self.client = app, client
         self.scene: Scene | None = None
         self.job: PlanningJob | None = None
-        self.result: PlanResult | None = None
         self.ends: EndControls | None = None
         self.player: PathPlayer | None = None
-        self.informed: InformedSampler | None = None
-        self.chunker = EdgeChunker()
-        self.tree_nodes: list = []
-        self.trace: list = []
-        self.raw_trace: list = []
-        self.best_path: np.ndarray | None = None
-        self.raw_path: np.ndarray | None = None
         self.lock = threading.RLock()
         self.check_lock = threading.Lock()
         self.plan_lock = threading.Lock()
@@ -121,10 +102,31 @@ class Session:
         :attr:`scene` is the scene shown, unless opening it failed."""
         self.progress_interval = 0.1
         """Seconds between the planning thread's progress reports (each redraws the tree)."""
-        self.nodes: dict = {}
-        self.check_rate = CheckRate()
         self._replan_timer: threading.Timer | None = None
         self._build_gui()
+        show = ShowBoxes(self.show_tree, self.show_samples, self.show_ellipsoid, self.show_raw, self.show_best)
+        self.run = RunView(client.scene, self.lock, show, self.counters, self.plot)
+        """The run shown: its result, traces and paths, and their drawing."""
+
+    @property
+    def result(self) -> PlanResult | None:
+        """The finished run's result (None while a run goes, or for a replay)."""
+        return self.run.result
+
+    @property
+    def best_path(self) -> np.ndarray | None:
+        """The optimised path shown."""
+        return self.run.best_path
+
+    @property
+    def trace(self) -> list:
+        """``(seconds, cost)`` of the run shown."""
+        return self.run.trace
+
+    @property
+    def nodes(self) -> dict:
+        """The scene nodes of the paths and the informed set shown."""
+        return self.run.nodes
 
     # ----------------------------------------------------------------- GUI
     def _build_gui(self) -> None:
@@ -178,7 +180,7 @@ class Session:
         self.plan_button.on_click(lambda _: self.plan())
         self.stop_button.on_click(lambda _: self.stop())
         for box in (self.show_tree, self.show_samples, self.show_ellipsoid, self.show_raw, self.show_best):
-            box.on_update(lambda _: self._apply_visibility())
+            box.on_update(lambda _: self.run.apply_visibility())
         html_button.on_click(lambda _: self.export_html())
         json_button.on_click(lambda _: self.export_json())
 
@@ -259,7 +261,6 @@ class Session:
                 self.ends.remove()
             self.scene = scene
             self.client.scene.reset()
-            self.nodes = {}
             draw_world(self.client.scene, scene)
             lo, hi = view_box(scene)
             extent = float(np.max(hi - lo))
@@ -270,11 +271,7 @@ class Session:
             self.player = PathPlayer(self.client, scene, 0.08 * self.handle_scale, self.lock)
             self.view = (tuple(0.5 * (lo + hi) + np.array([0.6, -1.0, 0.8]) * extent), tuple(0.5 * (lo + hi)))
             self.look()
-            self.chunker = EdgeChunker()
-            self.tree_nodes = []
-            self.trace, self.raw_trace, self.best_path, self.raw_path = [], [], None, None
-            self.result = None
-            self.plot.data = (np.zeros(1), np.full(1, np.nan), np.full(1, np.nan))
+            self.run.new_scene(scene.kind, self.handle_scale, self.player)
         self.set_status(f"scene **{scene.name}** ({scene.dimension}-D, {scene.kind.describe()})")
         return True
 
@@ -384,15 +381,7 @@ class Session:
         except ValueError as exc:
             self.set_status(f"cannot plan: {exc}")
             return
-        # the viewer's own sampler for drawing the informed set: drawing from the planner's
-        # would change its counters, and so the run
-        self.informed = InformedSampler(problem.space, problem.start, problem.goal, problem.goal_tolerance)
-        with self.lock:
-            self._clear_tree()
-            self.trace, self.raw_trace, self.best_path, self.raw_path = [], [], None, None
-            self.result = None
-            self._draw_paths()
-        self.check_rate.restart(time.perf_counter())
+        self.run.new_run(InformedSampler(problem.space, problem.start, problem.goal, problem.goal_tolerance))
         self.job = job
         self.plan_button.disabled, self.stop_button.disabled = True, False
         self.set_status(f"planning with **{self.planner_pick.value}** ...")
@@ -417,110 +406,13 @@ class Session:
         """Is ``generation`` the newest run, in a tab still open?"""
         return generation == self._generation and not self.closed
 
-    def _clear_tree(self) -> None:
-        for handle in self.tree_nodes:
-            handle.remove()
-        self.tree_nodes = []
-        self.chunker = EdgeChunker()
-
     def _progress(self, generation: int, p) -> None:
         """From the planning thread, at most every :attr:`progress_interval` seconds."""
         if not self._current(generation):
             return
-        robot = self.current.kind
         with self.lock, self.client.atomic():
-            if not self._current(generation):
-                return
-            if p.tree_edges is not None:
-                old, updates = self.chunker.reset(edges_to_world(robot, p.tree_edges))
-                self._draw_chunks(updates, drop_from=len(self.chunker.chunks))
-            if len(p.new_edges):
-                self._draw_chunks(self.chunker.append(edges_to_world(robot, p.new_edges)))
-            if p.best_path is not None:
-                self.best_path, self.raw_path = p.best_path, p.raw_path
-                self.trace.append((p.elapsed, p.best_cost))
-                self._draw_paths()
-                self._draw_informed(p.best_cost)
-            rate = self.check_rate.update(time.perf_counter(), _checks(p.stats))
-            best = f"{p.best_cost:.4g}" if math.isfinite(p.best_cost) else "none yet"
-            self.counters.content = (
-                f"t = {p.elapsed:.1f} s · iterations {p.iterations} · trees {p.trees} · nodes {p.nodes} · "
-                f"checks/s {rate:,.0f} · best {best}"
-            )
-            self._draw_plot(p.elapsed)
-
-    def _draw_chunks(self, updates, drop_from: int | None = None) -> None:
-        if drop_from is not None:
-            for handle in self.tree_nodes[drop_from:]:
-                handle.remove()
-            self.tree_nodes = self.tree_nodes[:drop_from]
-        for u in updates:
-            if u.index < len(self.tree_nodes):
-                self.tree_nodes[u.index].points = u.points
-            else:
-                self.tree_nodes.append(
-                    self.client.scene.add_line_segments(
-                        f"/tree/{u.index:05d}",
-                        u.points,
-                        COLOURS["tree"],
-                        thickness=1.0,
-                        thickness_units="screen",
-                        visible=self.show_tree.value,
-                    )
-                )
-
-    def _add_paths(self, scene_api, visible: bool = True) -> dict:
-        """The planner's path and the optimised path as line segments in ``scene_api``."""
-        robot = self.current.kind
-        handles = {}
-        for key, path, width, box in (
-            ("raw", self.raw_path, 3.0, self.show_raw),
-            ("best", self.best_path, 5.0, self.show_best),
-        ):
-            handles[key] = scene_api.add_line_segments(
-                f"/path/{key}",
-                path_segments(robot, path),
-                COLOURS[key],
-                thickness=width,
-                thickness_units="screen",
-                visible=box.value if visible else True,
-            )
-        return handles
-
-    def _draw_paths(self) -> None:
-        self.nodes.update(self._add_paths(self.client.scene))
-        if self.player is not None:
-            self.player.set_path(self.best_path)
-
-    def _draw_informed(self, cost: float) -> None:
-        sampler = self.informed
-        if sampler is None:
-            return
-        mesh = ellipsoid_mesh(sampler, cost, self.current.kind) if self.show_ellipsoid.value else None
-        if mesh is not None:
-            self.nodes["ellipsoid"] = self.client.scene.add_mesh_simple(
-                "/informed/ellipsoid", mesh[0], mesh[1], color=(120, 200, 120), opacity=0.15, side="double"
-            )
-        if not self.show_samples.value:
-            return
-        pts = sampler.sample_many(np.random.default_rng(0), cost, 400)
-        if len(pts):
-            self.nodes["samples"] = self.client.scene.add_point_cloud(
-                "/informed/samples",
-                to_world(self.current.kind, pts),
-                COLOURS["samples"],
-                point_size=0.15 * self.handle_scale,
-                precision="float32",
-            )
-
-    def _draw_plot(self, now: float) -> None:
-        if not self.trace:
-            return
-        xs = [t for t, _ in self.trace] + [now]
-        ys = [c for _, c in self.trace] + [self.trace[-1][1]]
-        raw = costs_at(self.raw_trace, xs)
-        raw[~np.isfinite(raw)] = np.nan  # uPlot leaves gaps for NaN, not inf
-        self.plot.data = (np.array(xs), np.array(ys), raw)
+            if self._current(generation):
+                self.run.progress(p)
 
     def _done(self, generation: int, result, error) -> None:
         with self.lock:
@@ -530,49 +422,14 @@ class Session:
 
     def _finished(self, result, error) -> None:
         self.plan_button.disabled, self.stop_button.disabled = False, True
-        if error is not None:
-            self.set_status(f"planning failed: {error}")
-            return
-        self.result = result
-        self.trace = [tuple(x) for x in result.trace]
-        self.raw_trace = [tuple(x) for x in result.raw_trace]
-        if result.solved:
-            with self.lock:
-                self.best_path = result.path
-                self._draw_paths()
-                self._draw_plot(result.stats["time"])
-            self.set_status(
-                f"done: **{result.planner}** cost {result.cost:.5g}, first path after "
-                f"{result.first_solution_time:.2f} s, {len(result.trace)} improvements"
-            )
-        else:
-            self.set_status(f"done: **{result.planner}** found no path within the limit")
-
-    def _apply_visibility(self) -> None:
-        with self.lock:
-            for handle in self.tree_nodes:
-                handle.visible = self.show_tree.value
-            for key, box in (("raw", self.show_raw), ("best", self.show_best)):
-                if key in self.nodes:
-                    self.nodes[key].visible = box.value
-            for key, box in (("ellipsoid", self.show_ellipsoid), ("samples", self.show_samples)):
-                if key in self.nodes and not box.value:
-                    self.nodes.pop(key).remove()
-            if self.trace and (self.show_ellipsoid.value or self.show_samples.value):
-                self._draw_informed(self.trace[-1][1])
+        self.set_status(f"planning failed: {error}" if error is not None else self.run.finish(result))
 
     # ----------------------------------------------------------------- replay and export
     def show_replay(self, replay: Replay) -> None:
         """Open a stored run's scene and show its path and convergence curve."""
         if not self.open_scene(replay.scene):
             return
-        with self.lock:
-            self.trace, self.raw_trace = [tuple(x) for x in replay.trace], [tuple(x) for x in replay.raw_trace]
-            self.best_path = self.raw_path = replay.path
-            if replay.path is not None:
-                self._draw_paths()
-            if self.trace:
-                self._draw_plot(self.trace[-1][0])
+        self.run.replay(replay.path, replay.trace, replay.raw_trace)
         self.set_status(f"replay: **{replay.planner}** on {self.current.name}")
 
     def result_json(self) -> dict:
@@ -608,9 +465,9 @@ class Session:
             s = server.scene
             scene = self.current
             draw_world(s, scene)
-            for i, chunk in enumerate(self.chunker.chunks):
-                s.add_line_segments(f"/tree/{i:05d}", chunk, COLOURS["tree"], thickness=1.0, thickness_units="screen")
-            self._add_paths(s, visible=False)
+            with self.lock:
+                self.run.add_tree(s)
+                self.run.add_paths(s, visible=False)
             for key in ("start", "goal"):
                 drawing = RobotDrawing(s, scene.kind, f"/{key}", 0.08 * self.handle_scale)
                 drawing.show(getattr(self, key), COLOURS[key])
@@ -635,8 +492,7 @@ class Session:
         if self.player is not None:
             self.player.pause()
         self.job = None
-        self.chunker = EdgeChunker()
-        self.tree_nodes = []
+        self.run.forget()
         self.scene = None
 
 
