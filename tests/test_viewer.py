@@ -905,3 +905,21 @@ def test_a_replay_of_an_own_scene_shows_and_plans(browser, own_scenes):
         page.close()
     finally:
         app.stop()
+
+
+def test_a_car_plans_in_the_viewer_and_its_path_is_drawn_along_its_curves(headless):
+    session = headless("parking_forward")
+    gizmo = session.ends.gizmos["goal"]
+    assert not gizmo.disable_rotations and tuple(gizmo.active_axes) == (True, True, False)  # on the plane
+    session.iterations.value, session.seed.value, session.time_limit.value = "600", "4", "3600"
+    session.plan()
+    shown = finish(session)
+    assert shown.solved and shown.planner.startswith("RS OIB-RRT")  # the one-way car's default
+    segments = session.nodes["best"].points
+    # many short pieces along the curves, not one chord per waypoint, and they end where the path does
+    assert len(segments) > 5 * (len(shown.path) - 1)
+    scene = session.current
+    assert np.allclose(segments[0, 0], scene.robot.translation(shown.path[:1])[0], atol=1e-5)
+    assert np.allclose(segments[-1, 1], scene.robot.translation(shown.path[-1:])[0], atol=1e-5)
+    length = np.linalg.norm(segments[:, 1, :2] - segments[:, 0, :2], axis=1).sum()
+    assert length == pytest.approx(shown.cost, rel=1e-3)
