@@ -233,7 +233,7 @@ def test_self_collision_is_named_and_srdf_pairs_are_skipped(toy, tmp_path):
     checker = ArmChecker(arm, [])
     q = np.array([-0.29, 1.04, -1.56, -2.92, -0.55, 0.73, -2.37])  # folded: the hand onto the shoulder
     assert not checker.is_valid(q)
-    assert "panda_link1 touches panda_hand" in checker.touching(q), checker.touching(q)
+    assert "panda_link1 touches panda_hand" in checker.explain(q), checker.explain(q)
     pairs = {
         frozenset((arm.link_names[arm.parts[i].link], arm.link_names[arm.parts[j].link])) for i, j in arm.self_pairs
     }

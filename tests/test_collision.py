@@ -717,3 +717,44 @@ def test_batched_capsule_poses_are_the_single_ones_to_the_last_bit():
     for i in range(len(pa)):
         one = capsule_pose(pa[i].tolist(), pb[i].tolist())
         assert one[0] == length[i] and one[1] == quat[i].tolist() and one[2].tolist() == centre[i].tolist()
+
+
+def test_every_checker_says_what_touches_what(write_scene, scene_cache):
+    """One explain(q) for every kind: the obstacles a rigid body touches, one inside the other,
+    and an arm's links (its own tests name self pairs)."""
+    path = write_scene(
+        """
+        [robot]
+        shape = "sphere"
+        radius = 0.1
+        dofs = "xyz"
+        [space]
+        lower = [0.0, 0.0, 0.0]
+        upper = [10.0, 10.0, 4.0]
+        [problem]
+        start = [0.5, 0.5, 0.5]
+        goal = [9.5, 9.5, 0.5]
+        [[obstacles]]
+        box = [1.0, 1.0, 1.0]
+        position = [5.0, 5.0, 0.5]
+        [[obstacles]]
+        mesh = "meshes/pillar.stl"
+        position = [2.0, 8.0, 0.0]
+        scale = [3.0, 3.0, 3.0]
+        """
+    )
+    scene = load_scene(path)
+    checker = scene.checker
+    assert checker.explain(np.array([5.0, 5.5, 0.5])) == ["robot touches obstacles[0]"]  # on the box's face
+    assert checker.explain(np.array([2.0, 8.0, 1.5])) == ["robot and an obstacle lie one inside the other"]
+    assert checker.explain(np.array([8.0, 2.0, 2.0])) == [] and scene.is_valid([8.0, 2.0, 2.0])
+    assert scene.why_invalid([5.0, 5.5, 0.5]) == "in collision: robot touches obstacles[0]"
+    arm = scene_cache("panda_shelf")
+    rng = np.random.default_rng(3)
+    bad = next(q for q in arm.space.sample_uniform(rng, 500) if not arm.is_valid(q))
+    assert arm.checker.explain(bad) and all(" touches " in w or "inside" in w for w in arm.checker.explain(bad))
+    # a clone explains alike and counts on its own
+    clone = checker.clone()
+    assert (
+        clone.explain(np.array([5.0, 5.5, 0.5])) == ["robot touches obstacles[0]"] and clone.stats is not checker.stats
+    )

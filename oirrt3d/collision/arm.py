@@ -31,13 +31,13 @@ from dataclasses import dataclass
 import fcl
 import numpy as np
 
+from oirrt3d.collision.body import BodyChecker
 from oirrt3d.collision.distance import Contact
 from oirrt3d.collision.motion import PROBES
 from oirrt3d.collision.world import Obstacles, SolidObstacles, bvh
 from oirrt3d.meshes import Solid, component_points
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robots.arm import ArmRobot, Part
-from oirrt3d.validity import CheckerBase, CheckerSpecs, CheckStats, counted_distance
 
 ADVANCEMENTS = ("pose", "joint-sums")
 """How a shape's motion along the rest of a segment is bounded (see :class:`ArmChecker`)."""
@@ -152,7 +152,7 @@ class _Queries:
         self.distance_result = fcl.DistanceResult(-math.inf)
 
 
-class ArmChecker(CheckerBase):
+class ArmChecker(BodyChecker):
     """State, segment and distance queries for an :class:`~oirrt3d.robots.arm.ArmRobot` among
     obstacles, with python-fcl (the :class:`~oirrt3d.validity.Checker` of a URDF scene).
 
@@ -193,24 +193,16 @@ class ArmChecker(CheckerBase):
         *,
         world: ArmWorld | None = None,
     ) -> None:
-        from oirrt3d.collision.checker import MOTION_MODES
-
-        if motion not in MOTION_MODES:
-            raise ValueError(f"motion: expected one of {MOTION_MODES}, got {motion!r}")
         if advancement not in ADVANCEMENTS:
             raise ValueError(f"advancement: expected one of {ADVANCEMENTS}, got {advancement!r}")
         self.advancement = advancement
-        self.robot, self.space = robot, robot.space
+        self.robot = robot
         self.world = world if world is not None else ArmWorld.build(robot, obstacles)
         self.obstacles = self.world.obstacle_list
-        self.motion = motion
-        self.resolution = float(resolution) if resolution else 0.005 * self.space.extent
-        self.contact_tolerance = float(contact_tolerance) if contact_tolerance else 1e-4 * self.world.extent()
-        self._options = (motion, resolution, contact_tolerance, advancement)
-        self.stats = CheckStats()
-        self.specs = CheckerSpecs(
-            certified_motions=motion == "certified", batched_motions=False, clearance=True, clearance_gradient=True
-        )
+        self._clone_args = (robot, self.obstacles, motion, resolution, contact_tolerance, advancement)
+        self._setup(robot.space, motion, resolution, contact_tolerance, self.world.extent())
+        self._declare(batched=False)
+        self._free_many = self._free_rows
         self._q = _Queries(self.world)
         self._stamps, self._version = [-1] * len(robot.parts), 0
         self._hull_stamps = [-1] * len(robot.parts)
@@ -230,10 +222,6 @@ class ArmChecker(CheckerBase):
         self._moving = [i for i in range(len(robot.parts)) if robot.motion[i].any()]
         self._lower, self._upper = self.space.lower.tolist(), self.space.upper.tolist()
         self._margin = self.world.obstacles.margin
-
-    def clone(self) -> ArmChecker:
-        """A checker over the same (shared, read-only) world with its own FCL objects and counters."""
-        return ArmChecker(self.robot, self.obstacles, *self._options, world=self.world)
 
     # ------------------------------------------------------------------ placing
     def _place(self, q: np.ndarray) -> np.ndarray:
@@ -333,16 +321,10 @@ class ArmChecker(CheckerBase):
                 return True
         return False
 
-    def is_valid(self, q: np.ndarray) -> bool:
-        """True when ``q`` is inside the joint limits and the robot there touches nothing."""
-        t0 = time.perf_counter()
-        self.stats.state_checks += 1
-        try:
-            return self._in_bounds(q) and not self._touching(self._place(q), first_only=True)
-        finally:
-            self.stats.check_time += time.perf_counter() - t0
+    def _collides(self, q: np.ndarray) -> bool:
+        return bool(self._touching(self._place(q), first_only=True))
 
-    def touching(self, q: np.ndarray) -> list[str]:
+    def explain(self, q: np.ndarray) -> list[str]:
         """What touches at ``q``, in words: ``"panda_hand touches obstacles[2]"``, ``"panda_link7
         touches panda_link2"`` (empty when ``q`` is free; limits are not looked at).
         """
@@ -357,26 +339,22 @@ class ArmChecker(CheckerBase):
         return list(dict.fromkeys(out))
 
     # ------------------------------------------------------------------ segments
-    def check_motion(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """True only when every state on the segment ``a -> b`` is valid (certified mode)."""
-        t0 = time.perf_counter()
-        self.stats.motion_checks += 1
-        try:
-            if not (self._in_bounds(a) and self._in_bounds(b)):
+    def _free(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Is the segment ``a -> b`` (both ends inside the limits) free: the ends, then the
+        probes, then conservative advancement (certified), or states ``resolution`` apart
+        (discrete)?
+        """
+        if self._touching(self._place(b), True) or self._touching(self._place(a), True):
+            return False  # the parts are left placed at a: advancement starts there
+        if self.motion == "discrete":
+            return self._discrete(a, b)
+        # most blocked segments are blocked at one of these: a state check there costs far
+        # less than advancing to the contact
+        for s in PROBES:
+            if self._touching(self._place(self.space.interpolate(a, b, s)), True):
                 return False
-            if self._touching(self._place(b), True) or self._touching(self._place(a), True):
-                return False  # the parts are left placed at a: advancement starts there
-            if self.motion == "discrete":
-                return self._discrete(a, b)
-            # most blocked segments are blocked at one of these: a state check there costs far
-            # less than advancing to the contact
-            for s in PROBES:
-                if self._touching(self._place(self.space.interpolate(a, b, s)), True):
-                    return False
-            self._place(a)
-            return self._advance(a, b)
-        finally:
-            self.stats.check_time += time.perf_counter() - t0
+        self._place(a)
+        return self._advance(a, b)
 
     def _discrete(self, a: np.ndarray, b: np.ndarray) -> bool:
         steps = max(1, math.ceil(self.space.distance(a, b) / self.resolution))
@@ -511,53 +489,41 @@ class ArmChecker(CheckerBase):
                     best = (d, i, np.array(res.nearest_points[0]), j, np.array(res.nearest_points[1]), -1)
         return best
 
-    def clearance(self, q: np.ndarray) -> float:
+    def _clearance(self, q: np.ndarray) -> float:
         """Distance from the robot at ``q`` to the nearest obstacle or self-collision pair (0 in
         collision, inf with neither).
         """
+        if not self._in_bounds(q):
+            return 0.0
+        best = self._closest(q)
+        if best is None:
+            return 0.0 if self._touching(self._place(q), True) else math.inf
+        return max(float(best[0]), 0.0)
 
-        def query(q: np.ndarray) -> float:
-            if not self._in_bounds(q):
-                return 0.0
-            best = self._closest(q)
-            if best is None:
-                return 0.0 if self._touching(self._place(q), True) else math.inf
-            return max(float(best[0]), 0.0)
-
-        return counted_distance(self.stats, query, q)
-
-    def nearest(self, q: np.ndarray) -> Contact | None:
+    def _nearest(self, q: np.ndarray) -> Contact | None:
         """Closest points between the robot and the obstacles at a collision-free ``q`` (world
         frame; None in collision or without obstacles).
         """
+        best = self._closest(q, with_self=False)
+        if best is None:
+            return None
+        d, _, p, _, o, k = best
+        n = p - o
+        return Contact(float(d), p, o, n / max(float(np.linalg.norm(n)), 1e-300), k)
 
-        def query(q: np.ndarray) -> Contact | None:
-            best = self._closest(q, with_self=False)
-            if best is None:
-                return None
-            d, _, p, _, o, k = best
-            n = p - o
-            return Contact(float(d), p, o, n / max(float(np.linalg.norm(n)), 1e-300), k)
-
-        return counted_distance(self.stats, query, q)
-
-    def clearance_gradient(self, q: np.ndarray) -> tuple[float, np.ndarray] | None:
+    def _gradient(self, q: np.ndarray) -> tuple[float, np.ndarray] | None:
         """Clearance at a collision-free ``q`` and its gradient ``(n,)`` in the chart: the unit
         normal at the closest points times the Jacobian of the robot's closest point (for a
         self pair, the difference of the two points' Jacobians). None in collision.
         """
-
-        def query(q: np.ndarray) -> tuple[float, np.ndarray] | None:
-            best = self._closest(q)
-            if best is None:
-                return None
-            d, i, p, j, o, _ = best
-            n = p - o
-            n = n / max(float(np.linalg.norm(n)), 1e-300)
-            parts = self.robot.parts
-            J = self.robot.point_jacobian(q, parts[i].link, p)
-            if j >= 0:
-                J = J - self.robot.point_jacobian(q, parts[j].link, o)
-            return float(d), n @ J
-
-        return counted_distance(self.stats, query, q)
+        best = self._closest(q)
+        if best is None:
+            return None
+        d, i, p, j, o, _ = best
+        n = p - o
+        n = n / max(float(np.linalg.norm(n)), 1e-300)
+        parts = self.robot.parts
+        J = self.robot.point_jacobian(q, parts[i].link, p)
+        if j >= 0:
+            J = J - self.robot.point_jacobian(q, parts[j].link, o)
+        return float(d), n @ J

@@ -18,7 +18,6 @@ from oirrt3d.rotations import rpy_matrix
 from oirrt3d.space import wrap_angle
 from oirrt3d.tables import PROBLEM_KEYS, SPACE_KEYS, SceneError, TableReader, fmt, read_limits
 from oirrt3d.trajectory_files import Layout
-from oirrt3d.validity import Checker
 
 ROBOT_KEYS = {"shape", "urdf", "srdf", "packages", "group", "fixed", "base"}
 BASE_KEYS = {"position", "rpy", "moves"}
@@ -87,11 +86,6 @@ class ArmKind(KindBase):
     def checker(self, obstacles: list[Obstacle], **options: Any) -> WorldChecker:
         """:class:`~oirrt3d.collision.arm.ArmChecker` (``advancement`` among the options)."""
         return ArmChecker(self.robot, obstacles, **options)
-
-    def explain(self, checker: Checker, q: np.ndarray) -> str:
-        """Which links touch what."""
-        assert isinstance(checker, ArmChecker)
-        return "in collision: " + ", ".join(checker.touching(q))
 
     def frame_box(self, start: np.ndarray, goal: np.ndarray, obstacles: list[Obstacle]) -> Box:
         """The obstacles and the robot at the start and the goal."""

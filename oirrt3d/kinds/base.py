@@ -38,6 +38,10 @@ class WorldChecker(Checker, Protocol):
         """
         ...
 
+    def explain(self, q: np.ndarray) -> list[str]:
+        """What touches what at ``q``, in words (empty when nothing does)."""
+        ...
+
 
 @dataclass(frozen=True)
 class Handle:
@@ -150,7 +154,7 @@ class RobotKind(Protocol):
         """
         ...
 
-    def explain(self, checker: Checker, q: np.ndarray) -> str:
+    def explain(self, checker: WorldChecker, q: np.ndarray) -> str:
         """Why ``q``, inside the bounds, is invalid: ``"in collision"`` and what touches what."""
         ...
 
@@ -244,6 +248,11 @@ class KindBase:
     def default_planner(self) -> Recommended:
         """:func:`oirrt3d.planners.default_for` the space."""
         return default_for(self.space)
+
+    def explain(self, checker: WorldChecker, q: np.ndarray) -> str:
+        """``"in collision"`` and what the checker says touches what."""
+        what = checker.explain(q)
+        return "in collision" + (": " + ", ".join(what) if what else "")
 
     def summary_lines(self) -> list[str]:
         """None."""

@@ -29,7 +29,6 @@ from oirrt3d.robot import SHAPES, Robot
 from oirrt3d.space import wrap_angle
 from oirrt3d.tables import PROBLEM_KEYS, TableReader, fmt, read_limits
 from oirrt3d.trajectory_files import Layout
-from oirrt3d.validity import Checker
 
 CAR_DOFS = ("dubins", "reeds-shepp")
 ROBOT_KEYS = RIGID_KEYS | {"turning_radius"}
@@ -139,10 +138,6 @@ class CarKind(KindBase):
         and :meth:`CarRobot.motion_bound`).
         """
         return FCLChecker(self.space, self.robot, obstacles, **options)
-
-    def explain(self, checker: Checker, q: np.ndarray) -> str:
-        """``"in collision"``."""
-        return "in collision"
 
     def trace(self, path: np.ndarray) -> np.ndarray:
         """The frame's origin along each segment's curve, a point every tenth of the turning

@@ -18,7 +18,6 @@ from oirrt3d.rotations import rpy_quaternion, to_xyzw
 from oirrt3d.space import MAX_BOUND, StateSpace, normalise_quaternion, wrap_angle
 from oirrt3d.tables import PROBLEM_KEYS, SPACE_KEYS, TableReader, fmt, load_mesh, read_limits
 from oirrt3d.trajectory_files import Layout
-from oirrt3d.validity import Checker
 
 ROBOT_KEYS = {"shape", "radius", "mesh", "dofs", "z", "solid"}
 
@@ -123,10 +122,6 @@ class RigidKind(KindBase):
     def checker(self, obstacles: list[Obstacle], **options: Any) -> WorldChecker:
         """:class:`~oirrt3d.collision.FCLChecker`."""
         return FCLChecker(self.space, self.robot, obstacles, **options)
-
-    def explain(self, checker: Checker, q: np.ndarray) -> str:
-        """``"in collision"``."""
-        return "in collision"
 
     def frame_box(self, start: np.ndarray, goal: np.ndarray, obstacles: list[Obstacle]) -> Box:
         """The position bounds; on the plane, as high and low as the obstacles."""
