@@ -370,3 +370,35 @@ def test_property_valid_never_longer_same_endpoints(random_scenes, world, name, 
     kw = {"max_attempts": 60} if name == "shortcut" else {}
     result = optimise(scene, noisy, name, seed=seed, **kw)
     check(scene.problem, noisy, result)
+
+
+def test_each_optimisers_options_are_a_checked_frozen_dataclass():
+    import dataclasses
+    import inspect
+
+    from oirrt3d.optimisers import OPTIONS, gradient, options_for, shortcut, wrap
+
+    # the dataclasses' defaults are the functions' own, so a run without options is the same
+    for name, function in (("shortcut", shortcut), ("wrapping", wrap), ("gradient", gradient)):
+        defaults = {p.name: p.default for p in inspect.signature(function).parameters.values()}
+        for field in dataclasses.fields(OPTIONS[name]):
+            if field.name in defaults:
+                assert defaults[field.name] == field.default, (name, field.name)
+    settings = options_for("gradient", {"alpha_init": 0.1, "constraints": "equality"})
+    assert (settings.alpha_init, settings.constraints, settings.max_iterations) == (0.1, "equality", 200)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        settings.eps = 1.0  # type: ignore[misc]
+    for name, options, message in (
+        ("wrapping", {"max_passes": 0}, "max_passes: expected a positive whole number"),
+        ("wrapping", {"rel_tol": -1.0}, "rel_tol: expected a positive number"),
+        ("wrapping", {"prune_first": "yes"}, "prune_first: expected True or False"),
+        ("shortcut", {"max_checks": 2.5}, "max_checks: expected a positive whole number"),
+        ("shortcut", {"budget_scale": 0}, "budget_scale: expected a positive number"),
+        ("shortcut", {"budget_scale": 2.0, "max_checks": 10}, "budget_scale: scales the regressed budget"),
+        ("gradient", {"alpha_init": 1.5}, r"alpha_init: expected a number in \(0, 1\)"),
+        ("gradient", {"waypoints": 2}, "waypoints: expected a whole number of at least 3"),
+        ("pruning", {"eps": 1.0}, "eps: not an option of the pruning optimiser"),
+        ("sorting", {}, "optimiser: expected one of"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            options_for(name, options)

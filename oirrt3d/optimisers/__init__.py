@@ -12,12 +12,22 @@ gradient GB    constrained Newton steps (Campana et al. 2016)
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from typing import Any
 
 import numpy as np
 
 from oirrt3d.optimisers.base import OptimiseResult, PathListener
-from oirrt3d.optimisers.gradient import check_waypoints, gradient
+from oirrt3d.optimisers.gradient import gradient
+from oirrt3d.optimisers.options import (
+    OPTIONS,
+    GradientOptions,
+    PruningOptions,
+    ShortcutOptions,
+    WrappingOptions,
+    options_for,
+)
 from oirrt3d.optimisers.pruning import prune
 from oirrt3d.optimisers.shortcut import shortcut
 from oirrt3d.optimisers.shortcut_budget import ShortcutModel, load_model, seconds_per_check
@@ -26,31 +36,6 @@ from oirrt3d.problem import Problem, as_problem
 
 OPTIMISERS = {"pruning": "PP", "shortcut": "RS", "wrapping": "WP", "gradient": "GB"}
 """Optimiser names and the short names used in planner names (``RS OIB-RRT``)."""
-
-_OPTIONS = {
-    "pruning": set(),
-    "shortcut": {"time_budget", "max_attempts", "max_checks", "resolution", "budget_scale"},
-    "wrapping": {"tolerance", "rel_tol", "max_passes", "prune_first"},
-    "gradient": {"alpha_init", "eps", "max_iterations", "bisections", "constraints", "waypoints"},
-}
-
-
-def _check(name: str, options: dict) -> None:
-    if name not in OPTIMISERS:
-        raise ValueError(f"optimiser: expected one of {', '.join(OPTIMISERS)}, got {name!r}")
-    unknown = sorted(set(options) - _OPTIONS[name])
-    if unknown:
-        allowed = ", ".join(sorted(_OPTIONS[name])) or "none"
-        raise ValueError(f"{unknown[0]}: not an option of the {name} optimiser (options: {allowed})")
-    scale = options.get("budget_scale", 1.0)
-    if isinstance(scale, bool) or not isinstance(scale, int | float) or not (0 < scale < math.inf):
-        raise ValueError(f"budget_scale: expected a positive number, got {scale!r}")
-    budgets = sorted({"time_budget", "max_attempts", "max_checks"} & set(options))
-    if budgets and scale != 1.0:
-        raise ValueError(f"budget_scale: scales the regressed budget, so not with {budgets[0]}")
-    if not isinstance(options.get("prune_first", False), bool):
-        raise ValueError(f"prune_first: expected True or False, got {options['prune_first']!r}")
-    check_waypoints(options.get("waypoints"))
 
 
 def optimise(
@@ -86,31 +71,49 @@ def optimise(
         The optimiser's own options (see each function). The random shortcut also takes
         ``budget_scale``: a factor on the model's budget (default 1), for ablations.
     """
-    problem = as_problem(scene_or_problem)
-    _check(optimiser, options)
-    if optimiser == "pruning":
+    return run_optimiser(as_problem(scene_or_problem), path, optimiser, options_for(optimiser, options), seed,
+                         deadline, model, listener)  # fmt: skip
+
+
+def run_optimiser(
+    problem: Problem,
+    path,
+    optimiser: str,
+    settings: Any,
+    seed: int | np.random.Generator | None = None,
+    deadline: float = math.inf,
+    model: ShortcutModel | None = None,
+    listener: PathListener | None = None,
+) -> OptimiseResult:
+    """:func:`optimise` with the optimiser's options already checked (``settings``: one of
+    :data:`~oirrt3d.optimisers.options.OPTIONS`' classes, built by
+    :func:`~oirrt3d.optimisers.options.options_for`).
+    """
+    if isinstance(settings, PruningOptions):
         return prune(problem, path, deadline, listener)
-    if optimiser == "wrapping":
-        return wrap(problem, path, deadline, listener=listener, **options)
-    if optimiser == "gradient":
-        return gradient(problem, path, deadline, listener=listener, **options)
+    if isinstance(settings, WrappingOptions):
+        return wrap(problem, path, deadline, listener=listener, **dataclasses.asdict(settings))
+    if isinstance(settings, GradientOptions):
+        return gradient(problem, path, deadline, listener=listener, **dataclasses.asdict(settings))
+    assert isinstance(settings, ShortcutOptions), optimiser
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-    scale = options.pop("budget_scale", 1.0)
-    if not ({"time_budget", "max_attempts", "max_checks"} & set(options)):
+    budget = {k: getattr(settings, k) for k in ("time_budget", "max_attempts", "max_checks")}
+    if not settings.budgets:
         model = model or load_model()
         arr = np.asarray(path, dtype=float)
         if deadline == math.inf:
-            options["max_checks"] = max(1, round(scale * model.check_budget(problem, arr)))
+            budget["max_checks"] = max(1, round(settings.budget_scale * model.check_budget(problem, arr)))
         else:
-            options["time_budget"] = scale * model.time_budget(problem, arr, seconds_per_check(problem))
-    return shortcut(problem, path, rng, deadline, listener=listener, **options)
+            budget["time_budget"] = settings.budget_scale * model.time_budget(problem, arr, seconds_per_check(problem))
+    return shortcut(problem, path, rng, deadline, resolution=settings.resolution, listener=listener, **budget)
 
 
 class PathOptimiser:
     """The hook a planner calls on each new or better path (the optimised informed framework)."""
 
     def __init__(self, problem: Problem, name: str, **options) -> None:
-        _check(name, options)
+        self.settings = options_for(name, options)
+        """The optimiser's options, checked (a frozen dataclass of every option)."""
         self.problem, self.name, self.options = problem, name, options
         self.short = OPTIMISERS[name]
         self.model = load_model() if name == "shortcut" else None
@@ -119,11 +122,18 @@ class PathOptimiser:
         self, path: np.ndarray, deadline: float, rng: np.random.Generator, listener: PathListener | None = None
     ) -> OptimiseResult:
         """Optimise ``path`` until ``deadline`` (see :func:`optimise`)."""
-        return optimise(self.problem, path, self.name, rng, deadline, self.model, listener, **self.options)
+        return run_optimiser(self.problem, path, self.name, self.settings, rng, deadline, self.model, listener)
 
 
 __all__ = [
     "OPTIMISERS",
+    "OPTIONS",
+    "GradientOptions",
+    "PruningOptions",
+    "ShortcutOptions",
+    "WrappingOptions",
+    "options_for",
+    "run_optimiser",
     "OptimiseResult",
     "PathListener",
     "PathOptimiser",
