@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from oirrt3d.planners.batched_targets import TargetStream
-from oirrt3d.planners.first_path import FirstTreeOptions, TwoTrees
+from oirrt3d.planners.first_path import FirstPathOptions, TwoTrees
 from oirrt3d.planners.targets import ReferenceTargets, SampleBatches, Targets
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
@@ -62,6 +62,37 @@ ProgressCallback = Callable[[Progress], None]
 def new_seed() -> int:
     """A seed drawn from the operating system's entropy (what a run without one uses)."""
     return secrets.randbelow(2**31)
+
+
+@dataclass(frozen=True)
+class TreeOptions(FirstPathOptions):
+    """What both planners' trees take, after the first path's options; None means derived from
+    the problem.
+
+    Attributes
+    ----------
+    step_size : float or None
+        Longest edge (weighted distance); default 10 % of the bounds' weighted diagonal.
+    goal_bias : float
+        Probability of sampling the goal.
+    batched_targets : bool
+        Compute the iterations' targets in batches (:mod:`oirrt3d.planners.batched_targets`,
+        default) rather than one by one (:class:`~oirrt3d.planners.targets.ReferenceTargets`, the
+        plain iteration): the same run, iteration for iteration, only faster.
+    """
+
+    step_size: float | None = None
+    goal_bias: float = 0.05
+    batched_targets: bool = True
+
+    def __post_init__(self) -> None:
+        if self.step_size is not None and not (self.step_size > 0 and math.isfinite(self.step_size)):
+            raise ValueError(f"step_size: expected a positive number, got {self.step_size!r}")
+        if not 0.0 <= self.goal_bias < 1.0:
+            raise ValueError(f"goal_bias: expected a number in [0, 1), got {self.goal_bias!r}")
+        if not isinstance(self.batched_targets, bool):
+            raise ValueError(f"batched_targets: expected true or false, got {self.batched_targets!r}")
+        super().__post_init__()
 
 
 def default_step(problem: Problem) -> float:
@@ -369,7 +400,7 @@ class Planner:
 
     # ------------------------------------------------------------------ RRT-Connect's first path
 
-    def _connect(self, options: FirstTreeOptions) -> np.ndarray | None:
+    def _connect(self, options: FirstPathOptions) -> np.ndarray | None:
         """RRT-Connect's first path (:class:`~oirrt3d.planners.first_path.TwoTrees`), offered as
         a solution and returned; None when the run ended first. The start tree becomes
         ``self.tree``.

@@ -12,6 +12,7 @@ which the start tree is shown and the path offered.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any, Protocol, cast
 
 import numpy as np
@@ -27,36 +28,46 @@ FIRST_TREES = ("rrt", "connect", "lazy-connect")
 LAZY_PROBES = (1.0, 0.5, 0.25, 0.75)
 
 
-class FirstTreeOptions(Protocol):
-    """What :class:`TwoTrees` reads of a planner's options (both planners' have them)."""
+@dataclass(frozen=True)
+class FirstPathOptions:
+    """How a planner finds its first path: the options every planner's options class takes
+    first (its ``first_*`` fields), checked when built (:func:`check_first_tree_options`).
 
-    @property
-    def first_tree(self) -> str:
-        """One of :data:`FIRST_TREES`."""
-        ...
+    Attributes
+    ----------
+    first_tree : {"rrt", "connect", "lazy-connect"}
+        The paper's one tree (``"rrt"``, default) or RRT-Connect's two trees (``"connect"``);
+        ``"lazy-connect"`` grows them on state checks along each new segment and motion-checks a
+        segment only when its end node is to grow a child or the segment is on a path between
+        the trees, removing the nodes below any that fails.
+    first_sampler : {None, "gaussian", "bridge", "obstacle"}
+        With the two trees: half of their targets from this valid-state sampler, which favours
+        narrow passages (:mod:`oirrt3d.valid_states`); None (default): all uniform.
+    first_greedy_after : int or None
+        With the two trees: from this iteration on, the tree whose turn it is grows toward its
+        target until it reaches it or is blocked, not one step (Kuffner & LaValle's
+        RRT-ConCon), in steps of ``first_greedy_step`` times the step size; None (default):
+        never (their RRT-ExtCon, OMPL's RRTConnect).
+    first_greedy_step : float
+        The greedy phase's step as a multiple of the planner's, in ``(0, 1]`` (default 0.5).
+    first_lazy_depth : int
+        With ``first_tree="lazy-connect"``: how many uncertified segments may end a node's path
+        from the root before the node grows a child and has them certified first (default 1:
+        every node is certified before it grows). Deeper certifies fewer of the segments that
+        never join a path; a segment that fails then loses more nodes with it.
+    """
 
-    @property
-    def first_sampler(self) -> str | None:
-        """A valid-state sampler for half the targets, or None."""
-        ...
+    first_tree: str = "rrt"
+    first_sampler: str | None = None
+    first_greedy_after: int | None = None
+    first_greedy_step: float = 0.5
+    first_lazy_depth: int = 1
 
-    @property
-    def first_greedy_after(self) -> int | None:
-        """The iteration the greedy phase starts at, or None."""
-        ...
-
-    @property
-    def first_greedy_step(self) -> float:
-        """The greedy phase's step as a multiple of the planner's."""
-        ...
-
-    @property
-    def first_lazy_depth(self) -> int:
-        """How many uncertified segments may end a node's root path before it grows a child."""
-        ...
+    def __post_init__(self) -> None:
+        check_first_tree_options(self)
 
 
-def check_first_tree_options(options: FirstTreeOptions) -> None:
+def check_first_tree_options(options: FirstPathOptions) -> None:
     """Refuse first-tree options a planner cannot run: a ``first_tree`` that is not in
     :data:`FIRST_TREES`, a ``first_sampler`` that is no
     :data:`~oirrt3d.valid_states.VALID_STATE_SAMPLERS` kind, a ``first_greedy_after`` that is
@@ -122,7 +133,7 @@ class Host(Protocol):
 class TwoTrees:
     """RRT-Connect's first path for ``host`` with ``options`` (see :meth:`grow`)."""
 
-    def __init__(self, host: Host, options: FirstTreeOptions) -> None:
+    def __init__(self, host: Host, options: FirstPathOptions) -> None:
         self.host, self.options = host, options
         self.problem, self.space, self.checker = host.problem, host.space, host.checker
 

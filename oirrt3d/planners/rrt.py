@@ -31,8 +31,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from oirrt3d.planners.base import Planner, default_step
-from oirrt3d.planners.first_path import check_first_tree_options
+from oirrt3d.planners.base import Planner, TreeOptions, default_step
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 
@@ -43,17 +42,15 @@ _PASS_MAX = 256
 
 
 @dataclass(frozen=True)
-class InformedRRTOptions:
-    """Options of IB-RRT and IKN-RRT; None means derived from the problem.
+class InformedRRTOptions(TreeOptions):
+    """Options of IB-RRT and IKN-RRT: the first path's and the trees' (:class:`~oirrt3d.planners.base.TreeOptions`,
+    :class:`~oirrt3d.planners.first_path.FirstPathOptions`), then these; None means derived from
+    the problem.
 
     Attributes
     ----------
     k : int
         Neighbours considered as parents: 1 is IB-RRT, more is IKN-RRT (default 10 there).
-    step_size : float or None
-        Longest edge (weighted distance); default 10 % of the bounds' weighted diagonal.
-    goal_bias : float
-        Probability of sampling the goal.
     tree_iterations : int or None
         Iterations a tree may go without improving the solution; default
         ``tree_iterations_factor`` times the iterations the first path needed, and at least 500.
@@ -67,61 +64,24 @@ class InformedRRTOptions:
     restart_on_improvement : bool
         Start a new tree as soon as a tree improves the solution (default True); False follows
         Alg. 3 literally and grows the same tree until its limit.
-    first_tree : {"rrt", "connect", "lazy-connect"}
-        How the first path is found: the paper's tree (``"rrt"``, default) or RRT-Connect's two
-        trees (``"connect"``). ``"lazy-connect"`` grows them on state checks along each new
-        segment and motion-checks a segment only when its end node is to grow a child or the
-        segment is on a path between the trees, removing the nodes below any that fails.
-    first_sampler : {None, "gaussian", "bridge", "obstacle"}
-        With RRT-Connect's first trees: half of RRT-Connect's targets from this valid-state
-        sampler, which favours narrow passages (:mod:`oirrt3d.valid_states`); None (default):
-        all uniform.
-    first_greedy_after : int or None
-        With RRT-Connect's first trees: from this iteration on, the tree whose turn it is grows
-        toward its target until it reaches it or is blocked, not one step (Kuffner & LaValle's
-        RRT-ConCon), in steps of ``first_greedy_step`` times ``step_size``; None (default):
-        never (their RRT-ExtCon, OMPL's RRTConnect).
-    first_greedy_step : float
-        The greedy phase's step as a multiple of ``step_size``, in ``(0, 1]`` (default 0.5).
-    first_lazy_depth : int
-        With ``first_tree="lazy-connect"``: how many uncertified segments may end a node's path
-        from the root before the node grows a child and has them certified first (default 1:
-        every node is certified before it grows). Deeper certifies fewer of the segments that
-        never join a path; a segment that fails then loses more nodes with it. The other first
-        trees check every segment as it grows and do not read it.
     informed_cost : {"optimised", "planner"}
         With a path optimiser, whose cost bounds the informed set and the trees: the best
         optimised path's (``"optimised"``, the paper's framework, default) or the planner's own
         best path's (``"planner"``), so that each tree path shorter than the planner's best is
         optimised and the shortest optimised path is kept. The same without an optimiser.
-    batched_targets : bool
-        Compute the iterations' targets in batches (:mod:`oirrt3d.planners.batched_targets`,
-        default) rather than one by one (:class:`~oirrt3d.planners.targets.ReferenceTargets`, the
-        plain iteration): the same run, iteration for iteration, only faster.
     """
 
     k: int = 1
-    step_size: float | None = None
-    goal_bias: float = 0.05
     tree_iterations: int | None = None
     tree_iterations_factor: float = 2.0
     max_time_per_tree: float | None = None
     restart_on_improvement: bool = True
-    first_tree: str = "rrt"
-    first_sampler: str | None = None
-    first_greedy_after: int | None = None
-    first_greedy_step: float = 0.5
-    first_lazy_depth: int = 1
     informed_cost: str = "optimised"
-    batched_targets: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.k, int) or self.k < 1:
             raise ValueError(f"k: expected an integer >= 1, got {self.k!r}")
-        if self.step_size is not None and not (self.step_size > 0 and math.isfinite(self.step_size)):
-            raise ValueError(f"step_size: expected a positive number, got {self.step_size!r}")
-        if not 0.0 <= self.goal_bias < 1.0:
-            raise ValueError(f"goal_bias: expected a number in [0, 1), got {self.goal_bias!r}")
+        super().__post_init__()
         if self.tree_iterations is not None and (not isinstance(self.tree_iterations, int) or self.tree_iterations < 1):
             raise ValueError(f"tree_iterations: expected a positive integer, got {self.tree_iterations!r}")
         factor = self.tree_iterations_factor
@@ -129,11 +89,8 @@ class InformedRRTOptions:
             raise ValueError(f"tree_iterations_factor: expected a positive number, got {factor!r}")
         if self.max_time_per_tree is not None and not self.max_time_per_tree > 0:
             raise ValueError(f"max_time_per_tree: expected a positive number, got {self.max_time_per_tree!r}")
-        check_first_tree_options(self)
         if self.informed_cost not in INFORMED_COSTS:
             raise ValueError(f"informed_cost: expected one of {INFORMED_COSTS}, got {self.informed_cost!r}")
-        if not isinstance(self.batched_targets, bool):
-            raise ValueError(f"batched_targets: expected true or false, got {self.batched_targets!r}")
 
 
 class InformedRRT(Planner):

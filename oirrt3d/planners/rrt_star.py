@@ -27,68 +27,39 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from oirrt3d.planners.base import Planner, default_step
-from oirrt3d.planners.first_path import check_first_tree_options
+from oirrt3d.planners.base import Planner, TreeOptions, default_step
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 from oirrt3d.sampling import unit_ball_volume
 
 
 @dataclass(frozen=True)
-class InformedRRTStarOptions:
-    """Options of I-RRT*; None means derived from the problem.
+class InformedRRTStarOptions(TreeOptions):
+    """Options of I-RRT*: the first path's and the trees' (:class:`~oirrt3d.planners.base.TreeOptions`,
+    :class:`~oirrt3d.planners.first_path.FirstPathOptions`: with RRT-Connect's two trees their
+    path seeds the one tree), then these.
 
     Attributes
     ----------
-    step_size : float or None
-        Longest edge; default 10 % of the bounds' weighted diagonal.
-    goal_bias : float
     rewire_factor : float
         Multiplies the neighbourhood constant (1.1 as in OMPL).
     neighbourhood : {"radius", "k-nearest"}
     prune_threshold : float
         Prune when the best cost fell by this fraction since the last prune (0.05 as in OMPL).
-    batched_targets : bool
-        Targets in batches (default) or the plain iteration; the same run either way (see
-        :class:`~oirrt3d.planners.rrt.InformedRRTOptions`).
-    first_tree : {"rrt", "connect", "lazy-connect"}
-        How the first path is found: by the one tree (``"rrt"``, the paper's, default) or by
-        RRT-Connect's two trees (``"connect"``; ``"lazy-connect"`` motion-checks a segment
-        only once something grows from it or it is on a path between them), whose path then
-        seeds the one tree.
-    first_sampler : {None, "gaussian", "bridge", "obstacle"}
-    first_greedy_after : int or None
-    first_greedy_step : float
-    first_lazy_depth : int
-        As :class:`~oirrt3d.planners.rrt.InformedRRTOptions`'s.
     """
 
-    step_size: float | None = None
-    goal_bias: float = 0.05
     rewire_factor: float = 1.1
     neighbourhood: str = "radius"
     prune_threshold: float = 0.05
-    batched_targets: bool = True
-    first_tree: str = "rrt"
-    first_sampler: str | None = None
-    first_greedy_after: int | None = None
-    first_greedy_step: float = 0.5
-    first_lazy_depth: int = 1
 
     def __post_init__(self) -> None:
-        if self.step_size is not None and not (self.step_size > 0 and math.isfinite(self.step_size)):
-            raise ValueError(f"step_size: expected a positive number, got {self.step_size!r}")
-        if not 0.0 <= self.goal_bias < 1.0:
-            raise ValueError(f"goal_bias: expected a number in [0, 1), got {self.goal_bias!r}")
+        super().__post_init__()
         if not self.rewire_factor > 0:
             raise ValueError(f"rewire_factor: expected a positive number, got {self.rewire_factor!r}")
         if self.neighbourhood not in ("radius", "k-nearest"):
             raise ValueError(f"neighbourhood: expected 'radius' or 'k-nearest', got {self.neighbourhood!r}")
         if not 0.0 <= self.prune_threshold < 1.0:
             raise ValueError(f"prune_threshold: expected a number in [0, 1), got {self.prune_threshold!r}")
-        if not isinstance(self.batched_targets, bool):
-            raise ValueError(f"batched_targets: expected true or false, got {self.batched_targets!r}")
-        check_first_tree_options(self)
 
 
 class InformedRRTStar(Planner):
