@@ -34,7 +34,7 @@ import numpy as np
 from oirrt3d.collision.body import BodyChecker
 from oirrt3d.collision.distance import Contact
 from oirrt3d.collision.motion import PROBES
-from oirrt3d.collision.world import Obstacles, SolidObstacles, bvh
+from oirrt3d.collision.world import ObstacleWorld, shape_geometry
 from oirrt3d.meshes import Solid, component_points
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robots.arm import ArmRobot, Part
@@ -62,25 +62,17 @@ def part_geometry(part: Part) -> fcl.CollisionGeometry:
     local z, as FCL's do).
     """
     g = part.geometry
-    if g.kind == "box":
-        return fcl.Box(*g.size)
-    if g.kind == "sphere":
-        return fcl.Sphere(g.size[0])
-    if g.kind == "cylinder":
-        return fcl.Cylinder(g.size[0], g.size[1])
-    return bvh(g.mesh.vertices, g.mesh.faces)
+    return shape_geometry(g.kind, g.size, g.mesh)
 
 
 @dataclass(frozen=True, eq=False)
-class ArmWorld:
-    """An arm among obstacles, in FCL: built once, read-only, shared by every clone of a checker.
+class ArmWorld(ObstacleWorld):
+    """An arm among obstacles, in FCL (:class:`~oirrt3d.collision.world.ObstacleWorld` and the
+    arm's parts).
 
     Attributes
     ----------
     robot : ArmRobot
-    obstacle_list : list of Obstacle
-    obstacles : Obstacles
-    solids : SolidObstacles
     geometries, hulls : list of fcl.CollisionGeometry
         One per part: its exact geometry, and its convex hull (:func:`hull_geometry`).
     obstacle_hulls : list of fcl.CollisionObject
@@ -96,9 +88,6 @@ class ArmWorld:
     """
 
     robot: ArmRobot
-    obstacle_list: list[Obstacle]
-    obstacles: Obstacles
-    solids: SolidObstacles
     geometries: list
     hulls: list
     obstacle_hulls: list
@@ -109,7 +98,8 @@ class ArmWorld:
     @classmethod
     def build(cls, robot: ArmRobot, obstacles: list[Obstacle]) -> ArmWorld:
         """The FCL geometry and inside-test data of ``robot`` among ``obstacles``."""
-        fcl_obstacles = Obstacles(obstacles)
+        shared = ObstacleWorld.fields_for(obstacles)
+        fcl_obstacles = shared["obstacles"]
         geometries = [part_geometry(p) for p in robot.parts]
         hulls = [hull_geometry(p) for p in robot.parts]
         obstacle_hulls = [
@@ -126,9 +116,8 @@ class ArmWorld:
         for o, box in zip(obstacles, fcl_obstacles.boxes, strict=True):
             if np.all(box[3:] - box[:3] <= widest):
                 inner.append(o.reference_points())
-        solid_obstacles = SolidObstacles(obstacles)
-        return cls(robot, list(obstacles), fcl_obstacles, solid_obstacles, geometries, hulls, obstacle_hulls, points,
-                   solids, np.vstack(inner))  # fmt: skip
+        return cls(**shared, robot=robot, geometries=geometries, hulls=hulls, obstacle_hulls=obstacle_hulls,
+                   part_points=points, part_solids=solids, inner_points=np.vstack(inner))  # fmt: skip
 
     def extent(self) -> float:
         """The diagonal of a box that holds the obstacles and everywhere the robot can reach."""

@@ -42,15 +42,23 @@ def bvh(vertices: np.ndarray, faces: np.ndarray) -> fcl.BVHModel:
     return model
 
 
+def shape_geometry(kind: str, size, mesh) -> fcl.CollisionGeometry:
+    """A shape's exact FCL geometry: a ``"box"`` (``size``: its sides), ``"sphere"`` (radius),
+    ``"cylinder"`` (radius, height; along local z, as in URDF and in FCL) as FCL's solid
+    primitives, anything else as the BVH of ``mesh`` (obstacles and a robot's parts alike).
+    """
+    if kind == "box":
+        return fcl.Box(*size)
+    if kind == "sphere":
+        return fcl.Sphere(size[0])
+    if kind == "cylinder":
+        return fcl.Cylinder(size[0], size[1])
+    return bvh(mesh.vertices, mesh.faces)
+
+
 def fcl_geometry(ob: Obstacle) -> fcl.CollisionGeometry:
     """The obstacle's exact FCL geometry (primitives as FCL's solid primitives)."""
-    if ob.kind == "box":
-        return fcl.Box(*ob.size)
-    if ob.kind == "sphere":
-        return fcl.Sphere(ob.size[0])
-    if ob.kind == "cylinder":
-        return fcl.Cylinder(ob.size[0], ob.size[1])
-    return bvh(ob.mesh.vertices, ob.mesh.faces)
+    return shape_geometry(ob.kind, ob.size, ob.mesh)
 
 
 def world_box(ob: Obstacle) -> list[float]:
@@ -288,22 +296,44 @@ class RobotBody:
 
 
 @dataclass(frozen=True, eq=False)
-class CollisionWorld:
-    """A robot among obstacles, in FCL: built once, read-only, shared by every clone of a checker.
+class ObstacleWorld:
+    """The obstacles in FCL, as every robot kind's world holds them: built once, read-only,
+    shared by every clone of a checker.
+
+    Attributes
+    ----------
+    obstacle_list : list of Obstacle
+    obstacles : Obstacles
+        Their FCL objects, world boxes and broad phase.
+    solids : SolidObstacles
+        The closed mesh obstacles' inside tests.
+    """
+
+    obstacle_list: list[Obstacle]
+    obstacles: Obstacles
+    solids: SolidObstacles
+
+    @staticmethod
+    def fields_for(obstacles: list[Obstacle], direct_max: int = DIRECT_MAX) -> dict:
+        """The obstacles' fields of a world, built (``direct_max``: see :class:`Obstacles`)."""
+        return {
+            "obstacle_list": list(obstacles),
+            "obstacles": Obstacles(obstacles, direct_max),
+            "solids": SolidObstacles(obstacles),
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class CollisionWorld(ObstacleWorld):
+    """A rigid body among obstacles, in FCL (:class:`ObstacleWorld` and the body).
 
     Attributes
     ----------
     robot : Robot
-    obstacle_list : list of Obstacle
-    obstacles : Obstacles
-    solids : SolidObstacles
     body : RobotBody
     """
 
     robot: Robot
-    obstacle_list: list[Obstacle]
-    obstacles: Obstacles
-    solids: SolidObstacles
     body: RobotBody
 
     @classmethod
@@ -311,9 +341,10 @@ class CollisionWorld:
         """Build the FCL geometry and inside-test data of a robot among obstacles (``direct_max``:
         see :class:`Obstacles`).
         """
-        fcl_obstacles = Obstacles(obstacles, direct_max)
+        shared = ObstacleWorld.fields_for(obstacles, direct_max)
+        fcl_obstacles = shared["obstacles"]
         body = RobotBody(robot, obstacles, fcl_obstacles.boxes, fcl_obstacles.margin)
-        return cls(robot, list(obstacles), fcl_obstacles, SolidObstacles(obstacles), body)
+        return cls(**shared, robot=robot, body=body)
 
     @property
     def inside_tests(self) -> bool:
