@@ -32,7 +32,7 @@ def main() -> None:
             page.get_by_role("button", name="Plan", exact=True).wait_for(state="visible", timeout=120000)
             page.locator('canvas[data-engine^="three.js"]').wait_for(state="visible", timeout=120000)
             page.add_style_tag(content=".mantine-Notifications-root{display:none !important}")
-            session.planner_pick.value, session.time_limit.value = "GB OI-RRT*", "20"
+            session.controls.planner_pick.value, session.controls.time_limit.value = "GB OI-RRT*", "20"
             session.show_ellipsoid.value = True
             page.get_by_role("button", name="Plan", exact=True).click()
             time.sleep(6.0)  # mid-run

@@ -10,27 +10,22 @@ from pathlib import Path
 
 import numpy as np
 import viser
-import viser.uplot
 
 from oirrt3d.loader import load_scene, resolve_scene, scene_name, shipped_scenes
 from oirrt3d.planners import planner_names, resolve_default
-from oirrt3d.planners.options import parse_options
 from oirrt3d.results import PlanResult, result_json
 from oirrt3d.sampling import InformedSampler
 from oirrt3d.scene import Scene, SceneError
 from oirrt3d.viewer.access import AccessGuard, guarded_server, is_loopback, new_token
+from oirrt3d.viewer.controls import Controls
 from oirrt3d.viewer.drawing import COLOURS, RobotDrawing, draw_world, view_box
 from oirrt3d.viewer.ends import EndControls
 from oirrt3d.viewer.playback import PathPlayer
-from oirrt3d.viewer.run_view import RunView, ShowBoxes
+from oirrt3d.viewer.run_view import RunView
 from oirrt3d.viewer.session import (
     PlanningJob,
     SceneRoot,
-    read_number,
 )
-
-MAX_SECONDS = 3600.0
-"""The longest time limit the page takes."""
 
 DEFAULT_LABEL = "Default: WP OIB-RRT, planner cost"
 """The picker's first entry: the open scene's robot kind's default
@@ -103,10 +98,14 @@ class Session:
         self.progress_interval = 0.1
         """Seconds between the planning thread's progress reports (each redraws the tree)."""
         self._replan_timer: threading.Timer | None = None
-        self._build_gui()
-        show = ShowBoxes(self.show_tree, self.show_samples, self.show_ellipsoid, self.show_raw, self.show_best)
-        self.run = RunView(client.scene, self.lock, show, self.counters, self.plot)
+        self.controls = Controls(
+            client.gui, list(self._catalogue), app.initial, app.scene_root.root, list(NAMES), DEFAULT_LABEL
+        )
+        """The tab's widgets."""
+        c = self.controls
+        self.run = RunView(client.scene, self.lock, c.show, c.counters, c.plot)
         """The run shown: its result, traces and paths, and their drawing."""
+        self._wire()
 
     @property
     def result(self) -> PlanResult | None:
@@ -129,64 +128,20 @@ class Session:
         return self.run.nodes
 
     # ----------------------------------------------------------------- GUI
-    def _build_gui(self) -> None:
-        gui = self.client.gui
-        with gui.add_folder("Scene"):
-            self.scene_pick = gui.add_dropdown("Scene", list(self._catalogue), initial_value=self.app.initial)
-            self.scene_file = gui.add_text(
-                "Or a file", "", hint=f"a scene file under {self.app.scene_root.root} (relative to it), or a name"
-            )
-            open_button = gui.add_button("Open scene")
-        with gui.add_folder("Planner"):
-            self.planner_pick = gui.add_dropdown("Planner", list(NAMES), initial_value=DEFAULT_LABEL)
-            self.planner_options = gui.add_text(
-                "Planner options", "", hint="KEY=VALUE, comma-separated, e.g. informed_cost=planner (docs/planners.md)"
-            )
-            self.optimiser_options = gui.add_text(
-                "Optimiser options", "", hint="KEY=VALUE, comma-separated, e.g. alpha_init=0.1 (docs/optimisers.md)"
-            )
-            self.time_limit = gui.add_text("Time limit (s)", "10", hint=f"seconds, above 0 and at most {MAX_SECONDS:g}")
-            self.iterations = gui.add_text(
-                "Iterations", "", hint="empty: until the time limit; N: at most N (with the seed, the CLI's run)"
-            )
-            self.seed = gui.add_text("Seed", "0", hint="a whole number: the same seed, the same run")
-            self.plan_button = gui.add_button("Plan", color="blue")
-            self.stop_button = gui.add_button("Stop", disabled=True)
-            self.replan = gui.add_checkbox("Replan when start or goal moves", True)
-        with gui.add_folder("Show"):
-            self.show_tree = gui.add_checkbox("Tree", True)
-            self.show_samples = gui.add_checkbox("Informed samples", False)
-            self.show_ellipsoid = gui.add_checkbox("Informed ellipsoid", False)
-            self.show_raw = gui.add_checkbox("Planner's path", True)
-            self.show_best = gui.add_checkbox("Optimised path", True)
-        self.status = gui.add_markdown("**Status:** idle")
-        self.counters = gui.add_markdown("")
-        self.plot = gui.add_uplot(
-            data=(np.zeros(1), np.full(1, np.nan), np.full(1, np.nan)),
-            series=(
-                viser.uplot.Series(label="seconds"),
-                viser.uplot.Series(label="optimised cost", stroke="#dc2878", width=2),
-                viser.uplot.Series(label="planner cost", stroke="#f09628", width=1),
-            ),
-            scales={"x": viser.uplot.Scale(time=False, auto=True), "y": viser.uplot.Scale(auto=True)},
-            title="Convergence",
-            aspect=1.6,
-        )
-        with gui.add_folder("Export"):
-            html_button = gui.add_button("Snapshot (HTML)")
-            json_button = gui.add_button("Path (JSON)")
-
-        open_button.on_click(lambda _: self._open_clicked())
-        self.plan_button.on_click(lambda _: self.plan())
-        self.stop_button.on_click(lambda _: self.stop())
-        for box in (self.show_tree, self.show_samples, self.show_ellipsoid, self.show_raw, self.show_best):
+    def _wire(self) -> None:
+        """The widgets' callbacks."""
+        c = self.controls
+        c.open_button.on_click(lambda _: self._open_clicked())
+        c.plan_button.on_click(lambda _: self.plan())
+        c.stop_button.on_click(lambda _: self.stop())
+        for box in (c.show.tree, c.show.samples, c.show.ellipsoid, c.show.raw, c.show.best):
             box.on_update(lambda _: self.run.apply_visibility())
-        html_button.on_click(lambda _: self.export_html())
-        json_button.on_click(lambda _: self.export_json())
+        c.html_button.on_click(lambda _: self.export_html())
+        c.json_button.on_click(lambda _: self.export_json())
 
     def set_status(self, text: str) -> None:
         """Show ``text`` (Markdown) as the page's status line."""
-        self.status.content = f"**Status:** {text}"
+        self.controls.set_status(text)
 
     # ----------------------------------------------------------------- scene
     def _not_opened(self, what: str, reason: Exception | str) -> bool:
@@ -220,9 +175,10 @@ class Session:
         """The "Open scene" button: the file typed in the box (only under the scene root), or else
         the scene picked. A file opened joins the picker.
         """
-        text = self.scene_file.value.strip()
+        pick = self.controls.scene_pick
+        text = self.controls.scene_file.value.strip()
         if not text:
-            return self.open_scene(self._catalogue[self.scene_pick.value])
+            return self.open_scene(self._catalogue[pick.value])
         try:
             target = self.app.scene_root.resolve(text)
         except ValueError as exc:
@@ -231,8 +187,8 @@ class Session:
         if not self.open_scene(str(target)):
             return False
         self._catalogue.setdefault(label, str(target))
-        self.scene_pick.options = tuple(self._catalogue)
-        self.scene_pick.value = label  # type: ignore[misc]  # viser's typing hides the setter it has
+        pick.options = tuple(self._catalogue)
+        pick.value = label
         return True
 
     def catalogue(self) -> dict[str, str]:
@@ -246,7 +202,7 @@ class Session:
         with self.plan_lock:  # no run may start on the old scene while the new one opens
             self._end_job()
             self._generation += 1  # drop whatever the old run still reports
-            self.plan_button.disabled, self.stop_button.disabled = False, True
+            self.controls.running(False)
             return self._open(name)
 
     def _open(self, name: str) -> bool:
@@ -300,7 +256,7 @@ class Session:
             return
         self.set_status(f"{key} moved")
         other = self.goal if key == "start" else self.start
-        if self.replan.value and not self._why_invalid(other):
+        if self.controls.replan.value and not self._why_invalid(other):
             if phase == "slider":
                 self._replan_soon()
             else:
@@ -352,39 +308,35 @@ class Session:
             if reason:
                 self.set_status(f"the {key} is **{reason}**: not planning")
                 return
-        planner, optimiser, preset, optimiser_preset = picked(self.planner_pick.value, self.scene)
+        label = self.controls.planner_pick.value
+        planner, optimiser, preset, optimiser_preset = picked(label, self.scene)
         self._generation += 1
         generation = self._generation
         try:
-            time_limit = read_number(self.time_limit.value, "time limit (s)", 0.0, MAX_SECONDS)
-            text = self.iterations.value.strip()
-            iterations = int(read_number(text, "iterations", 1, 1e12, integer=True)) if text else None
-            seed = int(read_number(self.seed.value, "seed", 0, 2**63 - 1, integer=True))
-            planner_options = {**preset, **parse_options(self.planner_options.value, "planner options")}
-            options = parse_options(self.optimiser_options.value, "optimiser options")
-            if options and optimiser is None:
-                raise ValueError(f"{self.planner_pick.value} has no optimiser to take options")
+            asked = self.controls.settings()
+            if asked.optimiser_options and optimiser is None:
+                raise ValueError(f"{label} has no optimiser to take options")
             problem = self.problem()
             job = PlanningJob(
                 problem,
                 planner,
                 optimiser,
-                time_limit,
-                seed,
+                asked.time_limit,
+                asked.seed,
                 lambda p: self._progress(generation, p),
                 lambda result, error: self._done(generation, result, error),
                 interval=self.progress_interval,
-                optimiser_options={**optimiser_preset, **options},
-                planner_options=planner_options,
-                max_iterations=iterations,
+                optimiser_options={**optimiser_preset, **asked.optimiser_options},
+                planner_options={**preset, **asked.planner_options},
+                max_iterations=asked.max_iterations,
             )
         except ValueError as exc:
             self.set_status(f"cannot plan: {exc}")
             return
         self.run.new_run(InformedSampler(problem.space, problem.start, problem.goal, problem.goal_tolerance))
         self.job = job
-        self.plan_button.disabled, self.stop_button.disabled = True, False
-        self.set_status(f"planning with **{self.planner_pick.value}** ...")
+        self.controls.running(True)
+        self.set_status(f"planning with **{label}** ...")
         self.jobs_started += 1
         job.start()
 
@@ -421,7 +373,7 @@ class Session:
             self._finished(result, error)
 
     def _finished(self, result, error) -> None:
-        self.plan_button.disabled, self.stop_button.disabled = False, True
+        self.controls.running(False)
         self.set_status(f"planning failed: {error}" if error is not None else self.run.finish(result))
 
     # ----------------------------------------------------------------- replay and export
