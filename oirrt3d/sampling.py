@@ -176,6 +176,20 @@ class InformedSampler:
                 q[:, sl] = comp.sample_uniform(rng, len(q))
         return q
 
+    def _within(self, q: np.ndarray, c: float) -> np.ndarray:
+        """``(m,) bool``: which rows of ``q`` the heuristic keeps for the cost ``c``. Where the
+        space bounds its distance from below cheaply (:meth:`~oirrt3d.space.StateSpace.distance_bounds`),
+        the rows that bound rules out are never measured: the same rows are kept, for less.
+        """
+        bounds = self.space.distance_bounds
+        low = bounds(self.start, q)
+        if low is None:
+            return self.heuristic(q) <= c
+        maybe = np.flatnonzero(low + bounds(q, self.goal) <= c)
+        keep = np.zeros(len(q), dtype=bool)
+        keep[maybe] = self.heuristic(q[maybe]) <= c
+        return keep
+
     def heuristic(self, q: np.ndarray) -> np.ndarray:
         """Admissible estimate of the best path cost through each row of ``q (m, n)``:
         ``d(start, q) + d(q, goal)``, ``(m,)``.
@@ -265,7 +279,7 @@ class InformedSampler:
         for _ in range(self.max_attempts):
             q = self._draw_superset(rng, c, missing)
             self._drawn += len(q)
-            q = q[self.heuristic(q) <= c]
+            q = q[self._within(q, c)]
             self._kept += len(q)
             found.append(q)
             missing -= len(q)

@@ -319,3 +319,16 @@ def test_timing_a_car_path_is_refused_in_one_line(scene_cache, tmp_path, capsys)
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--trajectory: parking moves along curves" in err[0]
     assert not out.exists()
+
+
+def test_the_cheap_bound_spares_samples_but_keeps_the_same_ones():
+    space = DubinsSpace([0, 0], [30, 20], 3.0)
+    rng = np.random.default_rng(6)
+    a, b = space.sample_uniform(rng, 400), space.sample_uniform(rng, 400)
+    assert np.all(space.distance_bounds(a, b) <= space.distances(a, b) + 1e-12)  # a lower bound
+    start, goal = np.array([2.0, 2.0, 0.0]), np.array([25.0, 15.0, 2.0])
+    sampler = InformedSampler(space, start, goal)
+    c = 1.2 * space.distance(start, goal)
+    q = space.sample_uniform(rng, 2000)
+    kept = sampler._within(q, c)
+    assert np.array_equal(kept, sampler.heuristic(q) <= c) and 0 < kept.sum() < len(q)

@@ -447,6 +447,15 @@ class CarSpace(StateSpace):
         out = np.array([self.distance(p, q) for p, q in zip(flat_a, flat_b, strict=True)])
         return out.reshape(a.shape[:-1])
 
+    def distance_bounds(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """``max(chord, rho |heading change|)``: no curve is shorter than its chord in ``x, y``,
+        and its arcs turn the heading by at least the change between its ends, at ``1 / rho`` per
+        unit of length.
+        """
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        chord = np.sqrt(np.sum((b[..., :2] - a[..., :2]) ** 2, axis=-1))
+        return np.maximum(chord, self.turning_radius * np.abs(wrap_angle(b[..., 2] - a[..., 2])))
+
     @property
     def extent(self) -> float:
         """The box's diagonal plus a full turn's circle: about the longest shortest curve."""

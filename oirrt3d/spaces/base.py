@@ -243,6 +243,13 @@ class StateSpace:
         """
         return True
 
+    def distance_bounds(self, a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+        """A lower bound of :meth:`distances` that costs far less, broadcasting as it does, or
+        None where the distances are cheap themselves (informed sampling rules rows out with it
+        before it measures them).
+        """
+        return None
+
     def ompl_space(self, ob: Any) -> tuple[Any, Any, Any] | None:
         """OMPL's own space for this one, when OMPL has it under its own name (``ob``: the
         ``ompl.base`` module): ``(state_space, q_of(state), set_state(state, q))``; None for the
