@@ -224,14 +224,13 @@ class KindBase:
 
     robot: Any
     space: StateSpace
+    shapes: tuple[str, ...]
+    dofs_values: tuple[str, ...]
     bounds_word = "bounds"
     bodies_in_picture = False
 
     def __init__(self, robot: Any, space: StateSpace) -> None:
         self.robot, self.space = robot, space
-
-    shapes: tuple[str, ...]
-    dofs_values: tuple[str, ...]
 
     @classmethod
     def reads(cls, table: dict) -> bool:
