@@ -1,5 +1,7 @@
 """State spaces, OMPL's decomposition: a bounded weighted real vector space, SO(2), SO(3) and
-compound spaces of them (SE(2) = R^2 x SO(2), SE(3) = R^3 x SO(3)).
+compound spaces of them (SE(2) = R^2 x SO(2); SE(3) = R^3 x SO(3), its own class), all under one
+name here; each lives in its own module of :mod:`oirrt3d.spaces` (a car's curves in
+:mod:`oirrt3d.kinds.car_space`).
 
 A state is always a flat float vector of :attr:`StateSpace.dimension` coordinates: angles in
 radians in ``[-pi, pi)`` for SO(2), unit quaternions ``(x, y, z, w)`` (w last, OMPL's ``.path``
