@@ -167,11 +167,7 @@ def test_a_run_in_the_viewer_is_the_run_the_cli_makes(headless):
         session.controls.show.samples.value = session.controls.show.ellipsoid.value = True
         session.progress_interval = 0.0  # draw at every report
         session.controls.planner_pick.value = "I-RRT*"
-        session.controls.iterations.value, session.controls.seed.value, session.controls.time_limit.value = (
-            "1500",
-            "7",
-            "3600",
-        )
+        ask(session, iterations="1500", seed="7", time_limit="3600")
         session.plan()
         shown = finish(session)
         assert shown.solved and "samples" in session.nodes  # the informed set was drawn
@@ -455,11 +451,7 @@ def test_the_default_entry_runs_the_spaces_default_with_its_optimiser_options(he
     """On a rigid body the picker's Default runs the rigid-body default, whose wrapping prunes
     first; an optimiser option typed on the page takes precedence."""
     session = headless("piano")
-    session.controls.iterations.value, session.controls.seed.value, session.controls.time_limit.value = (
-        "200",
-        "1",
-        "3600",
-    )
+    ask(session, iterations="200", seed="1", time_limit="3600")
     session.plan()
     assert session.job.planner.options.first_tree == "lazy-connect"
     assert session.job.planner.optimiser.options == {"prune_first": True}
@@ -477,11 +469,7 @@ def test_the_path_slider_and_play_move_the_robot_along_the_path(headless, scene_
     session = headless(scene_name)
     player = session.player
     assert player.play_button.disabled and player.state(0.5) is None
-    session.controls.iterations.value, session.controls.seed.value, session.controls.time_limit.value = (
-        iterations,
-        "1",
-        "3600",
-    )
+    ask(session, iterations=iterations, seed="1", time_limit="3600")
     session.plan()
     result = finish(session)
     assert result.solved and np.array_equal(player.path, result.path)
@@ -504,11 +492,7 @@ def test_the_path_slider_and_play_move_the_robot_along_the_path(headless, scene_
 def test_real_time_plays_the_timed_trajectory_and_plots_its_velocities(headless):
     session = headless("ur5_cell")
     player = session.player
-    session.controls.iterations.value, session.controls.seed.value, session.controls.time_limit.value = (
-        "30",
-        "1",
-        "3600",
-    )
+    ask(session, iterations="30", seed="1", time_limit="3600")
     session.plan()
     result = finish(session)
     assert result.solved
@@ -535,11 +519,7 @@ def test_real_time_plays_the_timed_trajectory_and_plots_its_velocities(headless)
 def test_real_time_without_limits_says_what_is_missing(headless):
     session = headless("forest")
     player = session.player
-    session.controls.iterations.value, session.controls.seed.value, session.controls.time_limit.value = (
-        "400",
-        "1",
-        "3600",
-    )
+    ask(session, iterations="400", seed="1", time_limit="3600")
     session.plan()
     assert finish(session).solved
     player.real_time.value = True
@@ -660,7 +640,7 @@ def test_plan_from_the_page_and_screenshot(browser, app):
     page, session = open_page(browser, app)
     assert {"/obstacles/0", "/start", "/goal", "/bounds"} <= nodes(page)
     session.controls.planner_pick.value = "I-RRT*"
-    session.controls.iterations.value, session.controls.time_limit.value = "3000", "3600"
+    ask(session, iterations="3000", time_limit="3600")
     page.get_by_role("button", name="Plan", exact=True).click()
     assert wait_for(lambda: session.best_path is not None), "no path shown"
     assert wait_for(lambda: {"/tree/00000", "/path/best", "/path/raw"} <= nodes(page))
@@ -685,10 +665,7 @@ def test_an_arm_plans_in_the_page_drawn_link_by_link(browser):
         assert {f"/robots/{key}/{i}" for key in ("start", "goal") for i in range(parts)} <= shown
         assert not any(n.startswith("/bounds") for n in shown)  # a joint space has no box in the world
         assert page.get_by_text("Start state").is_visible() and page.get_by_text("Goal state").is_visible()
-        session.controls.iterations.value, session.controls.time_limit.value = (
-            "40",
-            "3600",
-        )  # the cap ends it, not the clock
+        ask(session, iterations="40", time_limit="3600")  # the cap ends it, not the clock
         page.get_by_role("button", name="Plan", exact=True).click()
         assert wait_for(lambda: session.job is not None and not session.job.running and session.result is not None, 600)
         assert session.result.solved, session.controls.status.content
@@ -714,12 +691,8 @@ def test_two_pages_plan_independently_and_closing_one_stops_it(browser, app):
     b, sb = open_page(browser, app)
     assert sa is not sb
     sb.open_scene("forest")
-    sa.controls.planner_pick.value, sa.controls.time_limit.value = "I-RRT*", "600"  # still running when closed
-    sb.controls.planner_pick.value, sb.controls.iterations.value, sb.controls.time_limit.value = (
-        "RS OIB-RRT",
-        "3000",
-        "3600",
-    )
+    ask(sa, planner_pick="I-RRT*", time_limit="600")  # still running when closed
+    ask(sb, planner_pick="RS OIB-RRT", iterations="3000", time_limit="3600")
     a.get_by_role("button", name="Plan", exact=True).click()
     b.get_by_role("button", name="Plan", exact=True).click()
     assert wait_for(lambda: sa.best_path is not None and sb.best_path is not None)
@@ -752,18 +725,15 @@ def test_errors_invalid_placements_and_replay(browser, app, tmp_path):
     session.ends.gizmos["start"].position = (1.5, 8.0, 1.0)
     session.controls.replan.value = False
     session.ends.dragged("start", "end")
-    session.controls.planner_pick.value, session.controls.optimiser_options.value = "GB OIB-RRT", "bogus=1"
+    ask(session, planner_pick="GB OIB-RRT", optimiser_options="bogus=1")
     session.plan()
     assert "cannot plan" in session.controls.status.content and "bogus" in session.controls.status.content
-    session.controls.optimiser_options.value, session.controls.time_limit.value = (
-        "alpha_init=0.1, constraints=equality",
-        "1",
-    )
+    ask(session, optimiser_options="alpha_init=0.1, constraints=equality", time_limit="1")
     session.plan()
     assert session.job.planner.optimiser.options == {"alpha_init": 0.1, "constraints": "equality"}
     assert wait_for(lambda: not session.job.running)
     # planner options likewise
-    session.controls.planner_pick.value, session.controls.optimiser_options.value = "WP OIB-RRT", ""
+    ask(session, planner_pick="WP OIB-RRT", optimiser_options="")
     session.controls.planner_options.value = "informed_cost=sometimes"
     session.plan()
     assert "cannot plan" in session.controls.status.content and "informed_cost" in session.controls.status.content
@@ -938,10 +908,7 @@ def test_a_replay_of_an_own_scene_shows_and_plans(browser, own_scenes):
             session.best_path, replay.path
         )
         assert wait_for(lambda: "/path/best" in nodes(page))
-        session.controls.iterations.value, session.controls.time_limit.value = (
-            "2000",
-            "3600",
-        )  # the cap ends it, not the clock
+        ask(session, iterations="2000", time_limit="3600")  # the cap ends it, not the clock
         page.get_by_role("button", name="Plan", exact=True).click()
         assert wait_for(lambda: session.job is not None and not session.job.running and session.result is not None)
         assert session.result.solved and "done" in session.controls.status.content
@@ -954,11 +921,7 @@ def test_a_car_plans_in_the_viewer_and_its_path_is_drawn_along_its_curves(headle
     session = headless("parking_forward")
     gizmo = session.ends.gizmos["goal"]
     assert not gizmo.disable_rotations and tuple(gizmo.active_axes) == (True, True, False)  # on the plane
-    session.controls.iterations.value, session.controls.seed.value, session.controls.time_limit.value = (
-        "600",
-        "4",
-        "3600",
-    )
+    ask(session, iterations="600", seed="4", time_limit="3600")
     session.plan()
     shown = finish(session)
     assert shown.solved and shown.planner.startswith("RS OIB-RRT")  # the one-way car's default
