@@ -1,4 +1,5 @@
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -583,17 +584,10 @@ def test_the_rpy_motion_bound_holds_and_beats_the_sum_of_angle_changes(scene_cac
     assert vertex_travel(robot, space, a, b) > norm_bound  # so the cross term cannot be dropped
 
 
-def _first_blocked(checker, space, a, b, steps=60):
-    """The first invalid fraction of ``a -> b`` under ``check_motion`` of its prefixes, by a
-    fine bisection (the reference for last_valid)."""
-    lo, hi = 0.0, 1.0
-    for _ in range(steps):
-        mid = 0.5 * (lo + hi)
-        if checker.check_motion(a, space.interpolate(a, b, mid)):
-            lo = mid
-        else:
-            hi = mid
-    return lo
+def _clearances(checker, space, a, b, states=2000):
+    """The fractions ``(states + 1,)`` along ``a -> b`` and the clearance at each (0 in collision)."""
+    fractions = np.linspace(0.0, 1.0, states + 1)
+    return fractions, np.array([checker.clearance(space.interpolate(a, b, s)) for s in fractions])
 
 
 @pytest.mark.parametrize(
@@ -607,9 +601,11 @@ def _first_blocked(checker, space, a, b, steps=60):
     ],  # fmt: skip
 )
 def test_last_valid_is_free_up_to_its_fraction_and_tight(scene_cache, name, motion):
-    """``last_valid(a, b)``: the prefix up to the fraction returned passes ``check_motion``, and
-    the first blocked fraction lies within the tolerance after it (the discrete mode: within one
-    of its states)."""
+    """``last_valid(a, b)`` stops no later than the first state in collision and no sooner than
+    the tolerance before the first state a check could call blocked (certified: within the
+    contact tolerance; discrete: in collision), and the prefix it returns passes
+    ``check_motion`` unless it comes within the contact tolerance (where whether a certified
+    check blocks depends on where its steps land)."""
     scene = scene_cache(name) if motion == "certified" else load_scene(name, motion="discrete")
     checker, space = scene.checker, scene.space
     rng = np.random.default_rng(21)
@@ -622,10 +618,21 @@ def test_last_valid_is_free_up_to_its_fraction_and_tight(scene_cache, name, moti
         tol = 0.002 * space.extent
         answer = checker.last_valid(a, b, tolerance=tol)
         assert not answer.valid and 0.0 <= answer.fraction < 1.0
-        assert checker.check_motion(a, space.interpolate(a, b, answer.fraction)), "the prefix must be free"
-        first = _first_blocked(checker, space, a, b)
-        slack = checker.resolution / span if motion == "discrete" else tol / span
-        assert first - slack - 1e-9 <= answer.fraction <= first + 1e-9
+        fractions, clear = _clearances(checker, space, a, b)
+        first_hit = fractions[np.argmax(clear <= 0.0)] if (clear <= 0.0).any() else 1.0
+        near = clear <= (checker.contact_tolerance if motion == "certified" else 0.0)
+        assert near.any(), "blocked, so it comes within the contact tolerance (or into collision)"
+        first_near = fractions[np.argmax(near)]
+        step = fractions[1]
+        if motion == "certified":
+            assert answer.fraction <= first_hit
+            assert answer.fraction >= first_near - tol / span - step
+            end = space.interpolate(a, b, answer.fraction)
+            if not checker.check_motion(a, end):
+                assert clear[fractions <= answer.fraction].min() <= checker.contact_tolerance, "the prefix must be free"
+        else:
+            slack = checker.resolution / span
+            assert first_hit - slack - step <= answer.fraction <= first_hit + slack
         blocked += 1
         if blocked == 25:
             break
@@ -758,3 +765,42 @@ def test_every_checker_says_what_touches_what(write_scene, scene_cache):
     assert (
         clone.explain(np.array([5.0, 5.5, 0.5])) == ["robot touches obstacles[0]"] and clone.stats is not checker.stats
     )
+
+
+class _Points:
+    """A toy body for :func:`~oirrt3d.collision.advancement.advance`: points on a line, each
+    moving from ``a[k]`` to ``b[k]``, each an item against a wall at ``wall``, with a speed bound
+    ``loose`` times its true speed."""
+
+    def __init__(self, wall, tolerance=1e-6, loose=2.0):
+        self.wall, self.tolerance, self.loose, self.measured = wall, tolerance, loose, []
+
+    def start(self, a, b):
+        self.a, self.b, self.s = np.asarray(a, float), np.asarray(b, float), 0.0
+        return len(self.a)
+
+    def place(self, s):
+        self.s = s
+
+    def ahead(self, k, rest):
+        x = self.a[k] + self.s * (self.b[k] - self.a[k])
+        self.measured.append((k, self.s))
+        d, speed = abs(self.wall - x), self.loose * abs(self.b[k] - self.a[k])
+        if d <= self.tolerance:
+            return -1.0
+        return math.inf if d >= rest * speed else d / speed
+
+
+def test_advancement_is_certified_and_measures_only_what_runs_out():
+    """One algorithm for any body of items: a point crossing the wall is blocked, one stopping
+    short is free, and an item far from the wall is not measured again while a near one is."""
+    from oirrt3d.collision.advancement import advance
+
+    assert not advance(_Points(wall=1.0), [0.0], [2.0])
+    assert advance(_Points(wall=1.0), [0.0], [0.999])
+    body = _Points(wall=1.0)
+    assert advance(body, [0.0, -10.0], [0.999, -9.0])  # the first creeps up to the wall
+    near = [s for k, s in body.measured if k == 0]
+    far = [s for k, s in body.measured if k == 1]
+    assert len(far) == 1 and len(near) > 5
+    assert near == sorted(near) and near[-1] < 1.0

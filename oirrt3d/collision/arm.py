@@ -33,11 +33,11 @@ import numpy as np
 
 from oirrt3d.collision.body import BodyChecker
 from oirrt3d.collision.distance import Contact
-from oirrt3d.collision.motion import PROBES
+from oirrt3d.collision.motion import CertifiedMotion, DiscreteMotion
 from oirrt3d.collision.world import ObstacleWorld, shape_geometry
 from oirrt3d.meshes import Solid, component_points
 from oirrt3d.obstacles import Obstacle
-from oirrt3d.robots.arm import ArmRobot, Part
+from oirrt3d.robots.arm import ArmRobot, Part, PoseBound
 
 ADVANCEMENTS = ("pose", "joint-sums")
 """How a shape's motion along the rest of a segment is bounded (see :class:`ArmChecker`)."""
@@ -141,6 +141,73 @@ class _Queries:
         self.distance_result = fcl.DistanceResult(-math.inf)
 
 
+class _ArmAdvancing:
+    """An arm as a body of items for conservative advancement
+    (:class:`~oirrt3d.collision.advancement.Advancing`): each moving shape against the
+    obstacles, each self-collision pair against itself.
+
+    A shape is first settled, where it can be, by the gap between its bounding sphere and the
+    obstacles' boxes (or the pair's spheres); then measured on the hulls, and on the exact shapes
+    where the hulls come close. Its speed is the joint-sum bound, or with ``advancement="pose"``
+    whichever of that and the bound from the pose reached allows more.
+    """
+
+    def __init__(self, checker: ArmChecker) -> None:
+        self.checker = checker
+        self._a = self._b = np.zeros(0)
+        self._items: list[tuple[int, int]] = []
+        self._speeds: list[float] = []
+        self._along: PoseBound | None = None
+        self._pose: tuple[np.ndarray, np.ndarray] | None = None
+
+    def start(self, a: np.ndarray, b: np.ndarray) -> int:
+        c = self.checker
+        c._place(a)
+        self._a, self._b, self._pose = a, b, None
+        bound, pair_bound = c.robot.motion_bound(a, b)
+        self._along = c.robot.pose_bound(np.abs(c.space.log(a, b))) if c.advancement == "pose" else None
+        items = [(i, -1) for i in c._moving if bound[i] > 0] if len(c.world.obstacles) else []
+        speeds = [float(bound[i]) for i, _ in items]
+        for (i, j), speed in zip(c._pairs, pair_bound.tolist(), strict=True):
+            if speed > 0:
+                items.append((i, j))
+                speeds.append(speed)
+        self._items, self._speeds = items, speeds
+        return len(items)
+
+    def place(self, s: float) -> None:
+        self.checker._place(self.checker.space.interpolate(self._a, self._b, s))
+        self._pose = None  # the pose bound of the new placement, asked for when first needed
+
+    def ahead(self, k: int, rest: float) -> float:
+        c = self.checker
+        (i, j), speed = self._items[k], self._speeds[k]
+        centres, radii = c._placed[:, :3, 3], c._radii
+        A = B = 0.0
+        reach = rest * speed  # how far the rest of the segment can take it
+        if j < 0 and self._along is not None:
+            if self._pose is None:
+                self._pose = self._along.at(c._links, centres)
+            A, B = float(self._pose[0][i]), float(self._pose[1][i])
+            reach = min(reach, rest * (A + 0.5 * B * rest))
+        gaps = None
+        if j < 0:
+            gaps = c._box_gaps(centres[i]) - radii[i]
+            gap = float(gaps.min())
+        else:
+            gap = float(np.linalg.norm(centres[i] - centres[j])) - radii[i] - radii[j]
+        if gap >= reach:
+            return math.inf
+        d = c._item_distance(i, j, gaps)
+        if d <= c.contact_tolerance:
+            return -1.0
+        # free while the shape moves less than d, by either bound
+        ahead = d / speed
+        if A > 0.0 or B > 0.0:
+            ahead = max(ahead, 2.0 * d / (A + math.sqrt(A * A + 2.0 * B * d)))
+        return ahead
+
+
 class ArmChecker(BodyChecker):
     """State, segment and distance queries for an :class:`~oirrt3d.robots.arm.ArmRobot` among
     obstacles, with python-fcl (the :class:`~oirrt3d.validity.Checker` of a URDF scene).
@@ -190,8 +257,6 @@ class ArmChecker(BodyChecker):
         self.obstacles = self.world.obstacle_list
         self._clone_args = (robot, self.obstacles, motion, resolution, contact_tolerance, advancement)
         self._setup(robot.space, motion, resolution, contact_tolerance, self.world.extent())
-        self._declare(batched=False)
-        self._free_many = self._free_rows
         self._q = _Queries(self.world)
         self._stamps, self._version = [-1] * len(robot.parts), 0
         self._hull_stamps = [-1] * len(robot.parts)
@@ -211,6 +276,12 @@ class ArmChecker(BodyChecker):
         self._moving = [i for i in range(len(robot.parts)) if robot.motion[i].any()]
         self._lower, self._upper = self.space.lower.tolist(), self.space.upper.tolist()
         self._margin = self.world.obstacles.margin
+        if motion == "discrete":
+            self._free = DiscreteMotion(self.space, self._collides, self.resolution).check
+        else:
+            self._free = CertifiedMotion(self.space, self._collides, self._ends_free, _ArmAdvancing(self)).check
+        self._free_many = self._free_rows
+        self._declare(batched=False)
 
     # ------------------------------------------------------------------ placing
     def _place(self, q: np.ndarray) -> np.ndarray:
@@ -328,86 +399,8 @@ class ArmChecker(BodyChecker):
         return list(dict.fromkeys(out))
 
     # ------------------------------------------------------------------ segments
-    def _free(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Is the segment ``a -> b`` (both ends inside the limits) free: the ends, then the
-        probes, then conservative advancement (certified), or states ``resolution`` apart
-        (discrete)?
-        """
-        if self._touching(self._place(b), True) or self._touching(self._place(a), True):
-            return False  # the parts are left placed at a: advancement starts there
-        if self.motion == "discrete":
-            return self._discrete(a, b)
-        # most blocked segments are blocked at one of these: a state check there costs far
-        # less than advancing to the contact
-        for s in PROBES:
-            if self._touching(self._place(self.space.interpolate(a, b, s)), True):
-                return False
-        self._place(a)
-        return self._advance(a, b)
-
-    def _discrete(self, a: np.ndarray, b: np.ndarray) -> bool:
-        steps = max(1, math.ceil(self.space.distance(a, b) / self.resolution))
-        for k in range(1, steps):
-            if self._touching(self._place(self.space.interpolate(a, b, k / steps)), True):
-                return False
-        return True
-
-    def _advance(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Conservative advancement from ``a`` (valid, placed) to ``b`` (valid)."""
-        bound, pair_bound = self.robot.motion_bound(a, b)
-        along = self.robot.pose_bound(np.abs(self.space.log(a, b))) if self.advancement == "pose" else None
-        radii = self._radii
-        items = [(i, -1) for i in self._moving if bound[i] > 0] if len(self.world.obstacles) else []
-        speeds = [float(bound[i]) for i, _ in items]
-        for (i, j), speed in zip(self._pairs, pair_bound.tolist(), strict=True):
-            if speed > 0:
-                items.append((i, j))
-                speeds.append(speed)
-        if not items:
-            return True
-        horizon = [0.0] * len(items)
-        tol, s, last, poses = self.contact_tolerance, 0.0, 0.0, self._placed
-        while True:
-            centres = poses[:, :3, 3]
-            # a shape's bound from this pose, when the pose bound is on (asked for once per
-            # placement, and only if a shape's horizon has run out)
-            pose: tuple[np.ndarray, np.ndarray] | None = None
-            rest = 1.0 - s
-            # what runs out before the next step would come (as far again as the last one)
-            # is measured now, so that one placement serves several items
-            due = s + (s - last)
-            for k, (i, j) in enumerate(items):
-                if horizon[k] > due:
-                    continue
-                A = B = 0.0
-                reach = rest * speeds[k]  # how far the rest of the segment can take it
-                if j < 0 and along is not None:
-                    if pose is None:
-                        pose = along.at(self._links, centres)
-                    A, B = float(pose[0][i]), float(pose[1][i])
-                    reach = min(reach, rest * (A + 0.5 * B * rest))
-                # a bounding-sphere gap that already covers the rest of the segment settles it
-                gaps = None
-                if j < 0:
-                    gaps = self._box_gaps(centres[i]) - radii[i]
-                    gap = float(gaps.min())
-                else:
-                    gap = float(np.linalg.norm(centres[i] - centres[j])) - radii[i] - radii[j]
-                if gap >= reach:
-                    horizon[k] = 1.0
-                    continue
-                d = self._item_distance(i, j, gaps)
-                if d < tol:
-                    return False
-                # free while the shape moves less than d, by either bound
-                ahead = d / speeds[k]
-                if A > 0.0 or B > 0.0:
-                    ahead = max(ahead, 2.0 * d / (A + math.sqrt(A * A + 2.0 * B * d)))
-                horizon[k] = s + ahead
-            last, s = s, min(horizon)
-            if s >= 1.0:
-                return True
-            poses = self._place(self.space.interpolate(a, b, s))
+    def _ends_free(self, a: np.ndarray, b: np.ndarray) -> bool:
+        return not self._touching(self._place(b), True) and not self._touching(self._place(a), True)
 
     def _item_distance(self, i: int, j: int, gaps: np.ndarray | None) -> float:
         """Part ``i``'s distance from the obstacles when ``gaps`` is given (as for

@@ -10,7 +10,7 @@ import numpy as np
 
 from oirrt3d.collision.body import MOTION_MODES, BodyChecker
 from oirrt3d.collision.distance import Clearance
-from oirrt3d.collision.motion import AdvancementMotion, CapsuleMotion, DiscreteMotion
+from oirrt3d.collision.motion import CapsuleMotion, CertifiedMotion, DiscreteMotion, RigidAdvancing
 from oirrt3d.collision.state import StateValidity
 from oirrt3d.collision.world import CollisionWorld
 from oirrt3d.obstacles import Obstacle
@@ -67,15 +67,16 @@ class FCLChecker(BodyChecker):
         self._distances = Clearance(self._state)
         self._collides = self._state.collides
         if motion == "discrete":
-            self._motion: CapsuleMotion | AdvancementMotion | DiscreteMotion = DiscreteMotion(
-                self._state, self.resolution
+            self._motion: CapsuleMotion | CertifiedMotion | DiscreteMotion = DiscreteMotion(
+                space, self._collides, self.resolution
             )
         elif robot.sweeps_capsules:
             self._motion = CapsuleMotion(self._state)
         else:
-            self._motion = AdvancementMotion(self._state, self._distances, self.contact_tolerance)
+            body = RigidAdvancing(self._state, self._distances, self.contact_tolerance)
+            self._motion = CertifiedMotion(space, self._collides, self._ends_free, body)
         self._in_bounds, self._free = self._state.in_bounds, self._motion.check
-        self._free_many = self._motion.check_many
+        self._free_many = self._motion.check_many if isinstance(self._motion, CapsuleMotion) else self._free_rows
         self._clearance, self._nearest = self._distances.clearance, self._distances.nearest
         self._gradient = self._distances.gradient
         # A curve between two states inside the bounds may leave them (a car reversing by a wall).
@@ -84,6 +85,14 @@ class FCLChecker(BodyChecker):
             self._free = lambda a, b: inside(a, b) and along(a, b)
             self._free_many = self._free_rows
         self._declare(batched=self._motion.batched)
+
+    def _ends_free(self, a: np.ndarray, b: np.ndarray) -> bool:
+        # With no surface contact along the motion every part of the robot stays on the side of
+        # each surface where it starts: one inside test, at the start, serves the segment.
+        state = self._state
+        if self.world.inside_tests and state.inside_solid(a):
+            return False
+        return not state.collides(self.space.interpolate(a, b, 1.0))
 
     def explain(self, q: np.ndarray) -> list[str]:
         """What the robot touches at ``q``: ``"robot touches obstacles[2]"``, ``"robot is inside a

@@ -1,37 +1,36 @@
-"""Motion validators: is the straight segment between two configurations free, and how far along
-it does it stay free?
+"""Motion validators: is the segment between two configurations free?
 
 A segment is certified, never sampled, unless the approximate mode is asked for:
 
 * :class:`CapsuleMotion`: a translating point or sphere sweeps a capsule, one exact FCL query
-  (and, for a batch of segments, a numpy broad phase first);
-* :class:`AdvancementMotion`: a mesh robot is moved by conservative advancement, bounding how far
-  any of its points moves (:meth:`~oirrt3d.robot.Robot.motion_bound`) against the clearance;
+  (and, for a batch of segments, a numpy broad phase first): the fast path;
+* :class:`CertifiedMotion`: any body of parts, by conservative advancement
+  (:mod:`oirrt3d.collision.advancement`) after a few probe states; :class:`RigidAdvancing` is a
+  rigid robot as a body of one part (an arm's is in :mod:`oirrt3d.collision.arm`);
 * :class:`DiscreteMotion`: states ``resolution`` apart (approximate; it can step over thin walls).
 
 (The last-valid query is a bisection over these checks: :func:`oirrt3d.validity.bisect_last_valid`.)
 
-Each assumes both ends inside the bounds (:class:`~oirrt3d.collision.FCLChecker` tests that) and
-needs one inside test only, at the start: with no surface contact along the motion, every part of
-the robot stays on the side of each surface where it starts.
+Each assumes both ends inside the bounds (the checker tests that first).
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 
 import fcl
 import numpy as np
 
+from oirrt3d.collision.advancement import Advancing, advance
 from oirrt3d.collision.distance import Clearance
 from oirrt3d.collision.state import StateValidity
+from oirrt3d.space import StateSpace
 
 PROBES = (0.5, 0.25, 0.75)
-"""Where a segment is probed with state checks before conservative advancement, bisection
-order (a rigid body's end first, which an arm's check has tested already): most blocked
-segments are blocked at one of these, and a state check costs far less than advancing to the
-contact."""
+"""Where a segment is probed with state checks, in bisection order, between its ends and
+conservative advancement."""
 
 _IDENTITY = (1.0, 0.0, 0.0, 0.0)  # a quaternion (w, x, y, z)
 
@@ -170,94 +169,84 @@ class CapsuleMotion:
         stats.backend_time += backend
 
 
-class _OneByOne:
-    """What the validators without a cheaper batch share: ``check_many`` is ``check`` row by row."""
+class CertifiedMotion:
+    """Segments certified by conservative advancement (:func:`~oirrt3d.collision.advancement.advance`),
+    for any body of parts: the ends, a few probe states, then the advancement.
+
+    Parameters
+    ----------
+    space : StateSpace
+    collides : callable
+        ``q -> bool``, the body's state check (inside the bounds).
+    ends_free : callable
+        ``(a, b) -> bool``, what the body tests at the ends first.
+    body : Advancing
+    """
 
     batched = False
-    state: StateValidity
 
-    def check(self, a: np.ndarray, b: np.ndarray) -> bool:  # pragma: no cover - each subclass has one
-        raise NotImplementedError
+    def __init__(
+        self,
+        space: StateSpace,
+        collides: Callable[[np.ndarray], bool],
+        ends_free: Callable[[np.ndarray, np.ndarray], bool],
+        body: Advancing,
+    ) -> None:
+        self.space, self.collides, self.ends_free, self.body = space, collides, ends_free, body
 
-    def check_many(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """:meth:`check` of every row, bounds included."""
-        in_bounds = self.state.in_bounds
-        return np.array([in_bounds(x) and in_bounds(y) and self.check(x, y) for x, y in zip(a, b, strict=True)])
+    def check(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Is the motion from ``a`` to ``b`` (both inside the bounds) free?"""
+        if not self.ends_free(a, b):
+            return False
+        # Most blocked segments are blocked at one of these: a state check there costs far less
+        # than advancing to the contact.
+        interpolate, collides = self.space.interpolate, self.collides
+        for s in PROBES:
+            if collides(interpolate(a, b, s)):
+                return False
+        return advance(self.body, a, b)
 
 
-class AdvancementMotion(_OneByOne):
-    """Segments of a mesh robot, certified by conservative advancement.
-
-    No point of the robot moves further than ``speed * |s1 - s0|`` between the states at
-    fractions ``s0`` and ``s1`` (``speed`` = :meth:`~oirrt3d.robot.Robot.motion_bound` of the
-    segment), so the clearance in between is at least ``(d0 + d1 - speed (s1 - s0)) / 2`` for
-    clearances ``d0, d1`` at the two. An interval where that is at least half the contact
-    tolerance is free (the half absorbs FCL's rounding); any other is split at its middle. A
-    motion that brings the robot within ``contact_tolerance`` of an obstacle is reported blocked,
-    so the check always ends.
+class RigidAdvancing:
+    """A rigid robot as a body of one item (:class:`~oirrt3d.collision.advancement.Advancing`):
+    no point of it moves further than ``speed * |s1 - s0|`` between fractions ``s0`` and ``s1``
+    (``speed`` = :meth:`~oirrt3d.robot.Robot.motion_bound` of the segment).
     """
 
     def __init__(self, state: StateValidity, clearance: Clearance, contact_tolerance: float) -> None:
-        self.state, self.clearance, self.robot = state, clearance, state.robot
-        self.tolerance = contact_tolerance
-        self._inside_tests, self._has_obstacles = state.world.inside_tests, len(state.world.obstacles) > 0
+        self.state, self.clearance, self.tolerance = state, clearance, contact_tolerance
+        self._has_obstacles = len(state.world.obstacles) > 0
+        self._a = self._b = np.zeros(0)
+        self._q = self._a
+        self._speed = 0.0
 
-    def check(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Is the motion of the mesh robot from ``a`` to ``b`` free?"""
-        if self._inside_tests and self.state.inside_solid(a):
-            return False
-        return not self._has_obstacles or (self._probes_free(a, b) and self._advance(a, b))
+    def start(self, a: np.ndarray, b: np.ndarray) -> int:
+        """One item, or none without obstacles or motion."""
+        self._a, self._b, self._q = a, b, a
+        self._speed = self.state.robot.motion_bound(a, b)
+        return int(self._has_obstacles and self._speed > 0.0)
 
-    def _probes_free(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Are a few states along ``a -> b`` free? An early way out: a state check is one
-        collision query, advancement several distance queries, and slowest on blocked segments
-        (it creeps up to the contact), most of which these states catch.
-        """
-        interpolate, collides = self.state.space.interpolate, self.state.collides
-        for s in (1.0, *PROBES):
-            if collides(interpolate(a, b, s)):
-                return False
-        return True
+    def place(self, s: float) -> None:
+        """The state at ``s``, placed when it is measured."""
+        self._q = self.state.space.interpolate(self._a, self._b, s)
 
-    def _advance(self, a: np.ndarray, b: np.ndarray) -> bool:
-        speed = self.robot.motion_bound(a, b)  # largest displacement of any point over s in [0, 1]
-        tol, space = self.tolerance, self.state.space
-
-        def clearance(s: float) -> float:
-            return self.clearance.raw(space.interpolate(a, b, s))
-
-        d0 = clearance(0.0)
-        if d0 <= tol:
-            return False
-        if speed == 0.0:
-            return True
-        d1 = clearance(1.0)
-        if d1 <= tol:
-            return False
-        intervals = [(0.0, d0, 1.0, d1)]
-        while intervals:
-            s0, d0, s1, d1 = intervals.pop()
-            if d0 + d1 - speed * (s1 - s0) >= tol:
-                continue
-            sm = 0.5 * (s0 + s1)
-            dm = clearance(sm)
-            if dm <= tol:
-                return False
-            intervals += ((sm, dm, s1, d1), (s0, d0, sm, dm))
-        return True
+    def ahead(self, k: int, rest: float) -> float:
+        """The clearance over the speed (the rigid body is far from no obstacle box)."""
+        d = self.clearance.raw(self._q)
+        return -1.0 if d <= self.tolerance else d / self._speed
 
 
-class DiscreteMotion(_OneByOne):
+class DiscreteMotion:
     """The approximate mode: the end, the start, then states ``resolution`` apart in order."""
 
-    def __init__(self, state: StateValidity, resolution: float) -> None:
-        self.state, self.resolution = state, resolution
+    batched = False
 
-    def _steps(self, a: np.ndarray, b: np.ndarray) -> int:
-        return max(1, math.ceil(self.state.space.distance(a, b) / self.resolution))
+    def __init__(self, space: StateSpace, collides: Callable[[np.ndarray], bool], resolution: float) -> None:
+        self.space, self.collides, self.resolution = space, collides, resolution
 
     def check(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Are the states along ``a -> b``, ``resolution`` apart, free?"""
-        space, collides, steps = self.state.space, self.state.collides, self._steps(a, b)
+        space, collides = self.space, self.collides
+        steps = max(1, math.ceil(space.distance(a, b) / self.resolution))
         fractions = (1.0, 0.0, *(np.arange(1, steps) / steps))
         return not any(collides(space.interpolate(a, b, s)) for s in fractions)
