@@ -354,20 +354,19 @@ def test_vs_ompl_sets_the_named_configuration_against_ompls(small, tmp_path):
 
 
 def test_the_shipped_studies_load_and_run_the_defaults_they_name():
-    """Every study in benchmarks/ is a valid benchmark file, and a row named as a default runs
-    that default's planner and options: the published figures are the shipped default's."""
+    """Every study in benchmarks/ is a valid benchmark file, and the shipped defaults are among
+    what they ran: change a default and this fails until the studies are run with the new one."""
     studies = sorted((Path(__file__).parent.parent / "benchmarks").glob("*.toml"))
-    named = 0
+    named = {DEFAULT.name: 0, RIGID_BODY_DEFAULT.name: 0}
     assert len(studies) >= 5
     for path in studies:
         config = load_config(path)
         for entry in config.planners:
             for default in (DEFAULT, RIGID_BODY_DEFAULT):
-                if entry.name == default.name:
-                    named += 1
-                    ran = (entry.planner, entry.optimiser, entry.options, entry.optimiser_options)
-                    assert ran == (default.planner, default.optimiser, default.options, default.optimiser_options), path
-    assert named >= 3  # the rotation, hard and bugtrap studies at least
+                ran = (entry.planner, entry.optimiser, entry.options, entry.optimiser_options)
+                if ran == (default.planner, default.optimiser, default.options, default.optimiser_options):
+                    named[default.name] += 1
+    assert min(named.values()) >= 1 and sum(named.values()) >= 3, named
 
 
 OURS = """

@@ -252,7 +252,7 @@ def test_a_forward_only_car_grows_one_tree(write_scene):
     with pytest.raises(ValueError, match="first_tree: 'lazy-connect'"):
         make_planner(scene, "i-rrt-star", first_tree="lazy-connect")
     # plan, the CLI and make_planner without a planner all take the kind's default
-    assert make_planner(scene).options.first_tree == "rrt"
+    assert make_planner(scene).options.first.tree == "rrt"
 
 
 def test_the_cli_says_which_default_runs_on_a_car(capsys):

@@ -104,16 +104,19 @@ def test_plan_with_an_optimiser_and_list_planners(tmp_path):
     r = cli("planners")
     lines = r.stdout.strip().splitlines()
     assert r.returncode == 0 and len(lines) == 18 and any(line.startswith("RS OIB-RRT") for line in lines)
-    assert lines[0].startswith("default: WP OIB-RRT (connect, planner cost) = --planner ib-rrt --optimiser wrapping")
+    assert lines[0].startswith(
+        "default: WP OIB-RRT (first_tree=connect, informed_cost=planner) = --planner ib-rrt --optimiser wrapping"
+    )
     assert lines[1] == (
         "default for a rigid body (se2, se3, r3-so2):"
-        " WP OIB-RRT (lazy connect to depth 6, greedy after 3000, 5x tree budget, prune first, planner cost)"
-        " = --planner ib-rrt --optimiser wrapping --option first_tree=lazy-connect --option first_lazy_depth=6"
-        " --option first_greedy_after=3000 --option tree_iterations_factor=5 --option informed_cost=planner"
+        " WP OIB-RRT (first_tree=lazy-connect, first_greedy_after=3000, first_lazy_depth=6,"
+        " tree_iterations_factor=5, informed_cost=planner, prune_first=True)"
+        " = --planner ib-rrt --optimiser wrapping --option first_tree=lazy-connect --option first_greedy_after=3000"
+        " --option first_lazy_depth=6 --option tree_iterations_factor=5 --option informed_cost=planner"
         " --optimiser-option prune_first=True"
     )
     assert lines[2] == (
-        "default for a car that drives forward only (dubins): RS OIB-RRT (one tree, planner cost)"
+        "default for a car that drives forward only (dubins): RS OIB-RRT (informed_cost=planner)"
         " = --planner ib-rrt --optimiser shortcut --option informed_cost=planner"
     )
 
@@ -132,13 +135,15 @@ def test_a_reader_that_goes_away_is_not_a_crash():
 def test_plan_names_the_default_it_chose_for_the_space():
     r = cli("plan", "default", "--max-iterations", "300", "--seed", "1")
     assert r.returncode == 0, r.stderr
-    assert "planning on default with the default, WP OIB-RRT (connect, planner cost), for 300" in r.stderr
+    assert (
+        "planning on default with the default, WP OIB-RRT (first_tree=connect, informed_cost=planner), for" in r.stderr
+    )
     r = cli("plan", "Easy", "--max-iterations", "300", "--seed", "1")
     assert r.returncode == 0, r.stderr
     assert (
         "with the default for a rigid body,"
-        " WP OIB-RRT (lazy connect to depth 6, greedy after 3000, 5x tree budget, prune first, planner cost), for 300"
-        in r.stderr
+        " WP OIB-RRT (first_tree=lazy-connect, first_greedy_after=3000, first_lazy_depth=6, tree_iterations_factor=5,"
+        " informed_cost=planner, prune_first=True), for 300" in r.stderr
     )
 
 

@@ -210,5 +210,7 @@ def test_replay_of_an_own_scene_from_its_database(own_scenes, tmp_path):
 def test_progress_line_names_the_default_planner(own_scenes):
     r = cli("plan", "a/scene.toml", "--max-iterations", "300", cwd=own_scenes["root"])
     assert r.returncode in (0, 1), r.stderr
-    assert re.search(r"with the default, WP OIB-RRT \(connect, planner cost\), for 300 iterations", r.stderr)
+    assert re.search(
+        r"with the default, WP OIB-RRT \(first_tree=connect, informed_cost=planner\), for 300 iterations", r.stderr
+    )
     assert "planner     WP OIB-RRT on alpha" in r.stdout

@@ -8,7 +8,7 @@ from oracles import segment_hits_box
 import oirrt3d
 from oirrt3d import Problem
 from oirrt3d.optimisers import OPTIMISERS
-from oirrt3d.planners import PLANNERS, make_planner, plan, planner_names
+from oirrt3d.planners import PLANNERS, InformedRRTOptions, make_planner, plan, planner_names
 from oirrt3d.problem import verify_path
 from oirrt3d.results import cost_at
 
@@ -579,6 +579,40 @@ def test_informed_cost_of_the_planners_own_path(scene_cache, planner, iterations
     assert np.array_equal(a.path, b.path) and [c for _, c in a.trace] == [c for _, c in b.trace]
 
 
+def test_first_path_options_nest_and_read_as_keywords():
+    """The first path's options are their own class, nested as ``first``; keywords spell them
+    ``first_*`` both ways, and an unknown one is refused by name with the planner's options."""
+    from oirrt3d.planners.first_path import FirstPathOptions
+
+    opts = InformedRRTOptions.from_keywords({"first_tree": "lazy-connect", "first_lazy_depth": 3, "goal_bias": 0.1})
+    assert opts.first == FirstPathOptions(tree="lazy-connect", lazy_depth=3) and opts.goal_bias == 0.1
+    assert opts.keywords() == {"first_tree": "lazy-connect", "first_lazy_depth": 3, "goal_bias": 0.1}
+    assert InformedRRTOptions.from_keywords(opts.keywords()) == opts
+    assert InformedRRTOptions().keywords() == {}
+    with pytest.raises(ValueError, match="first_trees: not an option of ib-rrt .*first_tree"):
+        InformedRRTOptions.from_keywords({"first_trees": "connect"}, "ib-rrt")
+    with pytest.raises(ValueError, match="first_lazy_depth: expected a number of segments >= 1"):
+        InformedRRTOptions.from_keywords({"first_tree": "lazy-connect", "first_lazy_depth": 0})
+    with pytest.raises(ValueError, match="first: expected FirstPathOptions"):
+        InformedRRTOptions(first={"tree": "connect"})
+
+
+def test_the_defaults_are_typed_and_named_from_what_they_set():
+    """A default is checked when defined and its name lists what it sets."""
+    from oirrt3d.optimisers.options import ShortcutOptions, WrappingOptions
+    from oirrt3d.planners import DEFAULT, RIGID_BODY_DEFAULT, Recommended
+
+    assert DEFAULT.options == {"first_tree": "connect", "informed_cost": "planner"}
+    assert RIGID_BODY_DEFAULT.optimiser_options == {"prune_first": True}
+    assert RIGID_BODY_DEFAULT.name.startswith("WP OIB-RRT (first_tree=lazy-connect")
+    assert RIGID_BODY_DEFAULT.name.endswith("prune_first=True)")
+    with pytest.raises(ValueError, match="planner_options: expected InformedRRTStarOptions"):
+        Recommended("i-rrt-star", "wrapping", InformedRRTOptions())
+    with pytest.raises(ValueError, match="optimiser_settings: expected WrappingOptions"):
+        Recommended("ib-rrt", "wrapping", InformedRRTOptions(), ShortcutOptions())
+    assert Recommended("ib-rrt", "wrapping", InformedRRTOptions(), WrappingOptions()).optimiser_options == {}
+
+
 def test_the_default_is_chosen_by_the_space(scene_cache):
     from oirrt3d.planners import DEFAULT, RIGID_BODY_DEFAULT, default_for
     from oirrt3d.space import (
@@ -604,12 +638,12 @@ def test_the_default_is_chosen_by_the_space(scene_cache):
     assert not any(is_rigid_body(s) for s in others) and all(default_for(s) is DEFAULT for s in others)
     assert default_for(None) is DEFAULT
     easy, default = scene_cache("Easy"), scene_cache("default")
-    assert make_planner(easy).options.first_tree == "lazy-connect"
-    assert make_planner(easy).options.first_greedy_after == 3000
-    assert make_planner(default).options.first_tree == "connect"
+    assert make_planner(easy).options.first.tree == "lazy-connect"
+    assert make_planner(easy).options.first.greedy_after == 3000
+    assert make_planner(default).options.first.tree == "connect"
     # options given take precedence over the space's default; a named planner is left as it is
-    assert make_planner(easy, first_tree="connect").options.first_tree == "connect"
-    assert make_planner(easy, "ib-rrt").options.first_tree == "rrt"
+    assert make_planner(easy, first_tree="connect").options.first.tree == "connect"
+    assert make_planner(easy, "ib-rrt").options.first.tree == "rrt"
     # the default's optimiser options go with its optimiser only, under those given
     assert make_planner(easy).optimiser.options == {"prune_first": True}
     assert make_planner(default).optimiser.options == {}

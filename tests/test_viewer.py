@@ -453,7 +453,7 @@ def test_the_default_entry_runs_the_spaces_default_with_its_optimiser_options(he
     session = headless("piano")
     ask(session, iterations="200", seed="1", time_limit="3600")
     session.plan()
-    assert session.job.planner.options.first_tree == "lazy-connect"
+    assert session.job.planner.options.first.tree == "lazy-connect"
     assert session.job.planner.optimiser.options == {"prune_first": True}
     finish(session)
     session.controls.optimiser_options.value = "prune_first=False"
@@ -739,7 +739,7 @@ def test_errors_invalid_placements_and_replay(browser, app, tmp_path):
     assert "cannot plan" in session.controls.status.content and "informed_cost" in session.controls.status.content
     session.controls.planner_options.value = "informed_cost=planner, first_tree=connect"
     session.plan()
-    assert session.job.planner.informed_cost == "planner" and session.job.planner.options.first_tree == "connect"
+    assert session.job.planner.informed_cost == "planner" and session.job.planner.options.first.tree == "connect"
     assert wait_for(lambda: not session.job.running)
     page.close()
     # replay of a stored run

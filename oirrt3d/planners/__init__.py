@@ -16,7 +16,11 @@ import dataclasses
 from typing import Any
 
 from oirrt3d.optimisers import OPTIMISERS, PathOptimiser
+from oirrt3d.optimisers.options import OPTIONS as OPTIMISER_OPTIONS
+from oirrt3d.optimisers.options import WrappingOptions
 from oirrt3d.planners.base import Planner, PlanResult, Progress, ProgressCallback
+from oirrt3d.planners.first_path import FirstPathOptions
+from oirrt3d.planners.options import changed_fields
 from oirrt3d.planners.rrt import InformedRRT, InformedRRTOptions
 from oirrt3d.planners.rrt_star import InformedRRTStar, InformedRRTStarOptions
 from oirrt3d.problem import as_problem
@@ -34,47 +38,71 @@ IKN_DEFAULT_K = 10
 
 @dataclasses.dataclass(frozen=True)
 class Recommended:
-    """The configuration run when no planner is named.
+    """A configuration run when no planner is named: typed, so that it is checked when defined,
+    and named from what it sets, so that its name cannot go stale.
 
     Attributes
     ----------
-    planner, optimiser : str
-    options : dict
-        Planner options; any given alongside take precedence.
-    name : str
-        How lists and pickers show it.
-    optimiser_options : dict
-        Options of its optimiser, used when that optimiser runs; any given alongside take
-        precedence.
+    planner : str
+    optimiser : str
+    planner_options : InformedRRTOptions or InformedRRTStarOptions
+    optimiser_settings : object
+        Its optimiser's options (:mod:`oirrt3d.optimisers.options`); None: the optimiser's
+        defaults.
     """
 
     planner: str
     optimiser: str
-    options: dict
-    name: str
-    optimiser_options: dict = dataclasses.field(default_factory=dict)
+    planner_options: InformedRRTOptions | InformedRRTStarOptions
+    optimiser_settings: Any = None
+
+    def __post_init__(self) -> None:
+        expected = InformedRRTStarOptions if self.planner == "i-rrt-star" else InformedRRTOptions
+        if self.planner not in PLANNERS or not isinstance(self.planner_options, expected):
+            raise ValueError(f"planner_options: expected {expected.__name__} for {self.planner!r}")
+        settings = self.optimiser_settings
+        if settings is not None and not isinstance(settings, OPTIMISER_OPTIONS[self.optimiser]):
+            raise ValueError(f"optimiser_settings: expected {OPTIMISER_OPTIONS[self.optimiser].__name__}")
+
+    @property
+    def options(self) -> dict[str, Any]:
+        """Its planner options that differ from the planner's defaults, as keywords; any given
+        alongside take precedence.
+        """
+        return self.planner_options.keywords()
+
+    @property
+    def optimiser_options(self) -> dict[str, Any]:
+        """Its optimiser options that differ from the optimiser's defaults, as keywords, used
+        when that optimiser runs; any given alongside take precedence.
+        """
+        return {} if self.optimiser_settings is None else changed_fields(self.optimiser_settings)
+
+    @property
+    def name(self) -> str:
+        """How lists, pickers and benchmark reports show it: ``"WP OIB-RRT (first_tree=connect,
+        informed_cost=planner)"``.
+        """
+        given = ", ".join(f"{k}={v}" for k, v in {**self.options, **self.optimiser_options}.items())
+        return f"{OPTIMISERS[self.optimiser]} O{PLANNERS[self.planner]} ({given})"
 
 
 DEFAULT = Recommended(
     "ib-rrt",
     "wrapping",
-    {"first_tree": "connect", "informed_cost": "planner"},
-    "WP OIB-RRT (connect, planner cost)",
+    InformedRRTOptions(first=FirstPathOptions(tree="connect"), informed_cost="planner"),
 )
 """What runs when no planner is named, in every space but a rigid body's."""
 
 RIGID_BODY_DEFAULT = Recommended(
     "ib-rrt",
     "wrapping",
-    {
-        "first_tree": "lazy-connect",
-        "first_lazy_depth": 6,
-        "first_greedy_after": 3000,
-        "tree_iterations_factor": 5,
-        "informed_cost": "planner",
-    },
-    "WP OIB-RRT (lazy connect to depth 6, greedy after 3000, 5x tree budget, prune first, planner cost)",
-    {"prune_first": True},
+    InformedRRTOptions(
+        first=FirstPathOptions(tree="lazy-connect", lazy_depth=6, greedy_after=3000),
+        tree_iterations_factor=5,
+        informed_cost="planner",
+    ),
+    WrappingOptions(prune_first=True),
 )
 """What runs when no planner is named for a rigid body (:func:`oirrt3d.space.is_rigid_body`).
 
@@ -93,12 +121,7 @@ the first paths of Home and Apartment sooner.
 """
 
 
-ONE_WAY_DEFAULT = Recommended(
-    "ib-rrt",
-    "shortcut",
-    {"informed_cost": "planner"},
-    "RS OIB-RRT (one tree, planner cost)",
-)
+ONE_WAY_DEFAULT = Recommended("ib-rrt", "shortcut", InformedRRTOptions(informed_cost="planner"))
 """What runs when no planner is named in a space whose motions go one way
 (:attr:`~oirrt3d.space.StateSpace.symmetric` false: a forward-only car): one tree from the start,
 since a goal tree's edges would be driven backwards, and the random shortcut, which joins states
@@ -136,14 +159,6 @@ def resolve_default(
     return default.planner, optimiser or default.optimiser, {**default.options, **options}, optimiser_options
 
 
-def _options(cls, name: str, options: dict):
-    fields = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(options) - fields)
-    if unknown:
-        raise ValueError(f"{unknown[0]}: not an option of {name} (options: {', '.join(sorted(fields))})")
-    return cls(**options)
-
-
 def make_planner(
     problem: Any,
     planner: str | None = None,
@@ -171,14 +186,14 @@ def make_planner(
     elif optimiser_options:
         raise ValueError("optimiser_options: given without an optimiser")
     if planner == "i-rrt-star":
-        return InformedRRTStar(problem, _options(InformedRRTStarOptions, planner, options), optimiser=hook)
+        return InformedRRTStar(problem, InformedRRTStarOptions.from_keywords(options, planner), optimiser=hook)
     if planner == "ib-rrt" and options.get("k", 1) != 1:
         raise ValueError("k: IB-RRT uses k = 1; use planner 'ikn-rrt' for k > 1")
     if planner == "ikn-rrt":
         options.setdefault("k", IKN_DEFAULT_K)
         if not isinstance(options["k"], int) or options["k"] < 2:
             raise ValueError("k: IKN-RRT needs an integer k >= 2; use planner 'ib-rrt' for k = 1")
-    return InformedRRT(problem, _options(InformedRRTOptions, planner, options), optimiser=hook)
+    return InformedRRT(problem, InformedRRTOptions.from_keywords(options, planner), optimiser=hook)
 
 
 def planner_names() -> list[tuple[str, str | None, str]]:

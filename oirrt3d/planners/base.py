@@ -7,12 +7,14 @@ import secrets
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from typing import Any
 
 import numpy as np
 
 from oirrt3d.planners.batched_targets import TargetStream
-from oirrt3d.planners.first_path import FirstPathOptions, TwoTrees
+from oirrt3d.planners.first_path import FIRST_PREFIX, FirstPathOptions, TwoTrees
+from oirrt3d.planners.options import changed_fields
 from oirrt3d.planners.targets import ReferenceTargets, SampleBatches, Targets
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
@@ -65,12 +67,15 @@ def new_seed() -> int:
 
 
 @dataclass(frozen=True)
-class TreeOptions(FirstPathOptions):
-    """What both planners' trees take, after the first path's options; None means derived from
-    the problem.
+class TreeOptions:
+    """What both planners' options take: the first path's (nested) and the trees'; None means
+    derived from the problem. Built from keywords by :meth:`from_keywords`, written back by
+    :meth:`keywords`.
 
     Attributes
     ----------
+    first : FirstPathOptions
+        How the first path is found (keywords ``first_tree``, ``first_sampler``, ...).
     step_size : float or None
         Longest edge (weighted distance); default 10 % of the bounds' weighted diagonal.
     goal_bias : float
@@ -81,18 +86,49 @@ class TreeOptions(FirstPathOptions):
         plain iteration): the same run, iteration for iteration, only faster.
     """
 
+    first: FirstPathOptions = field(default_factory=FirstPathOptions)
     step_size: float | None = None
     goal_bias: float = 0.05
     batched_targets: bool = True
 
     def __post_init__(self) -> None:
+        if not isinstance(self.first, FirstPathOptions):
+            raise ValueError(f"first: expected FirstPathOptions, got {self.first!r}")
         if self.step_size is not None and not (self.step_size > 0 and math.isfinite(self.step_size)):
             raise ValueError(f"step_size: expected a positive number, got {self.step_size!r}")
         if not 0.0 <= self.goal_bias < 1.0:
             raise ValueError(f"goal_bias: expected a number in [0, 1), got {self.goal_bias!r}")
         if not isinstance(self.batched_targets, bool):
             raise ValueError(f"batched_targets: expected true or false, got {self.batched_targets!r}")
-        super().__post_init__()
+
+    @classmethod
+    def keyword_names(cls) -> list[str]:
+        """Every option as a keyword: the first path's with the prefix ``first_``, then the rest."""
+        first = [f"{FIRST_PREFIX}{f.name}" for f in fields(FirstPathOptions)]
+        return first + [f.name for f in fields(cls) if f.name != "first"]
+
+    @classmethod
+    def from_keywords(cls, options: dict[str, Any], planner: str | None = None) -> Any:
+        """The options from keywords (``first_tree="connect", step_size=2.0``), as ``plan`` and
+        the command line take them; an unknown keyword is refused by name, with the list of
+        ``planner``'s options.
+        """
+        names = cls.keyword_names()
+        unknown = sorted(set(options) - set(names))
+        if unknown:
+            of = f" of {planner}" if planner else ""
+            raise ValueError(f"{unknown[0]}: not an option{of} (options: {', '.join(sorted(names))})")
+        n = len(FIRST_PREFIX)
+        first = {k[n:]: v for k, v in options.items() if k.startswith(FIRST_PREFIX)}
+        rest = {k: v for k, v in options.items() if not k.startswith(FIRST_PREFIX)}
+        return cls(first=FirstPathOptions(**first), **rest)
+
+    def keywords(self) -> dict[str, Any]:
+        """The options that differ from the defaults, as keywords (the inverse of
+        :meth:`from_keywords`).
+        """
+        first = {f"{FIRST_PREFIX}{k}": v for k, v in changed_fields(self.first).items()}
+        return {**first, **changed_fields(self)}
 
 
 def default_step(problem: Problem) -> float:

@@ -24,44 +24,48 @@ from oirrt3d.valid_states import VALID_STATE_SAMPLERS, ValidStateSampler
 # How a planner finds its first path: its own tree, or RRT-Connect's two (:class:`TwoTrees`),
 # checking each segment as it grows or, lazily, only those of a path between the trees.
 FIRST_TREES = ("rrt", "connect", "lazy-connect")
+FIRST_PREFIX = "first_"
+"""How :class:`FirstPathOptions` are spelt as keywords: ``first_tree``, ``first_lazy_depth``."""
 # Where the lazy RRT-Connect probes a new segment with state checks: its end, then bisection order.
 LAZY_PROBES = (1.0, 0.5, 0.25, 0.75)
 
 
 @dataclass(frozen=True)
 class FirstPathOptions:
-    """How a planner finds its first path: the options every planner's options class takes
-    first (its ``first_*`` fields), checked when built (:func:`check_first_tree_options`).
+    """How a planner finds its first path, nested in every planner's options as ``first``
+    (:class:`~oirrt3d.planners.base.TreeOptions`) and spelt with the prefix ``first_`` as
+    keywords, on the command line and in benchmark files (``first_tree="connect"``); checked
+    when built (:func:`check_first_tree_options`).
 
     Attributes
     ----------
-    first_tree : {"rrt", "connect", "lazy-connect"}
+    tree : {"rrt", "connect", "lazy-connect"}
         The paper's one tree (``"rrt"``, default) or RRT-Connect's two trees (``"connect"``);
         ``"lazy-connect"`` grows them on state checks along each new segment and motion-checks a
         segment only when its end node is to grow a child or the segment is on a path between
         the trees, removing the nodes below any that fails.
-    first_sampler : {None, "gaussian", "bridge", "obstacle"}
+    sampler : {None, "gaussian", "bridge", "obstacle"}
         With the two trees: half of their targets from this valid-state sampler, which favours
         narrow passages (:mod:`oirrt3d.valid_states`); None (default): all uniform.
-    first_greedy_after : int or None
+    greedy_after : int or None
         With the two trees: from this iteration on, the tree whose turn it is grows toward its
         target until it reaches it or is blocked, not one step (Kuffner & LaValle's
-        RRT-ConCon), in steps of ``first_greedy_step`` times the step size; None (default):
-        never (their RRT-ExtCon, OMPL's RRTConnect).
-    first_greedy_step : float
+        RRT-ConCon), in steps of ``greedy_step`` times the step size; None (default): never
+        (their RRT-ExtCon, OMPL's RRTConnect).
+    greedy_step : float
         The greedy phase's step as a multiple of the planner's, in ``(0, 1]`` (default 0.5).
-    first_lazy_depth : int
-        With ``first_tree="lazy-connect"``: how many uncertified segments may end a node's path
-        from the root before the node grows a child and has them certified first (default 1:
-        every node is certified before it grows). Deeper certifies fewer of the segments that
-        never join a path; a segment that fails then loses more nodes with it.
+    lazy_depth : int
+        With ``tree="lazy-connect"``: how many uncertified segments may end a node's path from
+        the root before the node grows a child and has them certified first (default 1: every
+        node is certified before it grows). Deeper certifies fewer of the segments that never
+        join a path; a segment that fails then loses more nodes with it.
     """
 
-    first_tree: str = "rrt"
-    first_sampler: str | None = None
-    first_greedy_after: int | None = None
-    first_greedy_step: float = 0.5
-    first_lazy_depth: int = 1
+    tree: str = "rrt"
+    sampler: str | None = None
+    greedy_after: int | None = None
+    greedy_step: float = 0.5
+    lazy_depth: int = 1
 
     def __post_init__(self) -> None:
         check_first_tree_options(self)
@@ -76,8 +80,8 @@ def check_first_tree_options(options: FirstPathOptions) -> None:
     RRT-Connect's first trees (the only ones that use them). The lazy depth is read by the lazy
     RRT-Connect alone, so that a first tree given over the rigid-body default's runs as named.
     """
-    first_tree, first_sampler = options.first_tree, options.first_sampler
-    after, step = options.first_greedy_after, options.first_greedy_step
+    first_tree, first_sampler = options.tree, options.sampler
+    after, step = options.greedy_after, options.greedy_step
     if first_tree not in FIRST_TREES:
         raise ValueError(f"first_tree: expected one of {FIRST_TREES}, got {first_tree!r}")
     if first_sampler is not None and first_sampler not in VALID_STATE_SAMPLERS:
@@ -86,7 +90,7 @@ def check_first_tree_options(options: FirstPathOptions) -> None:
         raise ValueError(f"first_greedy_after: expected a number of iterations >= 0 or None, got {after!r}")
     if isinstance(step, bool) or not isinstance(step, (int, float)) or not 0 < step <= 1:
         raise ValueError(f"first_greedy_step: expected a number in (0, 1], got {step!r}")
-    depth = options.first_lazy_depth
+    depth = options.lazy_depth
     if not _is_count(depth, 1):
         raise ValueError(f"first_lazy_depth: expected a number of segments >= 1, got {depth!r}")
     if first_tree in ("connect", "lazy-connect"):
@@ -142,15 +146,15 @@ class TwoTrees:
         they meet, offer their path as a solution and return it; None when the run ended first.
         Each extends one step toward a uniform sample, then the other is grown straight toward
         the new node until it reaches it or is blocked. From iteration
-        ``options.first_greedy_after`` on (the greedy phase) the first also grows until it
+        ``options.greedy_after`` on (the greedy phase) the first also grows until it
         reaches its sample or is blocked (their RRT-ConCon), both in steps of
-        ``options.first_greedy_step`` times the planner's; ``options.first_sampler`` draws half
+        ``options.greedy_step`` times the planner's; ``options.sampler`` draws half
         the targets near obstacles. The start tree becomes the host's ``tree``.
 
-        ``options.first_tree == "lazy-connect"``: a new segment passes on state checks at
+        ``options.tree == "lazy-connect"``: a new segment passes on state checks at
         :data:`LAZY_PROBES` alone. The checker's motion check comes later: for the segments
         between a node and the root before the node grows a child, once its path from the root
-        ends in ``options.first_lazy_depth`` uncertified segments (1: always), and for those of a
+        ends in ``options.lazy_depth`` uncertified segments (1: always), and for those of a
         path when the trees meet. The first that fails loses its end node and the nodes below it
         (at most the chains that grew from it before that depth), and the trees grow on.
         Segments at the tips that nothing grows from are never certified; the path returned is,
@@ -160,13 +164,13 @@ class TwoTrees:
         problem, run = self.problem, host._run
         trees = (Tree(self.space, problem.start), Tree(self.space, problem.goal))
         # Per tree, the nodes whose segment from their parent is not certified yet.
-        lazy = options.first_tree == "lazy-connect"
+        lazy = options.tree == "lazy-connect"
         unchecked: tuple[set[int], set[int]] | None = (set(), set()) if lazy else None
         host.tree = trees[0]  # the one progress reports show
         run.trees += 1
         host._tree_reset()
         samples = np.empty((0, self.space.dimension))
-        kind, after = options.first_sampler, options.first_greedy_after
+        kind, after = options.sampler, options.greedy_after
         near = None if kind is None else ValidStateSampler(self.space, self.checker.is_valid, kind, host.step)
         greedy_after = math.inf if after is None else after
         step, grow_steps = host.step, cast(int | None, 1)  # the grow tree's steps (None: greedy)
@@ -178,15 +182,15 @@ class TwoTrees:
                 found = near.sample(host.rng)
                 q = q if found is None else found
             if run.iterations == greedy_after:
-                step, grow_steps = host.step * options.first_greedy_step, None
+                step, grow_steps = host.step * options.greedy_step, None
             turn = run.iterations % 2
             grow, other = trees[turn], trees[1 - turn]
             run.iterations += 1
             mine, theirs = (None, None) if unchecked is None else (unchecked[turn], unchecked[1 - turn])
-            i = self._extend(grow, q, step, grow_steps, mine, options.first_lazy_depth)
+            i = self._extend(grow, q, step, grow_steps, mine, options.lazy_depth)
             if i < 0:
                 continue
-            j = self._extend(other, grow.points[i], step, None, theirs, options.first_lazy_depth)
+            j = self._extend(other, grow.points[i], step, None, theirs, options.lazy_depth)
             if j < 0 or not np.array_equal(other.points[j], grow.points[i]):
                 continue
             ia, ib = (i, j) if turn == 0 else (j, i)

@@ -1,11 +1,13 @@
 """Planner and optimiser options written as text, ``KEY=VALUE``: one reading for the command
 line (``--option``, ``--optimiser-option``) and the viewer's option fields, so that the same text
-means the same run in both.
+means the same run in both; and back, the options that differ from their defaults.
 """
 
 from __future__ import annotations
 
 import ast
+import dataclasses
+from typing import Any
 
 
 def parse_option(text: str, what: str = "option") -> tuple[str, object]:
@@ -51,3 +53,15 @@ def parse_options(text: str, what: str = "options") -> dict[str, object]:
             start = i + 1
     items.append(text[start:])
     return dict(parse_option(item, what) for item in items if item.strip())
+
+
+def changed_fields(options: Any) -> dict[str, Any]:
+    """The fields of a frozen options dataclass that differ from their plain defaults, by name, in
+    field order (a field with a default factory is left to its owner).
+    """
+    out = {}
+    for f in dataclasses.fields(options):
+        value = getattr(options, f.name)
+        if f.default is not dataclasses.MISSING and value != f.default:
+            out[f.name] = value
+    return out

@@ -43,9 +43,9 @@ _PASS_MAX = 256
 
 @dataclass(frozen=True)
 class InformedRRTOptions(TreeOptions):
-    """Options of IB-RRT and IKN-RRT: the first path's and the trees' (:class:`~oirrt3d.planners.base.TreeOptions`,
-    :class:`~oirrt3d.planners.first_path.FirstPathOptions`), then these; None means derived from
-    the problem.
+    """Options of IB-RRT and IKN-RRT: the first path's (``first``) and the trees'
+    (:class:`~oirrt3d.planners.base.TreeOptions`), then these; None means derived from the
+    problem.
 
     Attributes
     ----------
@@ -100,7 +100,7 @@ class InformedRRT(Planner):
         self.options = options or InformedRRTOptions()
         self.name = "IB-RRT" if self.options.k == 1 else "IKN-RRT"  # before the base builds display_name
         super().__init__(problem, optimiser)
-        self._one_way_check(self.options.first_tree)
+        self._one_way_check(self.options.first.tree)
         self.informed_cost = self.options.informed_cost
         self.step = self.options.step_size or default_step(problem)
         self.tree = Tree(self.space, problem.start)  # the current tree (a new one per tree grown)
@@ -116,8 +116,8 @@ class InformedRRT(Planner):
     def _search(self) -> None:
         opts, run = self.options, self._run
         tree_iterations = opts.tree_iterations
-        if opts.first_tree != "rrt":
-            self._connect(opts)
+        if opts.first.tree != "rrt":
+            self._connect(opts.first)
             if tree_iterations is None:
                 tree_iterations = self._budget(run.iterations)
         while not self._done():

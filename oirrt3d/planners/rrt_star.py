@@ -35,9 +35,9 @@ from oirrt3d.sampling import unit_ball_volume
 
 @dataclass(frozen=True)
 class InformedRRTStarOptions(TreeOptions):
-    """Options of I-RRT*: the first path's and the trees' (:class:`~oirrt3d.planners.base.TreeOptions`,
-    :class:`~oirrt3d.planners.first_path.FirstPathOptions`: with RRT-Connect's two trees their
-    path seeds the one tree), then these.
+    """Options of I-RRT*: the first path's (``first``: with RRT-Connect's two trees their path
+    seeds the one tree) and the trees' (:class:`~oirrt3d.planners.base.TreeOptions`), then
+    these.
 
     Attributes
     ----------
@@ -70,7 +70,7 @@ class InformedRRTStar(Planner):
     def __init__(self, problem: Problem, options: InformedRRTStarOptions | None = None, optimiser=None) -> None:
         self.options = options or InformedRRTStarOptions()
         super().__init__(problem, optimiser)
-        self._one_way_check(self.options.first_tree)
+        self._one_way_check(self.options.first.tree)
         self.step = self.options.step_size or default_step(problem)
         self.tree = Tree(self.space, problem.start)
         self.targets = self._targets(self.options.goal_bias, self.step, 1, self.options.batched_targets)
@@ -98,8 +98,8 @@ class InformedRRTStar(Planner):
     def _search(self) -> None:
         self._goal_nodes: list[int] = []
         self._pruned_at = math.inf
-        if self.options.first_tree != "rrt":
-            path = self._connect(self.options)
+        if self.options.first.tree != "rrt":
+            path = self._connect(self.options.first)
             if path is None:
                 return
             self._seed(path)
