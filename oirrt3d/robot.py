@@ -10,7 +10,15 @@ from functools import cached_property
 import numpy as np
 import trimesh
 
-from oirrt3d.rotations import matrix_to_rpy, matrix_xyzw, quaternion_angle, rpy_quaternion, unit_wxyz, wxyz_matrix
+from oirrt3d.rotations import (
+    matrix_to_rpy,
+    matrix_xyzw,
+    quaternion_angle,
+    rpy_quaternion,
+    unit_wxyz,
+    wxyz_matrix,
+    yaw_wxyz,
+)
 from oirrt3d.space import ConfigurationSpace, StateSpace, r3_so2_space, se2_space, se3_space, wrap_angle
 
 SHAPES = ("point", "sphere", "mesh")
@@ -28,7 +36,7 @@ def _yaw(i: int) -> tuple[Callable, Callable]:
     """A yaw at coordinate ``i``: its quaternion and the turn along a segment (the short arc)."""
 
     def quaternion(x: list[float]) -> list[float]:
-        return [math.cos(0.5 * x[i]), 0.0, 0.0, math.sin(0.5 * x[i])]
+        return yaw_wxyz(x[i])
 
     def turn(a: list[float], b: list[float]) -> float:
         return abs(wrap_angle(float(b[i] - a[i])))

@@ -34,6 +34,11 @@ def rpy_matrix(rpy) -> np.ndarray:
     )
 
 
+def yaw_wxyz(angle: float) -> list[float]:
+    """The quaternion ``(w, x, y, z)`` of a turn by ``angle`` about z, for FCL (Python floats)."""
+    return [math.cos(0.5 * angle), 0.0, 0.0, math.sin(0.5 * angle)]
+
+
 def rpy_quaternion(roll: float, pitch: float, yaw: float) -> list[float]:
     """:func:`rpy_matrix`'s rotation as a unit quaternion ``[w, x, y, z]`` in Python floats: what
     FCL takes directly (a rotation matrix costs a numpy array and more to hand over).

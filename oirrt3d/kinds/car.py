@@ -26,6 +26,7 @@ from oirrt3d.kinds.rigid import ROBOT_KEYS as RIGID_KEYS
 from oirrt3d.kinds.rigid import read_body, read_box
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robot import SHAPES, Robot
+from oirrt3d.rotations import rotation_vector_quaternion
 from oirrt3d.space import wrap_angle
 from oirrt3d.tables import PROBLEM_KEYS, TableReader, fmt, read_limits
 from oirrt3d.trajectory_files import Layout
@@ -129,8 +130,7 @@ class CarKind(KindBase):
     def layout(self, states: np.ndarray) -> Layout:
         """The frame's pose at each state, besides the coordinates."""
         states = np.asarray(states, dtype=float).reshape(-1, 3)
-        half = 0.5 * states[:, 2]
-        xyzw = np.column_stack([np.zeros((len(states), 2)), np.sin(half), np.cos(half)])
+        xyzw = rotation_vector_quaternion(np.column_stack([np.zeros((len(states), 2)), states[:, 2]]))
         return Layout(self.coordinate_names, self.tangent_names, True, self.robot.translation(states), xyzw)
 
     def checker(self, obstacles: list[Obstacle], **options: Any) -> WorldChecker:
