@@ -63,9 +63,53 @@ def _cmd_scenes(args: argparse.Namespace) -> int:
 def _cmd_check(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene, validate=False)
     print(scene.summary())
-    bad = [k for k, q in (("start", scene.start), ("goal", scene.goal)) if not scene.is_valid(q)]
+    bad = [(k, q) for k, q in (("start", scene.start), ("goal", scene.goal)) if not scene.is_valid(q)]
     if bad:
-        raise SceneError(f"{scene.path}: problem.{bad[0]}: is in collision")
+        key, q = bad[0]
+        raise SceneError(f"{scene.path}: problem.{key}: {scene.why_invalid(q)}")
+    return 0
+
+
+def _cmd_srdf(args: argparse.Namespace) -> int:
+    from oirrt3d.collision.matrix import collision_matrix, srdf_text
+    from oirrt3d.robots.model import RobotFileError, load_urdf
+
+    out = _writable(args.out, "--out")
+    packages = {}
+    for text in args.package:
+        name, sep, folder = text.partition("=")
+        if not sep or not name or not folder:
+            raise UsageError(f"--package: expected NAME=FOLDER, got {text!r}")
+        packages[name] = Path(folder)
+    if args.samples < 1:
+        raise UsageError(f"--samples: expected a whole number >= 1, got {args.samples}")
+    if not 0.0 < args.always_fraction <= 1.0:
+        raise UsageError(f"--always-fraction: expected a number in (0, 1], got {args.always_fraction}")
+    joints = [j.strip() for j in args.group.split(",") if j.strip()] if args.group else None
+    try:
+        model = load_urdf(args.urdf, packages)
+        matrix = collision_matrix(model, joints, args.samples, args.always_fraction, args.seed, not args.no_never)
+    except RobotFileError as exc:
+        raise SceneError(str(exc)) from None
+    text = srdf_text(model, matrix, args.group_name)
+    counts = ", ".join(f"{matrix.count(r)} {r}" for r in ("Adjacent", "Default", "Always", "Never"))
+    tested = (
+        len(matrix.touched)
+        - matrix.count("Never")
+        - sum(1 for p in matrix.touched if matrix.reasons.get(p) in ("Default", "Always"))
+    )
+    info = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
+    joints_text = f"{len(matrix.joints)} joints ({', '.join(matrix.joints)})"
+    info(f"sampled     {joints_text}, {matrix.samples} states (seed {args.seed})")
+    info(f"disabled    {counts}; {tested} pairs left to test")
+    if not args.no_never:
+        rate = f"{3 / matrix.samples:.2%}"
+        info(f"never       each Never pair touches in under {rate} of the joint space (95 % confidence)")
+    if out is None:
+        sys.stdout.write(text)
+    else:
+        write_atomic(out, text)
+        info(f"wrote       {out}")
     return 0
 
 
@@ -385,6 +429,25 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("check", help="load a scene and print a summary")
     p.add_argument("scene", help="a TOML scene, an OMPL.app .cfg, or a shipped scene's name")
     p.set_defaults(func=_cmd_check)
+
+    p = sub.add_parser("srdf", help="compute a URDF's self-collision matrix and write it as an SRDF")
+    p.add_argument("urdf", help="the robot's URDF file")
+    p.add_argument("--out", default="-", help="the SRDF file to write ('-', the default: standard output)")
+    p.add_argument("--group", help="the joints to sample, comma-separated (default: every moving joint)")
+    p.add_argument("--group-name", default="all", help="the SRDF group's name (default: all)")
+    p.add_argument("--samples", type=int, default=10_000, help="random states of the Never test (default 10000)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument(
+        "--always-fraction",
+        type=float,
+        default=0.95,
+        help="a pair touching in more of a round of 200 states is Always (default 0.95)",
+    )
+    p.add_argument("--no-never", action="store_true", help="write no Never pairs: test every pair that can touch")
+    p.add_argument(
+        "--package", action="append", default=[], metavar="NAME=FOLDER", help="where package://NAME/ lies, repeatable"
+    )
+    p.set_defaults(func=_cmd_srdf)
 
     p = sub.add_parser("plan", help="plan a path on a scene")
     p.add_argument("scene", help="a TOML scene, an OMPL.app .cfg, or a shipped scene's name")

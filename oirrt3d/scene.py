@@ -147,12 +147,25 @@ class Scene:
             if value is not None:
                 given.append(limit_vector(value, d, name))
                 continue
-            if own is None or not np.all(np.isfinite(own)):
-                missing = [] if own is None else [self.tangent_names[i] for i in np.flatnonzero(~np.isfinite(own))]
-                where = f" for {', '.join(missing)}" if missing and len(missing) < d else ""
-                raise ValueError(f"{name}: needed{where} ({self.name} gives none in its [limits] table)")
+            if own is None or not np.all(np.isfinite(own) & (own > 0)):
+                raise ValueError(self._missing_limit(name, own))
             given.append(own)
         return Limits(given[0], given[1])
+
+    def _missing_limit(self, flag: str, own: np.ndarray | None) -> str:
+        """Which coordinates lack the limit ``flag`` stands for, and where to give one."""
+        quantity = "velocity" if "velocity" in flag else "acceleration"
+        names = self.tangent_names
+        if own is None:
+            lacking = f"every coordinate ({self.name} gives no {quantity} limits)"
+        else:
+            bad = np.flatnonzero(~(np.isfinite(own) & (own > 0)))
+            lacking = ", ".join(f"{names[i]} ({'none' if not np.isfinite(own[i]) else f'{own[i]:g}'})" for i in bad)
+        where = f"in {self.path.name}" if self.path is not None else "in the scene file"
+        return (
+            f"{flag}: needed for {lacking}; give [limits] default_{quantity} = N (for those), "
+            f"{quantity} = N or {len(names)} numbers {where}, or {flag} N"
+        )
 
     def layout(self, states: np.ndarray) -> Layout:
         """What a trajectory's numbers are, for its files (the frame's poses for a rigid body)."""

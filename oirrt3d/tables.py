@@ -24,7 +24,8 @@ TOP_KEYS = {"name", "description", "robot", "space", "problem", "obstacles", "li
 PROBLEM_KEYS = {"start", "goal", "goal_tolerance"}
 SPACE_KEYS = {"lower", "upper", "weights"}
 RIGID_LIMITS = ("linear_velocity", "linear_acceleration", "angular_velocity", "angular_acceleration")
-LIMIT_KEYS = {"velocity", "acceleration", *RIGID_LIMITS}
+DEFAULT_LIMITS = ("default_velocity", "default_acceleration")
+LIMIT_KEYS = {"velocity", "acceleration", *RIGID_LIMITS, *DEFAULT_LIMITS}
 
 
 class SceneError(ValueError):
@@ -157,7 +158,9 @@ def read_limits(
 ) -> tuple[np.ndarray | None, np.ndarray | None]:
     """The ``[limits]`` table: per-coordinate ``velocity``/``acceleration`` (a number or d), or
     for a rigid body speed limits ``linear_*``/``angular_*``; the velocity defaults to
-    ``own_velocity`` (an arm's URDF limits).
+    ``own_velocity`` (an arm's URDF limits). ``default_velocity``/``default_acceleration`` (one
+    number) fill in every coordinate left without a positive finite limit (a URDF joint with no
+    velocity, or velocity 0).
     """
     lim = top.sub("limits", LIMIT_KEYS, required=False)
     d = space.tangent_dimension
@@ -180,4 +183,8 @@ def read_limits(
             out.append(norm_limits(space, linear, angular, quantity))
         else:
             out.append(own_velocity if quantity == "velocity" else None)
+        if lim.has(f"default_{quantity}"):
+            fill = lim.number(f"default_{quantity}", positive=True)
+            now = np.full(d, np.inf) if out[-1] is None else np.array(out[-1], dtype=float)
+            out[-1] = np.where(np.isfinite(now) & (now > 0), now, fill)
     return out[0], out[1]

@@ -12,7 +12,10 @@ suffix    what is written
           ``nav_msgs/msg/Path`` (each pose stamped with its time) on ``/path``
 ========  ===============================================================================
 
-Every file is written whole or not at all (:func:`oirrt3d.files.write_atomic`).
+Every file is written whole or not at all (:func:`oirrt3d.files.write_atomic`). In the CSV, JSON
+and MCAP forms a coordinate that wraps (an arm's continuous joint, a planar base's yaw:
+:attr:`Layout.wraps`) is written unwrapped, each sample within half a turn of the one before,
+from the start's value, as ROS joint trajectories expect; the state matrices keep the states.
 """
 
 from __future__ import annotations
@@ -44,6 +47,8 @@ class Layout:
         A rigid body (``.path`` files and a ``nav_msgs/Path``), not an arm.
     positions, quaternions : (k, 3) float and (k, 4) float (x, y, z, w), or None
         The frame's pose at each sample (rigid bodies, for MCAP).
+    wraps : tuple of int
+        The coordinates that wrap, written unwrapped (see the module docstring).
     """
 
     coordinates: tuple[str, ...]
@@ -51,6 +56,20 @@ class Layout:
     rigid: bool = False
     positions: np.ndarray | None = None
     quaternions: np.ndarray | None = None
+    wraps: tuple[int, ...] = ()
+
+
+def unwrapped(positions: np.ndarray, wraps: tuple[int, ...]) -> np.ndarray:
+    """``positions (k, n)`` with the columns ``wraps`` made continuous: each sample moved by whole
+    turns to within half a turn of the one before (the first as it is).
+    """
+    out = np.array(positions, dtype=float)
+    if wraps and len(out) > 1:
+        cols = list(wraps)
+        steps = np.diff(out[:, cols], axis=0)
+        steps = (steps + math.pi) % (2.0 * math.pi) - math.pi
+        out[1:, cols] = out[0, cols] + np.cumsum(steps, axis=0)
+    return out
 
 
 def write_trajectory(out: str | Path, traj: Trajectory, layout: Layout) -> None:
@@ -74,7 +93,7 @@ def write_trajectory(out: str | Path, traj: Trajectory, layout: Layout) -> None:
 def csv_text(traj: Trajectory, layout: Layout) -> str:
     """The CSV form: header, then ``t, state..., velocity..., acceleration...`` rows."""
     header = ["t", *layout.coordinates, *(f"v_{n}" for n in layout.tangent), *(f"a_{n}" for n in layout.tangent)]
-    table = np.column_stack([traj.times, traj.positions, traj.velocities, traj.accelerations])
+    table = np.column_stack([traj.times, unwrapped(traj.positions, layout.wraps), traj.velocities, traj.accelerations])
     return ",".join(header) + "\n" + "".join(",".join(repr(float(x)) for x in row) + "\n" for row in table)
 
 
@@ -100,7 +119,7 @@ def trajectory_json(traj: Trajectory, layout: Layout) -> dict:
         "blend": traj.blend,
         "stops": traj.stops,
         "times": traj.times.tolist(),
-        "positions": traj.positions.tolist(),
+        "positions": unwrapped(traj.positions, layout.wraps).tolist(),
         "velocities": traj.velocities.tolist(),
         "accelerations": traj.accelerations.tolist(),
     }
@@ -202,7 +221,9 @@ def mcap_bytes(traj: Trajectory, layout: Layout, frame_id: str = "world") -> byt
                 "effort": [],
                 "time_from_start": _stamp(float(t)),
             }
-            for t, q, v, a in zip(traj.times, traj.positions, traj.velocities, traj.accelerations, strict=True)
+            for t, q, v, a in zip(
+                traj.times, unwrapped(traj.positions, layout.wraps), traj.velocities, traj.accelerations, strict=True
+            )
         ]
         message = {"header": header, "joint_names": list(layout.coordinates), "points": points}
     schema = writer.register_msgdef(name, _definition(name))

@@ -116,11 +116,12 @@ def test_the_shipped_arms_load_as_users_have_them():
     assert m.semantics.groups["arm"] == tuple(f"panda_joint{i}" for i in range(1, 8))
     assert m.semantics.group_states["default"]["panda_joint4"] == pytest.approx(-2.35619)
     arm = build_arm(m, "arm")
-    assert arm.joint_names == m.semantics.groups["arm"] and arm.self_pairs_from == "srdf"
+    assert arm.joint_names == m.semantics.groups["arm"] and arm.self_pairs_from == "adjacent links, 35 SRDF pairs"
     assert len(arm.parts) == 17 and all(p.geometry.mesh.is_watertight for p in arm.parts)
     ur5 = load_urdf(ROBOTS / "ur_description/urdf/ur5_robot.urdf", PACKAGES)  # Gazebo tags are ignored
     arm5 = build_arm(ur5)
-    assert arm5.joint_names[0] == "shoulder_pan_joint" and arm5.dimension == 6 and arm5.self_pairs_from == "adjacent"
+    assert arm5.joint_names[0] == "shoulder_pan_joint" and arm5.dimension == 6
+    assert arm5.self_pairs_from == "adjacent links"
 
 
 def test_forward_kinematics_matches_yourdfpy_and_batches_match_single_states(toy):
@@ -243,7 +244,7 @@ def test_self_collision_is_named_and_srdf_pairs_are_skipped(toy, tmp_path):
     path = toy()
     r = subprocess.run([sys.executable, "-m", "oirrt3d", "check", str(path)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    for word in ("coordinate j1", "coordinate j3", "no SRDF", "links      base, l1", "start", "valid"):
+    for word in ("coordinate j1", "coordinate j3", "left out: adjacent links", "links      base, l1", "start", "valid"):
         assert word in r.stdout, (word, r.stdout)
 
 
@@ -252,7 +253,7 @@ def test_start_and_goal_problems_are_named(toy):
         load_scene(toy(start="[2.84, 0.3, 0.5]"))  # turned onto the post
     with pytest.raises(SceneError, match=r"problem.goal: .*outside the joint limits: j2 = 2 not in \[-1.5, 1.5\]"):
         load_scene(toy(goal="[0.0, 2.0, 0.0]"))
-    with pytest.raises(SceneError, match="problem.goal: expected a list of 3 numbers"):
+    with pytest.raises(SceneError, match="problem.goal: expected 3 numbers in the order j1, j2, j3"):
         load_scene(toy(goal="[0.0, 0.0]"))
     with pytest.raises(SceneError, match="'home' is not an SRDF group_state"):
         load_scene(toy(goal='"home"'))
@@ -321,7 +322,11 @@ def test_srdf_groups_states_and_chains(tmp_path):
     assert m.semantics.groups["arm"] == ("j1", "j2", "j3") and m.semantics.groups["all"][-1] == "g1"
     assert frozenset(("l1", "l3")) in m.semantics.disabled
     srdf.write_text('<robot name="toy"><group name="arm"><joint name="nope"/></group></robot>')
-    with pytest.raises(RobotFileError, match="joint 'nope' is not in the URDF"):
+    m = load_urdf(tmp_path / "toy.urdf", srdf=srdf)  # what the URDF cannot give is left out, with why
+    assert m.semantics.bad_groups == {"arm": "joint 'nope' is not in the URDF"} and not m.semantics.groups
+    assert "group 'arm' left out: joint 'nope' is not in the URDF" in m.semantics.warnings[0]
+    srdf.write_text("<robot name='toy'><group name='arm'>")
+    with pytest.raises(RobotFileError, match="malformed XML"):
         load_urdf(tmp_path / "toy.urdf", srdf=srdf)
 
 

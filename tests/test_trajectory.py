@@ -349,7 +349,9 @@ def test_bad_trajectory_flags_exit_2_with_one_line(tmp_path, capsys, extra, mess
 
 def test_a_scene_without_limits_asks_for_them(tmp_path, capsys):
     assert main(["plan", "trap", "--max-iterations", "50", "--trajectory", str(tmp_path / "t.csv")]) == 2
-    assert "--max-velocity: needed (trap gives none in its [limits] table)" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--max-velocity: needed for every coordinate (trap gives no velocity limits)" in err
+    assert "give [limits] default_velocity = N (for those), velocity = N or 3 numbers in trap.toml" in err
 
 
 @pytest.mark.parametrize(

@@ -62,7 +62,7 @@ def part_geometry(part: Part) -> fcl.CollisionGeometry:
     local z, as FCL's do).
     """
     g = part.geometry
-    return shape_geometry(g.kind, g.size, g.mesh)
+    return _convex(g.mesh) if g.convex else shape_geometry(g.kind, g.size, g.mesh)
 
 
 @dataclass(frozen=True, eq=False)
@@ -384,19 +384,29 @@ class ArmChecker(BodyChecker):
     def _collides(self, q: np.ndarray) -> bool:
         return bool(self._touching(self._place(q), first_only=True))
 
+    def contacts(self, q: np.ndarray) -> list[tuple[str, str | int]]:
+        """What touches at ``q``: ``(link, other link)`` for a self-collision pair and ``(link,
+        obstacle index)`` for an obstacle (-1: inside one without touching a surface), each once;
+        empty when ``q`` is free (limits are not looked at).
+        """
+        names, parts = self.robot.link_names, self.robot.parts
+        out: list[tuple[str, str | int]] = []
+        for i, what in self._touching(self._place(q), first_only=False):
+            link = names[parts[i].link]
+            out.append((link, names[parts[int(what[5:])].link]) if isinstance(what, str) else (link, what))
+        return list(dict.fromkeys(out))
+
     def explain(self, q: np.ndarray) -> list[str]:
         """What touches at ``q``, in words: ``"panda_hand touches obstacles[2]"``, ``"panda_link7
         touches panda_link2"`` (empty when ``q`` is free; limits are not looked at).
         """
-        names, parts = self.robot.link_names, self.robot.parts
         out = []
-        for i, what in self._touching(self._place(q), first_only=False):
-            link = names[parts[i].link]
+        for link, what in self.contacts(q):
             if isinstance(what, str):
-                out.append(f"{link} touches {names[parts[int(what[5:])].link]}")
+                out.append(f"{link} touches {what}")
             else:
                 out.append(f"{link} touches obstacles[{what}]" if what >= 0 else f"{link} is inside an obstacle")
-        return list(dict.fromkeys(out))
+        return out
 
     # ------------------------------------------------------------------ segments
     def _ends_free(self, a: np.ndarray, b: np.ndarray) -> bool:

@@ -13,13 +13,24 @@ from oirrt3d.collision.arm import ArmChecker
 from oirrt3d.kinds.base import Box, Handle, KindBase, Loaded, WorldChecker
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robots.arm import BASES, ArmRobot, build_arm
-from oirrt3d.robots.model import RobotFileError, load_urdf
+from oirrt3d.robots.model import (
+    COLLISION_MODES,
+    RobotFileError,
+    load_urdf,
+    triangle_counts,
+    with_collision,
+    with_joint_limits,
+)
 from oirrt3d.rotations import rpy_matrix
 from oirrt3d.space import wrap_angle
 from oirrt3d.tables import PROBLEM_KEYS, SPACE_KEYS, SceneError, TableReader, fmt, read_limits
 from oirrt3d.trajectory_files import Layout
 
-ROBOT_KEYS = {"shape", "urdf", "srdf", "packages", "group", "fixed", "base"}
+_LIMITS_FROM = {"urdf": "URDF limits", "continuous": "continuous: wraps", "scene": "the scene's joint_limits"}
+
+ROBOT_KEYS = {"shape", "urdf", "srdf", "packages", "group", "fixed", "base", "joint_limits", "disable", "collision"}
+HEAVY_TRIANGLES = 10_000
+"""Collision triangles on one link above which ``check`` warns that planning will be slow."""
 BASE_KEYS = {"position", "rpy", "moves"}
 
 
@@ -67,21 +78,38 @@ class ArmKind(KindBase):
         return self.robot.coordinate_names
 
     def summary_lines(self) -> list[str]:
-        """Each coordinate's limits, the links and the self-collision pairs."""
+        """Each coordinate in state order with its limits and where they come from, the links,
+        the self-collision rules and whatever of the SRDF was left out.
+        """
         arm, lo, hi = self.robot, self.space.lower, self.space.upper
-        lines = [f"coordinate {name:<24} [{lo[i]:.4g}, {hi[i]:.4g}]" for i, name in enumerate(arm.coordinate_names)]
+        lines = []
+        first = arm.dimension - len(arm.joint_names)
+        for i, name in enumerate(arm.coordinate_names):
+            if i < first:
+                source = "the scene's [space]" if i < 2 else "wraps"
+            else:
+                source = _LIMITS_FROM[arm.model.joint(name).limits_from]
+            lines.append(f"coordinate {name:<24} [{lo[i]:.4g}, {hi[i]:.4g}]  {source}")
         lines.append(f"links      {', '.join(arm.link_names)}")
-        how = (
-            "every link pair the SRDF does not disable"
-            if arm.self_pairs_from == "srdf"
-            else "no SRDF: every pair of links not joined by one joint"
-        )
-        lines.append(f"self pairs {len(arm.self_pairs)} shape pairs tested ({how}; rigidly joined links skipped)")
+        counts = triangle_counts(arm.model)
+        meshes = [f"{name} {counts[name]}" for name in arm.link_names if counts.get(name)]
+        if meshes:
+            lines.append(f"triangles  {', '.join(meshes)} (collision meshes)")
+        heavy = [name for name in arm.link_names if counts.get(name, 0) > HEAVY_TRIANGLES]
+        if heavy:
+            lines.append(
+                f"warning    {', '.join(heavy)}: over {HEAVY_TRIANGLES} collision triangles each, so checks are slow;"
+                ' [robot] collision = "convex" checks convex hulls instead'
+            )
+        left_out = f"left out: {arm.self_pairs_from}; rigidly joined links"
+        lines.append(f"self pairs {len(arm.self_pairs)} shape pairs tested ({left_out})")
+        lines += [f"warning    {w}" for w in arm.model.semantics.warnings]
         return lines
 
     def layout(self, states: np.ndarray) -> Layout:
-        """The joint values only."""
-        return Layout(self.coordinate_names, self.tangent_names)
+        """The joint values only; continuous joints and a planar base's yaw written unwrapped."""
+        wraps = tuple(i for i, name in enumerate(self.coordinate_names) if _wraps(self.robot, i, name))
+        return Layout(self.coordinate_names, self.tangent_names, wraps=wraps)
 
     def checker(self, obstacles: list[Obstacle], **options: Any) -> WorldChecker:
         """:class:`~oirrt3d.collision.arm.ArmChecker` (``advancement`` among the options)."""
@@ -119,6 +147,17 @@ def _read_arm(path: Path, top: TableReader) -> ArmRobot:
         model = load_urdf(path.parent / rob.string("urdf"), packages, srdf)
     except RobotFileError as exc:
         raise SceneError(f"{path}: robot: {exc}") from None
+    limits = rob.table.get("joint_limits", {})
+    if not isinstance(limits, dict):
+        raise rob.error("joint_limits", f"expected a table of joint = [lower, upper], got {limits!r}")
+    try:
+        model = with_joint_limits(model, limits, "joint_limits")
+    except RobotFileError as exc:
+        raise SceneError(f"{path}: robot.{exc}") from None
+    model = with_collision(model, rob.string("collision", "mesh", choices=COLLISION_MODES))
+    disable = rob.table.get("disable", [])
+    if not isinstance(disable, list):
+        raise rob.error("disable", f'expected a list of link pairs, [["a", "b"], ...], got {disable!r}')
     group = rob.table.get("group")
     if group is not None and not (
         isinstance(group, str) or (isinstance(group, list) and all(isinstance(g, str) for g in group))
@@ -143,39 +182,79 @@ def _read_arm(path: Path, top: TableReader) -> ArmRobot:
     elif sp.has("lower") or sp.has("upper"):
         raise sp.error("lower", "a fixed-base robot's bounds are its joint limits (give space.weights only)")
     try:
-        arm = build_arm(model, group, fixed, pose, moves, bounds)
+        arm = build_arm(model, group, fixed, pose, moves, bounds, disable=disable)
         if sp.has("weights"):
             weights = sp.vector("weights", arm.dimension, positive=True).tolist()
-            arm = build_arm(model, group, fixed, pose, moves, bounds, weights)
+            arm = build_arm(model, group, fixed, pose, moves, bounds, weights, disable)
     except RobotFileError as exc:
         raise SceneError(f"{path}: robot: {exc}") from None
     return arm
 
 
 def _arm_state(top: TableReader, arm: ArmRobot, key: str) -> np.ndarray:
-    """``problem.start`` or ``problem.goal`` of a URDF robot: numbers, or an SRDF group state."""
+    """``problem.start`` or ``problem.goal`` of a URDF robot: numbers in state order, a table of
+    joint = value (the joints it leaves out from the SRDF's ``default`` state), or an SRDF group
+    state. Continuous joints (and a planar base's yaw) are wrapped into ``[-pi, pi)``.
+    """
     pr = top.sub("problem", PROBLEM_KEYS)
     space, value = arm.space, pr.required(key)
+    sem = arm.model.semantics
     if isinstance(value, str):
-        states = arm.model.semantics.group_states
-        if value not in states:
-            raise pr.error(key, f"{value!r} is not an SRDF group_state (there are: {', '.join(states) or 'none'})")
+        if value in sem.bad_states:
+            raise pr.error(key, f"group_state {value!r} cannot be used: {sem.bad_states[value]}")
+        if value not in sem.group_states:
+            raise pr.error(
+                key, f"{value!r} is not an SRDF group_state (there are: {', '.join(sem.group_states) or 'none'})"
+            )
         if arm.base == "planar":
             raise pr.error(key, "a planar base needs x, y, yaw: give the state as numbers")
-        missing = [j for j in arm.joint_names if j not in states[value]]
+        given = sem.group_states[value]
+        missing = [j for j in arm.joint_names if j not in given]
         if missing:
             raise pr.error(key, f"group_state {value!r} has no value for {', '.join(missing)}")
-        q = np.array([states[value][j] for j in arm.joint_names])
+        q = np.array([given[j] for j in arm.joint_names])
+    elif isinstance(value, dict):
+        q = _named_state(pr, key, arm, value)
     else:
+        if not isinstance(value, list) or len(value) != space.dimension:
+            count = f"{len(value)} numbers" if isinstance(value, list) else repr(value)
+            raise pr.error(key, f"expected {space.dimension} numbers in the order {', '.join(arm.coordinate_names)}"
+                                f" (or a table of joint = value), got {count}")  # fmt: skip
         q = pr.vector(key, space.dimension)
-    if arm.base == "planar":
-        q[2] = wrap_angle(float(q[2]))
+    wraps = [i for i, name in enumerate(arm.coordinate_names) if _wraps(arm, i, name)]
+    q[wraps] = wrap_angle(q[wraps])
     if not space.contains(q):
         names = arm.coordinate_names
         out = [f"{names[i]} = {q[i]:.4g} not in [{space.lower[i]:.4g}, {space.upper[i]:.4g}]"
                for i in np.flatnonzero((q < space.lower) | (q > space.upper))]  # fmt: skip
         raise pr.error(key, f"{fmt(q)} is outside the joint limits: {'; '.join(out)}")
     return q
+
+
+def _wraps(arm: ArmRobot, i: int, name: str) -> bool:
+    """Does state coordinate ``i`` wrap: a planar base's yaw or a continuous joint?"""
+    first = arm.dimension - len(arm.joint_names)
+    if i < first:
+        return i == 2
+    return arm.model.joint(name).kind == "continuous"
+
+
+def _named_state(pr: TableReader, key: str, arm: ArmRobot, value: dict) -> np.ndarray:
+    """A state given as joint = value: the joints left out come from the SRDF's default state."""
+    if arm.base == "planar":
+        raise pr.error(key, "a planar base needs x, y, yaw: give the state as numbers")
+    unknown = [j for j in value if j not in arm.joint_names]
+    if unknown:
+        raise pr.error(key, f"joint {unknown[0]!r} is not in the planning group ({', '.join(arm.joint_names)})")
+    bad = [j for j, v in value.items() if isinstance(v, bool) or not isinstance(v, (int, float))]
+    if bad:
+        raise pr.error(key, f"{bad[0]}: expected a number, got {value[bad[0]]!r}")
+    default = arm.model.semantics.group_states.get("default", {})
+    missing = [j for j in arm.joint_names if j not in value and j not in default]
+    if missing:
+        where = "the SRDF's default state has none" if default else "there is no SRDF default state"
+        raise pr.error(key, f"no value for {', '.join(missing)} ({where})")
+    return np.array([float(value.get(j, default.get(j, 0.0))) for j in arm.joint_names])
 
 
 def _string_table(r: TableReader, key: str) -> dict[str, str]:

@@ -117,8 +117,9 @@ class ArmRobot:
     self_pairs : (p, 2) int
         Pairs of :attr:`parts` tested for self-collision.
     self_pairs_from : str
-        Where the pairs come from: ``"srdf"`` (all pairs of links the SRDF does not disable) or
-        ``"adjacent"`` (no SRDF: all pairs of links not joined by one joint).
+        Which rules left pairs out, in words: links joined by a joint always (as MoveIt and
+        MPlib skip them), then the SRDF's ``disable_collisions`` and the scene's ``disable``
+        where given (``"adjacent links, 97 SRDF pairs"``).
     pair_motion : (p, n) float
         The same for the distance between the two parts of each self pair: only the joints
         between the pair's links and their common ancestor count.
@@ -378,6 +379,7 @@ def build_arm(
     base: str = "fixed",
     base_bounds: tuple[Sequence[float], Sequence[float]] | None = None,
     weights: Sequence[float] | None = None,
+    disable: Sequence[Sequence[str]] = (),
 ) -> ArmRobot:
     """An :class:`ArmRobot` for a planning group of ``model``.
 
@@ -398,6 +400,9 @@ def build_arm(
         The planar base's ``x, y`` bounds (required for a planar base).
     weights : (n,) float, optional
         The metric's weight on each state coordinate (default ones).
+    disable : sequence of (str, str)
+        Link pairs not to test for self-collision, besides links joined by a joint and the
+        SRDF's ``disable_collisions``.
 
     Raises :class:`~oirrt3d.robots.model.RobotFileError` (a ``ValueError``) naming an unknown
     group or joint, a fixed joint in the group, or a joint listed twice.
@@ -423,7 +428,7 @@ def build_arm(
         base_coeffs = np.column_stack([np.ones(len(link_reach)), np.ones(len(link_reach)), base_reach])
         joint_coeffs = np.hstack([base_coeffs, joint_coeffs])
     motion = np.array([joint_coeffs[p.link] for p in parts]).reshape(len(parts), space.dimension)
-    pairs, origin = _self_pairs(model, kin, parts)
+    pairs, origin = _self_pairs(model, kin, parts, _link_pairs(model, disable))
     pair_motion = np.array(
         [kin.relative_coefficients(link_reach, parts[i].link, parts[j].link) for i, j in pairs.tolist()]
     ).reshape(len(pairs), len(names))  # fmt: skip
@@ -431,6 +436,19 @@ def build_arm(
         pair_motion = np.hstack([np.zeros((len(pairs), 3)), pair_motion])
     reach = float(max((base_reach[p.link] for p in parts), default=0.0))
     return ArmRobot(model, kin, space, base, kin.base, tuple(parts), pairs, origin, motion, pair_motion, reach)
+
+
+def _link_pairs(model: RobotModel, pairs: Sequence[Sequence[str]]) -> frozenset[frozenset[str]]:
+    """``pairs`` of link names, checked against the model (``disable`` of :func:`build_arm`)."""
+    out = set()
+    for pair in pairs:
+        if isinstance(pair, str) or len(pair) != 2 or not all(isinstance(x, str) for x in pair):
+            raise RobotFileError(f"{model.source}: disable: expected pairs of link names, got {pair!r}")
+        for link in pair:
+            if link not in model.links:
+                raise RobotFileError(f"{model.source}: disable: link {link!r} is not in the URDF")
+        out.add(frozenset(pair))
+    return frozenset(out)
 
 
 def _locked(joint) -> bool:
@@ -446,6 +464,8 @@ def _group_joints(model: RobotModel, group: str | Sequence[str] | None) -> tuple
     if group is None:  # a locked joint (lower == upper) is held at its one value
         names = tuple(j.name for j in model.joints if j.kind != "fixed" and j.mimic is None and not _locked(j))
     elif isinstance(group, str):
+        if group in sem.bad_groups:
+            raise RobotFileError(f"{source}: group {group!r} cannot be used: {sem.bad_groups[group]}")
         if group not in sem.groups:
             known = ", ".join(sem.groups) or "none: no SRDF given"
             raise RobotFileError(f"{source}: group {group!r} is not an SRDF group (groups: {known})")
@@ -498,21 +518,28 @@ def _by_link(parts: Sequence[Part], reach: np.ndarray, links: int) -> np.ndarray
     return out
 
 
-def _self_pairs(model: RobotModel, kin: Kinematics, parts: Sequence[Part]) -> tuple[np.ndarray, str]:
-    """Part pairs to test for self-collision: links the SRDF does not disable (without an SRDF,
-    links not joined by one joint), and only links that can move relative to each other.
+def _self_pairs(
+    model: RobotModel, kin: Kinematics, parts: Sequence[Part], disable: frozenset[frozenset[str]] = frozenset()
+) -> tuple[np.ndarray, str]:
+    """Part pairs to test for self-collision, and in words which rules left pairs out: links
+    joined by a joint never (they touch at the joint), nor the SRDF's disabled pairs, nor
+    ``disable`` (the scene's), nor links that cannot move relative to each other.
     """
-    sem = model.semantics
-    from_srdf = bool(sem.groups or sem.disabled)
     adjacent = {frozenset((j.parent, j.child)) for j in model.joints}
-    disabled = sem.disabled if from_srdf else adjacent
+    srdf = model.semantics.disabled
+    left_out = adjacent | srdf | disable
     movers = kin.moving_joints_above()
     names = kin.link_names
     pairs = []
     for a in range(len(parts)):
         for b in range(a + 1, len(parts)):
             la, lb = parts[a].link, parts[b].link
-            if la == lb or frozenset((names[la], names[lb])) in disabled or movers[la] == movers[lb]:
+            if la == lb or frozenset((names[la], names[lb])) in left_out or movers[la] == movers[lb]:
                 continue
             pairs.append((a, b))
-    return np.array(pairs, dtype=int).reshape(-1, 2), "srdf" if from_srdf else "adjacent"
+    rules = ["adjacent links"]
+    if srdf:
+        rules.append(f"{len(srdf)} SRDF pairs")
+    if disable:
+        rules.append(f"{len(disable)} scene pairs")
+    return np.array(pairs, dtype=int).reshape(-1, 2), ", ".join(rules)

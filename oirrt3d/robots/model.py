@@ -11,8 +11,8 @@ from __future__ import annotations
 import io
 import math
 import xml.etree.ElementTree as ET
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -43,12 +43,16 @@ class Geometry:
     mesh : trimesh.Trimesh
         The shape as triangles in the link frame (a mesh's own, scaled; a tessellation for a
         primitive, for drawing and for bounds).
+    convex : bool
+        A mesh checked as a convex shape (FCL's GJK, whatever its triangle count): true for a
+        mesh replaced by its hull (:func:`with_collision`).
     """
 
     kind: str
     size: np.ndarray
     origin: np.ndarray
     mesh: trimesh.Trimesh
+    convex: bool = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,6 +80,9 @@ class Joint:
         The URDF's velocity limit (``inf`` when not given).
     mimic : (str, float, float) or None
         ``(joint, multiplier, offset)``: this joint's value is ``multiplier * q[joint] + offset``.
+    limits_from : {"urdf", "continuous", "scene"}
+        Where ``lower, upper`` come from: the URDF's ``<limit>``, a continuous joint's full turn,
+        or the scene's ``joint_limits`` (:func:`with_joint_limits`).
     """
 
     name: str
@@ -88,17 +95,26 @@ class Joint:
     upper: float
     velocity: float
     mimic: tuple[str, float, float] | None = None
+    limits_from: str = "urdf"
 
 
 @dataclass(frozen=True, eq=False)
 class Semantics:
     """What an SRDF adds: groups (joint names, in order), named states, and the link pairs not
     to test for self-collision.
+
+    A group or state the URDF cannot give (a joint or link it calls otherwise) is not refused
+    with the whole file: it is left out, with the reason, in ``bad_groups`` / ``bad_states``;
+    only a scene that uses it is an error. ``warnings`` says, line by line, what was left out
+    (``oirrt3d check`` prints them).
     """
 
     groups: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     group_states: Mapping[str, dict[str, float]] = field(default_factory=dict)
     disabled: frozenset[frozenset[str]] = frozenset()
+    bad_groups: Mapping[str, str] = field(default_factory=dict)
+    bad_states: Mapping[str, str] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -283,7 +299,8 @@ def _joint(j, path: Path, links: Mapping[str, Link]) -> Joint:
         mult = 1.0 if j.mimic.multiplier is None else float(j.mimic.multiplier)
         offset = 0.0 if j.mimic.offset is None else float(j.mimic.offset)
         mimic = (str(j.mimic.joint), mult, offset)
-    return Joint(j.name, j.type, j.parent, j.child, origin, axis, lower, upper, velocity, mimic)
+    limits_from = "continuous" if j.type == "continuous" else "urdf"
+    return Joint(j.name, j.type, j.parent, j.child, origin, axis, lower, upper, velocity, mimic, limits_from)
 
 
 def _tree_order(joints: list[Joint], links: Mapping[str, Link], path: Path) -> tuple[str, tuple[Joint, ...]]:
@@ -333,76 +350,161 @@ def _xml_root(path: Path) -> ET.Element:
 def load_srdf(path: str | Path, model: RobotModel) -> Semantics:
     """Read an SRDF's groups (``<joint>``, ``<chain base_link tip_link>`` and nested
     ``<group>`` entries, in file order), group states and ``disable_collisions`` pairs, checked
-    against ``model``.
+    against ``model``. What the URDF cannot give is left out with a warning (see
+    :class:`Semantics`); a file that is not XML, or missing, is refused.
     """
     path = Path(path)
     if not path.is_file():
         raise RobotFileError(f"{path}: no such SRDF file")
     root = _xml_root(path)
+    groups, bad_groups = _groups(root, model)
+    joint_names = set(model.joint_names)
+    states: dict[str, dict[str, float]] = {}
+    bad_states: dict[str, str] = {}
+    for s in root.findall("group_state"):
+        try:
+            states[s.get("name", "")] = _group_state(s, joint_names)
+        except RobotFileError as exc:
+            bad_states[s.get("name", "")] = str(exc)
+    disabled, skipped = _disabled(root, model)
+    warnings = [f"{path}: group {g!r} left out: {why}" for g, why in bad_groups.items()]
+    warnings += [f"{path}: group_state {s!r} left out: {why}" for s, why in bad_states.items()]
+    warnings += [f"{path}: {why}" for why in skipped]
+    return Semantics(groups, states, disabled, bad_groups, bad_states, tuple(warnings))
+
+
+def _groups(root: ET.Element, model: RobotModel) -> tuple[dict[str, tuple[str, ...]], dict[str, str]]:
+    """The SRDF's groups the URDF can give (joint names in order), and why each other one cannot."""
     joint_names = set(model.joint_names)
     by_child = {j.child: j for j in model.joints}
     raw = {g.get("name", ""): g for g in root.findall("group")}
     groups: dict[str, tuple[str, ...]] = {}
+    bad_groups: dict[str, str] = {}
 
     def expand(name: str, seen: tuple[str, ...]) -> tuple[str, ...]:
         if name in groups:
             return groups[name]
+        if name in bad_groups:
+            raise RobotFileError(bad_groups[name])
         if name not in raw:
-            raise RobotFileError(f"{path}: group {name!r} is not defined")
+            raise RobotFileError(f"group {name!r} is not defined")
         if name in seen:
-            raise RobotFileError(f"{path}: group {name!r} contains itself")
+            raise RobotFileError(f"group {name!r} contains itself")
         out: list[str] = []
         for item in raw[name]:
             if item.tag == "joint":
                 j = item.get("name", "")
                 if j not in joint_names:
-                    raise RobotFileError(f"{path}: group {name}: joint {j!r} is not in the URDF")
+                    raise RobotFileError(f"joint {j!r} is not in the URDF")
                 out.append(j)
             elif item.tag == "chain":
-                out += _chain(item.get("base_link", ""), item.get("tip_link", ""), by_child, path, name)
+                out += _chain(item.get("base_link", ""), item.get("tip_link", ""), by_child)
             elif item.tag == "group":
-                out += expand(item.get("name", ""), (*seen, name))
+                try:
+                    out += expand(item.get("name", ""), (*seen, name))
+                except RobotFileError as exc:
+                    raise RobotFileError(f"its group {item.get('name', '')!r}: {exc}") from None
         groups[name] = tuple(dict.fromkeys(out))
         return groups[name]
 
     for name in raw:
-        expand(name, ())
-    states = {s.get("name", ""): _group_state(s, joint_names, path) for s in root.findall("group_state")}
-    return Semantics(groups, states, _disabled(root, model, path))
+        try:
+            expand(name, ())
+        except RobotFileError as exc:
+            bad_groups[name] = str(exc)
+    return groups, bad_groups
 
 
-def _disabled(root: ET.Element, model: RobotModel, path: Path) -> frozenset[frozenset[str]]:
-    disabled = set()
+def _disabled(root: ET.Element, model: RobotModel) -> tuple[frozenset[frozenset[str]], list[str]]:
+    """The ``disable_collisions`` pairs of links the URDF has, and a line for each other one."""
+    disabled, skipped = set(), []
     for d in root.findall("disable_collisions"):
         a, b = d.get("link1", ""), d.get("link2", "")
-        for link in (a, b):
-            if link not in model.links:
-                raise RobotFileError(f"{path}: disable_collisions: link {link!r} is not in the URDF")
+        unknown = [link for link in (a, b) if link not in model.links]
+        if unknown:
+            skipped.append(f"disable_collisions {a!r} {b!r} left out: link {unknown[0]!r} is not in the URDF")
+            continue
         disabled.add(frozenset((a, b)))
-    return frozenset(disabled)
+    return frozenset(disabled), skipped
 
 
-def _group_state(s: ET.Element, joint_names: set[str], path: Path) -> dict[str, float]:
+def _group_state(s: ET.Element, joint_names: set[str]) -> dict[str, float]:
     values = {}
     for item in s.findall("joint"):
         j = item.get("name", "")
         if j not in joint_names:
-            raise RobotFileError(f"{path}: group_state {s.get('name')}: joint {j!r} is not in the URDF")
+            raise RobotFileError(f"joint {j!r} is not in the URDF")
         try:
             values[j] = float(item.get("value", "").split()[0])
         except (ValueError, IndexError):
-            raise RobotFileError(f"{path}: group_state {s.get('name')}: joint {j}: value is not a number") from None
+            raise RobotFileError(f"joint {j}: value is not a number") from None
     return values
 
 
-def _chain(base: str, tip: str, by_child: Mapping[str, Joint], path: Path, group: str) -> list[str]:
+def _chain(base: str, tip: str, by_child: Mapping[str, Joint]) -> list[str]:
     """The moving joints from ``base`` down to ``tip``."""
     out, link = [], tip
     while link != base:
         if link not in by_child:
-            raise RobotFileError(f"{path}: group {group}: no chain from {base!r} to {tip!r}")
+            raise RobotFileError(f"no chain from {base!r} to {tip!r} in the URDF")
         j = by_child[link]
         if j.kind != "fixed":
             out.append(j.name)
         link = j.parent
     return out[::-1]
+
+
+def with_joint_limits(
+    model: RobotModel, limits: Mapping[str, Sequence[float]], where: str = "joint_limits"
+) -> RobotModel:
+    """``model`` with the limits of some joints replaced: ``{joint: (lower, upper)}``, radians or
+    metres, as a scene's ``joint_limits`` gives them (``where`` names it in errors). A continuous
+    joint given limits becomes a revolute joint within them; a locked joint (``lower == upper``)
+    given a range can be planned. Refused, naming the joint: an unknown or fixed joint, a value
+    that is not two finite numbers with ``lower <= upper``.
+    """
+    known = {j.name: j for j in model.joints}
+    for name, value in limits.items():
+        if name not in known:
+            raise RobotFileError(f"{where}: joint {name!r} is not in the URDF (joints: {', '.join(known)})")
+        if known[name].kind == "fixed":
+            raise RobotFileError(f"{where}: joint {name!r} is fixed: it has no limits to set")
+        ok = isinstance(value, (list, tuple)) and len(value) == 2
+        ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+        if not ok or not value[0] <= value[1]:
+            raise RobotFileError(f"{where}: joint {name!r}: expected [lower, upper] with lower <= upper, got {value!r}")
+    joints = tuple(
+        replace(j, kind="revolute" if j.kind == "continuous" else j.kind, lower=float(limits[j.name][0]),
+                upper=float(limits[j.name][1]), limits_from="scene") if j.name in limits else j
+        for j in model.joints
+    )  # fmt: skip
+    return replace(model, joints=joints)
+
+
+COLLISION_MODES = ("mesh", "convex")
+"""How a robot's collision meshes are checked: as given, or each as its convex hull."""
+
+
+def with_collision(model: RobotModel, mode: str) -> RobotModel:
+    """``model`` with its collision meshes as ``mode`` says: ``"mesh"`` as given, ``"convex"``
+    each replaced by its convex hull (as MPlib does by default), checked as a convex shape. A
+    hull holds its mesh, so a state or segment free for the hulls is free for the meshes: the
+    checks stay certified, a little conservative where a link is concave. Primitives are kept.
+    """
+    if mode not in COLLISION_MODES:
+        raise RobotFileError(f"collision: expected one of {', '.join(COLLISION_MODES)}, got {mode!r}")
+    if mode == "mesh":
+        return model
+    links = {
+        name: replace(link, geometries=tuple(
+            replace(g, mesh=g.mesh.convex_hull, convex=True) if g.kind == "mesh" else g for g in link.geometries))
+        for name, link in model.links.items()
+    }  # fmt: skip
+    return replace(model, links=links)
+
+
+def triangle_counts(model: RobotModel) -> dict[str, int]:
+    """Each link's collision triangles (meshes only; primitives are FCL's own shapes)."""
+    return {
+        name: sum(len(g.mesh.faces) for g in link.geometries if g.kind == "mesh") for name, link in model.links.items()
+    }
