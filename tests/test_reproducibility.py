@@ -60,6 +60,22 @@ def test_a_run_without_a_seed_draws_one_and_can_be_repeated():
     assert other.seed != first.seed  # drawn afresh (a clash has odds of 1 in 2^31)
 
 
+@pytest.mark.parametrize("optimiser", ["shortcut", "wrapping"])
+def test_a_seeded_run_does_not_depend_on_when_the_optimiser_offered_its_path(monkeypatch, optimiser):
+    """An optimiser offers its path so far at most every 20 ms, so when it does depends on the
+    clock; the run must not: with offers at every chance and with none, the same path."""
+    from oirrt3d.optimisers import base
+
+    init = base.Deadline.__init__
+    paths = []
+    for interval in (0.0, math.inf):
+        monkeypatch.setattr(base.Deadline, "__init__", lambda self, *a, interval=interval, **k: init(
+            self, *a, **{**k, "interval": interval}))  # fmt: skip
+        r = plan(load_scene("ur5_cell"), "i-rrt-star", max_iterations=300, seed=3, optimiser=optimiser)
+        paths.append(r.path)
+    assert np.array_equal(paths[0], paths[1])
+
+
 def test_the_cli_prints_and_stores_the_seed_it_drew(tmp_path):
     out = tmp_path / "r.json"
     r = oirrt3d_cli("plan", "default", "--max-iterations", "200", "--out", str(out))

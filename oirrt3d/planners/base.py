@@ -367,9 +367,14 @@ class Planner:
             inc.path, inc.cost, inc.raw_path, inc.changed = path, cost, path, True
             self._run.trace.append((now, cost))
         if self.optimiser is not None:
+            before = inc.cost
             result = self.optimiser(path, self._run.deadline, self.rng, self._optimised)
             self._run.optimiser_calls += 1
             self._run.optimiser_time += result.time
+            if result.cost <= inc.cost < before:
+                # A path offered mid-run (at most every 20 ms: when, depends on the clock) costs
+                # what the result does: keep the result, so that a seeded run is the same run.
+                inc.path = result.path
             self._optimised(result.path, result.cost)
         return True
 
