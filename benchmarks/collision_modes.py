@@ -1,9 +1,9 @@
-"""Planning with visual-grade collision meshes: ``collision = "mesh"`` against ``"convex"``.
+"""Planning with visual-grade collision meshes: ``collision = "mesh"``, ``"convex"``, ``"simplified"``.
 
 The heavy arm of the test corpus (tests/robots/generate.py: two links of about 25 k triangles
 each, a CAD export's tessellation) reaches over a box. For each mode: the time to load, state
 and segment checks per second on random states and short segments, and the default planner's
-runs (iterations in a fixed time, solved, cost), each path re-checked against the exact meshes
+runs (iterations and segment checks in a fixed time, solved, cost), each path re-checked against the exact meshes
 (their certified segment check, and states 1/200 of a segment apart).
 
 Run: ``python benchmarks/collision_modes.py [--runs 5] [--time 2] [--subdivisions 5]``.
@@ -59,7 +59,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         urdf = heavy_arm(Path(folder) / "heavy", args.subdivisions)
         scenes, load = {}, {}
-        for mode in ("mesh", "convex"):
+        for mode in ("mesh", "convex", "simplified"):
             path = Path(folder) / f"{mode}.toml"
             path.write_text(heavy_scene(urdf, mode))
             t0 = time.perf_counter()
@@ -70,23 +70,27 @@ def main() -> None:
         states = exact.space.sample_uniform(rng, 400)
         ends = np.array([exact.space.interpolate(q, exact.space.sample_uniform(rng), 0.05) for q in states])
         triangles = {m: sum(len(p.geometry.mesh.faces) for p in s.robot.parts) for m, s in scenes.items()}
-        print(f"{'mode':7s} {'triangles':>9s} {'load s':>7s} {'states/s':>9s} {'segments/s':>10s} {'iterations':>10s} "
-              f"{'solved':>6s} {'median cost':>11s} {'exact certified':>15s} {'exact states':>12s}")  # fmt: skip
+        columns = ("triangles", "load s", "states/s", "segments/s", "iterations", "checks", "solved", "median cost",
+                   "exact certified", "exact states")  # fmt: skip
+        print(f"{'mode':10s} " + " ".join(f"{c:>{max(len(c), 6)}s}" for c in columns))
         for mode, s in scenes.items():
             states_rate = rate(s.checker.is_valid, [(q,) for q in states])
             segments_rate = rate(s.checker.check_motion, list(zip(states, ends, strict=True)))
-            iterations, costs, certified, free = [], [], 0, 0
+            iterations, checks, costs, certified, free = [], [], [], 0, 0
             for seed in range(args.runs):
                 r = plan(s, time_limit=args.time, seed=seed)
                 iterations.append(r.stats["iterations"])
+                checks.append(r.stats["motion_checks"])
                 if r.solved:
                     costs.append(r.cost)
                     c, f = exact_checks(exact, r.path)
                     certified, free = certified + c, free + f
             median = f"{np.median(costs):.4g}" if costs else "-"
-            print(f"{mode:7s} {triangles[mode]:9d} {load[mode]:7.2f} {states_rate:9.0f} {segments_rate:10.0f} "
-                  f"{np.median(iterations):10.0f} {len(costs):>3d}/{args.runs:<2d} {median:>11s} "
-                  f"{certified:>11d}/{len(costs):<3d} {free:>8d}/{len(costs):<3d}")  # fmt: skip
+            runs = len(costs)
+            cells = [f"{triangles[mode]:9d}", f"{load[mode]:6.2f}", f"{states_rate:8.0f}", f"{segments_rate:10.0f}",
+                     f"{np.median(iterations):10.0f}", f"{np.median(checks):6.0f}", f"{runs}/{args.runs}".rjust(6),
+                     median.rjust(11), f"{certified}/{runs}".rjust(15), f"{free}/{runs}".rjust(12)]  # fmt: skip
+            print(f"{mode:10s} " + " ".join(cells))
 
 
 if __name__ == "__main__":

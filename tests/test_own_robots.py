@@ -206,6 +206,33 @@ def test_heavy_meshes_are_counted_and_convex_hulls_plan_certified_paths(scene, t
         load_scene(scene(heavy_scene(urdf, "hull"), "bad.toml"))
 
 
+def test_simplified_meshes_carry_their_distance_bound_as_padding(scene, tmp_path):
+    """Item 5: ``collision = "simplified"`` decimates each heavy mesh to 1000 triangles; no point
+    of the mesh as given lies farther from it than its padding, and the paths it plans are free
+    for the meshes as given."""
+    import trimesh
+
+    urdf = heavy_arm(tmp_path / "heavy", subdivisions=5)
+    exact = load_scene(scene(heavy_scene(urdf), "exact.toml"))
+    small = load_scene(scene(heavy_scene(urdf, "simplified"), "small.toml"))
+    for given, part in zip(exact.robot.parts, small.robot.parts, strict=True):
+        if given.geometry.kind != "mesh":
+            continue
+        assert len(part.geometry.mesh.faces) <= 1000 and part.geometry.padding > 0
+        points = np.vstack([given.geometry.mesh.vertices, given.geometry.mesh.sample(20000, seed=0)])
+        _, distance, _ = trimesh.proximity.closest_point(part.geometry.mesh, points)
+        assert distance.max() <= part.geometry.padding
+        assert part.radius >= given.radius
+    # the padded clearance is a lower bound of the meshes' own
+    assert small.is_valid(small.start) and small.clearance(small.start) <= exact.clearance(exact.start) + 1e-9
+    r = plan(small, max_iterations=200, seed=0)
+    assert r.solved and len(r.path) > 2
+    assert all(
+        exact.is_valid(exact.space.interpolate(a, b, s)) for a, b in zip(r.path[:-1], r.path[1:], strict=True)
+        for s in np.linspace(0.0, 1.0, 201)
+    )  # fmt: skip
+
+
 def test_continuous_joints_wrap_and_are_written_unwrapped(scene, tmp_path):
     """Item 6: a start of 4.0 rad on a continuous joint is wrapped; the trajectory CSV writes the
     angle unwrapped (no jump of a turn between rows) while the states stay wrapped."""

@@ -267,6 +267,8 @@ class ArmChecker(BodyChecker):
         # bounding spheres about each shape's origin: a pair farther apart than their radii
         # cannot touch, and their gap bounds the pair's distance from below
         self._radii = np.array([p.radius for p in robot.parts])
+        # how far each part as given may lie outside its (simplified) shape: within it counts as contact
+        self._pads = [p.geometry.padding for p in robot.parts]
         self._pairs_array = robot.self_pairs
         self._pair_index = (robot.self_pairs[:, 0], robot.self_pairs[:, 1])
         self._pair_radii = self._radii[self._pair_index[0]] + self._radii[self._pair_index[1]]
@@ -334,23 +336,30 @@ class ArmChecker(BodyChecker):
             )
             for i in np.flatnonzero(near.any(axis=1)).tolist():
                 box = lo[i].tolist(), hi[i].tolist()
-                # the hull holds the part: where it touches nothing neither does the part
-                touches = obstacles.collide(self._hull(i), *box, q, stats) and obstacles.collide(
-                    self._obj(i), *box, q, stats
-                )
+                if self._pads[i]:
+                    touches = self._within_padding(i, centres[i])
+                else:  # the hull holds the part: where it touches nothing neither does the part
+                    touches = obstacles.collide(self._hull(i), *box, q, stats) and obstacles.collide(
+                        self._obj(i), *box, q, stats
+                    )
                 if touches or self._inside(i, poses[i]):
-                    found.append((i, self._which_obstacle(self._obj(i))))
+                    found.append((i, self._which_obstacle(self._obj(i), self._pads[i])))
                     if first_only:
                         return found
         pa, pb = self._pair_index
         gap = np.linalg.norm(centres[pa] - centres[pb], axis=1) - self._pair_radii
         for a, b in self._pairs_array[gap <= self._margin].tolist():
-            t0 = time.perf_counter()
-            hit = fcl.collide(self._hull(a), self._hull(b), q.request, q.result) > 0
-            if hit:
-                q.result.contacts.clear()
-                hit = fcl.collide(self._obj(a), self._obj(b), q.request, q.result) > 0
-            stats.backend_time += time.perf_counter() - t0
+            pad = self._pads[a] + self._pads[b]
+            if pad:
+                hit = self._pair_distance(self._hull(a), self._hull(b)) <= pad
+                hit = hit and self._pair_distance(self._obj(a), self._obj(b)) <= pad
+            else:
+                t0 = time.perf_counter()
+                hit = fcl.collide(self._hull(a), self._hull(b), q.request, q.result) > 0
+                if hit:
+                    q.result.contacts.clear()
+                    hit = fcl.collide(self._obj(a), self._obj(b), q.request, q.result) > 0
+                stats.backend_time += time.perf_counter() - t0
             if hit:
                 q.result.contacts.clear()
                 found.append((a, f"self:{b}"))
@@ -358,11 +367,23 @@ class ArmChecker(BodyChecker):
                     return found
         return found
 
-    def _which_obstacle(self, obj) -> int:
-        """The index of an obstacle the placed ``obj`` touches or is inside of (-1: none found)."""
+    def _within_padding(self, i: int, centre: np.ndarray) -> bool:
+        """Does padded part ``i`` (placed) come within its padding of an obstacle? Its hull's
+        distance first (a lower bound), then its shape's.
+        """
+        pad, gaps = self._pads[i], self._box_gaps(centre) - self._radii[i]
+        return self._obstacle_distance(i, gaps, hull=True) <= pad and self._obstacle_distance(i, gaps, False) <= pad
+
+    def _which_obstacle(self, obj, pad: float = 0.0) -> int:
+        """The index of an obstacle the placed ``obj`` touches or is inside of, or comes within
+        ``pad`` of (-1: none found).
+        """
+        q = self._q
         for k, other in enumerate(self.world.obstacles.objects):
-            if fcl.collide(obj, other, self._q.request, self._q.result) > 0:
-                self._q.result.contacts.clear()
+            if pad and fcl.distance(obj, other, q.distance_request, q.distance_result) <= pad:
+                return k
+            if fcl.collide(obj, other, q.request, q.result) > 0:
+                q.result.contacts.clear()
                 return k
         return -1
 
@@ -415,13 +436,15 @@ class ArmChecker(BodyChecker):
     def _item_distance(self, i: int, j: int, gaps: np.ndarray | None) -> float:
         """Part ``i``'s distance from the obstacles when ``gaps`` is given (as for
         :meth:`_obstacle_distance`), else from part ``j``: the hulls' first, a lower bound, then
-        the shapes' own where the hulls come close.
+        the shapes' own where the hulls come close; less the parts' padding.
         """
         if gaps is not None:
+            pad = self._pads[i]
             d = self._obstacle_distance(i, gaps, hull=True)
-            return self._obstacle_distance(i, gaps, hull=False) if d < self._exact_below else d
+            return (self._obstacle_distance(i, gaps, hull=False) if d - pad < self._exact_below else d) - pad
+        pad = self._pads[i] + self._pads[j]
         d = self._pair_distance(self._hull(i), self._hull(j))
-        return self._pair_distance(self._obj(i), self._obj(j)) if d < self._exact_below else d
+        return (self._pair_distance(self._obj(i), self._obj(j)) if d - pad < self._exact_below else d) - pad
 
     def _box_gaps(self, p: np.ndarray) -> np.ndarray:
         """Distance from the point ``p`` to each obstacle's world box ``(k,)``."""
@@ -458,8 +481,8 @@ class ArmChecker(BodyChecker):
     # ------------------------------------------------------------------ distances
     def _closest(self, q: np.ndarray, with_self: bool = True):
         """At a free ``q``: ``(distance, part, point on it, other part or -1, point on the other or
-        on the obstacle, obstacle index or -1)`` of the closest pair, world frame; None in
-        collision or with nothing to be near.
+        on the obstacle, obstacle index or -1)`` of the closest pair, world frame (less the parts'
+        padding); None in collision or with nothing to be near.
         """
         poses = self._place(q)
         if self._touching(poses, True):
@@ -470,13 +493,13 @@ class ArmChecker(BodyChecker):
             obj = self._obj(i)
             for k, other in enumerate(self.world.obstacles.objects):
                 res = fcl.DistanceResult()
-                d = fcl.distance(obj, other, request, res)
+                d = fcl.distance(obj, other, request, res) - self._pads[i]
                 if best is None or d < best[0]:
                     best = (d, i, np.array(res.nearest_points[0]), -1, np.array(res.nearest_points[1]), k)
         if with_self:
             for i, j in self._pairs:
                 res = fcl.DistanceResult()
-                d = fcl.distance(self._obj(i), self._obj(j), request, res)
+                d = fcl.distance(self._obj(i), self._obj(j), request, res) - self._pads[i] - self._pads[j]
                 if best is None or d < best[0]:
                     best = (d, i, np.array(res.nearest_points[0]), j, np.array(res.nearest_points[1]), -1)
         return best

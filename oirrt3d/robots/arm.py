@@ -418,7 +418,7 @@ def build_arm(
     parts = []
     for i, link_name in enumerate(kin.link_names):
         for g in model.links[link_name].geometries:
-            r = _shape_radius(g)
+            r = _shape_radius(g) + g.padding  # the shape as given lies within its padding
             parts.append(Part(i, g, r, r + float(np.linalg.norm(g.origin[:3, 3]))))
     link_reach = _by_link(parts, np.array([p.reach for p in parts]), len(kin.link_names))
     joint_coeffs, base_reach = kin.motion_coefficients(link_reach)

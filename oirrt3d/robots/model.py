@@ -46,6 +46,9 @@ class Geometry:
     convex : bool
         A mesh checked as a convex shape (FCL's GJK, whatever its triangle count): true for a
         mesh replaced by its hull (:func:`with_collision`).
+    padding : float
+        How far the shape as given may lie outside ``mesh`` (a simplified mesh's bound,
+        :func:`with_collision`): the checks count it as touching within this distance.
     """
 
     kind: str
@@ -53,6 +56,7 @@ class Geometry:
     origin: np.ndarray
     mesh: trimesh.Trimesh
     convex: bool = False
+    padding: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -481,26 +485,59 @@ def with_joint_limits(
     return replace(model, joints=joints)
 
 
-COLLISION_MODES = ("mesh", "convex")
-"""How a robot's collision meshes are checked: as given, or each as its convex hull."""
+COLLISION_MODES = ("mesh", "convex", "simplified")
+"""How a robot's collision meshes are checked: as given, each as its convex hull, or each
+decimated to at most :data:`SIMPLIFIED_FACES` triangles with its distance bound as padding."""
+
+SIMPLIFIED_FACES = 1000
+"""The triangles a mesh keeps with ``collision = "simplified"``."""
 
 
 def with_collision(model: RobotModel, mode: str) -> RobotModel:
-    """``model`` with its collision meshes as ``mode`` says: ``"mesh"`` as given, ``"convex"``
-    each replaced by its convex hull (as MPlib does by default), checked as a convex shape. A
-    hull holds its mesh, so a state or segment free for the hulls is free for the meshes: the
-    checks stay certified, a little conservative where a link is concave. Primitives are kept.
+    """``model`` with its collision meshes as ``mode`` says (primitives are kept):
+
+    * ``"mesh"``: as given;
+    * ``"convex"``: each replaced by its convex hull (as MPlib does by default), checked as a
+      convex shape. A hull holds its mesh, so what is free for the hulls is free for the meshes:
+      the checks stay certified, a little conservative where a link is concave;
+    * ``"simplified"``: each mesh over :data:`SIMPLIFIED_FACES` triangles decimated to that many
+      (quadric decimation), with ``padding`` the largest distance of the given surface from the
+      decimated one (:func:`simplified`). The checks count a shape as touching within its
+      padding, so they stay certified for the meshes as given; concave links keep their shape.
     """
     if mode not in COLLISION_MODES:
         raise RobotFileError(f"collision: expected one of {', '.join(COLLISION_MODES)}, got {mode!r}")
     if mode == "mesh":
         return model
+
+    def convert(g: Geometry) -> Geometry:
+        if g.kind != "mesh":
+            return g
+        if mode == "convex":
+            return replace(g, mesh=g.mesh.convex_hull, convex=True)
+        if len(g.mesh.faces) <= SIMPLIFIED_FACES:
+            return g
+        mesh, padding = simplified(g.mesh, SIMPLIFIED_FACES)
+        return replace(g, mesh=mesh, padding=padding)
+
     links = {
-        name: replace(link, geometries=tuple(
-            replace(g, mesh=g.mesh.convex_hull, convex=True) if g.kind == "mesh" else g for g in link.geometries))
-        for name, link in model.links.items()
-    }  # fmt: skip
+        name: replace(link, geometries=tuple(convert(g) for g in link.geometries)) for name, link in model.links.items()
+    }
     return replace(model, links=links)
+
+
+def simplified(mesh: trimesh.Trimesh, faces: int) -> tuple[trimesh.Trimesh, float]:
+    """``mesh`` decimated to about ``faces`` triangles, and a bound on how far any point of
+    ``mesh``'s surface lies from the decimated surface: over each triangle, its farthest
+    vertex's distance plus its longest edge over sqrt(3) (no point of a triangle is farther than
+    that from its nearest vertex, and the distance to a surface changes no faster than the point
+    moves).
+    """
+    small = mesh.simplify_quadric_decimation(face_count=faces)
+    _, distance, _ = trimesh.proximity.closest_point(small, mesh.vertices)
+    corners = mesh.vertices[mesh.faces]  # (f, 3, 3)
+    edges = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2).max(axis=1)
+    return small, float(np.max(distance[mesh.faces].max(axis=1) + edges / math.sqrt(3.0)))
 
 
 def triangle_counts(model: RobotModel) -> dict[str, int]:
