@@ -60,14 +60,36 @@ def _cmd_scenes(args: argparse.Namespace) -> int:
     return 0
 
 
+def _load(args: argparse.Namespace, validate: bool = True):
+    """The scene the arguments name, with a MoveIt world and request when given."""
+    scene = load_scene(args.scene, validate=validate and not (args.moveit_scene or args.request))
+    if args.moveit_scene or args.request:
+        from oirrt3d.moveit import MoveItFileError, with_moveit
+
+        try:
+            scene = with_moveit(scene, args.moveit_scene, args.request)
+        except MoveItFileError as exc:
+            raise SceneError(str(exc)) from None
+        if validate:
+            for key, q in (("start", scene.start), ("goal", scene.goal)):
+                if not scene.is_valid(q):
+                    raise SceneError(f"{args.request or args.moveit_scene}: {key}: {scene.why_invalid(q)}")
+    return scene
+
+
 def _cmd_check(args: argparse.Namespace) -> int:
-    scene = load_scene(args.scene, validate=False)
+    scene = _load(args, validate=False)
     print(scene.summary())
     bad = [(k, q) for k, q in (("start", scene.start), ("goal", scene.goal)) if not scene.is_valid(q)]
     if bad:
         key, q = bad[0]
         raise SceneError(f"{scene.path}: problem.{key}: {scene.why_invalid(q)}")
     return 0
+
+
+def _moveit_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--moveit-scene", metavar="FILE", help="add a MoveIt planning scene's objects (.scene or YAML)")
+    p.add_argument("--request", metavar="FILE", help="take the start and goal from a MoveIt MotionPlanRequest (YAML)")
 
 
 def _cmd_srdf(args: argparse.Namespace) -> int:
@@ -214,7 +236,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     optimiser_options = dict(_parse_option(o, "--optimiser-option") for o in args.optimiser_option)
     if optimiser_options and args.optimiser is None:
         raise UsageError("--optimiser-option: given without --optimiser")
-    scene = load_scene(args.scene)
+    scene = _load(args)
     limits = None
     if trajectory_out is not None and not scene.space.straight_in_chart:
         raise UsageError(f"--trajectory: {scene.name} moves along curves, which timing does not follow yet")
@@ -428,6 +450,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("check", help="load a scene and print a summary")
     p.add_argument("scene", help="a TOML scene, an OMPL.app .cfg, or a shipped scene's name")
+    _moveit_args(p)
     p.set_defaults(func=_cmd_check)
 
     p = sub.add_parser("srdf", help="compute a URDF's self-collision matrix and write it as an SRDF")
@@ -457,6 +480,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"default: {DEFAULT.name}, or {RIGID_BODY_DEFAULT.name} for a rigid body, the best in the "
         "studies with OMPL (`oirrt3d planners` lists both); ib-rrt alone is the paper's IB-RRT",
     )
+    _moveit_args(p)
     p.add_argument("--time", type=float, default=None, help="time limit in seconds (default 5)")
     p.add_argument("--max-iterations", type=int, default=None, help="iteration limit")
     p.add_argument("--seed", type=int, default=None, help="random seed (default: one drawn and printed)")

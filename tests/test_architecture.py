@@ -56,6 +56,7 @@ MODULES = {
     "oirrt3d.scene": "scenes",
     "oirrt3d.scene_toml": "scenes",
     "oirrt3d.omplapp": "scenes",
+    "oirrt3d.moveit": "scenes",
     "oirrt3d.loader": "scenes",
     "oirrt3d.render": "app",
     "oirrt3d.calibration": "app",

@@ -1,0 +1,225 @@
+"""MoveIt planning scenes and requests in (oirrt3d.moveit): the .scene text format both ways, the
+two YAML flavours of a PlanningScene, and a MotionPlanRequest's joint goal."""
+
+from __future__ import annotations
+
+import textwrap
+
+import numpy as np
+import pytest
+import trimesh
+
+from oirrt3d.moveit import MoveItFileError, read_planning_scene, read_request, read_scene_text, scene_text
+from oirrt3d.obstacles import make_mesh, make_primitive
+from oirrt3d.rotations import quaternion_matrix
+
+
+def _obstacles():
+    R = quaternion_matrix([0.0, 0.0, np.sin(0.3), np.cos(0.3)])
+    cone = trimesh.creation.cone(radius=0.1, height=0.3)
+    return [
+        make_primitive("box", (0.4, 0.2, 0.1), R, np.array([1.0, 0.5, 0.2]), "shelf"),
+        make_primitive("sphere", (0.15,), np.eye(3), np.array([0.0, -1.0, 0.5]), "ball"),
+        make_primitive("cylinder", (0.05, 0.3), R, np.array([0.3, 0.0, 0.8]), "can"),
+        make_mesh(cone, R, np.array([-0.5, 0.2, 0.1]), 1.0, True, "cone"),
+    ]
+
+
+def _same(a, b):
+    assert (a.kind, a.label, a.size) == (b.kind, b.label, b.size)
+    assert np.allclose(a.position, b.position) and np.allclose(a.rotation, b.rotation)
+    assert np.allclose(a.mesh.vertices, b.mesh.vertices)
+
+
+def test_scene_text_round_trips(tmp_path):
+    """Written and read back: the same obstacles (kinds, sizes, poses, mesh vertices)."""
+    path = tmp_path / "shelf.scene"
+    path.write_text(scene_text("shelf", _obstacles()))
+    scene = read_scene_text(path)
+    assert scene.name == "shelf" and len(scene.obstacles) == 4
+    for a, b in zip(_obstacles(), scene.obstacles, strict=True):
+        _same(a, b)
+
+
+def test_an_old_scene_text_has_no_object_poses(tmp_path):
+    """The format before object poses: each shape's pose is its world pose."""
+    path = tmp_path / "old.scene"
+    path.write_text("old\n* can\n1\ncylinder\n0.05 0.3\n1 2 3\n0 0 0 1\n0 0 0 0\n.\n")
+    (can,) = read_scene_text(path).obstacles
+    assert can.kind == "cylinder" and can.size == (0.05, 0.3) and can.position.tolist() == [1, 2, 3]
+
+
+HEAD = """
+name: bench
+robot_state:
+  joint_state: {name: [j1, j2], position: [0.5, -0.25]}
+world:
+  collision_objects:
+"""
+
+ROS = (
+    HEAD
+    + """    - id: shelf
+      header: {frame_id: world}
+      pose:
+        position: {x: 1.0, y: 0.0, z: 0.0}
+        orientation: {x: 0.0, y: 0.0, z: 0.7071067811865476, w: 0.7071067811865476}
+      primitives:
+        - type: 1
+          dimensions: [0.4, 0.2, 0.1]
+        - type: 3
+          dimensions: [0.3, 0.05]
+      primitive_poses:
+        - position: {x: 0.0, y: 0.0, z: 0.5}
+          orientation: {x: 0.0, y: 0.0, z: 0.0, w: 1.0}
+        - position: {x: 0.2, y: 0.0, z: 0.0}
+          orientation: {x: 0.0, y: 0.0, z: 0.0, w: 1.0}
+      operation: 0
+"""
+)
+
+COMPACT = (
+    HEAD
+    + """    - id: shelf
+      pose: {position: [1.0, 0.0, 0.0], orientation: [0.0, 0.0, 0.7071067811865476, 0.7071067811865476]}
+      primitives:
+        - {type: box, dimensions: [0.4, 0.2, 0.1]}
+        - {type: cylinder, dimensions: [0.3, 0.05]}
+      primitive_poses:
+        - {position: [0.0, 0.0, 0.5], orientation: [0, 0, 0, 1]}
+        - {position: [0.2, 0.0, 0.0], orientation: [0, 0, 0, 1]}
+      operation: add
+"""
+)
+
+
+def test_both_yaml_flavours_read_the_same_scene(tmp_path):
+    """A ROS message dump and robowflex's compact form: the same obstacles, posed ``pose *
+    primitive_pose``, a cylinder's [height, radius] turned into radius, length."""
+    scenes = []
+    for name, text in (("ros.yaml", ROS), ("compact.yaml", COMPACT)):
+        (tmp_path / name).write_text(text)
+        scenes.append(read_planning_scene(tmp_path / name))
+    for a, b in zip(*(s.obstacles for s in scenes), strict=True):
+        _same(a, b)
+    box, can = scenes[0].obstacles
+    assert box.kind == "box" and np.allclose(box.position, [1.0, 0.0, 0.5])
+    assert can.kind == "cylinder" and can.size == (0.05, 0.3)
+    assert np.allclose(can.position, [1.0, 0.2, 0.0])  # turned 90 degrees about z with the object
+    assert scenes[0].joints == {"j1": 0.5, "j2": -0.25}
+
+
+def test_operations_and_what_is_refused(tmp_path):
+    """append adds to an object, remove drops it (no id: every one); planes, prisms and moves are
+    refused in one line naming the object and field."""
+    text = """
+    world:
+      collision_objects:
+        - {id: a, primitives: [{type: sphere, dimensions: [0.1]}]}
+        - {id: a, operation: append, primitives: [{type: sphere, dimensions: [0.2]}]}
+        - {id: b, primitives: [{type: box, dimensions: [1, 1, 1]}]}
+        - {id: b, operation: remove}
+    """
+    path = tmp_path / "ops.yaml"
+    path.write_text(textwrap.dedent(text))
+    assert [o.size for o in read_planning_scene(path).obstacles] == [(0.1,), (0.2,)]
+    for bad, message in [
+        ("{id: p, planes: [{coef: [0, 0, 1, 0]}]}", r"collision_objects\[0\] \(p\): planes"),
+        ("{id: q, primitives: [{type: 5, dimensions: [1]}]}", r"\(q\): primitives\[0\].type: expected box"),
+        ("{id: r, primitives: [{type: box, dimensions: [1, 1]}]}", r"\(r\): primitives\[0\].dimensions: a box needs 3"),
+        ("{id: s, operation: move}", r"\(s\): operation: 'move' is not supported"),
+    ]:
+        path.write_text(f"world:\n  collision_objects:\n    - {bad}\n")
+        with pytest.raises(MoveItFileError, match=message):
+            read_planning_scene(path)
+    path.write_text("world: [")
+    with pytest.raises(MoveItFileError, match="not YAML"):
+        read_planning_scene(path)
+
+
+def test_a_request_gives_its_joint_goal_in_the_robots_order(tmp_path):
+    """The first goal's joint constraints, and the start state, in the order of the robot's joints
+    whatever order the request lists them in; a missing joint is named."""
+    path = tmp_path / "request.yaml"
+    path.write_text(
+        textwrap.dedent(
+            """
+            group_name: arm
+            start_state:
+              joint_state: {name: [j2, j1, j3], position: [0.2, 0.1, 0.3]}
+            goal_constraints:
+              - joint_constraints:
+                  - {joint_name: j3, position: -1.0, tolerance_above: 0.001, tolerance_below: 0.001, weight: 1}
+                  - {joint_name: j1, position: 1.5}
+                  - {joint_name: j2, position: 0.25}
+            """
+        )
+    )
+    request = read_request(path)
+    assert request.group == "arm"
+    assert request.goal_vector(["j1", "j2", "j3"]).tolist() == [1.5, 0.25, -1.0]
+    assert request.start_vector(["j1", "j2", "j3"]).tolist() == [0.1, 0.2, 0.3]
+    with pytest.raises(ValueError, match="goal: no value for joint 'j4'"):
+        request.goal_vector(["j1", "j4"])
+    path.write_text("goal_constraints:\n  - position_constraints: [{link_name: hand}]\n")
+    with pytest.raises(MoveItFileError, match=r"goal_constraints\[0\].position_constraints: only joint goals"):
+        read_request(path)
+
+
+def test_plan_on_a_robot_scene_with_a_moveit_world_and_request(tmp_path, capsys):
+    """``oirrt3d plan ROBOT.toml --moveit-scene S.yaml --request R.yaml``: the TOML gives the
+    robot, the YAML the world and the ends (joints in any order); an end the world blocks is
+    refused naming the file and what touches."""
+    from pathlib import Path
+
+    from oirrt3d.cli import main
+
+    scenes = Path(__file__).parent.parent / "scenes"
+    robot = tmp_path / "panda.toml"
+    robot.write_text(
+        textwrap.dedent(
+            f"""
+            name = "panda"
+            [robot]
+            shape = "urdf"
+            urdf = "{scenes}/robots/panda_description/urdf/panda.urdf"
+            srdf = "{scenes}/robots/panda_description/srdf/panda.srdf"
+            packages = {{ example-robot-data = "{scenes}" }}
+            group = "arm"
+            [problem]
+            start = "default"
+            goal = "default"
+            """
+        )
+    )
+    world = tmp_path / "world.yaml"
+    world.write_text(
+        "world:\n  collision_objects:\n"
+        "    - {id: wall, primitives: [{type: box, dimensions: [0.05, 1.0, 1.0]}],"
+        " primitive_poses: [{position: [0.6, 0.0, 0.5], orientation: [0, 0, 0, 1]}]}\n"
+    )
+    joints = ["panda_joint7", "panda_joint1", "panda_joint2", "panda_joint3", "panda_joint4", "panda_joint5",
+              "panda_joint6"]  # fmt: skip
+    goal = [0.8, 1.4, 0.4, 0.0, -1.8, 0.0, 2.2]  # in that order: joint7 first
+    request = tmp_path / "request.yaml"
+    request.write_text(
+        "group_name: arm\ngoal_constraints:\n  - joint_constraints:\n"
+        + "".join(f"      - {{joint_name: {j}, position: {v}}}\n" for j, v in zip(joints, goal, strict=True))
+    )
+    assert main(["check", str(robot), "--moveit-scene", str(world), "--request", str(request)]) == 0
+    out = capsys.readouterr().out
+    assert "obstacles  1 box" in out and "goal       [1.4, 0.4, 0, -1.8, 0, 2.2, 0.8] valid" in out
+    args = ["plan", str(robot), "--moveit-scene", str(world), "--request", str(request), "--max-iterations", "300"]
+    assert main([*args, "--seed", "0"]) == 0
+    assert "cost" in capsys.readouterr().out
+    from oirrt3d import load_scene
+
+    panda = load_scene(robot)
+    hand = panda.robot.link_poses(panda.goal)["panda_hand"][:3, 3].tolist()
+    world.write_text(
+        "world:\n  collision_objects:\n"
+        f"    - {{id: block, primitives: [{{type: sphere, dimensions: [0.05]}}], pose: {{position: {hand}}}}}\n"
+    )
+    assert main(["plan", str(robot), "--moveit-scene", str(world), "--max-iterations", "50"]) == 2
+    err = capsys.readouterr().err  # the TOML's start is its goal: the start is named first
+    assert f"{world}: start: in collision: " in err and "panda_hand touches obstacles[0]" in err
