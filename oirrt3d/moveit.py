@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 import trimesh
 
+from oirrt3d.files import InputTooLarge, note_read, read_text_limited
 from oirrt3d.obstacles import Obstacle, make_mesh, make_primitive
 from oirrt3d.rotations import matrix_xyzw, quaternion_matrix
 from oirrt3d.scene import Scene, SceneError, build_scene
@@ -118,10 +119,11 @@ def with_moveit(scene: Scene, world: str | Path | None = None, request: str | Pa
 def read_scene_text(path: str | Path) -> MoveItScene:
     """A MoveIt ``.scene`` file (either version: with object poses and subframes, or without)."""
     path = Path(path)
-    lines = [line.strip() for line in path.read_text().splitlines() if line.strip()]
-    if not lines:
+    numbered = [(n, line.strip()) for n, line in enumerate(_text(path).splitlines(), 1) if line.strip()]
+    if not numbered:
         raise MoveItFileError(f"{path}: empty, expected a scene name on the first line")
-    reader = _Lines(path, lines)
+    lines = [line for _, line in numbered]
+    reader = _Lines(path, lines, [n for n, _ in numbered])
     name = reader.next()
     first = next((i for i, line in enumerate(lines) if line.startswith("*")), None)
     new_format = first is not None and first + 1 < len(lines) and " " in lines[first + 1]
@@ -185,17 +187,22 @@ def scene_text(name: str, obstacles: Sequence[Obstacle]) -> str:
 class _Lines:
     """The lines of a ``.scene`` file, read in order; errors name the file and line."""
 
-    def __init__(self, path: Path, lines: list[str]) -> None:
-        self.path, self.lines, self.at = path, lines, 0
+    def __init__(self, path: Path, lines: list[str], numbers: list[int]) -> None:
+        self.path, self.lines, self._numbers, self._next = path, lines, numbers, 0
+
+    @property
+    def at(self) -> int:
+        """The file's line number of the line read last."""
+        return self._numbers[self._next - 1] if self._next else 0
 
     def more(self) -> bool:
-        return self.at < len(self.lines)
+        return self._next < len(self.lines)
 
     def next(self) -> str:
         if not self.more():
             raise MoveItFileError(f"{self.path}: ends early (no '.' line)")
-        self.at += 1
-        return self.lines[self.at - 1]
+        self._next += 1
+        return self.lines[self._next - 1]
 
     def numbers(self, count: int, what: str) -> list[float]:
         line = self.next()
@@ -255,11 +262,23 @@ def read_request(path: str | Path) -> PlanRequest:
     return PlanRequest(str(group) if group else None, start, goal)
 
 
+def _text(path: Path) -> str:
+    """A file's text, under the input size cap, recorded as read (a result's provenance)."""
+    try:
+        text = read_text_limited(path)
+    except InputTooLarge as exc:
+        raise MoveItFileError(str(exc)) from None
+    except UnicodeDecodeError:
+        raise MoveItFileError(f"{path}: not a text file") from None
+    note_read(path)
+    return text
+
+
 def _yaml(path: Path) -> dict:
     import yaml
 
     try:
-        doc = yaml.safe_load(path.read_text())
+        doc = yaml.safe_load(_text(path))
     except yaml.YAMLError as exc:
         raise MoveItFileError(f"{path}: not YAML: {str(exc).splitlines()[0]}") from None
     if not isinstance(doc, dict):

@@ -47,6 +47,9 @@ def test_an_old_scene_text_has_no_object_poses(tmp_path):
     path.write_text("old\n* can\n1\ncylinder\n0.05 0.3\n1 2 3\n0 0 0 1\n0 0 0 0\n.\n")
     (can,) = read_scene_text(path).obstacles
     assert can.kind == "cylinder" and can.size == (0.05, 0.3) and can.position.tolist() == [1, 2, 3]
+    path.write_text("old\n\n* can\n1\ncylinder\n\n0.05\n1 2 3\n0 0 0 1\n0 0 0 0\n.\n")
+    with pytest.raises(MoveItFileError, match=r"old.scene: line 7: object can: shape 0: cylinder size: expected 2"):
+        read_scene_text(path)  # the line as the file numbers it, blank lines counted
 
 
 HEAD = """
