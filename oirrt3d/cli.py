@@ -70,20 +70,27 @@ def _load(args: argparse.Namespace, validate: bool = True):
             scene = with_moveit(scene, args.moveit_scene, args.request)
         except MoveItFileError as exc:
             raise SceneError(str(exc)) from None
-        if validate:
-            for key, q in (("start", scene.start), ("goal", scene.goal)):
-                if not scene.is_valid(q):
-                    raise SceneError(f"{args.request or args.moveit_scene}: {key}: {scene.why_invalid(q)}")
+        bad = _invalid_end(scene) if validate else None
+        if bad:
+            raise SceneError(f"{args.request or args.moveit_scene}: {bad}")
     return scene
+
+
+def _invalid_end(scene) -> str:
+    """``"start: why"`` for the first of the start and the goal that is invalid, else empty."""
+    for key, q in (("start", scene.start), ("goal", scene.goal)):
+        why = scene.why_invalid(q)
+        if why:
+            return f"{key}: {why}"
+    return ""
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
     scene = _load(args, validate=False)
     print(scene.summary())
-    bad = [(k, q) for k, q in (("start", scene.start), ("goal", scene.goal)) if not scene.is_valid(q)]
+    bad = _invalid_end(scene)
     if bad:
-        key, q = bad[0]
-        raise SceneError(f"{scene.path}: problem.{key}: {scene.why_invalid(q)}")
+        raise SceneError(f"{scene.path}: problem.{bad}")
     return 0
 
 
@@ -115,11 +122,7 @@ def _cmd_srdf(args: argparse.Namespace) -> int:
         raise SceneError(str(exc)) from None
     text = srdf_text(model, matrix, args.group_name)
     counts = ", ".join(f"{matrix.count(r)} {r}" for r in ("Adjacent", "Default", "Always", "Never"))
-    tested = (
-        len(matrix.touched)
-        - matrix.count("Never")
-        - sum(1 for p in matrix.touched if matrix.reasons.get(p) in ("Default", "Always"))
-    )
+    tested = sum(1 for pair in matrix.touched if pair not in matrix.reasons)
     info = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
     joints_text = f"{len(matrix.joints)} joints ({', '.join(matrix.joints)})"
     info(f"sampled     {joints_text}, {matrix.samples} states (seed {args.seed})")

@@ -20,7 +20,7 @@ Errors are :class:`MoveItFileError` (a ``ValueError``) naming the file.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +30,7 @@ import trimesh
 from oirrt3d.files import InputTooLarge, note_read, read_text_limited
 from oirrt3d.obstacles import Obstacle, make_mesh, make_primitive
 from oirrt3d.rotations import matrix_xyzw, quaternion_matrix
-from oirrt3d.scene import Scene, SceneError, build_scene
+from oirrt3d.scene import Scene, SceneError
 
 PRIMITIVES = {1: "box", 2: "sphere", 3: "cylinder", 4: "cone"}
 """``shape_msgs/SolidPrimitive`` type codes this reader takes (5, the prism, it refuses)."""
@@ -109,10 +109,10 @@ def with_moveit(scene: Scene, world: str | Path | None = None, request: str | Pa
     elif joints:
         names = scene.coordinate_names
         start = np.array([joints.get(n, v) for n, v in zip(names, scene.start.tolist(), strict=True)])
-    out = build_scene(scene.name, scene.description, scene.path, scene.robot, scene.space, start, goal,
-                      scene.goal_tolerance, obstacles, scene.velocity_limits, scene.acceleration_limits,
-                      motion="certified" if scene.checker.specs.certified_motions else "discrete")  # fmt: skip
-    return replace(out, sources=tuple(sources))
+    motion = "certified" if scene.checker.specs.certified_motions else "discrete"
+    checker = scene.kind.checker(obstacles, motion=motion)
+    return Scene(scene.name, scene.description, scene.path, scene.robot, scene.space, start, goal, scene.goal_tolerance,
+                 obstacles, checker, scene.velocity_limits, scene.acceleration_limits, tuple(sources))  # fmt: skip
 
 
 # ---------------------------------------------------------------------------- .scene text

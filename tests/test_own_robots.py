@@ -40,51 +40,25 @@ def scene(tmp_path):
     return write
 
 
+def urdf_scene(name: str, robot: str, problem: str, rest: str = "") -> str:
+    """A scene file of a URDF robot: ``robot`` and ``problem`` the lines of those tables."""
+    return f'name = "{name}"\n[robot]\nshape = "urdf"\n{robot}\n[problem]\n{problem}\n{rest}\n'
+
+
 def locked(extra: str = "", problem: str = "start = [0.0, 0.0, 4.0]\ngoal = [2.0, 0.8, -1.0]") -> str:
-    return f"""
-        name = "locked"
-        [robot]
-        shape = "urdf"
-        urdf = "{{robots}}/locked_wrist.urdf"
-        {extra}
-        [problem]
-        {problem}
-        {SHELF}
-        """
+    return urdf_scene("locked", f'urdf = "{{robots}}/locked_wrist.urdf"\n{extra}', problem, SHELF)
 
 
 def two_arms(extra: str = 'group = "both_arms"', start: str = '"home"') -> str:
-    return f"""
-        name = "two"
-        [robot]
-        shape = "urdf"
-        urdf = "{{robots}}/two_arms.urdf"
-        srdf = "{{robots}}/two_arms.srdf"
-        {extra}
-        [problem]
-        start = {start}
-        goal = [1.0, -1.2, 0.5, -1.0, -1.2, 0.5]
-        [[obstacles]]
-        box = [0.1, 1.0, 0.1]
-        position = [0.45, 0.0, 0.9]
-        """
+    robot = f'urdf = "{{robots}}/two_arms.urdf"\nsrdf = "{{robots}}/two_arms.srdf"\n{extra}'
+    problem = f"start = {start}\ngoal = [1.0, -1.2, 0.5, -1.0, -1.2, 0.5]"
+    return urdf_scene("two", robot, problem, "[[obstacles]]\nbox = [0.1, 1.0, 0.1]\nposition = [0.45, 0.0, 0.9]")
 
 
 def mobile(extra: str = "") -> str:
-    return f"""
-        name = "mobile"
-        [robot]
-        shape = "urdf"
-        urdf = "{{robots}}/mobile_torso.urdf"
-        base = {{ moves = "planar" }}
-        {extra}
-        [space]
-        lower = [-2, -2]
-        upper = [2, 2]
-        [problem]
-        start = [0, 0, 0, 0.1, 0, 0, 0]
-        goal = [1, 1, 1, 0.2, 1, 0.5, 0.5]
-        """
+    robot = f'urdf = "{{robots}}/mobile_torso.urdf"\nbase = {{ moves = "planar" }}\n{extra}'
+    robot += "\n[space]\nlower = [-2, -2]\nupper = [2, 2]"
+    return urdf_scene("mobile", robot, "start = [0, 0, 0, 0.1, 0, 0, 0]\ngoal = [1, 1, 1, 0.2, 1, 0.5, 0.5]")
 
 
 def test_a_locked_joint_is_held_and_joint_limits_set_it_free(scene, capsys):
