@@ -1,4 +1,7 @@
-"""Finding and loading scenes: shipped names, TOML scene files and OMPL.app ``.cfg`` problems."""
+"""Finding and loading scenes: shipped names, TOML scene files, OMPL.app ``.cfg`` problems, and
+MoveIt problems (a robot's scene file with a planning scene and a request, joined by
+:data:`MOVEIT_JOIN`).
+"""
 
 from __future__ import annotations
 
@@ -20,6 +23,27 @@ def scenes_dir() -> Path:
     raise FileNotFoundError("the shipped scenes folder is missing from this installation")
 
 
+MOVEIT_JOIN = "::"
+"""Joins a robot's scene file, a MoveIt planning scene and a motion plan request into one scene
+reference, ``"robot.toml::scene0001.yaml::request0001.yaml"`` (what a benchmark's ``[[moveit]]``
+folders expand to): the robot and its own obstacles from the first, the world's objects added from
+the second, the ends from the third (:func:`oirrt3d.moveit.with_moveit`)."""
+
+
+def moveit_reference(robot: str | Path, world: str | Path, request: str | Path) -> str:
+    """The scene reference of a MoveIt problem (see :data:`MOVEIT_JOIN`)."""
+    return MOVEIT_JOIN.join(str(p) for p in (robot, world, request))
+
+
+def moveit_parts(reference: str | Path) -> tuple[Path, Path, Path] | None:
+    """``(robot, world, request)`` of a MoveIt problem's reference; None for any other scene."""
+    parts = str(reference).split(MOVEIT_JOIN)
+    if len(parts) != 3:
+        return None
+    robot, world, request = (Path(p) for p in parts)
+    return robot, world, request
+
+
 def shipped_scenes() -> dict[str, Path]:
     """Name -> file of every shipped scene: the TOML scenes, then the OMPL.app problems."""
     root = scenes_dir()
@@ -29,7 +53,15 @@ def shipped_scenes() -> dict[str, Path]:
 
 
 def resolve_scene(name_or_path: str | Path) -> Path:
-    """A path to an existing file, or the file of a shipped scene named without its path."""
+    """A path to an existing file, or the file of a shipped scene named without its path (a
+    MoveIt problem's robot scene file, once its other two files are found too).
+    """
+    parts = moveit_parts(name_or_path)
+    if parts is not None:
+        for p in parts[1:]:
+            if not p.is_file():
+                raise SceneError(f"{p}: no such file (in the MoveIt problem {name_or_path})")
+        return resolve_scene(parts[0])
     p = Path(name_or_path)
     if p.is_file():
         return p
@@ -49,14 +81,20 @@ def scene_header(name_or_path: str | Path) -> tuple[str, str, str]:
 
 def scene_name(name_or_path: str | Path) -> str:
     """The name a scene calls itself (its ``name`` key, else its file's stem), without loading
-    its meshes: what benchmarks label it by.
+    its meshes: what benchmarks label it by. A MoveIt problem is named by its planning scene's
+    folder and file: ``"cage_panda/scene0001"``.
     """
+    parts = moveit_parts(name_or_path)
+    if parts is not None:
+        resolve_scene(name_or_path)
+        return f"{parts[1].parent.name}/{parts[1].stem}"
     path = resolve_scene(name_or_path)
     return cfg_scene_name(path) if path.suffix.lower() == ".cfg" else toml_scene_name(path)
 
 
 def load_scene(name_or_path: str | Path, *, validate: bool = True, **checker_options: Any) -> Scene:
-    """Load a TOML scene or an OMPL.app ``.cfg`` problem, by path or by shipped name.
+    """Load a TOML scene or an OMPL.app ``.cfg`` problem, by path or by shipped name, or a MoveIt
+    problem by its reference (:data:`MOVEIT_JOIN`).
 
     Parameters
     ----------
@@ -68,12 +106,25 @@ def load_scene(name_or_path: str | Path, *, validate: bool = True, **checker_opt
         Passed to :class:`~oirrt3d.collision.FCLChecker` (``motion``, ``resolution``,
         ``contact_tolerance``).
     """
-    path = resolve_scene(name_or_path)
-    with reading() as files:
-        scene = (
-            load_cfg(path, **checker_options) if path.suffix.lower() == ".cfg" else load_toml(path, **checker_options)
-        )
-    object.__setattr__(scene, "sources", tuple(dict.fromkeys(files)))
+    parts = moveit_parts(name_or_path)
+    if parts is not None:
+        from oirrt3d.moveit import MoveItFileError, with_moveit
+
+        resolve_scene(name_or_path)
+        try:
+            scene = with_moveit(load_scene(parts[0], validate=False, **checker_options), parts[1], parts[2])
+        except MoveItFileError as exc:
+            raise SceneError(str(exc)) from None
+        path = parts[2]
+    else:
+        path = resolve_scene(name_or_path)
+        with reading() as files:
+            scene = (
+                load_cfg(path, **checker_options)
+                if path.suffix.lower() == ".cfg"
+                else load_toml(path, **checker_options)
+            )
+        object.__setattr__(scene, "sources", tuple(dict.fromkeys(files)))
     if validate:
         for key, q in (("start", scene.start), ("goal", scene.goal)):
             why = scene.why_invalid(q)

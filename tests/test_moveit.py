@@ -4,6 +4,7 @@ two YAML flavours of a PlanningScene, and a MotionPlanRequest's joint goal."""
 from __future__ import annotations
 
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -169,16 +170,10 @@ def test_a_request_gives_its_joint_goal_in_the_robots_order(tmp_path):
         read_request(path)
 
 
-def test_plan_on_a_robot_scene_with_a_moveit_world_and_request(tmp_path, capsys):
-    """``oirrt3d plan ROBOT.toml --moveit-scene S.yaml --request R.yaml``: the TOML gives the
-    robot, the YAML the world and the ends (joints in any order); an end the world blocks is
-    refused naming the file and what touches."""
-    from pathlib import Path
-
-    from oirrt3d.cli import main
-
+def panda_robot(folder: Path) -> Path:
+    """A scene file that gives the shipped Panda, no obstacles, its ready pose at both ends."""
     scenes = Path(__file__).parent.parent / "scenes"
-    robot = tmp_path / "panda.toml"
+    robot = folder / "panda.toml"
     robot.write_text(
         textwrap.dedent(
             f"""
@@ -195,6 +190,16 @@ def test_plan_on_a_robot_scene_with_a_moveit_world_and_request(tmp_path, capsys)
             """
         )
     )
+    return robot
+
+
+def test_plan_on_a_robot_scene_with_a_moveit_world_and_request(tmp_path, capsys):
+    """``oirrt3d plan ROBOT.toml --moveit-scene S.yaml --request R.yaml``: the TOML gives the
+    robot, the YAML the world and the ends (joints in any order); an end the world blocks is
+    refused naming the file and what touches."""
+    from oirrt3d.cli import main
+
+    robot = panda_robot(tmp_path)
     world = tmp_path / "world.yaml"
     world.write_text(
         "world:\n  collision_objects:\n"
@@ -226,3 +231,149 @@ def test_plan_on_a_robot_scene_with_a_moveit_world_and_request(tmp_path, capsys)
     assert main(["plan", str(robot), "--moveit-scene", str(world), "--max-iterations", "50"]) == 2
     err = capsys.readouterr().err  # the TOML's start is its goal: the start is named first
     assert f"{world}: start: in collision: " in err and "panda_hand touches obstacles[0]" in err
+
+
+READY = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+ARM = [f"panda_joint{i}" for i in range(1, 8)]
+
+
+def wall_problems(folder: Path, count: int) -> None:
+    """``count`` problems as MotionBenchMaker writes them (robowflex's YAML): a wall in front of
+    the Panda, a little further away in each, from its ready pose to a reach behind it."""
+    folder.mkdir(parents=True)
+    for k in range(1, count + 1):
+        (folder / f"scene{k:04d}.yaml").write_text(
+            "robot_state:\n  joint_state:\n    name: [panda_joint1]\n    position: [0]\n"
+            "world:\n  collision_objects:\n"
+            f"    - id: wall\n      primitive_poses:\n        - position: [{0.55 + 0.05 * k}, 0, 0.5]\n"
+            "          orientation: [0, 0, 0, 1]\n      primitives:\n"
+            "        - type: box\n          dimensions: [0.05, 1.0, 1.0]\n"
+        )
+        goal = [1.4, 0.4, 0.0, -1.8, 0.0, 2.2, round(0.8 - 0.1 * k, 6)]
+        (folder / f"request{k:04d}.yaml").write_text(
+            "group_name: panda_arm\nstart_state:\n  joint_state:\n"
+            f"    name: [{', '.join(reversed(ARM))}]\n    position: {list(reversed(READY))}\n"
+            "goal_constraints:\n  - joint_constraints:\n"
+            + "".join(f"      - joint_name: {j}\n        position: {v}\n" for j, v in zip(ARM, goal, strict=True))
+        )
+
+
+def test_a_benchmark_runs_a_folder_of_moveit_problems(tmp_path):
+    """``[[moveit]]`` in a benchmark file: each scene/request pair of a folder is one problem,
+    labelled by number, loaded with the robot's scene file on every worker; ours and OMPL's
+    paths are stored and valid in that problem's world."""
+    from oirrt3d.benchmark.config import load_config
+    from oirrt3d.benchmark.database import load_run, open_database
+    from oirrt3d.benchmark.runner import run_benchmark
+    from oirrt3d.loader import load_scene, moveit_parts
+    from oirrt3d.problem import verify_path
+
+    panda_robot(tmp_path)
+    wall_problems(tmp_path / "problems" / "wall_panda", 3)
+    path = tmp_path / "bench.toml"
+    path.write_text(
+        "time_limit = 0.5\nruns = 1\n[[moveit]]\nrobot = 'panda.toml'\nproblems = 'problems/wall_panda'\n"
+        "label = 'wall'\nfirst = 2\n[[planners]]\nplanner = 'default'\n[[planners]]\nplanner = 'ompl:RRTConnect'\n"
+    )
+    config = load_config(path)
+    assert config.labels == ("wall/0001", "wall/0002")
+    scene = load_scene(config.scenes[1])
+    assert moveit_parts(config.scenes[1])[2] == tmp_path / "problems" / "wall_panda" / "request0002.yaml"
+    assert scene.start.tolist() == READY and scene.goal.tolist() == [1.4, 0.4, 0.0, -1.8, 0.0, 2.2, 0.6]
+    (wall,) = scene.obstacles
+    assert wall.position.tolist() == [0.65, 0.0, 0.5]
+    db = tmp_path / "results.db"
+    assert run_benchmark(config, str(db), workers=1, quiet=True) == {"runs": 4, "done": 4, "failed": 0}
+    conn = open_database(db)
+    names = [r[0] for r in conn.execute("SELECT name FROM experiments ORDER BY id")]
+    assert names == ["bench: wall/0001", "bench: wall/0002"]
+    solved = 0
+    for (run_id,) in conn.execute("SELECT id FROM runs WHERE solved = 1"):
+        run = load_run(conn, run_id)
+        assert verify_path(load_scene(run["scene"]).problem, run["path"])
+        solved += 1
+    conn.close()
+    assert solved >= 1
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        ("label = 'w'\nlabel2 = 1\n", r"moveit\[0\]\.label2: unknown key"),
+        ("first = 0\n", r"moveit\[0\]\.first: expected a positive integer"),
+        (
+            "[[moveit]]\nrobot = 'panda.toml'\nproblems = 'problems/wall_panda'\n",
+            r"moveit\[1\]\.label: expected a label",
+        ),
+    ],
+)
+def test_bad_moveit_folders_in_a_benchmark_file(tmp_path, extra, message):
+    """Each mistake in a ``[[moveit]]`` table is one line naming the file and the field."""
+    from oirrt3d.benchmark.config import ConfigError, load_config
+
+    panda_robot(tmp_path)
+    wall_problems(tmp_path / "problems" / "wall_panda", 2)
+    path = tmp_path / "bench.toml"
+    head = "time_limit = 1\nruns = 1\n[[planners]]\nplanner = 'default'\n"
+    path.write_text(head + "[[moveit]]\nrobot = 'panda.toml'\nproblems = 'problems/wall_panda'\n" + extra)
+    with pytest.raises(ConfigError, match=message) as info:
+        load_config(path)
+    assert str(path) in str(info.value)
+
+
+def test_a_scene_without_its_request_is_named(tmp_path):
+    """A folder whose scene has no request beside it (or the other way) is refused naming the file;
+    so is a problem file that has gone by the time it is loaded."""
+    from oirrt3d.benchmark.config import ConfigError, load_config
+    from oirrt3d.loader import load_scene
+    from oirrt3d.scene import SceneError
+
+    panda_robot(tmp_path)
+    folder = tmp_path / "problems" / "wall_panda"
+    wall_problems(folder, 2)
+    path = tmp_path / "bench.toml"
+    path.write_text(
+        "time_limit = 1\nruns = 1\n[[planners]]\nplanner = 'default'\n"
+        "[[moveit]]\nrobot = 'panda.toml'\nproblems = 'problems/wall_panda'\n"
+    )
+    config = load_config(path)
+    assert config.labels == ("wall_panda/0001", "wall_panda/0002")
+    (folder / "request0002.yaml").unlink()
+    with pytest.raises(SceneError, match=r"request0002.yaml: no such file \(in the MoveIt problem"):
+        load_scene(config.scenes[1])
+    with pytest.raises(ConfigError, match=r"moveit\[0\]\.problems: .*scene0002.yaml: no request0002 beside it"):
+        load_config(path)
+
+
+def test_motionbenchmaker_problems_load_and_the_invalid_are_named(tmp_path):
+    """benchmarks/mbm.py: MotionBenchMaker's Panda (its limits, fingers 6.5 cm apart) loads; its
+    folders of problems become one benchmark of the problems valid under our meshes, and a
+    problem whose goal lies in the world is named, with what touches, and left out."""
+    import importlib.util
+
+    from oirrt3d.benchmark.config import load_config
+    from oirrt3d.loader import load_scene
+
+    bench = Path(__file__).parent.parent / "benchmarks"
+    spec = importlib.util.spec_from_file_location("mbm", bench / "mbm.py")
+    mbm = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mbm)
+    panda = load_scene(bench / "mbm" / "panda.toml")
+    assert panda.space.upper.tolist()[3] == 0.0873 and panda.space.lower.tolist()[5] == -0.0873
+    links = panda.robot.link_poses(panda.start)
+    fingers = links["panda_leftfinger"][:3, 3] - links["panda_rightfinger"][:3, 3]
+    assert np.linalg.norm(fingers) == pytest.approx(0.13)
+    for scenario in mbm.SCENARIOS:
+        wall_problems(tmp_path / f"{scenario}_panda", 2)
+    goal = tmp_path / "cage_panda" / "request0002.yaml"
+    text = goal.read_text()
+    for was, now in (("1.4", "0.0"), ("0.4", "0.8"), ("-1.8", "-0.3"), ("2.2", "1.5")):  # reach into the wall
+        text = text.replace(f"position: {was}\n", f"position: {now}\n")
+    goal.write_text(text)
+    refs, invalid = mbm.valid_references(tmp_path, 2)
+    assert len(refs) == 13 and all(not v for k, v in invalid.items() if k != "cage")
+    (why,) = invalid["cage"]
+    assert why.startswith("0002: goal in collision: ") and "touches obstacles[0]" in why
+    config = load_config(mbm.write_config(refs, 3.0, tmp_path / "mbm.toml"))
+    assert config.labels[:2] == ("table_pick_panda/scene0001", "table_pick_panda/scene0002")
+    assert [p.name for p in config.planners] == [name for name, _ in mbm.PLANNERS]

@@ -8,6 +8,11 @@ seed = 1                         # base seed
 progress_interval = 0.05         # seconds between cost samples
 scenes = ["forest", "path/to/scene.toml", "path/to/Easy.cfg"]   # shipped names or paths (relative to this file)
                                  # each scene is labelled by its own name key (else its file's stem)
+[[moveit]]                       # optional, repeatable: a folder of MoveIt problems
+robot = "panda.toml"             # the scene file that gives the robot (and any obstacles of its own)
+problems = "problems/cage_panda" # sceneNNNN.yaml (or .scene) and requestNNNN.yaml, paired by number
+label = "cage"                   # optional: problems are labelled "cage/0001" ... (default: the folder's name)
+first = 10                       # optional: only the first 10 problems (in number order)
 [[planners]]
 planner = "ib-rrt"               # ours: ib-rrt | ikn-rrt | i-rrt-star ...
 optimiser = "shortcut"           # optional
@@ -26,6 +31,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import re
 import tomllib
 import zlib
 from dataclasses import dataclass, field
@@ -33,7 +39,7 @@ from pathlib import Path
 from typing import Any
 
 from oirrt3d.benchmark.database import RESOLVED
-from oirrt3d.loader import resolve_scene, scene_name
+from oirrt3d.loader import MOVEIT_JOIN, moveit_reference, resolve_scene, scene_name
 from oirrt3d.optimisers import OPTIMISERS
 from oirrt3d.planners import PLANNERS
 from oirrt3d.scene import SceneError
@@ -159,7 +165,8 @@ class BenchmarkConfig:
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
 
-_TOP = {"name", "time_limit", "runs", "seed", "progress_interval", "scenes", "planners"}
+_TOP = {"name", "time_limit", "runs", "seed", "progress_interval", "scenes", "moveit", "planners"}
+_MOVEIT = {"robot", "problems", "label", "first"}
 _ENTRY = {"planner", "optimiser", "name", "options", "optimiser_options", "simplify"}
 
 
@@ -187,12 +194,16 @@ class _File:
 
 
 def _scenes(f: _File) -> tuple[list[str], list[str]]:
-    """The scenes (absolute paths, or shipped names) and their labels."""
-    scenes = f.data["scenes"]
-    if not isinstance(scenes, list) or not scenes or not all(isinstance(s, str) for s in scenes):
+    """The scenes (absolute paths, shipped names, MoveIt problems' references) and their labels."""
+    scenes = f.data.get("scenes", [])
+    if (
+        not isinstance(scenes, list)
+        or not all(isinstance(s, str) for s in scenes)
+        or (not scenes and "moveit" not in f.data)
+    ):
         raise f.error("scenes", "expected a non-empty list of scene names or paths")
-    resolved: list[str] = []
-    labels: list[str] = []
+    resolved, labels = _moveit_folders(f)
+    first = len(resolved)  # scenes[k] is resolved[first + k]
     for i, s in enumerate(scenes):
         candidate = f.path.parent / s  # an absolute s stays itself
         target = str(candidate.resolve()) if candidate.is_file() else s
@@ -204,13 +215,69 @@ def _scenes(f: _File) -> tuple[list[str], list[str]]:
             raise f.error(f"scenes[{i}]", str(exc) if candidate.is_file() else unknown) from None
         if label in labels:
             j = labels.index(label)
+            if MOVEIT_JOIN in resolved[j]:
+                raise f.error(f"scenes[{i}]", f"{target} is named {label!r}, as a MoveIt problem is")
             if target == resolved[j]:
-                raise f.error(f"scenes[{i}]", f"{target} is the same scene as scenes[{j}]")
-            clash = f"{target} and scenes[{j}] ({resolved[j]}) are both named {label!r}"
+                raise f.error(f"scenes[{i}]", f"{target} is the same scene as scenes[{j - first}]")
+            clash = f"{target} and scenes[{j - first}] ({resolved[j]}) are both named {label!r}"
             raise f.error(f"scenes[{i}]", f"{clash}; give one a different name key")
         resolved.append(target)
         labels.append(label)
     return resolved, labels
+
+
+def _moveit_folders(f: _File) -> tuple[list[str], list[str]]:
+    """The problems of the ``[[moveit]]`` folders (references, see
+    :data:`~oirrt3d.loader.MOVEIT_JOIN`) and their labels, ``"<label>/<number>"``.
+    """
+    tables = f.data.get("moveit", [])
+    if not isinstance(tables, list) or not all(isinstance(t, dict) for t in tables):
+        raise f.error("moveit", "expected [[moveit]] tables (robot, problems, label, first)")
+    refs: list[str] = []
+    labels: list[str] = []
+    for i, t in enumerate(tables):
+        where = f"moveit[{i}]"
+        unknown = sorted(set(t) - _MOVEIT)
+        if unknown:
+            raise f.error(f"{where}.{unknown[0]}", f"unknown key (expected one of {', '.join(sorted(_MOVEIT))})")
+        for key in ("robot", "problems"):
+            if not isinstance(t.get(key), str):
+                raise f.error(f"{where}.{key}", "expected a path (relative to the benchmark file)")
+        robot = (f.path.parent / t["robot"]).resolve()
+        if not robot.is_file():
+            raise f.error(f"{where}.robot", f"{robot}: no such scene file")
+        folder = (f.path.parent / t["problems"]).resolve()
+        if not folder.is_dir():
+            raise f.error(f"{where}.problems", f"{folder}: no such folder")
+        label = t.get("label", folder.name)
+        if not isinstance(label, str) or not label or label in {lab.split("/")[0] for lab in labels}:
+            raise f.error(f"{where}.label", f"expected a label no other [[moveit]] folder has, got {label!r}")
+        try:
+            pairs = moveit_pairs(folder)
+        except ConfigError as exc:
+            raise f.error(f"{where}.problems", str(exc)) from None
+        if not pairs:
+            raise f.error(f"{where}.problems", f"{folder}: no sceneNNNN.yaml/.scene with requestNNNN.yaml in it")
+        if "first" in t:
+            pairs = pairs[: f.number(f"{where}.first", t["first"], integer=True)]
+        for number, world, request in pairs:
+            refs.append(moveit_reference(robot, world, request))
+            labels.append(f"{label}/{number}")
+    return refs, labels
+
+
+def moveit_pairs(folder: Path) -> list[tuple[str, Path, Path]]:
+    """``(number, planning scene, request)`` of each problem in a MotionBenchMaker-style folder
+    (``sceneNNNN.yaml`` or ``.scene`` with ``requestNNNN.yaml``), in number order. A scene
+    without its request, or a request without its scene, is an error naming it.
+    """
+    scenes = {p.stem[5:]: p for p in folder.iterdir() if re.fullmatch(r"scene\d+\.(ya?ml|scene)", p.name)}
+    requests = {p.stem[7:]: p for p in folder.iterdir() if re.fullmatch(r"request\d+\.ya?ml", p.name)}
+    for number in sorted(set(scenes) ^ set(requests)):
+        lone = scenes.get(number) or requests[number]
+        other = "request" if number in scenes else "scene"
+        raise ConfigError(f"{lone}: no {other}{number} beside it")
+    return [(n, scenes[n], requests[n]) for n in sorted(scenes, key=int)]
 
 
 def _default_name(f: _File, where: str, planner: Any, optimiser: Any, e: dict) -> str:
@@ -284,7 +351,7 @@ def load_config(path: str | Path, runs: int | None = None, time_limit: float | N
     unknown = sorted(set(data) - _TOP)
     if unknown:
         raise f.error(unknown[0], f"unknown key (expected one of {', '.join(sorted(_TOP))})")
-    for key in ("time_limit", "runs", "scenes", "planners"):
+    for key in ("time_limit", "runs", "planners"):
         if key not in data:
             raise f.error(key, "missing required key")
     name = data.get("name", f.path.stem)
