@@ -34,6 +34,8 @@ import numpy as np
 from oirrt3d.collision.body import BodyChecker
 from oirrt3d.collision.distance import Contact
 from oirrt3d.collision.motion import CertifiedMotion, DiscreteMotion
+from oirrt3d.collision.sphere_kernels import ArmKernels
+from oirrt3d.collision.spheres import Cover, ObstacleBoxes, mesh_cover, shape_cover
 from oirrt3d.collision.world import ObstacleWorld, shape_geometry
 from oirrt3d.meshes import Solid, component_points
 from oirrt3d.obstacles import Obstacle
@@ -41,6 +43,12 @@ from oirrt3d.robots.arm import ArmRobot, Part, PoseBound
 
 ADVANCEMENTS = ("pose", "joint-sums")
 """How a shape's motion along the rest of a segment is bounded (see :class:`ArmChecker`)."""
+
+BROAD_PHASES = ("spheres", "bounding")
+"""What decides, before FCL, that a shape is far from an obstacle or another shape (see
+:class:`ArmChecker`)."""
+
+_CLEAR = 1e-9  # a sphere bound above this (metres) proves no contact, whatever the rounding
 
 
 def hull_geometry(part: Part) -> fcl.CollisionGeometry:
@@ -55,6 +63,14 @@ def _convex(mesh) -> fcl.Convex:
     hull = mesh.convex_hull
     faces = np.hstack([np.full((len(hull.faces), 1), 3), hull.faces]).ravel().astype(np.int32)
     return fcl.Convex(np.asarray(hull.vertices, dtype=float), len(hull.faces), faces)
+
+
+def _cover(part: Part) -> Cover:
+    """Spheres that hold the part's FCL geometry (:func:`part_geometry`)."""
+    g = part.geometry
+    if g.kind == "mesh" or g.convex:
+        return mesh_cover(g.mesh.convex_hull if g.convex else g.mesh)
+    return shape_cover(g.kind, g.size, g.mesh)
 
 
 def part_geometry(part: Part) -> fcl.CollisionGeometry:
@@ -85,6 +101,10 @@ class ArmWorld(ObstacleWorld):
         A closed mesh part's inside test (part frame), for obstacles small enough to lie inside it.
     inner_points : (r, 3) float
         Points of the obstacle pieces small enough to lie wholly inside some part, world frame.
+    covers : list of Cover
+        Spheres holding each part's FCL geometry (part frame), for the ``"spheres"`` broad phase.
+    obstacle_boxes : ObstacleBoxes
+        A box in each obstacle's frame that holds it.
     """
 
     robot: ArmRobot
@@ -94,6 +114,8 @@ class ArmWorld(ObstacleWorld):
     part_points: list[np.ndarray]
     part_solids: list[Solid | None]
     inner_points: np.ndarray
+    covers: list[Cover]
+    obstacle_boxes: ObstacleBoxes
 
     @classmethod
     def build(cls, robot: ArmRobot, obstacles: list[Obstacle]) -> ArmWorld:
@@ -116,8 +138,10 @@ class ArmWorld(ObstacleWorld):
         for o, box in zip(obstacles, fcl_obstacles.boxes, strict=True):
             if np.all(box[3:] - box[:3] <= widest):
                 inner.append(o.reference_points())
+        covers = [_cover(p) for p in robot.parts]
         return cls(**shared, robot=robot, geometries=geometries, hulls=hulls, obstacle_hulls=obstacle_hulls,
-                   part_points=points, part_solids=solids, inner_points=np.vstack(inner))  # fmt: skip
+                   part_points=points, part_solids=solids, inner_points=np.vstack(inner), covers=covers,
+                   obstacle_boxes=ObstacleBoxes.of(obstacles))  # fmt: skip
 
     def extent(self) -> float:
         """The diagonal of a box that holds the obstacles and everywhere the robot can reach."""
@@ -147,15 +171,16 @@ class _ArmAdvancing:
     obstacles, each self-collision pair against itself.
 
     A shape is first settled, where it can be, by the gap between its bounding sphere and the
-    obstacles' boxes (or the pair's spheres); then measured on the hulls, and on the exact shapes
-    where the hulls come close. Its speed is the joint-sum bound, or with ``advancement="pose"``
-    whichever of that and the bound from the pose reached allows more.
+    obstacles' boxes (or the pair's spheres), and with ``broad_phase="spheres"`` by its cover's;
+    then measured on the hulls, and on the exact shapes where the hulls come close. Its speed is
+    the joint-sum bound, or with ``advancement="pose"`` whichever of that and the bound from the
+    pose reached allows more.
     """
 
     def __init__(self, checker: ArmChecker) -> None:
         self.checker = checker
         self._a = self._b = np.zeros(0)
-        self._items: list[tuple[int, int]] = []
+        self._items: list[tuple[int, int]] = []  # (part, other part or -1)
         self._speeds: list[float] = []
         self._along: PoseBound | None = None
         self._pose: tuple[np.ndarray, np.ndarray] | None = None
@@ -193,9 +218,9 @@ class _ArmAdvancing:
         gaps = None
         if j < 0:
             gaps = c._box_gaps(centres[i]) - radii[i]
-            gap = float(gaps.min())
+            gap = float(gaps.min()) - c._pads[i]
         else:
-            gap = float(np.linalg.norm(centres[i] - centres[j])) - radii[i] - radii[j]
+            gap = float(np.linalg.norm(centres[i] - centres[j])) - radii[i] - radii[j] - c._pads[i] - c._pads[j]
         if gap >= reach:
             return math.inf
         d = c._item_distance(i, j, gaps)
@@ -233,6 +258,14 @@ class ArmChecker(BodyChecker):
         :meth:`~oirrt3d.robots.arm.ArmRobot.motion_bound` (the reference); ``"pose"`` (default)
         also the bound from the pose reached (:meth:`~oirrt3d.robots.arm.ArmRobot.pose_bound`)
         and steps by whichever allows more. Both certify; the pose bound needs fewer steps.
+    broad_phase : {"spheres", "bounding"}
+        What settles a shape before FCL is asked: ``"bounding"`` (the reference) one sphere about
+        each shape against the obstacles' world boxes and the other shapes' spheres;
+        ``"spheres"`` (default) also a cover of a few spheres per shape against a box in each
+        obstacle's own frame and the other shapes' covers
+        (:mod:`~oirrt3d.collision.spheres`), tighter, so far fewer FCL queries. Both certify and
+        give the same verdicts, but on a segment that passes within ``contact_tolerance`` of a
+        contact, where where each happens to measure decides it.
 
     Threads: one checker serves one thread at a time; :meth:`clone` gives another thread its own
     FCL objects and counters over the same world.
@@ -246,16 +279,19 @@ class ArmChecker(BodyChecker):
         resolution: float | None = None,
         contact_tolerance: float | None = None,
         advancement: str = "pose",
+        broad_phase: str = "spheres",
         *,
         world: ArmWorld | None = None,
     ) -> None:
         if advancement not in ADVANCEMENTS:
             raise ValueError(f"advancement: expected one of {ADVANCEMENTS}, got {advancement!r}")
-        self.advancement = advancement
+        if broad_phase not in BROAD_PHASES:
+            raise ValueError(f"broad_phase: expected one of {BROAD_PHASES}, got {broad_phase!r}")
+        self.advancement, self.broad_phase = advancement, broad_phase
         self.robot = robot
         self.world = world if world is not None else ArmWorld.build(robot, obstacles)
         self.obstacles = self.world.obstacle_list
-        self._clone_args = (robot, self.obstacles, motion, resolution, contact_tolerance, advancement)
+        self._clone_args = (robot, self.obstacles, motion, resolution, contact_tolerance, advancement, broad_phase)
         self._setup(robot.space, motion, resolution, contact_tolerance, self.world.extent())
         self._q = _Queries(self.world)
         self._stamps, self._version = [-1] * len(robot.parts), 0
@@ -269,7 +305,6 @@ class ArmChecker(BodyChecker):
         self._radii = np.array([p.radius for p in robot.parts])
         # how far each part as given may lie outside its (simplified) shape: within it counts as contact
         self._pads = [p.geometry.padding for p in robot.parts]
-        self._pairs_array = robot.self_pairs
         self._pair_index = (robot.self_pairs[:, 0], robot.self_pairs[:, 1])
         self._pair_radii = self._radii[self._pair_index[0]] + self._radii[self._pair_index[1]]
         self._boxes = self.world.obstacles.boxes
@@ -278,20 +313,52 @@ class ArmChecker(BodyChecker):
         self._moving = [i for i in range(len(robot.parts)) if robot.motion[i].any()]
         self._lower, self._upper = self.space.lower.tolist(), self.space.upper.tolist()
         self._margin = self.world.obstacles.margin
+        self._part_solid = np.array([s is not None for s in self.world.part_solids], dtype=np.bool_)
+        # the sphere broad phase runs compiled, for a fixed base (a planar base keeps the reference)
+        self._kernels = self._sphere_kernels() if broad_phase == "spheres" and robot.base == "fixed" else None
+        # the sphere certificate of a segment clears it by more than twice the contact
+        # tolerance (and FCL's rounding), so the exact advancement would clear it too
+        self._segment_margin = 2.0 * self.contact_tolerance + 1e-6
         if motion == "discrete":
             self._free = DiscreteMotion(self.space, self._collides, self.resolution).check
         else:
-            self._free = CertifiedMotion(self.space, self._collides, self._ends_free, _ArmAdvancing(self)).check
+            certify = self._segment_clear if self._kernels is not None else None
+            self._free = CertifiedMotion(
+                self.space, self._collides, self._ends_free, _ArmAdvancing(self), certify
+            ).check
         self._free_many = self._free_rows
         self._declare(batched=False)
+
+    def _sphere_kernels(self) -> ArmKernels:
+        """The compiled broad phase's arrays, its kernels run once (compiled now, or loaded from
+        numba's cache, rather than inside a timed plan).
+        """
+        robot, world = self.robot, self.world
+        kernels = ArmKernels(robot.kinematics, robot.kinematics.base, robot.part_links, robot.part_origins,
+                             self._radii, self._pads, world.covers, world.obstacle_boxes, robot.self_pairs)  # fmt: skip
+        q = 0.5 * (self.space.lower + self.space.upper)
+        _, parts = kernels.place(q)
+        kernels.todo(parts, self._margin, self._boxes, self.world.inner_points, self._part_solid, _CLEAR)
+        kernels.segment(q, np.zeros_like(q), np.zeros(len(parts)), np.zeros(len(robot.self_pairs)), 1.0)
+        return kernels
+
+    def _segment_clear(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """The sphere certificate of ``a -> b`` (:func:`~oirrt3d.collision.sphere_kernels.segment_clear`)."""
+        assert self._kernels is not None
+        bound, pair_bound = self.robot.motion_bound(a, b)
+        return self._kernels.segment(a, self.space.log(a, b), bound, pair_bound, self._segment_margin)
 
     # ------------------------------------------------------------------ placing
     def _place(self, q: np.ndarray) -> np.ndarray:
         """The parts' poses at ``q`` ``(P, 4, 4)``; each FCL object is moved there when a query
         first needs it (:meth:`_obj`): most parts are far from everything at most states.
         """
-        self._links = self.robot.link_pose_array(q)
-        self._placed = poses = self.robot.parts_at(self._links)
+        if self._kernels is not None:
+            self._links, poses = self._kernels.place(q)
+        else:
+            self._links = self.robot.link_pose_array(q)
+            poses = self.robot.parts_at(self._links)
+        self._placed = poses
         self._version += 1
         return poses
 
@@ -327,28 +394,24 @@ class ArmChecker(BodyChecker):
         found: list[tuple[int, int | str]] = []
         obstacles = self.world.obstacles
         centres = poses[:, :3, 3]
-        if len(obstacles):
-            # a part can touch (or be inside, or hold) an obstacle only where its box meets one
-            r = self._radii[:, None] + self._margin
-            lo, hi = centres - r, centres + r
-            near = np.all(
-                (lo[:, None, :] <= self._boxes[None, :, 3:]) & (hi[:, None, :] >= self._boxes[None, :, :3]), axis=2
-            )
-            for i in np.flatnonzero(near.any(axis=1)).tolist():
-                box = lo[i].tolist(), hi[i].tolist()
-                if self._pads[i]:
-                    touches = self._within_padding(i, centres[i])
-                else:  # the hull holds the part: where it touches nothing neither does the part
-                    touches = obstacles.collide(self._hull(i), *box, q, stats) and obstacles.collide(
-                        self._obj(i), *box, q, stats
-                    )
-                if touches or self._inside(i, poses[i]):
-                    found.append((i, self._which_obstacle(self._obj(i), self._pads[i])))
-                    if first_only:
-                        return found
-        pa, pb = self._pair_index
-        gap = np.linalg.norm(centres[pa] - centres[pb], axis=1) - self._pair_radii
-        for a, b in self._pairs_array[gap <= self._margin].tolist():
+        parts, pairs = self._candidates(poses)
+        for i, surface in parts:
+            r = self._radii[i] + self._margin
+            box = (centres[i] - r).tolist(), (centres[i] + r).tolist()
+            if not surface:
+                touches = False  # clear of every obstacle: only the inside test is left
+            elif self._pads[i]:
+                touches = self._within_padding(i, centres[i])
+            else:  # the hull holds the part: where it touches nothing neither does the part
+                touches = obstacles.collide(self._hull(i), *box, q, stats) and obstacles.collide(
+                    self._obj(i), *box, q, stats
+                )
+            if touches or self._inside(i, poses[i]):
+                found.append((i, self._which_obstacle(self._obj(i), self._pads[i])))
+                if first_only:
+                    return found
+        for k in pairs:
+            a, b = self._pairs[k]
             pad = self._pads[a] + self._pads[b]
             if pad:
                 hit = self._pair_distance(self._hull(a), self._hull(b)) <= pad
@@ -366,6 +429,34 @@ class ArmChecker(BodyChecker):
                 if first_only:
                     return found
         return found
+
+    def _candidates(self, poses: np.ndarray) -> tuple[list[tuple[int, bool]], list[int]]:
+        """The parts the state check must look at, each with whether its surface needs FCL (else
+        only the inside test), and the self pairs it must ask FCL about, at ``poses (P, 4, 4)``.
+
+        The reference takes every part whose box (its bounding sphere grown by the obstacles'
+        margin) meets an obstacle's box, and every pair whose bounding spheres come that close;
+        the sphere broad phase leaves out those its covers clear
+        (:func:`~oirrt3d.collision.sphere_kernels.todo_at`).
+        """
+        if self._kernels is not None:
+            part_todo, pair_todo = self._kernels.todo(
+                poses, self._margin, self._boxes, self.world.inner_points, self._part_solid, _CLEAR
+            )
+            parts = [(i, part_todo[i] == 2) for i in np.flatnonzero(part_todo).tolist()]
+            return parts, np.flatnonzero(pair_todo).tolist()
+        parts = []
+        centres = poses[:, :3, 3]
+        if len(self.world.obstacles):
+            r = self._radii[:, None] + self._margin
+            lo, hi = centres - r, centres + r
+            near = np.all(
+                (lo[:, None, :] <= self._boxes[None, :, 3:]) & (hi[:, None, :] >= self._boxes[None, :, :3]), axis=2
+            )
+            parts = [(i, True) for i in np.flatnonzero(near.any(axis=1)).tolist()]
+        pa, pb = self._pair_index
+        gap = np.linalg.norm(centres[pa] - centres[pb], axis=1) - self._pair_radii
+        return parts, np.flatnonzero(gap <= self._margin).tolist()
 
     def _within_padding(self, i: int, centre: np.ndarray) -> bool:
         """Does padded part ``i`` (placed) come within its padding of an obstacle? Its hull's

@@ -181,6 +181,10 @@ class CertifiedMotion:
     ends_free : callable
         ``(a, b) -> bool``, what the body tests at the ends first.
     body : Advancing
+    certify : callable, optional
+        ``(a, b) -> bool``, a cheaper certificate tried before the advancement (after the ends
+        and probes): True only where the advancement would find the segment free too; where it
+        cannot say, the advancement decides.
     """
 
     batched = False
@@ -191,8 +195,10 @@ class CertifiedMotion:
         collides: Callable[[np.ndarray], bool],
         ends_free: Callable[[np.ndarray, np.ndarray], bool],
         body: Advancing,
+        certify: Callable[[np.ndarray, np.ndarray], bool] | None = None,
     ) -> None:
         self.space, self.collides, self.ends_free, self.body = space, collides, ends_free, body
+        self.certify = certify
 
     def check(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Is the motion from ``a`` to ``b`` (both inside the bounds) free?"""
@@ -204,6 +210,8 @@ class CertifiedMotion:
         for s in PROBES:
             if collides(interpolate(a, b, s)):
                 return False
+        if self.certify is not None and self.certify(a, b):
+            return True
         return advance(self.body, a, b)
 
 

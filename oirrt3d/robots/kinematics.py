@@ -114,6 +114,13 @@ class Kinematics:
         return T
 
     @property
+    def steps(self) -> tuple[_Step, ...]:
+        """The joints in tree order as :meth:`link_poses` evaluates them (for compiled kernels:
+        :mod:`oirrt3d.collision.sphere_kernels`); joint ``k``'s child is link ``k + 1``.
+        """
+        return self._steps
+
+    @property
     def dimension(self) -> int:
         """Joints in the group, n."""
         return len(self.group)

@@ -1,0 +1,305 @@
+"""Compiled kernels (numba) for an arm's sphere broad phase: forward kinematics, which shapes
+are clear of everything at a state, and a certificate that a whole segment is clear.
+
+The arrays are built once per checker (:class:`ArmKernels`); the kernels allocate nothing but
+their small outputs. They only ever say *clear*: a shape or a segment they cannot clear goes to
+the exact checks (:class:`~oirrt3d.collision.arm.ArmChecker`), so a wrong answer here could only
+make a check slower, never let a collision through, provided the bounds hold (see
+:mod:`oirrt3d.collision.spheres`; tested against the exact checks).
+
+Threads: the kernels are pure functions of their arguments; one :class:`ArmKernels` holds only
+read-only arrays and may be shared.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+_HELD, _TURNING, _SLIDING = 0, 1, 2
+
+
+@numba.njit(cache=True)
+def _matmul4(A, B, out):
+    for i in range(4):
+        for j in range(4):
+            acc = 0.0
+            for k in range(4):
+                acc += A[i, k] * B[k, j]
+            out[i, j] = acc
+
+
+@numba.njit(cache=True)
+def place(q, base, kind, parent, child, source, multiplier, offset, origin, d1, d2, part_link, part_origin,
+          links, parts):  # fmt: skip
+    """Link poses ``links (L, 4, 4)`` and part poses ``parts (P, 4, 4)`` at the state ``q``."""
+    local = np.empty((4, 4))
+    links[0] = base
+    for s in range(len(kind)):
+        if kind[s] == _HELD:
+            _matmul4(links[parent[s]], origin[s], links[child[s]])
+            continue
+        v = multiplier[s] * q[source[s]] + offset[s]
+        if kind[s] == _SLIDING:
+            for i in range(4):
+                for j in range(4):
+                    local[i, j] = origin[s, i, j] + v * d1[s, i, j]
+        else:
+            sv, cv = math.sin(v), 1.0 - math.cos(v)
+            for i in range(4):
+                for j in range(4):
+                    local[i, j] = origin[s, i, j] + sv * d1[s, i, j] + cv * d2[s, i, j]
+        _matmul4(links[parent[s]], local, links[child[s]])
+    for p in range(len(part_link)):
+        _matmul4(links[part_link[p]], part_origin[p], parts[p])
+
+
+@numba.njit(cache=True)
+def _box_distance(x, y, z, R, c, h):
+    """Distance from a point to a box (rotation ``R``, centre ``c``, half sides ``h``)."""
+    dx, dy, dz = x - c[0], y - c[1], z - c[2]
+    acc = 0.0
+    for i in range(3):
+        e = abs(dx * R[0, i] + dy * R[1, i] + dz * R[2, i]) - h[i]
+        if e > 0.0:
+            acc += e * e
+    return math.sqrt(acc)
+
+
+@numba.njit(cache=True)
+def _centres(parts, cover_part, cover_centres, out):
+    for s in range(len(cover_part)):
+        T = parts[cover_part[s]]
+        x, y, z = cover_centres[s, 0], cover_centres[s, 1], cover_centres[s, 2]
+        for i in range(3):
+            out[s, i] = T[i, 0] * x + T[i, 1] * y + T[i, 2] * z + T[i, 3]
+
+
+@numba.njit(cache=True)
+def _part_bound(p, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h, stop):
+    """A lower bound on part ``p``'s distance to the obstacles: its bounding sphere's, then (if
+    that is below ``stop``) its cover's, whichever is larger.
+    """
+    x, y, z = parts[p, 0, 3], parts[p, 1, 3], parts[p, 2, 3]
+    coarse = math.inf
+    for k in range(len(box_c)):
+        coarse = min(coarse, _box_distance(x, y, z, box_R[k], box_c[k], box_h[k]) - radii[p])
+    if coarse >= stop:
+        return coarse
+    fine = math.inf
+    for s in range(cover_start[p], cover_start[p + 1]):
+        for k in range(len(box_c)):
+            d = _box_distance(centres[s, 0], centres[s, 1], centres[s, 2], box_R[k], box_c[k], box_h[k])
+            fine = min(fine, d - cover_radii[s])
+    return max(coarse, fine)
+
+
+@numba.njit(cache=True)
+def _pair_bound(a, b, parts, radii, cover_start, centres, cover_radii, stop):
+    """A lower bound on the distance between parts ``a`` and ``b`` (as :func:`_part_bound`)."""
+    dx = parts[a, 0, 3] - parts[b, 0, 3]
+    dy = parts[a, 1, 3] - parts[b, 1, 3]
+    dz = parts[a, 2, 3] - parts[b, 2, 3]
+    coarse = math.sqrt(dx * dx + dy * dy + dz * dz) - radii[a] - radii[b]
+    if coarse >= stop:
+        return coarse
+    fine = math.inf
+    for s in range(cover_start[a], cover_start[a + 1]):
+        for t in range(cover_start[b], cover_start[b + 1]):
+            dx = centres[s, 0] - centres[t, 0]
+            dy = centres[s, 1] - centres[t, 1]
+            dz = centres[s, 2] - centres[t, 2]
+            fine = min(fine, math.sqrt(dx * dx + dy * dy + dz * dz) - cover_radii[s] - cover_radii[t])
+    return max(coarse, fine)
+
+
+@numba.njit(cache=True)
+def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_centres, cover_radii, box_R, box_c,
+            box_h, pair_a, pair_b, inner, part_solid, clear, part_todo, pair_todo):  # fmt: skip
+    """What the exact state check must still ask FCL at ``parts (P, 4, 4)``.
+
+    ``part_todo (P,)``: 0 nothing, 1 whether an obstacle piece lies inside the part (its surface
+    is clear), 2 the surface and the inside tests: for each part whose box (its bounding sphere
+    grown by ``margin``) meets an obstacle's world box ``boxes (k, 6)``, as the exact check
+    selects them. A part clear of every obstacle by more than its padding plus ``clear`` touches
+    none; and then none of its pieces can lie inside one either (each sphere holds a vertex of it,
+    so a sphere about a vertex inside an obstacle's box reaches that box). ``pair_todo (p,)``:
+    the self pairs whose bounding spheres come within ``margin`` and whose covers are not clear.
+    """
+    centres = np.empty((len(cover_part), 3))
+    _centres(parts, cover_part, cover_centres, centres)
+    for p in range(len(radii)):
+        x, y, z = parts[p, 0, 3], parts[p, 1, 3], parts[p, 2, 3]
+        r = radii[p] + margin
+        near = False
+        for k in range(len(boxes)):
+            if (x - r <= boxes[k, 3] and x + r >= boxes[k, 0] and y - r <= boxes[k, 4] and y + r >= boxes[k, 1]
+                    and z - r <= boxes[k, 5] and z + r >= boxes[k, 2]):  # fmt: skip
+                near = True
+                break
+        part_todo[p] = 0
+        if not near:
+            continue
+        stop = pads[p] + clear
+        if _part_bound(p, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h, stop) <= stop:
+            part_todo[p] = 2
+        elif part_solid[p]:
+            for m in range(len(inner)):
+                dx, dy, dz = inner[m, 0] - x, inner[m, 1] - y, inner[m, 2] - z
+                if math.sqrt(dx * dx + dy * dy + dz * dz) <= radii[p]:
+                    part_todo[p] = 1
+                    break
+    for k in range(len(pair_a)):
+        a, b = pair_a[k], pair_b[k]
+        dx = parts[a, 0, 3] - parts[b, 0, 3]
+        dy = parts[a, 1, 3] - parts[b, 1, 3]
+        dz = parts[a, 2, 3] - parts[b, 2, 3]
+        pair_todo[k] = False
+        if math.sqrt(dx * dx + dy * dy + dz * dz) - (radii[a] + radii[b]) <= margin:
+            stop = pads[a] + pads[b] + clear
+            pair_todo[k] = _pair_bound(a, b, parts, radii, cover_start, centres, cover_radii, stop) <= stop
+
+
+@numba.njit(cache=True)
+def segment_clear(a, delta, speeds, pair_speeds, margin, max_places, base, kind, parent, child, source,
+                  multiplier, offset, origin, d1, d2, part_link, part_origin, radii, pads, cover_part,
+                  cover_start, cover_centres, cover_radii, box_R, box_c, box_h, pair_a, pair_b):  # fmt: skip
+    """Does conservative advancement on the sphere bounds alone carry every moving part and
+    self pair from ``a`` to ``a + delta`` with each bound above ``margin`` wherever it is
+    measured? Then nothing along the segment comes within ``margin / 2`` of touching. False
+    when some bound drops to ``margin`` or ``max_places`` placements do not suffice.
+
+    ``speeds (P,)`` and ``pair_speeds (p,)`` bound how far a part, and the distance within a
+    pair, can move along the whole segment (0: it does not move).
+    """
+    P, p = len(radii), len(pair_a)
+    links = np.empty((len(kind) + 1, 4, 4))
+    parts = np.empty((P, 4, 4))
+    centres = np.empty((len(cover_part), 3))
+    horizon = np.zeros(P + p)
+    for i in range(P):
+        if speeds[i] <= 0.0 or len(box_c) == 0:
+            horizon[i] = math.inf
+    for k in range(p):
+        if pair_speeds[k] <= 0.0:
+            horizon[P + k] = math.inf
+    q = np.empty(len(a))
+    s, last = 0.0, 0.0
+    for _ in range(max_places):
+        for j in range(len(a)):
+            q[j] = a[j] + s * delta[j]
+        place(q, base, kind, parent, child, source, multiplier, offset, origin, d1, d2, part_link, part_origin,
+              links, parts)  # fmt: skip
+        _centres(parts, cover_part, cover_centres, centres)
+        rest, due = 1.0 - s, s + (s - last)
+        for i in range(P + p):
+            if horizon[i] > due:
+                continue
+            if i < P:
+                speed = speeds[i]
+                reach = rest * speed + pads[i]
+                d = _part_bound(i, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h, reach)
+                d -= pads[i]
+            else:
+                k = i - P
+                speed = pair_speeds[k]
+                pad = pads[pair_a[k]] + pads[pair_b[k]]
+                reach = rest * speed + pad
+                d = _pair_bound(pair_a[k], pair_b[k], parts, radii, cover_start, centres, cover_radii, reach) - pad
+            if d >= rest * speed:
+                horizon[i] = math.inf
+            elif d <= margin:
+                return False
+            else:
+                horizon[i] = s + d / speed
+        last = s
+        s = horizon.min()
+        if s >= 1.0:
+            return True
+    return False
+
+
+class ArmKernels:
+    """The arrays the kernels read, for one arm among obstacles.
+
+    Parameters
+    ----------
+    kinematics : Kinematics
+    base : (4, 4) float
+    part_links : (P,) int
+    part_origins : (P, 4, 4) float
+    radii, pads : (P,) float
+        Each part's bounding radius about its origin, and its padding.
+    covers : list of Cover
+        One per part.
+    boxes : ObstacleBoxes
+    pairs : (p, 2) int
+    """
+
+    def __init__(self, kinematics, base, part_links, part_origins, radii, pads, covers, boxes, pairs) -> None:
+        steps = kinematics.steps
+        self.kinematics = (
+            np.asarray(base, dtype=float),
+            np.array([_HELD if s.held is not None else _SLIDING if s.kind == "prismatic" else _TURNING for s in steps],
+                     dtype=np.int64),
+            np.array([s.parent for s in steps], dtype=np.int64),
+            np.array([s.child for s in steps], dtype=np.int64),
+            np.array([max(s.source, 0) for s in steps], dtype=np.int64),
+            np.array([s.multiplier for s in steps], dtype=float),
+            np.array([s.offset for s in steps], dtype=float),
+            np.array([s.held if s.held is not None else s.origin for s in steps], dtype=float).reshape(-1, 4, 4),
+            np.array([s.d1 for s in steps], dtype=float).reshape(-1, 4, 4),
+            np.array([s.d2 for s in steps], dtype=float).reshape(-1, 4, 4),
+            np.asarray(part_links, dtype=np.int64),
+            np.asarray(part_origins, dtype=float),
+        )  # fmt: skip
+        counts = [len(c.radii) for c in covers]
+        self.geometry = (
+            np.asarray(radii, dtype=float),
+            np.asarray(pads, dtype=float),
+            np.repeat(np.arange(len(covers), dtype=np.int64), counts),
+            np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
+            np.vstack([c.centres for c in covers]).reshape(-1, 3),
+            np.concatenate([c.radii for c in covers]) if covers else np.zeros(0),
+            boxes.rotations,
+            boxes.centres,
+            boxes.halves,
+            np.asarray(pairs, dtype=np.int64).reshape(-1, 2)[:, 0].copy(),
+            np.asarray(pairs, dtype=np.int64).reshape(-1, 2)[:, 1].copy(),
+        )
+        self.links = np.empty((len(steps) + 1, 4, 4))
+        self.n_parts, self.n_pairs = len(radii), len(self.geometry[-1])
+
+    def place(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Fresh arrays of the link poses ``(L, 4, 4)`` and part poses ``(P, 4, 4)`` at ``q``."""
+        links = np.empty_like(self.links)
+        parts = np.empty((self.n_parts, 4, 4))
+        place(np.asarray(q, dtype=float), *self.kinematics, links, parts)
+        return links, parts
+
+    def todo(self, parts: np.ndarray, margin: float, boxes: np.ndarray, inner: np.ndarray, part_solid: np.ndarray,
+             clear: float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """:func:`todo_at`: ``part_todo (P,) int8``, ``pair_todo (p,) bool``."""
+        r, pads, cover_part, cover_start, centres, cover_radii, R, c, h, pa, pb = self.geometry
+        part_todo = np.empty(self.n_parts, dtype=np.int8)
+        pair_todo = np.empty(self.n_pairs, dtype=np.bool_)
+        todo_at(parts, r, pads, margin, boxes, cover_part, cover_start, centres, cover_radii, R, c, h, pa, pb, inner,
+                part_solid, clear, part_todo, pair_todo)  # fmt: skip
+        return part_todo, pair_todo
+
+    def segment(self, a, delta, speeds, pair_speeds, margin: float, max_places: int = 1000) -> bool:
+        """:func:`segment_clear` of the segment ``a -> a + delta``."""
+        return bool(
+            segment_clear(
+                np.asarray(a, dtype=float),
+                np.asarray(delta, dtype=float),
+                speeds,
+                pair_speeds,
+                margin,
+                max_places,
+                *self.kinematics,
+                *self.geometry,
+            )  # fmt: skip
+        )
