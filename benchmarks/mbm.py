@@ -115,12 +115,15 @@ def cost_at(conn: sqlite3.Connection, run_id: int, t: float) -> float:
     return math.inf if row[0] is None else float(row[0])
 
 
-def summary(db: Path, seconds: float, invalid: dict[str, list[str]] | None) -> str:
+def summary(db: Path, seconds: float, invalid: dict[str, list[str]] | None, labels: set[str] | None = None) -> str:
+    """The table of the runs in ``db`` (of the problems ``labels`` only, when given)."""
     conn = sqlite3.connect(db)
     rows = conn.execute(
         "SELECT e.name, c.name, r.id, r.solved, r.first_solution_time FROM runs r"
         " JOIN experiments e ON e.id = r.experimentid JOIN plannerConfigs c ON c.id = r.plannerid"
     ).fetchall()
+    if labels is not None:
+        rows = [r for r in rows if r[0].split(": ", 1)[1] in labels]
     times = sorted({t for t in (0.1, 1.0) if t < seconds} | {seconds})
     per: dict[tuple[str, str], list[tuple[float, list[float]]]] = {}
     for experiment, planner, run_id, solved, first in rows:
@@ -170,7 +173,7 @@ def main() -> None:
     parser.add_argument("--archive", type=Path, help="VAMP's resources/panda/problems.tar.bz2, if already here")
     parser.add_argument("--summary", action="store_true", help="only print the table of --db")
     args = parser.parse_args()
-    invalid = None
+    invalid, labels = None, None
     if not args.summary:
         from oirrt3d.benchmark.config import load_config
         from oirrt3d.benchmark.runner import run_benchmark
@@ -180,8 +183,9 @@ def main() -> None:
             for line in why:
                 print(f"invalid here: {scenario} {line}")
         config = load_config(write_config(refs, args.time, HERE / "cache" / "mbm.toml"))
+        labels = set(config.labels)
         run_benchmark(config, str(args.db), workers=args.workers)
-    print(summary(args.db, args.time, invalid))
+    print(summary(args.db, args.time, invalid, labels))
 
 
 if __name__ == "__main__":
