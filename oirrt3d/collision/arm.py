@@ -315,7 +315,9 @@ class ArmChecker(BodyChecker):
         self._margin = self.world.obstacles.margin
         self._part_solid = np.array([s is not None for s in self.world.part_solids], dtype=np.bool_)
         # the sphere broad phase runs compiled, for a fixed base (a planar base keeps the reference)
-        self._kernels = self._sphere_kernels() if broad_phase == "spheres" and robot.base == "fixed" else None
+        self._kernels: ArmKernels | None = None
+        if broad_phase == "spheres" and robot.base == "fixed":
+            self._kernels = self._sphere_kernels()
         # the sphere certificate of a segment clears it by more than twice the contact
         # tolerance (and FCL's rounding), so the exact advancement would clear it too
         self._segment_margin = 2.0 * self.contact_tolerance + 1e-6
@@ -337,8 +339,16 @@ class ArmChecker(BodyChecker):
         kernels = ArmKernels(robot.kinematics, robot.kinematics.base, robot.part_links, robot.part_origins,
                              self._radii, self._pads, world.covers, world.obstacle_boxes, robot.self_pairs)  # fmt: skip
         q = 0.5 * (self.space.lower + self.space.upper)
+        # Parts that no state moves, and pairs of them, meet the same things at every state: what
+        # the reference finds for them once stands for every state check.
+        found = self._touching(self._place(q), first_only=False)
+        moving = set(self._moving)
+        self._settled = np.array([i not in moving and all(j != i for j, _ in found) for i in range(len(self._radii))])
+        self._pair_settled = np.array([a not in moving and b not in moving and (a, f"self:{b}") not in found
+                                       for a, b in self._pairs], dtype=np.bool_)  # fmt: skip
         _, parts = kernels.place(q)
-        kernels.todo(parts, self._margin, self._boxes, self.world.inner_points, self._part_solid, _CLEAR)
+        kernels.todo(parts, self._margin, self._boxes, self.world.inner_points, self._part_solid, self._settled,
+                     self._pair_settled, _CLEAR)  # fmt: skip
         kernels.segment(q, np.zeros_like(q), np.zeros(len(parts)), np.zeros(len(robot.self_pairs)), 1.0)
         return kernels
 
@@ -441,8 +451,9 @@ class ArmChecker(BodyChecker):
         """
         if self._kernels is not None:
             part_todo, pair_todo = self._kernels.todo(
-                poses, self._margin, self._boxes, self.world.inner_points, self._part_solid, _CLEAR
-            )
+                poses, self._margin, self._boxes, self.world.inner_points, self._part_solid, self._settled,
+                self._pair_settled, _CLEAR,
+            )  # fmt: skip
             parts = [(i, part_todo[i] == 2) for i in np.flatnonzero(part_todo).tolist()]
             return parts, np.flatnonzero(pair_todo).tolist()
         parts = []

@@ -117,7 +117,8 @@ def _pair_bound(a, b, parts, radii, cover_start, centres, cover_radii, stop):
 
 @numba.njit(cache=True)
 def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_centres, cover_radii, box_R, box_c,
-            box_h, pair_a, pair_b, inner, part_solid, clear, part_todo, pair_todo):  # fmt: skip
+            box_h, pair_a, pair_b, inner, part_solid, settled, pair_settled, clear, part_todo,
+            pair_todo):  # fmt: skip
     """What the exact state check must still ask FCL at ``parts (P, 4, 4)``.
 
     ``part_todo (P,)``: 0 nothing, 1 whether an obstacle piece lies inside the part (its surface
@@ -127,6 +128,8 @@ def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_ce
     none; and then none of its pieces can lie inside one either (each sphere holds a vertex of it,
     so a sphere about a vertex inside an obstacle's box reaches that box). ``pair_todo (p,)``:
     the self pairs whose bounding spheres come within ``margin`` and whose covers are not clear.
+    Parts and pairs marked ``settled (P,)``, ``pair_settled (p,)`` (found free once, and never
+    moved by any state) are skipped.
     """
     centres = np.empty((len(cover_part), 3))
     _centres(parts, cover_part, cover_centres, centres)
@@ -140,7 +143,7 @@ def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_ce
                 near = True
                 break
         part_todo[p] = 0
-        if not near:
+        if not near or settled[p]:
             continue
         stop = pads[p] + clear
         if _part_bound(p, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h, stop) <= stop:
@@ -157,6 +160,8 @@ def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_ce
         dy = parts[a, 1, 3] - parts[b, 1, 3]
         dz = parts[a, 2, 3] - parts[b, 2, 3]
         pair_todo[k] = False
+        if pair_settled[k]:
+            continue
         if math.sqrt(dx * dx + dy * dy + dz * dz) - (radii[a] + radii[b]) <= margin:
             stop = pads[a] + pads[b] + clear
             pair_todo[k] = _pair_bound(a, b, parts, radii, cover_start, centres, cover_radii, stop) <= stop
@@ -280,13 +285,13 @@ class ArmKernels:
         return links, parts
 
     def todo(self, parts: np.ndarray, margin: float, boxes: np.ndarray, inner: np.ndarray, part_solid: np.ndarray,
-             clear: float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+             settled: np.ndarray, pair_settled: np.ndarray, clear: float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
         """:func:`todo_at`: ``part_todo (P,) int8``, ``pair_todo (p,) bool``."""
         r, pads, cover_part, cover_start, centres, cover_radii, R, c, h, pa, pb = self.geometry
         part_todo = np.empty(self.n_parts, dtype=np.int8)
         pair_todo = np.empty(self.n_pairs, dtype=np.bool_)
         todo_at(parts, r, pads, margin, boxes, cover_part, cover_start, centres, cover_radii, R, c, h, pa, pb, inner,
-                part_solid, clear, part_todo, pair_todo)  # fmt: skip
+                part_solid, settled, pair_settled, clear, part_todo, pair_todo)  # fmt: skip
         return part_todo, pair_todo
 
     def segment(self, a, delta, speeds, pair_speeds, margin: float, max_places: int = 1000) -> bool:
