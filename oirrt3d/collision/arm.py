@@ -49,6 +49,9 @@ BROAD_PHASES = ("spheres", "bounding")
 :class:`ArmChecker`)."""
 
 _CLEAR = 1e-9  # a sphere bound above this (metres) proves no contact, whatever the rounding
+# A segment item whose sphere bound would carry it less than this share of the rest of the segment
+# is measured exactly instead: a few FCL distances cost less than the many short steps.
+_HANDOFF = 0.05
 
 
 def hull_geometry(part: Part) -> fcl.CollisionGeometry:
@@ -349,14 +352,45 @@ class ArmChecker(BodyChecker):
         _, parts = kernels.place(q)
         kernels.todo(parts, self._margin, self._boxes, self.world.inner_points, self._part_solid, self._settled,
                      self._pair_settled, _CLEAR)  # fmt: skip
-        kernels.segment(q, np.zeros_like(q), np.zeros(len(parts)), np.zeros(len(robot.self_pairs)), 1.0)
+        items = len(parts) + len(robot.self_pairs)
+        kernels.advance(q, np.zeros_like(q), np.zeros(len(parts)), np.zeros(len(robot.self_pairs)), 1.0, 0.0, False,
+                        np.zeros(2), np.zeros(items), np.zeros(items, dtype=np.bool_))  # fmt: skip
         return kernels
 
     def _segment_clear(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """The sphere certificate of ``a -> b`` (:func:`~oirrt3d.collision.sphere_kernels.segment_clear`)."""
+        """Is ``a -> b`` certified clear by more than the contact tolerance everywhere? The
+        compiled advancement on the sphere bounds (:func:`~oirrt3d.collision.sphere_kernels.advance_spheres`)
+        carries it where it can; where a bound falls short, that item's exact distance (the
+        hulls', then the shape's, as the reference measures it) gives its next step. True only
+        if every bound and distance measured stays above twice the tolerance (False: the
+        reference decides).
+        """
         assert self._kernels is not None
+        kernels, margin = self._kernels, self._segment_margin
+        delta = self.space.log(a, b)
         bound, pair_bound = self.robot.motion_bound(a, b)
-        return self._kernels.segment(a, self.space.log(a, b), bound, pair_bound, self._segment_margin)
+        P = len(bound)
+        speeds = np.concatenate([bound, pair_bound]).tolist()
+        progress, horizon = np.zeros(2), np.zeros(P + len(pair_bound))
+        need = np.zeros(len(horizon), dtype=np.bool_)
+        resume = False
+        while True:
+            status = kernels.advance(a, delta, bound, pair_bound, margin, _HANDOFF, resume, progress, horizon, need)
+            if status != 0:
+                return status == 1
+            s = float(progress[0])
+            poses = self._place(a + s * delta)
+            centres, rest = poses[:, :3, 3], 1.0 - s
+            for k in np.flatnonzero(need).tolist():
+                if k < P:
+                    d = self._item_distance(k, -1, self._box_gaps(centres[k]) - self._radii[k])
+                else:
+                    i, j = self._pairs[k - P]
+                    d = self._item_distance(i, j, None)
+                if d <= margin:
+                    return False
+                horizon[k] = math.inf if d >= rest * speeds[k] else s + d / speeds[k]
+            resume = True
 
     # ------------------------------------------------------------------ placing
     def _place(self, q: np.ndarray) -> np.ndarray:

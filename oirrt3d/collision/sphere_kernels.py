@@ -168,62 +168,78 @@ def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_ce
 
 
 @numba.njit(cache=True)
-def segment_clear(a, delta, speeds, pair_speeds, margin, max_places, base, kind, parent, child, source,
-                  multiplier, offset, origin, d1, d2, part_link, part_origin, radii, pads, cover_part,
-                  cover_start, cover_centres, cover_radii, box_R, box_c, box_h, pair_a, pair_b):  # fmt: skip
-    """Does conservative advancement on the sphere bounds alone carry every moving part and
-    self pair from ``a`` to ``a + delta`` with each bound above ``margin`` wherever it is
-    measured? Then nothing along the segment comes within ``margin / 2`` of touching. False
-    when some bound drops to ``margin`` or ``max_places`` placements do not suffice.
+def advance_spheres(a, delta, speeds, pair_speeds, margin, handoff, resume, max_places, progress, horizon, need,
+                    base, kind, parent, child, source, multiplier, offset, origin, d1, d2, part_link, part_origin,
+                    radii, pads, cover_part, cover_start, cover_centres, cover_radii, box_R, box_c, box_h, pair_a,
+                    pair_b):  # fmt: skip
+    """Conservative advancement of every moving part and self pair along ``a -> a + delta`` on
+    the sphere bounds, for as long as they carry it.
 
-    ``speeds (P,)`` and ``pair_speeds (p,)`` bound how far a part, and the distance within a
-    pair, can move along the whole segment (0: it does not move).
+    Items are the parts (against the obstacles) then the self pairs; ``speeds (P,)`` and
+    ``pair_speeds (p,)`` bound how far each moves along the whole segment (0: not at all).
+    ``horizon (P + p,)`` holds how far each is known free and ``progress`` the fraction placed
+    and the one before; with ``resume`` the current placement's horizons are all set and the
+    advancement goes on from them, else it starts at ``a``.
+
+    Returns 1 when every item's horizon reaches the end, each bound measured above ``margin``
+    (then nothing along the segment comes within ``margin / 2`` of touching); 0 when at the
+    placement ``progress[0]`` some due items' bounds fall below ``handoff`` times what the rest
+    of the segment could take them (or below ``margin``): those are marked in ``need`` for an
+    exact distance, the others' horizons set; 2 when ``max_places`` placements do not suffice.
     """
     P, p = len(radii), len(pair_a)
     links = np.empty((len(kind) + 1, 4, 4))
     parts = np.empty((P, 4, 4))
     centres = np.empty((len(cover_part), 3))
-    horizon = np.zeros(P + p)
-    for i in range(P):
-        if speeds[i] <= 0.0 or len(box_c) == 0:
-            horizon[i] = math.inf
-    for k in range(p):
-        if pair_speeds[k] <= 0.0:
-            horizon[P + k] = math.inf
     q = np.empty(len(a))
-    s, last = 0.0, 0.0
-    for _ in range(max_places):
-        for j in range(len(a)):
-            q[j] = a[j] + s * delta[j]
-        place(q, base, kind, parent, child, source, multiplier, offset, origin, d1, d2, part_link, part_origin,
-              links, parts)  # fmt: skip
-        _centres(parts, cover_part, cover_centres, centres)
-        rest, due = 1.0 - s, s + (s - last)
+    if not resume:
+        progress[0] = progress[1] = 0.0
         for i in range(P + p):
-            if horizon[i] > due:
-                continue
-            if i < P:
-                speed = speeds[i]
-                reach = rest * speed + pads[i]
-                d = _part_bound(i, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h, reach)
-                d -= pads[i]
-            else:
-                k = i - P
-                speed = pair_speeds[k]
-                pad = pads[pair_a[k]] + pads[pair_b[k]]
-                reach = rest * speed + pad
-                d = _pair_bound(pair_a[k], pair_b[k], parts, radii, cover_start, centres, cover_radii, reach) - pad
-            if d >= rest * speed:
-                horizon[i] = math.inf
-            elif d <= margin:
-                return False
-            else:
-                horizon[i] = s + d / speed
+            still = speeds[i] <= 0.0 or len(box_c) == 0 if i < P else pair_speeds[i - P] <= 0.0
+            horizon[i] = math.inf if still else 0.0
+    s, last = progress[0], progress[1]
+    for _ in range(max_places):
+        if resume:
+            resume = False
+        else:
+            for j in range(len(a)):
+                q[j] = a[j] + s * delta[j]
+            place(q, base, kind, parent, child, source, multiplier, offset, origin, d1, d2, part_link, part_origin,
+                  links, parts)  # fmt: skip
+            _centres(parts, cover_part, cover_centres, centres)
+            rest, due = 1.0 - s, s + (s - last)
+            handed = False
+            for i in range(P + p):
+                need[i] = False
+                if horizon[i] > due:
+                    continue
+                if i < P:
+                    speed = speeds[i]
+                    reach = rest * speed + pads[i]
+                    d = _part_bound(i, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h, reach)
+                    d -= pads[i]
+                else:
+                    k = i - P
+                    speed = pair_speeds[k]
+                    pad = pads[pair_a[k]] + pads[pair_b[k]]
+                    reach = rest * speed + pad
+                    d = _pair_bound(pair_a[k], pair_b[k], parts, radii, cover_start, centres, cover_radii, reach)
+                    d -= pad
+                if d >= rest * speed:
+                    horizon[i] = math.inf
+                elif d <= margin or d < handoff * rest * speed:
+                    need[i] = handed = True
+                    horizon[i] = s
+                else:
+                    horizon[i] = s + d / speed
+            if handed:
+                progress[0], progress[1] = s, last
+                return 0
         last = s
         s = horizon.min()
         if s >= 1.0:
-            return True
-    return False
+            return 1
+    return 2
 
 
 class ArmKernels:
@@ -294,16 +310,24 @@ class ArmKernels:
                 part_solid, settled, pair_settled, clear, part_todo, pair_todo)  # fmt: skip
         return part_todo, pair_todo
 
-    def segment(self, a, delta, speeds, pair_speeds, margin: float, max_places: int = 1000) -> bool:
-        """:func:`segment_clear` of the segment ``a -> a + delta``."""
-        return bool(
-            segment_clear(
-                np.asarray(a, dtype=float),
-                np.asarray(delta, dtype=float),
+    def advance(
+        self, a, delta, speeds, pair_speeds, margin: float, handoff: float, resume: bool, progress: np.ndarray,
+        horizon: np.ndarray, need: np.ndarray, max_places: int = 1000,
+    ) -> int:  # fmt: skip
+        """:func:`advance_spheres` of the segment ``a -> a + delta``."""
+        return int(
+            advance_spheres(
+                a,
+                delta,
                 speeds,
                 pair_speeds,
                 margin,
+                handoff,
+                resume,
                 max_places,
+                progress,
+                horizon,
+                need,
                 *self.kinematics,
                 *self.geometry,
             )  # fmt: skip
