@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from functools import cached_property
 
 import fcl
 import numpy as np
@@ -104,10 +105,6 @@ class ArmWorld(ObstacleWorld):
         A closed mesh part's inside test (part frame), for obstacles small enough to lie inside it.
     inner_points : (r, 3) float
         Points of the obstacle pieces small enough to lie wholly inside some part, world frame.
-    covers : list of Cover
-        Spheres holding each part's FCL geometry (part frame), for the ``"spheres"`` broad phase.
-    obstacle_boxes : ObstacleBoxes
-        A box in each obstacle's frame that holds it.
     """
 
     robot: ArmRobot
@@ -117,8 +114,6 @@ class ArmWorld(ObstacleWorld):
     part_points: list[np.ndarray]
     part_solids: list[Solid | None]
     inner_points: np.ndarray
-    covers: list[Cover]
-    obstacle_boxes: ObstacleBoxes
 
     @classmethod
     def build(cls, robot: ArmRobot, obstacles: list[Obstacle]) -> ArmWorld:
@@ -141,10 +136,20 @@ class ArmWorld(ObstacleWorld):
         for o, box in zip(obstacles, fcl_obstacles.boxes, strict=True):
             if np.all(box[3:] - box[:3] <= widest):
                 inner.append(o.reference_points())
-        covers = [_cover(p) for p in robot.parts]
         return cls(**shared, robot=robot, geometries=geometries, hulls=hulls, obstacle_hulls=obstacle_hulls,
-                   part_points=points, part_solids=solids, inner_points=np.vstack(inner), covers=covers,
-                   obstacle_boxes=ObstacleBoxes.of(obstacles))  # fmt: skip
+                   part_points=points, part_solids=solids, inner_points=np.vstack(inner))  # fmt: skip
+
+    @cached_property
+    def covers(self) -> list[Cover]:
+        """Spheres holding each part's FCL geometry (part frame), for the ``"spheres"`` broad
+        phase; built when first asked for (a pure result: threads that race build the same).
+        """
+        return [_cover(p) for p in self.robot.parts]
+
+    @cached_property
+    def obstacle_boxes(self) -> ObstacleBoxes:
+        """A box in each obstacle's frame that holds it."""
+        return ObstacleBoxes.of(self.obstacle_list)
 
     def extent(self) -> float:
         """The diagonal of a box that holds the obstacles and everywhere the robot can reach."""
