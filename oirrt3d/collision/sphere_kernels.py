@@ -1,14 +1,16 @@
 """Compiled kernels (numba) for an arm's sphere broad phase: forward kinematics, which shapes
-are clear of everything at a state, and a certificate that a whole segment is clear.
+and self pairs a state check must still ask FCL about, and conservative advancement of a segment
+on the sphere bounds.
 
-The arrays are built once per checker (:class:`ArmKernels`); the kernels allocate nothing but
-their small outputs. They only ever say *clear*: a shape or a segment they cannot clear goes to
-the exact checks (:class:`~oirrt3d.collision.arm.ArmChecker`), so a wrong answer here could only
-make a check slower, never let a collision through, provided the bounds hold (see
-:mod:`oirrt3d.collision.spheres`; tested against the exact checks).
+The arrays are built once per checker (:class:`ArmKernels`). The kernels only ever *clear*: a
+shape, a pair or a segment item they cannot clear goes to the exact checks
+(:class:`~oirrt3d.collision.arm.ArmChecker`). Clearing rests on the covers and boxes holding what
+they stand for (:mod:`oirrt3d.collision.spheres`, tested), and a segment's certificate on a
+margin of twice the contact tolerance, so the verdicts are the exact checks' (tested against
+them, state by state and segment by segment).
 
-Threads: the kernels are pure functions of their arguments; one :class:`ArmKernels` holds only
-read-only arrays and may be shared.
+Threads: the kernels are pure functions of their arguments (each allocates its own scratch
+arrays); an :class:`ArmKernels` holds only read-only arrays and may be shared.
 """
 
 from __future__ import annotations
@@ -290,12 +292,12 @@ class ArmKernels:
             np.asarray(pairs, dtype=np.int64).reshape(-1, 2)[:, 0].copy(),
             np.asarray(pairs, dtype=np.int64).reshape(-1, 2)[:, 1].copy(),
         )
-        self.links = np.empty((len(steps) + 1, 4, 4))
+        self.n_links = len(steps) + 1
         self.n_parts, self.n_pairs = len(radii), len(self.geometry[-1])
 
     def place(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Fresh arrays of the link poses ``(L, 4, 4)`` and part poses ``(P, 4, 4)`` at ``q``."""
-        links = np.empty_like(self.links)
+        links = np.empty((self.n_links, 4, 4))
         parts = np.empty((self.n_parts, 4, 4))
         place(np.asarray(q, dtype=float), *self.kinematics, links, parts)
         return links, parts
