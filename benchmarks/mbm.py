@@ -119,14 +119,16 @@ def summary(db: Path, seconds: float, invalid: dict[str, list[str]] | None, labe
     """The table of the runs in ``db`` (of the problems ``labels`` only, when given)."""
     conn = sqlite3.connect(db)
     rows = conn.execute(
-        "SELECT e.name, c.name, r.id, r.solved, r.first_solution_time FROM runs r"
+        "SELECT e.name, c.name, r.id, r.solved, r.first_solution_time, r.correct_solution FROM runs r"
         " JOIN experiments e ON e.id = r.experimentid JOIN plannerConfigs c ON c.id = r.plannerid"
     ).fetchall()
     if labels is not None:
         rows = [r for r in rows if r[0].split(": ", 1)[1] in labels]
+    solved_paths = [r for r in rows if r[3]]
+    rechecked = sum(1 for r in solved_paths if r[5])
     times = sorted({t for t in (0.1, 1.0) if t < seconds} | {seconds})
     per: dict[tuple[str, str], list[tuple[float, list[float]]]] = {}
-    for experiment, planner, run_id, solved, first in rows:
+    for experiment, planner, run_id, solved, first, _ in rows:
         scenario = experiment.split(": ", 1)[1].split("/")[0].removesuffix("_panda")
         first_time = float(first) if solved and first is not None else math.inf
         costs = [cost_at(conn, run_id, t) for t in times]
@@ -156,6 +158,7 @@ def summary(db: Path, seconds: float, invalid: dict[str, list[str]] | None, labe
                 f"| {scenario} | {name} | {valid} | {solved} | {_time(med)} / {_time(p95)} | {' / '.join(lengths)} |"
             )
     out.append("")
+    out.append(f"{rechecked} of {len(solved_paths)} paths found free by the independent fine re-check")
     out.append(VAMP)
     return "\n".join(out)
 
