@@ -50,9 +50,6 @@ BROAD_PHASES = ("spheres", "bounding")
 :class:`ArmChecker`)."""
 
 _CLEAR = 1e-9  # a sphere bound above this (metres) proves no contact, whatever the rounding
-# A segment item whose sphere bound would carry it less than this share of the rest of the segment
-# is measured exactly instead: a few FCL distances cost less than the many short steps.
-_HANDOFF = 0.05
 
 
 def hull_geometry(part: Part) -> fcl.CollisionGeometry:
@@ -358,15 +355,15 @@ class ArmChecker(BodyChecker):
         kernels.todo(parts, self._margin, self._boxes, self.world.inner_points, self._part_solid, self._settled,
                      self._pair_settled, _CLEAR)  # fmt: skip
         items = len(parts) + len(robot.self_pairs)
-        kernels.advance(q, np.zeros_like(q), np.zeros(len(parts)), np.zeros(len(robot.self_pairs)), 1.0, 0.0, False,
+        kernels.advance(q, np.zeros_like(q), np.zeros(len(parts)), np.zeros(len(robot.self_pairs)), 1.0, False,
                         np.zeros(2), np.zeros(items), np.zeros(items, dtype=np.bool_))  # fmt: skip
         return kernels
 
     def _segment_clear(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Is ``a -> b`` certified clear by more than the contact tolerance everywhere? The
         compiled advancement on the sphere bounds (:func:`~oirrt3d.collision.sphere_kernels.advance_spheres`)
-        carries it where it can; where a bound falls short, that item's exact distance (the
-        hulls', then the shape's, as the reference measures it) gives its next step. True only
+        carries it where it can; where a bound falls to the margin, that item's exact distance
+        (the hulls', then the shape's, as the reference measures it) gives its next step. True only
         if every bound and distance measured stays above twice the tolerance (False: the
         reference decides).
         """
@@ -380,7 +377,7 @@ class ArmChecker(BodyChecker):
         need = np.zeros(len(horizon), dtype=np.bool_)
         resume = False
         while True:
-            status = kernels.advance(a, delta, bound, pair_bound, margin, _HANDOFF, resume, progress, horizon, need)
+            status = kernels.advance(a, delta, bound, pair_bound, margin, resume, progress, horizon, need)
             if status != 0:
                 return status == 1
             s = float(progress[0])

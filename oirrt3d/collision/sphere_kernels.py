@@ -170,7 +170,7 @@ def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_ce
 
 
 @numba.njit(cache=True)
-def advance_spheres(a, delta, speeds, pair_speeds, margin, handoff, resume, max_places, progress, horizon, need,
+def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, progress, horizon, need,
                     base, kind, parent, child, source, multiplier, offset, origin, d1, d2, part_link, part_origin,
                     radii, pads, cover_part, cover_start, cover_centres, cover_radii, box_R, box_c, box_h, pair_a,
                     pair_b):  # fmt: skip
@@ -185,9 +185,9 @@ def advance_spheres(a, delta, speeds, pair_speeds, margin, handoff, resume, max_
 
     Returns 1 when every item's horizon reaches the end, each bound measured above ``margin``
     (then nothing along the segment comes within ``margin / 2`` of touching); 0 when at the
-    placement ``progress[0]`` some due items' bounds fall below ``handoff`` times what the rest
-    of the segment could take them (or below ``margin``): those are marked in ``need`` for an
-    exact distance, the others' horizons set; 2 when ``max_places`` placements do not suffice.
+    placement ``progress[0]`` some due items' bounds fall to ``margin``: those are marked in
+    ``need`` for an exact distance, the others' horizons set; 2 when ``max_places`` placements do
+    not suffice.
     """
     P, p = len(radii), len(pair_a)
     links = np.empty((len(kind) + 1, 4, 4))
@@ -229,7 +229,7 @@ def advance_spheres(a, delta, speeds, pair_speeds, margin, handoff, resume, max_
                     d -= pad
                 if d >= rest * speed:
                     horizon[i] = math.inf
-                elif d <= margin or d < handoff * rest * speed:
+                elif d <= margin:
                     need[i] = handed = True
                     horizon[i] = s
                 else:
@@ -313,24 +313,10 @@ class ArmKernels:
         return part_todo, pair_todo
 
     def advance(
-        self, a, delta, speeds, pair_speeds, margin: float, handoff: float, resume: bool, progress: np.ndarray,
+        self, a, delta, speeds, pair_speeds, margin: float, resume: bool, progress: np.ndarray,
         horizon: np.ndarray, need: np.ndarray, max_places: int = 1000,
     ) -> int:  # fmt: skip
         """:func:`advance_spheres` of the segment ``a -> a + delta``."""
-        return int(
-            advance_spheres(
-                a,
-                delta,
-                speeds,
-                pair_speeds,
-                margin,
-                handoff,
-                resume,
-                max_places,
-                progress,
-                horizon,
-                need,
-                *self.kinematics,
-                *self.geometry,
-            )  # fmt: skip
-        )
+        status = advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, progress, horizon, need,
+                                 *self.kinematics, *self.geometry)  # fmt: skip
+        return int(status)
