@@ -176,10 +176,11 @@ class _ArmAdvancing:
     obstacles, each self-collision pair against itself.
 
     A shape is first settled, where it can be, by the gap between its bounding sphere and the
-    obstacles' boxes (or the pair's spheres), and with ``broad_phase="spheres"`` by its cover's;
-    then measured on the hulls, and on the exact shapes where the hulls come close. Its speed is
-    the joint-sum bound, or with ``advancement="pose"`` whichever of that and the bound from the
-    pose reached allows more.
+    obstacles' boxes (or the pair's spheres), less its padding; then measured on the hulls, and on
+    the exact shapes where the hulls come close. Its speed is the joint-sum bound, or with
+    ``advancement="pose"`` whichever of that and the bound from the pose reached allows more.
+    This is the reference advancement whichever the broad phase: the sphere certificate
+    (:meth:`ArmChecker._segment_clear`) runs before it and hands it only what it cannot clear.
     """
 
     def __init__(self, checker: ArmChecker) -> None:
@@ -268,9 +269,10 @@ class ArmChecker(BodyChecker):
         each shape against the obstacles' world boxes and the other shapes' spheres;
         ``"spheres"`` (default) also a cover of a few spheres per shape against a box in each
         obstacle's own frame and the other shapes' covers
-        (:mod:`~oirrt3d.collision.spheres`), tighter, so far fewer FCL queries. Both certify and
-        give the same verdicts, but on a segment that passes within ``contact_tolerance`` of a
-        contact, where where each happens to measure decides it.
+        (:mod:`~oirrt3d.collision.spheres`), in compiled kernels, tighter, so far fewer FCL
+        queries. It only clears: what it cannot clear goes to the reference's own queries, and a
+        segment it certifies clears everything by twice ``contact_tolerance``, so the verdicts are
+        the reference's. A planar base uses the reference.
 
     Threads: one checker serves one thread at a time; :meth:`clone` gives another thread its own
     FCL objects and counters over the same world.
