@@ -1,4 +1,5 @@
-"""Sphere covers: lower bounds on distances between shapes, in numpy, before any FCL query.
+"""Sphere covers of shapes and boxes about obstacles: lower bounds on distances, before any FCL
+query (built here in numpy; used by :mod:`oirrt3d.collision.sphere_kernels`).
 
 A *cover* of a shape is a few spheres that hold every point of its surface. The distance from a
 covered shape to anything is at least the smallest, over its spheres, of the distance from the
@@ -6,10 +7,12 @@ sphere's centre less its radius; between two covered shapes, at least the smalle
 distance less both radii. Two surfaces that do not touch bound the distance between the solids
 too, unless one holds the other, which the checkers' inside tests settle at the ends of a motion.
 
-A mesh is covered by splitting the widest group of its triangles at the median of their centroids
-along its widest axis, again and again, and giving each group the smallest sphere about its box's centre that holds
-its vertices: a triangle lies in the hull of its vertices, so inside that sphere. A box is its
-mesh; a sphere is itself; a cylinder is covered by spheres on its axis.
+A mesh is covered by cutting its triangles (in their planes) until no edge is longer than the
+shape's size over the number of spheres, then splitting the widest group of triangles at the
+median of their centroids along its widest axis, again and again, and giving each group the
+smallest sphere about its box's centre that holds its vertices: a triangle lies in the hull of its
+vertices, so inside that sphere. A box is its mesh; a sphere is itself; a cylinder is covered by
+spheres on its axis.
 
 An obstacle is held by a box in its own frame (:class:`ObstacleBoxes`): a box primitive is its
 own, a sphere or cylinder the box about it, a mesh its world bounds. The distance from a point to
@@ -26,8 +29,8 @@ import trimesh
 from oirrt3d.obstacles import Obstacle
 
 SPHERES = 8
-"""Spheres per shape (at most): enough to settle most link/obstacle pairs of an arm in a cell
-without FCL, few enough that a placement's bounds are one small numpy pass."""
+"""Spheres per shape (at most): 16 or 32 cleared no more segments of the Panda on
+MotionBenchMaker's problems, and cost more to build and to test."""
 
 
 @dataclass(frozen=True)
