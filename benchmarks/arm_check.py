@@ -21,13 +21,13 @@ import time
 from pathlib import Path
 
 import numpy as np
+from mbm import SCENARIOS  # this folder is first on the path of a script run from it
 
 from oirrt3d import load_scene
 from oirrt3d.collision.arm import ArmChecker
 from oirrt3d.loader import moveit_reference
 
 HERE = Path(__file__).resolve().parent
-SCENARIOS = ("table_pick", "table_under_pick", "box", "bookshelf_small", "bookshelf_tall", "bookshelf_thin", "cage")
 
 
 def scenes(per_scenario: int) -> list[tuple[str, str]]:

@@ -15,6 +15,7 @@ from oracles import SCENES
 
 from oirrt3d import load_scene, plan
 from oirrt3d.collision.arm import ArmChecker
+from oirrt3d.collision.sphere_kernels import _box_distance
 from oirrt3d.collision.spheres import ObstacleBoxes, shape_cover
 from oirrt3d.collision.world import shape_geometry
 from oirrt3d.obstacles import make_mesh, make_primitive
@@ -71,6 +72,8 @@ def test_obstacle_boxes_bound_the_distance_to_every_kind():
             probe.setTranslation(p)
             d = fcl.distance(probe, other, request, result)
             assert bound[m, k] <= max(d, 0.0) + 1e-9, (o.label, p)
+            kernel = _box_distance(*p, boxes.rotations[k], boxes.centres[k], boxes.halves[k])
+            assert kernel == pytest.approx(bound[m, k], abs=1e-12)  # the compiled twin
             if o.kind == "box" and d > 1e-6:
                 assert bound[m, k] == pytest.approx(d, abs=1e-7)
 
