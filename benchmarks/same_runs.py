@@ -33,17 +33,24 @@ RUNS = [
 
 CHILD = """
 import json, sys
+import oirrt3d
 from oirrt3d import load_scene
 from oirrt3d.planners import plan
+print(json.dumps({"package": oirrt3d.__file__}), flush=True)
 scenes, runs, iterations = json.loads(sys.argv[1])
 for name in scenes:
     scene = load_scene(name)
     for planner, optimiser, options in runs:
         cap = iterations // 3 if planner == "ikn-rrt" else iterations
-        r = plan(scene, planner, max_iterations=cap, seed=3, optimiser=optimiser, **options)
         given = " ".join(f"{k}={v}" for k, v in options.items())
+        run = f"{name} {planner} {optimiser or ''} {given}".strip()
+        try:
+            r = plan(scene, planner, max_iterations=cap, seed=3, optimiser=optimiser, **options)
+        except ValueError as exc:  # a run the scene's kind refuses (a car's one-way curves)
+            print(json.dumps({"run": run, "refused": str(exc)}), flush=True)
+            continue
         print(json.dumps({
-            "run": f"{name} {planner} {optimiser or ''} {given}".strip(),
+            "run": run,
             "cost": r.cost,
             "path": None if r.path is None else r.path.tolist(),
             "iterations": r.stats["iterations"],
@@ -57,10 +64,16 @@ def runs_at(code: Path, scenes: list[str], iterations: int) -> dict[str, dict]:
     """Each run's figures with the package at ``code``."""
     env = {**os.environ, "PYTHONPATH": str(code)}
     arg = json.dumps([scenes, RUNS, iterations])
-    done = subprocess.run([sys.executable, "-c", CHILD, arg], capture_output=True, text=True, env=env, check=False)
+    # Run in ``code``: ``python -c`` puts the working folder first on the path, ahead of PYTHONPATH.
+    done = subprocess.run(
+        [sys.executable, "-c", CHILD, arg], capture_output=True, text=True, env=env, check=False, cwd=code
+    )
     if done.returncode != 0:
         raise SystemExit(f"runs at {code} failed:\n{done.stderr[-2000:]}")
-    return {rec["run"]: rec for rec in map(json.loads, done.stdout.splitlines())}
+    first, *records = map(json.loads, done.stdout.splitlines())
+    if not Path(first["package"]).resolve().is_relative_to(code.resolve()):
+        raise SystemExit(f"runs at {code} imported oirrt3d from {first['package']}")
+    return {rec["run"]: rec for rec in records}
 
 
 def main() -> None:
@@ -83,8 +96,13 @@ def main() -> None:
         b = new.get(key)
         same = b is not None and all(a[k] == b[k] for k in a)
         differ += not same
-        figures = f"cost {a['cost']:.6g}, {a['iterations']} iterations, {a['motion_checks']} segment checks"
-        print(f"{'same  ' if same else 'DIFFER'} {key:48s} {figures}" + ("" if same else f" -> {b}"))
+        figures = (
+            f"refused: {a['refused'][:60]}"
+            if "refused" in a
+            else f"cost {a['cost']:.6g}, {a['iterations']} iterations, {a['motion_checks']} segment checks"
+        )
+        changed = "" if same else " -> " + (", ".join(f"{k}: {b[k]}" for k in a if a[k] != b[k]) if b else "missing")
+        print(f"{'same  ' if same else 'DIFFER'} {key:48s} {figures}{changed}")
     print(f"{len(old) - differ} of {len(old)} runs the same as at {args.ref}")
     sys.exit(1 if differ else 0)
 
