@@ -1,15 +1,18 @@
-"""The arm segment check: the compiled sphere broad phase against the reference, verdict by verdict.
+"""The certified segment check: the sphere broad phases against the reference, verdict by verdict.
 
-For each scene, random segments as a planner makes them (from a valid state, each joint moved by
-up to 5 % of its range; every tenth up to 20 %, so that blocked ones come too) are checked by
-``ArmChecker(broad_phase="spheres")`` (the default) and ``broad_phase="bounding"`` (the
-reference). Prints per scene the median and mean time per segment of each, FCL's share of the
-checking time and its distance queries per segment, and the segments on which the verdicts
-differ (free by one, blocked by the other); exits 1 if any do.
+For each scene, random segments as a planner makes them are checked by the scene's checker with
+``broad_phase="spheres"`` (the default) and ``broad_phase="bounding"`` (the reference). An arm's
+segment starts at a valid state and moves each joint by up to 5 % of its range (every tenth up
+to 20 %, so that blocked ones come too); a rigid body's goes from a valid state 5 % (every tenth
+20 %) of the way to a uniform sample. Prints per scene the median and mean time per segment of
+each, FCL's share of the checking time and its distance queries per segment, and the segments on
+which the verdicts differ (free by one, blocked by the other); exits 1 if any do.
 
 Scenes: the shipped arms, and MotionBenchMaker Panda problems when ``benchmarks/mbm.py`` has
-fetched them (``--per-scenario`` of each of its seven scenarios). Segments are shared evenly.
-Run: ``python benchmarks/arm_check.py [--segments 100000] [--per-scenario 2]``.
+fetched them (``--per-scenario`` of each of its seven scenarios); with ``--rigid``, the shipped
+mesh robots among several obstacles instead (piano, parking, parking_forward). Segments are
+shared evenly. Run: ``python benchmarks/segment_check.py [--segments 100000] [--per-scenario 2]
+[--rigid]``.
 """
 
 from __future__ import annotations
@@ -24,13 +27,18 @@ import numpy as np
 from mbm import SCENARIOS  # this folder is first on the path of a script run from it
 
 from oirrt3d import load_scene
-from oirrt3d.collision.arm import ArmChecker
 from oirrt3d.loader import moveit_reference
+from oirrt3d.space import ConfigurationSpace
 
 HERE = Path(__file__).resolve().parent
 
 
-def scenes(per_scenario: int) -> list[tuple[str, str]]:
+RIGID = ("piano", "parking", "parking_forward")
+
+
+def scenes(per_scenario: int, rigid: bool) -> list[tuple[str, str]]:
+    if rigid:
+        return [(name, name) for name in RIGID]
     out = [(name, name) for name in ("panda_shelf", "ur5_cell", "mobile_room")]
     problems = HERE / "mbm" / "cache" / "problems"
     if not problems.is_dir():
@@ -52,11 +60,14 @@ def segments(scene, count: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]
     free: list[np.ndarray] = []
     while len(free) < min(count, 2000):
         free += [q for q in space.sample_uniform(rng, 500) if checker.is_valid(q)]
-    span = space.upper - space.lower
     out = []
     for k in range(count):
-        a = free[k % len(free)]
-        out.append((a, space.clip(a + rng.uniform(-1, 1, space.dimension) * span * (0.2 if k % 10 == 0 else 0.05))))
+        a, step = free[k % len(free)], 0.2 if k % 10 == 0 else 0.05
+        if isinstance(space, ConfigurationSpace):  # a joint box: each joint by up to step of its range
+            b = space.clip(a + rng.uniform(-1, 1, space.dimension) * (space.upper - space.lower) * step)
+        else:
+            b = space.interpolate(a, space.sample_uniform(rng), step)
+        out.append((a, b))
     return out
 
 
@@ -74,8 +85,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--segments", type=int, default=100_000, help="segments in all, shared evenly")
     parser.add_argument("--per-scenario", type=int, default=2, help="MotionBenchMaker problems per scenario")
+    parser.add_argument("--rigid", action="store_true", help="the shipped mesh robots among several obstacles")
     args = parser.parse_args()
-    chosen = scenes(args.per_scenario)
+    chosen = scenes(args.per_scenario, args.rigid)
     each = max(1, args.segments // len(chosen))
     head = f"{'scene':22s} {'segments':>8s} {'free':>6s}  {'median us':>17s}  {'mean us':>17s}  {'FCL share':>11s}"
     print(head + f"  {'FCL dist/seg':>12s}  differ")
@@ -87,8 +99,10 @@ def main() -> None:
     for k, (label, ref) in enumerate(chosen):
         scene = load_scene(ref, validate=False)
         fast = scene.checker
-        reference = ArmChecker(scene.robot, list(scene.obstacles), broad_phase="bounding")
+        reference = load_scene(ref, validate=False, broad_phase="bounding").checker
         work = segments(scene, each, k)
+        for checker in (reference, fast):  # compile (or load) the kernels before the clock runs
+            checker.check_motion(*work[0])
         fast.stats.reset()
         reference.stats.reset()
         v_ref, t_ref = timed(reference, work)

@@ -44,6 +44,39 @@ def _yaw(i: int) -> tuple[Callable, Callable]:
     return quaternion, turn
 
 
+def _unturned_many(x: np.ndarray) -> np.ndarray:
+    return np.tile([1.0, 0.0, 0.0, 0.0], (len(x), 1))
+
+
+def _yaw_many(i: int) -> Callable[[np.ndarray], np.ndarray]:
+    def quaternions(x: np.ndarray) -> np.ndarray:
+        half = 0.5 * x[:, i]
+        zero = np.zeros(len(x))
+        return np.stack([np.cos(half), zero, zero, np.sin(half)], axis=1)
+
+    return quaternions
+
+
+def _se3_quaternions(x: np.ndarray) -> np.ndarray:
+    qx, qy, qz, qw = x[:, 3], x[:, 4], x[:, 5], x[:, 6]
+    norm = np.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    return np.stack([qw / norm, qx / norm, qy / norm, qz / norm], axis=1)
+
+
+def _rpy_quaternions(x: np.ndarray) -> np.ndarray:
+    c, s = np.cos(0.5 * x[:, 3:6]), np.sin(0.5 * x[:, 3:6])
+    (cr, cp, cy), (sr, sp, sy) = c.T, s.T
+    return np.stack(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ],
+        axis=1,
+    )
+
+
 def _se3_quaternion(x: list[float]) -> list[float]:
     return unit_wxyz(x[3:7])
 
@@ -87,6 +120,8 @@ class Dofs:
     space : callable(lower, upper, weights) -> StateSpace
     quaternion : callable(list of float) -> list of float
         A state's rotation as the unit quaternion ``[w, x, y, z]`` FCL takes.
+    quaternions : callable((m, n) float) -> (m, 4) float
+        The same for a stack of states, in numpy (the same formulas; tested equal row by row).
     turn : callable(list of float, list of float) -> float
         A bound on the rotation angle of the frame along the segment between two states (on the
         space's interpolation).
@@ -103,6 +138,7 @@ class Dofs:
     space: Callable[..., StateSpace]
     quaternion: Callable[[list[float]], list[float]]
     turn: Callable[[list[float], list[float]], float]
+    quaternions: Callable[[np.ndarray], np.ndarray]
 
 
 def _box(lower, upper, weights=None) -> StateSpace:
@@ -113,11 +149,11 @@ _Z = ((0.0, 0.0, 1.0),)
 DOF_KINDS: dict[str, Dofs] = {
     d.name: d
     for d in (
-        Dofs("xy", 2, 2, 2, (), True, "none", (), _box, _unturned, _no_turn),
-        Dofs("xyz", 3, 3, 3, (), False, "none", (), _box, _unturned, _no_turn),
-        Dofs("xy-yaw", 3, 2, 3, (2,), True, "yaw", _Z, se2_space, *_yaw(2)),
-        Dofs("xyz-yaw", 4, 3, 4, (3,), False, "yaw", _Z, r3_so2_space, *_yaw(3)),
-        Dofs("xyz-rpy", 6, 3, 6, (3, 4, 5), False, "free", (), _box, _rpy_quaternion, _rpy_turn),
+        Dofs("xy", 2, 2, 2, (), True, "none", (), _box, _unturned, _no_turn, _unturned_many),
+        Dofs("xyz", 3, 3, 3, (), False, "none", (), _box, _unturned, _no_turn, _unturned_many),
+        Dofs("xy-yaw", 3, 2, 3, (2,), True, "yaw", _Z, se2_space, *_yaw(2), _yaw_many(2)),
+        Dofs("xyz-yaw", 4, 3, 4, (3,), False, "yaw", _Z, r3_so2_space, *_yaw(3), _yaw_many(3)),
+        Dofs("xyz-rpy", 6, 3, 6, (3, 4, 5), False, "free", (), _box, _rpy_quaternion, _rpy_turn, _rpy_quaternions),
         Dofs(
             "se3",
             7,
@@ -130,6 +166,7 @@ DOF_KINDS: dict[str, Dofs] = {
             se3_space,
             _se3_quaternion,
             _se3_turn,
+            _se3_quaternions,
         ),  # fmt: skip
     )
 }
@@ -225,6 +262,13 @@ class Robot:
         """
         x, kind = q.tolist(), self.kind
         return kind.quaternion(x), np.array([x[0], x[1], self.z] if kind.planar else x[:3])
+
+    def placements(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`placement` of each row of ``qs (m, n)`` in numpy: ``quaternions (m, 4)``
+        (``w, x, y, z``) and ``origins (m, 3)``.
+        """
+        qs = np.atleast_2d(qs)
+        return self.kind.quaternions(qs), self.translation(qs)
 
     def with_pose(self, q: np.ndarray, position, R: np.ndarray) -> np.ndarray:
         """The state ``q`` with its frame moved to ``position (3,)`` and turned to ``R (3, 3)``,

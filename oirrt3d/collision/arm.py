@@ -32,7 +32,7 @@ from functools import cached_property
 import fcl
 import numpy as np
 
-from oirrt3d.collision.body import BodyChecker
+from oirrt3d.collision.body import BROAD_PHASES, BodyChecker
 from oirrt3d.collision.distance import Contact
 from oirrt3d.collision.motion import CertifiedMotion, DiscreteMotion
 from oirrt3d.collision.sphere_kernels import ArmKernels
@@ -45,9 +45,6 @@ from oirrt3d.robots.arm import ArmRobot, Part, PoseBound
 ADVANCEMENTS = ("pose", "joint-sums")
 """How a shape's motion along the rest of a segment is bounded (see :class:`ArmChecker`)."""
 
-BROAD_PHASES = ("spheres", "bounding")
-"""What decides, before FCL, that a shape is far from an obstacle or another shape (see
-:class:`ArmChecker`)."""
 
 _CLEAR = 1e-9  # a sphere bound above this (metres) proves no contact, whatever the rounding
 

@@ -30,6 +30,9 @@ from oirrt3d.space import StateSpace
 from oirrt3d.validity import CheckerSpecs, CheckStats, LastValid, bisect_last_valid, counted_distance
 
 MOTION_MODES = ("certified", "discrete")
+BROAD_PHASES = ("spheres", "bounding")
+"""A checker's ``broad_phase``: ``"bounding"`` is the reference, ``"spheres"`` clears more before
+FCL is asked, with the same verdicts."""
 
 
 class BodyChecker:

@@ -8,16 +8,16 @@ from __future__ import annotations
 import fcl
 import numpy as np
 
-from oirrt3d.collision.body import MOTION_MODES, BodyChecker
+from oirrt3d.collision.body import BROAD_PHASES, MOTION_MODES, BodyChecker
 from oirrt3d.collision.distance import Clearance
-from oirrt3d.collision.motion import CapsuleMotion, CertifiedMotion, DiscreteMotion, RigidAdvancing
+from oirrt3d.collision.motion import CapsuleMotion, CertifiedMotion, DiscreteMotion, RigidAdvancing, RigidSpheres
 from oirrt3d.collision.state import StateValidity
 from oirrt3d.collision.world import CollisionWorld
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robot import Robot
 from oirrt3d.space import StateSpace
 
-__all__ = ["MOTION_MODES", "FCLChecker"]
+__all__ = ["BROAD_PHASES", "MOTION_MODES", "FCLChecker"]
 
 
 class FCLChecker(BodyChecker):
@@ -39,6 +39,14 @@ class FCLChecker(BodyChecker):
         Conservative advancement (mesh robots) reports a collision when the robot comes closer than
         this to an obstacle; default 1e-4 of the world's bounding-box diagonal. States are
         checked exactly.
+    broad_phase : {"spheres", "bounding"}
+        What a mesh robot's certified segment tries before conservative advancement:
+        ``"bounding"`` (the reference) nothing, the advancement on FCL's distance to the nearest
+        obstacle; ``"spheres"`` (default) first a sphere cover of the robot against a box about
+        each obstacle, at cuts along the segment, with FCL's distance to one obstacle only where
+        that bound is short (:class:`~oirrt3d.collision.motion.RigidSpheres`). It only clears, by
+        twice ``contact_tolerance``, so the verdicts are the reference's. It applies among two
+        or more obstacles (against one, the reference's single distance is the same query).
 
     Threads: one checker serves one thread at a time (its queries reuse FCL objects and its
     counters are plain attributes). :meth:`clone` gives another thread its own checker over the
@@ -53,13 +61,16 @@ class FCLChecker(BodyChecker):
         motion: str = "certified",
         resolution: float | None = None,
         contact_tolerance: float | None = None,
+        broad_phase: str = "spheres",
         *,
         world: CollisionWorld | None = None,
     ) -> None:
-        self.robot = robot
+        if broad_phase not in BROAD_PHASES:
+            raise ValueError(f"broad_phase: expected one of {BROAD_PHASES}, got {broad_phase!r}")
+        self.robot, self.broad_phase = robot, broad_phase
         self.world = world if world is not None else CollisionWorld.build(robot, obstacles)
         self.obstacles = self.world.obstacle_list
-        self._clone_args = (space, robot, self.obstacles, motion, resolution, contact_tolerance)
+        self._clone_args = (space, robot, self.obstacles, motion, resolution, contact_tolerance, broad_phase)
         corners = np.vstack([robot.translation(space.lower), robot.translation(space.upper)])
         diagonal = float(np.linalg.norm(np.ptp(corners, axis=0))) + 2.0 * robot.radius
         self._setup(space, motion, resolution, contact_tolerance, diagonal)
@@ -74,7 +85,9 @@ class FCLChecker(BodyChecker):
             self._motion = CapsuleMotion(self._state)
         else:
             body = RigidAdvancing(self._state, self._distances, self.contact_tolerance)
-            self._motion = CertifiedMotion(space, self._collides, self._ends_free, body)
+            spheres = broad_phase == "spheres" and len(self.obstacles) > 1
+            certify = RigidSpheres(self._state, self.contact_tolerance) if spheres else None
+            self._motion = CertifiedMotion(space, self._collides, self._ends_free, body, certify)
         self._in_bounds, self._free = self._state.in_bounds, self._motion.check
         self._free_many = self._motion.check_many if isinstance(self._motion, CapsuleMotion) else self._free_rows
         self._clearance, self._nearest = self._distances.clearance, self._distances.nearest

@@ -6,7 +6,8 @@ A segment is certified, never sampled, unless the approximate mode is asked for:
   (and, for a batch of segments, a numpy broad phase first): the fast path;
 * :class:`CertifiedMotion`: any body of parts, by conservative advancement
   (:mod:`oirrt3d.collision.advancement`) after a few probe states; :class:`RigidAdvancing` is a
-  rigid robot as a body of one part (an arm's is in :mod:`oirrt3d.collision.arm`);
+  rigid robot as a body of one part (an arm's is in :mod:`oirrt3d.collision.arm`), and
+  :class:`RigidSpheres` a cheaper certificate tried before its advancement;
 * :class:`DiscreteMotion`: states ``resolution`` apart (approximate; it can step over thin walls).
 
 (The last-valid query is a bisection over these checks: :func:`oirrt3d.validity.bisect_last_valid`.)
@@ -25,12 +26,21 @@ import numpy as np
 
 from oirrt3d.collision.advancement import Advancing, advance
 from oirrt3d.collision.distance import Clearance
+from oirrt3d.collision.sphere_kernels import rigid_bounds
+from oirrt3d.collision.spheres import ObstacleBoxes, mesh_cover
 from oirrt3d.collision.state import StateValidity
 from oirrt3d.space import StateSpace
 
 PROBES = (0.5, 0.25, 0.75)
 """Where a segment is probed with state checks, in bisection order, between its ends and
 conservative advancement."""
+
+MAX_PIECES = 1024
+"""A segment that would need more cuts than this goes to the reference advancement at once."""
+
+MAX_EXACT = 8
+"""FCL distances :class:`RigidSpheres` may ask per segment before it leaves the segment to the
+reference advancement."""
 
 _IDENTITY = (1.0, 0.0, 0.0, 0.0)  # a quaternion (w, x, y, z)
 
@@ -242,6 +252,98 @@ class RigidAdvancing:
         """The clearance over the speed (the rigid body is far from no obstacle box)."""
         d = self.clearance.raw(self._q)
         return -1.0 if d <= self.tolerance else d / self._speed
+
+
+class RigidSpheres:
+    """A cheaper certificate for a mesh robot's segment among several obstacles: the
+    ``certify`` of :class:`CertifiedMotion` (:class:`~oirrt3d.collision.FCLChecker`'s
+    ``broad_phase="spheres"``).
+
+    The segment is cut into ``pieces`` along each of which no point of the robot moves further
+    than ``step`` (``motion_bound / pieces``, about a cover sphere's radius). At every cut, in one
+    numpy pass, the robot's sphere cover (:mod:`oirrt3d.collision.spheres`) bounds its distance
+    to each obstacle's box from below. Along a piece whose ends are at least ``d0`` and ``d1``
+    from an obstacle, every state is at least ``(d0 + d1 - step) / 2`` from it. Where that bound
+    falls to the margin, the obstacle's exact FCL distances at the piece's ends take its place;
+    where those fall to it too, the certificate says nothing (False) and the reference
+    advancement decides.
+
+    True means every state of the segment keeps more than ``margin`` (twice the contact
+    tolerance) from every obstacle, so the reference advancement, which stops only within the
+    tolerance, finds it free too: the verdicts are the reference's (tested).
+
+    Parameters
+    ----------
+    state : StateValidity
+        The checker's state check: its world, robot and FCL objects (the robot's is moved).
+    contact_tolerance : float
+    """
+
+    def __init__(self, state: StateValidity, contact_tolerance: float) -> None:
+        self.state, self.robot = state, state.robot
+        assert self.robot.mesh is not None
+        cover = mesh_cover(self.robot.mesh)
+        self._centres, self._radii = cover.centres, cover.radii
+        # A piece's bound gives up half its step: a quarter of a sphere's radius certifies most
+        # free segments, and more cuts cost little (they are one numpy pass).
+        self.step = 0.25 * float(cover.radii.mean())
+        boxes = ObstacleBoxes.of(state.world.obstacle_list)
+        self._boxes = (boxes.rotations, boxes.centres, boxes.halves)
+        self._objects = state.world.obstacles.objects
+        self.margin = 2.0 * contact_tolerance + 1e-6
+
+    def __call__(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Is the segment ``a -> b`` (its ends free) certainly free?"""
+        speed = self.robot.motion_bound(a, b)
+        if speed <= 0.0:
+            return True
+        # The whole segment as one piece first: its two ends are already at hand, and a segment
+        # in the open needs no more.
+        (qa, ta), (qb, tb) = self.robot.placement(a), self.robot.placement(b)
+        whole = self._short(np.array([qa, qb]), np.array([ta, tb]), speed)
+        if not whole.any():
+            return True
+        pieces = math.ceil(speed / self.step)
+        if pieces <= 1:
+            return self._exact(a, b, speed, whole)
+        if pieces > MAX_PIECES:
+            return False
+        states = self.state.space.interpolate(a, b, np.linspace(0.0, 1.0, pieces + 1))
+        short = self._short(*self.robot.placements(states), speed / pieces)
+        return not short.any() or self._exact(a, b, speed, short)
+
+    def _short(self, quats: np.ndarray, origins: np.ndarray, step: float) -> np.ndarray:
+        """Which pieces between consecutive placements (``quats (m, 4)``, ``origins (m, 3)``),
+        ``step`` long, the bounds leave within the margin of which obstacle: ``(m - 1, k) bool``.
+        """
+        d = np.empty((len(quats), len(self._objects)))
+        rigid_bounds(quats, np.ascontiguousarray(origins), self._centres, self._radii, *self._boxes, d)
+        return d[:-1] + d[1:] <= 2.0 * self.margin + step
+
+    def _exact(self, a: np.ndarray, b: np.ndarray, speed: float, short: np.ndarray) -> bool:
+        """The obstacles of ``short ((pieces, obstacles) bool)``, each advanced over the span of
+        its short pieces on its own exact FCL distance: True when each keeps clear of the margin
+        within :data:`MAX_EXACT` queries in all.
+        """
+        state, queries, stats = self.state, self.state.queries, self.state.stats
+        interpolate, margin, pieces = state.space.interpolate, self.margin, len(short)
+        asked = 0
+        for k in np.flatnonzero(short.any(axis=0)).tolist():
+            rows = np.flatnonzero(short[:, k])
+            s, end = rows[0] / pieces, (rows[-1] + 1) / pieces
+            while s < end:
+                if asked == MAX_EXACT:
+                    return False
+                state.place(interpolate(a, b, s))
+                t0 = time.perf_counter()
+                exact = fcl.distance(queries.robot, self._objects[k], queries.distance_request, queries.distance_result)
+                stats.backend_time += time.perf_counter() - t0
+                stats.backend_distances += 1
+                asked += 1
+                if exact <= 2.0 * margin:
+                    return False
+                s += (exact - margin) / speed
+        return True
 
 
 class DiscreteMotion:

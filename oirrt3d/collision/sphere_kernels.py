@@ -1,6 +1,6 @@
-"""Compiled kernels (numba) for an arm's sphere broad phase: forward kinematics, which shapes
-and self pairs a state check must still ask FCL about, and conservative advancement of a segment
-on the sphere bounds.
+"""Compiled kernels (numba) for the sphere broad phases: an arm's forward kinematics, which
+shapes and self pairs a state check must still ask FCL about, and conservative advancement of a
+segment on the sphere bounds; a rigid body's bounds at the cuts of a segment (:func:`rigid_bounds`).
 
 The arrays are built once per checker (:class:`ArmKernels`). The kernels only ever *clear*: a
 shape, a pair or a segment item they cannot clear goes to the exact checks
@@ -68,6 +68,31 @@ def _box_distance(x, y, z, R, c, h):
         if e > 0.0:
             acc += e * e
     return math.sqrt(acc)
+
+
+@numba.njit(cache=True)
+def rigid_bounds(quats, origins, centres, radii, box_R, box_c, box_h, out):
+    """A lower bound on a rigid body's distance to each obstacle at each of ``m`` placements:
+    ``out (m, k)``, the least over the cover (``centres (s, 3)``, ``radii (s,)``, body frame)
+    of a sphere's distance to the obstacle's box less its radius. ``quats (m, 4)`` are
+    ``w, x, y, z``, ``origins (m, 3)`` the frame's.
+    """
+    for m in range(len(quats)):
+        w, x, y, z = quats[m, 0], quats[m, 1], quats[m, 2], quats[m, 3]
+        r00, r01, r02 = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)
+        r10, r11, r12 = 2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)
+        r20, r21, r22 = 2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)
+        for k in range(len(box_c)):
+            out[m, k] = math.inf
+        for s in range(len(radii)):
+            a, b, c = centres[s, 0], centres[s, 1], centres[s, 2]
+            px = r00 * a + r01 * b + r02 * c + origins[m, 0]
+            py = r10 * a + r11 * b + r12 * c + origins[m, 1]
+            pz = r20 * a + r21 * b + r22 * c + origins[m, 2]
+            for k in range(len(box_c)):
+                d = _box_distance(px, py, pz, box_R[k], box_c[k], box_h[k]) - radii[s]
+                if d < out[m, k]:
+                    out[m, k] = d
 
 
 @numba.njit(cache=True)
