@@ -1,24 +1,28 @@
-"""MotionBenchMaker (Chamzas et al., RA-L 2022) on the Panda: seven scenarios x 100 problems.
+"""MotionBenchMaker (Chamzas et al., RA-L 2022): seven scenarios x 100 problems per robot, for the
+Panda, the UR5 (with a Robotiq 2F-85 gripper) and the Fetch (its arm and torso, 8 joints).
 
 The problems are MoveIt planning scenes and motion plan requests, as VAMP ships them
-(``resources/panda/problems.tar.bz2`` in github.com/KavrakiLab/vamp, Apache-2.0; the robots from
+(``resources/<robot>/problems.tar.bz2`` in github.com/KavrakiLab/vamp, Apache-2.0; the robots from
 robowflex_resources, MIT). No licence for the problem files themselves was found, so they are not
-in this repository: the script downloads the archive (a pinned commit) into
-``benchmarks/mbm/cache/``, or takes ``--archive PATH`` (a copy fetched elsewhere).
+in this repository: the script downloads them (a pinned commit) into ``benchmarks/mbm/cache/``,
+with the UR5's and the Fetch's URDF, SRDF and collision meshes; ``--resources DIR`` takes a copy
+of VAMP's ``resources/`` folder instead, ``--archive PATH`` a copy of the robot's archive.
 
-Each problem is first checked under our exact meshes (``benchmarks/mbm/panda.toml``: the shipped
-Panda with MotionBenchMaker's joint limits and fingers 6.5 cm apart); a problem whose start or goal
-is in collision, or outside the limits, is *invalid* here and not run (VAMP counts validity with its
-spheres, so its valid set differs). The valid problems run as one benchmark (``oirrt3d bench``'s
-runner, one run per planner and problem, each on one core): our default planner, OMPL's RRTConnect
-with its path simplifier, and OMPL's BIT*, all on our certified checker. The table gives, per
+Each problem is first checked under our exact meshes (``benchmarks/mbm/<robot>.toml``: the
+shipped Panda with MotionBenchMaker's joint limits and fingers 6.5 cm apart; VAMP's UR5 and Fetch
+as it ships them); a problem whose start or goal is in collision, or outside the limits, is
+*invalid* here and not run (VAMP counts validity with its spheres, so its valid set differs). The
+valid problems run as one benchmark (``oirrt3d bench``'s runner, one run per planner and problem,
+each on one core): our default planner, OMPL's RRTConnect with its path simplifier, and OMPL's
+BIT*, all on our certified checker. The table gives, per
 scenario: problems valid here, solved by 0.1 s, 1 s and ``--time``; the first path's median and
 95th percentile (over all valid problems: an unsolved one counts as never); the median length
 (joint-space L2, as VAMP's cost) at 0.1 s, 1 s and ``--time`` over the problems each planner had
 solved by then.
 
-Run: ``python benchmarks/mbm.py [--time 3] [--first 100] [--workers 2] [--db mbm.db] [--archive A]``
-(``--summary`` prints the table of an existing database without running anything).
+Run: ``python benchmarks/mbm.py [--robot panda|ur5|fetch] [--time 3] [--first 100] [--workers 2]
+[--db mbm.db] [--resources DIR | --archive A]`` (``--summary`` prints the table of an existing
+database without running anything).
 """
 
 from __future__ import annotations
@@ -26,45 +30,121 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
+import shutil
 import sqlite3
 import statistics
 import tarfile
 import urllib.request
+from dataclasses import dataclass
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent / "mbm"
 VAMP_COMMIT = "f6de6a72e0725ba08e0829f0a34261a3f465aed7"
-URL = f"https://github.com/KavrakiLab/vamp/raw/{VAMP_COMMIT}/resources/panda/problems.tar.bz2"
+RAW = f"https://github.com/KavrakiLab/vamp/raw/{VAMP_COMMIT}/resources"
 SCENARIOS = ("table_pick", "table_under_pick", "box", "bookshelf_small", "bookshelf_tall", "bookshelf_thin", "cage")
 PLANNERS = (
     ("ours (default)", "planner = 'default'"),
     ("OMPL RRTConnect + simplify", "planner = 'ompl:RRTConnect'"),
     ("OMPL BIT*", "planner = 'ompl:BITstar'"),
 )
-VAMP = (
-    "VAMP (Ryzen 9 7950X, its own sphere model; its resources/README.md): 699 of 699 valid solved,"
-    " median planning time 35 µs, median simplified length 4.903"
-)
+VAMP_SOURCE = "VAMP (Ryzen 9 7950X, its own sphere model; its resources/README.md)"
 
 
-def problems(archive: Path | None) -> Path:
-    """The extracted ``problems/`` folder (downloading the archive if not given)."""
-    cache = HERE / "cache"
-    out = cache / "problems"
-    if out.is_dir():
+@dataclass(frozen=True)
+class MbmRobot:
+    """A robot of the benchmark: its scene file here, what comes from VAMP, VAMP's figures.
+
+    Attributes
+    ----------
+    name : str
+        VAMP's folder (``resources/<name>``) and the suffix of the scenario folders.
+    files : tuple of str
+        Files of that folder the robot needs (an URDF brings the meshes its collisions name).
+    vamp : str
+        VAMP's published result.
+    """
+
+    name: str
+    files: tuple[str, ...]
+    vamp: str
+
+    @property
+    def scene(self) -> Path:
+        return HERE / f"{self.name}.toml"
+
+    @property
+    def cache(self) -> Path:
+        return HERE / "cache" / self.name
+
+
+ROBOTS = {
+    r.name: r
+    for r in (
+        MbmRobot("panda", (), "699 of 699 valid solved, median planning time 35 µs, median simplified length 4.903"),
+        MbmRobot(
+            "ur5",
+            ("ur5.urdf", "ur5.srdf"),
+            "608 of 608 valid solved, median planning time 39 µs, median simplified length 6.548",
+        ),
+        MbmRobot(
+            "fetch",
+            ("fetch.urdf", "fetch.srdf"),
+            "668 of 679 valid solved, median planning time 828 µs, median simplified length 9.929",
+        ),
+    )
+}
+
+
+def fetch(robot: MbmRobot, name: str, resources: Path | None) -> Path:
+    """``resources/<robot>/<name>`` of VAMP into the robot's cache (from ``resources`` when given,
+    else downloaded), unless already there.
+    """
+    out = robot.cache / name
+    if out.is_file():
         return out
-    cache.mkdir(exist_ok=True)
-    if archive is None:
-        archive = cache / "panda-problems.tar.bz2"
-        if not archive.is_file():
-            print(f"downloading {URL}", flush=True)
-            urllib.request.urlretrieve(URL, archive)
-    with tarfile.open(archive) as tar:
-        tar.extractall(cache, filter="data")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if resources is not None:
+        shutil.copyfile(resources / robot.name / name, out)
+    else:
+        url = f"{RAW}/{robot.name}/{name}"
+        print(f"downloading {url}", flush=True)
+        urllib.request.urlretrieve(url, out)
     return out
 
 
-def valid_references(folder: Path, first: int) -> tuple[list[str], dict[str, list[str]]]:
+def collision_meshes(urdf: str) -> list[str]:
+    """The mesh files an URDF's collision elements name, relative to its folder (``package://``
+    taken off: VAMP's packages are folders beside the URDF).
+    """
+    names = []
+    for block in re.findall(r"<collision\b.*?</collision>", re.sub(r"<!--.*?-->", "", urdf, flags=re.S), re.S):
+        names += [f.removeprefix("package://") for f in re.findall(r'<mesh[^>]*filename="([^"]+)"', block)]
+    return sorted(set(names))
+
+
+def robot_files(robot: MbmRobot, resources: Path | None) -> None:
+    """Everything the robot's scene file reads from VAMP, in its cache."""
+    for name in robot.files:
+        path = fetch(robot, name, resources)
+        if name.endswith(".urdf"):
+            for mesh in collision_meshes(path.read_text()):
+                fetch(robot, mesh, resources)
+
+
+def problems(robot: MbmRobot, archive: Path | None, resources: Path | None) -> Path:
+    """The robot's extracted ``problems/`` folder (fetching the archive if not given)."""
+    out = robot.cache / "problems"
+    if out.is_dir():
+        return out
+    if archive is None:
+        archive = fetch(robot, "problems.tar.bz2", resources)
+    with tarfile.open(archive) as tar:
+        tar.extractall(robot.cache, filter="data")
+    return out
+
+
+def valid_references(folder: Path, first: int, robot: str = "panda") -> tuple[list[str], dict[str, list[str]]]:
     """The references of the first ``first`` problems of each scenario in ``folder`` that are valid
     under our meshes, and per scenario why the others are not.
     """
@@ -75,8 +155,8 @@ def valid_references(folder: Path, first: int) -> tuple[list[str], dict[str, lis
     refs, invalid = [], {}
     for scenario in SCENARIOS:
         invalid[scenario] = []
-        for number, world, request in moveit_pairs(folder / f"{scenario}_panda")[:first]:
-            ref = moveit_reference(HERE / "panda.toml", world, request)
+        for number, world, request in moveit_pairs(folder / f"{scenario}_{robot}")[:first]:
+            ref = moveit_reference(ROBOTS[robot].scene, world, request)
             try:
                 scene = load_scene(ref, validate=False)
             except SceneError as exc:
@@ -115,7 +195,9 @@ def cost_at(conn: sqlite3.Connection, run_id: int, t: float) -> float:
     return math.inf if row[0] is None else float(row[0])
 
 
-def summary(db: Path, seconds: float, invalid: dict[str, list[str]] | None, labels: set[str] | None = None) -> str:
+def summary(
+    db: Path, seconds: float, invalid: dict[str, list[str]] | None, labels: set[str] | None = None, robot: str = "panda"
+) -> str:
     """The table of the runs in ``db`` (of the problems ``labels`` only, when given)."""
     conn = sqlite3.connect(db)
     rows = conn.execute(
@@ -129,7 +211,7 @@ def summary(db: Path, seconds: float, invalid: dict[str, list[str]] | None, labe
     times = sorted({t for t in (0.1, 1.0) if t < seconds} | {seconds})
     per: dict[tuple[str, str], list[tuple[float, list[float]]]] = {}
     for experiment, planner, run_id, solved, first, _ in rows:
-        scenario = experiment.split(": ", 1)[1].split("/")[0].removesuffix("_panda")
+        scenario = experiment.split(": ", 1)[1].split("/")[0].removesuffix(f"_{robot}")
         first_time = float(first) if solved and first is not None else math.inf
         costs = [cost_at(conn, run_id, t) for t in times]
         for key in ((scenario, planner), ("all", planner)):
@@ -159,7 +241,7 @@ def summary(db: Path, seconds: float, invalid: dict[str, list[str]] | None, labe
             )
     out.append("")
     out.append(f"{rechecked} of {len(solved_paths)} paths found free by the independent fine re-check")
-    out.append(VAMP)
+    out.append(f"{VAMP_SOURCE}: {ROBOTS[robot].vamp}")
     return "\n".join(out)
 
 
@@ -169,26 +251,31 @@ def _time(t: float) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--robot", choices=sorted(ROBOTS), default="panda")
     parser.add_argument("--time", type=float, default=3.0, help="seconds per run")
     parser.add_argument("--first", type=int, default=100, help="problems per scenario (the first N)")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--db", type=Path, default=HERE / "cache" / "mbm.db")
-    parser.add_argument("--archive", type=Path, help="VAMP's resources/panda/problems.tar.bz2, if already here")
+    parser.add_argument("--db", type=Path, help="default: benchmarks/mbm/cache/<robot>/mbm.db")
+    parser.add_argument("--resources", type=Path, help="a copy of VAMP's resources/ folder (nothing downloaded)")
+    parser.add_argument("--archive", type=Path, help="VAMP's resources/<robot>/problems.tar.bz2, if already here")
     parser.add_argument("--summary", action="store_true", help="only print the table of --db")
     args = parser.parse_args()
+    robot = ROBOTS[args.robot]
+    db = args.db or robot.cache / "mbm.db"
     invalid, labels = None, None
     if not args.summary:
         from oirrt3d.benchmark.config import load_config
         from oirrt3d.benchmark.runner import run_benchmark
 
-        refs, invalid = valid_references(problems(args.archive), args.first)
+        robot_files(robot, args.resources)
+        refs, invalid = valid_references(problems(robot, args.archive, args.resources), args.first, robot.name)
         for scenario, why in invalid.items():
             for line in why:
                 print(f"invalid here: {scenario} {line}")
-        config = load_config(write_config(refs, args.time, HERE / "cache" / "mbm.toml"))
+        config = load_config(write_config(refs, args.time, robot.cache / "mbm.toml"))
         labels = set(config.labels)
-        run_benchmark(config, str(args.db), workers=args.workers)
-    print(summary(args.db, args.time, invalid, labels))
+        run_benchmark(config, str(db), workers=args.workers)
+    print(summary(db, args.time, invalid, labels, robot.name))
 
 
 if __name__ == "__main__":

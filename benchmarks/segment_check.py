@@ -21,17 +21,13 @@ import argparse
 import statistics
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
-from mbm import SCENARIOS  # this folder is first on the path of a script run from it
+from mbm import ROBOTS, SCENARIOS  # this folder is first on the path of a script run from it
 
 from oirrt3d import load_scene
 from oirrt3d.loader import moveit_reference
 from oirrt3d.space import ConfigurationSpace
-
-HERE = Path(__file__).resolve().parent
-
 
 RIGID = ("piano", "parking", "parking_forward")
 
@@ -40,16 +36,15 @@ def scenes(per_scenario: int, rigid: bool) -> list[tuple[str, str]]:
     if rigid:
         return [(name, name) for name in RIGID]
     out = [(name, name) for name in ("panda_shelf", "ur5_cell", "mobile_room")]
-    problems = HERE / "mbm" / "cache" / "problems"
+    panda = ROBOTS["panda"]
+    problems = panda.cache / "problems"
     if not problems.is_dir():
         print(f"no MotionBenchMaker problems in {problems} (run benchmarks/mbm.py once): shipped arms only")
         return out
     for scenario in SCENARIOS:
         for k in range(1, per_scenario + 1):
             folder = problems / f"{scenario}_panda"
-            ref = moveit_reference(
-                HERE / "mbm" / "panda.toml", folder / f"scene{k:04d}.yaml", folder / f"request{k:04d}.yaml"
-            )
+            ref = moveit_reference(panda.scene, folder / f"scene{k:04d}.yaml", folder / f"request{k:04d}.yaml")
             out.append((f"{scenario}/{k:04d}", ref))
     return out
 

@@ -3,6 +3,7 @@ two YAML flavours of a PlanningScene, and a MotionPlanRequest's joint goal."""
 
 from __future__ import annotations
 
+import sys
 import textwrap
 from pathlib import Path
 
@@ -345,7 +346,7 @@ def test_a_scene_without_its_request_is_named(tmp_path):
         load_config(path)
 
 
-def test_motionbenchmaker_problems_load_and_the_invalid_are_named(tmp_path):
+def test_motionbenchmaker_problems_load_and_the_invalid_are_named(tmp_path, monkeypatch):
     """benchmarks/mbm.py: MotionBenchMaker's Panda (its limits, fingers 6.5 cm apart) loads; its
     folders of problems become one benchmark of the problems valid under our meshes, and a
     problem whose goal lies in the world is named, with what touches, and left out."""
@@ -357,6 +358,7 @@ def test_motionbenchmaker_problems_load_and_the_invalid_are_named(tmp_path):
     bench = Path(__file__).parent.parent / "benchmarks"
     spec = importlib.util.spec_from_file_location("mbm", bench / "mbm.py")
     mbm = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, "mbm", mbm)  # its dataclasses look their module up
     spec.loader.exec_module(mbm)
     panda = load_scene(bench / "mbm" / "panda.toml")
     assert panda.space.upper.tolist()[3] == 0.0873 and panda.space.lower.tolist()[5] == -0.0873
@@ -370,10 +372,51 @@ def test_motionbenchmaker_problems_load_and_the_invalid_are_named(tmp_path):
     for was, now in (("1.4", "0.0"), ("0.4", "0.8"), ("-1.8", "-0.3"), ("2.2", "1.5")):  # reach into the wall
         text = text.replace(f"position: {was}\n", f"position: {now}\n")
     goal.write_text(text)
-    refs, invalid = mbm.valid_references(tmp_path, 2)
+    refs, invalid = mbm.valid_references(tmp_path, 2, "panda")
     assert len(refs) == 13 and all(not v for k, v in invalid.items() if k != "cage")
     (why,) = invalid["cage"]
     assert why.startswith("0002: goal in collision: ") and "touches obstacles[0]" in why
     config = load_config(mbm.write_config(refs, 3.0, tmp_path / "mbm.toml"))
     assert config.labels[:2] == ("table_pick_panda/scene0001", "table_pick_panda/scene0002")
     assert [p.name for p in config.planners] == [name for name, _ in mbm.PLANNERS]
+
+
+def test_motionbenchmaker_fetches_a_robots_collision_files_and_problems(tmp_path, monkeypatch):
+    """benchmarks/mbm.py --robot R --resources DIR: the robot's files come from VAMP's folder
+    into the cache (its URDF, SRDF and the meshes its collisions name, not its visuals or what a
+    comment holds), the problems archive is extracted beside them, and nothing is fetched twice."""
+    import importlib.util
+    import tarfile
+
+    bench = Path(__file__).parent.parent / "benchmarks"
+    spec = importlib.util.spec_from_file_location("mbm", bench / "mbm.py")
+    mbm = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, "mbm", mbm)  # its dataclasses look their module up
+    spec.loader.exec_module(mbm)
+    monkeypatch.setattr(mbm, "HERE", tmp_path / "here")
+    vamp = tmp_path / "resources" / "toy"
+    (vamp / "meshes" / "arm").mkdir(parents=True)
+    for name in ("base.stl", "arm/link.STL", "link.dae", "old.stl"):
+        (vamp / "meshes" / name).write_text(name)
+    (vamp / "toy.srdf").write_text("<robot name='toy'/>")
+    (vamp / "toy.urdf").write_text(
+        "<robot name='toy'><link name='a'><visual><geometry><mesh filename='package://meshes/link.dae'/>"
+        '</geometry></visual><collision><geometry><mesh filename="package://meshes/base.stl"/></geometry>'
+        '</collision><!-- <collision><geometry><mesh filename="package://meshes/old.stl"/></geometry>'
+        '</collision> --></link><link name="b"><collision><geometry><mesh scale="1 1 1" '
+        'filename="meshes/arm/link.STL"/></geometry></collision></link></robot>'
+    )
+    wall_problems(tmp_path / "made" / "problems" / "box_toy", 1)
+    with tarfile.open(vamp / "problems.tar.bz2", "w:bz2") as tar:
+        tar.add(tmp_path / "made" / "problems", arcname="problems")
+    robot = mbm.MbmRobot("toy", ("toy.urdf", "toy.srdf"), "none")
+    mbm.robot_files(robot, tmp_path / "resources")
+    got = sorted(str(p.relative_to(robot.cache)) for p in robot.cache.rglob("*") if p.is_file())
+    assert got == ["meshes/arm/link.STL", "meshes/base.stl", "toy.srdf", "toy.urdf"]
+    folder = mbm.problems(robot, None, tmp_path / "resources")
+    assert folder == robot.cache / "problems" and (folder / "box_toy" / "request0001.yaml").is_file()
+    (vamp / "toy.urdf").unlink()
+    mbm.robot_files(robot, tmp_path / "resources")  # already in the cache: not asked for again
+    assert robot.scene == tmp_path / "here" / "toy.toml"
+    assert set(mbm.ROBOTS) == {"panda", "ur5", "fetch"}
+    assert all((bench / "mbm" / f"{name}.toml").is_file() for name in mbm.ROBOTS)
