@@ -104,7 +104,7 @@ def with_moveit(scene: Scene, world: str | Path | None = None, request: str | Pa
             raise SceneError(f"{request}: {exc}") from None
         for what, q in (("start", start), ("goal", goal)):
             if not scene.space.contains(q):
-                raise SceneError(f"{request}: {what} {q.tolist()} is outside the bounds of {', '.join(names)}")
+                raise SceneError(f"{request}: {what} is outside the bounds: {_outside(scene.space, names, q)}")
         sources.append(request)
     elif joints:
         names = scene.coordinate_names
@@ -116,6 +116,17 @@ def with_moveit(scene: Scene, world: str | Path | None = None, request: str | Pa
 
 
 # ---------------------------------------------------------------------------- .scene text
+def _outside(space, names: list[str], q: np.ndarray) -> str:
+    """The coordinates of ``q`` outside the space's bounds, by name, with the bounds."""
+    lower, upper = np.broadcast_to(space.lower, q.shape), np.broadcast_to(space.upper, q.shape)
+    out = [
+        f"{n} = {v:.9g} not in [{lo:.9g}, {hi:.9g}]"
+        for n, v, lo, hi in zip(names, q.tolist(), lower.tolist(), upper.tolist(), strict=True)
+        if not lo <= v <= hi
+    ]
+    return "; ".join(out) or f"{q.tolist()} ({', '.join(names)})"
+
+
 def read_scene_text(path: str | Path) -> MoveItScene:
     """A MoveIt ``.scene`` file (either version: with object poses and subframes, or without)."""
     path = Path(path)

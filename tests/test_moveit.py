@@ -420,3 +420,20 @@ def test_motionbenchmaker_fetches_a_robots_collision_files_and_problems(tmp_path
     assert robot.scene == tmp_path / "here" / "toy.toml"
     assert set(mbm.ROBOTS) == {"panda", "ur5", "fetch"}
     assert all((bench / "mbm" / f"{name}.toml").is_file() for name in mbm.ROBOTS)
+
+
+def test_a_request_outside_the_limits_names_the_joint(tmp_path):
+    """A request whose goal puts a joint past its limit is refused in one line naming the file,
+    the end, the joint, its value and its limits."""
+    from oirrt3d.loader import load_scene, moveit_reference
+    from oirrt3d.scene import SceneError
+
+    robot = panda_robot(tmp_path)
+    wall_problems(tmp_path / "p", 1)
+    request = tmp_path / "p" / "request0001.yaml"
+    request.write_text(request.read_text().replace("position: 1.4\n", "position: 3.2\n"))
+    with pytest.raises(SceneError) as caught:
+        load_scene(moveit_reference(robot, tmp_path / "p" / "scene0001.yaml", request))
+    message = str(caught.value)
+    assert "\n" not in message and message.startswith(f"{request}: goal is outside the bounds: ")
+    assert message.endswith("panda_joint1 = 3.2 not in [-2.8973, 2.8973]"), message
