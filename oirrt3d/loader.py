@@ -92,6 +92,39 @@ def scene_name(name_or_path: str | Path) -> str:
     return cfg_scene_name(path) if path.suffix.lower() == ".cfg" else toml_scene_name(path)
 
 
+_ROBOT_SCENES: dict[tuple, tuple[Scene, tuple]] = {}
+"""The robot scene files of MoveIt problems loaded in this process, with the size and time of
+every file each was read from."""
+
+
+def _stamps(files) -> tuple:
+    out = []
+    for f in files:
+        try:
+            st = Path(f).stat()
+        except OSError:
+            return ()
+        out.append((str(f), st.st_mtime_ns, st.st_size))
+    return tuple(out)
+
+
+def _robot_scene(path: Path, checker_options: dict) -> Scene:
+    """The scene file that gives a MoveIt problem its robot, loaded once per process while none
+    of the files it was read from changes: a folder of problems shares one robot, and reading its
+    URDF and meshes costs more than a problem's world. ``with_moveit`` builds each problem a new
+    scene and checker, so the shared one is only read.
+    """
+    key = (str(Path(path).resolve()), tuple(sorted(checker_options.items())))
+    held = _ROBOT_SCENES.get(key)
+    if held is not None and held[1] and _stamps(s for s, _, _ in held[1]) == held[1]:
+        return held[0]
+    scene = load_scene(path, validate=False, **checker_options)
+    if len(_ROBOT_SCENES) >= 8:
+        _ROBOT_SCENES.clear()
+    _ROBOT_SCENES[key] = (scene, _stamps(scene.sources))
+    return scene
+
+
 def load_scene(name_or_path: str | Path, *, validate: bool = True, **checker_options: Any) -> Scene:
     """Load a TOML scene or an OMPL.app ``.cfg`` problem, by path or by shipped name, or a MoveIt
     problem by its reference (:data:`MOVEIT_JOIN`).
@@ -112,7 +145,8 @@ def load_scene(name_or_path: str | Path, *, validate: bool = True, **checker_opt
 
         resolve_scene(name_or_path)
         try:
-            scene = with_moveit(load_scene(parts[0], validate=False, **checker_options), parts[1], parts[2])
+            robot = _robot_scene(parts[0], checker_options)
+            scene = with_moveit(robot, parts[1], parts[2], **checker_options)
         except MoveItFileError as exc:
             raise SceneError(str(exc)) from None
         path = parts[2]

@@ -78,13 +78,16 @@ def _vector(values: Mapping[str, float], names: Sequence[str], what: str) -> np.
     return np.array([float(values[n]) for n in names])
 
 
-def with_moveit(scene: Scene, world: str | Path | None = None, request: str | Path | None = None) -> Scene:
+def with_moveit(
+    scene: Scene, world: str | Path | None = None, request: str | Path | None = None, **checker_options: Any
+) -> Scene:
     """``scene`` (its robot from a scene file) with a MoveIt planning scene's obstacles added
     (``world``: a ``.scene`` or PlanningScene YAML file) and a request's ends (``request``: a
     MotionPlanRequest YAML file). The request's joints are taken in the scene's coordinate order;
     the start joints it leaves out come from the planning scene's robot state, then the scene's
-    own start. Raises :class:`~oirrt3d.scene.SceneError` naming the file when an end is missing a
-    joint or lies outside the bounds.
+    own start. ``checker_options`` go to the new checker, as :func:`~oirrt3d.loader.load_scene`'s
+    do (its motion mode is ``scene``'s unless they say). Raises :class:`~oirrt3d.scene.SceneError`
+    naming the file when an end is missing a joint or lies outside the bounds.
     """
     obstacles, joints, sources = list(scene.obstacles), {}, list(scene.sources)
     if world is not None:
@@ -110,7 +113,7 @@ def with_moveit(scene: Scene, world: str | Path | None = None, request: str | Pa
         names = scene.coordinate_names
         start = np.array([joints.get(n, v) for n, v in zip(names, scene.start.tolist(), strict=True)])
     motion = "certified" if scene.checker.specs.certified_motions else "discrete"
-    checker = scene.kind.checker(obstacles, motion=motion)
+    checker = scene.kind.checker(obstacles, **{"motion": motion, **checker_options})
     return Scene(scene.name, scene.description, scene.path, scene.robot, scene.space, start, goal, scene.goal_tolerance,
                  obstacles, checker, scene.velocity_limits, scene.acceleration_limits, tuple(sources))  # fmt: skip
 

@@ -437,3 +437,25 @@ def test_a_request_outside_the_limits_names_the_joint(tmp_path):
     message = str(caught.value)
     assert "\n" not in message and message.startswith(f"{request}: goal is outside the bounds: ")
     assert message.endswith("panda_joint1 = 3.2 not in [-2.8973, 2.8973]"), message
+
+
+def test_problems_of_one_robot_share_its_loading_until_its_files_change(tmp_path):
+    """A folder of MoveIt problems reads the robot's scene file once per process: the problems
+    share its robot (each its own world and checker, with the checker options given), and a
+    change to any file the robot was read from loads it again."""
+    from oirrt3d.loader import load_scene, moveit_reference
+
+    robot = panda_robot(tmp_path)
+    wall_problems(tmp_path / "p", 2)
+    one, two = (moveit_reference(robot, tmp_path / "p" / f"scene000{k}.yaml", tmp_path / "p" / f"request000{k}.yaml")
+                for k in (1, 2))  # fmt: skip
+    a, b = load_scene(one), load_scene(two)
+    assert a.robot is b.robot and a.checker is not b.checker
+    assert a.obstacles[0].position[0] != b.obstacles[0].position[0]
+    assert (
+        a.checker.broad_phase == "spheres" and load_scene(one, broad_phase="bounding").checker.broad_phase == "bounding"
+    )
+    assert load_scene(one, broad_phase="bounding").robot is not a.robot  # other options, its own robot
+    text = robot.read_text()
+    robot.write_text(text + "\n# touched\n")
+    assert load_scene(one).robot is not a.robot

@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import fcl
 import numpy as np
@@ -79,6 +79,25 @@ def part_geometry(part: Part) -> fcl.CollisionGeometry:
     return _convex(g.mesh) if g.convex else shape_geometry(g.kind, g.size, g.mesh)
 
 
+@lru_cache(maxsize=8)
+def _robot_shapes(robot: ArmRobot) -> tuple[list, list, list[np.ndarray], list[Solid | None]]:
+    """What a world holds of the robot alone (see :class:`ArmWorld`), built once per robot: a
+    folder of MoveIt problems builds one world per problem around the same robot. FCL geometry is
+    only read once built, so worlds may share it.
+    """
+    points, solids = [], []
+    for p in robot.parts:
+        g = p.geometry
+        points.append(component_points(g.mesh) if g.kind == "mesh" else np.zeros((1, 3)))
+        solids.append(Solid(g.mesh) if g.kind == "mesh" and g.mesh.is_watertight else None)
+    return [part_geometry(p) for p in robot.parts], [hull_geometry(p) for p in robot.parts], points, solids
+
+
+@lru_cache(maxsize=8)
+def _covers(robot: ArmRobot) -> list[Cover]:
+    return [_cover(p) for p in robot.parts]
+
+
 @dataclass(frozen=True, eq=False)
 class ArmWorld(ObstacleWorld):
     """An arm among obstacles, in FCL (:class:`~oirrt3d.collision.world.ObstacleWorld` and the
@@ -114,17 +133,11 @@ class ArmWorld(ObstacleWorld):
         """The FCL geometry and inside-test data of ``robot`` among ``obstacles``."""
         shared = ObstacleWorld.fields_for(obstacles)
         fcl_obstacles = shared["obstacles"]
-        geometries = [part_geometry(p) for p in robot.parts]
-        hulls = [hull_geometry(p) for p in robot.parts]
+        geometries, hulls, points, solids = _robot_shapes(robot)
         obstacle_hulls = [
             fcl.CollisionObject(_convex(o.mesh), fcl.Transform(o.rotation, o.position)) if o.kind == "mesh" else obj
             for o, obj in zip(obstacles, fcl_obstacles.objects, strict=True)
         ]
-        points, solids = [], []
-        for p in robot.parts:
-            g = p.geometry
-            points.append(component_points(g.mesh) if g.kind == "mesh" else np.zeros((1, 3)))
-            solids.append(Solid(g.mesh) if g.kind == "mesh" and g.mesh.is_watertight else None)
         widest = 2.0 * max((p.radius for p, s in zip(robot.parts, solids, strict=True) if s is not None), default=0.0)
         inner = [np.zeros((0, 3))]
         for o, box in zip(obstacles, fcl_obstacles.boxes, strict=True):
@@ -138,7 +151,7 @@ class ArmWorld(ObstacleWorld):
         """Spheres holding each part's FCL geometry (part frame), for the ``"spheres"`` broad
         phase; built when first asked for (a pure result: threads that race build the same).
         """
-        return [_cover(p) for p in self.robot.parts]
+        return _covers(self.robot)
 
     @cached_property
     def obstacle_boxes(self) -> ObstacleBoxes:
