@@ -119,7 +119,7 @@ def with_moveit(
 
 
 # ---------------------------------------------------------------------------- .scene text
-def _outside(space, names: list[str], q: np.ndarray) -> str:
+def _outside(space, names: Sequence[str], q: np.ndarray) -> str:
     """The coordinates of ``q`` outside the space's bounds, by name, with the bounds."""
     lower, upper = np.broadcast_to(space.lower, q.shape), np.broadcast_to(space.upper, q.shape)
     out = [
