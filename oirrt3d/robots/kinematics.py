@@ -183,6 +183,25 @@ class Kinematics:
                 J[:, s.source] += s.multiplier * np.cross(axes[k], point - points[k])
         return J
 
+    def frame_jacobian(self, q: np.ndarray, link: int, base: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """At one state ``q``: link ``link``'s world pose ``(4, 4)`` and its frame Jacobian
+        ``(6, n)``, how its origin moves (rows 0-2) and how it turns (rows 3-5, world angular
+        velocity) per unit of each group coordinate (mimic joints add their share).
+        """
+        T, axes, points = self.joint_frames(q, base)
+        origin = T[link, :3, 3]
+        J = np.zeros((6, self.dimension))
+        above = self._above[link]
+        for k, s in enumerate(self._moving):
+            if s.source < 0 or s.child not in above:
+                continue
+            if s.kind == "prismatic":
+                J[:3, s.source] += s.multiplier * axes[k]
+            else:
+                J[:3, s.source] += s.multiplier * np.cross(axes[k], origin - points[k])
+                J[3:, s.source] += s.multiplier * axes[k]
+        return T[link], J
+
     def _ancestors(self) -> list[set[int]]:
         """For each link, the child links of the joints above it (itself included)."""
         parent = {child: s.parent for child, s in self._parent_step.items()}

@@ -1,0 +1,181 @@
+"""Inverse kinematics of an arm: states that put one of its links at a pose.
+
+Damped least squares on the link's frame Jacobian (:meth:`~oirrt3d.robots.arm.ArmRobot.frame_jacobian`),
+from several starts: the given seed state first, then uniform samples of the joint space (each
+attempt draws from the caller's generator, so a seeded generator gives the same solutions). Each
+step moves by ``J^T (J J^T + damping^2 I)^-1 e``, ``e`` the position error (metres) and the
+rotation vector of the orientation error (radians), then back into the joint limits (bounded
+joints clipped, wrapping joints wrapped). An attempt converges when both errors are within their
+tolerances; a converged state is kept when the state check passes (when one is given) and it is
+at least ``separation`` (the space's distance) from every state already kept.
+
+Threads: :func:`solve_ik` reads the robot only; calls may run in parallel, each with its own
+generator and state check.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from oirrt3d.robots.arm import ArmRobot
+from oirrt3d.rotations import matrix_xyzw, quaternion_rotation_vector
+
+
+@dataclass(frozen=True)
+class IKOptions:
+    """How :func:`solve_ik` searches.
+
+    Attributes
+    ----------
+    position_tolerance : float
+        Metres between the link's origin and the target's (MoveIt's pose goals default to 1e-3).
+    angle_tolerance : float
+        Radians of rotation between the link's frame and the target's (MoveIt: 1e-2).
+    attempts : int
+        Starts: the seed state, if given, then uniform samples.
+    iterations : int
+        Steps per attempt.
+    damping : float
+        Of the least squares; larger is steadier near singular poses, slower far from them.
+    separation : float
+        Solutions closer than this (the space's distance) count as one.
+    """
+
+    position_tolerance: float = 1e-3
+    angle_tolerance: float = 1e-2
+    attempts: int = 32
+    iterations: int = 100
+    damping: float = 1e-2
+    separation: float = 0.1
+
+    def __post_init__(self) -> None:
+        for name in ("position_tolerance", "angle_tolerance", "damping", "separation"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name}: expected a number > 0, got {getattr(self, name)!r}")
+        for name in ("attempts", "iterations"):
+            if not (isinstance(getattr(self, name), int) and getattr(self, name) >= 1):
+                raise ValueError(f"{name}: expected an integer >= 1, got {getattr(self, name)!r}")
+
+
+@dataclass(frozen=True)
+class IKSolutions:
+    """What :func:`solve_ik` found.
+
+    Attributes
+    ----------
+    states : (k, n) float
+        The distinct solutions, in the order found.
+    position_errors, angle_errors : (k,) float
+        Each solution's errors (metres, radians).
+    attempts : int
+    not_converged, in_collision, duplicates : int
+        Attempts that ended off the pose, that reached it in collision (or outside the state
+        check), and that reached a solution already kept.
+    """
+
+    states: np.ndarray
+    position_errors: np.ndarray
+    angle_errors: np.ndarray
+    attempts: int
+    not_converged: int = 0
+    in_collision: int = 0
+    duplicates: int = 0
+
+    def __len__(self) -> int:
+        return len(self.states)
+
+    def why_none(self) -> str:
+        """Why nothing was found, in words (empty when something was)."""
+        if len(self.states):
+            return ""
+        if self.in_collision:
+            return (
+                f"the pose is reached only in collision ({self.in_collision} of {self.attempts} attempts "
+                f"reached it, all in collision)"
+            )
+        return f"no attempt of {self.attempts} reached the pose (out of reach, or within the joint limits it is not)"
+
+
+def pose_error(pose: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """``(6,)``: the target's origin less the pose's, and the rotation vector turning the pose's
+    frame onto the target's (world frame).
+    """
+    turn = target[:3, :3] @ pose[:3, :3].T
+    return np.concatenate([target[:3, 3] - pose[:3, 3], quaternion_rotation_vector(matrix_xyzw(turn))])
+
+
+def solve_ik(
+    robot: ArmRobot,
+    link: str,
+    target: np.ndarray,
+    rng: np.random.Generator,
+    options: IKOptions | None = None,
+    seed: np.ndarray | None = None,
+    is_valid: Callable[[np.ndarray], bool] | None = None,
+) -> IKSolutions:
+    """States of ``robot`` that put ``link``'s frame at ``target`` (see the module docstring).
+
+    Parameters
+    ----------
+    robot : ArmRobot
+    link : str
+        One of ``robot.link_names``.
+    target : (4, 4) float
+        The pose, world frame.
+    rng : numpy.random.Generator
+        Draws the starts after ``seed``.
+    options : IKOptions, optional
+    seed : (n,) float, optional
+        The first start (a current state: its nearest solutions are found first).
+    is_valid : callable, optional
+        ``q -> bool``: a solution is kept only when it passes (a checker's ``is_valid``).
+
+    Raises
+    ------
+    ValueError
+        ``link`` is not one of the robot's, or ``target`` is not a rigid transform.
+    """
+    options = options or IKOptions()
+    if link not in robot.link_names:
+        raise ValueError(f"link: expected one of the robot's links ({', '.join(robot.link_names)}), got {link!r}")
+    target = np.asarray(target, dtype=float)
+    if target.shape != (4, 4) or not np.allclose(target[:3, :3] @ target[:3, :3].T, np.eye(3), atol=1e-6):
+        raise ValueError("target: expected a (4, 4) rigid transform (an orthonormal rotation)")
+    index = robot.link_names.index(link)
+    space = robot.space
+    kept: list[np.ndarray] = []
+    errors: list[tuple[float, float]] = []
+    not_converged = in_collision = duplicates = 0
+    damping2 = options.damping**2
+    for attempt in range(options.attempts):
+        q = space.check(seed, "seed") if attempt == 0 and seed is not None else space.sample_uniform(rng)
+        for _ in range(options.iterations):
+            pose, J = robot.frame_jacobian(q, index)
+            e = pose_error(pose, target)
+            position, angle = float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:]))
+            if position <= options.position_tolerance and angle <= options.angle_tolerance:
+                break
+            q = space.enforce_bounds(q + J.T @ np.linalg.solve(J @ J.T + damping2 * np.eye(6), e))
+        else:
+            pose = robot.link_pose_array(q)[index]
+            e = pose_error(pose, target)
+            position, angle = float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:]))
+            if not (position <= options.position_tolerance and angle <= options.angle_tolerance):
+                not_converged += 1
+                continue
+        if is_valid is not None and not is_valid(q):
+            in_collision += 1
+            continue
+        if any(space.distance(q, k) < options.separation for k in kept):
+            duplicates += 1
+            continue
+        kept.append(q)
+        errors.append((position, angle))
+    n = space.dimension
+    errs = np.array(errors).reshape(-1, 2)
+    return IKSolutions(
+        np.array(kept).reshape(-1, n), errs[:, 0], errs[:, 1], options.attempts, not_converged, in_collision, duplicates
+    )

@@ -1,0 +1,107 @@
+"""Inverse kinematics (oirrt3d.robots.ik): solutions at the pose, inside the limits, distinct,
+collision-free when asked, reproducible, and the refusals."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from oirrt3d import load_scene
+from oirrt3d.robots.ik import IKOptions, pose_error, solve_ik
+
+
+@pytest.fixture(scope="module")
+def panda():
+    return load_scene("panda_shelf")
+
+
+def _reachable(scene, rng):
+    """A pose the hand reaches at a collision-free state."""
+    while True:
+        q = scene.space.sample_uniform(rng)
+        if scene.checker.is_valid(q):
+            return q, scene.robot.link_poses(q)["panda_hand"]
+
+
+def test_solutions_reach_the_pose_within_the_limits_and_differ(panda):
+    """Every solution puts the hand at the pose (checked by forward kinematics), lies inside the
+    joint limits, passes the state check, and is at least the separation from the others; the
+    redundant Panda has several."""
+    options = IKOptions(attempts=24)
+    q, target = _reachable(panda, np.random.default_rng(2))
+    found = solve_ik(
+        panda.robot, "panda_hand", target, np.random.default_rng(0), options, is_valid=panda.checker.is_valid
+    )
+    assert len(found) >= 3 and found.why_none() == ""
+    for s, p_err, a_err in zip(found.states, found.position_errors, found.angle_errors, strict=True):
+        e = pose_error(panda.robot.link_poses(s)["panda_hand"], target)
+        assert np.linalg.norm(e[:3]) <= options.position_tolerance and np.linalg.norm(e[3:]) <= options.angle_tolerance
+        assert np.linalg.norm(e[:3]) == pytest.approx(p_err) and np.linalg.norm(e[3:]) == pytest.approx(a_err)
+        assert panda.space.contains(s) and panda.checker.is_valid(s)
+    distances = [panda.space.distance(a, b) for i, a in enumerate(found.states) for b in found.states[i + 1 :]]
+    assert min(distances) >= options.separation
+    assert found.not_converged + found.in_collision + found.duplicates + len(found) == options.attempts
+
+
+def test_the_same_generator_gives_the_same_solutions_and_a_seed_state_comes_first(panda):
+    q, target = _reachable(panda, np.random.default_rng(3))
+    options = IKOptions(attempts=8)
+    a = solve_ik(panda.robot, "panda_hand", target, np.random.default_rng(5), options)
+    b = solve_ik(panda.robot, "panda_hand", target, np.random.default_rng(5), options)
+    assert np.array_equal(a.states, b.states)
+    seeded = solve_ik(panda.robot, "panda_hand", target, np.random.default_rng(5), options, seed=q)
+    assert panda.space.distance(seeded.states[0], q) < 1e-2  # from its own state it stays there
+
+
+def test_an_unreachable_pose_and_one_reached_only_in_collision_say_which(panda):
+    """A pose 3 m away is reached by no attempt; a pose inside the shelf's board is reached only
+    in collision; both say so in words."""
+    options = IKOptions(attempts=6)
+    far = np.eye(4)
+    far[:3, 3] = [3.0, 0.0, 0.5]
+    none = solve_ik(panda.robot, "panda_hand", far, np.random.default_rng(0), options, is_valid=panda.checker.is_valid)
+    assert len(none) == 0 and none.not_converged == 6 and "no attempt of 6 reached the pose" in none.why_none()
+    rng = np.random.default_rng(8)
+    while True:  # a reachable pose where the arm touches something
+        q = panda.space.sample_uniform(rng)
+        if not panda.checker.is_valid(q):
+            break
+    blocked = solve_ik(panda.robot, "panda_hand", panda.robot.link_poses(q)["panda_hand"], np.random.default_rng(1),
+                       IKOptions(attempts=6), seed=q, is_valid=lambda s: False)  # fmt: skip
+    assert len(blocked) == 0 and blocked.in_collision >= 1
+    assert blocked.why_none().startswith("the pose is reached only in collision")
+
+
+def test_bad_arguments_are_refused_by_name(panda):
+    rng = np.random.default_rng(0)
+    with pytest.raises(ValueError, match="link: expected one of the robot's links"):
+        solve_ik(panda.robot, "gripper", np.eye(4), rng)
+    tilted = np.eye(4)
+    tilted[:3, :3] *= 2.0
+    with pytest.raises(ValueError, match=r"target: expected a \(4, 4\) rigid transform"):
+        solve_ik(panda.robot, "panda_hand", tilted, rng)
+    with pytest.raises(ValueError, match="attempts: expected an integer >= 1"):
+        IKOptions(attempts=0)
+    with pytest.raises(ValueError, match="position_tolerance: expected a number > 0"):
+        IKOptions(position_tolerance=0.0)
+
+
+@pytest.mark.parametrize("name", ["panda_shelf", "mobile_room"])
+def test_the_frame_jacobian_is_the_derivative_of_the_pose(name):
+    """Central differences of the tool link's pose match the frame Jacobian, a planar base's
+    coordinates included."""
+    scene = load_scene(name)
+    robot = scene.robot
+    link = robot.tool_link
+    rng = np.random.default_rng(9)
+    for q in scene.space.sample_uniform(rng, 5):
+        pose, J = robot.frame_jacobian(q, link)
+        assert np.allclose(pose, robot.link_pose_array(q)[link])
+        h = 1e-6
+        for j in range(robot.dimension):
+            dq = np.zeros_like(q)
+            dq[j] = h
+            plus, minus = robot.link_pose_array(q + dq)[link], robot.link_pose_array(q - dq)[link]
+            velocity = (plus[:3, 3] - minus[:3, 3]) / (2 * h)
+            turn = pose_error(minus, plus)[3:] / (2 * h)  # the world rotation from q - h to q + h
+            assert np.allclose(J[:3, j], velocity, atol=1e-5) and np.allclose(J[3:, j], turn, atol=1e-5), j
