@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from oirrt3d import load_scene
-from oirrt3d.robots.ik import IKOptions, pose_error, solve_ik
+from oirrt3d.robots.ik import IKOptions, pose_errors, solve_ik
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +34,7 @@ def test_solutions_reach_the_pose_within_the_limits_and_differ(panda):
     )
     assert len(found) >= 3 and found.why_none() == ""
     for s, p_err, a_err in zip(found.states, found.position_errors, found.angle_errors, strict=True):
-        e = pose_error(panda.robot.link_poses(s)["panda_hand"], target)
+        e = pose_errors(panda.robot.link_poses(s)["panda_hand"], target)[0]
         assert np.linalg.norm(e[:3]) <= options.position_tolerance and np.linalg.norm(e[3:]) <= options.angle_tolerance
         assert np.linalg.norm(e[:3]) == pytest.approx(p_err) and np.linalg.norm(e[3:]) == pytest.approx(a_err)
         assert panda.space.contains(s) and panda.checker.is_valid(s)
@@ -95,7 +95,7 @@ def test_the_frame_jacobian_is_the_derivative_of_the_pose(name):
     link = robot.tool_link
     rng = np.random.default_rng(9)
     for q in scene.space.sample_uniform(rng, 5):
-        pose, J = robot.frame_jacobian(q, link)
+        (pose,), (J,) = robot.frame_jacobians(q[None], link)
         assert np.allclose(pose, robot.link_pose_array(q)[link])
         h = 1e-6
         for j in range(robot.dimension):
@@ -103,5 +103,5 @@ def test_the_frame_jacobian_is_the_derivative_of_the_pose(name):
             dq[j] = h
             plus, minus = robot.link_pose_array(q + dq)[link], robot.link_pose_array(q - dq)[link]
             velocity = (plus[:3, 3] - minus[:3, 3]) / (2 * h)
-            turn = pose_error(minus, plus)[3:] / (2 * h)  # the world rotation from q - h to q + h
+            turn = pose_errors(minus, plus)[0, 3:] / (2 * h)  # the world rotation from q - h to q + h
             assert np.allclose(J[:3, j], velocity, atol=1e-5) and np.allclose(J[3:, j], turn, atol=1e-5), j

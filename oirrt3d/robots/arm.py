@@ -248,23 +248,23 @@ class ArmRobot:
         yaw = np.cross(R[:, 2], point - base[:3, 3])
         return np.hstack([R[:, :1], R[:, 1:2], yaw[:, None], J])
 
-    def frame_jacobian(self, q: np.ndarray, link: int) -> tuple[np.ndarray, np.ndarray]:
-        """At the state ``q``: link ``link``'s world pose ``(4, 4)`` and its frame Jacobian
-        ``(6, n)`` per state coordinate, rows 0-2 its origin's velocity and 3-5 its angular
-        velocity (a planar base's ``x, y`` slide it, its yaw turns it about the plane's normal).
+    def frame_jacobians(self, qs: np.ndarray, link: int) -> tuple[np.ndarray, np.ndarray]:
+        """At each state of ``qs (m, n)``: link ``link``'s world pose ``(m, 4, 4)`` and its frame
+        Jacobian ``(m, 6, n)`` per state coordinate, rows 0-2 its origin's velocity and 3-5 its
+        angular velocity (a planar base's ``x, y`` slide it, its yaw turns it about the plane's
+        normal).
         """
-        q = np.asarray(q, dtype=float)
-        bases = self._bases(q[None])
-        base = None if bases is None else bases[0]
-        pose, J = self.kinematics.frame_jacobian(self._joints(q[None])[0], link, base)
-        if base is None:
-            return pose, J
+        qs = np.atleast_2d(np.asarray(qs, dtype=float))
+        bases = self._bases(qs)
+        poses, J = self.kinematics.frame_jacobians(self._joints(qs), link, bases)
+        if bases is None:
+            return poses, J
         R = self.base_pose[:3, :3]
-        normal = R[:, 2]
-        yaw = np.concatenate([np.cross(normal, pose[:3, 3] - base[:3, 3]), normal])
-        slide = np.zeros((6, 2))
-        slide[:3] = R[:, :2]
-        return pose, np.hstack([slide, yaw[:, None], J])
+        base = np.zeros((len(qs), 6, 3))
+        base[:, :3, 0], base[:, :3, 1] = R[:, 0], R[:, 1]
+        base[:, :3, 2] = np.cross(R[:, 2], poses[:, :3, 3] - bases[:, :3, 3])
+        base[:, 3:, 2] = R[:, 2]
+        return poses, np.concatenate([base, J], axis=2)
 
     def motion_bound(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Along the segment ``a -> b``: how far each part can move at most ``(P,)``, and how much

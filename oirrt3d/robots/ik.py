@@ -1,13 +1,14 @@
 """Inverse kinematics of an arm: states that put one of its links at a pose.
 
-Damped least squares on the link's frame Jacobian (:meth:`~oirrt3d.robots.arm.ArmRobot.frame_jacobian`),
-from several starts: the given seed state first, then uniform samples of the joint space (each
-attempt draws from the caller's generator, so a seeded generator gives the same solutions). Each
-step moves by ``J^T (J J^T + damping^2 I)^-1 e``, ``e`` the position error (metres) and the
-rotation vector of the orientation error (radians), then back into the joint limits (bounded
-joints clipped, wrapping joints wrapped). An attempt converges when both errors are within their
-tolerances; a converged state is kept when the state check passes (when one is given) and it is
-at least ``separation`` (the space's distance) from every state already kept.
+Damped least squares on the link's frame Jacobian (:meth:`~oirrt3d.robots.arm.ArmRobot.frame_jacobians`),
+from several starts at once: the given seed state first, then uniform samples of the joint space
+(drawn from the caller's generator, so a seeded generator gives the same solutions). Each step
+moves every attempt still searching by ``J^T (J J^T + damping^2 I)^-1 e``, ``e`` the position
+error (metres) and the rotation vector of the orientation error (radians), then back into the
+joint limits (bounded joints clipped, wrapping joints wrapped). An attempt converges when both
+errors are within their tolerances; in the order of the attempts, a converged state is kept when
+the state check passes (when one is given) and it is at least ``separation`` (the space's
+distance) from every state already kept.
 
 Threads: :func:`solve_ik` reads the robot only; calls may run in parallel, each with its own
 generator and state check.
@@ -19,9 +20,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from oirrt3d.robots.arm import ArmRobot
-from oirrt3d.rotations import matrix_xyzw, quaternion_rotation_vector
 
 
 @dataclass(frozen=True)
@@ -99,12 +100,13 @@ class IKSolutions:
         return f"no attempt of {self.attempts} reached the pose (out of reach, or within the joint limits it is not)"
 
 
-def pose_error(pose: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """``(6,)``: the target's origin less the pose's, and the rotation vector turning the pose's
-    frame onto the target's (world frame).
+def pose_errors(poses: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """``(m, 6)``: for each pose ``(m, 4, 4)``, the target's origin less the pose's, and the
+    rotation vector turning the pose's frame onto the target's (world frame).
     """
-    turn = target[:3, :3] @ pose[:3, :3].T
-    return np.concatenate([target[:3, 3] - pose[:3, 3], quaternion_rotation_vector(matrix_xyzw(turn))])
+    poses = np.asarray(poses, dtype=float).reshape(-1, 4, 4)
+    turn = Rotation.from_matrix(target[:3, :3] @ np.transpose(poses[:, :3, :3], (0, 2, 1))).as_rotvec()
+    return np.concatenate([target[:3, 3] - poses[:, :3, 3], turn.reshape(-1, 3)], axis=1)
 
 
 def solve_ik(
@@ -144,38 +146,35 @@ def solve_ik(
     target = np.asarray(target, dtype=float)
     if target.shape != (4, 4) or not np.allclose(target[:3, :3] @ target[:3, :3].T, np.eye(3), atol=1e-6):
         raise ValueError("target: expected a (4, 4) rigid transform (an orthonormal rotation)")
-    index = robot.link_names.index(link)
-    space = robot.space
-    kept: list[np.ndarray] = []
-    errors: list[tuple[float, float]] = []
-    not_converged = in_collision = duplicates = 0
-    damping2 = options.damping**2
-    for attempt in range(options.attempts):
-        q = space.check(seed, "seed") if attempt == 0 and seed is not None else space.sample_uniform(rng)
-        for _ in range(options.iterations):
-            pose, J = robot.frame_jacobian(q, index)
-            e = pose_error(pose, target)
-            position, angle = float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:]))
-            if position <= options.position_tolerance and angle <= options.angle_tolerance:
-                break
-            q = space.enforce_bounds(q + J.T @ np.linalg.solve(J @ J.T + damping2 * np.eye(6), e))
-        else:
-            pose = robot.link_pose_array(q)[index]
-            e = pose_error(pose, target)
-            position, angle = float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:]))
-            if not (position <= options.position_tolerance and angle <= options.angle_tolerance):
-                not_converged += 1
-                continue
-        if is_valid is not None and not is_valid(q):
+    index, space = robot.link_names.index(link), robot.space
+    starts = [space.check(seed, "seed")[None]] if seed is not None else []
+    starts.append(space.sample_uniform(rng, options.attempts - len(starts)).reshape(-1, space.dimension))
+    q = np.vstack(starts)
+    errors = np.full((len(q), 2), np.inf)
+    searching = np.arange(len(q))
+    damping = options.damping**2 * np.eye(6)
+    for step in range(options.iterations + 1):
+        poses, J = robot.frame_jacobians(q[searching], index)
+        e = pose_errors(poses, target)
+        errors[searching] = np.stack([np.linalg.norm(e[:, :3], axis=1), np.linalg.norm(e[:, 3:], axis=1)], axis=1)
+        met = (errors[searching, 0] <= options.position_tolerance) & (errors[searching, 1] <= options.angle_tolerance)
+        searching, J, e = searching[~met], J[~met], e[~met]
+        if not len(searching) or step == options.iterations:
+            break
+        JT = np.transpose(J, (0, 2, 1))
+        move = JT @ np.linalg.solve(J @ JT + damping, e[:, :, None])
+        q[searching] = space.enforce_bounds(q[searching] + move[:, :, 0])
+    converged = np.ones(len(q), dtype=bool)
+    converged[searching] = False
+    kept: list[int] = []
+    in_collision = duplicates = 0
+    for k in np.flatnonzero(converged).tolist():
+        if is_valid is not None and not is_valid(q[k]):
             in_collision += 1
-            continue
-        if any(space.distance(q, k) < options.separation for k in kept):
+        elif any(space.distance(q[k], q[j]) < options.separation for j in kept):
             duplicates += 1
-            continue
-        kept.append(q)
-        errors.append((position, angle))
-    n = space.dimension
-    errs = np.array(errors).reshape(-1, 2)
+        else:
+            kept.append(k)
     return IKSolutions(
-        np.array(kept).reshape(-1, n), errs[:, 0], errs[:, 1], options.attempts, not_converged, in_collision, duplicates
+        q[kept], errors[kept, 0], errors[kept, 1], len(q), int((~converged).sum()), in_collision, duplicates
     )

@@ -183,24 +183,29 @@ class Kinematics:
                 J[:, s.source] += s.multiplier * np.cross(axes[k], point - points[k])
         return J
 
-    def frame_jacobian(self, q: np.ndarray, link: int, base: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """At one state ``q``: link ``link``'s world pose ``(4, 4)`` and its frame Jacobian
-        ``(6, n)``, how its origin moves (rows 0-2) and how it turns (rows 3-5, world angular
-        velocity) per unit of each group coordinate (mimic joints add their share).
+    def frame_jacobians(
+        self, qs: np.ndarray, link: int, bases: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """At each state of ``qs (m, n)`` (the root at ``bases (m, 4, 4)``, default :attr:`base`):
+        link ``link``'s world pose ``(m, 4, 4)`` and its frame Jacobian ``(m, 6, n)``, how its
+        origin moves (rows 0-2) and how it turns (rows 3-5, world angular velocity) per unit of
+        each group coordinate (mimic joints add their share).
         """
-        T, axes, points = self.joint_frames(q, base)
-        origin = T[link, :3, 3]
-        J = np.zeros((6, self.dimension))
+        qs = np.atleast_2d(np.asarray(qs, dtype=float))
+        T = self.link_poses(qs, bases)
+        origin = T[:, link, :3, 3]
+        J = np.zeros((len(qs), 6, self.dimension))
         above = self._above[link]
-        for k, s in enumerate(self._moving):
+        for s in self._moving:
             if s.source < 0 or s.child not in above:
                 continue
+            axis = T[:, s.child, :3, :3] @ s.axis
             if s.kind == "prismatic":
-                J[:3, s.source] += s.multiplier * axes[k]
+                J[:, :3, s.source] += s.multiplier * axis
             else:
-                J[:3, s.source] += s.multiplier * np.cross(axes[k], origin - points[k])
-                J[3:, s.source] += s.multiplier * axes[k]
-        return T[link], J
+                J[:, :3, s.source] += s.multiplier * np.cross(axis, origin - T[:, s.child, :3, 3])
+                J[:, 3:, s.source] += s.multiplier * axis
+        return T[:, link], J
 
     def _ancestors(self) -> list[set[int]]:
         """For each link, the child links of the joints above it (itself included)."""
