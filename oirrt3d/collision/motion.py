@@ -259,18 +259,23 @@ class RigidSpheres:
     ``certify`` of :class:`CertifiedMotion` (:class:`~oirrt3d.collision.FCLChecker`'s
     ``broad_phase="spheres"``).
 
-    The segment is cut into ``pieces`` along each of which no point of the robot moves further
-    than ``step`` (``motion_bound / pieces``, about a cover sphere's radius). At every cut, in one
-    numpy pass, the robot's sphere cover (:mod:`oirrt3d.collision.spheres`) bounds its distance
-    to each obstacle's box from below. Along a piece whose ends are at least ``d0`` and ``d1``
-    from an obstacle, every state is at least ``(d0 + d1 - step) / 2`` from it. Where that bound
-    falls to the margin, the obstacle's exact FCL distances at the piece's ends take its place;
-    where those fall to it too, the certificate says nothing (False) and the reference
-    advancement decides.
+    The robot's sphere cover (:mod:`oirrt3d.collision.spheres`) bounds its distance to each
+    obstacle's box from below, in one compiled pass over several placements. Along a piece of the
+    segment whose ends are at least ``d0`` and ``d1`` from an obstacle, and along which no point
+    of the robot moves further than ``step``, every state is at least ``(d0 + d1 - step) / 2``
+    from it. The whole segment is tried as one piece, then cut into pieces a quarter of a cover
+    sphere's radius of motion long. An obstacle that some piece leaves within the margin is
+    advanced over the span of those pieces on its own exact FCL distance (at most
+    :data:`MAX_EXACT` queries a segment); past that budget, or within twice the margin, the
+    certificate says nothing (False) and the reference advancement decides.
 
     True means every state of the segment keeps more than ``margin`` (twice the contact
     tolerance) from every obstacle, so the reference advancement, which stops only within the
-    tolerance, finds it free too: the verdicts are the reference's (tested).
+    tolerance, finds it free too: the verdicts are the reference's (tested). The ends' inside
+    tests (done before) settle the rest: without contact along the segment nothing passes from
+    outside a solid to inside it.
+
+    Threads: it moves its checker's FCL robot object, so it belongs to that checker's thread.
 
     Parameters
     ----------
