@@ -112,7 +112,8 @@ def _robot_scene(path: Path, checker_options: dict) -> Scene:
     """The scene file that gives a MoveIt problem its robot, loaded once per process while none
     of the files it was read from changes: a folder of problems shares one robot, and reading its
     URDF and meshes costs more than a problem's world. ``with_moveit`` builds each problem a new
-    scene and checker, so the shared one is only read.
+    scene and checker, so the shared one is only read. Threads: any may call it; two that race
+    each load the robot, and the last one stored stays.
     """
     key = (str(Path(path).resolve()), tuple(sorted(checker_options.items())))
     held = _ROBOT_SCENES.get(key)
