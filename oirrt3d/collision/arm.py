@@ -37,7 +37,7 @@ from oirrt3d.collision.distance import Contact
 from oirrt3d.collision.motion import CertifiedMotion, DiscreteMotion
 from oirrt3d.collision.sphere_kernels import ArmKernels
 from oirrt3d.collision.spheres import Cover, ObstacleBoxes, mesh_cover, shape_cover
-from oirrt3d.collision.world import ObstacleWorld, shape_geometry
+from oirrt3d.collision.world import ObstacleWorld, fcl_distance, shape_geometry
 from oirrt3d.meshes import Solid, component_points
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robots.arm import ArmRobot, Part, PoseBound
@@ -622,11 +622,7 @@ class ArmChecker(BodyChecker):
         return best
 
     def _pair_distance(self, o1, o2) -> float:
-        t0 = time.perf_counter()
-        d = fcl.distance(o1, o2, self._q.distance_request, self._q.distance_result)
-        self.stats.backend_time += time.perf_counter() - t0
-        self.stats.backend_distances += 1
-        return float(d)
+        return fcl_distance(o1, o2, self._q, self.stats)
 
     # ------------------------------------------------------------------ distances
     def _closest(self, q: np.ndarray, with_self: bool = True):

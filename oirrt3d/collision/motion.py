@@ -29,6 +29,7 @@ from oirrt3d.collision.distance import Clearance
 from oirrt3d.collision.sphere_kernels import rigid_bounds
 from oirrt3d.collision.spheres import ObstacleBoxes, mesh_cover
 from oirrt3d.collision.state import StateValidity
+from oirrt3d.collision.world import fcl_distance
 from oirrt3d.space import StateSpace
 
 PROBES = (0.5, 0.25, 0.75)
@@ -340,10 +341,7 @@ class RigidSpheres:
                 if asked == MAX_EXACT:
                     return False
                 state.place(interpolate(a, b, s))
-                t0 = time.perf_counter()
-                exact = fcl.distance(queries.robot, self._objects[k], queries.distance_request, queries.distance_result)
-                stats.backend_time += time.perf_counter() - t0
-                stats.backend_distances += 1
+                exact = fcl_distance(queries.robot, self._objects[k], queries, stats)
                 asked += 1
                 if exact <= 2.0 * margin:
                     return False

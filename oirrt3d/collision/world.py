@@ -90,6 +90,15 @@ class QueryBuffers(Protocol):
     distance_result: fcl.DistanceResult
 
 
+def fcl_distance(o1: fcl.CollisionObject, o2: fcl.CollisionObject, queries: QueryBuffers, stats: CheckStats) -> float:
+    """FCL's distance between two placed objects (<= 0 in contact), counted and timed in ``stats``."""
+    t0 = time.perf_counter()
+    d = fcl.distance(o1, o2, queries.distance_request, queries.distance_result)
+    stats.backend_time += time.perf_counter() - t0
+    stats.backend_distances += 1
+    return float(d)
+
+
 class QueryObjects:
     """The FCL objects one checker's queries write: never shared between threads."""
 
