@@ -7,6 +7,7 @@ when it found no path. Anything else is a bug: exit status 3 with its traceback.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import math
@@ -18,6 +19,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from oirrt3d.files import check_writable, destination, max_file_bytes, write_atomic
+from oirrt3d.goals import PoseGoal
 from oirrt3d.loader import load_scene, scene_header, shipped_scenes
 from oirrt3d.optimisers import OPTIMISERS
 from oirrt3d.planners import (
@@ -215,6 +217,11 @@ def _summary(say, scene, planner, result, seconds: float) -> None:
         say(f"cost        {result.cost:.6g} (straight-line bound {planner.sampler.c_min:.6g})")
         say(f"first path  {result.first_solution_time:.3f} s, then {len(result.trace) - 1} improvements")
         say(f"path        {len(result.path)} waypoints")
+        if len(planner.problem.goals) > 1:
+            say(f"goal        {result.goal_index + 1} of a goal set of {len(planner.problem.goals)}")
+        if result.pose_error is not None:
+            metres, radians = result.pose_error
+            say(f"pose error  {1000 * metres:.3g} mm, {radians:.3g} rad")
     else:
         say("cost        none: no path found")
     say(f"search      {s['iterations']} iterations, {s['trees']} trees, {s['nodes']} nodes in the last tree")
@@ -226,11 +233,66 @@ def _summary(say, scene, planner, result, seconds: float) -> None:
     )
 
 
-def _cmd_plan(args: argparse.Namespace) -> int:
-    out, png = _writable(args.out, "--out"), _writable(args.png, "--png")
-    to_stdout = args.out == "-"  # the JSON goes to standard output, the summary to stderr
-    say = (lambda *a: print(*a, file=sys.stderr)) if to_stdout else print
-    trajectory_out = _trajectory_args(args)
+def _with_goal_pose(args: argparse.Namespace, scene, seed: int):
+    """The scene with ``--goal-pose``'s goal set (its inverse kinematics found with ``seed``)."""
+    if args.goal_pose is None:
+        if args.goal_link is not None:
+            raise UsageError("--goal-link: given without --goal-pose")
+        return scene
+    goal = _input(PoseGoal, args.goal_link, args.goal_pose[:3], args.goal_pose[3:])
+    try:
+        return scene.with_pose_goal(goal, seed)
+    except ValueError as exc:
+        raise UsageError(f"--goal-pose: {str(exc).removeprefix('goal: ')}") from None
+
+
+def _with_pose_error(scene, result):
+    """The result with its pose error, when the scene has a pose goal and a path was found."""
+    if scene.pose_goal is None or result.path is None:
+        return result
+    return dataclasses.replace(result, pose_error=scene.pose_error(result.path[-1]))
+
+
+def _cartesian(args: argparse.Namespace, scene, out, to_stdout: bool, say, trajectory_out) -> int:
+    """``plan --cartesian``: the link along the straight line to ``--goal-pose``."""
+    from oirrt3d.cartesian import plan_cartesian
+
+    if args.goal_pose is None:
+        raise UsageError("--cartesian: needs --goal-pose (the pose to move the link to in a straight line)")
+    goal = _input(PoseGoal, args.goal_link, args.goal_pose[:3], args.goal_pose[3:])
+    result = _input(plan_cartesian, scene, goal, link=args.goal_link, step=args.cartesian_step)
+    steps = len(result.path) - 1
+    say(f"cartesian   {result.link} on {scene.name}: {100 * result.fraction:.1f} % of the line, {steps} steps")
+    if result.stopped:
+        say(f"stopped     {result.stopped}")
+    if out is not None or to_stdout:
+        data = {"format": "oirrt3d-cartesian", "version": 1, "oirrt3d": __version__, "scene": scene.name,
+                "scene_file": scene.provenance(), "link": result.link, "fraction": result.fraction,
+                "stopped": result.stopped or None, "path": result.path.tolist()}  # fmt: skip
+        if out is None:
+            print(json.dumps(data, indent=1))
+        else:
+            write_atomic(out, json.dumps(data, indent=1) + "\n")
+            say(f"wrote       {out}")
+    if trajectory_out is not None and len(result.path) > 1:
+        limits = _input(scene.limits, _numbers(args.max_velocity, "--max-velocity"),
+                        _numbers(args.max_acceleration, "--max-acceleration"))  # fmt: skip
+        blend = 0.0 if args.blend is None else args.blend
+        traj = _input(result.trajectory, scene, limits, blend=blend, resolution=args.resolution)
+        from oirrt3d.trajectory_files import write_trajectory
+
+        _input(write_trajectory, trajectory_out, traj, scene.layout(traj.positions))
+        say(f"trajectory  {traj.duration:.4g} s, {len(traj.times)} samples")
+        say(f"wrote       {trajectory_out}")
+    if not result.complete:
+        print(f"oirrt3d plan: the straight line on {scene.name} is followed for {100 * result.fraction:.1f} % only",
+              file=sys.stderr)  # fmt: skip
+        return 1
+    return 0
+
+
+def _plan_options(args: argparse.Namespace) -> tuple[dict, dict]:
+    """``plan``'s limits checked, and its planner and optimiser options."""
     if args.time is not None and not (args.time > 0 and math.isfinite(args.time)):
         raise UsageError(f"--time: expected a positive number of seconds, got {args.time}")
     if args.max_iterations is not None and args.max_iterations < 1:
@@ -239,7 +301,19 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     optimiser_options = dict(_parse_option(o, "--optimiser-option") for o in args.optimiser_option)
     if optimiser_options and args.optimiser is None:
         raise UsageError("--optimiser-option: given without --optimiser")
-    scene = _load(args)
+    return options, optimiser_options
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    out, png = _writable(args.out, "--out"), _writable(args.png, "--png")
+    to_stdout = args.out == "-"  # the JSON goes to standard output, the summary to stderr
+    say = (lambda *a: print(*a, file=sys.stderr)) if to_stdout else print
+    trajectory_out = _trajectory_args(args)
+    options, optimiser_options = _plan_options(args)
+    seed = args.seed if args.seed is not None else new_seed()
+    if args.cartesian:
+        return _cartesian(args, _load(args), out, to_stdout, say, trajectory_out)
+    scene = _with_goal_pose(args, _load(args), seed)
     limits = None
     if trajectory_out is not None and not scene.space.straight_in_chart:
         raise UsageError(f"--trajectory: {scene.name} moves along curves, which timing does not follow yet")
@@ -248,7 +322,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         limits = _input(scene.limits, velocity, _numbers(args.max_acceleration, "--max-acceleration"))
     time_limit = args.time if args.time is not None or args.max_iterations is not None else 5.0
     planner = _input(make_planner, scene, args.planner, args.optimiser, optimiser_options, **options)
-    seed = args.seed if args.seed is not None else new_seed()
 
     live = sys.stderr.isatty()
     last = [0.0]
@@ -272,6 +345,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     result = planner.solve(time_limit=time_limit, max_iterations=args.max_iterations, seed=seed, progress=progress)
     if live:
         print(file=sys.stderr)
+    result = _with_pose_error(scene, result)
     _summary(say, scene, planner, result, time.perf_counter() - t0)
     if out is not None or to_stdout:
         optimiser = None if planner.optimiser is None else planner.optimiser.name
@@ -484,6 +558,22 @@ def build_parser() -> argparse.ArgumentParser:
         "studies with OMPL (`oirrt3d planners` lists both); ib-rrt alone is the paper's IB-RRT",
     )
     _moveit_args(p)
+    p.add_argument(
+        "--goal-pose",
+        nargs=7,
+        type=float,
+        metavar=("X", "Y", "Z", "QX", "QY", "QZ", "QW"),
+        help="plan to a pose of --goal-link instead of the scene's goal: its inverse kinematics solutions, "
+        "collision-free, are the goal set (a rigid body: its own pose)",
+    )
+    p.add_argument("--goal-link", metavar="LINK", help="the link --goal-pose places (default: the tool link)")
+    p.add_argument(
+        "--cartesian",
+        action="store_true",
+        help="move --goal-link in a straight line to --goal-pose (inverse kinematics at each step, every segment "
+        "certified) instead of planning; exit 1 when only part of the line is followed",
+    )
+    p.add_argument("--cartesian-step", type=float, default=0.01, help="--cartesian's step in metres (default 0.01)")
     p.add_argument("--time", type=float, default=None, help="time limit in seconds (default 5)")
     p.add_argument("--max-iterations", type=int, default=None, help="iteration limit")
     p.add_argument("--seed", type=int, default=None, help="random seed (default: one drawn and printed)")

@@ -23,21 +23,26 @@ class Problem:
     """Everything a planner needs: the space, start, goal (with tolerance) and a checker.
 
     Build one from your own functions with :meth:`from_functions`; a loaded
-    :class:`~oirrt3d.scene.Scene` has one as ``scene.problem``.
+    :class:`~oirrt3d.scene.Scene` has one as ``scene.problem``. A goal set (several goal
+    configurations, any of which will do: the inverse kinematics solutions of a pose goal) is
+    ``goals``; a path then ends at (within ``goal_tolerance`` of) one of them.
 
     Attributes
     ----------
     space : StateSpace
     start, goal : (n,) float
-        Inside the bounds (read-only arrays).
+        Inside the bounds (read-only arrays). ``goal`` is the goal set's first member.
     checker : Checker
     goal_tolerance : float
-        Any configuration within this distance of ``goal`` is a goal (0: the goal itself).
+        Any configuration within this distance of a goal is a goal (0: the goals themselves).
     name : str
     default_planner : Recommended or None
         What runs when no planner is named, as the problem's maker recommends it (a scene's robot
         kind, :meth:`~oirrt3d.kinds.base.RobotKind.default_planner`); None: the planners' default
         for the space (:func:`~oirrt3d.planners.default_for`).
+    goals : (g, n) float, optional
+        The goal set, distinct states inside the bounds; ``goal`` must be its first row. Default:
+        ``goal`` alone (``(1, n)``).
     """
 
     space: StateSpace
@@ -47,6 +52,7 @@ class Problem:
     goal_tolerance: float = 0.0
     name: str = field(default="problem")
     default_planner: Any = None
+    goals: Any = None
 
     def __post_init__(self) -> None:
         for key in ("start", "goal"):
@@ -61,6 +67,7 @@ class Problem:
                 )
             q.setflags(write=False)
             object.__setattr__(self, key, q)
+        object.__setattr__(self, "goals", self._goal_set())
         tol = self.goal_tolerance
         if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not math.isfinite(tol) or tol < 0:
             raise ValueError(f"goal_tolerance: expected a number >= 0, got {tol!r}")
@@ -69,6 +76,22 @@ class Problem:
                 "checker: expected an oirrt3d.validity.Checker (is_valid, check_motion, check_motions, "
                 "last_valid, clearance, clearance_gradient, clone, stats, specs); subclass CheckerBase"
             )
+
+    def _goal_set(self) -> np.ndarray:
+        if self.goals is None:
+            return self.goal[None]
+        goals = np.array(self.goals, dtype=float)
+        if goals.ndim != 2 or goals.shape[1] != self.space.dimension or not len(goals):
+            raise ValueError(
+                f"goals: expected a (g, {self.space.dimension}) array with g >= 1, got shape {goals.shape}"
+            )
+        for i, q in enumerate(goals):
+            if not np.all(np.isfinite(q)) or not self.space.contains(q):
+                raise ValueError(f"goals[{i}]: {q.tolist()} is not a state of {self.space.describe()}")
+        if not np.array_equal(goals[0], self.goal):
+            raise ValueError("goals: the first row must be goal")
+        goals.setflags(write=False)
+        return goals
 
     @property
     def dimension(self) -> int:
@@ -80,8 +103,18 @@ class Problem:
         return dataclasses.replace(self, checker=checker)
 
     def with_ends(self, start: Any, goal: Any) -> Problem:
-        """The same problem between other ends (the viewer's dragged start and goal)."""
-        return dataclasses.replace(self, start=start, goal=goal)
+        """The same problem between other ends (the viewer's dragged start and goal; one goal)."""
+        return dataclasses.replace(self, start=start, goal=goal, goals=None)
+
+    def with_goals(self, goals: Any) -> Problem:
+        """The same problem with the goal set ``goals (g, n)`` (its first row becomes ``goal``)."""
+        goals = np.asarray(goals, dtype=float)
+        first = goals[0] if goals.ndim == 2 and len(goals) else self.goal
+        return dataclasses.replace(self, goal=first, goals=goals)
+
+    def goal_distances(self, q: np.ndarray) -> np.ndarray:
+        """``(g,)``: the distance from ``q (n,)`` to each goal (in the direction of motion)."""
+        return self.space.distances(q, self.goals)
 
     @classmethod
     def from_functions(
@@ -120,7 +153,7 @@ def as_problem(obj: Any) -> Problem:
 def verify_path(problem: Problem, path: Any, resolution: float | None = None) -> bool:
     """Independent re-check of a path.
 
-    It must start at the start and end in the goal region, and every state along every segment
+    It must start at the start and end in the goal region (of one of the goals), and every state along every segment
     (the space's interpolation), spaced at most ``resolution`` apart (default 1/2000 of the
     extent), must pass the state check. It never calls ``check_motion``.
 
@@ -136,7 +169,7 @@ def verify_path(problem: Problem, path: Any, resolution: float | None = None) ->
         return False
     if space.distance(arr[0], problem.start) > 1e-9:
         return False
-    if space.distance(arr[-1], problem.goal) > problem.goal_tolerance + 1e-9:
+    if problem.goal_distances(arr[-1]).min() > problem.goal_tolerance + 1e-9:
         return False
     step = resolution or space.extent / 2000.0
     checker = problem.checker

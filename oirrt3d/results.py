@@ -43,6 +43,12 @@ class PlanResult:
         ``informed_acceptance`` (the fraction of informed sampling's superset draws kept by the
         true heuristic; 1.0 where the informed set is sampled directly).
     seed : int or None
+    goal_index : int or None
+        Which of the problem's goals (a row of ``problem.goals``) the path ends at (within the
+        goal tolerance; the nearest); None when unsolved.
+    pose_error : (float, float) or None
+        With a pose goal (``plan(..., goal=PoseGoal(...))``): metres and radians between the
+        goal link at the path's end and the pose.
     """
 
     planner: str
@@ -53,6 +59,8 @@ class PlanResult:
     raw_trace: Trace
     stats: dict[str, float]
     seed: int | None
+    goal_index: int | None = None
+    pose_error: tuple[float, float] | None = None
 
     @property
     def first_solution_time(self) -> float:
@@ -150,4 +158,6 @@ def result_json(
         "trace": [list(p) for p in result.trace],
         "raw_trace": [list(p) for p in result.raw_trace],
         "stats": result.stats,
+        "goal_index": result.goal_index,
+        "pose_error": None if result.pose_error is None else list(result.pose_error),
     }

@@ -255,3 +255,13 @@ def cross_matrix(axis: np.ndarray) -> np.ndarray:
     """
     x, y, z = np.asarray(axis, dtype=float)
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def rigid_transform(value, name: str) -> np.ndarray:
+    """``value`` as a ``(4, 4)`` rigid transform (an orthonormal rotation and a translation);
+    ValueError naming ``name`` otherwise.
+    """
+    T = np.asarray(value, dtype=float)
+    if np.shape(T) != (4, 4) or not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6):
+        raise ValueError(f"{name}: expected a (4, 4) rigid transform (an orthonormal rotation)")
+    return T

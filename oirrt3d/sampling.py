@@ -176,6 +176,63 @@ class InformedSampler:
                 q[:, sl] = comp.sample_uniform(rng, len(q))
         return q
 
+    def covering_draw(self, rng: np.random.Generator, c: float, count: int) -> tuple[np.ndarray, float]:
+        """``count`` uniform draws of a set that covers the informed set for the cost ``c`` (a
+        tolerance included), those outside the bounds left out: ``(k, n)`` states and the set's
+        exact measure. The set is the PHS (the box when that is smaller) in a real vector space;
+        with rotations, the product of each part's (see the module docstring); with a position
+        bound, that part's PHS times the rest. :class:`GoalSetSampler` weighs its goals by these
+        measures, which must be exact for its samples to be uniform.
+        """
+        if isinstance(self.space, ConfigurationSpace):
+            return self._phs_or_box(rng, c, count)
+        if self._position is not None:
+            where, position, rest = self._position
+            part, measure = position._phs_or_box(rng, c, count)
+            q = self.space.sample_uniform(rng, len(part))
+            q[:, where] = part
+            return q, measure * rest
+        if self._parts is None:
+            return self.space.sample_uniform(rng, count), self._box_measure
+        q, measure = self.space.sample_uniform(rng, count), 1.0
+        keep = np.ones(count, dtype=bool)
+        for i, (comp, w, sl, phs) in enumerate(self._parts):
+            if phs is not None:
+                part, inside, m = phs._phs_or_box_masked(rng, self._left(c, i), count)
+                q[:, sl] = part
+                keep &= inside
+            elif comp.has_balls:
+                radius = self._ball_radius(c, i)
+                q[:, sl] = comp.sample_ball(rng, self.start[sl], radius, count)
+                m = w**comp.tangent_dimension * comp.ball_measure(radius)
+            else:
+                m = w**comp.tangent_dimension * comp.measure
+            measure *= m
+        return q[keep], measure
+
+    def _phs_or_box(self, rng: np.random.Generator, c: float, count: int) -> tuple[np.ndarray, float]:
+        q, inside, measure = self._phs_or_box_masked(rng, c, count)
+        return q[inside], measure
+
+    def _phs_or_box_masked(
+        self, rng: np.random.Generator, c: float, count: int
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """``count`` uniform draws of the PHS for the cost ``c`` (tolerance included), or of the
+        box when it is smaller: states ``(count, n)``, which are inside the bounds, the measure.
+        """
+        if c <= self.c_min:
+            return np.empty((count, self.n)), np.zeros(count, dtype=bool), 0.0
+        conj = math.sqrt(c * c - self.c_min * self.c_min) / 2.0
+        phs = unit_ball_volume(self.n) * (c / 2.0) * conj ** (self.n - 1)
+        if phs >= self._box_measure:
+            return self.space.sample_uniform(rng, count), np.ones(count, dtype=bool), self._box_measure
+        self._set_cost(c)
+        g = rng.standard_normal((count, self.n))
+        scale = rng.random(count) ** (1.0 / self.n) / np.linalg.norm(g, axis=1)
+        y = (g * (scale[:, None] * self._radii)) @ self._C.T + self._centre
+        inside = np.all((y >= self._y_lower) & (y <= self._y_upper), axis=1)
+        return y / self.w, inside, phs
+
     def _within(self, q: np.ndarray, c: float) -> np.ndarray:
         """``(m,) bool``: which rows of ``q`` the heuristic keeps for the cost ``c``. Where the
         space bounds its distance from below cheaply (:meth:`~oirrt3d.space.StateSpace.distance_bounds`),
@@ -286,3 +343,144 @@ class InformedSampler:
             if missing == 0:
                 break
         return np.concatenate(found) if found else np.empty((0, self.n))
+
+
+class GoalSetSampler:
+    """Uniform samples of the informed set of a start and several goals: the union over the goals
+    of each one's informed set, ``{q : d(start, q) + min_g d(q, g) <= c}``.
+
+    Each draw picks a goal with probability proportional to the measure of the set its own
+    sampler covers its informed set with (:meth:`InformedSampler.covering_draw`: its PHS, or
+    the box), draws from that set, keeps the state if it is in that goal's informed set, and
+    then keeps it with probability one over the number of goals whose informed sets hold it. A
+    state in the union is then drawn with the same density wherever it is, however the goals'
+    sets overlap (the scheme of OMPL's ``PathLengthDirectInfSampler`` for several goals). When
+    the covering sets together measure more than the space, the space is drawn from instead and
+    the heuristic rejects.
+
+    The same interface as :class:`InformedSampler` (the planners hold either one); not
+    thread-safe, one planner's.
+
+    Parameters
+    ----------
+    space : StateSpace
+    start : (n,) float
+    goals : (g, n) float
+    goal_tolerance : float
+    max_attempts : int
+    """
+
+    def __init__(
+        self,
+        space: StateSpace,
+        start: np.ndarray,
+        goals: np.ndarray,
+        goal_tolerance: float = 0.0,
+        max_attempts: int = 100,
+    ) -> None:
+        self.space, self.n = space, space.dimension
+        self.start = np.asarray(start, float)
+        self.goals = np.asarray(goals, float).reshape(-1, self.n)
+        self.goal = self.goals[0]
+        self.tolerance = float(goal_tolerance)
+        self.max_attempts = int(max_attempts)
+        self.each = [InformedSampler(space, self.start, g, goal_tolerance, max_attempts) for g in self.goals]
+        if isinstance(space, ConfigurationSpace):
+            self.w = space.weights
+        self.c_min = min(s.c_min for s in self.each)
+        self._box_measure = space.measure
+        self._drawn, self._kept = 0, 0
+
+    @property
+    def draws(self) -> tuple[int, int]:
+        """``(drawn, kept)``: draws so far and how many the sets kept."""
+        return self._drawn, self._kept
+
+    @property
+    def acceptance_rate(self) -> float:
+        """Fraction of the draws kept, over this sampler's life (1.0 before any)."""
+        return self._kept / self._drawn if self._drawn else 1.0
+
+    def heuristic(self, q: np.ndarray) -> np.ndarray:
+        """``(m,)``: ``d(start, q) + min_g d(q, g)`` for each row of ``q (m, n)``."""
+        q = np.asarray(q, dtype=float).reshape(-1, self.n)
+        to_goals = np.stack([self.space.distances(q, g) for g in self.goals], axis=1)
+        return self.space.distances(self.start, q) + to_goals.min(axis=1)
+
+    def _holding(self, q: np.ndarray, c: float) -> np.ndarray:
+        """``(m,) int``: how many goals' informed sets for the cost ``c`` hold each row."""
+        from_start = self.space.distances(self.start, q)
+        return sum((from_start + self.space.distances(q, g) <= c).astype(int) for g in self.goals)
+
+    def phs_measure(self, cost: float) -> float:
+        """An upper bound on the informed set's measure: the sum over the goals' own."""
+        return float(sum(s.phs_measure(cost) for s in self.each))
+
+    def informed_measure(self, cost: float) -> float:
+        """``min(sum of the goals' informed measures, the space's)``, an upper bound."""
+        return min(float(sum(s.informed_measure(cost) for s in self.each)), self._box_measure)
+
+    def boundary(self, cost: float, directions: np.ndarray) -> np.ndarray:
+        """No single ellipsoid bounds a union: always empty ``(0, n)``."""
+        return np.empty((0, self.n))
+
+    def sample(self, rng: np.random.Generator, cost: float = math.inf) -> np.ndarray | None:
+        """One uniform sample of the informed set (None when ``max_attempts`` found none)."""
+        q = self.sample_many(rng, cost, 1)
+        return q[0] if len(q) else None
+
+    def sample_many(self, rng: np.random.Generator, cost: float, count: int) -> np.ndarray:
+        """Up to ``count`` independent uniform samples of the informed set, ``(k, n)``."""
+        c = cost + self.tolerance
+        if not math.isfinite(c):
+            return self.space.sample_uniform(rng, count)
+        if c <= self.c_min:
+            return np.empty((0, self.n))
+        found: list[np.ndarray] = []
+        missing = count
+        for _ in range(self.max_attempts):
+            q = self._draw(rng, c, missing)
+            found.append(q)
+            missing -= len(q)
+            if missing == 0:
+                break
+        return np.concatenate(found) if found else np.empty((0, self.n))
+
+    def _draw(self, rng: np.random.Generator, c: float, count: int) -> np.ndarray:
+        # one covering draw per goal tells its measure (the first draws are kept as draws too)
+        draws = [s.covering_draw(rng, c, count) for s in self.each]
+        measures = np.array([m for _, m in draws])
+        total = float(measures.sum())
+        self._drawn += count
+        if total >= self._box_measure or total <= 0.0:
+            q = self.space.sample_uniform(rng, count)
+            q = q[self.heuristic(q) <= c]
+            self._kept += len(q)
+            return q
+        picks = rng.choice(len(self.each), size=count, p=measures / total)
+        kept = []
+        for i, (q, _) in enumerate(draws):
+            q = q[: int(np.count_nonzero(picks == i))]
+            if not len(q):
+                continue
+            mine = self.space.distances(self.start, q) + self.space.distances(q, self.goals[i]) <= c
+            q = q[mine]
+            q = q[rng.random(len(q)) * self._holding(q, c) < 1.0]
+            kept.append(q)
+        q = np.concatenate(kept) if kept else np.empty((0, self.n))
+        # the goals' draws come in goal order: shuffle so that a batch's order carries no goal
+        q = q[rng.permutation(len(q))]
+        self._kept += len(q)
+        return q
+
+
+def informed_sampler(
+    space: StateSpace, start: np.ndarray, goals: np.ndarray, goal_tolerance: float = 0.0
+) -> InformedSampler | GoalSetSampler:
+    """The informed sampler of a start and a goal set ``goals (g, n)``: an
+    :class:`InformedSampler` for one goal, a :class:`GoalSetSampler` for several.
+    """
+    goals = np.asarray(goals, dtype=float).reshape(-1, space.dimension)
+    if len(goals) == 1:
+        return InformedSampler(space, start, goals[0], goal_tolerance)
+    return GoalSetSampler(space, start, goals, goal_tolerance)

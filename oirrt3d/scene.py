@@ -6,6 +6,7 @@ OMPL.app problems); it is usable wherever a :class:`~oirrt3d.problem.Problem` is
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -14,6 +15,7 @@ import numpy as np
 
 from oirrt3d.collision import Contact
 from oirrt3d.files import hash_files
+from oirrt3d.goals import PoseGoal
 from oirrt3d.kinds import RobotKind, WorldChecker, kind_of
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.problem import Problem
@@ -49,6 +51,11 @@ class Scene:
     sources : tuple of Path
         Every file the scene was read from (the scene file, meshes, URDF, SRDF), as
         :func:`~oirrt3d.loader.load_scene` found them.
+    goals : (g, n) float or None
+        A goal set (``goal`` its first row), as :meth:`with_pose_goal` finds one; None: ``goal``
+        alone.
+    pose_goal : PoseGoal or None
+        The pose the goal set reaches, when it came from one.
     problem : Problem
         The scene as a planning problem (built once, with ``checker`` and the kind's default
         planner).
@@ -69,6 +76,8 @@ class Scene:
     velocity_limits: np.ndarray | None = None
     acceleration_limits: np.ndarray | None = None
     sources: tuple[Path, ...] = ()
+    goals: np.ndarray | None = None
+    pose_goal: PoseGoal | None = None
     problem: Problem = field(init=False)
     kind: RobotKind = field(init=False)
 
@@ -76,7 +85,7 @@ class Scene:
         kind = kind_of(self.robot, self.space)
         object.__setattr__(self, "kind", kind)
         problem = Problem(self.space, self.start, self.goal, self.checker, self.goal_tolerance, self.name,
-                          kind.default_planner())  # fmt: skip
+                          kind.default_planner(), self.goals)  # fmt: skip
         object.__setattr__(self, "problem", problem)
 
     @property
@@ -109,6 +118,31 @@ class Scene:
     def nearest(self, q: Any) -> Contact | None:
         """Closest points between robot and obstacles at a collision-free ``q`` (world frame)."""
         return self.checker.nearest(self.space.check(q, "q"))
+
+    def with_pose_goal(self, goal: PoseGoal, seed: int = 0) -> Scene:
+        """The scene with the goal set that reaches ``goal``: its robot kind's goal states
+        (:meth:`~oirrt3d.kinds.base.RobotKind.goal_states`; an arm's collision-free inverse
+        kinematics solutions, found from the start first and then from starts drawn with
+        ``seed``), nearest the start first.
+
+        Raises
+        ------
+        ValueError
+            One line: no state reaches the pose (out of reach, or only in collision), or the
+            robot takes no pose goals.
+        """
+        found = self.kind.goal_states(goal, self.checker.is_valid, np.random.default_rng(seed), self.start)
+        if not len(found):
+            raise ValueError(f"goal: {goal.describe(found.link)}: {found.why_none}")
+        return dataclasses.replace(self, goal=found.states[0], goals=found.states, pose_goal=goal)
+
+    def pose_error(self, q: Any) -> tuple[float, float]:
+        """``(metres, radians)`` between the pose goal's link at ``q`` and its pose (ValueError
+        without a pose goal).
+        """
+        if self.pose_goal is None:
+            raise ValueError("pose_error: the scene has no pose goal")
+        return self.kind.pose_error(self.pose_goal, self.space.check(q, "q"))
 
     @property
     def content_hash(self) -> str:
@@ -220,7 +254,7 @@ def build_scene(
     robot: Any,
     space: StateSpace,
     start: np.ndarray,
-    goal: np.ndarray,
+    goal: np.ndarray | PoseGoal,
     goal_tolerance: float,
     obstacles: list[Obstacle],
     velocity_limits: np.ndarray | None = None,
@@ -228,11 +262,22 @@ def build_scene(
     **checker_options: Any,
 ) -> Scene:
     """A scene with its robot kind's checker (``checker_options``: ``motion``, ``resolution``,
-    ``contact_tolerance``; see :class:`~oirrt3d.collision.FCLChecker`).
+    ``contact_tolerance``; see :class:`~oirrt3d.collision.FCLChecker`). A ``goal`` given as a
+    :class:`~oirrt3d.goals.PoseGoal` becomes the goal set of :meth:`Scene.with_pose_goal`
+    (seed 0: a file loads the same goal set every time).
     """
     checker = kind_of(robot, space).checker(obstacles, **checker_options)
-    return Scene(name, description, path, robot, space, start, goal, goal_tolerance, obstacles, checker,
-                 velocity_limits, acceleration_limits)  # fmt: skip
+    pose = goal if isinstance(goal, PoseGoal) else None
+    first = start if isinstance(goal, PoseGoal) else goal  # the pose's goal set replaces it below
+    scene = Scene(name, description, path, robot, space, start, first, goal_tolerance, obstacles, checker,
+                  velocity_limits, acceleration_limits)  # fmt: skip
+    if pose is None:
+        return scene
+    try:
+        return scene.with_pose_goal(pose, seed=0)
+    except ValueError as exc:
+        where = f"{path}: problem.goal" if path is not None else "goal"
+        raise SceneError(f"{where}: {str(exc).removeprefix('goal: ')}") from None
 
 
 __all__ = ["Scene", "SceneError", "build_scene", "fmt", "load_mesh"]

@@ -44,6 +44,11 @@ RUNS = [
         ["--iterations", "300", "--out", "ur5"],
         ["solved True", "stopping at every waypoint:", "every sample valid: True", "wrote ur5.csv", "wrote ur5.mcap"],
     ),
+    (
+        "07_pose_goal.py",
+        ["--iterations", "300"],
+        ["inverse kinematics solutions, each collision-free", "solved True", "re-checked True", "refused    goal:"],
+    ),
 ]
 
 

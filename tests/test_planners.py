@@ -11,6 +11,7 @@ from oirrt3d.optimisers import OPTIMISERS
 from oirrt3d.planners import PLANNERS, InformedRRTOptions, make_planner, plan, planner_names
 from oirrt3d.problem import verify_path
 from oirrt3d.results import cost_at
+from oirrt3d.sampling import InformedSampler
 
 # scene -> (seed, iteration cap): the cap is several times what the seed needs for a first path
 SCENES = {
@@ -668,7 +669,7 @@ def test_with_a_goal_region_the_early_stop_waits_for_the_regions_own_bound():
     planner._run = base._Run(start=0.0, deadline=math.inf, max_iterations=math.inf)
     planner._stop, planner._stop_when_solved, planner._progress = threading.Event(), False, None
     planner.problem = problem
-    planner.sampler = base.InformedSampler(problem.space, problem.start, problem.goal, 0.5)
+    planner.sampler = InformedSampler(problem.space, problem.start, problem.goal, 0.5)
     planner._incumbent = base._Incumbent()
     planner._incumbent.cost = c_min  # as short as the straight line to the goal itself: not optimal yet
     assert not planner._done()

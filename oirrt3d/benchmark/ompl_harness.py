@@ -226,6 +226,17 @@ def _space_information(ob: Any, space: Any, checker: Any) -> tuple[Any, Any, Any
     return si, q_of, state_of
 
 
+def _straight_goal(problem: Any) -> np.ndarray | None:
+    """The nearest goal the start reaches in a straight segment, if any: the run's path then
+    needs no planner.
+    """
+    order = np.argsort(problem.goal_distances(problem.start), kind="stable")
+    for i in order.tolist():
+        if problem.checker.check_motion(problem.start, problem.goals[i]):
+            return problem.goals[i]
+    return None
+
+
 def run_ompl(job: Job) -> RunRecord:
     """Run one job with an OMPL planner in this process (see the module docstring)."""
     from ompl import base as ob
@@ -242,7 +253,17 @@ def run_ompl(job: Job) -> RunRecord:
     si, q_of, state_of = _space_information(ob, space, checker)
 
     setup = og.SimpleSetup(si)
-    setup.setStartAndGoalStates(state_of(problem.start), state_of(problem.goal), max(problem.goal_tolerance, 1e-9))
+    threshold = max(problem.goal_tolerance, 1e-9)
+    if len(problem.goals) == 1:
+        setup.setStartAndGoalStates(state_of(problem.start), state_of(problem.goal), threshold)
+    else:  # the same goal set as ours (OMPL samples it for the goal tree and goal bias)
+        goal = ob.GoalStates(si)
+        for q in problem.goals:
+            goal.addState(state_of(q))
+        goal.setThreshold(threshold)
+        _KEEP_ALIVE.append(goal)
+        setup.setStartState(state_of(problem.start))
+        setup.setGoal(goal)
     objective = ob.PathLengthOptimizationObjective(si)
     setup.setOptimizationObjective(objective)
     cls = job.entry.planner[5:]
@@ -274,8 +295,9 @@ def run_ompl(job: Job) -> RunRecord:
 
     path = None
     simplification = 0.0
-    if checker.check_motion(problem.start, problem.goal):
-        path = np.array([problem.start, problem.goal])
+    straight = _straight_goal(problem)
+    if straight is not None:
+        path = np.array([problem.start, straight])
     else:
         poller = threading.Thread(target=poll, daemon=True)
         poller.start()

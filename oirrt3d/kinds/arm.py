@@ -4,15 +4,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from oirrt3d.collision.arm import ArmChecker
+from oirrt3d.goals import GoalStates, PoseGoal
 from oirrt3d.kinds.base import Box, Handle, KindBase, Loaded, WorldChecker
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robots.arm import BASES, ArmRobot, build_arm
+from oirrt3d.robots.ik import IKOptions, solve_ik
 from oirrt3d.robots.model import (
     COLLISION_MODES,
     RobotFileError,
@@ -58,7 +61,9 @@ class ArmKind(KindBase):
         velocity defaults to the URDF's).
         """
         arm = _read_arm(path, top)
-        start, goal = (_arm_state(top, arm, key) for key in ("start", "goal"))
+        start = _arm_state(top, arm, "start")
+        value = top.sub("problem", PROBLEM_KEYS).required("goal")
+        goal = _pose_goal(top, arm) if isinstance(value, dict) and "position" in value else _arm_state(top, arm, "goal")
         velocity, acceleration = read_limits(top, arm.space, arm.velocity_limits, rigid=False)
         return Loaded(arm, arm.space, start, goal, velocity, acceleration)
 
@@ -137,6 +142,48 @@ class ArmKind(KindBase):
     def with_pose(self, q: np.ndarray, position: np.ndarray, R: np.ndarray) -> np.ndarray:
         """``q`` itself: an arm's ends move by their sliders, not by a pose."""
         return np.array(q, dtype=float)
+
+    def _goal_link(self, goal: PoseGoal) -> int:
+        return self.robot.link_names.index(self.link_name(goal.link))
+
+    def link_name(self, link: str | None) -> str:
+        """``link``, or the tool link for None; ValueError for a link the robot has not."""
+        names = self.robot.link_names
+        if link is None:
+            return names[self.robot.tool_link]
+        if link not in names:
+            raise ValueError(f"link: {link!r} is not a link of the robot (links: {', '.join(names)})")
+        return link
+
+    def link_pose(self, q: np.ndarray, link: str) -> np.ndarray:
+        """Forward kinematics of one link."""
+        return self.robot.link_pose_array(q)[self.robot.link_names.index(link)]
+
+    def solve_near(self, goal: PoseGoal, q: np.ndarray) -> np.ndarray | None:
+        """One damped least squares descent from ``q`` (no random start is drawn)."""
+        options = IKOptions(position_tolerance=goal.position_tolerance, angle_tolerance=goal.angle_tolerance,
+                            attempts=1)  # fmt: skip
+        # the one attempt starts at q: the generator is never drawn from
+        found = solve_ik(self.robot, self.link_name(goal.link), goal.matrix, np.random.default_rng(0), options, seed=q)
+        return found.states[0] if len(found) else None
+
+    def goal_states(
+        self, goal: PoseGoal, is_valid: Callable[[np.ndarray], bool], rng: np.random.Generator, near: np.ndarray
+    ) -> GoalStates:
+        """The inverse kinematics solutions (:func:`~oirrt3d.robots.ik.solve_ik`, the first
+        attempt from ``near``), distinct and collision-free, nearest ``near`` first.
+        """
+        link = self.robot.link_names[self._goal_link(goal)]
+        options = IKOptions(position_tolerance=goal.position_tolerance, angle_tolerance=goal.angle_tolerance)
+        found = solve_ik(self.robot, link, goal.matrix, rng, options, seed=near, is_valid=is_valid)
+        order = np.argsort(self.space.distances(near, found.states), kind="stable")
+        return GoalStates(
+            found.states[order], found.position_errors[order], found.angle_errors[order], found.why_none(), link
+        )
+
+    def pose_error(self, goal: PoseGoal, q: np.ndarray) -> tuple[float, float]:
+        """The goal link's errors at ``q``."""
+        return goal.errors(self.robot.link_pose_array(q)[self._goal_link(goal)])
 
 
 def _read_arm(path: Path, top: TableReader) -> ArmRobot:
@@ -229,6 +276,37 @@ def _arm_state(top: TableReader, arm: ArmRobot, key: str) -> np.ndarray:
                for i in np.flatnonzero((q < space.lower) | (q > space.upper))]  # fmt: skip
         raise pr.error(key, f"{fmt(q)} is outside the joint limits: {'; '.join(out)}")
     return q
+
+
+_POSE_KEYS = {"link", "position", "orientation", "rpy", "tolerance"}
+
+
+def _pose_goal(top: TableReader, arm: ArmRobot) -> PoseGoal:
+    """``problem.goal`` as a pose: ``{ link, position, orientation (x y z w) or rpy, tolerance =
+    { position, angle } }``; the link defaults to the tool link.
+    """
+    pr = top.sub("problem", PROBLEM_KEYS).sub("goal", _POSE_KEYS)
+    link = pr.string("link", arm.link_names[arm.tool_link])
+    if link not in arm.link_names:
+        raise pr.error("link", f"{link!r} is not a link of the robot (links: {', '.join(arm.link_names)})")
+    if pr.has("orientation") and pr.has("rpy"):
+        raise pr.error("rpy", "give orientation (a quaternion x y z w) or rpy, not both")
+    tol = pr.sub("tolerance", {"position", "angle"}, required=False)
+    tolerances = {
+        "position_tolerance": tol.number("position", 1e-3, minimum=0.0),
+        "angle_tolerance": tol.number("angle", 1e-2, minimum=0.0),
+    }
+    for key, value in tolerances.items():
+        if not value > 0:
+            raise tol.error(key.split("_")[0], f"expected a number > 0, got {value!r}")
+    position = pr.vector("position", 3)
+    if pr.has("rpy"):
+        return PoseGoal.from_rpy(link, position, pr.vector("rpy", 3), **tolerances)
+    quat = pr.vector("orientation", 4, [0.0, 0.0, 0.0, 1.0])
+    if abs(float(np.linalg.norm(quat)) - 1.0) > 1e-3:
+        length = float(np.linalg.norm(quat))
+        raise pr.error("orientation", f"expected a unit quaternion x y z w, got {fmt(quat)} (length {length:.4g})")
+    return PoseGoal(link, position, quat, **tolerances)
 
 
 def _wraps(arm: ArmRobot, i: int, name: str) -> bool:

@@ -9,6 +9,7 @@ the certified checker; the instance answers the rest.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar, Protocol
@@ -16,6 +17,7 @@ from typing import Any, ClassVar, Protocol
 import numpy as np
 
 from oirrt3d.collision import Contact
+from oirrt3d.goals import GoalStates, PoseGoal
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.planners import Recommended, default_for
 from oirrt3d.space import StateSpace
@@ -65,14 +67,15 @@ class Handle:
 
 @dataclass(frozen=True)
 class Loaded:
-    """What a kind reads from a scene file: the robot, its space and the problem's two ends,
-    and timing limits per tangent coordinate (None where the file gives none).
+    """What a kind reads from a scene file: the robot, its space and the problem's two ends
+    (the goal a state or a pose, which the scene turns into a goal set), and timing limits per
+    tangent coordinate (None where the file gives none).
     """
 
     robot: Any
     space: StateSpace
     start: np.ndarray
-    goal: np.ndarray
+    goal: np.ndarray | PoseGoal
     velocity_limits: np.ndarray | None
     acceleration_limits: np.ndarray | None
 
@@ -216,6 +219,35 @@ class RobotKind(Protocol):
         """
         ...
 
+    def goal_states(
+        self, goal: PoseGoal, is_valid: Callable[[np.ndarray], bool], rng: np.random.Generator, near: np.ndarray
+    ) -> GoalStates:
+        """The states that put ``goal.link`` at ``goal``'s pose within its tolerances and pass
+        ``is_valid`` (a checker's), nearest ``near`` first; ``rng`` draws any random starts.
+        Raises ValueError (one line) for a link the robot has not or a kind without pose goals.
+        """
+        ...
+
+    def pose_error(self, goal: PoseGoal, q: np.ndarray) -> tuple[float, float]:
+        """``(metres, radians)`` between ``goal.link``'s frame at ``q`` and ``goal``'s pose."""
+        ...
+
+    def link_name(self, link: str | None) -> str:
+        """``link`` checked against the robot's links (None: the tool link); ValueError if not
+        one, or for a kind without links.
+        """
+        ...
+
+    def link_pose(self, q: np.ndarray, link: str) -> np.ndarray:
+        """The link's world pose ``(4, 4)`` at ``q``."""
+        ...
+
+    def solve_near(self, goal: PoseGoal, q: np.ndarray) -> np.ndarray | None:
+        """A state near ``q`` that puts ``goal.link`` at ``goal`` within its tolerances (a local
+        descent from ``q``, no random restart), or None. Not checked for collisions.
+        """
+        ...
+
 
 class KindBase:
     """What most kinds share: a label from the dofs, the space's default planner, the traced
@@ -224,6 +256,7 @@ class KindBase:
 
     robot: Any
     space: StateSpace
+    name: str
     shapes: tuple[str, ...]
     dofs_values: tuple[str, ...]
     bounds_word = "bounds"
@@ -280,3 +313,25 @@ class KindBase:
     def describe(self) -> str:
         """The model's own line."""
         return self.robot.describe()
+
+    def goal_states(
+        self, goal: PoseGoal, is_valid: Callable[[np.ndarray], bool], rng: np.random.Generator, near: np.ndarray
+    ) -> GoalStates:
+        """None: this kind takes no pose goals (ValueError)."""
+        raise ValueError(f"goal: a {self.name} robot takes no pose goals (give the goal as a state)")
+
+    def pose_error(self, goal: PoseGoal, q: np.ndarray) -> tuple[float, float]:
+        """None: this kind takes no pose goals (ValueError)."""
+        raise ValueError(f"goal: a {self.name} robot takes no pose goals")
+
+    def link_name(self, link: str | None) -> str:
+        """None: this kind has no links (ValueError)."""
+        raise ValueError(f"link: a {self.name} robot has no links to move along a line")
+
+    def link_pose(self, q: np.ndarray, link: str) -> np.ndarray:
+        """None: this kind has no links (ValueError)."""
+        raise ValueError(f"link: a {self.name} robot has no links")
+
+    def solve_near(self, goal: PoseGoal, q: np.ndarray) -> np.ndarray | None:
+        """None: this kind has no links (ValueError)."""
+        raise ValueError(f"link: a {self.name} robot has no links")

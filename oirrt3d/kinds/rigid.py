@@ -5,12 +5,14 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from oirrt3d.collision import FCLChecker
+from oirrt3d.goals import GoalStates, PoseGoal
 from oirrt3d.kinds.base import Box, Handle, KindBase, Loaded, WorldChecker
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robot import DOF_KINDS, SHAPES, Robot
@@ -147,6 +149,33 @@ class RigidKind(KindBase):
     def with_pose(self, q: np.ndarray, position: np.ndarray, R: np.ndarray) -> np.ndarray:
         """:meth:`~oirrt3d.robot.Robot.with_pose`."""
         return self.robot.with_pose(q, position, R)
+
+    def goal_states(
+        self, goal: PoseGoal, is_valid: Callable[[np.ndarray], bool], rng: np.random.Generator, near: np.ndarray
+    ) -> GoalStates:
+        """The one state with the body's frame at the pose (its other coordinates as ``near``'s),
+        if the body can take it: a planar body turns about z only.
+        """
+        if goal.link is not None:
+            raise ValueError(f"link: a rigid body has no links (got {goal.link!r}; leave it out)")
+        q = self.space.enforce_bounds(self.with_pose(near, goal.position, goal.matrix[:3, :3]))
+        position_error, angle_error = self.pose_error(goal, q)
+        if position_error > goal.position_tolerance or angle_error > goal.angle_tolerance:
+            why = (
+                f"the body cannot take the pose (it reaches {position_error:.3g} m and {angle_error:.3g} rad "
+                f"from it: {self.robot.kind.name} bounds or turns)"
+            )
+            return GoalStates(np.empty((0, len(near))), why_none=why)
+        if not is_valid(q):
+            return GoalStates(np.empty((0, len(near))), why_none="the pose is in collision")
+        return GoalStates(q[None], np.array([position_error]), np.array([angle_error]))
+
+    def pose_error(self, goal: PoseGoal, q: np.ndarray) -> tuple[float, float]:
+        """The body frame's errors at ``q``."""
+        R, t = self.robot.pose(q)
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = R, t
+        return goal.errors(T)
 
 
 def _space_and_ends(top: TableReader, robot: Robot) -> tuple[StateSpace, np.ndarray, np.ndarray]:

@@ -15,10 +15,13 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+import numpy as np
+
+from oirrt3d.goals import PoseGoal
 from oirrt3d.optimisers import OPTIMISERS, PathOptimiser
 from oirrt3d.optimisers.options import OPTIONS as OPTIMISER_OPTIONS
 from oirrt3d.optimisers.options import WrappingOptions
-from oirrt3d.planners.base import Planner, PlanResult, Progress, ProgressCallback
+from oirrt3d.planners.base import Planner, PlanResult, Progress, ProgressCallback, new_seed
 from oirrt3d.planners.first_path import FirstPathOptions
 from oirrt3d.planners.options import changed_fields
 from oirrt3d.planners.rrt import InformedRRT, InformedRRTOptions
@@ -215,6 +218,7 @@ def plan(
     progress: ProgressCallback | None = None,
     optimiser: str | None = None,
     optimiser_options: dict | None = None,
+    goal: Any = None,
     **options: Any,
 ) -> PlanResult:
     """Plan on a scene or problem with one of the planners.
@@ -241,11 +245,25 @@ def plan(
         OI-RRT* (e.g. "RS OIB-RRT").
     optimiser_options : dict, optional
         The optimiser's options (see :func:`oirrt3d.optimisers.optimise`).
+    goal : PoseGoal or (g, n) float, optional
+        Instead of the problem's goal: a pose (a scene only; its goal set is
+        :meth:`~oirrt3d.scene.Scene.with_pose_goal`'s, found with the run's seed, and the result
+        has its ``pose_error``), or a goal set of states.
     **options
         The planner's options (:class:`InformedRRTOptions`, :class:`InformedRRTStarOptions`).
     """
+    if isinstance(goal, PoseGoal):
+        if not hasattr(scene_or_problem, "with_pose_goal"):
+            raise ValueError("goal: a pose goal needs a scene (its robot), not a bare Problem")
+        seed = new_seed() if seed is None else seed
+        scene_or_problem = scene_or_problem.with_pose_goal(goal, seed)
+    elif goal is not None:
+        scene_or_problem = as_problem(scene_or_problem).with_goals(np.atleast_2d(np.asarray(goal, dtype=float)))
     p = make_planner(scene_or_problem, planner, optimiser, optimiser_options, **options)
-    return p.solve(time_limit=time_limit, max_iterations=max_iterations, seed=seed, progress=progress)
+    result = p.solve(time_limit=time_limit, max_iterations=max_iterations, seed=seed, progress=progress)
+    if isinstance(goal, PoseGoal) and result.path is not None:
+        result = dataclasses.replace(result, pose_error=scene_or_problem.pose_error(result.path[-1]))
+    return result
 
 
 __all__ = [

@@ -19,7 +19,7 @@ from oirrt3d.planners.targets import ReferenceTargets, SampleBatches, Targets
 from oirrt3d.planners.tree import Tree
 from oirrt3d.problem import Problem
 from oirrt3d.results import PlanResult
-from oirrt3d.sampling import InformedSampler
+from oirrt3d.sampling import informed_sampler
 
 
 @dataclass(frozen=True)
@@ -196,7 +196,7 @@ class Planner:
         self.optimiser = optimiser
         # The paper's names: "RS OIB-RRT", "GB OI-RRT*", ...
         self.display_name = f"{optimiser.short} O{self.name}" if optimiser is not None else self.name
-        self.sampler = InformedSampler(self.space, problem.start, problem.goal, problem.goal_tolerance)
+        self.sampler = informed_sampler(self.space, problem.start, problem.goals, problem.goal_tolerance)
         self._stop = threading.Event()
         self._incumbent = _Incumbent()
         self._planner_best: float = math.inf
@@ -283,6 +283,7 @@ class Planner:
             raw_trace=tuple(self._run.raw_trace),
             stats=stats,
             seed=seed,
+            goal_index=None if inc.path is None else int(np.argmin(self.problem.goal_distances(inc.path[-1]))),
         )
 
     # ----------------------------------------------------------------- for subclasses
@@ -302,12 +303,19 @@ class Planner:
         says batches pay (``specs.batched_motions``).
         """
         problem = self.problem
-        samples = SampleBatches(self.sampler, problem.goal, goal_bias)
+        samples = SampleBatches(self.sampler, problem.goals, goal_bias)
         if not batched or not self.space.symmetric:  # the stream measures both ways alike
-            return ReferenceTargets(samples, problem.start, problem.goal, step, k)
+            return ReferenceTargets(samples, problem.start, problem.goals, step, k)
         checker = self.checker
         ahead = checker.check_motions if checker.specs.batched_motions else None
-        return TargetStream(samples, problem.start, problem.goal, step, k, check_motions=ahead)
+        return TargetStream(samples, problem.start, problem.goals, step, k, check_motions=ahead)
+
+    def _nearest_goal(self, q: np.ndarray) -> np.ndarray:
+        """The goal nearest ``q`` (in the direction of motion): the goal itself for one."""
+        goals = self.problem.goals
+        if len(goals) == 1:
+            return self.problem.goal
+        return goals[int(np.argmin(self.problem.goal_distances(q)))]
 
     def _search(self) -> None:
         raise NotImplementedError
@@ -344,7 +352,7 @@ class Planner:
         if self._progress is not None and now - self._last_report >= self._progress_interval:
             self._report()
         # No path costs less than the straight one to the goal region's nearest point, which can
-        # be the goal's distance less the tolerance: there is nothing left to improve.
+        # be the nearest goal's distance less the tolerance: there is nothing left to improve.
         best = max(self.sampler.c_min - self.problem.goal_tolerance, 0.0)
         return self._incumbent.cost <= best * (1.0 + 1e-9)
 

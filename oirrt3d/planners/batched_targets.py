@@ -109,7 +109,7 @@ class TargetStream:
         self,
         samples: SampleBatches,
         start: np.ndarray,
-        goal: np.ndarray,
+        goals: np.ndarray,
         step: float,
         k: int = 1,
         check_motions: MotionBatch | None = None,
@@ -121,10 +121,11 @@ class TargetStream:
         self.check_motions, self.window, self.fresh_below = check_motions, window, fresh_below
         self.space = self.sampler.space
         self._euclidean = self.space.euclidean
-        self._ends = np.stack([np.asarray(goal, dtype=float), np.asarray(start, dtype=float)])
+        start = np.asarray(start, dtype=float)
+        self._ends = np.vstack([np.asarray(goals, dtype=float).reshape(-1, len(start)), start])  # goals, start
         # R^n: targets and nodes in weighted coordinates, where distances are Euclidean
         self.w = self.sampler.w if self._euclidean else np.ones(self.sampler.n)
-        self._goal_w, self._start_w = (self._ends * self.w).tolist()
+        *self._goals_w, self._start_w = (self._ends * self.w).tolist()
         n = self.sampler.n
         # The batch: which tree it is for, its size the rows' nearest sets reflect, the best cost.
         self._tree: Tree | None = None
@@ -260,9 +261,13 @@ class TargetStream:
         point, a = self._points[r], tree.points[i]
         new = point if dist <= self.step else self.space.interpolate(a, point, self.step / dist)
         if self._euclidean:
-            to_goal, from_start = _distances((new * self.w).tolist(), self._goal_w, self._start_w)
+            wnew = (new * self.w).tolist()
+            to_goal, from_start = _distances(wnew, self._goals_w[0], self._start_w)
+            for g in self._goals_w[1:]:
+                to_goal = min(to_goal, _distances(wnew, g, self._start_w)[0])
         else:
-            to_goal, from_start = self.space.distance(new, self._ends[0]), self.space.distance(new, self._ends[1])
+            to_goal = min(self.space.distance(new, g) for g in self._ends[:-1])
+            from_start = self.space.distance(new, self._ends[-1])
         return Target(point, [i], new[None], [min(dist, self.step)], [to_goal], [from_start])
 
     def _shrink(self, cost: float) -> None:

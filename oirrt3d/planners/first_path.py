@@ -163,6 +163,8 @@ class TwoTrees:
         host, options = self.host, self.options
         problem, run = self.problem, host._run
         trees = (Tree(self.space, problem.start), Tree(self.space, problem.goal))
+        for goal in problem.goals[1:]:  # the goal tree is a forest, one root per goal
+            trees[1].add(goal, -1, 0.0)
         # Per tree, the nodes whose segment from their parent is not certified yet.
         lazy = options.tree == "lazy-connect"
         unchecked: tuple[set[int], set[int]] | None = (set(), set()) if lazy else None
@@ -264,7 +266,7 @@ class TwoTrees:
         it) and the answer is False.
         """
         parent, points, check = tree.parent, tree.points, self.checker.check_motion
-        while i > 0:
+        while parent[i] >= 0:
             up = int(parent[i])
             if i in unchecked:
                 if not check(points[up], points[i]):

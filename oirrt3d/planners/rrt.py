@@ -182,11 +182,14 @@ class InformedRRT(Planner):
         return False
 
     def _try_goal(self, i: int, to_goal: float) -> bool:
-        tree, goal = self.tree, self.problem.goal
+        tree = self.tree
         cost = float(tree.cost[i])
         if to_goal <= self.problem.goal_tolerance:
             return self._solution(tree.path_to(i), cost)
-        if to_goal <= self.step and cost + to_goal < self.best_cost and self.checker.check_motion(tree.points[i], goal):
+        if to_goal > self.step or cost + to_goal >= self.best_cost:
+            return False
+        goal = self._nearest_goal(tree.points[i])
+        if self.checker.check_motion(tree.points[i], goal):
             j = tree.add(goal, i, cost + to_goal)
             self._edge_added(j)
             return self._solution(tree.path_to(j), cost + to_goal)

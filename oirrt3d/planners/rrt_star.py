@@ -136,8 +136,8 @@ class InformedRRTStar(Planner):
             return
         nearest, q_new, to_goal = target.parents[0], target.new[0], target.to_goal[0]
         is_goal = to_goal <= tol
-        if is_goal and tol == 0 and self._goal_nodes:
-            return  # the goal is in the tree already; rewiring improves it
+        if is_goal and tol == 0 and self._goal_in_tree(q_new):
+            return  # rewiring improves the goal's node
         if target.from_start[0] + to_goal >= self.best_cost + tol:
             return  # outside the informed set: no path through it can be better
         ok = target.checked
@@ -157,7 +157,7 @@ class InformedRRTStar(Planner):
             self._tree_rewired()
         if is_goal:
             self._goal_nodes.append(new)
-        elif not self._goal_nodes or tol > 0:
+        elif not self._goal_nodes or tol > 0 or len(self.problem.goals) > 1:
             self._connect_goal(new, parent_cost, to_goal)
         if self._goal_nodes:
             costs = tree.cost[self._goal_nodes]
@@ -205,12 +205,24 @@ class InformedRRTStar(Planner):
         """Join node ``new`` (cost-to-come ``cost``) to the goal when it is within a step and the
         joined path would be better.
         """
-        tree, goal = self.tree, self.problem.goal
+        tree = self.tree
         q_new = tree.points[new]
-        if to_goal <= self.step and cost + to_goal < self.best_cost and self.checker.check_motion(q_new, goal):
+        if to_goal > self.step or cost + to_goal >= self.best_cost:
+            return
+        goal = self._nearest_goal(q_new)
+        if self.problem.goal_tolerance == 0 and self._goal_in_tree(goal):
+            return
+        if self.checker.check_motion(q_new, goal):
             g = tree.add(goal, new, float(cost + to_goal))
             self._edge_added(g)
             self._goal_nodes.append(g)
+
+    def _goal_in_tree(self, goal: np.ndarray) -> bool:
+        """Is the goal ``goal`` a node of the tree already (the one goal: is any goal node)?"""
+        if len(self.problem.goals) == 1:
+            return bool(self._goal_nodes)
+        points = self.tree.points
+        return any(np.array_equal(points[g], goal) for g in self._goal_nodes)
 
     def _maybe_prune(self) -> None:
         c = self.best_cost

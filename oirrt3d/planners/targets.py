@@ -1,7 +1,8 @@
 """An iteration's target: the sample, the nearest tree nodes and the extensions toward it.
 
 Every planner iteration (the paper's Alg. 3 and Alg. 2) starts the same way: draw a target (the
-goal with probability ``goal_bias``, else a uniform sample of the informed set), find the ``k``
+goal with probability ``goal_bias`` (one of the goal set's, at random), else a uniform sample of
+the informed set), find the ``k``
 nearest tree nodes, and steer from each at most ``step`` toward it. :class:`ReferenceTargets` does
 exactly that, one iteration at a time, and is the specification.
 :class:`~oirrt3d.planners.batched_targets.TargetStream` is its accelerator behind the same
@@ -18,7 +19,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from oirrt3d.planners.tree import Tree
-from oirrt3d.sampling import InformedSampler
+from oirrt3d.sampling import GoalSetSampler, InformedSampler
 
 
 class Target(NamedTuple):
@@ -30,7 +31,7 @@ class Target(NamedTuple):
     Attributes
     ----------
     point : (n,) float
-        The target (a sample, or the goal itself).
+        The target (a sample, or a goal itself).
     parents : list of int
         Tree nodes to extend from (the ``k`` nearest).
     new : (k, n) float
@@ -38,7 +39,7 @@ class Target(NamedTuple):
     length : list of float
         Weighted length of each extension: the cost-to-come of ``new`` is the parent's plus this.
     to_goal, from_start : list of float
-        Weighted distance from each new configuration to the goal, and from the start.
+        Weighted distance from each new configuration to the nearest goal, and from the start.
     checked : bool or None
         The segment check of the first candidate (``parents[0] -> new[0]``) when it was done
         already (the batched stream checks ahead), else None.
@@ -74,7 +75,7 @@ class Targets(Protocol):
 class SampleBatches:
     """The targets' points, drawn ``batch`` at a time before a path exists and ``solved_batch``
     after it: a draw is ``rng.random(size) < goal_bias`` (goal slots), then the informed samples
-    for the other slots.
+    for the other slots, then (with several goals) which goal fills each goal slot.
 
     A new or pruned tree starts a new batch; when the best cost falls, the unused samples outside
     the new informed set are dropped, and the rest are uniform samples of the new set (rejection
@@ -82,9 +83,15 @@ class SampleBatches:
     """
 
     def __init__(
-        self, sampler: InformedSampler, goal: np.ndarray, goal_bias: float, batch: int = 64, solved_batch: int = 512
+        self,
+        sampler: InformedSampler | GoalSetSampler,
+        goals: np.ndarray,
+        goal_bias: float,
+        batch: int = 64,
+        solved_batch: int = 512,
     ) -> None:
-        self.sampler, self.goal, self.goal_bias = sampler, np.asarray(goal, dtype=float), goal_bias
+        self.sampler, self.goal_bias = sampler, goal_bias
+        self.goals = np.asarray(goals, dtype=float).reshape(-1, sampler.n)
         self.batch, self.solved_batch = batch, solved_batch
 
     def draw(self, rng: np.random.Generator, cost: float) -> tuple[np.ndarray, np.ndarray]:
@@ -96,7 +103,10 @@ class SampleBatches:
         keep = goal_slot | (np.cumsum(~goal_slot) <= len(samples))
         is_goal = goal_slot[keep]
         points = np.empty((len(is_goal), self.sampler.n))
-        points[is_goal] = self.goal
+        if len(self.goals) == 1:
+            points[is_goal] = self.goals[0]
+        else:
+            points[is_goal] = self.goals[rng.integers(len(self.goals), size=int(is_goal.sum()))]
         points[~is_goal] = samples
         return points, is_goal
 
@@ -118,8 +128,8 @@ def extensions(
     idx, dist : (m, k) int, (m, k) float
         Their nearest nodes and weighted distances.
     step : float
-    ends : (2, n) float
-        Goal and start.
+    ends : (g + 1, n) float
+        The goals, then the start.
 
     Returns
     -------
@@ -133,12 +143,12 @@ def extensions(
     np.copyto(new, toward, where=(dist <= step)[..., None])  # the target itself, not a rounding of it
     length = np.minimum(dist, step)
     if space.symmetric:
-        to_ends = space.distances_to(new.reshape(-1, n), ends).reshape(*idx.shape, 2)
-        to_goal, from_start = to_ends[..., 0], to_ends[..., 1]
+        to_ends = space.distances_to(new.reshape(-1, n), ends).reshape(*idx.shape, len(ends))
+        to_goal, from_start = to_ends[..., :-1].min(axis=-1), to_ends[..., -1]
     else:  # each in the direction of motion
         flat = new.reshape(-1, n)
-        to_goal = space.distances(flat, ends[0]).reshape(idx.shape)
-        from_start = space.distances(ends[1], flat).reshape(idx.shape)
+        to_goal = np.min([space.distances(flat, g) for g in ends[:-1]], axis=0).reshape(idx.shape)
+        from_start = space.distances(ends[-1], flat).reshape(idx.shape)
     come = tree.cost[idx] + length
     if idx.shape[1] > 1:
         order = np.argsort(come, axis=1, kind="stable")
@@ -154,16 +164,17 @@ class ReferenceTargets:
     Parameters
     ----------
     samples : SampleBatches
-    start, goal : (n,) float
+    start : (n,) float
+    goals : (g, n) float
     step : float
         Longest extension (weighted distance).
     k : int
         Nearest nodes per target.
     """
 
-    def __init__(self, samples: SampleBatches, start: np.ndarray, goal: np.ndarray, step: float, k: int = 1) -> None:
+    def __init__(self, samples: SampleBatches, start: np.ndarray, goals: np.ndarray, step: float, k: int = 1) -> None:
         self.samples, self.step, self.k = samples, step, k
-        self._ends = np.stack([goal, start])
+        self._ends = np.vstack([np.reshape(goals, (-1, len(start))), start])
         self._tree: Tree | None = None
         self._generation, self._cost = -1, math.inf
         self._points, self._is_goal = np.empty((0, samples.sampler.n)), np.empty(0, dtype=bool)

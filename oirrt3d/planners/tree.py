@@ -16,6 +16,9 @@ from oirrt3d.space import StateSpace
 class Tree:
     """A tree rooted at ``root``; node 0 is the root and has parent -1.
 
+    More roots may be added (``add(q, -1, 0.0)``: RRT-Connect's goal tree grows from every goal
+    of a goal set), which makes it a forest; every method below takes forests.
+
     Attributes
     ----------
     points : (size, n) float
@@ -137,9 +140,9 @@ class Tree:
 
     def edges(self) -> np.ndarray:
         """Every edge as ``(size - 1, 2, n) float``: parent point, child point."""
-        if self.size < 2:
+        child = np.flatnonzero(self.parent >= 0)
+        if not len(child):
             return np.empty((0, 2, self._points.shape[1]))
-        child = np.arange(1, self.size)
         return np.stack([self._points[self._parent[child]], self._points[child]], axis=1)
 
     def edges_of(self, children: list[int]) -> np.ndarray:
@@ -167,8 +170,8 @@ class Tree:
         remap = np.full(self.size, -1, dtype=np.int64)
         remap[old] = np.arange(len(old))
         m = len(old)
-        points, new_parent, cost = self._points[old], remap[parent[old]], self._cost[old]
-        new_parent[0] = -1
+        points, cost = self._points[old], self._cost[old]
+        new_parent = np.where(parent[old] >= 0, remap[parent[old]], -1)
         self._points[:m], self._parent[:m], self._cost[:m] = points, new_parent, cost
         self.size = m
         self._relink()
@@ -183,8 +186,10 @@ class Tree:
         self._next_sibling[:m] = -1
         if m < 2:
             return
-        child = np.arange(1, m)
-        order = child[np.argsort(self._parent[1:m], kind="stable")]
+        child = np.flatnonzero(self._parent[:m] >= 0)
+        if not len(child):
+            return
+        order = child[np.argsort(self._parent[child], kind="stable")]
         parents = self._parent[order]
         same = parents[1:] == parents[:-1]
         self._next_sibling[order[:-1][same]] = order[1:][same]

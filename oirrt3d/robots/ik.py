@@ -23,6 +23,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from oirrt3d.robots.arm import ArmRobot
+from oirrt3d.rotations import rigid_transform
 
 
 @dataclass(frozen=True)
@@ -143,9 +144,7 @@ def solve_ik(
     options = options or IKOptions()
     if link not in robot.link_names:
         raise ValueError(f"link: expected one of the robot's links ({', '.join(robot.link_names)}), got {link!r}")
-    target = np.asarray(target, dtype=float)
-    if target.shape != (4, 4) or not np.allclose(target[:3, :3] @ target[:3, :3].T, np.eye(3), atol=1e-6):
-        raise ValueError("target: expected a (4, 4) rigid transform (an orthonormal rotation)")
+    target = rigid_transform(target, "target")
     index, space = robot.link_names.index(link), robot.space
     starts = [space.check(seed, "seed")[None]] if seed is not None else []
     starts.append(space.sample_uniform(rng, options.attempts - len(starts)).reshape(-1, space.dimension))
