@@ -933,3 +933,47 @@ def test_a_car_plans_in_the_viewer_and_its_path_is_drawn_along_its_curves(headle
     assert np.allclose(segments[-1, 1], scene.robot.translation(shown.path[-1:])[0], atol=1e-5)
     length = np.linalg.norm(segments[:, 1, :2] - segments[:, 0, :2], axis=1).sum()
     assert length == pytest.approx(shown.cost, rel=1e-3)
+
+
+def test_an_arm_goal_as_a_pose_solves_its_goal_set_and_plans_to_it(headless):
+    from viser.transforms import SO3
+
+    session = headless("panda_shelf")
+    scene, ends = session.current, session.ends
+    session.controls.replan.value = False
+    assert ends.pose_gizmo is not None and not ends.pose_gizmo.visible
+    ends.pose_mode.value = True  # the gizmo appears at the goal's tool link, and its set is solved
+    tool = scene.robot.link_pose_array(scene.goal)[scene.robot.tool_link]
+    assert ends.pose_gizmo.visible and np.allclose(ends.pose_gizmo.position, tool[:3, 3])
+    assert ends.goal_set is not None and len(ends.goal_set) >= 2
+    assert "inverse kinematics solutions" in session.controls.status.content
+    # dragged: the goal arm follows the hand; let go: the pose's goal set, nearest the start first
+    target = tool.copy()
+    target[:3, 3] += [0.0, 0.05, 0.03]
+    ends.pose_gizmo.position = tuple(target[:3, 3])
+    ends.pose_dragged("drag")
+    follow = scene.robot.link_pose_array(session.goal)[scene.robot.tool_link]
+    assert np.linalg.norm(follow[:3, 3] - target[:3, 3]) < 1e-3
+    ends.pose_dragged("end")
+    posed = scene.with_pose_goal(ends.goal_pose(), seed=0)
+    assert np.array_equal(ends.goal_set, posed.goals) and np.array_equal(session.goal, posed.goals[0])
+    assert [s.value for s in ends.sliders["goal"]] == pytest.approx(posed.goals[0])
+    assert ends.drawings["goal"].colour == COLOURS["goal"]
+    problem = session.problem()
+    assert np.array_equal(problem.goals, posed.goals)
+    ask(session, iterations="200", seed="1")
+    session.plan()
+    result = finish(session)
+    assert result.solved and any(np.array_equal(result.path[-1], g) for g in posed.goals)
+    # a pose out of reach: red, the status says so, and no run starts
+    ends.pose_gizmo.position = (3.0, 0.0, 0.5)
+    ends.pose_gizmo.wxyz = tuple(SO3.identity().wxyz)
+    ends.pose_dragged("end")
+    assert ends.goal_set is None and ends.drawings["goal"].colour == COLOURS["invalid"]
+    assert "no attempt" in session.controls.status.content
+    session.plan()
+    assert session.job is None or session.job.result is result
+    assert "no collision-free solution" in session.controls.status.content
+    # a goal slider moved by hand: the goal is a state again
+    ends.sliders["goal"][0].value = float(scene.goal[0])
+    assert not ends.pose_mode.value and not ends.pose_gizmo.visible and ends.goal_set is None

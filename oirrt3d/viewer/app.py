@@ -14,7 +14,7 @@ import viser
 from oirrt3d.loader import load_scene, resolve_scene, scene_name, shipped_scenes
 from oirrt3d.planners import planner_names, resolve_default
 from oirrt3d.results import PlanResult, result_json
-from oirrt3d.sampling import InformedSampler
+from oirrt3d.sampling import informed_sampler
 from oirrt3d.scene import Scene, SceneError
 from oirrt3d.viewer.access import AccessGuard, guarded_server, is_loopback, new_token
 from oirrt3d.viewer.controls import Controls
@@ -242,6 +242,9 @@ class Session:
         is let go, ``"slider"`` for a slider's new value).
         """
         assert self.ends is not None
+        if phase in ("pose", "mode"):
+            self._goal_pose_changed(phase)
+            return
         q = self.ends.q[key]
         if phase == "drag":
             with self.lock:
@@ -261,6 +264,31 @@ class Session:
                 self._replan_soon()
             else:
                 self.plan()
+
+    def _goal_pose_changed(self, phase: str) -> None:
+        """The goal pose was let go (``"pose"``: solve its goal set) or the goal went between a
+        state and a pose (``"mode"``).
+        """
+        assert self.ends is not None and self.scene is not None
+        if phase == "mode" and not (self.ends.pose_mode is not None and self.ends.pose_mode.value):
+            self._end_moved("goal", "end")  # the goal state shown is the goal again
+            return
+        pose = self.ends.goal_pose()
+        with self.check_lock:
+            found = self.scene.kind.goal_states(pose, self.scene.checker.is_valid, np.random.default_rng(0), self.start)
+        if not len(found):
+            self.ends.show_goal_set(None)
+            with self.lock:
+                self.ends.draw("goal", valid=False)
+            self.stop()
+            self.set_status(f"the goal pose is **{found.why_none}**: move it to plan")
+            return
+        self.ends.show_goal_set(found.states)
+        with self.lock:
+            self.ends.draw("goal", valid=True)
+        self.set_status(f"goal pose: {len(found)} inverse kinematics solutions, a path to any of them will do")
+        if self.controls.replan.value and not self._why_invalid(self.start):
+            self.plan()
 
     def _replan_soon(self, delay: float = 0.5) -> None:
         """Plan once the sliders have rested for ``delay`` seconds (each change restarts it)."""
@@ -282,8 +310,12 @@ class Session:
 
     # ----------------------------------------------------------------- planning
     def problem(self):
-        """The scene's problem between the start and goal shown (which may have been moved)."""
-        return self.current.problem.with_ends(self.start, self.goal)
+        """The scene's problem between the start and goal shown (which may have been moved), to
+        the goal pose's goal set when the goal is a pose.
+        """
+        problem = self.current.problem.with_ends(self.start, self.goal)
+        goal_set = None if self.ends is None else self.ends.goal_set
+        return problem if goal_set is None else problem.with_goals(goal_set)
 
     def plan(self) -> None:
         """Plan with the page's settings, in the planning thread (an error is shown in the page).
@@ -303,6 +335,10 @@ class Session:
     def _start_job(self) -> None:
         """Under :attr:`plan_lock`, with no run going: start one with the page's settings."""
         assert self.scene is not None
+        ends = self.ends
+        if ends is not None and ends.pose_mode is not None and ends.pose_mode.value and ends.goal_set is None:
+            self.set_status("the goal pose has no collision-free solution: not planning")
+            return
         for key in ("start", "goal"):
             reason = self._why_invalid(getattr(self, key))
             if reason:
@@ -333,7 +369,7 @@ class Session:
         except ValueError as exc:
             self.set_status(f"cannot plan: {exc}")
             return
-        self.run.new_run(InformedSampler(problem.space, problem.start, problem.goal, problem.goal_tolerance))
+        self.run.new_run(informed_sampler(problem.space, problem.start, problem.goals, problem.goal_tolerance))
         self.job = job
         self.controls.running(True)
         self.set_status(f"planning with **{label}** ...")

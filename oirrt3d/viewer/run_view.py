@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from oirrt3d.results import PlanResult, costs_at
-from oirrt3d.sampling import InformedSampler
+from oirrt3d.sampling import GoalSetSampler, InformedSampler
 from oirrt3d.viewer.drawing import COLOURS
 from oirrt3d.viewer.session import CheckRate, EdgeChunker, edges_to_world, ellipsoid_mesh, path_segments, to_world
 
@@ -69,7 +69,7 @@ class RunView:
         self.kind: Any = None
         self.player: Any = None
         self.handle_scale = 1.0
-        self.informed: InformedSampler | None = None
+        self.informed: InformedSampler | GoalSetSampler | None = None
         self.check_rate = CheckRate()
         self.nodes: dict = {}
         self._reset()
@@ -92,7 +92,7 @@ class RunView:
             self._reset()
             self.plot.data = (np.zeros(1), np.full(1, np.nan), np.full(1, np.nan))
 
-    def new_run(self, informed: InformedSampler) -> None:
+    def new_run(self, informed: InformedSampler | GoalSetSampler) -> None:
         """A run starts: the last one's tree and paths go; ``informed`` draws its informed set (the
         viewer's own sampler: drawing from the planner's would change its counters, and so the run).
         """
