@@ -176,31 +176,31 @@ class InformedSampler:
                 q[:, sl] = comp.sample_uniform(rng, len(q))
         return q
 
-    def covering_draw(self, rng: np.random.Generator, c: float, count: int) -> tuple[np.ndarray, float]:
+    def covering_draw(self, rng: np.random.Generator, c: float, count: int) -> tuple[np.ndarray, np.ndarray, float]:
         """``count`` uniform draws of a set that covers the informed set for the cost ``c`` (a
-        tolerance included), those outside the bounds left out: ``(k, n)`` states and the set's
-        exact measure. The set is the PHS (the box when that is smaller) in a real vector space;
-        with rotations, the product of each part's (see the module docstring); with a position
-        bound, that part's PHS times the rest. :class:`GoalSetSampler` weighs its goals by these
-        measures, which must be exact for its samples to be uniform.
+        tolerance included): states ``(count, n)``, which of them are inside the bounds
+        ``(count,) bool`` (the others are rejected draws), and the set's exact measure. The set is
+        the PHS (the box when that is smaller) in a real vector space; with rotations, the product
+        of each part's (see the module docstring); with a position bound, that part's PHS times
+        the rest. :class:`GoalSetSampler` weighs its goals by these measures, which must be exact
+        for its samples to be uniform.
         """
         if isinstance(self.space, ConfigurationSpace):
-            return self._phs_or_box(rng, c, count)
+            return self._phs_or_box_masked(rng, c, count)
+        q = self.space.sample_uniform(rng, count).reshape(count, self.n)
         if self._position is not None:
             where, position, rest = self._position
-            part, measure = position._phs_or_box(rng, c, count)
-            q = self.space.sample_uniform(rng, len(part))
+            part, inside, measure = position._phs_or_box_masked(rng, c, count)
             q[:, where] = part
-            return q, measure * rest
+            return q, inside, measure * rest
         if self._parts is None:
-            return self.space.sample_uniform(rng, count), self._box_measure
-        q, measure = self.space.sample_uniform(rng, count), 1.0
-        keep = np.ones(count, dtype=bool)
+            return q, np.ones(count, dtype=bool), self._box_measure
+        measure, inside = 1.0, np.ones(count, dtype=bool)
         for i, (comp, w, sl, phs) in enumerate(self._parts):
             if phs is not None:
-                part, inside, m = phs._phs_or_box_masked(rng, self._left(c, i), count)
+                part, within, m = phs._phs_or_box_masked(rng, self._left(c, i), count)
                 q[:, sl] = part
-                keep &= inside
+                inside &= within
             elif comp.has_balls:
                 radius = self._ball_radius(c, i)
                 q[:, sl] = comp.sample_ball(rng, self.start[sl], radius, count)
@@ -208,11 +208,7 @@ class InformedSampler:
             else:
                 m = w**comp.tangent_dimension * comp.measure
             measure *= m
-        return q[keep], measure
-
-    def _phs_or_box(self, rng: np.random.Generator, c: float, count: int) -> tuple[np.ndarray, float]:
-        q, inside, measure = self._phs_or_box_masked(rng, c, count)
-        return q[inside], measure
+        return q, inside, measure
 
     def _phs_or_box_masked(
         self, rng: np.random.Generator, c: float, count: int
@@ -449,7 +445,7 @@ class GoalSetSampler:
     def _draw(self, rng: np.random.Generator, c: float, count: int) -> np.ndarray:
         # one covering draw per goal tells its measure (the first draws are kept as draws too)
         draws = [s.covering_draw(rng, c, count) for s in self.each]
-        measures = np.array([m for _, m in draws])
+        measures = np.array([m for _, _, m in draws])
         total = float(measures.sum())
         self._drawn += count
         if total >= self._box_measure or total <= 0.0:
@@ -459,8 +455,9 @@ class GoalSetSampler:
             return q
         picks = rng.choice(len(self.each), size=count, p=measures / total)
         kept = []
-        for i, (q, _) in enumerate(draws):
-            q = q[: int(np.count_nonzero(picks == i))]
+        for i, (q, inside, _) in enumerate(draws):
+            picked = int(np.count_nonzero(picks == i))
+            q = q[:picked][inside[:picked]]  # a draw outside the bounds is a rejected one
             if not len(q):
                 continue
             mine = self.space.distances(self.start, q) + self.space.distances(q, self.goals[i]) <= c

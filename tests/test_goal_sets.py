@@ -42,8 +42,15 @@ def _same_distribution(a, b) -> float:
 GOALS_2D = ([0, 0], [10, 10], [5, 5], [[9, 5], [5, 9.5], [1.5, 1.0]], 7.5)
 
 
-def test_goal_set_samples_are_uniform_and_admissible():
-    lower, upper, start, goals, cost = GOALS_2D
+# A start at the box's edge: each goal's ellipse is cut by the bounds, one of them by half.
+CLIPPED = ([0, 0], [10, 10], [5, 1], [[5, 9], [1, 0.5]], 9.0)
+
+
+@pytest.mark.parametrize("case", [GOALS_2D, CLIPPED], ids=["overlapping", "clipped"])
+def test_goal_set_samples_are_uniform_and_admissible(case):
+    """Uniform on the union, the bounds' cut counted as rejection (a sampler that took the draws
+    inside the bounds in place of the ones outside fails the clipped case at p ~ 1e-73)."""
+    lower, upper, start, goals, cost = case
     space = ConfigurationSpace(lower, upper)
     start, goals = np.array(start, float), np.array(goals, float)
     sampler = GoalSetSampler(space, start, goals)
