@@ -12,6 +12,7 @@ import json
 import logging
 import math
 import os
+import re
 import sys
 import time
 import traceback
@@ -51,6 +52,12 @@ def _input(call, *args, **kwargs):
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        # Python 3.11's pattern for a negative number has no exponent: "-4.6e-05" (a pose's
+        # quaternion as numpy prints it) would be taken for an option.
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
     def error(self, message: str):  # one line, exit 2, no usage dump
         raise UsageError(message)
 

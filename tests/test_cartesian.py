@@ -104,7 +104,9 @@ def _cli(*args):
 def test_the_command_line_moves_in_a_line(panda, tmp_path):
     T = panda.kind.link_pose(panda.start, TCP)
     quat = Rotation.from_matrix(T[:3, :3]).as_quat()
-    below = [f"{v:.6f}" for v in (*(T[:3, 3] + [0, 0, -0.1]), *quat)]
+    # as Python prints them: the start's quaternion has a small negative part, "-4.6...e-05"
+    below = [str(float(v)) for v in (*(T[:3, 3] + [0, 0, -0.1]), *quat)]
+    assert any("e-" in v and v.startswith("-") for v in below)
     out = tmp_path / "c.json"
     r = _cli("plan", "panda_shelf", "--cartesian", "--goal-pose", *below, "--out", str(out))
     assert r.returncode == 0, r.stderr

@@ -79,7 +79,7 @@ class TreeOptions:
     step_size : float or None
         Longest edge (weighted distance); default 10 % of the bounds' weighted diagonal.
     goal_bias : float
-        Probability of sampling the goal.
+        Probability of sampling the goal (with a goal set, one of its goals at random).
     batched_targets : bool
         Compute the iterations' targets in batches (:mod:`oirrt3d.planners.batched_targets`,
         default) rather than one by one (:class:`~oirrt3d.planners.targets.ReferenceTargets`, the

@@ -1,9 +1,9 @@
 """An iteration's target: the sample, the nearest tree nodes and the extensions toward it.
 
-Every planner iteration (the paper's Alg. 3 and Alg. 2) starts the same way: draw a target (the
-goal with probability ``goal_bias`` (one of the goal set's, at random), else a uniform sample of
-the informed set), find the ``k``
-nearest tree nodes, and steer from each at most ``step`` toward it. :class:`ReferenceTargets` does
+Every planner iteration (the paper's Alg. 3 and Alg. 2) starts the same way: draw a target (a
+goal with probability ``goal_bias``, one of the goal set's at random, else a uniform sample of
+the informed set), find the ``k`` nearest tree nodes, and steer from each at most ``step``
+toward it. :class:`ReferenceTargets` does
 exactly that, one iteration at a time, and is the specification.
 :class:`~oirrt3d.planners.batched_targets.TargetStream` is its accelerator behind the same
 :class:`Targets` interface (``batched_targets=True``, the default): same targets, same runs,
