@@ -7,7 +7,8 @@ Two problems, each planned with fixed iterations and seeds (so the figures repea
 * ``panda_shelf``: the shipped Panda scene with its goal given as the hand's pose
   (:class:`~oirrt3d.goals.PoseGoal`): the inverse kinematics goal set (collision-free solutions,
   nearest the start first) against its first solution alone, which is what a planner that
-  commits to one IK solution plans to (MPlib's ``plan_pose`` picks one this way).
+  commits to one IK solution plans to (MPlib's ``plan_pose`` picks one this way), and the goal
+  set that goes on drawing solutions while the planner runs (``with_pose_goal(..., lazy=True)``).
 
 For each, the median path cost over the seeds and how many runs solved. ``--figure PNG`` also
 draws the plane's informed set for one cost as the union of the goals' ellipses, with uniform
@@ -76,6 +77,15 @@ def panda(seeds: int, iterations: int) -> None:
     print(f"  the first IK solution alone (nearest the start): {cost:.3f} ({solved}/{seeds})")
     cost, solved = _runs(posed, seeds, iterations)
     print(f"  the goal set: {cost:.3f} ({solved}/{seeds})")
+    lazy = scene.with_pose_goal(goal, seed=0, lazy=True)
+    grown = [plan(lazy, max_iterations=iterations, seed=s) for s in range(seeds)]
+    sizes = [len(r.goals) if r.goals is not None else len(lazy.goals) for r in grown]
+    costs = [r.cost for r in grown if r.solved]
+    median = float(np.median(costs)) if costs else float("inf")
+    print(
+        f"  the goal set, drawn on while planning: {median:.3f} ({len(costs)}/{seeds}; "
+        f"{int(np.median(sizes))} goals at the end, median)"
+    )
     cost, solved = _runs(scene, seeds, iterations)
     print(f"  the scene's own joint goal (for scale): {cost:.3f} ({solved}/{seeds})")
 

@@ -43,6 +43,11 @@ class Problem:
     goals : (g, n) float, optional
         The goal set, distinct states inside the bounds; ``goal`` must be its first row. Default:
         ``goal`` alone (``(1, n)``).
+    goal_source : callable, optional
+        ``(rng, is_valid) -> (k, n)``: more goal states (none is fine), which the planners draw
+        on while they improve a path, as OMPL's ``GoalLazySamples`` (see
+        :data:`oirrt3d.planners.base.GOAL_DRAWS_EVERY`); ``rng`` is the run's generator and
+        ``is_valid`` the planner's own state check. None: the goal set is fixed.
     """
 
     space: StateSpace
@@ -53,6 +58,7 @@ class Problem:
     name: str = field(default="problem")
     default_planner: Any = None
     goals: Any = None
+    goal_source: Any = None
 
     def __post_init__(self) -> None:
         for key in ("start", "goal"):
@@ -68,6 +74,8 @@ class Problem:
             q.setflags(write=False)
             object.__setattr__(self, key, q)
         object.__setattr__(self, "goals", self._goal_set())
+        if self.goal_source is not None and not callable(self.goal_source):
+            raise ValueError(f"goal_source: expected a function (rng, is_valid) -> states, got {self.goal_source!r}")
         tol = self.goal_tolerance
         if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not math.isfinite(tol) or tol < 0:
             raise ValueError(f"goal_tolerance: expected a number >= 0, got {tol!r}")
@@ -104,7 +112,7 @@ class Problem:
 
     def with_ends(self, start: Any, goal: Any) -> Problem:
         """The same problem between other ends (the viewer's dragged start and goal; one goal)."""
-        return dataclasses.replace(self, start=start, goal=goal, goals=None)
+        return dataclasses.replace(self, start=start, goal=goal, goals=None, goal_source=None)
 
     def with_goals(self, goals: Any) -> Problem:
         """The same problem with the goal set ``goals (g, n)`` (its first row becomes ``goal``)."""

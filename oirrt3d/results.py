@@ -49,6 +49,9 @@ class PlanResult:
     pose_error : (float, float) or None
         With a pose goal (``plan(..., goal=PoseGoal(...))``): metres and radians between the
         goal link at the path's end and the pose.
+    goals : (g, n) float or None
+        The goal set the run ended with, when it grew from the problem's (its ``goal_source``);
+        ``goal_index`` is a row of it then. None: the problem's own.
     """
 
     planner: str
@@ -61,6 +64,7 @@ class PlanResult:
     seed: int | None
     goal_index: int | None = None
     pose_error: tuple[float, float] | None = None
+    goals: np.ndarray | None = None
 
     @property
     def first_solution_time(self) -> float:

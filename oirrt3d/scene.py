@@ -24,6 +24,9 @@ from oirrt3d.tables import SceneError, fmt, load_mesh
 from oirrt3d.trajectory import Limits, limit_vector
 from oirrt3d.trajectory_files import Layout
 
+LAZY_ATTEMPTS = 4
+"""Inverse kinematics attempts per draw of a lazy pose goal (``with_pose_goal(..., lazy=True)``)."""
+
 
 @dataclass(frozen=True, eq=False)
 class Scene:
@@ -56,6 +59,9 @@ class Scene:
         alone.
     pose_goal : PoseGoal or None
         The pose the goal set reaches, when it came from one.
+    goal_source : callable or None
+        More goal states for the planners to draw on while they plan
+        (:attr:`~oirrt3d.problem.Problem.goal_source`; ``with_pose_goal(..., lazy=True)``).
     problem : Problem
         The scene as a planning problem (built once, with ``checker`` and the kind's default
         planner).
@@ -78,6 +84,7 @@ class Scene:
     sources: tuple[Path, ...] = ()
     goals: np.ndarray | None = None
     pose_goal: PoseGoal | None = None
+    goal_source: Any = None
     problem: Problem = field(init=False)
     kind: RobotKind = field(init=False)
 
@@ -85,7 +92,7 @@ class Scene:
         kind = kind_of(self.robot, self.space)
         object.__setattr__(self, "kind", kind)
         problem = Problem(self.space, self.start, self.goal, self.checker, self.goal_tolerance, self.name,
-                          kind.default_planner(), self.goals)  # fmt: skip
+                          kind.default_planner(), self.goals, self.goal_source)  # fmt: skip
         object.__setattr__(self, "problem", problem)
 
     @property
@@ -119,11 +126,12 @@ class Scene:
         """Closest points between robot and obstacles at a collision-free ``q`` (world frame)."""
         return self.checker.nearest(self.space.check(q, "q"))
 
-    def with_pose_goal(self, goal: PoseGoal, seed: int = 0) -> Scene:
+    def with_pose_goal(self, goal: PoseGoal, seed: int = 0, lazy: bool = False) -> Scene:
         """The scene with the goal set that reaches ``goal``: its robot kind's goal states
         (:meth:`~oirrt3d.kinds.base.RobotKind.goal_states`; an arm's collision-free inverse
         kinematics solutions, found from the start first and then from starts drawn with
-        ``seed``), nearest the start first.
+        ``seed``), nearest the start first. With ``lazy`` the planners also draw more solutions
+        while they plan (:data:`LAZY_ATTEMPTS` attempts at a time, from the run's generator).
 
         Raises
         ------
@@ -131,10 +139,16 @@ class Scene:
             One line: no state reaches the pose (out of reach, or only in collision), or the
             robot takes no pose goals.
         """
-        found = self.kind.goal_states(goal, self.checker.is_valid, np.random.default_rng(seed), self.start)
+        kind, start = self.kind, self.start
+        found = kind.goal_states(goal, self.checker.is_valid, np.random.default_rng(seed), start)
         if not len(found):
             raise ValueError(f"goal: {goal.describe(found.link)}: {found.why_none}")
-        return dataclasses.replace(self, goal=found.states[0], goals=found.states, pose_goal=goal)
+
+        def more(rng: np.random.Generator, is_valid) -> np.ndarray:
+            return kind.goal_states(goal, is_valid, rng, start, attempts=LAZY_ATTEMPTS).states
+
+        source = more if lazy else None
+        return dataclasses.replace(self, goal=found.states[0], goals=found.states, pose_goal=goal, goal_source=source)
 
     def pose_error(self, q: Any) -> tuple[float, float]:
         """``(metres, radians)`` between the pose goal's link at ``q`` and its pose (ValueError

@@ -161,3 +161,33 @@ def test_tree_with_several_roots():
     keep[int(remap[a])] = True
     tree.prune(keep)  # the second root's branch goes, but for the root the planner needs
     assert tree.parent.tolist() == [-1, 0]
+
+
+def test_goals_drawn_while_planning_join_the_set_and_the_run_repeats():
+    """A goal source's states join the goal set once a path exists (every GOAL_DRAWS_EVERY
+    iterations); the path may end at one of them; a seeded run with an iteration cap repeats."""
+    from oirrt3d.planners.base import GOAL_DRAWS_EVERY
+
+    calls = []
+
+    def source(rng, is_valid):
+        calls.append(rng.random())  # the run's own generator
+        return np.array([[1.0, 9.5]]) if is_valid(np.array([1.0, 9.5])) else np.empty((0, 2))
+
+    base = Problem.from_functions([0, 0], [10, 10], [1, 1], [9, 1], _wall, resolution=0.01)
+    lazy = Problem(base.space, base.start, base.goal, base.checker, goal_source=source)
+    result = plan(lazy, "i-rrt-star", max_iterations=3000, seed=2)
+    assert calls and result.goals is not None and result.goals.tolist() == [[9, 1], [1, 9.5]]
+    assert result.goal_index == 1 and result.path[-1].tolist() == [1, 9.5]
+    assert result.cost == pytest.approx(8.5, abs=0.05)
+    assert verify_path(lazy.with_goals(result.goals), result.path)
+    first, calls[:] = list(calls), []
+    again = plan(lazy, "i-rrt-star", max_iterations=3000, seed=2)
+    assert np.array_equal(again.path, result.path) and again.cost == result.cost
+    assert calls == first  # the same draws at the same iterations
+    assert 1 <= len(first) <= 3000 // GOAL_DRAWS_EVERY
+    # a source with nothing new leaves the set as it was
+    same = Problem(base.space, base.start, base.goal, base.checker, goal_source=lambda rng, ok: np.array([[9.0, 1.0]]))
+    assert plan(same, "ib-rrt", max_iterations=1500, seed=2).goals is None
+    with pytest.raises(ValueError, match="goal_source: expected a function"):
+        Problem(base.space, base.start, base.goal, base.checker, goal_source=3)

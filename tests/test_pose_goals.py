@@ -219,3 +219,18 @@ print(json.dumps([record.status, record.path, scene_for({str(path)!r}).goals.tol
     assert np.array_equal(scene.goals, np.array(goals))
     assert verify_path(scene.problem, np.array(found))
     assert min(np.linalg.norm(np.array(goals) - found[-1], axis=1)) < 1e-6  # it ends at one of them
+
+
+def test_a_lazy_pose_goal_draws_more_solutions_while_planning(panda, reference):
+    goal = _goal_of(panda, panda.goal)
+    posed = panda.with_pose_goal(goal, seed=0, lazy=True)
+    result = plan(posed, max_iterations=1500, seed=1)
+    assert result.solved and result.goals is not None and len(result.goals) > len(posed.goals)
+    assert np.array_equal(result.goals[: len(posed.goals)], posed.goals)  # the first set, then the drawn
+    for q in result.goals:
+        metres, radians = _errors(goal, _independent_pose(reference, panda, q))
+        assert metres <= goal.position_tolerance and radians <= goal.angle_tolerance
+        assert panda.checker.is_valid(q)
+    assert verify_path(posed.problem.with_goals(result.goals), result.path)
+    assert np.array_equal(result.path[-1], result.goals[result.goal_index])
+    assert panda.with_pose_goal(goal, seed=0).goal_source is None  # not lazy unless asked

@@ -168,13 +168,18 @@ class ArmKind(KindBase):
         return found.states[0] if len(found) else None
 
     def goal_states(
-        self, goal: PoseGoal, is_valid: Callable[[np.ndarray], bool], rng: np.random.Generator, near: np.ndarray
+        self,
+        goal: PoseGoal,
+        is_valid: Callable[[np.ndarray], bool],
+        rng: np.random.Generator,
+        near: np.ndarray,
+        attempts: int = 32,
     ) -> GoalStates:
         """The inverse kinematics solutions (:func:`~oirrt3d.robots.ik.solve_ik`, the first
         attempt from ``near``), distinct and collision-free, nearest ``near`` first.
         """
         link = self.robot.link_names[self._goal_link(goal)]
-        options = IKOptions(position_tolerance=goal.position_tolerance, angle_tolerance=goal.angle_tolerance)
+        options = IKOptions(goal.position_tolerance, goal.angle_tolerance, attempts=attempts)
         found = solve_ik(self.robot, link, goal.matrix, rng, options, seed=near, is_valid=is_valid)
         order = np.argsort(self.space.distances(near, found.states), kind="stable")
         return GoalStates(

@@ -220,10 +220,16 @@ class RobotKind(Protocol):
         ...
 
     def goal_states(
-        self, goal: PoseGoal, is_valid: Callable[[np.ndarray], bool], rng: np.random.Generator, near: np.ndarray
+        self,
+        goal: PoseGoal,
+        is_valid: Callable[[np.ndarray], bool],
+        rng: np.random.Generator,
+        near: np.ndarray,
+        attempts: int = 32,
     ) -> GoalStates:
         """The states that put ``goal.link`` at ``goal``'s pose within its tolerances and pass
-        ``is_valid`` (a checker's), nearest ``near`` first; ``rng`` draws any random starts.
+        ``is_valid`` (a checker's), nearest ``near`` first; ``rng`` draws any random starts
+        (``attempts`` searches in all, the first from ``near``).
         Raises ValueError (one line) for a link the robot has not or a kind without pose goals.
         """
         ...
@@ -315,7 +321,12 @@ class KindBase:
         return self.robot.describe()
 
     def goal_states(
-        self, goal: PoseGoal, is_valid: Callable[[np.ndarray], bool], rng: np.random.Generator, near: np.ndarray
+        self,
+        goal: PoseGoal,
+        is_valid: Callable[[np.ndarray], bool],
+        rng: np.random.Generator,
+        near: np.ndarray,
+        attempts: int = 32,
     ) -> GoalStates:
         """None: this kind takes no pose goals (ValueError)."""
         raise ValueError(f"goal: a {self.name} robot takes no pose goals (give the goal as a state)")

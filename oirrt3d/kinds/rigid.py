@@ -151,7 +151,12 @@ class RigidKind(KindBase):
         return self.robot.with_pose(q, position, R)
 
     def goal_states(
-        self, goal: PoseGoal, is_valid: Callable[[np.ndarray], bool], rng: np.random.Generator, near: np.ndarray
+        self,
+        goal: PoseGoal,
+        is_valid: Callable[[np.ndarray], bool],
+        rng: np.random.Generator,
+        near: np.ndarray,
+        attempts: int = 32,
     ) -> GoalStates:
         """The one state with the body's frame at the pose (its other coordinates as ``near``'s),
         if the body can take it: a planar body turns about z only.

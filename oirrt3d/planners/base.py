@@ -61,6 +61,11 @@ class Progress:
 ProgressCallback = Callable[[Progress], None]
 
 
+GOAL_DRAWS_EVERY = 256
+"""With a problem's ``goal_source``, the iterations between two draws of more goals (once a path
+exists): counted, not timed, so a seeded run with an iteration limit repeats."""
+
+
 def new_seed() -> int:
     """A seed drawn from the operating system's entropy (what a run without one uses)."""
     return secrets.randbelow(2**31)
@@ -197,6 +202,8 @@ class Planner:
         # The paper's names: "RS OIB-RRT", "GB OI-RRT*", ...
         self.display_name = f"{optimiser.short} O{self.name}" if optimiser is not None else self.name
         self.sampler = informed_sampler(self.space, problem.start, problem.goals, problem.goal_tolerance)
+        self._given = problem  # the problem as given: a solve starts from its goal set
+        self._retired_draws = (0, 0)  # the draws of the samplers a growing goal set replaced
         self._stop = threading.Event()
         self._incumbent = _Incumbent()
         self._planner_best: float = math.inf
@@ -234,6 +241,9 @@ class Planner:
             time_limit = 5.0
         self._incumbent = _Incumbent()
         self._planner_best, self._planner_path = math.inf, None
+        if self.problem is not self._given:  # the goals an earlier solve drew are not this one's
+            self._set_problem(self._given)
+        self._next_goal_draw = GOAL_DRAWS_EVERY
         if seed is None:
             seed = new_seed()
         self.rng = np.random.default_rng(seed)
@@ -246,7 +256,7 @@ class Planner:
         self._pending_edges: list[int] = []
         self._reset_due, self._rewired = True, False
         before = self.checker.stats.snapshot()
-        drawn, kept = self.sampler.draws
+        drawn, kept = self._draws()
         t0 = time.perf_counter()
         self._run = _Run(
             start=t0,
@@ -271,7 +281,7 @@ class Planner:
             optimiser_calls=run.optimiser_calls,
             optimiser_time=run.optimiser_time,
             lazy_cuts=run.lazy_cuts,
-            informed_acceptance=_rate(self.sampler.draws, (drawn, kept)),
+            informed_acceptance=_rate(self._draws(), (drawn, kept)),
         )
         inc = self._incumbent
         return PlanResult(
@@ -284,6 +294,7 @@ class Planner:
             stats=stats,
             seed=seed,
             goal_index=None if inc.path is None else int(np.argmin(self.problem.goal_distances(inc.path[-1]))),
+            goals=None if self.problem is self._given else self.problem.goals.copy(),
         )
 
     # ----------------------------------------------------------------- for subclasses
@@ -302,6 +313,7 @@ class Planner:
         batched accelerator (``batched``), which checks segments ahead in batches when the checker
         says batches pay (``specs.batched_motions``).
         """
+        self._target_args = (goal_bias, step, k, batched)
         problem = self.problem
         samples = SampleBatches(self.sampler, problem.goals, goal_bias)
         if not batched or not self.space.symmetric:  # the stream measures both ways alike
@@ -309,6 +321,33 @@ class Planner:
         checker = self.checker
         ahead = checker.check_motions if checker.specs.batched_motions else None
         return TargetStream(samples, problem.start, problem.goals, step, k, check_motions=ahead)
+
+    def _draws(self) -> tuple[int, int]:
+        """Informed sampling's ``(drawn, kept)`` over this planner's samplers."""
+        now = self.sampler.draws
+        return now[0] + self._retired_draws[0], now[1] + self._retired_draws[1]
+
+    def _set_problem(self, problem: Problem) -> None:
+        """Plan to ``problem``'s goal set from here on: a new sampler and new targets for it."""
+        drawn, kept = self._draws()
+        self.problem = problem
+        self.sampler = informed_sampler(self.space, problem.start, problem.goals, problem.goal_tolerance)
+        self._retired_draws = (drawn - self.sampler.draws[0], kept - self.sampler.draws[1])
+        if hasattr(self, "_target_args"):
+            self.targets = self._targets(*self._target_args)
+
+    def _draw_goals(self) -> None:
+        """Ask the problem's goal source for more goals (every :data:`GOAL_DRAWS_EVERY`
+        iterations once a path exists) and plan to the grown set; states within 1e-6 of a goal
+        already there are left out.
+        """
+        self._next_goal_draw = self._run.iterations + GOAL_DRAWS_EVERY
+        found = np.asarray(self.problem.goal_source(self.rng, self.checker.is_valid), dtype=float)
+        found = found.reshape(-1, self.space.dimension)
+        goals = self.problem.goals
+        new = [q for q in found if self.problem.goal_distances(q).min() > 1e-6 and self.space.contains(q)]
+        if new:
+            self._set_problem(self.problem.with_goals(np.vstack([goals, *new])))
 
     def _nearest_goal(self, q: np.ndarray) -> np.ndarray:
         """The goal nearest ``q`` (in the direction of motion): the goal itself for one."""
@@ -344,6 +383,12 @@ class Planner:
         run = self._run
         if run.iterations >= run.max_iterations or self._stop.is_set():
             return True
+        if (
+            self.problem.goal_source is not None
+            and run.iterations >= self._next_goal_draw
+            and self._incumbent.path is not None
+        ):
+            self._draw_goals()
         if self._stop_when_solved and self._incumbent.path is not None:
             return True
         now = time.perf_counter()
