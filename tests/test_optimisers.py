@@ -402,3 +402,13 @@ def test_each_optimisers_options_are_a_checked_frozen_dataclass():
     ):
         with pytest.raises(ValueError, match=message):
             options_for(name, options)
+
+
+def test_random_shortcut_ends_on_a_path_that_is_already_straight():
+    """A straight path has nothing to shortcut: every attempt is passed over without a check, so
+    a budget of checks alone never ran out (the run hung). It returns the path now."""
+    problem = Problem.from_functions([0, 0], [10, 10], [1, 1], [9, 9], lambda q: True)
+    straight = np.array([[1.0, 1.0], [3.0, 3.0], [6.0, 6.0], [9.0, 9.0]])
+    result = optimise(problem, straight, "shortcut", seed=0)  # no deadline: the check budget
+    assert result.path[0].tolist() == [1, 1] and result.path[-1].tolist() == [9, 9]
+    assert result.cost == pytest.approx(8 * math.sqrt(2))

@@ -72,6 +72,9 @@ def shortcut(
         while len(Q) > 2:
             if max_attempts is not None and attempts >= max_attempts:
                 break
+            total = float(seg.sum())
+            if total - space.distance(Q[0], Q[-1]) <= 1e-9 * total:
+                break  # straight end to end: no shortcut can shorten it (and a check budget never runs out)
             if max_checks is not None and checks >= max_checks:
                 break
             if clock.passed() or time.perf_counter() >= stop_at:
