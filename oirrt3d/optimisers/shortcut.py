@@ -68,13 +68,13 @@ def shortcut(
         Q = discretise(problem, P, res)
         stop_at = time.perf_counter() + time_budget if time_budget is not None else math.inf
         seg = space.distances(Q[:-1], Q[1:])
+        ends, length = space.distance(Q[0], Q[-1]), float(seg.sum())
         attempts = checks = 0
-        while len(Q) > 2:
+        # A path straight end to end has nothing to shorten, and its attempts pass over without a
+        # check, so a budget of checks alone would never run out.
+        while len(Q) > 2 and length - ends > 1e-9 * length:
             if max_attempts is not None and attempts >= max_attempts:
                 break
-            total = float(seg.sum())
-            if total - space.distance(Q[0], Q[-1]) <= 1e-9 * total:
-                break  # straight end to end: no shortcut can shorten it (and a check budget never runs out)
             if max_checks is not None and checks >= max_checks:
                 break
             if clock.passed() or time.perf_counter() >= stop_at:
@@ -93,6 +93,7 @@ def shortcut(
                 inner = space.interpolate(Q[i], Q[j], np.arange(1, k) / k)
                 Q = np.concatenate([Q[: i + 1], inner, Q[j:]])
                 seg = space.distances(Q[:-1], Q[1:])
+                length = float(seg.sum())
                 clock.offer_path(Q)
         return drop_collinear(problem, Q, clock=clock), attempts
 
