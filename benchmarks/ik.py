@@ -11,7 +11,8 @@ solutions).
 
 ikpy (``pip install ikpy``; its ``inverse_kinematics_frame`` from each start, orientation and
 position) is not a dependency of oirrt3d; without it only ours runs. Run:
-``python benchmarks/ik.py [--poses 200] [--attempts 32] [scene ...]`` (default panda_shelf, ur5_cell).
+``python benchmarks/ik.py [--poses 200] [--attempts 32] [--solvers ours,ikpy] [scene ...]`` (default
+panda_shelf, ur5_cell).
 """
 
 from __future__ import annotations
@@ -57,7 +58,8 @@ def ours(scene, target, starts_seed: int, attempts: int) -> tuple[int, float]:
     t0 = time.perf_counter()
     found = solve_ik(robot, link, target, np.random.default_rng(starts_seed), IKOptions(attempts=attempts),
                      is_valid=scene.checker.is_valid)  # fmt: skip
-    return counted(scene, found.states, target), time.perf_counter() - t0
+    elapsed = time.perf_counter() - t0  # the count below is the benchmark's, not the solver's
+    return counted(scene, found.states, target), elapsed
 
 
 class Ikpy:
@@ -84,7 +86,8 @@ class Ikpy:
             full[self.index] = start
             got = self.chain.inverse_kinematics_frame(local, initial_position=full, orientation_mode="all")
             states.append(np.asarray(got)[self.index])
-        return counted(scene, states, target), time.perf_counter() - t0
+        elapsed = time.perf_counter() - t0
+        return counted(scene, states, target), elapsed
 
 
 def main() -> None:
@@ -92,16 +95,19 @@ def main() -> None:
     parser.add_argument("scenes", nargs="*", default=["panda_shelf", "ur5_cell"])
     parser.add_argument("--poses", type=int, default=200)
     parser.add_argument("--attempts", type=int, default=32)
+    parser.add_argument("--solvers", default="ours,ikpy", help="comma-separated: ours, ikpy")
     args = parser.parse_args()
     print("| arm | solver | poses solved | median time per pose | median solutions per pose | time per solution |")
     print("| --- | --- | --- | --- | --- | --- |")
     for name in args.scenes:
         scene = load_scene(name)
-        solvers = [("ours", ours)]
-        try:
-            solvers.append(("ikpy", Ikpy(scene).solve))
-        except ImportError:
-            print(f"(ikpy is not installed: ours only on {name})")
+        wanted = args.solvers.split(",")
+        solvers = [("ours", ours)] if "ours" in wanted else []
+        if "ikpy" in wanted:
+            try:
+                solvers.append(("ikpy", Ikpy(scene).solve))
+            except ImportError:
+                print(f"(ikpy is not installed: not run on {name})")
         poses = targets(scene, args.poses, 1)
         for label, solve in solvers:
             results = [solve(scene, target, 1000 + k, args.attempts) for k, target in enumerate(poses)]

@@ -84,6 +84,24 @@ def test_bad_arguments_are_refused_by_name(panda):
         IKOptions(attempts=0)
     with pytest.raises(ValueError, match="position_tolerance: expected a number > 0"):
         IKOptions(position_tolerance=0.0)
+    with pytest.raises(ValueError, match="max_angle_step: expected a number > 0"):
+        IKOptions(max_angle_step=-1.0)
+
+
+def test_a_pose_with_a_joint_at_its_limit_is_reached_from_near_it(panda):
+    """Poses where one joint (each in turn) rests at a limit, each from one start 0.3 rad (per
+    joint, normal) away: the descent holds the joint at its limit and moves the others, so every
+    one is reached. Full steps, clipped at the limits, miss 6 of these 40."""
+    robot, space, rng = panda.robot, panda.space, np.random.default_rng(7)
+    reached = 0
+    for k in range(40):
+        q = space.sample_uniform(rng)
+        q[k % 7] = space.upper[k % 7] if k % 2 else space.lower[k % 7]
+        start = space.enforce_bounds(q + rng.normal(0.0, 0.3, 7))
+        found = solve_ik(robot, "panda_hand", robot.link_poses(q)["panda_hand"], np.random.default_rng(0),
+                         IKOptions(attempts=1), seed=start)  # fmt: skip
+        reached += len(found)
+    assert reached == 40
 
 
 @pytest.mark.parametrize("name", ["panda_shelf", "mobile_room"])

@@ -4,11 +4,14 @@ Damped least squares on the link's frame Jacobian (:meth:`~oirrt3d.robots.arm.Ar
 from several starts at once: the given seed state first, then uniform samples of the joint space
 (drawn from the caller's generator, so a seeded generator gives the same solutions). Each step
 moves every attempt still searching by ``J^T (J J^T + damping^2 I)^-1 e``, ``e`` the position
-error (metres) and the rotation vector of the orientation error (radians), then back into the
+error (metres) and the rotation vector of the orientation error (radians), each cut to at most
+``max_position_step`` and ``max_angle_step``. A joint at a limit that the step would push out is
+held there and the step solved again with the other joints; then the state goes back into the
 joint limits (bounded joints clipped, wrapping joints wrapped). An attempt converges when both
-errors are within their tolerances; in the order of the attempts, a converged state is kept when
-the state check passes (when one is given) and it is at least ``separation`` (the space's
-distance) from every state already kept.
+errors are within their tolerances, and gives up when ten steps took less than 5 % off its error
+(a local minimum, most often against a limit). In the order of the attempts, a converged state
+is kept when the state check passes (when one is given) and it is at least ``separation`` (the
+space's distance) from every state already kept.
 
 Threads: :func:`solve_ik` reads the robot only; calls may run in parallel, each with its own
 generator and state check.
@@ -24,6 +27,12 @@ from scipy.spatial.transform import Rotation
 
 from oirrt3d.robots.arm import ArmRobot
 from oirrt3d.rotations import rigid_transform
+
+STALL_WINDOW = 10
+"""Steps between two looks at whether an attempt still makes progress."""
+STALL_GAIN = 0.95
+"""An attempt whose error (metres plus radians) is not below this share of what it was
+:data:`STALL_WINDOW` steps before is given up."""
 
 
 @dataclass(frozen=True)
@@ -44,6 +53,9 @@ class IKOptions:
         Of the least squares; larger is steadier near singular poses, slower far from them.
     separation : float
         Solutions closer than this (the space's distance) count as one.
+    max_position_step, max_angle_step : float
+        The most of the position error (metres) and of the orientation error (radians) one step
+        tries to remove.
     """
 
     position_tolerance: float = 1e-3
@@ -52,9 +64,12 @@ class IKOptions:
     iterations: int = 100
     damping: float = 1e-2
     separation: float = 0.1
+    max_position_step: float = 0.1
+    max_angle_step: float = 0.3
 
     def __post_init__(self) -> None:
-        for name in ("position_tolerance", "angle_tolerance", "damping", "separation"):
+        for name in ("position_tolerance", "angle_tolerance", "damping", "separation", "max_position_step",
+                     "max_angle_step"):  # fmt: skip
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name}: expected a number > 0, got {getattr(self, name)!r}")
         for name in ("attempts", "iterations"):
@@ -110,6 +125,14 @@ def pose_errors(poses: np.ndarray, target: np.ndarray) -> np.ndarray:
     return np.concatenate([target[:3, 3] - poses[:, :3, 3], turn.reshape(-1, 3)], axis=1)
 
 
+def _dls_step(J: np.ndarray, e: np.ndarray, damping: np.ndarray) -> np.ndarray:
+    """``(m, n)``: the damped least squares step ``J^T (J J^T + damping)^-1 e`` of each of the
+    ``m`` Jacobians ``(m, 6, n)`` for its error ``(m, 6)``.
+    """
+    JT = np.transpose(J, (0, 2, 1))
+    return (JT @ np.linalg.solve(J @ JT + damping, e[:, :, None]))[:, :, 0]
+
+
 def solve_ik(
     robot: ArmRobot,
     link: str,
@@ -152,19 +175,39 @@ def solve_ik(
     errors = np.full((len(q), 2), np.inf)
     searching = np.arange(len(q))
     damping = options.damping**2 * np.eye(6)
+    reach = np.array([options.max_position_step, options.max_angle_step])
+    before = np.full(len(q), np.inf)
+    converged = np.zeros(len(q), dtype=bool)
     for step in range(options.iterations + 1):
         poses, J = robot.frame_jacobians(q[searching], index)
         e = pose_errors(poses, target)
         errors[searching] = np.stack([np.linalg.norm(e[:, :3], axis=1), np.linalg.norm(e[:, 3:], axis=1)], axis=1)
         met = (errors[searching, 0] <= options.position_tolerance) & (errors[searching, 1] <= options.angle_tolerance)
-        searching, J, e = searching[~met], J[~met], e[~met]
+        converged[searching[met]] = True
+        keep = ~met
+        if step and step % STALL_WINDOW == 0:
+            # an attempt held in a local minimum (most often against a joint limit) stops here
+            # rather than spend the rest of its steps standing still
+            now = errors[searching].sum(axis=1)
+            keep &= now < STALL_GAIN * before[searching]
+            before[searching] = now
+        elif step == 0:
+            before[searching] = errors[searching].sum(axis=1)
+        searching, J, e = searching[keep], J[keep], e[keep]
         if not len(searching) or step == options.iterations:
             break
-        JT = np.transpose(J, (0, 2, 1))
-        move = JT @ np.linalg.solve(J @ JT + damping, e[:, :, None])
-        q[searching] = space.enforce_bounds(q[searching] + move[:, :, 0])
-    converged = np.ones(len(q), dtype=bool)
-    converged[searching] = False
+        # a far target is approached in bounded steps: the linearisation holds only near q
+        e[:, :3] *= np.minimum(1.0, reach[0] / np.maximum(errors[searching, 0], 1e-12))[:, None]
+        e[:, 3:] *= np.minimum(1.0, reach[1] / np.maximum(errors[searching, 1], 1e-12))[:, None]
+        move = _dls_step(J, e, damping)
+        # a joint at its limit that the step pushes further out is held still and the step
+        # solved again without it, so the other joints do that joint's share
+        qs = q[searching]
+        held = ((qs <= space.lower) & (move < 0)) | ((qs >= space.upper) & (move > 0))
+        again = held.any(axis=1)
+        if again.any():
+            move[again] = _dls_step(J[again] * ~held[again, None, :], e[again], damping)
+        q[searching] = space.enforce_bounds(qs + move)
     kept: list[int] = []
     in_collision = duplicates = 0
     for k in np.flatnonzero(converged).tolist():

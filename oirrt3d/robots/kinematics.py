@@ -98,6 +98,7 @@ class Kinematics:
         self._moving = tuple(s for s in steps if s.kind != "fixed")
         self._parent_step = {s.child: s for s in steps}
         self._above = self._ancestors()
+        self._jacobian_steps = self._jacobians_above()
 
     def _single(self, q: list[float], T: np.ndarray) -> np.ndarray:
         """:meth:`link_poses` of one state (Python floats for the joint values, the same sums
@@ -193,19 +194,32 @@ class Kinematics:
         """
         qs = np.atleast_2d(np.asarray(qs, dtype=float))
         T = self.link_poses(qs, bases)
-        origin = T[:, link, :3, 3]
-        J = np.zeros((len(qs), 6, self.dimension))
-        above = self._above[link]
-        for s in self._moving:
-            if s.source < 0 or s.child not in above:
-                continue
-            axis = T[:, s.child, :3, :3] @ s.axis
-            if s.kind == "prismatic":
-                J[:, :3, s.source] += s.multiplier * axis
-            else:
-                J[:, :3, s.source] += s.multiplier * np.cross(axis, origin - T[:, s.child, :3, 3])
-                J[:, 3:, s.source] += s.multiplier * axis
-        return T[:, link], J
+        children, axes, turns, share = self._jacobian_steps[link]
+        moving = T[:, children]
+        axis = np.einsum("mkij,kj->mki", moving[..., :3, :3], axes)
+        lever = T[:, link, None, :3, 3] - moving[..., :3, 3]
+        linear = np.where(turns[:, None], np.cross(axis, lever), axis)
+        columns = np.concatenate([linear, axis * turns[:, None]], axis=2)
+        return T[:, link], np.einsum("mkr,kn->mrn", columns, share)
+
+    def _jacobians_above(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+        """For each link, the group joints that move it, as :meth:`frame_jacobians` sums them:
+        their child links ``(k,)``, axes ``(k, 3)``, which turn (not slide) ``(k,)`` and each one's
+        share of each group coordinate ``(k, n)`` (1, or a mimic's multiplier).
+        """
+        out = []
+        for link in range(len(self.link_names)):
+            steps = [s for s in self._moving if s.source >= 0 and s.child in self._above[link]]
+            share = np.zeros((len(steps), self.dimension))
+            for k, s in enumerate(steps):
+                share[k, s.source] = s.multiplier
+            out.append((
+                np.array([s.child for s in steps], dtype=int),
+                np.array([s.axis for s in steps], dtype=float).reshape(-1, 3),
+                np.array([s.kind != "prismatic" for s in steps], dtype=bool),
+                share,
+            ))  # fmt: skip
+        return out
 
     def _ancestors(self) -> list[set[int]]:
         """For each link, the child links of the joints above it (itself included)."""
