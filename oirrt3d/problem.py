@@ -183,7 +183,9 @@ def verify_path(problem: Problem, path: Any, resolution: float | None = None) ->
     checker = problem.checker
     for a, b in zip(arr[:-1], arr[1:], strict=True):
         count = max(1, math.ceil(space.distance(a, b) / step))
-        for t in np.linspace(0.0, 1.0, count + 1):
-            if not checker.is_valid(space.interpolate(a, b, t)):
-                return False
+        # the ends are the path's own states: interpolated at t = 1, a state at a joint limit
+        # could land a rounding error outside it
+        inner = [space.interpolate(a, b, t) for t in np.linspace(0.0, 1.0, count + 1)[1:-1]]
+        if not all(checker.is_valid(q) for q in (a, *inner, b)):
+            return False
     return bool(arr.shape[0] > 1 or checker.is_valid(arr[0]))

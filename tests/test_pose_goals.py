@@ -95,6 +95,21 @@ def test_plan_to_a_pose_ends_at_one_of_its_solutions(panda, reference):
     assert np.array_equal(same.path, result.path) and same.pose_error is None
 
 
+def test_a_path_to_a_solution_at_a_joint_limit_passes_the_fine_re_check(panda):
+    """Inverse kinematics holds joints at their limits, so goal states sit exactly on them; the
+    straight segment to one (a benchmark's pose whose last joint is at -2.8973) interpolated at
+    t = 1 lands 4e-16 outside. The re-check takes the path's own ends, and still refuses a path
+    through a state 1e-6 beyond the limit."""
+    start = panda.start
+    goal = np.array([0.54974482, 0.49096417, 0.51123702, -2.29636922, 1.72566525, 2.28468551, -2.8973])
+    assert goal[6] == panda.space.lower[6] and not panda.space.contains(panda.space.interpolate(start, goal, 1.0))
+    problem = panda.problem.with_goals(goal[None])
+    assert panda.check_motion(start, goal) and verify_path(problem, np.array([start, goal]))
+    beyond = goal.copy()
+    beyond[6] -= 1e-6
+    assert not verify_path(problem, np.array([start, beyond, goal]))
+
+
 def test_unreachable_and_colliding_poses_say_which(panda):
     with pytest.raises(ValueError, match="out of reach") as far:
         panda.with_pose_goal(PoseGoal(TCP, [3.0, 0.0, 0.5]))
