@@ -130,6 +130,18 @@ def test_every_planner_ends_at_the_nearer_goal(planner, optimiser):
     assert not verify_path(p, result.path)  # the one goal's problem does not take it
 
 
+def test_the_ompl_harness_skips_planning_only_for_the_nearest_goal_in_a_line():
+    """OMPL's runs skip the planner when the start sees the goal: with a goal set, only when it
+    sees the nearest one (a farther goal seen straight may cost more than a curve to the nearest,
+    so the planner is run)."""
+    from oirrt3d.benchmark.ompl_harness import _straight_goal
+
+    p = Problem.from_functions([0, 0], [10, 10], [1, 1], [7, 1], _wall, resolution=0.01)
+    assert _straight_goal(p.with_goals([[7, 1], [1, 9.5]])) is None  # the nearest is behind the wall
+    assert _straight_goal(p.with_goals([[1, 9.5], [1, 3]])).tolist() == [1, 3]
+    assert _straight_goal(p) is None
+
+
 @pytest.mark.parametrize("first_tree", ["rrt", "connect", "lazy-connect"])
 def test_goal_behind_a_wall_is_reached_when_the_other_is_walled_in(first_tree):
     # the second goal sits in a closed box: only the first can be reached

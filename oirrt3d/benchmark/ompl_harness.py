@@ -227,14 +227,12 @@ def _space_information(ob: Any, space: Any, checker: Any) -> tuple[Any, Any, Any
 
 
 def _straight_goal(problem: Any) -> np.ndarray | None:
-    """The nearest goal the start reaches in a straight segment, if any: the run's path then
-    needs no planner.
+    """The nearest goal, if the start reaches it in a straight segment: the run's path then needs
+    no planner. (A farther goal reached straight is no such answer: a curve to a nearer goal may
+    be shorter.)
     """
-    order = np.argsort(problem.goal_distances(problem.start), kind="stable")
-    for i in order.tolist():
-        if problem.checker.check_motion(problem.start, problem.goals[i]):
-            return problem.goals[i]
-    return None
+    nearest = problem.goals[int(np.argmin(problem.goal_distances(problem.start)))]
+    return nearest if problem.checker.check_motion(problem.start, nearest) else None
 
 
 def run_ompl(job: Job) -> RunRecord:
