@@ -3,9 +3,11 @@ usually a virtual environment of its own), with nothing of oirrt3d's.
 
 Reads one job as JSON on stdin: the robot (a URDF whose mesh paths are already absolute, an SRDF,
 the move group's end link, the base pose), the obstacles (world-frame triangle meshes and
-primitives with their poses), start, goal, the planning time and the number of runs. Plans each
-run with ``Planner.plan_qpos`` (OMPL's RRTConnect and MPlib's simplification, as MPlib's users
-call it) and writes one JSON line per run on stdout: status, seconds, the joint positions
+primitives with their poses), start, goal (joint values, or ``goal_pose``: the end link's world
+position and quaternion w, x, y, z), the planning time and the number of runs. Plans each run with
+``Planner.plan_qpos``, or ``Planner.plan_pose`` for a pose (MPlib's IK from random starts, then
+RRTConnect to the solutions it found), with OMPL's RRTConnect and MPlib's simplification as MPlib's
+users call them, and writes one JSON line per run on stdout: status, seconds, the joint positions
 returned.
 """
 
@@ -63,11 +65,17 @@ def main() -> None:
         values = {**job["held"], **dict(zip(job["group"], q, strict=True))}
         return np.array([values.get(name, 0.0) for name in names], dtype=float)
 
-    start, goal = full(job["start"]), full(job["goal"])
+    start = full(job["start"])
+    pose = job.get("goal_pose")
     for run in range(job["runs"]):
         np.random.seed(run)
         t0 = time.perf_counter()
-        result = planner.plan_qpos([goal], start, planning_time=job["planning_time"], time_step=job["time_step"])
+        if pose is not None:
+            target = Pose(np.array(pose[:3], dtype=float), np.array(pose[3:], dtype=float))
+            result = planner.plan_pose(target, start, planning_time=job["planning_time"], time_step=job["time_step"])
+        else:
+            goal = full(job["goal"])
+            result = planner.plan_qpos([goal], start, planning_time=job["planning_time"], time_step=job["time_step"])
         seconds = time.perf_counter() - t0
         ok = result["status"] == "Success"
         path = np.asarray(result["position"]).tolist() if ok else []
