@@ -123,3 +123,34 @@ def test_the_frame_jacobian_is_the_derivative_of_the_pose(name):
             velocity = (plus[:3, 3] - minus[:3, 3]) / (2 * h)
             turn = pose_errors(minus, plus)[0, 3:] / (2 * h)  # the world rotation from q - h to q + h
             assert np.allclose(J[:3, j], velocity, atol=1e-5) and np.allclose(J[3:, j], turn, atol=1e-5), j
+
+
+def test_a_solution_is_turned_by_whole_turns_toward_the_start():
+    """The UR5's joints span two turns: a solution a turn away in a joint reaches the same pose
+    from nearer. The goal set holds each solution's nearest twin, every one at the pose, valid and
+    no joint a whole turn inside its limits from nearer the start; the Panda (joints under
+    a turn) is left as it is."""
+    from oirrt3d.goals import PoseGoal
+    from oirrt3d.robots.ik import nearest_twins
+
+    ur5 = load_scene("ur5_cell")
+    robot, start = ur5.robot, ur5.start
+    far = start.copy()
+    far[0] -= 2.0 * np.pi  # 2.18 - 2 pi: inside the limits, the same pose
+    assert np.allclose(nearest_twins(robot, far[None], start)[0], start, atol=1e-12)
+    tool = robot.link_names[robot.tool_link]
+    goal = PoseGoal.from_matrix(tool, robot.link_pose_array(ur5.goal)[robot.tool_link])
+    found = solve_ik(robot, tool, goal.matrix, np.random.default_rng(0), IKOptions(), seed=start,
+                     is_valid=ur5.checker.is_valid)  # fmt: skip
+    posed = ur5.with_pose_goal(goal, seed=0)
+    assert ur5.space.distance(start, posed.goals[0]) < ur5.space.distances(start, found.states).min() - 1.0
+    for q in posed.goals:
+        pose = robot.link_pose_array(q)[robot.tool_link]
+        assert np.linalg.norm(pose_errors(pose, goal.matrix)[0, :3]) <= goal.position_tolerance
+        assert ur5.checker.is_valid(q) and ur5.space.contains(q)
+        for turned in (q - 2 * np.pi, q + 2 * np.pi):  # no whole turn inside the limits comes nearer
+            inside = (turned >= ur5.space.lower) & (turned <= ur5.space.upper)
+            assert np.all(np.abs(turned - start)[inside] >= np.abs(q - start)[inside])
+    panda = load_scene("panda_shelf")
+    q = panda.space.sample_uniform(np.random.default_rng(4), 5)
+    assert np.array_equal(nearest_twins(panda.robot, q, panda.start), q)

@@ -125,6 +125,28 @@ def pose_errors(poses: np.ndarray, target: np.ndarray) -> np.ndarray:
     return np.concatenate([target[:3, 3] - poses[:, :3, 3], turn.reshape(-1, 3)], axis=1)
 
 
+def nearest_twins(robot: ArmRobot, states: np.ndarray, near: np.ndarray) -> np.ndarray:
+    """``states (k, n)`` with each revolute joint whose limits span a full turn or more turned by
+    whole turns (2 pi) toward ``near`` where the limits allow: the same link poses (a revolute
+    joint's pose repeats every turn), so the same pose and the same collisions, by a shorter way
+    from ``near``. A joint that another mimics keeps its value (the mimic would not repeat).
+    """
+    out = np.array(states, dtype=float, copy=True).reshape(-1, robot.dimension)
+    first = robot.dimension - len(robot.joint_names)
+    lower, upper = robot.space.lower, robot.space.upper
+    mimicked = {j.mimic[0] for j in robot.model.joints if j.mimic is not None}
+    turn = 2.0 * np.pi
+    for i, name in enumerate(robot.joint_names, start=first):
+        if robot.model.joint(name).kind != "revolute" or name in mimicked or upper[i] - lower[i] < turn:
+            continue
+        shifted = out[:, i] + turn * np.round((near[i] - out[:, i]) / turn)
+        shifted = np.where(shifted > upper[i], shifted - turn, shifted)
+        shifted = np.where(shifted < lower[i], shifted + turn, shifted)
+        inside = (shifted >= lower[i]) & (shifted <= upper[i])
+        out[inside, i] = shifted[inside]
+    return out
+
+
 def _dls_step(J: np.ndarray, e: np.ndarray, damping: np.ndarray) -> np.ndarray:
     """``(m, n)``: the damped least squares step ``J^T (J J^T + damping)^-1 e`` of each of the
     ``m`` Jacobians ``(m, 6, n)`` for its error ``(m, 6)``.
