@@ -686,6 +686,34 @@ def test_an_arm_plans_in_the_page_drawn_link_by_link(browser):
 
 
 @pytest.mark.browser
+def test_an_arm_goal_as_a_pose_from_the_page(browser):
+    """The page's "Goal as a pose" box: the session solves the goal tool link's pose into a goal
+    set and shows the gizmo; Plan from the page ends the path in that set, at the pose."""
+    arm = ViewerApp("panda_shelf", port=0)
+    try:
+        page, session = open_page(browser, arm)
+        ends = session.ends
+        session.controls.replan.value = False  # Plan starts the run, not the goal's change
+        assert "/goal_pose" in nodes(page) and not ends.pose_gizmo.visible
+        page.get_by_text("Goal state").click()  # the folder opens (it starts closed)
+        page.get_by_role("checkbox", name="Goal as a pose").check()
+        assert wait_for(lambda: ends.goal_set is not None), session.controls.status.content
+        assert ends.pose_gizmo.visible and "inverse kinematics solutions" in session.controls.status.content
+        goal = ends.goal_pose()
+        ask(session, iterations="200", seed="1", time_limit="3600")
+        page.get_by_role("button", name="Plan", exact=True).click()
+        assert wait_for(lambda: session.job is not None and not session.job.running and session.result is not None, 600)
+        result = session.result
+        assert result.solved and any(np.array_equal(result.path[-1], g) for g in ends.goal_set)
+        position_error, angle_error = goal.errors(session.current.robot.link_pose_array(result.path[-1])[
+            session.current.robot.tool_link])  # fmt: skip
+        assert position_error <= goal.position_tolerance and angle_error <= goal.angle_tolerance
+        page.close()
+    finally:
+        arm.stop()
+
+
+@pytest.mark.browser
 def test_two_pages_plan_independently_and_closing_one_stops_it(browser, app):
     a, sa = open_page(browser, app)
     b, sb = open_page(browser, app)
