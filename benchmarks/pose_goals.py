@@ -37,8 +37,6 @@ import math
 import re
 import sqlite3
 import statistics
-import subprocess
-import tempfile
 import time
 from pathlib import Path
 
@@ -118,90 +116,72 @@ def write_config(files: list[Path], seconds: float, runs: int, bit_runs: int, pa
     return bit
 
 
-def ik_seconds(files: list[Path]) -> dict[str, float]:
-    """Per pose file (by scene name): how long its goal set takes to find (the median of three)."""
+def ik_seconds(scenes: dict[str, Scene]) -> dict[str, float]:
+    """Per pose scene (by name): how long its goal set takes to find (the median of three)."""
+    bases: dict[str, Scene] = {}
     out = {}
-    for f in files:
-        scene = load_scene(f)
-        goal, base = scene.pose_goal, load_scene(re.sub(POSE_SUFFIX, "", scene.name))
+    for name, scene in scenes.items():
+        base = bases.setdefault(re.sub(POSE_SUFFIX, "", name), load_scene(re.sub(POSE_SUFFIX, "", name)))
         times = []
         for _ in range(3):
             t0 = time.perf_counter()
-            base.with_pose_goal(goal, seed=0)
+            base.with_pose_goal(scene.pose_goal, seed=0)
             times.append(time.perf_counter() - t0)
-        out[scene.name] = statistics.median(times)
+        out[name] = statistics.median(times)
     return out
 
 
-def our_runs(db: Path, ik: dict[str, float], times: list[float]) -> list[dict]:
+def our_runs(db: Path, scenes: dict[str, Scene], ik: dict[str, float], times: list[float]) -> list[dict]:
     """Every run in the database: scene, planner, first path (IK included), lengths at ``times``."""
+    from mbm import cost_at  # this folder is first on the path of a script run from it
+
     conn = sqlite3.connect(db)
     rows = conn.execute(
         "SELECT e.name, c.name, r.id, r.solved, r.first_solution_time, p.path FROM runs r"
         " JOIN experiments e ON e.id = r.experimentid JOIN plannerConfigs c ON c.id = r.plannerid"
         " LEFT JOIN paths p ON p.runid = r.id"
     ).fetchall()
-    out, scenes = [], {}
+    out = []
     for experiment, planner, run_id, solved, first, path in rows:
         name = experiment.split(": ", 1)[1]
-        scene = scenes.setdefault(name, load_scene(CACHE / f"{name}.toml"))
         # re-checked here rather than read from the database: the check may be newer than the run
-        free = bool(solved and path and verify_path(scene.problem, np.array(json.loads(path))))
-        extra = ik[name]
-        lengths = []
-        for t in times:
-            row = conn.execute(
-                "SELECT MIN(best_cost) FROM progress WHERE runid = ? AND time <= ? AND best_cost IS NOT NULL",
-                (run_id, t - extra),
-            ).fetchone()
-            lengths.append(math.inf if row[0] is None else float(row[0]))
+        free = bool(solved and path and verify_path(scenes[name].problem, np.array(json.loads(path))))
         out.append({
             "scene": re.sub(POSE_SUFFIX, "", name), "pose": name, "planner": planner,
-            "first": extra + float(first) if solved and first is not None else math.inf,
-            "lengths": lengths, "free": free, "at_pose": free,
+            "first": ik[name] + float(first) if solved and first is not None else math.inf,
+            "lengths": [cost_at(conn, run_id, t - ik[name]) for t in times], "free": free, "at_pose": free,
         })  # fmt: skip
     conn.close()
     return out
 
 
-def mplib_runs(python: str, files: list[Path], runs: int, times: list[float]) -> list[dict]:
-    """MPlib's ``plan_pose`` on every pose file, one call per limit and seed."""
-    from vs_mplib import WORKER, mplib_job  # this folder is first on the path of a script run from it
+def mplib_runs(python: str, scenes: dict[str, Scene], runs: int, times: list[float]) -> list[dict]:
+    """MPlib's ``plan_pose`` on every pose scene, one call per limit and seed."""
+    from vs_mplib import mplib_paths  # this folder is first on the path of a script run from it
 
     out = []
-    for f in files:
-        scene = load_scene(f)
+    for name, scene in scenes.items():
         goal = scene.pose_goal
-        base = re.sub(POSE_SUFFIX, "", scene.name)
         x, y, z, w = goal.orientation
-        per_run: dict[int, dict] = {}
+        per_run = [
+            {"scene": re.sub(POSE_SUFFIX, "", name), "pose": name, "planner": MPLIB, "first": math.inf,
+             "lengths": [], "free": True, "at_pose": True}
+            for _ in range(runs)
+        ]  # fmt: skip
         for t in times:
-            with tempfile.TemporaryDirectory() as folder:
-                job = mplib_job(scene, Path(folder), t, runs)
-                job["goal_pose"] = [*goal.position.tolist(), w, x, y, z]
-                done = subprocess.run([python, str(WORKER)], input=json.dumps(job), capture_output=True, text=True)
-            if done.returncode != 0:
-                raise SystemExit(f"MPlib worker failed on {f.name}:\n{done.stderr[-2000:]}")
-            for line in done.stdout.splitlines():
-                if not line.startswith("{"):
-                    continue  # MPlib's own messages
-                rec = json.loads(line)
-                path = np.array(rec["path"]) if rec["path"] else None
-                run = per_run.setdefault(rec["run"], {
-                    "scene": base, "pose": scene.name, "planner": MPLIB, "first": math.inf, "lengths": [],
-                    "free": True, "at_pose": True,
-                })  # fmt: skip
-                if path is None or len(path) < 2:
+            found = mplib_paths(python, scene, t, runs, [*goal.position.tolist(), w, x, y, z])
+            for run, (seconds, path) in zip(per_run, found, strict=True):
+                if path is None:
                     run["lengths"].append(math.inf)
                     continue
-                run["first"] = min(run["first"], rec["seconds"])
+                run["first"] = min(run["first"], seconds)
                 run["lengths"].append(scene.space.path_length(path))
                 reached = goal.errors(scene.robot.link_pose_array(path[-1])[scene.robot.tool_link])
                 within = reached[0] <= goal.position_tolerance and reached[1] <= goal.angle_tolerance
                 free = all(scene.check_motion(a, b) for a, b in zip(path[:-1], path[1:], strict=True))
                 run["free"] = run["free"] and free
                 run["at_pose"] = run["at_pose"] and within
-        out.extend(per_run.values())
+        out.extend(per_run)
     return out
 
 
@@ -267,14 +247,15 @@ def main() -> None:
         link = scene.robot.link_names[scene.robot.tool_link]
         found = poses(scene, args.poses, 100 + k, args.blocked)
         files += [pose_file(name, f"{name}_{kind}{i}", T, link) for i, T in enumerate(found)]
-    ik = ik_seconds(files)
+    scenes = {scene.name: scene for scene in map(load_scene, files)}
+    ik = ik_seconds(scenes)
     print(f"IK (seed 0, 32 attempts) per pose: median {statistics.median(ik.values()) * 1000:.0f} ms")
     bit = write_config(files, max(times), args.runs, args.bit_runs, CACHE / f"{stem}.toml")
     run_benchmark(load_config(CACHE / f"{stem}.toml"), str(db), workers=args.workers)
     run_benchmark(load_config(bit), str(db), workers=args.workers)
-    records = our_runs(db, ik, times)
+    records = our_runs(db, scenes, ik, times)
     if args.mplib_python:
-        records += mplib_runs(args.mplib_python, files, args.runs, times)
+        records += mplib_runs(args.mplib_python, scenes, args.runs, times)
     print(table(records, times, args.scenes))
     if args.out:
         args.out.write_text(json.dumps(records, indent=1, default=str) + "\n")

@@ -108,31 +108,41 @@ def mplib_job(scene: Scene, folder: Path, planning_time: float, runs: int) -> di
     }
 
 
-def run_mplib(python: str, scene: Scene, planning_time: float, runs: int) -> list[dict]:
-    """MPlib's runs at one limit: status, seconds, path length and whether our re-check passes."""
+def mplib_paths(
+    python: str, scene: Scene, planning_time: float, runs: int, goal_pose: list[float] | None = None
+) -> list[tuple[float, np.ndarray | None]]:
+    """MPlib's runs at one limit, to the scene's goal or to ``goal_pose`` (the end link's world
+    position and quaternion w, x, y, z): each run's seconds and the path it returned (None: none).
+    """
     with tempfile.TemporaryDirectory() as folder:
         job = mplib_job(scene, Path(folder), planning_time, runs)
+        if goal_pose is not None:
+            job["goal_pose"] = goal_pose
         done = subprocess.run([python, str(WORKER)], input=json.dumps(job), capture_output=True, text=True, check=False)
     if done.returncode != 0:
         raise SystemExit(f"MPlib worker failed:\n{done.stderr[-2000:]}")
     out = []
     for line in done.stdout.splitlines():
-        if not line.startswith("{"):
-            continue  # MPlib's own messages
-        rec = json.loads(line)
-        path = np.array(rec["path"]) if rec["path"] else None
-        solved = path is not None and len(path) >= 2
-        out.append(
-            {
-                "solved": solved,
-                "seconds": rec["seconds"],
-                "length": scene.space.path_length(path) if solved else math.inf,
-                "certified": bool(
-                    solved and all(scene.check_motion(a, b) for a, b in zip(path[:-1], path[1:], strict=True))
-                ),
-            }
-        )
+        if line.startswith("{"):  # the rest is MPlib's own messages
+            rec = json.loads(line)
+            path = np.array(rec["path"]) if len(rec["path"]) >= 2 else None
+            out.append((rec["seconds"], path))
     return out
+
+
+def run_mplib(python: str, scene: Scene, planning_time: float, runs: int) -> list[dict]:
+    """MPlib's runs at one limit: status, seconds, path length and whether our re-check passes."""
+    return [
+        {
+            "solved": path is not None,
+            "seconds": seconds,
+            "length": scene.space.path_length(path) if path is not None else math.inf,
+            "certified": bool(
+                path is not None and all(scene.check_motion(a, b) for a, b in zip(path[:-1], path[1:], strict=True))
+            ),
+        }
+        for seconds, path in mplib_paths(python, scene, planning_time, runs)
+    ]
 
 
 def one_of_ours(job: tuple[str, float, int]) -> dict:

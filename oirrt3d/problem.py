@@ -7,6 +7,7 @@ collision library, so any collision backend or configuration dimension plugs in.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -185,7 +186,7 @@ def verify_path(problem: Problem, path: Any, resolution: float | None = None) ->
         count = max(1, math.ceil(space.distance(a, b) / step))
         # the ends are the path's own states: interpolated at t = 1, a state at a joint limit
         # could land a rounding error outside it
-        inner = [space.interpolate(a, b, t) for t in np.linspace(0.0, 1.0, count + 1)[1:-1]]
-        if not all(checker.is_valid(q) for q in (a, *inner, b)):
+        inner = (space.interpolate(a, b, t) for t in np.linspace(0.0, 1.0, count + 1)[1:-1])
+        if not all(checker.is_valid(q) for q in itertools.chain([a], inner, [b])):
             return False
     return bool(arr.shape[0] > 1 or checker.is_valid(arr[0]))
