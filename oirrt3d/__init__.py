@@ -25,6 +25,7 @@ _EXPORTS = {
     "Problem": "oirrt3d.problem",
     "Robot": "oirrt3d.robot",
     "Scene": "oirrt3d.scene",
+    "World": "oirrt3d.world",
     "SceneError": "oirrt3d.scene",
     "load_scene": "oirrt3d.loader",
     "make_planner": "oirrt3d.planners",

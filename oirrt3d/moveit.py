@@ -19,6 +19,7 @@ Errors are :class:`MoveItFileError` (a ``ValueError``) naming the file.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -167,7 +168,7 @@ def read_scene_text(path: str | Path) -> MoveItScene:
                 raise MoveItFileError(f"{path}: line {reader.at}: {what}: shape {kind!r} is not supported")
             local = reader.pose()
             reader.numbers(4, f"{what}: colour")
-            obstacles.append(_obstacle(shape, pose @ local, oid, path))
+            obstacles.append(_obstacle(shape, pose @ local, oid, pose))
         if new_format:
             for _ in range(int(reader.numbers(1, f"object {oid}: subframe count")[0])):
                 reader.next()
@@ -323,11 +324,11 @@ def _apply(path: Path, obj: dict, n: int, objects: dict[str, list[Obstacle]]) ->
         raise MoveItFileError(f"{where}: primitive_poses: more poses than primitives")
     for k, prim in enumerate(primitives):
         local = _yaml_pose(poses[k] if k < len(poses) else None, f"{where}: primitive_poses[{k}]")
-        shapes.append(_obstacle(_primitive(prim, f"{where}: primitives[{k}]"), pose @ local, oid, path))
+        shapes.append(_obstacle(_primitive(prim, f"{where}: primitives[{k}]"), pose @ local, oid, pose))
     meshes, mesh_poses = obj.get("meshes") or [], obj.get("mesh_poses") or []
     for k, mesh in enumerate(meshes):
         local = _yaml_pose(mesh_poses[k] if k < len(mesh_poses) else None, f"{where}: mesh_poses[{k}]")
-        shapes.append(_obstacle(("mesh", _yaml_mesh(mesh, f"{where}: meshes[{k}]")), pose @ local, oid, path))
+        shapes.append(_obstacle(("mesh", _yaml_mesh(mesh, f"{where}: meshes[{k}]")), pose @ local, oid, pose))
     if op == "add":
         objects[oid] = shapes
     else:
@@ -404,14 +405,15 @@ def _joint_state(path: Path, state: Any, where: str) -> dict[str, float]:
     return {str(n): float(p) for n, p in zip(names, positions, strict=True)}
 
 
-def _obstacle(shape: tuple[str, Any], T: np.ndarray, label: str, path: Path) -> Obstacle:
+def _obstacle(shape: tuple[str, Any], T: np.ndarray, oid: str, frame: np.ndarray) -> Obstacle:
+    """One shape of object ``oid`` (whose pose is ``frame``), placed at ``T``."""
     kind, value = shape
     R, t = T[:3, :3], T[:3, 3]
     if kind == "mesh":
-        return make_mesh(value, R, t, 1.0, bool(value.is_watertight), label)
+        return make_mesh(value, R, t, 1.0, bool(value.is_watertight), oid, oid, frame)
     if kind == "cone":  # trimesh's cone stands on z = 0; MoveIt's (and FCL's) is centred
         radius, length = value
         cone = trimesh.creation.cone(radius=radius, height=length)
         cone.apply_translation((0, 0, -0.5 * length))
-        return make_mesh(cone, R, t, 1.0, True, label)
-    return make_primitive(kind, value, R, t, label)
+        return make_mesh(cone, R, t, 1.0, True, oid, oid, frame)
+    return dataclasses.replace(make_primitive(kind, value, R, t, oid, oid), frame=frame.copy())

@@ -1,7 +1,10 @@
-"""Obstacles: solid primitives and triangle meshes placed in the world."""
+"""Obstacles: solid primitives and triangle meshes placed in the world, each in a named object
+that may be moved as one (:func:`placed`).
+"""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,6 +33,15 @@ class Obstacle:
         False only for a mesh declared a surface (``solid = false``).
     label : str
         Where it came from, for messages: ``"obstacles[2] (meshes/pillar.stl)"``.
+    name : str
+        The object it belongs to in the scene's world (:class:`oirrt3d.world.World`); obstacles
+        of one name (a MoveIt object's shapes) move together. Empty: the label stands for it.
+    frame : (4, 4) float or None
+        Where its object's frame is (the file's ``position`` and ``rpy``; a MoveIt object's
+        pose). None: a primitive's own pose, or the identity for a mesh.
+    local : trimesh.Trimesh or None
+        A mesh's surface in its object's frame (``mesh`` is ``frame`` applied to it); None: the
+        frame is the identity and ``mesh`` is the surface.
     """
 
     kind: str
@@ -39,6 +51,21 @@ class Obstacle:
     size: tuple[float, ...] = ()
     solid: bool = True
     label: str = "obstacle"
+    name: str = ""
+    frame: np.ndarray | None = None
+    local: trimesh.Trimesh | None = None
+
+    @property
+    def key(self) -> str:
+        """The name of its object in the world (``name``, or ``label`` without one)."""
+        return self.name or self.label
+
+    @property
+    def pose(self) -> np.ndarray:
+        """Its object's frame, ``(4, 4) float`` (see ``frame``)."""
+        if self.frame is not None:
+            return self.frame.copy()
+        return _transform(self.rotation, self.position) if self.kind != "mesh" else np.eye(4)
 
     @property
     def triangles(self) -> int:
@@ -69,7 +96,7 @@ def _transform(rotation: np.ndarray, position: np.ndarray) -> np.ndarray:
     return T
 
 
-def make_primitive(kind: str, size, rotation: np.ndarray, position: np.ndarray, label: str) -> Obstacle:
+def make_primitive(kind: str, size, rotation: np.ndarray, position: np.ndarray, label: str, name: str = "") -> Obstacle:
     """A box (full extents), sphere (radius) or cylinder (radius, height along local z)."""
     size = tuple(float(s) for s in np.atleast_1d(size))
     if kind == "box":
@@ -81,14 +108,43 @@ def make_primitive(kind: str, size, rotation: np.ndarray, position: np.ndarray, 
     else:
         raise ValueError(f"unknown primitive kind {kind!r}")
     mesh.apply_transform(_transform(rotation, position))
-    return Obstacle(kind, mesh, rotation.copy(), position.copy(), size, True, label)
+    return Obstacle(kind, mesh, rotation.copy(), position.copy(), size, True, label, name)
 
 
 def make_mesh(
-    mesh: trimesh.Trimesh, rotation: np.ndarray, position: np.ndarray, scale, solid: bool, label: str
+    mesh: trimesh.Trimesh,
+    rotation: np.ndarray,
+    position: np.ndarray,
+    scale,
+    solid: bool,
+    label: str,
+    name: str = "",
+    frame: np.ndarray | None = None,
 ) -> Obstacle:
-    """A mesh obstacle: vertices scaled, then rotated, then moved, into world coordinates."""
-    mesh = mesh.copy()
-    mesh.apply_scale(scale)
-    mesh.apply_transform(_transform(rotation, position))
-    return Obstacle("mesh", mesh, np.eye(3), np.zeros(3), (), solid, label)
+    """A mesh obstacle: vertices scaled, then rotated, then moved, into world coordinates.
+
+    Its object's frame is ``frame`` (default: the rotation and position), and the mesh in that
+    frame is kept (:attr:`Obstacle.local`) so that the object can move.
+    """
+    T = _transform(rotation, position)
+    world = mesh.copy()
+    world.apply_scale(scale)
+    scaled = world.copy()
+    world.apply_transform(T)
+    F = T if frame is None else np.asarray(frame, dtype=float)
+    if frame is not None:
+        scaled.apply_transform(np.linalg.inv(F) @ T)
+    return Obstacle("mesh", world, np.eye(3), np.zeros(3), (), solid, label, name, F, scaled)
+
+
+def placed(ob: Obstacle, pose: np.ndarray) -> Obstacle:
+    """``ob`` with its object's frame at ``pose (4, 4)``: its shape where the frame takes it."""
+    pose = np.asarray(pose, dtype=float)
+    if ob.kind == "mesh":
+        local = ob.local if ob.local is not None else ob.mesh
+        mesh = local.copy()
+        mesh.apply_transform(pose)
+        return dataclasses.replace(ob, mesh=mesh, frame=pose.copy(), local=local)
+    W = pose @ np.linalg.inv(ob.pose) @ _transform(ob.rotation, ob.position)
+    moved = make_primitive(ob.kind, ob.size, W[:3, :3], W[:3, 3], ob.label, ob.name)
+    return dataclasses.replace(moved, frame=pose.copy())

@@ -123,7 +123,7 @@ def load_cfg(path: Path, **checker_options: Any) -> Scene:
     for key, q in (("start", start), ("goal", goal)):
         if not space.contains(q):
             raise SceneError(f"{path}: problem.{key}: position {q[:3].tolist()} is outside the volume")
-    world = make_mesh(world_mesh, np.eye(3), np.zeros(3), 1.0, False, f"world ({world_file})")
+    world = make_mesh(world_mesh, np.eye(3), np.zeros(3), 1.0, False, f"world ({world_file})", "environment")
     name = prob.get("name", path.stem)
     description = DESCRIPTIONS.get(path.stem, "OMPL.app problem")
     return build_scene(name, description, path, robot, space, start, goal, 0.0, [world], **checker_options)

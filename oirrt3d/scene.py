@@ -23,6 +23,7 @@ from oirrt3d.space import StateSpace
 from oirrt3d.tables import SceneError, fmt, load_mesh
 from oirrt3d.trajectory import Limits, limit_vector
 from oirrt3d.trajectory_files import Layout
+from oirrt3d.world import World
 
 LAZY_ATTEMPTS = 4
 """Inverse kinematics attempts per draw of a lazy pose goal (``with_pose_goal(..., lazy=True)``)."""
@@ -67,6 +68,12 @@ class Scene:
         planner).
     kind : RobotKind
         What the scene asks of its robot (:func:`oirrt3d.kinds.kind_of` the robot).
+    revision : int
+        How many times its world has changed since it was built (0: as loaded).
+
+    A scene is immutable but for its world: :attr:`world` changes replace ``obstacles``,
+    ``checker`` and ``problem`` (and a pose goal's goal set) with new ones, from the thread that
+    owns the scene; whoever took the old ones keeps them, unchanged.
     """
 
     name: str
@@ -87,13 +94,45 @@ class Scene:
     goal_source: Any = None
     problem: Problem = field(init=False)
     kind: RobotKind = field(init=False)
+    revision: int = field(init=False, default=0)
+    world_listeners: list = field(init=False, repr=False, default_factory=list)
 
     def __post_init__(self) -> None:
         kind = kind_of(self.robot, self.space)
         object.__setattr__(self, "kind", kind)
-        problem = Problem(self.space, self.start, self.goal, self.checker, self.goal_tolerance, self.name,
-                          kind.default_planner(), self.goals, self.goal_source)  # fmt: skip
-        object.__setattr__(self, "problem", problem)
+        object.__setattr__(self, "problem", self._problem())
+
+    def _problem(self) -> Problem:
+        return Problem(self.space, self.start, self.goal, self.checker, self.goal_tolerance, self.name,
+                       self.kind.default_planner(), self.goals, self.goal_source)  # fmt: skip
+
+    @property
+    def world(self) -> World:
+        """The scene's obstacles as named objects, to add, move and remove between plans
+        (:class:`~oirrt3d.world.World`).
+        """
+        return World(self)
+
+    def replace_obstacles(self, obstacles: list[Obstacle], change: tuple[str, str] = ("replace", "")) -> None:
+        """Make ``obstacles`` the scene's world: a checker of the same options over them (the
+        unchanged obstacles' geometry and the robot's reused), a new problem, a pose goal's goal
+        set found again (seed 0), then each :meth:`World.on_change` listener told ``change``.
+        What :attr:`world` calls; ValueError, and the scene as it was, when a pose goal is no
+        longer reachable.
+        """
+        checker = self.checker.with_obstacles(list(obstacles))
+        goal, goals = self.goal, self.goals
+        if self.pose_goal is not None:
+            found = self.kind.goal_states(self.pose_goal, checker.is_valid, np.random.default_rng(0), self.start)
+            if not len(found):
+                raise ValueError(f"goal: {self.pose_goal.describe(found.link)}: {found.why_none} after the change")
+            goal, goals = found.states[0], found.states
+        for key, value in (("obstacles", list(obstacles)), ("checker", checker), ("goal", goal), ("goals", goals)):
+            object.__setattr__(self, key, value)
+        object.__setattr__(self, "problem", self._problem())
+        object.__setattr__(self, "revision", self.revision + 1)
+        for listener in list(self.world_listeners):
+            listener(*change)
 
     @property
     def dimension(self) -> int:
@@ -165,12 +204,15 @@ class Scene:
 
     def provenance(self) -> dict[str, Any]:
         """What a stored result says about its scene: file, content hash, space, coordinates."""
-        return {
+        out: dict[str, Any] = {
             "path": None if self.path is None else str(self.path.resolve()),
             "hash": self.content_hash,
             "space": self.space.describe(),
             "coordinates": list(self.coordinate_names),
         }
+        if self.revision:
+            out["world_changes"] = self.revision
+        return out
 
     @property
     def coordinate_names(self) -> tuple[str, ...]:

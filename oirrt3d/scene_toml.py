@@ -7,19 +7,22 @@ the field.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import trimesh
 
-from oirrt3d.kinds import read_robot, robot_label
+from oirrt3d.kinds import kind_of, read_robot, robot_label
 from oirrt3d.obstacles import Obstacle, make_mesh, make_primitive
+from oirrt3d.pointcloud import PointCloud, cloud_obstacles, read_points, self_filtered
 from oirrt3d.rotations import rpy_matrix
 from oirrt3d.scene import Scene, SceneError, build_scene, load_mesh
 from oirrt3d.tables import PROBLEM_KEYS, TableReader, read_top
 
-_GEOMETRY = ("mesh", "box", "sphere", "cylinder")
-_OBSTACLE = set(_GEOMETRY) | {"position", "rpy", "scale", "solid"}
+_GEOMETRY = ("mesh", "box", "sphere", "cylinder", "points")
+_OBSTACLE = set(_GEOMETRY) | {"position", "rpy", "scale", "solid", "name", "resolution", "padding", "self_filter"}
 
 
 def load_toml(path: Path, **checker_options: Any) -> Scene:
@@ -29,28 +32,48 @@ def load_toml(path: Path, **checker_options: Any) -> Scene:
     description = top.string("description", "")
     loaded = read_robot(path, top)
     tol = top.sub("problem", PROBLEM_KEYS).number("goal_tolerance", 0.0, minimum=0.0)
-    obstacles = _obstacles(path, top)
+    kind = kind_of(loaded.robot, loaded.space)
+    obstacles = _obstacles(path, top, lambda: kind.world_mesh(loaded.start))
     return build_scene(name, description, path, loaded.robot, loaded.space, loaded.start, loaded.goal, tol,
                        obstacles, loaded.velocity_limits, loaded.acceleration_limits, **checker_options)  # fmt: skip
 
 
-def _obstacles(path: Path, top: TableReader) -> list[Obstacle]:
+def _obstacles(path: Path, top: TableReader, body: Callable[[], trimesh.Trimesh]) -> list[Obstacle]:
+    """The ``[[obstacles]]`` (``body``: the robot at the start, for a point cloud's self filter)."""
     tables = top.table.get("obstacles", [])
     if not isinstance(tables, list):
         raise top.error("obstacles", "expected an array of tables ([[obstacles]])")
-    return [_obstacle(path, i, t) for i, t in enumerate(tables)]
+    obstacles, seen = [], {}
+    for i, t in enumerate(tables):
+        made = _obstacle(path, i, t, body)
+        name = made[0].name
+        if name in seen:
+            raise SceneError(f"{path}: obstacles[{i}].name: {name!r} is already obstacles[{seen[name]}]'s")
+        seen[name] = i
+        obstacles += made
+    return obstacles
 
 
-def _obstacle(path: Path, index: int, table: dict) -> Obstacle:
+def _obstacle(path: Path, index: int, table: dict, body: Callable[[], trimesh.Trimesh]) -> list[Obstacle]:
     r = TableReader(path, table, f"obstacles[{index}]", _OBSTACLE)
     kinds = [k for k in _GEOMETRY if r.has(k)]
     if len(kinds) != 1:
         raise SceneError(
-            f"{path}: obstacles[{index}]: expected exactly one of mesh, box, sphere, cylinder, got {kinds or 'none'}"
+            f"{path}: obstacles[{index}]: expected exactly one of mesh, box, sphere, cylinder, points, "
+            f"got {kinds or 'none'}"
         )
     kind = kinds[0]
+    name = r.string("name", f"obstacles[{index}]")
+    if not name.strip():
+        raise r.error("name", "expected a non-empty name")
     position = r.vector("position", 3, [0.0, 0.0, 0.0])
     rotation = rpy_matrix(r.vector("rpy", 3, [0.0, 0.0, 0.0]))
+    if kind != "points":
+        for key in ("resolution", "padding", "self_filter"):
+            if r.has(key):
+                raise r.error(key, "only used with points obstacles")
+    if kind == "points":
+        return _points(path, index, r, rotation, position, name, body)
     if kind != "mesh":
         for key in ("scale", "solid"):
             if r.has(key):
@@ -61,7 +84,7 @@ def _obstacle(path: Path, index: int, table: dict) -> Obstacle:
             size = np.array([r.number("sphere", positive=True)])
         else:
             size = r.vector("cylinder", 2, positive=True)
-        return make_primitive(kind, size, rotation, position, f"obstacles[{index}] ({kind})")
+        return [make_primitive(kind, size, rotation, position, f"obstacles[{index}] ({kind})", name)]
     file = r.string("mesh")
     raw = r.table.get("scale", 1.0)
     scale = r.vector("scale", 3, positive=True) if isinstance(raw, list) else r.number("scale", 1.0, positive=True)
@@ -69,7 +92,30 @@ def _obstacle(path: Path, index: int, table: dict) -> Obstacle:
     solid = r.boolean("solid", True)
     if solid and not mesh.is_watertight:
         raise r.error("mesh", f"{file} is not a closed (watertight) mesh; add solid = false to use it as a surface")
-    return make_mesh(mesh, rotation, position, scale, solid, f"obstacles[{index}] ({file})")
+    return [make_mesh(mesh, rotation, position, scale, solid, f"obstacles[{index}] ({file})", name)]
+
+
+def _points(path: Path, index: int, r: TableReader, rotation: np.ndarray, position: np.ndarray, name: str,
+            body: Callable[[], trimesh.Trimesh]) -> list[Obstacle]:  # fmt: skip
+    """A point cloud's occupied cells, its file's points placed by ``position`` and ``rpy``."""
+    for key in ("scale", "solid"):
+        if r.has(key):
+            raise r.error(key, "only used with mesh obstacles")
+    file = r.string("points")
+    if not r.has("resolution"):
+        raise r.error("resolution", "a points obstacle needs resolution = the side of a cell (metres)")
+    resolution = r.number("resolution", positive=True)
+    padding = r.number("padding", 0.0, minimum=0.0)
+    try:
+        points = read_points(path.parent / file)
+        cloud = PointCloud(points, resolution, r.boolean("self_filter", True), padding)
+        pose = np.eye(4)
+        pose[:3, :3], pose[:3, 3] = rotation, position
+        if cloud.self_filter:
+            cloud = self_filtered(cloud, pose, body())
+        return cloud_obstacles(cloud, pose, name, f"obstacles[{index}] ({file})")
+    except ValueError as exc:
+        raise r.error("points", str(exc)) from None
 
 
 def toml_scene_header(path: Path) -> tuple[str, str, str]:

@@ -59,6 +59,8 @@ MODULES = {
     "oirrt3d.omplapp": "scenes",
     "oirrt3d.moveit": "scenes",
     "oirrt3d.loader": "scenes",
+    "oirrt3d.world": "scenes",
+    "oirrt3d.pointcloud": "scenes",
     "oirrt3d.render": "app",
     "oirrt3d.cartesian": "app",
     "oirrt3d.calibration": "app",

@@ -231,7 +231,7 @@ def test_plan_on_a_robot_scene_with_a_moveit_world_and_request(tmp_path, capsys)
     )
     assert main(["plan", str(robot), "--moveit-scene", str(world), "--max-iterations", "50"]) == 2
     err = capsys.readouterr().err  # the TOML's start is its goal: the start is named first
-    assert f"{world}: start: in collision: " in err and "panda_hand touches obstacles[0]" in err
+    assert f"{world}: start: in collision: " in err and "panda_hand touches block" in err
 
 
 READY = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]

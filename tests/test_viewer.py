@@ -177,6 +177,42 @@ def test_a_run_in_the_viewer_is_the_run_the_cli_makes(headless):
         assert shown.stats["informed_acceptance"] == cli.stats["informed_acceptance"]
 
 
+def test_the_world_changes_in_the_tab_and_the_next_run_plans_in_it(headless):
+    """Edits of the open scene's world (the World folder's, or Python's through edit_world):
+    obstacles appear, move and go in the tab, the ends are checked again, a run started before
+    keeps its world, and the next run plans in the new one."""
+    session = headless("default")
+    session.controls.replan.value = False
+    drawn = session.world_drawing
+    names = session.current.world.names()
+    assert len(drawn.handles) == len(session.current.obstacles) == len(names)
+    first = session.current.world[names[0]][0]
+    node = drawn.node(first)
+    session.world_controls.pick.value = names[0]
+    session.world_controls.move_mode.value = True
+    assert session.world_controls.gizmo.visible
+    np.testing.assert_allclose(session.world_controls.gizmo.position, session.current.world.pose(names[0])[:3, 3])
+    session.edit_world(lambda world: world.remove(names[0]))
+    assert node not in {h.name for _, h in drawn.handles.values()} and len(drawn.handles) == len(names) - 1
+    assert session.world_controls.pick.value == names[1] and names[0] not in session.world_controls.pick.options
+    start = session.start
+    session.edit_world(
+        lambda world: world.add("on the start", ("sphere", 0.3), session.current.kind.translation(start[None])[0])
+    )
+    assert session.ends.valid["start"] is False and "on the start: added" in session.controls.status.content
+    ask(session, iterations="50", time_limit="3600")
+    session.plan()
+    assert "the start is **in collision" in session.controls.status.content and session.job is None
+    session.edit_world(lambda world: world.move("on the start", [50.0, 50.0, 50.0]))
+    assert session.ends.valid["start"] is True
+    session.edit_world(lambda world: world.add("on the start", ("sphere", 0.3)))  # a taken name
+    assert "cannot change the world: name: the world already has" in session.controls.status.content
+    session.plan()
+    result = finish(session)
+    assert result.solved and len(drawn.handles) == len(names)
+    assert session.current.problem.checker.is_valid(result.path[0])
+
+
 def planning_threads() -> list[threading.Thread]:
     return [t for t in threading.enumerate() if t.name == "oirrt3d-plan" and t.is_alive()]
 
@@ -623,7 +659,9 @@ def open_page(browser, app):
 
 
 def nodes(page):
-    return set(page.evaluate("() => Object.keys(window.__viserMutable.nodeRefFromName)"))
+    """The scene nodes the page has (a removed node's entry stays, emptied)."""
+    js = "() => Object.entries(window.__viserMutable.nodeRefFromName).filter(([, v]) => v).map(([k]) => k)"
+    return set(page.evaluate(js))
 
 
 def view_drawn(page, shot: Path) -> bool:
@@ -711,6 +749,27 @@ def test_an_arm_goal_as_a_pose_from_the_page(browser):
         page.close()
     finally:
         arm.stop()
+
+
+@pytest.mark.browser
+def test_an_obstacle_removed_and_added_from_the_page_goes_and_comes(browser, app):
+    page, session = open_page(browser, app)
+    session.controls.replan.value = False
+    names = session.current.world.names()
+    first = session.world_drawing.node(session.current.world[names[0]][0])
+    assert first in nodes(page)
+    page.get_by_text("World", exact=True).click()  # the folder opens (it starts closed)
+    page.get_by_role("button", name="Remove it", exact=True).click()
+    assert wait_for(lambda: first not in nodes(page)), session.controls.status.content
+    assert session.current.world.names() == names[1:]
+    page.get_by_role("button", name="Add a box", exact=True).click()
+    assert wait_for(lambda: "box 1" in session.current.world), session.controls.status.content
+    added = session.world_drawing.node(session.current.world["box 1"][0])
+    assert wait_for(lambda: added in nodes(page))
+    assert wait_for(
+        lambda: "box 1: added" in page.inner_text("body") or "added **box 1**" in session.controls.status.content
+    )
+    page.close()
 
 
 @pytest.mark.browser

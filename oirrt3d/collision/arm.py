@@ -37,7 +37,7 @@ from oirrt3d.collision.distance import Contact
 from oirrt3d.collision.motion import CertifiedMotion, DiscreteMotion
 from oirrt3d.collision.sphere_kernels import ArmKernels
 from oirrt3d.collision.spheres import Cover, ObstacleBoxes, mesh_cover, shape_cover
-from oirrt3d.collision.world import ObstacleWorld, fcl_distance, shape_geometry
+from oirrt3d.collision.world import ObstacleWorld, built, fcl_distance, obstacle_points, shape_geometry
 from oirrt3d.meshes import Solid, component_points
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robots.arm import ArmRobot, Part, PoseBound
@@ -135,14 +135,16 @@ class ArmWorld(ObstacleWorld):
         fcl_obstacles = shared["obstacles"]
         geometries, hulls, points, solids = _robot_shapes(robot)
         obstacle_hulls = [
-            fcl.CollisionObject(_convex(o.mesh), fcl.Transform(o.rotation, o.position)) if o.kind == "mesh" else obj
+            fcl.CollisionObject(built(o, "hull", lambda o: _convex(o.mesh)), fcl.Transform(o.rotation, o.position))
+            if o.kind == "mesh"
+            else obj
             for o, obj in zip(obstacles, fcl_obstacles.objects, strict=True)
         ]
         widest = 2.0 * max((p.radius for p, s in zip(robot.parts, solids, strict=True) if s is not None), default=0.0)
         inner = [np.zeros((0, 3))]
         for o, box in zip(obstacles, fcl_obstacles.boxes, strict=True):
             if np.all(box[3:] - box[:3] <= widest):
-                inner.append(o.reference_points())
+                inner.append(obstacle_points(o))
         return cls(**shared, robot=robot, geometries=geometries, hulls=hulls, obstacle_hulls=obstacle_hulls,
                    part_points=points, part_solids=solids, inner_points=np.vstack(inner))  # fmt: skip
 
@@ -347,6 +349,14 @@ class ArmChecker(BodyChecker):
             ).check
         self._free_many = self._free_rows
         self._declare(batched=False)
+
+    def with_obstacles(self, obstacles: list[Obstacle]) -> ArmChecker:
+        """A checker of the same options over ``obstacles`` (a changed world): the resolution and
+        contact tolerance stay as resolved here; the robot's geometry and that of each obstacle
+        already seen are reused.
+        """
+        robot, _, motion, _, _, advancement, broad_phase = self._clone_args
+        return ArmChecker(robot, obstacles, motion, self.resolution, self.contact_tolerance, advancement, broad_phase)
 
     def _sphere_kernels(self) -> ArmKernels:
         """The compiled broad phase's arrays, its kernels run once (compiled now, or loaded from
@@ -576,7 +586,9 @@ class ArmChecker(BodyChecker):
             if isinstance(what, str):
                 out.append(f"{link} touches {what}")
             else:
-                out.append(f"{link} touches obstacles[{what}]" if what >= 0 else f"{link} is inside an obstacle")
+                out.append(
+                    f"{link} touches {self.obstacles[what].key}" if what >= 0 else f"{link} is inside an obstacle"
+                )
         return out
 
     # ------------------------------------------------------------------ segments

@@ -99,6 +99,14 @@ class FCLChecker(BodyChecker):
             self._free_many = self._free_rows
         self._declare(batched=self._motion.batched)
 
+    def with_obstacles(self, obstacles: list[Obstacle]) -> FCLChecker:
+        """A checker of the same options over ``obstacles`` (a changed world): the resolution and
+        contact tolerance stay as resolved here; the robot's geometry and that of each obstacle
+        already seen are reused.
+        """
+        space, robot, _, motion, _, _, broad_phase = self._clone_args
+        return FCLChecker(space, robot, obstacles, motion, self.resolution, self.contact_tolerance, broad_phase)
+
     def _ends_free(self, a: np.ndarray, b: np.ndarray) -> bool:
         # With no surface contact along the motion every part of the robot stays on the side of
         # each surface where it starts: one inside test, at the start, serves the segment.
@@ -108,7 +116,7 @@ class FCLChecker(BodyChecker):
         return not state.collides(self.space.interpolate(a, b, 1.0))
 
     def explain(self, q: np.ndarray) -> list[str]:
-        """What the robot touches at ``q``: ``"robot touches obstacles[2]"``, ``"robot is inside a
+        """What the robot touches at ``q``, by object name: ``"robot touches obstacles[2]"``, ``"robot is inside a
         solid obstacle"`` (empty when nothing; bounds not looked at).
         """
         state, queries = self._state, self._state.queries
@@ -119,7 +127,7 @@ class FCLChecker(BodyChecker):
         for k, other in enumerate(self.world.obstacles.objects):
             if fcl.collide(queries.robot, other, queries.request, queries.result) > 0:
                 queries.result.contacts.clear()
-                out.append(f"robot touches obstacles[{k}]")
+                out.append(f"robot touches {self.obstacles[k].key}")
         if not out and self.world.inside_tests and state.inside_solid(q, placement):
             out.append("robot and an obstacle lie one inside the other")
         return out

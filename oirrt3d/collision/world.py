@@ -15,9 +15,12 @@ contact a part is wholly inside or wholly outside, so one point decides.
 from __future__ import annotations
 
 import math
+import threading
 import time
+import weakref
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Protocol, TypeVar
 
 import fcl
 import numpy as np
@@ -31,6 +34,25 @@ DIRECT_MAX = 32
 """Up to this many obstacles a query tests their boxes itself and asks FCL about each overlapping
 one; beyond it FCL's broad phase does (its Python callback per candidate pair costs more than a
 few dozen box tests)."""
+
+
+T = TypeVar("T")
+_BUILT: weakref.WeakKeyDictionary[Obstacle, dict[str, object]] = weakref.WeakKeyDictionary()
+_BUILT_LOCK = threading.Lock()
+
+
+def built(ob: Obstacle, what: str, make: Callable[[Obstacle], T]) -> T:
+    """``make(ob)``, made once per obstacle and ``what``: an obstacle never changes, so every
+    world built around it (a changed world, a folder of problems) shares its FCL geometry, hull and
+    inside test, which are only read once made. Kept as long as the obstacle is.
+    """
+    with _BUILT_LOCK:
+        made = _BUILT.get(ob)
+        if made is not None and what in made:
+            return made[what]  # type: ignore[return-value]
+    value = make(ob)
+    with _BUILT_LOCK:
+        return _BUILT.setdefault(ob, {}).setdefault(what, value)  # type: ignore[return-value]
 
 
 def bvh(vertices: np.ndarray, faces: np.ndarray) -> fcl.BVHModel:
@@ -57,8 +79,13 @@ def shape_geometry(kind: str, size, mesh) -> fcl.CollisionGeometry:
 
 
 def fcl_geometry(ob: Obstacle) -> fcl.CollisionGeometry:
-    """The obstacle's exact FCL geometry (primitives as FCL's solid primitives)."""
-    return shape_geometry(ob.kind, ob.size, ob.mesh)
+    """The obstacle's exact FCL geometry (primitives as FCL's solid primitives), made once."""
+    return built(ob, "geometry", lambda o: shape_geometry(o.kind, o.size, o.mesh))
+
+
+def obstacle_points(ob: Obstacle) -> np.ndarray:
+    """:meth:`~oirrt3d.obstacles.Obstacle.reference_points`, found once."""
+    return built(ob, "points", Obstacle.reference_points)
 
 
 def world_box(ob: Obstacle) -> list[float]:
@@ -79,6 +106,20 @@ def world_box(ob: Obstacle) -> list[float]:
         axis = R[:, 2]
         half = np.abs(axis) * h + radius * np.sqrt(np.clip(1.0 - axis * axis, 0.0, None))
     return (c - half).tolist() + (c + half).tolist()
+
+
+def spheres_touching(mesh, centres: np.ndarray, radius: float) -> np.ndarray:
+    """Which spheres of ``radius`` about ``centres (k, 3)`` touch the surface of ``mesh`` (a
+    trimesh, world frame): ``(k,) bool``.
+    """
+    surface = fcl.CollisionObject(bvh(mesh.vertices, mesh.faces), fcl.Transform())
+    ball = fcl.Sphere(float(radius))
+    request, result = fcl.CollisionRequest(), fcl.CollisionResult()
+    out = np.zeros(len(centres), dtype=bool)
+    for i, c in enumerate(np.asarray(centres, dtype=float)):
+        out[i] = fcl.collide(fcl.CollisionObject(ball, fcl.Transform(c)), surface, request, result) > 0
+        result.contacts.clear()
+    return out
 
 
 class QueryBuffers(Protocol):
@@ -213,7 +254,7 @@ class SolidObstacles:
     """
 
     def __init__(self, obstacles: list[Obstacle]) -> None:
-        self.solids = [Solid(o.mesh) for o in obstacles if o.kind == "mesh" and o.solid]
+        self.solids = [built(o, "solid", lambda o: Solid(o.mesh)) for o in obstacles if o.kind == "mesh" and o.solid]
         self.bounds = np.array([s.lower.tolist() + s.upper.tolist() for s in self.solids]).reshape(-1, 6)
         self.bounds.setflags(write=False)
         self._bounds_floats = self.bounds.tolist()
@@ -284,7 +325,7 @@ class RobotBody:
         if self.solid is not None:
             widest = robot.widest() + margin
             for o, box in zip(obstacles, boxes, strict=True):
-                points = o.reference_points()
+                points = obstacle_points(o)
                 if len(points) > 1 or np.all(box[3:] - box[:3] <= widest):
                     inner.append(points)
         self.inner_points = np.vstack(inner)

@@ -44,6 +44,10 @@ class WorldChecker(Checker, Protocol):
         """What touches what at ``q``, in words (empty when nothing does)."""
         ...
 
+    def with_obstacles(self, obstacles: list[Obstacle]) -> WorldChecker:
+        """A checker of the same options among other obstacles (a changed world)."""
+        ...
+
 
 @dataclass(frozen=True)
 class Handle:

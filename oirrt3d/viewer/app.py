@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import socket
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,7 +19,7 @@ from oirrt3d.sampling import informed_sampler
 from oirrt3d.scene import Scene, SceneError
 from oirrt3d.viewer.access import AccessGuard, guarded_server, is_loopback, new_token
 from oirrt3d.viewer.controls import Controls
-from oirrt3d.viewer.drawing import COLOURS, RobotDrawing, draw_world, view_box
+from oirrt3d.viewer.drawing import COLOURS, RobotDrawing, WorldDrawing, draw_world, view_box
 from oirrt3d.viewer.ends import EndControls
 from oirrt3d.viewer.playback import PathPlayer
 from oirrt3d.viewer.run_view import RunView
@@ -26,6 +27,8 @@ from oirrt3d.viewer.session import (
     PlanningJob,
     SceneRoot,
 )
+from oirrt3d.viewer.world_controls import WorldControls
+from oirrt3d.world import World
 
 DEFAULT_LABEL = "Default: WP OIB-RRT, planner cost"
 """The picker's first entry: the open scene's robot kind's default
@@ -56,6 +59,9 @@ class Replay:
     raw_trace: list
 
 
+PAST = {"add": "added", "remove": "removed", "move": "moved"}
+
+
 class Session:
     """One browser tab: its own scene nodes, GUI, planner thread, tree and path.
 
@@ -80,8 +86,11 @@ class Session:
         self.job: PlanningJob | None = None
         self.ends: EndControls | None = None
         self.player: PathPlayer | None = None
+        self.world_drawing: WorldDrawing | None = None
+        self.world_controls: WorldControls | None = None
+        self._unsubscribe: Callable[[], None] | None = None
         self.lock = threading.RLock()
-        self.check_lock = threading.Lock()
+        self.check_lock = threading.RLock()
         self.plan_lock = threading.Lock()
         self._generation = 0
         """Counts runs asked for; a job's callbacks act only while theirs is the newest."""
@@ -215,9 +224,13 @@ class Session:
                 self.player.remove()
             if self.ends is not None:
                 self.ends.remove()
+            if self.world_controls is not None:
+                self.world_controls.remove()
+            if self._unsubscribe is not None:
+                self._unsubscribe()
             self.scene = scene
             self.client.scene.reset()
-            draw_world(self.client.scene, scene)
+            self.world_drawing = draw_world(self.client.scene, scene)
             lo, hi = view_box(scene)
             extent = float(np.max(hi - lo))
             self.handle_scale = 0.12 * extent
@@ -225,6 +238,8 @@ class Session:
             for key in ("start", "goal"):
                 self.ends.draw(key, valid=not self._why_invalid(self.ends.q[key]))
             self.player = PathPlayer(self.client, scene, 0.08 * self.handle_scale, self.lock)
+            self.world_controls = WorldControls(self.client, scene, self.handle_scale, self.edit_world)
+            self._unsubscribe = scene.world.on_change(self._world_changed)
             self.view = (tuple(0.5 * (lo + hi) + np.array([0.6, -1.0, 0.8]) * extent), tuple(0.5 * (lo + hi)))
             self.look()
             self.run.new_scene(scene.kind, self.handle_scale, self.player)
@@ -289,6 +304,47 @@ class Session:
         self.set_status(f"goal pose: {len(found)} inverse kinematics solutions, a path to any of them will do")
         if self.controls.replan.value and not self._why_invalid(self.start):
             self.plan()
+
+    # ----------------------------------------------------------------- the world
+    def edit_world(self, change: Callable[[World], str | None]) -> None:
+        """Change the open scene's world with ``change(world)`` (see :class:`~oirrt3d.world.World`),
+        from any thread: under :attr:`check_lock`, as every use of the scene's checker. The page
+        then shows the new world and the ends' validity in it and, with "Replan" on, plans again;
+        a run going keeps the world it started in. An error (a taken name, a bad pose) is shown
+        in the page. What ``change`` returns, if anything, is the status line.
+        """
+        with self.check_lock:
+            if self.scene is None:
+                return
+            try:
+                said = change(self.scene.world)
+            except (ValueError, KeyError) as exc:
+                self.set_status(f"cannot change the world: {exc}")
+                return
+        if said and self.scene is not None and not any(self._why_invalid(q) for q in (self.start, self.goal)):
+            self.set_status(said)
+
+    def _world_changed(self, change: str, name: str) -> None:
+        """The open scene's world changed (the scene has its new checker): redraw and re-check."""
+        scene, ends = self.scene, self.ends
+        if scene is None or ends is None or self.world_drawing is None or self.world_controls is None:
+            return
+        with self.lock:
+            self.world_drawing.show(scene.obstacles)
+            self.world_controls.refresh()
+        reasons = {key: self._why_invalid(ends.q[key]) for key in ("start", "goal")}
+        with self.lock:
+            for key, reason in reasons.items():
+                ends.draw(key, valid=not reason)
+        said = f"{name}: {PAST.get(change, change)}"
+        for key, reason in reasons.items():
+            if reason:
+                said += f"; the {key} is **{reason}**"
+        self.set_status(said)
+        if ends.pose_mode is not None and ends.pose_mode.value:
+            self._goal_pose_changed("pose")  # its goal set, in the new world (and a run, with replan)
+        elif self.controls.replan.value and not any(reasons.values()):
+            self._replan_soon(0.0)
 
     def _replan_soon(self, delay: float = 0.5) -> None:
         """Plan once the sliders have rested for ``delay`` seconds (each change restarts it)."""
@@ -481,6 +537,8 @@ class Session:
             self.player.pause()
         self.job = None
         self.run.forget()
+        if self._unsubscribe is not None:
+            self._unsubscribe()
         self.scene = None
 
 

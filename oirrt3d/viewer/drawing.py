@@ -6,6 +6,8 @@ for a standalone snapshot); the session calls them from one thread at a time.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import trimesh
 
@@ -38,20 +40,13 @@ def view_box(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     return scene.kind.frame_box(scene.start, scene.goal, scene.obstacles)
 
 
-def draw_world(scene_api, scene: Scene) -> None:
-    """The scene's obstacles at ``/obstacles/i`` and, for a rigid robot, its position bounds as a
-    wireframe box at ``/bounds`` (a joint space has no box in the world).
+def draw_world(scene_api, scene: Scene) -> WorldDrawing:
+    """The scene's obstacles at ``/obstacles/k`` and, for a rigid robot, its position bounds as a
+    wireframe box at ``/bounds`` (a joint space has no box in the world); returns the drawing of
+    the obstacles, to follow changes of the world with.
     """
-    for i, ob in enumerate(scene.obstacles):
-        scene_api.add_mesh_simple(
-            f"/obstacles/{i}",
-            ob.mesh.vertices.astype(np.float32),
-            ob.mesh.faces.astype(np.int32),
-            color=COLOURS["obstacle"],
-            flat_shading=True,
-            side="double",
-            opacity=0.9,
-        )
+    drawing = WorldDrawing(scene_api)
+    drawing.show(scene.obstacles)
     bounds = scene.kind.bounds_box()
     if bounds is not None:
         lo, hi = bounds
@@ -59,6 +54,47 @@ def draw_world(scene_api, scene: Scene) -> None:
         scene_api.add_mesh_simple(
             "/bounds", box.vertices.astype(np.float32), box.faces.astype(np.int32), color=(90, 90, 90), wireframe=True
         )
+    return drawing
+
+
+class WorldDrawing:
+    """The obstacles drawn, one node per object of the world (``/obstacles/k``, ``k`` counting
+    every object ever drawn here; a point cloud's boxes are one mesh): :meth:`show` draws the
+    objects new to it and removes those gone or changed.
+    """
+
+    def __init__(self, scene_api) -> None:
+        self.scene_api = scene_api
+        self.handles: dict[tuple[int, ...], tuple[list, Any]] = {}  # ids of its obstacles -> (them, handle)
+        self._count = 0
+
+    def show(self, obstacles) -> None:
+        """Draw exactly ``obstacles`` (a list of :class:`~oirrt3d.obstacles.Obstacle`)."""
+        groups: dict[str, list] = {}
+        for o in obstacles:
+            groups.setdefault(o.key, []).append(o)
+        wanted = {tuple(id(o) for o in group): group for group in groups.values()}
+        for key in [k for k in self.handles if k not in wanted]:
+            self.handles.pop(key)[1].remove()
+        for key, group in wanted.items():
+            if key in self.handles:
+                continue
+            mesh = group[0].mesh if len(group) == 1 else trimesh.util.concatenate([o.mesh for o in group])
+            handle = self.scene_api.add_mesh_simple(
+                f"/obstacles/{self._count}",
+                mesh.vertices.astype(np.float32),
+                mesh.faces.astype(np.int32),
+                color=COLOURS["obstacle"],
+                flat_shading=True,
+                side="double",
+                opacity=0.9,
+            )
+            self.handles[key] = (group, handle)
+            self._count += 1
+
+    def node(self, ob) -> str:
+        """The node name of the object an obstacle drawn belongs to."""
+        return next(handle.name for group, handle in self.handles.values() if any(o is ob for o in group))
 
 
 class RobotDrawing:
