@@ -90,6 +90,27 @@ class Obstacle:
         return component_points(self.mesh)
 
 
+@dataclass(frozen=True, eq=False)
+class Attached:
+    """An object the robot holds (MoveIt's attached collision object).
+
+    Attributes
+    ----------
+    name : str
+    link : str
+        The robot link it moves with.
+    shapes : tuple of Obstacle
+        Its shapes placed in ``link``'s frame (not the world's).
+    touch_links : tuple of str
+        Links it may touch besides ``link`` (a gripper's fingers).
+    """
+
+    name: str
+    link: str
+    shapes: tuple[Obstacle, ...]
+    touch_links: tuple[str, ...] = ()
+
+
 def _transform(rotation: np.ndarray, position: np.ndarray) -> np.ndarray:
     T = np.eye(4)
     T[:3, :3], T[:3, 3] = rotation, position

@@ -7,6 +7,7 @@ OMPL.app problems); it is usable wherever a :class:`~oirrt3d.problem.Problem` is
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -17,13 +18,13 @@ from oirrt3d.collision import Contact
 from oirrt3d.files import hash_files
 from oirrt3d.goals import PoseGoal
 from oirrt3d.kinds import RobotKind, WorldChecker, kind_of
-from oirrt3d.obstacles import Obstacle
+from oirrt3d.obstacles import Attached, Obstacle, placed
 from oirrt3d.problem import Problem
 from oirrt3d.space import StateSpace
 from oirrt3d.tables import SceneError, fmt, load_mesh
 from oirrt3d.trajectory import Limits, limit_vector
 from oirrt3d.trajectory_files import Layout
-from oirrt3d.world import World
+from oirrt3d.world import World, as_pose, make_object
 
 LAZY_ATTEMPTS = 4
 """Inverse kinematics attempts per draw of a lazy pose goal (``with_pose_goal(..., lazy=True)``)."""
@@ -66,14 +67,17 @@ class Scene:
     problem : Problem
         The scene as a planning problem (built once, with ``checker`` and the kind's default
         planner).
+    attached : tuple of Attached
+        The objects the robot holds (:meth:`attach`); ``robot`` is the model holding them.
     kind : RobotKind
         What the scene asks of its robot (:func:`oirrt3d.kinds.kind_of` the robot).
     revision : int
         How many times its world has changed since it was built (0: as loaded).
 
-    A scene is immutable but for its world: :attr:`world` changes replace ``obstacles``,
-    ``checker`` and ``problem`` (and a pose goal's goal set) with new ones, from the thread that
-    owns the scene; whoever took the old ones keeps them, unchanged.
+    A scene is immutable but for its world and what its robot holds: :attr:`world` changes,
+    :meth:`attach` and :meth:`detach` replace ``obstacles``, ``checker`` and ``problem`` (and
+    ``robot``, ``attached``, a pose goal's goal set) with new ones, from the thread that owns
+    the scene; whoever took the old ones keeps them, unchanged.
     """
 
     name: str
@@ -92,6 +96,7 @@ class Scene:
     goals: np.ndarray | None = None
     pose_goal: PoseGoal | None = None
     goal_source: Any = None
+    attached: tuple[Attached, ...] = ()
     problem: Problem = field(init=False)
     kind: RobotKind = field(init=False)
     revision: int = field(init=False, default=0)
@@ -113,26 +118,93 @@ class Scene:
         """
         return World(self)
 
-    def replace_obstacles(self, obstacles: list[Obstacle], change: tuple[str, str] = ("replace", "")) -> None:
-        """Make ``obstacles`` the scene's world: a checker of the same options over them (the
-        unchanged obstacles' geometry and the robot's reused), a new problem, a pose goal's goal
-        set found again (seed 0), then each :meth:`World.on_change` listener told ``change``.
-        What :attr:`world` calls; ValueError, and the scene as it was, when a pose goal is no
-        longer reachable.
+    def replace_obstacles(
+        self,
+        obstacles: list[Obstacle],
+        change: tuple[str, str] = ("replace", ""),
+        holding: tuple[Attached, ...] | None = None,
+    ) -> None:
+        """Make ``obstacles`` the scene's world (and ``holding`` what the robot holds, if given):
+        a checker of the same options over them (the geometry of every obstacle and robot shape
+        already seen reused), a new problem, a pose goal's goal set found again (seed 0), then
+        each :meth:`World.on_change` listener told ``change``. What :attr:`world`, :meth:`attach`
+        and :meth:`detach` call; ValueError, and the scene as it was, when a pose goal is no
+        longer reachable or the robot cannot hold the objects.
         """
-        checker = self.checker.with_obstacles(list(obstacles))
+        robot, kind = self.robot, self.kind
+        if holding is not None:
+            robot = kind.holding(holding)
+            kind = kind_of(robot, self.space)
+        checker = self.checker.with_obstacles(list(obstacles), robot if holding is not None else None)
         goal, goals = self.goal, self.goals
         if self.pose_goal is not None:
-            found = self.kind.goal_states(self.pose_goal, checker.is_valid, np.random.default_rng(0), self.start)
+            found = kind.goal_states(self.pose_goal, checker.is_valid, np.random.default_rng(0), self.start)
             if not len(found):
                 raise ValueError(f"goal: {self.pose_goal.describe(found.link)}: {found.why_none} after the change")
             goal, goals = found.states[0], found.states
-        for key, value in (("obstacles", list(obstacles)), ("checker", checker), ("goal", goal), ("goals", goals)):
+        values = {"obstacles": list(obstacles), "checker": checker, "goal": goal, "goals": goals, "robot": robot,
+                  "kind": kind, "attached": self.attached if holding is None else tuple(holding)}  # fmt: skip
+        for key, value in values.items():
             object.__setattr__(self, key, value)
         object.__setattr__(self, "problem", self._problem())
         object.__setattr__(self, "revision", self.revision + 1)
         for listener in list(self.world_listeners):
             listener(*change)
+
+    def attach(
+        self,
+        what: Any,
+        link: str | None = None,
+        pose: Any = None,
+        touch_links: Sequence[str] = (),
+        name: str | None = None,
+        at: Any = None,
+    ) -> None:
+        """The robot takes hold of an object, which then moves with ``link`` (default the tool
+        link): checked against the world and the other links (but ``link`` and ``touch_links``)
+        by the same certified checks as the links, and drawn with them.
+
+        ``what`` is the name of an object of the world (taken out of it; held where it is with
+        the robot at ``at``, default the start, or at ``pose`` in the link's frame) or a
+        geometry as :meth:`World.add <oirrt3d.world.World.add>` takes, called ``name``, at
+        ``pose`` in the link's frame (default the link's frame). ValueError (the scene as it
+        was) for a robot without links, an unknown link or a name already held.
+        """
+        kind = self.kind
+        link = kind.link_name(link)
+        if isinstance(what, str) and what in self.world:
+            name, frame = what, kind.link_pose(self.start if at is None else self.space.check(at, "at"), link)
+            taken = self.world[what]
+            first = as_pose(pose) @ np.linalg.inv(taken[0].pose) if pose is not None else np.linalg.inv(frame)
+            shapes = tuple(placed(o, first @ o.pose) for o in taken)
+            rest = [o for o in self.obstacles if o.key != what]
+        else:
+            if not isinstance(name, str) or not name:
+                raise ValueError(f"name: a held geometry needs a name (what: {type(what).__name__})")
+            shapes, rest = tuple(make_object(name, what, pose)), list(self.obstacles)
+        if any(a.name == name for a in self.attached):
+            raise ValueError(f"name: the robot already holds {name!r}")
+        touch = tuple(kind.link_name(t) for t in touch_links)
+        self.replace_obstacles(rest, ("attach", name), (*self.attached, Attached(name, link, shapes, touch)))
+
+    def detach(self, name: str, pose: Any = None, at: Any = None) -> None:
+        """The robot lets go of ``name``, which goes back into the world: where the link holds
+        it with the robot at ``at`` (default the start), or with its frame at ``pose`` (world
+        frame; see :func:`~oirrt3d.world.as_pose`). KeyError when the robot does not hold it.
+        """
+        held = [a for a in self.attached if a.name == name]
+        if not held:
+            raise KeyError(
+                f"the robot holds no {name!r} (it holds {', '.join(a.name for a in self.attached) or 'nothing'})"
+            )
+        a = held[0]
+        if pose is None:
+            frame = self.kind.link_pose(self.start if at is None else self.space.check(at, "at"), a.link)
+        else:
+            frame = as_pose(pose) @ np.linalg.inv(a.shapes[0].pose)
+        put = [placed(o, frame @ o.pose) for o in a.shapes]
+        rest = tuple(x for x in self.attached if x.name != name)
+        self.replace_obstacles([*self.obstacles, *put], ("detach", name), rest)
 
     @property
     def dimension(self) -> int:

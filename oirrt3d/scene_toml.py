@@ -34,8 +34,40 @@ def load_toml(path: Path, **checker_options: Any) -> Scene:
     tol = top.sub("problem", PROBLEM_KEYS).number("goal_tolerance", 0.0, minimum=0.0)
     kind = kind_of(loaded.robot, loaded.space)
     obstacles = _obstacles(path, top, lambda: kind.world_mesh(loaded.start))
-    return build_scene(name, description, path, loaded.robot, loaded.space, loaded.start, loaded.goal, tol,
-                       obstacles, loaded.velocity_limits, loaded.acceleration_limits, **checker_options)  # fmt: skip
+    held = _attached(path, top)
+    scene = build_scene(name, description, path, loaded.robot, loaded.space, loaded.start, loaded.goal, tol,
+                        obstacles, loaded.velocity_limits, loaded.acceleration_limits, **checker_options)  # fmt: skip
+    for i, (shapes, link, touch) in enumerate(held):
+        try:
+            scene.attach(shapes, link, touch_links=touch, name=shapes[0].name)
+        except ValueError as exc:
+            raise SceneError(f"{path}: attached[{i}]: {exc}") from None
+    return scene
+
+
+def _attached(path: Path, top: TableReader) -> list[tuple[list[Obstacle], str | None, list[str]]]:
+    """The ``[[attached]]`` tables: each object's shapes in its link's frame, the link and the
+    touch links.
+    """
+    tables = top.table.get("attached", [])
+    if not isinstance(tables, list):
+        raise top.error("attached", "expected an array of tables ([[attached]])")
+    out = []
+    for i, table in enumerate(tables):
+        if not isinstance(table, dict):
+            raise top.error(f"attached[{i}]", "expected a table")
+        r = TableReader(path, table, f"attached[{i}]", _OBSTACLE | {"link", "touch_links"})
+        link = r.string("link") if r.has("link") else None
+        touch = table.get("touch_links", [])
+        if not isinstance(touch, list) or not all(isinstance(t, str) for t in touch):
+            raise r.error("touch_links", f"expected a list of link names, got {touch!r}")
+        if r.has("points"):
+            raise r.error("points", "a held object is a mesh or a primitive")
+        shape = {k: v for k, v in table.items() if k not in ("link", "touch_links")}
+        shape.setdefault("name", f"attached[{i}]")
+        made = _obstacle(path, i, shape, lambda: trimesh.Trimesh(), prefix="attached")
+        out.append((made, link, list(touch)))
+    return out
 
 
 def _obstacles(path: Path, top: TableReader, body: Callable[[], trimesh.Trimesh]) -> list[Obstacle]:
@@ -54,16 +86,18 @@ def _obstacles(path: Path, top: TableReader, body: Callable[[], trimesh.Trimesh]
     return obstacles
 
 
-def _obstacle(path: Path, index: int, table: dict, body: Callable[[], trimesh.Trimesh]) -> list[Obstacle]:
-    r = TableReader(path, table, f"obstacles[{index}]", _OBSTACLE)
+def _obstacle(
+    path: Path, index: int, table: dict, body: Callable[[], trimesh.Trimesh], prefix: str = "obstacles"
+) -> list[Obstacle]:
+    r = TableReader(path, table, f"{prefix}[{index}]", _OBSTACLE)
     kinds = [k for k in _GEOMETRY if r.has(k)]
     if len(kinds) != 1:
         raise SceneError(
-            f"{path}: obstacles[{index}]: expected exactly one of mesh, box, sphere, cylinder, points, "
+            f"{path}: {prefix}[{index}]: expected exactly one of mesh, box, sphere, cylinder, points, "
             f"got {kinds or 'none'}"
         )
     kind = kinds[0]
-    name = r.string("name", f"obstacles[{index}]")
+    name = r.string("name", f"{prefix}[{index}]")
     if not name.strip():
         raise r.error("name", "expected a non-empty name")
     position = r.vector("position", 3, [0.0, 0.0, 0.0])
@@ -84,15 +118,15 @@ def _obstacle(path: Path, index: int, table: dict, body: Callable[[], trimesh.Tr
             size = np.array([r.number("sphere", positive=True)])
         else:
             size = r.vector("cylinder", 2, positive=True)
-        return [make_primitive(kind, size, rotation, position, f"obstacles[{index}] ({kind})", name)]
+        return [make_primitive(kind, size, rotation, position, f"{prefix}[{index}] ({kind})", name)]
     file = r.string("mesh")
     raw = r.table.get("scale", 1.0)
     scale = r.vector("scale", 3, positive=True) if isinstance(raw, list) else r.number("scale", 1.0, positive=True)
-    mesh = load_mesh(path.parent / file, f"obstacles[{index}].mesh", path)
+    mesh = load_mesh(path.parent / file, f"{prefix}[{index}].mesh", path)
     solid = r.boolean("solid", True)
     if solid and not mesh.is_watertight:
         raise r.error("mesh", f"{file} is not a closed (watertight) mesh; add solid = false to use it as a surface")
-    return [make_mesh(mesh, rotation, position, scale, solid, f"obstacles[{index}] ({file})", name)]
+    return [make_mesh(mesh, rotation, position, scale, solid, f"{prefix}[{index}] ({file})", name)]
 
 
 def _points(path: Path, index: int, r: TableReader, rotation: np.ndarray, position: np.ndarray, name: str,

@@ -20,7 +20,7 @@ from oirrt3d.meshes import MeshFileError, read_mesh
 from oirrt3d.space import StateSpace
 from oirrt3d.trajectory import limit_vector, norm_limits
 
-TOP_KEYS = {"name", "description", "robot", "space", "problem", "obstacles", "limits"}
+TOP_KEYS = {"name", "description", "robot", "space", "problem", "obstacles", "attached", "limits"}
 PROBLEM_KEYS = {"start", "goal", "goal_tolerance"}
 SPACE_KEYS = {"lower", "upper", "weights"}
 RIGID_LIMITS = ("linear_velocity", "linear_acceleration", "angular_velocity", "angular_acceleration")

@@ -85,17 +85,23 @@ def _robot_shapes(robot: ArmRobot) -> tuple[list, list, list[np.ndarray], list[S
     folder of MoveIt problems builds one world per problem around the same robot. FCL geometry is
     only read once built, so worlds may share it.
     """
-    points, solids = [], []
-    for p in robot.parts:
-        g = p.geometry
-        points.append(component_points(g.mesh) if g.kind == "mesh" else np.zeros((1, 3)))
-        solids.append(Solid(g.mesh) if g.kind == "mesh" and g.mesh.is_watertight else None)
-    return [part_geometry(p) for p in robot.parts], [hull_geometry(p) for p in robot.parts], points, solids
+    shapes = [built(p.geometry, "shapes", lambda _, p=p: _part_shapes(p)) for p in robot.parts]
+    return [s[0] for s in shapes], [s[1] for s in shapes], [s[2] for s in shapes], [s[3] for s in shapes]
+
+
+def _part_shapes(p: Part) -> tuple:
+    """A part's exact geometry, hull, inside-test points and solid (of its shape alone, so that a
+    robot rebuilt around the same shapes, holding an object, shares them).
+    """
+    g = p.geometry
+    points = component_points(g.mesh) if g.kind == "mesh" else np.zeros((1, 3))
+    solid = Solid(g.mesh) if g.kind == "mesh" and g.mesh.is_watertight else None
+    return part_geometry(p), hull_geometry(p), points, solid
 
 
 @lru_cache(maxsize=8)
 def _covers(robot: ArmRobot) -> list[Cover]:
-    return [_cover(p) for p in robot.parts]
+    return [built(p.geometry, "cover", lambda _, p=p: _cover(p)) for p in robot.parts]
 
 
 @dataclass(frozen=True, eq=False)
@@ -350,13 +356,14 @@ class ArmChecker(BodyChecker):
         self._free_many = self._free_rows
         self._declare(batched=False)
 
-    def with_obstacles(self, obstacles: list[Obstacle]) -> ArmChecker:
-        """A checker of the same options over ``obstacles`` (a changed world): the resolution and
-        contact tolerance stay as resolved here; the robot's geometry and that of each obstacle
-        already seen are reused.
+    def with_obstacles(self, obstacles: list[Obstacle], robot: ArmRobot | None = None) -> ArmChecker:
+        """A checker of the same options over ``obstacles`` (a changed world), and ``robot`` if
+        given (one holding an object): the resolution and contact tolerance stay as resolved
+        here; the geometry of each obstacle and robot shape already seen is reused.
         """
-        robot, _, motion, _, _, advancement, broad_phase = self._clone_args
-        return ArmChecker(robot, obstacles, motion, self.resolution, self.contact_tolerance, advancement, broad_phase)
+        own, _, motion, _, _, advancement, broad_phase = self._clone_args
+        tolerance = self.contact_tolerance
+        return ArmChecker(robot or own, obstacles, motion, self.resolution, tolerance, advancement, broad_phase)
 
     def _sphere_kernels(self) -> ArmKernels:
         """The compiled broad phase's arrays, its kernels run once (compiled now, or loaded from

@@ -99,13 +99,13 @@ class FCLChecker(BodyChecker):
             self._free_many = self._free_rows
         self._declare(batched=self._motion.batched)
 
-    def with_obstacles(self, obstacles: list[Obstacle]) -> FCLChecker:
-        """A checker of the same options over ``obstacles`` (a changed world): the resolution and
-        contact tolerance stay as resolved here; the robot's geometry and that of each obstacle
-        already seen are reused.
+    def with_obstacles(self, obstacles: list[Obstacle], robot: Robot | None = None) -> FCLChecker:
+        """A checker of the same options over ``obstacles`` (a changed world), and ``robot`` if
+        given: the resolution and contact tolerance stay as resolved here; the geometry of each
+        obstacle already seen is reused.
         """
-        space, robot, _, motion, _, _, broad_phase = self._clone_args
-        return FCLChecker(space, robot, obstacles, motion, self.resolution, self.contact_tolerance, broad_phase)
+        space, own, _, motion, _, _, broad_phase = self._clone_args
+        return FCLChecker(space, robot or own, obstacles, motion, self.resolution, self.contact_tolerance, broad_phase)
 
     def _ends_free(self, a: np.ndarray, b: np.ndarray) -> bool:
         # With no surface contact along the motion every part of the robot stays on the side of

@@ -37,14 +37,16 @@ few dozen box tests)."""
 
 
 T = TypeVar("T")
-_BUILT: weakref.WeakKeyDictionary[Obstacle, dict[str, object]] = weakref.WeakKeyDictionary()
+K = TypeVar("K")
+_BUILT: weakref.WeakKeyDictionary[object, dict[str, object]] = weakref.WeakKeyDictionary()
 _BUILT_LOCK = threading.Lock()
 
 
-def built(ob: Obstacle, what: str, make: Callable[[Obstacle], T]) -> T:
-    """``make(ob)``, made once per obstacle and ``what``: an obstacle never changes, so every
-    world built around it (a changed world, a folder of problems) shares its FCL geometry, hull and
-    inside test, which are only read once made. Kept as long as the obstacle is.
+def built(ob: K, what: str, make: Callable[[K], T]) -> T:
+    """``make(ob)``, made once per shape ``ob`` (an obstacle, a robot part's geometry) and
+    ``what``: shapes never change, so every world built around one (a changed world, a robot
+    holding an object, a folder of problems) shares its FCL geometry, hull and inside test, which
+    are only read once made. Kept as long as the shape is.
     """
     with _BUILT_LOCK:
         made = _BUILT.get(ob)

@@ -4,7 +4,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -13,11 +13,12 @@ import numpy as np
 from oirrt3d.collision.arm import ArmChecker
 from oirrt3d.goals import GoalStates, PoseGoal
 from oirrt3d.kinds.base import Box, Handle, KindBase, Loaded, WorldChecker
-from oirrt3d.obstacles import Obstacle
-from oirrt3d.robots.arm import BASES, ArmRobot, build_arm
+from oirrt3d.obstacles import Attached, Obstacle
+from oirrt3d.robots.arm import BASES, ArmRobot, Held, build_arm, holding
 from oirrt3d.robots.ik import IKOptions, distinct_states, nearest_twins, solve_ik
 from oirrt3d.robots.model import (
     COLLISION_MODES,
+    Geometry,
     RobotFileError,
     load_urdf,
     triangle_counts,
@@ -154,6 +155,16 @@ class ArmKind(KindBase):
         if link not in names:
             raise ValueError(f"link: {link!r} is not a link of the robot (links: {', '.join(names)})")
         return link
+
+    def holding(self, attached: Sequence[Attached]) -> ArmRobot:
+        """The arm holding ``attached``: each object a link of its own on its link
+        (:func:`~oirrt3d.robots.arm.holding`), its shapes as the link's collision shapes.
+        """
+        held = [Held(a.name, a.link, tuple(_geometry(o) for o in a.shapes), tuple(a.touch_links)) for a in attached]
+        try:
+            return holding(self.robot, held)
+        except RobotFileError as exc:
+            raise ValueError(f"attach: {exc}") from None
 
     def link_pose(self, q: np.ndarray, link: str) -> np.ndarray:
         """Forward kinematics of one link."""
@@ -348,3 +359,15 @@ def _string_table(r: TableReader, key: str) -> dict[str, str]:
     if not isinstance(value, dict) or not all(isinstance(v, str) for v in value.values()):
         raise r.error(key, f'expected a table of NAME = "folder", got {value!r}')
     return value
+
+
+def _geometry(o: Obstacle) -> Geometry:
+    """A shape placed in a link's frame as a collision shape of that link."""
+    if o.kind == "mesh":
+        local = o.local if o.local is not None else o.mesh
+        return Geometry("mesh", np.zeros(0), o.pose, local)
+    origin = np.eye(4)
+    origin[:3, :3], origin[:3, 3] = o.rotation, o.position
+    shape = o.mesh.copy()
+    shape.apply_transform(np.linalg.inv(origin))  # the tessellation in the shape's own frame
+    return Geometry(o.kind, np.asarray(o.size, dtype=float), origin, shape)

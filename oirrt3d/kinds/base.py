@@ -9,7 +9,7 @@ the certified checker; the instance answers the rest.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar, Protocol
@@ -18,7 +18,7 @@ import numpy as np
 
 from oirrt3d.collision import Contact
 from oirrt3d.goals import GoalStates, PoseGoal
-from oirrt3d.obstacles import Obstacle
+from oirrt3d.obstacles import Attached, Obstacle
 from oirrt3d.planners import Recommended, default_for
 from oirrt3d.space import StateSpace
 from oirrt3d.tables import TableReader
@@ -44,8 +44,10 @@ class WorldChecker(Checker, Protocol):
         """What touches what at ``q``, in words (empty when nothing does)."""
         ...
 
-    def with_obstacles(self, obstacles: list[Obstacle]) -> WorldChecker:
-        """A checker of the same options among other obstacles (a changed world)."""
+    def with_obstacles(self, obstacles: list[Obstacle], robot: Any = None) -> WorldChecker:
+        """A checker of the same options among other obstacles (a changed world), of another
+        model of the robot if given (one holding an object).
+        """
         ...
 
 
@@ -248,6 +250,12 @@ class RobotKind(Protocol):
         """
         ...
 
+    def holding(self, attached: Sequence[Attached]) -> Any:
+        """The robot model holding exactly ``attached`` (ValueError for a kind that holds
+        nothing).
+        """
+        ...
+
     def link_pose(self, q: np.ndarray, link: str) -> np.ndarray:
         """The link's world pose ``(4, 4)`` at ``q``."""
         ...
@@ -338,6 +346,12 @@ class KindBase:
     def pose_error(self, goal: PoseGoal, q: np.ndarray) -> tuple[float, float]:
         """None: this kind takes no pose goals (ValueError)."""
         raise ValueError(f"goal: a {self.name} robot takes no pose goals")
+
+    def holding(self, attached: Sequence[Attached]) -> Any:
+        """A kind without links holds nothing (ValueError), unless asked to hold nothing."""
+        if attached:
+            raise ValueError(f"attach: a {self.name} robot holds no objects (a URDF robot's links do)")
+        return self.robot
 
     def link_name(self, link: str | None) -> str:
         """None: this kind has no links (ValueError)."""

@@ -11,15 +11,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 import trimesh
 
 from oirrt3d.robot import placed
 from oirrt3d.robots.kinematics import Kinematics
-from oirrt3d.robots.model import Geometry, RobotFileError, RobotModel
+from oirrt3d.robots.model import HELD, Geometry, RobotFileError, RobotModel, with_held
 from oirrt3d.space import CompoundSpace, ConfigurationSpace, SO2Space, StateSpace
 
 BASES = ("fixed", "planar")
@@ -125,6 +126,10 @@ class ArmRobot:
         between the pair's links and their common ancestor count.
     reach : float
         How far a point of the robot can be from the root link's origin.
+    recipe : mapping
+        What :func:`build_arm` was given (the model without held objects), for :func:`holding`.
+    held : tuple of Held
+        The objects it holds, each a link of its own (``held:name``) among ``parts``.
     motion : (P, n) float
         :meth:`motion_bound`'s coefficients: no point of part ``i`` moves further than
         ``motion[i] @ |dq|`` along a straight step ``dq`` (the chart's: the short arc for
@@ -142,6 +147,8 @@ class ArmRobot:
     motion: np.ndarray
     pair_motion: np.ndarray
     reach: float
+    recipe: Mapping[str, Any] = field(default_factory=dict, repr=False)
+    held: tuple[Held, ...] = ()
 
     @property
     def dofs(self) -> str:
@@ -453,7 +460,48 @@ def build_arm(
     if base == "planar":  # the base moves both links alike
         pair_motion = np.hstack([np.zeros((len(pairs), 3)), pair_motion])
     reach = float(max((base_reach[p.link] for p in parts), default=0.0))
-    return ArmRobot(model, kin, space, base, kin.base, tuple(parts), pairs, origin, motion, pair_motion, reach)
+    recipe = {"model": model, "group": names, "fixed": fixed, "base_pose": base_pose, "base": base,
+              "base_bounds": base_bounds, "weights": weights, "disable": tuple(disable)}  # fmt: skip
+    return ArmRobot(model, kin, space, base, kin.base, tuple(parts), pairs, origin, motion, pair_motion, reach,
+                    recipe)  # fmt: skip
+
+
+@dataclass(frozen=True, eq=False)
+class Held:
+    """An object a robot holds (MoveIt's attached collision object).
+
+    Attributes
+    ----------
+    name : str
+    link : str
+        The link it moves with.
+    geometries : tuple of Geometry
+        Its shapes, their origins in ``link``'s frame.
+    touch_links : tuple of str
+        Links it may touch (a gripper's fingers); ``link`` always may.
+    """
+
+    name: str
+    link: str
+    geometries: tuple[Geometry, ...]
+    touch_links: tuple[str, ...] = ()
+
+
+def holding(arm: ArmRobot, held: Sequence[Held]) -> ArmRobot:
+    """``arm`` holding exactly ``held`` (none: as built): each object a link fixed to its link
+    (:func:`~oirrt3d.robots.model.with_held`), checked against the world like any link and
+    against the other links but its own and its touch links; the same group, base and weights.
+    """
+    recipe = dict(arm.recipe)
+    bare = recipe.pop("model")
+    for h in held:
+        for link in (h.link, *h.touch_links):
+            if link not in bare.links:
+                raise RobotFileError(f"{h.name}: link {link!r} is not a link of {bare.name}")
+    model = with_held(bare, [(h.name, h.link, h.geometries) for h in held])
+    touching = [(HELD + h.name, link) for h in held for link in h.touch_links]
+    built = build_arm(model, **{**recipe, "disable": (*recipe["disable"], *touching)})
+    return replace(built, recipe={**built.recipe, "model": bare, "disable": recipe["disable"]}, held=tuple(held))
 
 
 def _link_pairs(model: RobotModel, pairs: Sequence[Sequence[str]]) -> frozenset[frozenset[str]]:

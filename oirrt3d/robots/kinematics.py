@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from oirrt3d.robots.model import RobotModel
+from oirrt3d.robots.model import HELD, RobotModel
 from oirrt3d.rotations import cross_matrix
 
 
@@ -334,7 +334,7 @@ class Kinematics:
         last = next(s for s in self._steps if s.name == self.group[-1])
         link = last.child
         while True:
-            nxt = [s for s in self._steps if s.parent == link and s.kind == "fixed"]
+            nxt = [s for s in self._steps if s.parent == link and s.kind == "fixed" and not s.name.startswith(HELD)]
             if not nxt:
                 return link
             link = nxt[0].child

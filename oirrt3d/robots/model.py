@@ -526,6 +526,26 @@ def with_collision(model: RobotModel, mode: str) -> RobotModel:
     return replace(model, links=links)
 
 
+HELD = "held:"
+"""The prefix of a held object's link and joint (:func:`with_held`): never a tool link."""
+
+
+def with_held(model: RobotModel, held: Sequence[tuple[str, str, tuple[Geometry, ...]]]) -> RobotModel:
+    """``model`` with each held object ``(name, link, geometries)`` as a link of its own,
+    ``held:name``, fixed to ``link`` at its frame (the geometries' origins are in that frame).
+    """
+    links, joints = dict(model.links), list(model.joints)
+    for name, link, geometries in held:
+        if link not in links:
+            raise RobotFileError(f"link: {link!r} is not a link of {model.name} (links: {', '.join(model.links)})")
+        child = HELD + name
+        if child in links:
+            raise RobotFileError(f"name: the robot already holds {name!r}")
+        links[child] = Link(child, tuple(geometries))
+        joints.append(Joint(child, "fixed", link, child, np.eye(4), np.zeros(3), 0.0, 0.0, math.inf))
+    return replace(model, links=links, joints=tuple(joints))
+
+
 def simplified(mesh: trimesh.Trimesh, faces: int) -> tuple[trimesh.Trimesh, float]:
     """``mesh`` decimated to about ``faces`` triangles, and a bound on how far any point of
     ``mesh``'s surface lies from the decimated surface: over each triangle, its farthest
