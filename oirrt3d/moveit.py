@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import trimesh
 
-from oirrt3d.files import InputTooLarge, note_read, read_text_limited
+from oirrt3d.files import InputTooLarge, note_read, read_text_limited, write_atomic
 from oirrt3d.obstacles import Obstacle, make_mesh, make_primitive
 from oirrt3d.rotations import matrix_xyzw, quaternion_matrix
 from oirrt3d.scene import Scene, SceneError
@@ -43,14 +43,28 @@ class MoveItFileError(ValueError):
 
 
 @dataclass(frozen=True)
+class HeldObject:
+    """An attached collision object of a planning scene's robot state: its shapes in its link's
+    frame (``in_link``) or the world's.
+    """
+
+    name: str
+    link: str
+    shapes: tuple[Obstacle, ...]
+    touch_links: tuple[str, ...]
+    in_link: bool
+
+
+@dataclass(frozen=True)
 class MoveItScene:
-    """A planning scene: its name, its world's obstacles (labelled with their object ids) and the
-    robot state's joint values.
+    """A planning scene: its name, its world's obstacles (labelled with their object ids), the
+    robot state's joint values and the objects it holds.
     """
 
     name: str
     obstacles: tuple[Obstacle, ...]
     joints: Mapping[str, float] = field(default_factory=dict)
+    held: tuple[HeldObject, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -90,12 +104,12 @@ def with_moveit(
     do (its motion mode is ``scene``'s unless they say). Raises :class:`~oirrt3d.scene.SceneError`
     naming the file when an end is missing a joint or lies outside the bounds.
     """
-    obstacles, joints, sources = list(scene.obstacles), {}, list(scene.sources)
+    obstacles, joints, sources, held = list(scene.obstacles), {}, list(scene.sources), ()
     if world is not None:
         world = Path(world)
         read = read_scene_text(world) if world.suffix == ".scene" else read_planning_scene(world)
         obstacles += read.obstacles
-        joints, sources = dict(read.joints), [*sources, world]
+        joints, sources, held = dict(read.joints), [*sources, world], read.held
     start, goal = scene.start, scene.goal
     if request is not None:
         request = Path(request)
@@ -115,8 +129,19 @@ def with_moveit(
         start = np.array([joints.get(n, v) for n, v in zip(names, scene.start.tolist(), strict=True)])
     motion = "certified" if scene.checker.specs.certified_motions else "discrete"
     checker = scene.kind.checker(obstacles, **{"motion": motion, **checker_options})
-    return Scene(scene.name, scene.description, scene.path, scene.robot, scene.space, start, goal, scene.goal_tolerance,
-                 obstacles, checker, scene.velocity_limits, scene.acceleration_limits, tuple(sources))  # fmt: skip
+    out = Scene(scene.name, scene.description, scene.path, scene.robot, scene.space, start, goal, scene.goal_tolerance,
+                obstacles, checker, scene.velocity_limits, scene.acceleration_limits, tuple(sources),
+                attached=scene.attached)  # fmt: skip
+    for h in held:
+        try:
+            if h.in_link:
+                out.attach(list(h.shapes), h.link, touch_links=h.touch_links, name=h.name)
+            else:  # in the world's frame: held where it is with the robot at the start
+                out.world.add(h.name, list(h.shapes))
+                out.attach(h.name, h.link, touch_links=h.touch_links)
+        except (ValueError, KeyError) as exc:
+            raise SceneError(f"{world}: robot_state.attached_collision_objects ({h.name}): {exc}") from None
+    return out
 
 
 # ---------------------------------------------------------------------------- .scene text
@@ -176,27 +201,113 @@ def read_scene_text(path: str | Path) -> MoveItScene:
     return MoveItScene(name, tuple(obstacles))
 
 
+def _objects(obstacles: Sequence[Obstacle]) -> dict[str, list[Obstacle]]:
+    """The obstacles by object, in order."""
+    out: dict[str, list[Obstacle]] = {}
+    for o in obstacles:
+        out.setdefault(o.key, []).append(o)
+    return out
+
+
+def _shape(o: Obstacle, frame: np.ndarray) -> tuple[str, Any, np.ndarray]:
+    """``(kind, size or mesh, pose in the object's frame)`` of one shape of an object at ``frame``."""
+    if o.kind == "mesh":
+        local = o.local if o.local is not None else o.mesh
+        return "mesh", local, np.linalg.inv(frame) @ o.pose
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = o.rotation, o.position
+    return o.kind, o.size, np.linalg.inv(frame) @ T
+
+
+def _numbers(values) -> str:
+    return " ".join(repr(float(v)) for v in values)
+
+
 def scene_text(name: str, obstacles: Sequence[Obstacle]) -> str:
-    """The ``.scene`` text (the format with object poses) of ``obstacles``: each one object, named
-    by its label; meshes as triangles in world coordinates.
+    """The ``.scene`` text (the format with object poses) of ``obstacles``: one object per world
+    name (:attr:`~oirrt3d.obstacles.Obstacle.key`) at its frame, each shape at its pose in that
+    frame; a cylinder as radius and length, a mesh as its triangles in its frame.
     """
     out = [name]
-    for o in obstacles:
-        out += [f"* {o.label}", "0 0 0", "0 0 0 1", "1"]
-        if o.kind == "mesh":
-            out += ["mesh", f"{len(o.mesh.vertices)} {len(o.mesh.faces)}"]
-            out += [" ".join(repr(float(v)) for v in row) for row in o.mesh.vertices]
-            out += [" ".join(str(int(v)) for v in row) for row in o.mesh.faces]
-            out += ["0 0 0", "0 0 0 1"]
-        else:
-            out += [o.kind, " ".join(repr(float(s)) for s in o.size)]  # a cylinder: radius, length
-            out += [
-                " ".join(repr(float(v)) for v in o.position),
-                " ".join(repr(float(v)) for v in matrix_xyzw(o.rotation)),
-            ]
-        out += ["0 0 0 0", "0"]
+    for oid, shapes in _objects(obstacles).items():
+        frame = shapes[0].pose
+        out += [f"* {oid}", _numbers(frame[:3, 3]), _numbers(matrix_xyzw(frame[:3, :3])), str(len(shapes))]
+        for o in shapes:
+            kind, value, T = _shape(o, frame)
+            if kind == "mesh":
+                out += ["mesh", f"{len(value.vertices)} {len(value.faces)}"]
+                out += [_numbers(row) for row in value.vertices]
+                out += [" ".join(str(int(v)) for v in row) for row in value.faces]
+            else:
+                out += [kind, _numbers(value)]
+            out += [_numbers(T[:3, 3]), _numbers(matrix_xyzw(T[:3, :3])), "0 0 0 0"]
+        out.append("0")
     out.append(".")
     return "\n".join(out) + "\n"
+
+
+def _yaml_pose_of(T: np.ndarray) -> dict:
+    x, y, z = (float(v) for v in T[:3, 3])
+    qx, qy, qz, qw = (float(v) for v in matrix_xyzw(T[:3, :3]))
+    return {"position": {"x": x, "y": y, "z": z}, "orientation": {"x": qx, "y": qy, "z": qz, "w": qw}}
+
+
+def _message(oid: str, shapes: Sequence[Obstacle], frame_id: str) -> dict:
+    """A ``moveit_msgs/CollisionObject`` (ROS message form) of one object."""
+    frame = shapes[0].pose
+    obj: dict[str, Any] = {"id": oid, "header": {"frame_id": frame_id}, "pose": _yaml_pose_of(frame)}
+    codes = {v: k for k, v in PRIMITIVES.items()}
+    for o in shapes:
+        kind, value, T = _shape(o, frame)
+        if kind == "mesh":
+            mesh = {"vertices": [dict(zip("xyz", map(float, v), strict=True)) for v in value.vertices],
+                    "triangles": [{"vertex_indices": [int(i) for i in f]} for f in value.faces]}  # fmt: skip
+            obj.setdefault("meshes", []).append(mesh)
+            obj.setdefault("mesh_poses", []).append(_yaml_pose_of(T))
+        else:
+            dims = [float(v) for v in value]
+            if kind == "cylinder":
+                dims = [dims[1], dims[0]]  # messages give height, radius
+            obj.setdefault("primitives", []).append({"type": codes[kind], "dimensions": dims})
+            obj.setdefault("primitive_poses", []).append(_yaml_pose_of(T))
+    obj["operation"] = 0
+    return obj
+
+
+def planning_scene_yaml(scene: Scene) -> str:
+    """A ``moveit_msgs/PlanningScene`` (ROS message form, YAML) of the scene as it is now: its
+    world's objects, the robot's start (a URDF robot's joints) and the objects it holds (each in
+    its link's frame, with its touch links).
+    """
+    import yaml
+
+    world = [_message(oid, shapes, "world") for oid, shapes in _objects(scene.obstacles).items()]
+    state: dict[str, Any] = {}
+    if hasattr(scene.robot, "joint_names"):
+        names = list(scene.coordinate_names)
+        state["joint_state"] = {"name": names, "position": [float(v) for v in scene.start]}
+    if scene.attached:
+        state["attached_collision_objects"] = [
+            {"link_name": a.link, "object": _message(a.name, a.shapes, a.link), "touch_links": list(a.touch_links)}
+            for a in scene.attached
+        ]
+    doc = {"name": scene.name, "world": {"collision_objects": world}, "robot_state": state, "is_diff": False}
+    return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=120)
+
+
+def write_moveit(scene: Scene, path: str | Path) -> None:
+    """Write the scene's world (and, in YAML, its start and held objects) for MoveIt: ``.scene``
+    text or planning-scene YAML (``.yaml``, ``.yml``), by the file's suffix.
+    """
+    path = Path(path)
+    if path.suffix == ".scene":
+        if scene.attached:
+            raise ValueError(f"{path}: a .scene file has no place for held objects (write .yaml)")
+        write_atomic(path, scene_text(scene.name, scene.obstacles))
+    elif path.suffix in (".yaml", ".yml"):
+        write_atomic(path, planning_scene_yaml(scene))
+    else:
+        raise ValueError(f"{path}: expected a .scene or .yaml file")
 
 
 class _Lines:
@@ -245,8 +356,21 @@ def read_planning_scene(path: str | Path) -> MoveItScene:
         _apply(path, obj, n, objects)
     if world.get("octomap"):
         raise MoveItFileError(f"{path}: world.octomap: octomaps are not supported")
-    joints = _joint_state(path, (doc.get("robot_state") or {}).get("joint_state"), "robot_state.joint_state")
-    return MoveItScene(str(doc.get("name", path.stem)), tuple(o for group in objects.values() for o in group), joints)
+    state = doc.get("robot_state") or {}
+    joints = _joint_state(path, state.get("joint_state"), "robot_state.joint_state")
+    held = []
+    for n, a in enumerate(state.get("attached_collision_objects") or []):
+        where = f"robot_state.attached_collision_objects[{n}]"
+        if not isinstance(a, dict) or not a.get("link_name") or not isinstance(a.get("object"), dict):
+            raise MoveItFileError(f"{path}: {where}: expected link_name and object")
+        link, obj, shapes = str(a["link_name"]), a["object"], {}  # type: ignore[var-annotated]
+        _apply(path, {**obj, "operation": "add"}, n, shapes)
+        frame_id = str((obj.get("header") or {}).get("frame_id", link) or link)
+        touch = [str(t) for t in a.get("touch_links") or []]
+        for oid, found in shapes.items():
+            held.append(HeldObject(oid, link, tuple(found), tuple(touch), frame_id in (link, "")))
+    objects_list = tuple(o for group in objects.values() for o in group)
+    return MoveItScene(str(doc.get("name", path.stem)), objects_list, joints, tuple(held))
 
 
 def read_request(path: str | Path) -> PlanRequest:

@@ -8,7 +8,7 @@ import trimesh
 
 import oirrt3d
 from oirrt3d.goals import PoseGoal
-from oirrt3d.moveit import with_moveit
+from oirrt3d.moveit import with_moveit, write_moveit
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.scene import SceneError
 from oirrt3d.world import as_pose
@@ -175,3 +175,45 @@ def test_a_pose_goal_is_solved_again_in_the_changed_world():
         posed.world.add("on the pose", ("sphere", 0.05), tool[:3, 3])
     # refused: the scene is as it was
     assert posed.obstacles == before and posed.revision == 1 and np.array_equal(posed.goals, goals)
+
+
+def same_obstacles(a, b) -> None:
+    assert [o.key for o in a] == [o.key for o in b]
+    for x, y in zip(a, b, strict=True):
+        assert x.kind == y.kind and np.allclose(x.size, y.size)
+        np.testing.assert_allclose(x.mesh.bounds, y.mesh.bounds, atol=1e-9)
+        if x.kind == "mesh":
+            np.testing.assert_allclose(x.mesh.vertices, y.mesh.vertices, atol=1e-9)
+        else:
+            np.testing.assert_allclose(x.position, y.position, atol=1e-12)
+            np.testing.assert_allclose(x.rotation, y.rotation, atol=1e-12)
+
+
+@pytest.mark.parametrize("suffix", [".scene", ".yaml"])
+def test_a_changed_world_exported_for_moveit_reads_back_equal(tmp_path, suffix):
+    scene = oirrt3d.load_scene("panda_shelf")
+    first = scene.world.names()[0]
+    scene.world.move(first, scene.world.pose(first) @ as_pose([0.0, 0.02, 0.0, 0.0, 0.0, 0.0998334, 0.9950042]))
+    scene.world.add("post", ("cylinder", (0.03, 0.3)), [0.3, -0.4, 0.15])
+    scene.world.add("block", trimesh.creation.box(extents=(0.05, 0.06, 0.07)), [0.5, -0.4, 0.1, 0, 0, 0.6, 0.8])
+    if suffix == ".yaml":
+        scene.attach(("box", (0.02, 0.02, 0.1)), pose=[0, 0, 0.03], name="rod", touch_links=["panda_leftfinger"])
+    out = tmp_path / f"world{suffix}"
+    write_moveit(scene, out)
+    empty = oirrt3d.load_scene("panda_shelf")
+    for name in empty.world.names():
+        empty.world.remove(name)
+    back = with_moveit(empty, out)
+    same_obstacles(scene.obstacles, back.obstacles)
+    assert [(a.name, a.link, a.touch_links) for a in back.attached] == [
+        (a.name, a.link, a.touch_links) for a in scene.attached
+    ]
+    for a, b in zip(scene.attached, back.attached, strict=True):
+        same_obstacles(a.shapes, b.shapes)
+    rng = np.random.default_rng(5)
+    qs = scene.space.sample_uniform(rng, 100)
+    assert [scene.is_valid(q) for q in qs] == [back.is_valid(q) for q in qs]
+    if suffix == ".scene":
+        scene.attach(("sphere", 0.02), name="ball")
+        with pytest.raises(ValueError, match="a .scene file has no place for held objects"):
+            write_moveit(scene, out)
