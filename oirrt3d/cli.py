@@ -82,7 +82,43 @@ def _load(args: argparse.Namespace, validate: bool = True):
         bad = _invalid_end(scene) if validate else None
         if bad:
             raise SceneError(f"{args.request or args.moveit_scene}: {bad}")
+    if args.remove or args.move or args.attach:
+        _change_world(scene, args)
+        bad = _invalid_end(scene) if validate else None
+        if bad:
+            raise SceneError(f"the changed world: {bad}")
     return scene
+
+
+def _change_world(scene, args: argparse.Namespace) -> None:
+    """``--remove``, ``--move`` and ``--attach``, in that order (see :func:`_moveit_args`)."""
+    from oirrt3d.world import as_pose
+
+    for name in args.remove:
+        try:
+            scene.world.remove(name)
+        except KeyError as exc:
+            raise UsageError(f"--remove: {exc.args[0]}") from None
+    for text in args.move:
+        name, sep, numbers = text.rpartition("=")
+        try:
+            values = [float(v) for v in numbers.split(",")]
+            if not sep or not name:
+                raise ValueError
+            scene.world.move(name, as_pose(values, "--move"))
+        except KeyError as exc:
+            raise UsageError(f"--move: {exc.args[0]}") from None
+        except ValueError as exc:
+            why = str(exc) or "expected NAME=X,Y,Z or NAME=X,Y,Z,QX,QY,QZ,QW"
+            raise UsageError(f"--move: {text!r}: {why}") from None
+    for text in args.attach:
+        name, _, link = text.partition("@")
+        if name not in scene.world:
+            raise UsageError(f"--attach: no object {name!r} in the world (it has {', '.join(scene.world.names())})")
+        try:
+            scene.attach(name, link or None)
+        except ValueError as exc:
+            raise UsageError(f"--attach: {exc}") from None
 
 
 def _invalid_end(scene) -> str:
@@ -96,6 +132,14 @@ def _invalid_end(scene) -> str:
 
 def _cmd_check(args: argparse.Namespace) -> int:
     scene = _load(args, validate=False)
+    if args.export_moveit:
+        from oirrt3d.moveit import write_moveit
+
+        _writable(args.export_moveit, "--export-moveit")
+        try:
+            write_moveit(scene, args.export_moveit)
+        except ValueError as exc:
+            raise UsageError(f"--export-moveit: {exc}") from None
     print(scene.summary())
     bad = _invalid_end(scene)
     if bad:
@@ -106,6 +150,21 @@ def _cmd_check(args: argparse.Namespace) -> int:
 def _moveit_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--moveit-scene", metavar="FILE", help="add a MoveIt planning scene's objects (.scene or YAML)")
     p.add_argument("--request", metavar="FILE", help="take the start and goal from a MoveIt MotionPlanRequest (YAML)")
+    p.add_argument("--remove", action="append", default=[], metavar="NAME", help="take an object out, repeatable")
+    p.add_argument(
+        "--move",
+        action="append",
+        default=[],
+        metavar="NAME=X,Y,Z[,QX,QY,QZ,QW]",
+        help="put an object's frame at a position (and orientation), repeatable",
+    )
+    p.add_argument(
+        "--attach",
+        action="append",
+        default=[],
+        metavar="NAME[@LINK]",
+        help="the robot holds an object of the world where it is at the start (default link: the tool), repeatable",
+    )
 
 
 def _cmd_srdf(args: argparse.Namespace) -> int:
@@ -535,6 +594,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("check", help="load a scene and print a summary")
     p.add_argument("scene", help="a TOML scene, an OMPL.app .cfg, or a shipped scene's name")
     _moveit_args(p)
+    p.add_argument(
+        "--export-moveit",
+        metavar="FILE",
+        help="write the world (as changed) for MoveIt: .scene text, or planning-scene YAML with the held objects",
+    )
     p.set_defaults(func=_cmd_check)
 
     p = sub.add_parser("srdf", help="compute a URDF's self-collision matrix and write it as an SRDF")

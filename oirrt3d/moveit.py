@@ -104,7 +104,8 @@ def with_moveit(
     do (its motion mode is ``scene``'s unless they say). Raises :class:`~oirrt3d.scene.SceneError`
     naming the file when an end is missing a joint or lies outside the bounds.
     """
-    obstacles, joints, sources, held = list(scene.obstacles), {}, list(scene.sources), ()
+    obstacles, joints, sources = list(scene.obstacles), {}, list(scene.sources)
+    held: tuple[HeldObject, ...] = ()
     if world is not None:
         world = Path(world)
         read = read_scene_text(world) if world.suffix == ".scene" else read_planning_scene(world)

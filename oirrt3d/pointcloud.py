@@ -224,10 +224,10 @@ def _read_pcd(path: Path) -> np.ndarray:
         width = sum(counts)
         firsts = np.cumsum([0] + counts[:-1])
         try:
-            values = np.array(text[: count * width], dtype=float).reshape(-1, width)
+            table = np.array(text[: count * width], dtype=float).reshape(-1, width)
         except ValueError:
             raise PointFileError(f"{path}: DATA ascii: expected {count} rows of {width} numbers") from None
-        return values[:, [firsts[c] for c in columns]]
+        return table[:, [firsts[c] for c in columns]]
     if data == "binary":
         kinds = {("F", 4): "<f4", ("F", 8): "<f8", ("I", 1): "i1", ("I", 2): "<i2", ("I", 4): "<i4",
                  ("U", 1): "u1", ("U", 2): "<u2", ("U", 4): "<u4", ("I", 8): "<i8", ("U", 8): "<u8"}  # fmt: skip

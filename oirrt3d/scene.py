@@ -237,6 +237,13 @@ class Scene:
         """Closest points between robot and obstacles at a collision-free ``q`` (world frame)."""
         return self.checker.nearest(self.space.check(q, "q"))
 
+    def with_start(self, q: Any) -> Scene:
+        """The scene planned from ``q`` (the end of a first plan, say), its world and what its
+        robot holds as they are now.
+        """
+        q = self.space.check(q, "q")
+        return dataclasses.replace(self, start=q)
+
     def with_pose_goal(self, goal: PoseGoal, seed: int = 0, lazy: bool = False) -> Scene:
         """The scene with the goal set that reaches ``goal``: its robot kind's goal states
         (:meth:`~oirrt3d.kinds.base.RobotKind.goal_states`; an arm's collision-free inverse

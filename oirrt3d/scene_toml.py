@@ -75,7 +75,8 @@ def _obstacles(path: Path, top: TableReader, body: Callable[[], trimesh.Trimesh]
     tables = top.table.get("obstacles", [])
     if not isinstance(tables, list):
         raise top.error("obstacles", "expected an array of tables ([[obstacles]])")
-    obstacles, seen = [], {}
+    obstacles: list[Obstacle] = []
+    seen: dict[str, int] = {}
     for i, t in enumerate(tables):
         made = _obstacle(path, i, t, body)
         name = made[0].name

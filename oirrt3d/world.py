@@ -43,7 +43,7 @@ def as_pose(pose: Any, name: str = "pose") -> np.ndarray:
     if pose is None:
         return np.eye(4)
     value = np.asarray(pose, dtype=float)
-    if value.shape == (4, 4):
+    if value.ndim == 2:
         if not np.all(np.isfinite(value)):
             raise ValueError(f"{name}: expected finite numbers")
         return rigid_transform(value, name)

@@ -49,6 +49,17 @@ RUNS = [
         ["--iterations", "300"],
         ["inverse kinematics solutions, each collision-free", "solved True", "re-checked True", "refused    goal:"],
     ),
+    (
+        "08_pick_and_place.py",
+        ["--iterations", "300"],
+        [
+            "grasp      solved True",
+            "holding    cube on panda_hand_tcp",
+            "place      solved True",
+            "re-checked True (with the cube in the hand)",
+            "the robot holds nothing: True",
+        ],
+    ),
 ]
 
 

@@ -375,7 +375,7 @@ def test_motionbenchmaker_problems_load_and_the_invalid_are_named(tmp_path, monk
     refs, invalid = mbm.valid_references(tmp_path, 2, "panda")
     assert len(refs) == 13 and all(not v for k, v in invalid.items() if k != "cage")
     (why,) = invalid["cage"]
-    assert why.startswith("0002: goal in collision: ") and "touches obstacles[0]" in why
+    assert why.startswith("0002: goal in collision: ") and "touches wall" in why  # the MoveIt object's id
     config = load_config(mbm.write_config(refs, 3.0, tmp_path / "mbm.toml"))
     assert config.labels[:2] == ("table_pick_panda/scene0001", "table_pick_panda/scene0002")
     assert [p.name for p in config.planners] == [name for name, _ in mbm.PLANNERS]

@@ -659,9 +659,12 @@ def open_page(browser, app):
 
 
 def nodes(page):
-    """The scene nodes the page has (a removed node's entry stays, emptied)."""
-    js = "() => Object.entries(window.__viserMutable.nodeRefFromName).filter(([, v]) => v).map(([k]) => k)"
-    return set(page.evaluate(js))
+    return set(page.evaluate("() => Object.keys(window.__viserMutable.nodeRefFromName)"))
+
+
+def tree_nodes(page):
+    """The nodes in the page's scene tree now (a removed node leaves it; its ref entry stays)."""
+    return set(page.evaluate("() => Object.keys(window.__viserSceneTree.getState())"))
 
 
 def view_drawn(page, shot: Path) -> bool:
@@ -760,12 +763,13 @@ def test_an_obstacle_removed_and_added_from_the_page_goes_and_comes(browser, app
     assert first in nodes(page)
     page.get_by_text("World", exact=True).click()  # the folder opens (it starts closed)
     page.get_by_role("button", name="Remove it", exact=True).click()
-    assert wait_for(lambda: first not in nodes(page)), session.controls.status.content
+    assert first in tree_nodes(page)
+    assert wait_for(lambda: first not in tree_nodes(page)), session.controls.status.content
     assert session.current.world.names() == names[1:]
     page.get_by_role("button", name="Add a box", exact=True).click()
     assert wait_for(lambda: "box 1" in session.current.world), session.controls.status.content
     added = session.world_drawing.node(session.current.world["box 1"][0])
-    assert wait_for(lambda: added in nodes(page))
+    assert wait_for(lambda: added in tree_nodes(page))
     assert wait_for(
         lambda: "box 1: added" in page.inner_text("body") or "added **box 1**" in session.controls.status.content
     )

@@ -217,3 +217,24 @@ def test_a_changed_world_exported_for_moveit_reads_back_equal(tmp_path, suffix):
         scene.attach(("sphere", 0.02), name="ball")
         with pytest.raises(ValueError, match="a .scene file has no place for held objects"):
             write_moveit(scene, out)
+
+
+def test_the_command_line_changes_the_world_and_exports_it(tmp_path, capsys, write_scene):
+    from oirrt3d.cli import main
+
+    path = write_scene(WALL)
+    out = tmp_path / "w.yaml"
+    assert (
+        main(["check", str(path), "--remove", "obstacles[1]", "--move", "wall=5,5,6", "--export-moveit", str(out)]) == 0
+    )
+    assert "1 box" in capsys.readouterr().out
+    text = out.read_text()
+    assert "id: wall" in text and "obstacles[1]" not in text
+    assert main(["plan", str(path), "--move", "wall=5,5,6", "--max-iterations", "50", "--seed", "0"]) == 0
+    assert "cost        8 (straight-line bound 8)" in capsys.readouterr().out  # the wall lifted away
+    assert main(["check", str(path), "--remove", "door"]) == 2
+    assert "--remove: no object 'door' in the world" in capsys.readouterr().err
+    assert main(["check", str(path), "--move", "wall=1,2"]) == 2
+    assert "--move: 'wall=1,2': --move: expected a (4, 4) transform, a position" in capsys.readouterr().err
+    assert main(["check", str(path), "--attach", "wall"]) == 2
+    assert "--attach: link: a rigid robot has no links" in capsys.readouterr().err

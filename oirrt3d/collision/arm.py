@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import cached_property, lru_cache, partial
 
 import fcl
 import numpy as np
@@ -85,11 +85,11 @@ def _robot_shapes(robot: ArmRobot) -> tuple[list, list, list[np.ndarray], list[S
     folder of MoveIt problems builds one world per problem around the same robot. FCL geometry is
     only read once built, so worlds may share it.
     """
-    shapes = [built(p.geometry, "shapes", lambda _, p=p: _part_shapes(p)) for p in robot.parts]
+    shapes = [built(p.geometry, "shapes", partial(_part_shapes, p)) for p in robot.parts]
     return [s[0] for s in shapes], [s[1] for s in shapes], [s[2] for s in shapes], [s[3] for s in shapes]
 
 
-def _part_shapes(p: Part) -> tuple:
+def _part_shapes(p: Part, _geometry: object = None) -> tuple:
     """A part's exact geometry, hull, inside-test points and solid (of its shape alone, so that a
     robot rebuilt around the same shapes, holding an object, shares them).
     """
@@ -101,7 +101,11 @@ def _part_shapes(p: Part) -> tuple:
 
 @lru_cache(maxsize=8)
 def _covers(robot: ArmRobot) -> list[Cover]:
-    return [built(p.geometry, "cover", lambda _, p=p: _cover(p)) for p in robot.parts]
+    return [built(p.geometry, "cover", partial(_part_cover, p)) for p in robot.parts]
+
+
+def _part_cover(p: Part, _geometry: object = None) -> Cover:
+    return _cover(p)
 
 
 @dataclass(frozen=True, eq=False)

@@ -79,7 +79,7 @@ class WorldDrawing:
         for key, group in wanted.items():
             if key in self.handles:
                 continue
-            mesh = group[0].mesh if len(group) == 1 else trimesh.util.concatenate([o.mesh for o in group])
+            mesh: Any = group[0].mesh if len(group) == 1 else trimesh.util.concatenate([o.mesh for o in group])
             handle = self.scene_api.add_mesh_simple(
                 f"/obstacles/{self._count}",
                 mesh.vertices.astype(np.float32),

@@ -1,0 +1,195 @@
+"""What a world that changes costs: moving an obstacle, holding an object, checking a point cloud.
+
+Prints three tables (run it with nothing else on the cores):
+
+1. **Moving one obstacle in a 50-obstacle world**: the scene's set-up (reading the file and
+   building its checker) against ``scene.world.move`` (the new checker, every other obstacle's
+   geometry reused), and the first plan of a fixed number of iterations before and after; for
+   the Panda among 50 boxes and for a mesh robot among 50 meshes.
+2. **A held object**: the median certified segment check on panda_shelf's random short segments,
+   bare and holding a rod, beside the median cost per robot part.
+3. **Point clouds**: the shelf of panda_shelf scanned (points on its surfaces) at 10^4 to 10^6
+   points, 1 cm cells merged into boxes: the boxes, the time to build them and the checker, and
+   the median state and segment checks, beside the same shelf given as meshes.
+
+Run: ``python benchmarks/world_changes.py [--segments 2000] [--iterations 300]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+import oirrt3d
+from oirrt3d.obstacles import make_mesh
+from oirrt3d.pointcloud import PointCloud
+from oirrt3d.world import as_pose
+
+ROOT = Path(__file__).resolve().parent.parent
+PANDA_BOXES = """
+name = "panda among 50 boxes"
+[robot]
+shape = "urdf"
+urdf = "{robots}/panda_description/urdf/panda.urdf"
+srdf = "{robots}/panda_description/srdf/panda.srdf"
+packages = {{ example-robot-data = "{robots}/.." }}
+group = "arm"
+fixed = {{ panda_finger_joint1 = 0.02 }}
+[problem]
+start = [0.0, -0.785398, 0.0, -2.35619, 0.0, 1.5707, 0.785398]
+goal = [1.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.785398]
+"""
+MESH_ROBOT = """
+name = "plank among 50 meshes"
+[robot]
+shape = "mesh"
+mesh = "{meshes}/plank.stl"
+dofs = "se3"
+[space]
+lower = [0.0, 0.0, 0.0]
+upper = [20.0, 20.0, 4.0]
+[problem]
+start = [0.5, 0.5, 2.0, 0.0, 0.0, 0.0, 1.0]
+goal = [19.5, 19.5, 2.0, 0.0, 0.0, 0.0, 1.0]
+"""
+
+
+def _median_seconds(fn, items) -> float:
+    times = []
+    for item in items:
+        t0 = time.perf_counter()
+        fn(*item)
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def _fifty_boxes(rng: np.random.Generator) -> str:
+    """50 small boxes around the Panda, out of its start and goal (kept only if both stay valid)."""
+    out = []
+    for i in range(50):
+        r, a, z = rng.uniform(0.55, 0.95), rng.uniform(-np.pi, np.pi), rng.uniform(0.0, 1.0)
+        out.append(f'[[obstacles]]\nname = "box{i}"\nbox = [0.05, 0.05, 0.05]\n'
+                   f"position = [{r * np.cos(a):.4f}, {r * np.sin(a):.4f}, {z:.4f}]\n")  # fmt: skip
+    return "\n".join(out)
+
+
+def _fifty_meshes(rng: np.random.Generator) -> str:
+    out = []
+    for i in range(50):
+        x, y = rng.uniform(2.0, 18.0, 2)
+        out.append(f'[[obstacles]]\nname = "pillar{i}"\nmesh = "{ROOT}/scenes/meshes/pillar.stl"\n'
+                   f"position = [{x:.3f}, {y:.3f}, 0.0]\nscale = 0.5\n")  # fmt: skip
+    return "\n".join(out)
+
+
+def moving(iterations: int) -> None:
+    rng = np.random.default_rng(0)
+    robots = ROOT / "scenes" / "robots"
+    cases = [
+        ("Panda, 50 boxes", PANDA_BOXES.format(robots=robots) + _fifty_boxes(rng), "box7", [0.0, 0.0, 0.03]),
+        ("plank (mesh), 50 meshes", MESH_ROBOT.format(meshes=ROOT / "scenes" / "meshes") + _fifty_meshes(rng),
+         "pillar7", [0.3, 0.0, 0.0]),
+    ]  # fmt: skip
+    print("| world | set-up (load + checker) | move one obstacle | move / set-up | first plan before | after |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    with tempfile.TemporaryDirectory() as folder:
+        for label, text, name, shift in cases:
+            path = Path(folder) / "scene.toml"
+            path.write_text(textwrap.dedent(text))
+            t0 = time.perf_counter()
+            scene = oirrt3d.load_scene(path, validate=False)
+            setup = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            before = oirrt3d.plan(scene, max_iterations=iterations, seed=0)
+            plan_before = time.perf_counter() - t0
+            moves = []
+            for k in range(5):  # back and forth: each move a new checker
+                target = scene.world.pose(name) @ as_pose(np.array(shift) * (1 if k % 2 == 0 else -1))
+                t0 = time.perf_counter()
+                scene.world.move(name, target)
+                moves.append(time.perf_counter() - t0)
+            move = float(np.median(moves))
+            t0 = time.perf_counter()
+            after = oirrt3d.plan(scene, max_iterations=iterations, seed=0)
+            plan_after = time.perf_counter() - t0
+            print(f"| {label} | {setup * 1e3:.0f} ms | {move * 1e3:.1f} ms | {100 * move / setup:.1f} % | "
+                  f"{plan_before * 1e3:.0f} ms ({'solved' if before.solved else 'unsolved'}) | "
+                  f"{plan_after * 1e3:.0f} ms ({'solved' if after.solved else 'unsolved'}) |")  # fmt: skip
+
+
+def _segments(scene, count: int, rng: np.random.Generator) -> list[tuple[np.ndarray, np.ndarray]]:
+    out: list[tuple[np.ndarray, np.ndarray]] = []
+    while len(out) < count:
+        a = scene.space.sample_uniform(rng, 1)[0]
+        b = scene.space.interpolate(a, scene.space.sample_uniform(rng, 1)[0], 0.1)
+        if scene.checker.is_valid(a) and scene.checker.is_valid(b):
+            out.append((a, b))
+    return out
+
+
+def holding(count: int) -> None:
+    scene = oirrt3d.load_scene("panda_shelf")
+    rng = np.random.default_rng(1)
+    segments = _segments(scene, count, rng)
+    bare = _median_seconds(scene.checker.check_motion, segments)
+    parts = len(scene.robot.parts)
+    scene.attach(("box", (0.03, 0.03, 0.2)), pose=[0, 0, 0.05], name="rod",
+                 touch_links=["panda_leftfinger", "panda_rightfinger"])  # fmt: skip
+    held = _median_seconds(scene.checker.check_motion, segments)
+    print("| panda_shelf, random short segments | median certified segment check | parts |")
+    print("| --- | --- | --- |")
+    print(f"| bare | {bare * 1e6:.0f} µs | {parts} |")
+    print(f"| holding a rod | {held * 1e6:.0f} µs | {len(scene.robot.parts)} |")
+    print(f"| added | {(held - bare) * 1e6:+.0f} µs; bare cost per part {bare / parts * 1e6:.0f} µs | |")
+
+
+def clouds(count: int) -> None:
+    base = oirrt3d.load_scene("panda_shelf")
+    surfaces = trimesh.util.concatenate([o.mesh for o in base.obstacles])
+    rng = np.random.default_rng(2)
+    segments = _segments(base, count, rng)
+    states = [s[0] for s in segments]
+    meshes = [make_mesh(o.mesh, np.eye(3), np.zeros(3), 1.0, bool(o.mesh.is_watertight), o.label, o.key)
+              for o in base.obstacles]  # fmt: skip
+    rows = [("the shelf as meshes", meshes, None)]
+    for n in (10_000, 100_000, 1_000_000):
+        points, _ = trimesh.sample.sample_surface(surfaces, n, seed=n)
+        rows.append((f"{n:.0e} points, 1 cm cells", None, PointCloud(points, 0.01, self_filter=False)))
+    print("| obstacles | boxes | build (cells + checker) | median state check | median segment check |")
+    print("| --- | --- | --- | --- | --- |")
+    for label, obstacles, cloud in rows:
+        scene = oirrt3d.load_scene("panda_shelf")
+        t0 = time.perf_counter()
+        for name in scene.world.names():
+            scene.world.remove(name)
+        if cloud is not None:
+            scene.world.add("scan", cloud)
+        else:
+            scene.replace_obstacles(obstacles)
+        build = time.perf_counter() - t0
+        state = _median_seconds(scene.checker.is_valid, [(q,) for q in states])
+        segment = _median_seconds(scene.checker.check_motion, segments)
+        boxes = len(scene.obstacles) if cloud is not None else "-"
+        print(f"| {label} | {boxes} | {build:.2f} s | {state * 1e6:.0f} µs | {segment * 1e6:.0f} µs |")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--segments", type=int, default=2000, help="random segments per figure")
+    parser.add_argument("--iterations", type=int, default=300, help="iterations of each plan")
+    args = parser.parse_args()
+    moving(args.iterations)
+    print()
+    holding(args.segments)
+    print()
+    clouds(args.segments)
+
+
+if __name__ == "__main__":
+    main()
