@@ -190,7 +190,8 @@ class Scene:
     def detach(self, name: str, pose: Any = None, at: Any = None) -> None:
         """The robot lets go of ``name``, which goes back into the world: where the link holds
         it with the robot at ``at`` (default the start), or with its frame at ``pose`` (world
-        frame; see :func:`~oirrt3d.world.as_pose`). KeyError when the robot does not hold it.
+        frame; see :func:`~oirrt3d.world.as_pose`). KeyError when the robot does not hold it,
+        ValueError when the world has an object of that name already.
         """
         held = [a for a in self.attached if a.name == name]
         if not held:
@@ -198,6 +199,8 @@ class Scene:
                 f"the robot holds no {name!r} (it holds {', '.join(a.name for a in self.attached) or 'nothing'})"
             )
         a = held[0]
+        if name in self.world:
+            raise ValueError(f"name: the world already has an object {name!r} (remove or rename it first)")
         if pose is None:
             frame = self.kind.link_pose(self.start if at is None else self.space.check(at, "at"), a.link)
         else:

@@ -78,6 +78,10 @@ def test_an_object_of_the_world_is_picked_up_and_put_down():
     assert "cube" not in scene.world and scene.is_valid(scene.start)
     moved = scene.start.copy()
     moved[0] += 0.5
+    scene.world.add("cube", ("sphere", 0.01), [2.0, 2.0, 2.0])  # another of that name meanwhile
+    with pytest.raises(ValueError, match="name: the world already has an object 'cube'"):
+        scene.detach("cube", at=moved)
+    scene.world.remove("cube")
     scene.detach("cube", at=moved)  # put down where the hand is at that state
     there = scene.robot.link_pose_array(moved)[scene.robot.tool_link]
     np.testing.assert_allclose(scene.world.pose("cube"), there @ np.linalg.inv(tool) @ put, atol=1e-12)
