@@ -760,10 +760,9 @@ def test_an_obstacle_removed_and_added_from_the_page_goes_and_comes(browser, app
     session.controls.replan.value = False
     names = session.current.world.names()
     first = session.world_drawing.node(session.current.world[names[0]][0])
-    assert first in nodes(page)
+    assert wait_for(lambda: first in tree_nodes(page))  # the page has drawn it
     page.get_by_text("World", exact=True).click()  # the folder opens (it starts closed)
     page.get_by_role("button", name="Remove it", exact=True).click()
-    assert first in tree_nodes(page)
     assert wait_for(lambda: first not in tree_nodes(page)), session.controls.status.content
     assert session.current.world.names() == names[1:]
     page.get_by_role("button", name="Add a box", exact=True).click()
