@@ -129,12 +129,8 @@ def cloud_obstacles(cloud: PointCloud, pose: np.ndarray, name: str, label: str) 
         size = (np.array(hi) - np.array(lo)) * r
         centre = R @ ((np.array(lo) + np.array(hi)) * (0.5 * r)) + t
         ob = make_primitive("box", size, R, centre, label, name)
-        out.append(_framed(ob, pose))
+        out.append(dataclasses.replace(ob, frame=pose.copy()))
     return out
-
-
-def _framed(ob: Obstacle, pose: np.ndarray) -> Obstacle:
-    return dataclasses.replace(ob, frame=pose.copy())
 
 
 def self_filtered(cloud: PointCloud, pose: np.ndarray, body: trimesh.Trimesh) -> PointCloud:
