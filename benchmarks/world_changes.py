@@ -9,8 +9,9 @@ Prints three tables (run it with nothing else on the cores):
 2. **A held object**: the median certified segment check on panda_shelf's random short segments,
    bare and holding a rod, beside the median cost per robot part.
 3. **Point clouds**: the shelf of panda_shelf scanned (points on its surfaces) at 10^4 to 10^6
-   points, 1 cm cells merged into boxes: the boxes, the time to build them and the checker, and
-   the median state and segment checks, beside the same shelf given as meshes.
+   points in 1 cm cells, one obstacle each: the cells, the time to build them and the checker
+   (octree and distance field), the median state check and the median and mean segment checks,
+   beside the same shelf given as meshes.
 
 Run: ``python benchmarks/world_changes.py [--segments 2000] [--iterations 300]``.
 """
@@ -60,13 +61,17 @@ goal = [19.5, 19.5, 2.0, 0.0, 0.0, 0.0, 1.0]
 """
 
 
-def _median_seconds(fn, items) -> float:
+def _times(fn, items) -> np.ndarray:
     times = []
     for item in items:
         t0 = time.perf_counter()
         fn(*item)
         times.append(time.perf_counter() - t0)
-    return float(np.median(times))
+    return np.array(times)
+
+
+def _median_seconds(fn, items) -> float:
+    return float(np.median(_times(fn, items)))
 
 
 def _fifty_boxes(rng: np.random.Generator) -> str:
@@ -160,9 +165,11 @@ def clouds(count: int) -> None:
     rows = [("the shelf as meshes", meshes, None)]
     for n in (10_000, 100_000, 1_000_000):
         points, _ = trimesh.sample.sample_surface(surfaces, n, seed=n)
-        rows.append((f"{n:.0e} points, 1 cm cells", None, PointCloud(points, 0.01, self_filter=False)))
-    print("| obstacles | boxes | build (cells + checker) | median state check | median segment check |")
-    print("| --- | --- | --- | --- | --- |")
+        # the self filter takes out the floor's cells under the robot's base, which stands on it
+        rows.append((f"{n:.0e} points, 1 cm cells", None, PointCloud(points, 0.01)))
+    print("| obstacles | cells | build (cells + checker) | median state check | median segment check "
+          "| mean segment check | segments free |")  # fmt: skip
+    print("| --- | --- | --- | --- | --- | --- | --- |")
     for label, obstacles, cloud in rows:
         scene = oirrt3d.load_scene("panda_shelf")
         t0 = time.perf_counter()
@@ -174,9 +181,12 @@ def clouds(count: int) -> None:
             scene.replace_obstacles(obstacles)
         build = time.perf_counter() - t0
         state = _median_seconds(scene.checker.is_valid, [(q,) for q in states])
-        segment = _median_seconds(scene.checker.check_motion, segments)
-        boxes = len(scene.obstacles) if cloud is not None else "-"
-        print(f"| {label} | {boxes} | {build:.2f} s | {state * 1e6:.0f} µs | {segment * 1e6:.0f} µs |")
+        times = _times(scene.checker.check_motion, segments)
+        segment, mean = float(np.median(times)), float(times.mean())
+        free = sum(scene.checker.check_motion(a, b) for a, b in segments)
+        cells = len(scene.obstacles[0].cells) if cloud is not None else "-"
+        print(f"| {label} | {cells} | {build:.2f} s | {state * 1e6:.0f} µs | {segment * 1e6:.0f} µs "
+              f"| {mean * 1e6:.0f} µs | {free} of {len(segments)} |")  # fmt: skip
 
 
 def main() -> None:

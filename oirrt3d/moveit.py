@@ -29,7 +29,7 @@ import numpy as np
 import trimesh
 
 from oirrt3d.files import InputTooLarge, note_read, read_text_limited, write_atomic
-from oirrt3d.obstacles import Obstacle, make_mesh, make_primitive
+from oirrt3d.obstacles import Obstacle, cells_as_boxes, make_mesh, make_primitive
 from oirrt3d.rotations import matrix_xyzw, quaternion_matrix
 from oirrt3d.scene import Scene, SceneError
 
@@ -203,10 +203,12 @@ def read_scene_text(path: str | Path) -> MoveItScene:
 
 
 def _objects(obstacles: Sequence[Obstacle]) -> dict[str, list[Obstacle]]:
-    """The obstacles by object, in order."""
+    """The obstacles by object, in order; a point cloud's cells as their merged boxes (MoveIt's
+    files have no cells).
+    """
     out: dict[str, list[Obstacle]] = {}
     for o in obstacles:
-        out.setdefault(o.key, []).append(o)
+        out.setdefault(o.key, []).extend(cells_as_boxes(o))
     return out
 
 

@@ -1,16 +1,111 @@
-"""Obstacles: solid primitives and triangle meshes placed in the world, each in a named object
-that may be moved as one (:func:`placed`).
+"""Obstacles: solid primitives, triangle meshes and a point cloud's occupied cells placed in the
+world, each in a named object that may be moved as one (:func:`placed`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import trimesh
+from scipy import ndimage
 
-KINDS = ("mesh", "box", "sphere", "cylinder")
+KINDS = ("mesh", "box", "sphere", "cylinder", "cells")
+
+
+def merge_cells(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Boxes whose union is the cells ``(c, 3) int``: ``(lower (b, 3) int, upper (b, 3) int)``,
+    in cells, ``upper`` exclusive. Runs along x, then equal runs in consecutive rows of y, then
+    equal rectangles in consecutive layers of z.
+    """
+    if not len(cells):
+        return np.zeros((0, 3), np.int64), np.zeros((0, 3), np.int64)
+    boxes = np.column_stack([cells, cells + 1])  # x0, y0, z0, x1, y1, z1
+    for axis in (0, 1, 2):
+        boxes = _merge_along(boxes, axis)
+    return boxes[:, :3], boxes[:, 3:]
+
+
+def _merge_along(boxes: np.ndarray, axis: int) -> np.ndarray:
+    """Join boxes that meet face to face along ``axis`` and agree on every other side."""
+    others = [k for k in range(6) if k % 3 != axis]
+    lo, hi = axis, axis + 3
+    order = np.lexsort([boxes[:, lo]] + [boxes[:, k] for k in others])
+    b = boxes[order]
+    same = np.all(b[1:, others] == b[:-1, others], axis=1) & (b[1:, lo] == b[:-1, hi])
+    starts = np.flatnonzero(np.concatenate([[True], ~same]))
+    ends = np.concatenate([starts[1:], [len(b)]]) - 1
+    out = b[starts].copy()
+    out[:, hi] = b[ends, hi]
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Cells:
+    """The occupied cells of a cloud: the shape of an obstacle of kind ``"cells"``.
+
+    Attributes
+    ----------
+    keys : (c, 3) int
+        Cell ``k`` spans ``k * resolution`` to ``(k + 1) * resolution`` in the cloud's frame
+        (read-only, sorted by z, y, x, each once).
+    resolution : float
+    """
+
+    keys: np.ndarray
+    resolution: float
+
+    def __post_init__(self) -> None:
+        keys = np.unique(np.asarray(self.keys, dtype=np.int64).reshape(-1, 3), axis=0)
+        if not len(keys):
+            raise ValueError("points: a cloud needs at least one occupied cell")
+        keys = keys[np.lexsort((keys[:, 0], keys[:, 1], keys[:, 2]))]
+        keys.setflags(write=False)
+        object.__setattr__(self, "keys", keys)
+        object.__setattr__(self, "resolution", float(self.resolution))
+
+    def __len__(self) -> int:
+        return len(self.keys)
+
+    @cached_property
+    def boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`merge_cells` in metres: ``(lower (b, 3), upper (b, 3))``, cloud frame."""
+        lower, upper = merge_cells(self.keys)
+        return lower * self.resolution, upper * self.resolution
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """The cells' box in the cloud's frame, ``(2, 3) float``."""
+        return np.array([self.keys.min(axis=0), self.keys.max(axis=0) + 1]) * self.resolution
+
+    def mesh(self) -> trimesh.Trimesh:
+        """The merged boxes' surfaces as one mesh, cloud frame (for drawing)."""
+        lower, upper = self.boxes
+        corners = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], dtype=float)
+        vertices = lower[:, None, :] + corners[None] * (upper - lower)[:, None, :]
+        box = trimesh.creation.box(bounds=[[0, 0, 0], [1, 1, 1]])
+        # the unit box's faces, renumbered onto the corner order above
+        order = np.lexsort((box.vertices[:, 2], box.vertices[:, 1], box.vertices[:, 0]))
+        rank = np.empty(8, dtype=np.int64)
+        rank[order] = np.arange(8)
+        faces = rank[box.faces][None] + 8 * np.arange(len(lower))[:, None, None]
+        return trimesh.Trimesh(vertices.reshape(-1, 3), faces.reshape(-1, 3), process=False)
+
+    def pieces(self) -> tuple[np.ndarray, np.ndarray]:
+        """One point in each connected piece of the cells (cubes that share a corner are
+        connected) and each piece's extent: ``(points (m, 3), sides (m, 3))``, cloud frame.
+        """
+        lo = self.keys.min(axis=0)
+        grid = np.zeros(tuple(self.keys.max(axis=0) - lo + 1), dtype=bool)
+        grid[tuple((self.keys - lo).T)] = True
+        labels, count = ndimage.label(grid, structure=np.ones((3, 3, 3), dtype=bool))
+        first = np.unique(labels[tuple((self.keys - lo).T)], return_index=True)[1]
+        points = (self.keys[first] + 0.5) * self.resolution
+        slices = ndimage.find_objects(labels)
+        sides = np.array([[s.stop - s.start for s in sl] for sl in slices], dtype=float) * self.resolution
+        return points, sides.reshape(count, 3)
 
 
 @dataclass(frozen=True, eq=False)
@@ -19,14 +114,15 @@ class Obstacle:
 
     Attributes
     ----------
-    kind : {"mesh", "box", "sphere", "cylinder"}
+    kind : {"mesh", "box", "sphere", "cylinder", "cells"}
     mesh : trimesh.Trimesh
         The obstacle's surface in world coordinates (for meshes, the collision geometry itself;
-        for primitives, a tessellation used for drawing and counting only).
+        for primitives and cells, a tessellation or the merged boxes, for drawing only).
     rotation : (3, 3) float
-        Orientation of a primitive (identity for meshes, whose vertices are already in the world).
+        Orientation of a primitive or of a cloud's frame (identity for meshes, whose vertices are
+        already in the world).
     position : (3,) float
-        Centre of a primitive (zero for meshes).
+        Centre of a primitive, origin of a cloud's frame (zero for meshes).
     size : tuple of float
         Box full extents (3), sphere radius (1) or cylinder (radius, height); empty for meshes.
     solid : bool
@@ -42,6 +138,8 @@ class Obstacle:
     local : trimesh.Trimesh or None
         A mesh's surface in its object's frame (``mesh`` is ``frame`` applied to it); None: the
         frame is the identity and ``mesh`` is the surface.
+    cells : Cells or None
+        The occupied cells of a ``"cells"`` obstacle, in the frame ``rotation``, ``position``.
     """
 
     kind: str
@@ -54,6 +152,7 @@ class Obstacle:
     name: str = ""
     frame: np.ndarray | None = None
     local: trimesh.Trimesh | None = None
+    cells: Cells | None = None
 
     @property
     def key(self) -> str:
@@ -83,6 +182,9 @@ class Obstacle:
         A robot that touches no obstacle surface but contains one of these points contains that
         whole part of the obstacle.
         """
+        if self.kind == "cells":
+            assert self.cells is not None
+            return self.cells.pieces()[0] @ self.rotation.T + self.position
         if self.kind != "mesh":
             return self.position[None, :].copy()
         from oirrt3d.meshes import component_points
@@ -158,9 +260,41 @@ def make_mesh(
     return Obstacle("mesh", world, np.eye(3), np.zeros(3), (), solid, label, name, F, scaled)
 
 
+def make_cells(cells: Cells, pose: np.ndarray, label: str, name: str = "") -> Obstacle:
+    """A point cloud's occupied cells, the cloud's frame at ``pose (4, 4)``."""
+    pose = np.asarray(pose, dtype=float)
+    local = cells.mesh()
+    mesh = local.copy()
+    mesh.apply_transform(pose)
+    return Obstacle("cells", mesh, pose[:3, :3].copy(), pose[:3, 3].copy(), (), True, label, name, pose.copy(), local,
+                    cells)  # fmt: skip
+
+
+def cells_as_boxes(ob: Obstacle) -> list[Obstacle]:
+    """A ``"cells"`` obstacle's merged boxes (:attr:`Cells.boxes`)
+    as box obstacles of its object, for formats without cells (MoveIt's); any other obstacle as
+    itself.
+    """
+    if ob.cells is None:
+        return [ob]
+    out = []
+    for lo, hi in zip(*ob.cells.boxes, strict=True):
+        box = make_primitive("box", hi - lo, ob.rotation, ob.rotation @ (0.5 * (lo + hi)) + ob.position, ob.label,
+                             ob.name)  # fmt: skip
+        out.append(dataclasses.replace(box, frame=ob.pose))
+    return out
+
+
 def placed(ob: Obstacle, pose: np.ndarray) -> Obstacle:
     """``ob`` with its object's frame at ``pose (4, 4)``: its shape where the frame takes it."""
     pose = np.asarray(pose, dtype=float)
+    if ob.kind == "cells":
+        W = pose @ np.linalg.inv(ob.pose) @ _transform(ob.rotation, ob.position)
+        local = ob.local if ob.local is not None else ob.mesh
+        mesh = local.copy()
+        mesh.apply_transform(W)
+        return dataclasses.replace(ob, mesh=mesh, rotation=W[:3, :3].copy(), position=W[:3, 3].copy(),
+                                   frame=pose.copy())  # fmt: skip
     if ob.kind == "mesh":
         local = ob.local if ob.local is not None else ob.mesh
         mesh = local.copy()

@@ -1,11 +1,13 @@
-"""Point clouds as obstacles: the occupied cells of a grid, merged into boxes.
+"""Point clouds as obstacles: the occupied cells of a grid, one obstacle per cloud.
 
 A cloud of ``(n, 3)`` points at a ``resolution`` becomes the set of grid cells (cubes of that
-side, aligned to the cloud's frame) that hold at least one point; neighbouring cells are merged
-into as few boxes as a greedy sweep finds (runs along x, then rectangles in y, then blocks in
-z), and each box is a solid box obstacle of one object. The union of the boxes is exactly the
-union of the occupied cells, so the certified checks against the boxes are certified against the
-cells; nothing new is asked of the collision layer.
+side, aligned to the cloud's frame) that hold at least one point (:class:`~oirrt3d.obstacles.Cells`). The cloud is
+one obstacle of kind ``"cells"``: the collision layer asks FCL's octree of the cells for exact
+answers and a distance field of them for its broad phase
+(:mod:`oirrt3d.collision.cells`), so a check costs about the same however many cells the cloud
+has. The certified checks are certified against the cells. For drawing and for MoveIt, which
+has no cells, neighbouring cells are merged into as few boxes as a greedy sweep finds (runs
+along x, then rectangles in y, then blocks in z): their union is exactly the cells.
 
 Points are read from PLY (any trimesh reads: a point cloud or a mesh's vertices) or PCD (``DATA
 ascii`` or ``binary``, fields ``x``, ``y``, ``z`` of type ``F`` 4 or 8 bytes, any others
@@ -27,7 +29,7 @@ import trimesh
 
 from oirrt3d.collision.world import spheres_touching
 from oirrt3d.files import check_size, note_read
-from oirrt3d.obstacles import Obstacle, make_primitive
+from oirrt3d.obstacles import Cells, Obstacle, make_cells
 
 MAX_CELLS = 2_000_000
 """More occupied cells than this is refused (a resolution far below the cloud's spacing)."""
@@ -92,45 +94,9 @@ class PointCloud:
         return cells[order]
 
 
-def merge_cells(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Boxes whose union is the cells ``(c, 3) int``: ``(lower (b, 3) int, upper (b, 3) int)``,
-    in cells, ``upper`` exclusive. Runs along x, then equal runs in consecutive rows of y, then
-    equal rectangles in consecutive layers of z.
-    """
-    if not len(cells):
-        return np.zeros((0, 3), np.int64), np.zeros((0, 3), np.int64)
-    boxes = np.column_stack([cells, cells + 1])  # x0, y0, z0, x1, y1, z1
-    for axis in (0, 1, 2):
-        boxes = _merge_along(boxes, axis)
-    return boxes[:, :3], boxes[:, 3:]
-
-
-def _merge_along(boxes: np.ndarray, axis: int) -> np.ndarray:
-    """Join boxes that meet face to face along ``axis`` and agree on every other side."""
-    others = [k for k in range(6) if k % 3 != axis]
-    lo, hi = axis, axis + 3
-    order = np.lexsort([boxes[:, lo]] + [boxes[:, k] for k in others])
-    b = boxes[order]
-    same = np.all(b[1:, others] == b[:-1, others], axis=1) & (b[1:, lo] == b[:-1, hi])
-    starts = np.flatnonzero(np.concatenate([[True], ~same]))
-    ends = np.concatenate([starts[1:], [len(b)]]) - 1
-    out = b[starts].copy()
-    out[:, hi] = b[ends, hi]
-    return out
-
-
-def cloud_obstacles(cloud: PointCloud, pose: np.ndarray, name: str, label: str) -> list[Obstacle]:
-    """The cloud's occupied cells as box obstacles of object ``name``, its frame at ``pose (4, 4)``."""
-    lower, upper = merge_cells(cloud.cells())
-    r = cloud.resolution
-    R, t = pose[:3, :3], pose[:3, 3]
-    out = []
-    for lo, hi in zip(lower.tolist(), upper.tolist(), strict=True):
-        size = (np.array(hi) - np.array(lo)) * r
-        centre = R @ ((np.array(lo) + np.array(hi)) * (0.5 * r)) + t
-        ob = make_primitive("box", size, R, centre, label, name)
-        out.append(dataclasses.replace(ob, frame=pose.copy()))
-    return out
+def cloud_obstacle(cloud: PointCloud, pose: np.ndarray, name: str, label: str) -> Obstacle:
+    """The cloud's occupied cells as one obstacle of object ``name``, its frame at ``pose (4, 4)``."""
+    return make_cells(Cells(cloud.cells(), cloud.resolution), pose, label, name)
 
 
 def self_filtered(cloud: PointCloud, pose: np.ndarray, body: trimesh.Trimesh) -> PointCloud:

@@ -168,7 +168,7 @@ class Scene:
         the robot at ``at``, default the start, or at ``pose`` in the link's frame) or a
         geometry as :meth:`World.add <oirrt3d.world.World.add>` takes, called ``name``, at
         ``pose`` in the link's frame (default the link's frame). ValueError (the scene as it
-        was) for a robot without links, an unknown link or a name already held.
+        was) for a robot without links, an unknown link, a name already held or a point cloud.
         """
         kind = self.kind
         link = kind.link_name(link)
@@ -184,6 +184,8 @@ class Scene:
             shapes, rest = tuple(make_object(name, what, pose)), list(self.obstacles)
         if any(a.name == name for a in self.attached):
             raise ValueError(f"name: the robot already holds {name!r}")
+        if any(o.cells is not None for o in shapes):
+            raise ValueError(f"what: {name!r} is a point cloud; a robot holds shapes and meshes, not cells")
         touch = tuple(kind.link_name(t) for t in touch_links)
         self.replace_obstacles(rest, ("attach", name), (*self.attached, Attached(name, link, shapes, touch)))
 
@@ -363,16 +365,19 @@ class Scene:
         """A few lines about the scene, as ``oirrt3d check`` prints them."""
         kinds: dict[str, int] = {}
         for o in self.obstacles:
-            kinds[o.kind] = kinds.get(o.kind, 0) + 1
+            if o.cells is None:
+                kinds[o.kind] = kinds.get(o.kind, 0) + 1
+        clouds = [len(o.cells) for o in self.obstacles if o.cells is not None]
+        described = [f"{v} {k}" for k, v in sorted(kinds.items())]
+        if clouds:
+            described.append(f"{len(clouds)} point cloud{'s' * (len(clouds) > 1)} ({sum(clouds)} cells)")
         lines = [
             f"scene      {self.name}" + (f" - {self.description}" if self.description else ""),
             f"file       {self.path}" if self.path is not None else "file       (none)",
             f"dimension  {self.dimension} ({self.kind.dofs})",
             f"space      {self.space.describe()}",
             f"robot      {self.kind.describe()}",
-            "obstacles  "
-            + (", ".join(f"{v} {k}" for k, v in sorted(kinds.items())) or "none")
-            + f" ({self.triangles} mesh triangles)",
+            "obstacles  " + (", ".join(described) or "none") + f" ({self.triangles} mesh triangles)",
             f"start      {fmt(self.start)} {self._verdict(self.start)}",
             f"goal       {fmt(self.goal)} {self._verdict(self.goal)}"
             + (f" (tolerance {self.goal_tolerance:g})" if self.goal_tolerance else ""),

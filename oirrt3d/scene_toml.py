@@ -16,7 +16,7 @@ import trimesh
 
 from oirrt3d.kinds import kind_of, read_robot, robot_label
 from oirrt3d.obstacles import Obstacle, make_mesh, make_primitive
-from oirrt3d.pointcloud import PointCloud, cloud_obstacles, read_points, self_filtered
+from oirrt3d.pointcloud import PointCloud, cloud_obstacle, read_points, self_filtered
 from oirrt3d.rotations import rpy_matrix
 from oirrt3d.scene import Scene, SceneError, build_scene, load_mesh
 from oirrt3d.tables import PROBLEM_KEYS, TableReader, read_top
@@ -148,7 +148,7 @@ def _points(path: Path, index: int, r: TableReader, rotation: np.ndarray, positi
         pose[:3, :3], pose[:3, 3] = rotation, position
         if cloud.self_filter:
             cloud = self_filtered(cloud, pose, body())
-        return cloud_obstacles(cloud, pose, name, f"obstacles[{index}] ({file})")
+        return [cloud_obstacle(cloud, pose, name, f"obstacles[{index}] ({file})")]
     except ValueError as exc:
         raise r.error("points", str(exc)) from None
 

@@ -22,7 +22,7 @@ import numpy as np
 import trimesh
 
 from oirrt3d.obstacles import Obstacle, make_mesh, make_primitive, placed
-from oirrt3d.pointcloud import PointCloud, cloud_obstacles, self_filtered
+from oirrt3d.pointcloud import PointCloud, cloud_obstacle, self_filtered
 from oirrt3d.rotations import quaternion_matrix, rigid_transform
 
 PRIMITIVES = {"box": 3, "sphere": 1, "cylinder": 2}
@@ -83,7 +83,7 @@ def make_object(name: str, geometry: Geometry, pose: Any = None) -> list[Obstacl
     T = as_pose(pose)
     R, t = T[:3, :3], T[:3, 3]
     if isinstance(geometry, PointCloud):
-        return cloud_obstacles(geometry, T, name, label)
+        return [cloud_obstacle(geometry, T, name, label)]
     if isinstance(geometry, trimesh.Trimesh):
         if not len(geometry.faces) or not np.all(np.isfinite(geometry.vertices)):
             raise ValueError(f"geometry of {name!r}: expected a mesh with triangles and finite vertices")

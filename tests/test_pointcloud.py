@@ -10,7 +10,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import oirrt3d
-from oirrt3d.pointcloud import PointCloud, merge_cells, read_points
+from oirrt3d.obstacles import merge_cells
+from oirrt3d.pointcloud import PointCloud, read_points
 from oirrt3d.problem import verify_path
 from oirrt3d.scene import SceneError
 
@@ -53,8 +54,8 @@ def test_a_cloud_that_blocks_the_straight_path_is_avoided(write_scene):
     scene = oirrt3d.load_scene(write_scene(OPEN))
     assert scene.check_motion(scene.start, scene.goal)
     scene.world.add("scan", PointCloud(wall_points(np.random.default_rng(0)), 0.05))
-    boxes = scene.world["scan"]
-    assert scene.world.names() == ["scan"] and 1 <= len(boxes) < 2000 and all(o.kind == "box" for o in boxes)
+    (cloud,) = scene.world["scan"]
+    assert scene.world.names() == ["scan"] and cloud.kind == "cells" and len(cloud.cells) > 1000
     assert not scene.check_motion(scene.start, scene.goal)
     result = oirrt3d.plan(scene, max_iterations=400, seed=2)
     assert result.solved and result.cost > float(np.linalg.norm(scene.goal - scene.start)) + 0.5
@@ -101,7 +102,7 @@ def test_a_scene_file_takes_points_with_a_resolution(write_scene, tmp_path):
     scene = oirrt3d.load_scene(write_scene(text))
     assert scene.world.names() == ["scan"] and not scene.check_motion(scene.start, scene.goal)
     np.testing.assert_allclose(scene.world.pose("scan")[:3, 3], [5.0, 5.0, 1.0])
-    assert "box" in scene.summary()
+    assert "obstacles  1 point cloud (" in scene.summary()
     with pytest.raises(SceneError, match=r"obstacles\[0\]\.resolution: a points obstacle needs resolution"):
         oirrt3d.load_scene(write_scene(text.replace("resolution = 0.05\n", "")))
     with pytest.raises(SceneError, match=r"obstacles\[0\]\.resolution: only used with points obstacles"):
@@ -133,4 +134,4 @@ def test_an_arm_filters_itself_out_of_a_scan_of_the_cell():
         "scan", PointCloud(np.vstack([points, shelf + rng.normal(0, 0.002, shelf.shape)]), 0.02, padding=0.01)
     )
     assert scene.is_valid(scene.start), scene.why_invalid(scene.start)
-    assert len(scene.world["scan"]) > 10
+    assert len(scene.world["scan"][0].cells) > 10

@@ -31,16 +31,20 @@ from functools import cached_property, lru_cache, partial
 
 import fcl
 import numpy as np
+import trimesh
+from scipy.spatial import HalfspaceIntersection
 
 from oirrt3d.collision.body import BROAD_PHASES, BodyChecker
+from oirrt3d.collision.cells import DistanceField
 from oirrt3d.collision.distance import Contact
 from oirrt3d.collision.motion import CertifiedMotion, DiscreteMotion
 from oirrt3d.collision.sphere_kernels import ArmKernels
 from oirrt3d.collision.spheres import Cover, ObstacleBoxes, mesh_cover, shape_cover
-from oirrt3d.collision.world import ObstacleWorld, built, fcl_distance, obstacle_points, shape_geometry
+from oirrt3d.collision.world import ObstacleWorld, built, fcl_distance, obstacle_points, shape_geometry, small_pieces
 from oirrt3d.meshes import Solid, component_points
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robots.arm import ArmRobot, Part, PoseBound
+from oirrt3d.robots.model import Geometry
 
 ADVANCEMENTS = ("pose", "joint-sums")
 """How a shape's motion along the rest of a segment is bounded (see :class:`ArmChecker`)."""
@@ -55,6 +59,39 @@ def hull_geometry(part: Part) -> fcl.CollisionGeometry:
     microseconds where a triangle mesh far from an obstacle takes milliseconds.
     """
     return _convex(part.geometry.mesh) if part.geometry.kind == "mesh" else part_geometry(part)
+
+
+CLEARANCES = (0.032, 0.008, 0.002)
+"""Clearances (metres) at which a part's grown hull is tested against a cloud of cells, largest
+first: where it touches none, the hull is farther than that from every cell. FCL's octree answers
+a collision in microseconds where its distance takes a millisecond."""
+
+
+def grown_hull(g: Geometry, by: float) -> fcl.CollisionGeometry | None:
+    """A convex shape that holds every point within ``by`` of a part's hull
+    (:func:`hull_geometry`) of geometry ``g``: a primitive grown by ``by`` on every side, a mesh's
+    hull with each face moved out by ``by``; None for a flat hull.
+    """
+    if g.kind == "box":
+        return fcl.Box(*(np.asarray(g.size, dtype=float) + 2.0 * by))
+    if g.kind == "sphere":
+        return fcl.Sphere(float(g.size[0]) + by)
+    if g.kind == "cylinder":
+        return fcl.Cylinder(float(g.size[0]) + by, float(g.size[1]) + 2.0 * by)
+    hull = g.mesh.convex_hull
+    if hull.volume <= 0.0:
+        return None
+    return _convex(trimesh.Trimesh(grown_corners(hull, by)).convex_hull)
+
+
+def grown_corners(mesh: trimesh.Trimesh, by: float) -> np.ndarray:
+    """The corners ``(c, 3)`` of ``mesh``'s convex hull with each face moved out by ``by``: their
+    hull holds every point within ``by`` of the mesh.
+    """
+    hull = mesh.convex_hull
+    normals = np.asarray(hull.face_normals, dtype=float)
+    offsets = np.einsum("ij,ij->i", normals, hull.triangles[:, 0]) + by
+    return HalfspaceIntersection(np.column_stack([normals, -offsets]), np.asarray(hull.centroid)).intersections
 
 
 def _convex(mesh) -> fcl.Convex:
@@ -128,6 +165,9 @@ class ArmWorld(ObstacleWorld):
         A closed mesh part's inside test (part frame), for obstacles small enough to lie inside it.
     inner_points : (r, 3) float
         Points of the obstacle pieces small enough to lie wholly inside some part, world frame.
+    listed_inner : (r', 3) float
+        Those not of a cloud of cells, for the sphere broad phase: it finds a cloud's pieces near
+        a part in the cloud's distance field instead.
     """
 
     robot: ArmRobot
@@ -137,6 +177,7 @@ class ArmWorld(ObstacleWorld):
     part_points: list[np.ndarray]
     part_solids: list[Solid | None]
     inner_points: np.ndarray
+    listed_inner: np.ndarray
 
     @classmethod
     def build(cls, robot: ArmRobot, obstacles: list[Obstacle]) -> ArmWorld:
@@ -151,12 +192,15 @@ class ArmWorld(ObstacleWorld):
             for o, obj in zip(obstacles, fcl_obstacles.objects, strict=True)
         ]
         widest = 2.0 * max((p.radius for p, s in zip(robot.parts, solids, strict=True) if s is not None), default=0.0)
-        inner = [np.zeros((0, 3))]
+        listed, clouds = [np.zeros((0, 3))], [np.zeros((0, 3))]
         for o, box in zip(obstacles, fcl_obstacles.boxes, strict=True):
-            if np.all(box[3:] - box[:3] <= widest):
-                inner.append(obstacle_points(o))
+            if o.cells is not None:
+                clouds.append(small_pieces(o, box, widest))
+            elif np.all(box[3:] - box[:3] <= widest):
+                listed.append(obstacle_points(o))
         return cls(**shared, robot=robot, geometries=geometries, hulls=hulls, obstacle_hulls=obstacle_hulls,
-                   part_points=points, part_solids=solids, inner_points=np.vstack(inner))  # fmt: skip
+                   part_points=points, part_solids=solids, inner_points=np.vstack(listed + clouds),
+                   listed_inner=np.vstack(listed))  # fmt: skip
 
     @cached_property
     def covers(self) -> list[Cover]:
@@ -164,6 +208,18 @@ class ArmWorld(ObstacleWorld):
         phase; built when first asked for (a pure result: threads that race build the same).
         """
         return _covers(self.robot)
+
+    @cached_property
+    def fields(self) -> list[tuple[int, DistanceField, np.ndarray, np.ndarray]]:
+        """``(obstacle index, its distance field, its frame's rotation (3, 3) and origin (3,))``
+        of each cloud of cells, for the ``"spheres"`` broad phase (a field is built once per
+        cloud, wherever it is moved).
+        """
+        return [
+            (k, built(o.cells, "field", lambda c: DistanceField.of(c.keys, c.resolution)), o.rotation, o.position)
+            for k, o in enumerate(self.obstacle_list)
+            if o.cells is not None
+        ]
 
     @cached_property
     def obstacle_boxes(self) -> ObstacleBoxes:
@@ -190,6 +246,7 @@ class _Queries:
         self.distance_request = fcl.DistanceRequest()
         # at -inf python-fcl leaves the result alone instead of copying nearest points into it
         self.distance_result = fcl.DistanceResult(-math.inf)
+        self.grown: dict[tuple[int, float], fcl.CollisionObject | None] = {}  # made when first asked for
 
 
 class _ArmAdvancing:
@@ -337,6 +394,7 @@ class ArmChecker(BodyChecker):
         self._pair_index = (robot.self_pairs[:, 0], robot.self_pairs[:, 1])
         self._pair_radii = self._radii[self._pair_index[0]] + self._radii[self._pair_index[1]]
         self._boxes = self.world.obstacles.boxes
+        self._cells = [o.cells is not None for o in self.obstacles]
         # parts that no state moves (a fixed base) keep one clearance: left out of clearance
         # queries, whose gradient they could only zero
         self._moving = [i for i in range(len(robot.parts)) if robot.motion[i].any()]
@@ -375,7 +433,8 @@ class ArmChecker(BodyChecker):
         """
         robot, world = self.robot, self.world
         kernels = ArmKernels(robot.kinematics, robot.kinematics.base, robot.part_links, robot.part_origins,
-                             self._radii, self._pads, world.covers, world.obstacle_boxes, robot.self_pairs)  # fmt: skip
+                             self._radii, self._pads, world.covers, world.obstacle_boxes, world.fields,
+                             robot.self_pairs)  # fmt: skip
         q = 0.5 * (self.space.lower + self.space.upper)
         # Parts that no state moves, and pairs of them, meet the same things at every state: what
         # the reference finds for them once stands for every state check.
@@ -385,7 +444,7 @@ class ArmChecker(BodyChecker):
         self._pair_settled = np.array([a not in moving and b not in moving and (a, f"self:{b}") not in found
                                        for a, b in self._pairs], dtype=np.bool_)  # fmt: skip
         _, parts = kernels.place(q)
-        kernels.todo(parts, self._margin, self._boxes, self.world.inner_points, self._part_solid, self._settled,
+        kernels.todo(parts, self._margin, self._boxes, self.world.listed_inner, self._part_solid, self._settled,
                      self._pair_settled, _CLEAR)  # fmt: skip
         items = len(parts) + len(robot.self_pairs)
         kernels.advance(q, np.zeros_like(q), np.zeros(len(parts)), np.zeros(len(robot.self_pairs)), 1.0, False,
@@ -520,7 +579,7 @@ class ArmChecker(BodyChecker):
         """
         if self._kernels is not None:
             part_todo, pair_todo = self._kernels.todo(
-                poses, self._margin, self._boxes, self.world.inner_points, self._part_solid, self._settled,
+                poses, self._margin, self._boxes, self.world.listed_inner, self._part_solid, self._settled,
                 self._pair_settled, _CLEAR,
             )  # fmt: skip
             parts = [(i, part_todo[i] == 2) for i in np.flatnonzero(part_todo).tolist()]
@@ -637,12 +696,36 @@ class ArmChecker(BodyChecker):
             if gaps[k] >= best:
                 break
             t0 = time.perf_counter()
-            d = fcl.distance(obj, others[k], q.distance_request, q.distance_result)
+            d = self._clearance_of_cells(i, others[k]) if hull and self._cells[k] else math.nan
+            if math.isnan(d):
+                d = fcl.distance(obj, others[k], q.distance_request, q.distance_result)
+                self.stats.backend_distances += 1
             backend += time.perf_counter() - t0
-            self.stats.backend_distances += 1
             best = min(best, float(d))
         self.stats.backend_time += backend
         return best
+
+    def _clearance_of_cells(self, i: int, cells: fcl.CollisionObject) -> float:
+        """A lower bound on part ``i``'s hull's distance to a cloud of cells: the largest of
+        :data:`CLEARANCES` at which its grown hull (:func:`grown_hull`) touches no cell; NaN when
+        even the least touches (then FCL's distance is asked).
+        """
+        q, pose = self._q, self._placed[i]
+        for by in CLEARANCES:
+            key = (i, by)
+            if key not in q.grown:
+                geometry = built(self.robot.parts[i].geometry, f"grown {by}", partial(grown_hull, by=by))
+                q.grown[key] = None if geometry is None else fcl.CollisionObject(geometry, fcl.Transform())
+            grown = q.grown[key]
+            if grown is None:
+                return math.nan
+            grown.setRotation(pose[:3, :3])
+            grown.setTranslation(pose[:3, 3])
+            hit = fcl.collide(grown, cells, q.request, q.result) > 0
+            if not hit:
+                return by
+            q.result.contacts.clear()
+        return math.nan
 
     def _pair_distance(self, o1, o2) -> float:
         return fcl_distance(o1, o2, self._q, self.stats)

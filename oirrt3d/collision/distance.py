@@ -143,6 +143,10 @@ def closest_point_on(ob: Obstacle, p: np.ndarray) -> np.ndarray:
     if ob.kind == "mesh":
         return _closest_on_triangles(ob.mesh.triangles, p)
     local = ob.rotation.T @ (p - ob.position)
+    if ob.cells is not None:  # the nearest of the merged boxes, in the cloud's frame
+        lower, upper = ob.cells.boxes
+        near = np.clip(local, lower, upper)
+        return ob.rotation @ near[np.argmin(np.linalg.norm(near - local, axis=1))] + ob.position
     if ob.kind == "box":
         local = np.clip(local, -0.5 * np.array(ob.size), 0.5 * np.array(ob.size))
     elif ob.kind == "sphere":

@@ -71,6 +71,35 @@ def _box_distance(x, y, z, R, c, h):
 
 
 @numba.njit(cache=True)
+def _field_bound(x, y, z, f, fields):
+    """Distance field ``f``'s lower bound at a point (0 outside its grid: the box bounds it there)."""
+    _, field_R, field_t, field_origin, field_spacing, field_shape, field_start, field_values = fields
+    R, t = field_R[f], field_t[f]
+    dx, dy, dz = x - t[0], y - t[1], z - t[2]
+    s = field_spacing[f]
+    index = 0
+    for i in range(3):
+        local = dx * R[0, i] + dy * R[1, i] + dz * R[2, i]
+        k = math.floor((local - field_origin[f, i]) / s)
+        if k < 0 or k >= field_shape[f, i]:
+            return 0.0
+        index = index * field_shape[f, i] + k
+    return field_values[field_start[f] + index]
+
+
+@numba.njit(cache=True)
+def _obstacle_bound(x, y, z, k, box_R, box_c, box_h, fields):
+    """A lower bound on a point's distance to obstacle ``k``: to its box, and for a cloud of
+    cells also its distance field's (``fields``: :func:`_field_arrays`), whichever is larger.
+    """
+    d = _box_distance(x, y, z, box_R[k], box_c[k], box_h[k])
+    f = fields[0][k]
+    if f >= 0:
+        d = max(d, _field_bound(x, y, z, f, fields))
+    return d
+
+
+@numba.njit(cache=True)
 def rigid_bounds(quats, origins, centres, radii, box_R, box_c, box_h, out):
     """A lower bound on a rigid body's distance to each obstacle at each of ``m`` placements:
     ``out (m, k)``, the least over the cover (``centres (s, 3)``, ``radii (s,)``, body frame)
@@ -105,20 +134,20 @@ def _centres(parts, cover_part, cover_centres, out):
 
 
 @numba.njit(cache=True)
-def _part_bound(p, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h, stop):
+def _part_bound(p, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h, fields, stop):
     """A lower bound on part ``p``'s distance to the obstacles: its bounding sphere's, then (if
     that is below ``stop``) its cover's, whichever is larger.
     """
     x, y, z = parts[p, 0, 3], parts[p, 1, 3], parts[p, 2, 3]
     coarse = math.inf
     for k in range(len(box_c)):
-        coarse = min(coarse, _box_distance(x, y, z, box_R[k], box_c[k], box_h[k]) - radii[p])
+        coarse = min(coarse, _obstacle_bound(x, y, z, k, box_R, box_c, box_h, fields) - radii[p])
     if coarse >= stop:
         return coarse
     fine = math.inf
     for s in range(cover_start[p], cover_start[p + 1]):
         for k in range(len(box_c)):
-            d = _box_distance(centres[s, 0], centres[s, 1], centres[s, 2], box_R[k], box_c[k], box_h[k])
+            d = _obstacle_bound(centres[s, 0], centres[s, 1], centres[s, 2], k, box_R, box_c, box_h, fields)
             fine = min(fine, d - cover_radii[s])
     return max(coarse, fine)
 
@@ -144,8 +173,8 @@ def _pair_bound(a, b, parts, radii, cover_start, centres, cover_radii, stop):
 
 @numba.njit(cache=True)
 def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_centres, cover_radii, box_R, box_c,
-            box_h, pair_a, pair_b, inner, part_solid, settled, pair_settled, clear, part_todo,
-            pair_todo):  # fmt: skip
+            box_h, fields, pair_a, pair_b, inner, part_solid, settled, pair_settled, clear,
+            part_todo, pair_todo):  # fmt: skip
     """What the exact state check must still ask FCL at ``parts (P, 4, 4)``.
 
     ``part_todo (P,)``: 0 nothing, 1 whether an obstacle piece lies inside the part (its surface
@@ -155,8 +184,9 @@ def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_ce
     none; and then none of its pieces can lie inside one either (each sphere holds a vertex of it,
     so a sphere about a vertex inside an obstacle's box reaches that box). ``pair_todo (p,)``:
     the self pairs whose bounding spheres come within ``margin`` and whose covers are not clear.
-    Parts and pairs marked ``settled (P,)``, ``pair_settled (p,)`` (found free once, and never
-    moved by any state) are skipped.
+    Pieces of a cloud of cells are not in ``inner``: the cloud's distance field at the part's
+    origin tells whether any lies within the part's radius. Parts and pairs marked ``settled
+    (P,)``, ``pair_settled (p,)`` (found free once, and never moved by any state) are skipped.
     """
     centres = np.empty((len(cover_part), 3))
     _centres(parts, cover_part, cover_centres, centres)
@@ -173,7 +203,9 @@ def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_ce
         if not near or settled[p]:
             continue
         stop = pads[p] + clear
-        if _part_bound(p, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h, stop) <= stop:
+        bound = _part_bound(p, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h, fields,
+                            stop)  # fmt: skip
+        if bound <= stop:
             part_todo[p] = 2
         elif part_solid[p]:
             for m in range(len(inner)):
@@ -181,6 +213,11 @@ def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_ce
                 if math.sqrt(dx * dx + dy * dy + dz * dz) <= radii[p]:
                     part_todo[p] = 1
                     break
+            for k in range(len(fields[0])):  # a cloud's piece inside the part is within its radius
+                if part_todo[p] == 0 and fields[0][k] >= 0:
+                    d = _obstacle_bound(x, y, z, k, box_R, box_c, box_h, fields)
+                    if d <= radii[p]:
+                        part_todo[p] = 1
     for k in range(len(pair_a)):
         a, b = pair_a[k], pair_b[k]
         dx = parts[a, 0, 3] - parts[b, 0, 3]
@@ -197,8 +234,8 @@ def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_ce
 @numba.njit(cache=True)
 def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, progress, horizon, need,
                     base, kind, parent, child, source, multiplier, offset, origin, d1, d2, part_link, part_origin,
-                    radii, pads, cover_part, cover_start, cover_centres, cover_radii, box_R, box_c, box_h, pair_a,
-                    pair_b):  # fmt: skip
+                    radii, pads, cover_part, cover_start, cover_centres, cover_radii, box_R, box_c, box_h, fields,
+                    pair_a, pair_b):  # fmt: skip
     """Conservative advancement of every moving part and self pair along ``a -> a + delta`` on
     the sphere bounds, for as long as they carry it.
 
@@ -243,7 +280,8 @@ def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, p
                 if i < P:
                     speed = speeds[i]
                     reach = rest * speed + pads[i]
-                    d = _part_bound(i, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h, reach)
+                    d = _part_bound(i, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h,
+                                    fields, reach)  # fmt: skip
                     d -= pads[i]
                 else:
                     k = i - P
@@ -269,6 +307,29 @@ def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, p
     return 2
 
 
+def _field_arrays(n: int, fields) -> tuple[np.ndarray, ...]:
+    """The distance fields as the kernels read them: ``field_of (n,)`` (each obstacle's field,
+    -1 without one), then per field its frame's rotation ``(f, 3, 3)`` and origin ``(f, 3)``, the
+    grid's origin in that frame ``(f, 3)``, spacing ``(f,)``, shape ``(f, 3)`` and first value in
+    the flat values of all fields ``(f,)``, and those values.
+    """
+    field_of = np.full(n, -1, dtype=np.int64)
+    for f, (k, *_rest) in enumerate(fields):
+        field_of[k] = f
+    grids = [field for _, field, _, _ in fields]
+    sizes = [g.values.size for g in grids]
+    return (
+        field_of,
+        np.array([R for _, _, R, _ in fields], dtype=float).reshape(-1, 3, 3),
+        np.array([t for _, _, _, t in fields], dtype=float).reshape(-1, 3),
+        np.array([g.origin for g in grids], dtype=float).reshape(-1, 3),
+        np.array([g.spacing for g in grids], dtype=float),
+        np.array([g.values.shape for g in grids], dtype=np.int64).reshape(-1, 3),
+        np.cumsum([0] + sizes[:-1]).astype(np.int64) if grids else np.zeros(0, dtype=np.int64),
+        np.concatenate([g.values.ravel() for g in grids]) if grids else np.zeros(1),
+    )
+
+
 class ArmKernels:
     """The arrays the kernels read, for one arm among obstacles.
 
@@ -283,10 +344,12 @@ class ArmKernels:
     covers : list of Cover
         One per part.
     boxes : ObstacleBoxes
+    fields : list of (int, DistanceField, (3, 3) float, (3,) float)
+        Each cloud of cells' obstacle index, distance field, and frame (rotation, origin).
     pairs : (p, 2) int
     """
 
-    def __init__(self, kinematics, base, part_links, part_origins, radii, pads, covers, boxes, pairs) -> None:
+    def __init__(self, kinematics, base, part_links, part_origins, radii, pads, covers, boxes, fields, pairs) -> None:
         steps = kinematics.steps
         self.kinematics = (
             np.asarray(base, dtype=float),
@@ -314,6 +377,7 @@ class ArmKernels:
             boxes.rotations,
             boxes.centres,
             boxes.halves,
+            _field_arrays(len(boxes.centres), fields),
             np.asarray(pairs, dtype=np.int64).reshape(-1, 2)[:, 0].copy(),
             np.asarray(pairs, dtype=np.int64).reshape(-1, 2)[:, 1].copy(),
         )
@@ -330,11 +394,11 @@ class ArmKernels:
     def todo(self, parts: np.ndarray, margin: float, boxes: np.ndarray, inner: np.ndarray, part_solid: np.ndarray,
              settled: np.ndarray, pair_settled: np.ndarray, clear: float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
         """:func:`todo_at`: ``part_todo (P,) int8``, ``pair_todo (p,) bool``."""
-        r, pads, cover_part, cover_start, centres, cover_radii, R, c, h, pa, pb = self.geometry
+        r, pads, cover_part, cover_start, centres, cover_radii, R, c, h, fields, pa, pb = self.geometry
         part_todo = np.empty(self.n_parts, dtype=np.int8)
         pair_todo = np.empty(self.n_pairs, dtype=np.bool_)
-        todo_at(parts, r, pads, margin, boxes, cover_part, cover_start, centres, cover_radii, R, c, h, pa, pb, inner,
-                part_solid, settled, pair_settled, clear, part_todo, pair_todo)  # fmt: skip
+        todo_at(parts, r, pads, margin, boxes, cover_part, cover_start, centres, cover_radii, R, c, h, fields, pa, pb,
+                inner, part_solid, settled, pair_settled, clear, part_todo, pair_todo)  # fmt: skip
         return part_todo, pair_todo
 
     def advance(

@@ -125,6 +125,12 @@ class ObstacleBoxes:
         """The boxes of ``obstacles`` (see the module docstring)."""
         rotations, centres, halves = [], [], []
         for o in obstacles:
+            if o.cells is not None:
+                lo, hi = o.cells.bounds
+                rotations.append(np.asarray(o.rotation, dtype=float))
+                centres.append(o.rotation @ (0.5 * (lo + hi)) + o.position)
+                halves.append(0.5 * (hi - lo))
+                continue
             if o.kind == "mesh":
                 lo, hi = o.mesh.bounds
                 rotations.append(np.eye(3))

@@ -25,6 +25,7 @@ from typing import Protocol, TypeVar
 import fcl
 import numpy as np
 
+from oirrt3d.collision.cells import octree
 from oirrt3d.meshes import Solid, component_points
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robot import Robot
@@ -81,7 +82,11 @@ def shape_geometry(kind: str, size, mesh) -> fcl.CollisionGeometry:
 
 
 def fcl_geometry(ob: Obstacle) -> fcl.CollisionGeometry:
-    """The obstacle's exact FCL geometry (primitives as FCL's solid primitives), made once."""
+    """The obstacle's exact FCL geometry (primitives as FCL's solid primitives, cells as FCL's
+    octree in the cloud's frame), made once.
+    """
+    if ob.cells is not None:
+        return built(ob.cells, "octree", lambda c: octree(c.keys, c.resolution))
     return built(ob, "geometry", lambda o: shape_geometry(o.kind, o.size, o.mesh))
 
 
@@ -90,13 +95,27 @@ def obstacle_points(ob: Obstacle) -> np.ndarray:
     return built(ob, "points", Obstacle.reference_points)
 
 
+def small_pieces(ob: Obstacle, box: np.ndarray, widest: np.ndarray | float) -> np.ndarray:
+    """Points of the pieces of ``ob`` (world box ``box (6,)``) that could lie wholly inside a body
+    no wider along any axis than ``widest`` (a diameter, or ``(3,)`` per world axis): one point
+    of each, world frame, ``(k, 3)``. A mesh with several pieces gives them all; the cells of a
+    cloud, each piece with all sides at most the least width.
+    """
+    if ob.cells is not None:
+        points, sides = built(ob.cells, "pieces", lambda c: c.pieces())
+        small = np.all(sides <= np.min(widest), axis=1)
+        return points[small] @ ob.rotation.T + ob.position
+    points = obstacle_points(ob)
+    return points if len(points) > 1 or np.all(box[3:] - box[:3] <= widest) else np.zeros((0, 3))
+
+
 def world_box(ob: Obstacle) -> list[float]:
     """Axis-aligned world bounds of the obstacle's exact geometry: ``[lower (3), upper (3)]``.
 
     Primitives from their size (their drawing meshes are inscribed tessellations, smaller than the
     shape), meshes from their vertices.
     """
-    if ob.kind == "mesh":
+    if ob.kind in ("mesh", "cells"):  # a cloud's drawing mesh is its cells' boxes
         return ob.mesh.bounds.ravel().tolist()
     R, c = np.asarray(ob.rotation, dtype=float), np.asarray(ob.position, dtype=float)
     if ob.kind == "box":
@@ -327,9 +346,7 @@ class RobotBody:
         if self.solid is not None:
             widest = robot.widest() + margin
             for o, box in zip(obstacles, boxes, strict=True):
-                points = obstacle_points(o)
-                if len(points) > 1 or np.all(box[3:] - box[:3] <= widest):
-                    inner.append(points)
+                inner.append(small_pieces(o, box, widest))
         self.inner_points = np.vstack(inner)
         self.inner_points.setflags(write=False)
         self._inner_floats = self.inner_points.tolist()

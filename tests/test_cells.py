@@ -1,0 +1,176 @@
+"""A point cloud's cells in the collision layer: the octree holds exactly the cells, the distance
+field never overstates a distance, a grown hull holds the hull grown, and a checker over one cloud
+obstacle gives the verdicts of the same cells given as boxes."""
+
+from __future__ import annotations
+
+import fcl
+import numpy as np
+import pytest
+import trimesh
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import oirrt3d
+from oirrt3d.collision.arm import grown_corners
+from oirrt3d.collision.cells import DistanceField, octree
+from oirrt3d.collision.world import fcl_geometry
+from oirrt3d.moveit import with_moveit, write_moveit
+from oirrt3d.obstacles import Cells, cells_as_boxes
+from oirrt3d.pointcloud import PointCloud
+
+cell_sets = st.lists(st.tuples(*[st.integers(-6, 5)] * 3), min_size=1, max_size=80, unique=True)
+
+
+def _boxes(cells: Cells) -> list[fcl.CollisionObject]:
+    lower, upper = cells.boxes
+    return [
+        fcl.CollisionObject(fcl.Box(*(hi - lo)), fcl.Transform(0.5 * (lo + hi)))
+        for lo, hi in zip(lower, upper, strict=True)
+    ]
+
+
+@settings(max_examples=30, deadline=None)
+@given(cell_sets, st.integers(0, 2**31 - 1))
+def test_the_octree_holds_exactly_the_cells(keys, seed):
+    cells = Cells(np.array(keys), 0.1)
+    tree = fcl.CollisionObject(octree(cells.keys, cells.resolution), fcl.Transform())
+    boxes = _boxes(cells)
+    rng = np.random.default_rng(seed)
+    request = fcl.CollisionRequest()
+    for centre in rng.uniform(-0.8, 0.8, (40, 3)):
+        probe = fcl.CollisionObject(fcl.Sphere(float(rng.uniform(0.005, 0.08))), fcl.Transform(centre))
+        hit = fcl.collide(probe, tree, request, fcl.CollisionResult()) > 0
+        assert hit == any(fcl.collide(probe, b, request, fcl.CollisionResult()) > 0 for b in boxes)
+        if not hit:
+            d = fcl.distance(probe, tree, fcl.DistanceRequest(), fcl.DistanceResult())
+            nearest = min(fcl.distance(probe, b, fcl.DistanceRequest(), fcl.DistanceResult()) for b in boxes)
+            assert d == pytest.approx(nearest, abs=1e-6)
+
+
+@settings(max_examples=30, deadline=None)
+@given(cell_sets, st.integers(0, 2**31 - 1))
+def test_the_distance_field_never_overstates_a_distance(keys, seed):
+    cells = Cells(np.array(keys), 0.1)
+    field = DistanceField.of(cells.keys, cells.resolution)
+    lower, upper = cells.boxes
+    points = np.random.default_rng(seed).uniform(-1.2, 1.2, (300, 3))
+    outside = np.maximum(np.maximum(lower[None] - points[:, None], points[:, None] - upper[None]), 0.0)
+    exact = np.sqrt((outside**2).sum(axis=2)).min(axis=1)
+    bound = field.bound(points)
+    assert np.all(bound <= exact + 1e-12)
+    assert np.all(field.bound((cells.keys + 0.5) * cells.resolution) == 0.0)
+    lo, hi = cells.bounds
+    in_grid = np.all((points > lo - 0.25) & (points < hi + 0.25), axis=1)  # the field reaches 0.3 m out
+    assert np.all(bound[in_grid] >= exact[in_grid] - np.sqrt(3) * cells.resolution - 1e-12)  # and is not idle
+
+
+def test_a_grown_hull_holds_every_point_that_near_the_hull():
+    mesh = trimesh.creation.icosphere(subdivisions=1, radius=0.05)
+    mesh.vertices *= [1.0, 2.0, 0.5]  # a squashed hull, with sharp and flat faces
+    by = 0.01
+    grown = trimesh.Trimesh(grown_corners(mesh, by)).convex_hull
+    rng = np.random.default_rng(0)
+    u = rng.normal(size=(2000, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    points = mesh.vertices[rng.integers(0, len(mesh.vertices), 2000)] + by * u
+    offsets = np.einsum("ij,ij->i", grown.face_normals, grown.triangles[:, 0])
+    assert np.all(points @ grown.face_normals.T <= offsets + 1e-9)
+
+
+def _shelf_scan(points: int, resolution: float):
+    """panda_shelf's shelf as a scanned cloud, and the same cells as boxes."""
+    scene = oirrt3d.load_scene("panda_shelf")
+    surfaces = trimesh.util.concatenate([o.mesh for o in scene.obstacles])
+    samples, _ = trimesh.sample.sample_surface(surfaces, points, seed=7)
+    for name in scene.world.names():
+        scene.world.remove(name)
+    scene.world.add("scan", PointCloud(samples, resolution))
+    boxes = oirrt3d.load_scene("panda_shelf")
+    boxes.replace_obstacles(cells_as_boxes(scene.obstacles[0]))
+    return scene, boxes
+
+
+def test_an_arm_among_a_cloud_gets_the_verdicts_of_its_cells_as_boxes():
+    cloud, boxes = _shelf_scan(4000, 0.03)
+    assert [o.kind for o in cloud.obstacles] == ["cells"] and len(boxes.obstacles) > 50
+    rng = np.random.default_rng(8)
+    states = cloud.space.sample_uniform(rng, 300)
+    valid = [cloud.is_valid(q) for q in states]
+    assert valid == [boxes.is_valid(q) for q in states]
+    assert 30 < sum(valid) < 270
+    free = [q for q, v in zip(states, valid, strict=True) if v]
+    segments = [(a, cloud.space.interpolate(a, b, 0.3)) for a, b in zip(free[:-1], free[1:], strict=True)][:40]
+    segments = [(a, b) for a, b in segments if cloud.is_valid(b)]
+    verdicts = [cloud.check_motion(a, b) for a, b in segments]
+    assert verdicts == [boxes.check_motion(a, b) for a, b in segments]
+    reference = cloud.checker.with_obstacles(cloud.obstacles)
+    reference = type(reference)(cloud.robot, cloud.obstacles, broad_phase="bounding")
+    assert verdicts == [reference.check_motion(a, b) for a, b in segments]
+    assert 0 < sum(verdicts) < len(verdicts)
+
+
+def test_a_mesh_robot_among_a_cloud_and_boxes_gets_the_verdicts_of_all_boxes(write_scene):
+    text = """
+name = "plank among a cloud"
+[robot]
+shape = "mesh"
+mesh = "meshes/plank.stl"
+dofs = "se3"
+[space]
+lower = [0.0, 0.0, 0.0]
+upper = [10.0, 10.0, 4.0]
+[problem]
+start = [1.5, 1.5, 2.0, 0.0, 0.0, 0.0, 1.0]
+goal = [8.5, 8.5, 2.0, 0.0, 0.0, 0.0, 1.0]
+[[obstacles]]
+box = [1.0, 1.0, 1.0]
+position = [3.0, 7.0, 2.0]
+"""
+    cloud = oirrt3d.load_scene(write_scene(text))
+    rng = np.random.default_rng(9)
+    wall = np.column_stack([rng.uniform(4.8, 5.2, 8000), rng.uniform(1.0, 9.0, 8000), rng.uniform(0.0, 4.0, 8000)])
+    cloud.world.add("scan", PointCloud(wall, 0.25), pose=np.eye(4))
+    boxes = oirrt3d.load_scene(write_scene(text))
+    boxes.replace_obstacles([boxes.obstacles[0], *cells_as_boxes(cloud.obstacles[1])])
+    states = cloud.space.sample_uniform(rng, 300)
+    assert [cloud.is_valid(q) for q in states] == [boxes.is_valid(q) for q in states]
+    pairs = [(a, cloud.space.interpolate(a, b, 0.2)) for a, b in zip(states[:-1], states[1:], strict=True)]
+    pairs = [(a, b) for a, b in pairs if cloud.is_valid(a) and cloud.is_valid(b)][:60]
+    verdicts = [cloud.check_motion(a, b) for a, b in pairs]
+    assert verdicts == [boxes.check_motion(a, b) for a, b in pairs] and 0 < sum(verdicts) < len(verdicts)
+    assert cloud.checker.clearance(cloud.start) == pytest.approx(boxes.checker.clearance(cloud.start), abs=1e-6)
+
+
+def test_a_moved_cloud_keeps_its_octree_and_changes_the_verdicts():
+    cloud, _ = _shelf_scan(4000, 0.03)
+    before = fcl_geometry(cloud.obstacles[0])
+    rng = np.random.default_rng(10)
+    states = cloud.space.sample_uniform(rng, 200)
+    valid = [cloud.is_valid(q) for q in states]
+    pose = np.eye(4)
+    pose[:3, 3] = [0.0, 0.0, 3.0]  # lifted out of reach
+    cloud.world.move("scan", pose)
+    assert fcl_geometry(cloud.obstacles[0]) is before
+    assert cloud.obstacles[0].mesh.bounds[0, 2] > 2.9
+    lifted = [cloud.is_valid(q) for q in states]
+    assert sum(lifted) > sum(valid) and all(lifted[i] for i, v in enumerate(valid) if v)
+
+
+def test_a_cloud_goes_to_moveit_as_its_boxes(tmp_path):
+    cloud, boxes = _shelf_scan(2000, 0.04)
+    write_moveit(cloud, tmp_path / "cell.yaml")
+    empty = oirrt3d.load_scene("panda_shelf")
+    for name in empty.world.names():
+        empty.world.remove(name)
+    back = with_moveit(empty, tmp_path / "cell.yaml")
+    assert len(back.obstacles) == len(boxes.obstacles) and back.world.names() == ["scan"]
+    states = cloud.space.sample_uniform(np.random.default_rng(11), 100)
+    assert [back.is_valid(q) for q in states] == [cloud.is_valid(q) for q in states]
+
+
+def test_a_robot_cannot_hold_a_cloud():
+    cloud, _ = _shelf_scan(500, 0.05)
+    with pytest.raises(ValueError, match="'scan' is a point cloud"):
+        cloud.attach("scan")
+    assert cloud.world.names() == ["scan"] and not cloud.attached
