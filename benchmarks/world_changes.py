@@ -167,6 +167,7 @@ def clouds(count: int) -> None:
         points, _ = trimesh.sample.sample_surface(surfaces, n, seed=n)
         # the self filter takes out the floor's cells under the robot's base, which stands on it
         rows.append((f"{n:.0e} points, 1 cm cells", None, PointCloud(points, 0.01)))
+
     print("| obstacles | cells | build (cells + checker) | median state check | median segment check "
           "| mean segment check | segments free |")  # fmt: skip
     print("| --- | --- | --- | --- | --- | --- | --- |")

@@ -61,6 +61,11 @@ def hull_geometry(part: Part) -> fcl.CollisionGeometry:
     return _convex(part.geometry.mesh) if part.geometry.kind == "mesh" else part_geometry(part)
 
 
+LISTED_PIECES = 64
+"""A cloud with at most this many pieces small enough to lie inside a part has them tested one by
+one in the sphere broad phase's inside test, as other obstacles' are; one with more, by its
+distance field."""
+
 CLEARANCES = (0.032, 0.008, 0.002)
 """Clearances (metres) at which a part's grown hull is tested against a cloud of cells, largest
 first: where it touches none, the hull is farther than that from every cell. FCL's octree answers
@@ -166,8 +171,11 @@ class ArmWorld(ObstacleWorld):
     inner_points : (r, 3) float
         Points of the obstacle pieces small enough to lie wholly inside some part, world frame.
     listed_inner : (r', 3) float
-        Those not of a cloud of cells, for the sphere broad phase: it finds a cloud's pieces near
-        a part in the cloud's distance field instead.
+        Those the sphere broad phase tests one by one: all but the pieces of a cloud of cells
+        with more than :data:`LISTED_PIECES` of them.
+    unlisted_clouds : frozenset of int
+        Those clouds (obstacle indices): the broad phase asks their distance fields whether a
+        cell lies within a part's radius instead.
     """
 
     robot: ArmRobot
@@ -178,6 +186,7 @@ class ArmWorld(ObstacleWorld):
     part_solids: list[Solid | None]
     inner_points: np.ndarray
     listed_inner: np.ndarray
+    unlisted_clouds: frozenset[int]
 
     @classmethod
     def build(cls, robot: ArmRobot, obstacles: list[Obstacle]) -> ArmWorld:
@@ -192,15 +201,43 @@ class ArmWorld(ObstacleWorld):
             for o, obj in zip(obstacles, fcl_obstacles.objects, strict=True)
         ]
         widest = 2.0 * max((p.radius for p, s in zip(robot.parts, solids, strict=True) if s is not None), default=0.0)
-        listed, clouds = [np.zeros((0, 3))], [np.zeros((0, 3))]
-        for o, box in zip(obstacles, fcl_obstacles.boxes, strict=True):
+        listed, clouds, unlisted = [np.zeros((0, 3))], [np.zeros((0, 3))], []
+        for k, (o, box) in enumerate(zip(obstacles, fcl_obstacles.boxes, strict=True)):
             if o.cells is not None:
-                clouds.append(small_pieces(o, box, widest))
+                pieces = small_pieces(o, box, widest)
+                if len(pieces) <= LISTED_PIECES:
+                    listed.append(pieces)
+                else:
+                    clouds.append(pieces)
+                    unlisted.append(k)
             elif np.all(box[3:] - box[:3] <= widest):
                 listed.append(obstacle_points(o))
         return cls(**shared, robot=robot, geometries=geometries, hulls=hulls, obstacle_hulls=obstacle_hulls,
                    part_points=points, part_solids=solids, inner_points=np.vstack(listed + clouds),
-                   listed_inner=np.vstack(listed))  # fmt: skip
+                   listed_inner=np.vstack(listed), unlisted_clouds=frozenset(unlisted))  # fmt: skip
+
+    @cached_property
+    def cloud_boxes(self) -> dict[int, tuple[np.ndarray, list]]:
+        """Each cloud of cells' merged boxes by obstacle index, made when first asked for
+        (:meth:`boxes_of`).
+        """
+        return {}
+
+    def boxes_of(self, k: int) -> tuple[np.ndarray, list]:
+        """Cloud ``k``'s merged boxes: their world bounds ``(b, 6)`` and FCL objects, placed (a
+        pure result: threads that race build the same).
+        """
+        if k not in self.cloud_boxes:
+            o = self.obstacle_list[k]
+            assert o.cells is not None
+            lower, upper = o.cells.boxes
+            R, t = np.asarray(o.rotation, dtype=float), np.asarray(o.position, dtype=float)
+            centres = (0.5 * (lower + upper)) @ R.T + t
+            halves = (0.5 * (upper - lower)) @ np.abs(R).T
+            objects = [fcl.CollisionObject(fcl.Box(*side), fcl.Transform(R, c))
+                       for side, c in zip((upper - lower).tolist(), centres, strict=True)]  # fmt: skip
+            self.cloud_boxes[k] = (np.hstack([centres - halves, centres + halves]), objects)
+        return self.cloud_boxes[k]
 
     @cached_property
     def covers(self) -> list[Cover]:
@@ -210,16 +247,17 @@ class ArmWorld(ObstacleWorld):
         return _covers(self.robot)
 
     @cached_property
-    def fields(self) -> list[tuple[int, DistanceField, np.ndarray, np.ndarray]]:
-        """``(obstacle index, its distance field, its frame's rotation (3, 3) and origin (3,))``
-        of each cloud of cells, for the ``"spheres"`` broad phase (a field is built once per
-        cloud, wherever it is moved).
+    def fields(self) -> list[tuple[int, DistanceField, np.ndarray, np.ndarray, bool]]:
+        """``(obstacle index, its distance field, its frame's rotation (3, 3) and origin (3,),
+        whether its pieces are unlisted)`` of each cloud of cells, for the ``"spheres"`` broad
+        phase (a field is built once per cloud, wherever it is moved).
         """
         return [
-            (k, built(o.cells, "field", lambda c: DistanceField.of(c.keys, c.resolution)), o.rotation, o.position)
+            (k, built(o.cells, "field", lambda c: DistanceField.of(c.keys, c.resolution)), o.rotation, o.position,
+             k in self.unlisted_clouds)
             for k, o in enumerate(self.obstacle_list)
             if o.cells is not None
-        ]
+        ]  # fmt: skip
 
     @cached_property
     def obstacle_boxes(self) -> ObstacleBoxes:
@@ -696,19 +734,40 @@ class ArmChecker(BodyChecker):
             if gaps[k] >= best:
                 break
             t0 = time.perf_counter()
-            d = self._clearance_of_cells(i, others[k]) if hull and self._cells[k] else math.nan
-            if math.isnan(d):
+            if not self._cells[k]:
                 d = fcl.distance(obj, others[k], q.distance_request, q.distance_result)
                 self.stats.backend_distances += 1
+            else:
+                d = self._clearance_of_cells(i, others[k]) if hull else math.nan
+                if math.isnan(d):
+                    d = self._distance_to_cells(obj, i, k)
             backend += time.perf_counter() - t0
             best = min(best, float(d))
         self.stats.backend_time += backend
         return best
 
+    def _distance_to_cells(self, obj: fcl.CollisionObject, i: int, k: int) -> float:
+        """FCL's distance from ``obj`` (part ``i``'s hull or shape, placed) to cloud ``k``'s
+        merged boxes within the least of :data:`CLEARANCES` of its bounding sphere, or that
+        clearance when none is nearer: exact up to it, a lower bound beyond (every other box is
+        farther). FCL's own distance to the octree takes milliseconds, to a mesh tens of them.
+        """
+        within = CLEARANCES[-1]
+        bounds, objects = self.world.boxes_of(k)
+        centre, reach = self._placed[i][:3, 3], self._radii[i] + within
+        near = np.flatnonzero(np.all((bounds[:, :3] <= centre + reach) & (bounds[:, 3:] >= centre - reach), axis=1))
+        q, best = self._q, within
+        for b in near.tolist():
+            best = min(best, float(fcl.distance(obj, objects[b], q.distance_request, q.distance_result)))
+            self.stats.backend_distances += 1
+            if best <= 0.0:
+                break
+        return best
+
     def _clearance_of_cells(self, i: int, cells: fcl.CollisionObject) -> float:
         """A lower bound on part ``i``'s hull's distance to a cloud of cells: the largest of
         :data:`CLEARANCES` at which its grown hull (:func:`grown_hull`) touches no cell; NaN when
-        even the least touches (then FCL's distance is asked).
+        even the least touches (then :meth:`_distance_to_cells` measures it).
         """
         q, pose = self._q, self._placed[i]
         for by in CLEARANCES:

@@ -88,7 +88,7 @@ class DistanceField:
 
     Attributes
     ----------
-    values : (nx, ny, nz) float
+    values : (nx, ny, nz) float32
         For grid cell ``(i, j, k)`` (the cube from ``origin + (i, j, k) * spacing`` to one
         ``spacing`` further), the distance from any point in it to any occupied cell.
     origin : (3,) float
@@ -118,7 +118,10 @@ class DistanceField:
         occupied[tuple(coarse.T)] = True
         grown = ndimage.binary_dilation(occupied, structure=np.ones((3, 3, 3), dtype=bool))
         spacing = factor * resolution
-        values = ndimage.distance_transform_edt(~grown) * spacing
+        # single precision, rounded down: a smaller field, and still a lower bound
+        exact = ndimage.distance_transform_edt(~grown) * spacing
+        values = exact.astype(np.float32)
+        values = np.where(values > exact, np.nextafter(values, np.float32(0.0)), values)
         values.setflags(write=False)
         return cls(values, lo * resolution, spacing, keys.min(axis=0) * resolution, (keys.max(axis=0) + 1) * resolution)
 

@@ -71,32 +71,34 @@ def _box_distance(x, y, z, R, c, h):
 
 
 @numba.njit(cache=True)
-def _field_bound(x, y, z, f, fields):
-    """Distance field ``f``'s lower bound at a point (0 outside its grid: the box bounds it there)."""
-    _, field_R, field_t, field_origin, field_spacing, field_shape, field_start, field_values = fields
-    R, t = field_R[f], field_t[f]
-    dx, dy, dz = x - t[0], y - t[1], z - t[2]
-    s = field_spacing[f]
+def _field_bound(x, y, z, f, field_meta, field_values):
+    """Distance field ``f``'s lower bound at a point (0 outside its grid: the box bounds it there).
+    ``field_meta (f, 21)``: each field's frame (rotation row by row, origin), its grid's origin in
+    that frame, spacing, shape and first value in ``field_values`` (:func:`_field_arrays`).
+    """
+    m = field_meta[f]
+    dx, dy, dz = x - m[9], y - m[10], z - m[11]
     index = 0
     for i in range(3):
-        local = dx * R[0, i] + dy * R[1, i] + dz * R[2, i]
-        k = math.floor((local - field_origin[f, i]) / s)
-        if k < 0 or k >= field_shape[f, i]:
+        local = dx * m[i] + dy * m[3 + i] + dz * m[6 + i]
+        k = math.floor((local - m[12 + i]) / m[15])
+        n = int(m[16 + i])
+        if k < 0 or k >= n:
             return 0.0
-        index = index * field_shape[f, i] + k
-    return field_values[field_start[f] + index]
+        index = index * n + k
+    return field_values[int(m[19]) + index]
 
 
 @numba.njit(cache=True)
-def _obstacle_bound(x, y, z, k, box_R, box_c, box_h, fields):
-    """A lower bound on a point's distance to obstacle ``k``: to its box, and for a cloud of
-    cells also its distance field's (``fields``: :func:`_field_arrays`), whichever is larger.
+def _cloud_bound(x, y, z, r, best, f, k, box_R, box_c, box_h, field_meta, field_values):
+    """``best`` or, if lower, the gap between a sphere (centre, radius ``r``) and the cloud of
+    field ``f`` and box ``k``, by its box and its field, whichever is larger (the field is read
+    only where the box leaves it something to lower).
     """
-    d = _box_distance(x, y, z, box_R[k], box_c[k], box_h[k])
-    f = fields[0][k]
-    if f >= 0:
-        d = max(d, _field_bound(x, y, z, f, fields))
-    return d
+    d = _box_distance(x, y, z, box_R[k], box_c[k], box_h[k]) - r
+    if d >= best:
+        return best
+    return min(best, max(d, _field_bound(x, y, z, f, field_meta, field_values) - r))
 
 
 @numba.njit(cache=True)
@@ -134,21 +136,30 @@ def _centres(parts, cover_part, cover_centres, out):
 
 
 @numba.njit(cache=True)
-def _part_bound(p, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h, fields, stop):
+def _part_bound(
+    p, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h, field_meta, field_values, stop
+):
     """A lower bound on part ``p``'s distance to the obstacles: its bounding sphere's, then (if
-    that is below ``stop``) its cover's, whichever is larger.
+    that is below ``stop``) its cover's, whichever is larger. A cloud of cells is bounded by its
+    box and its distance field (``field_meta``, ``field_values``: :func:`_field_arrays`), whichever
+    is larger.
     """
     x, y, z = parts[p, 0, 3], parts[p, 1, 3], parts[p, 2, 3]
+    plain = len(box_c) - len(field_meta)  # the clouds' boxes come last, one per field
     coarse = math.inf
-    for k in range(len(box_c)):
-        coarse = min(coarse, _obstacle_bound(x, y, z, k, box_R, box_c, box_h, fields) - radii[p])
+    for k in range(plain):
+        coarse = min(coarse, _box_distance(x, y, z, box_R[k], box_c[k], box_h[k]) - radii[p])
+    for f in range(len(field_meta)):
+        coarse = _cloud_bound(x, y, z, radii[p], coarse, f, plain + f, box_R, box_c, box_h, field_meta, field_values)
     if coarse >= stop:
         return coarse
     fine = math.inf
     for s in range(cover_start[p], cover_start[p + 1]):
-        for k in range(len(box_c)):
-            d = _obstacle_bound(centres[s, 0], centres[s, 1], centres[s, 2], k, box_R, box_c, box_h, fields)
-            fine = min(fine, d - cover_radii[s])
+        cx, cy, cz, r = centres[s, 0], centres[s, 1], centres[s, 2], cover_radii[s]
+        for k in range(plain):
+            fine = min(fine, _box_distance(cx, cy, cz, box_R[k], box_c[k], box_h[k]) - r)
+        for f in range(len(field_meta)):
+            fine = _cloud_bound(cx, cy, cz, r, fine, f, plain + f, box_R, box_c, box_h, field_meta, field_values)
     return max(coarse, fine)
 
 
@@ -173,8 +184,8 @@ def _pair_bound(a, b, parts, radii, cover_start, centres, cover_radii, stop):
 
 @numba.njit(cache=True)
 def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_centres, cover_radii, box_R, box_c,
-            box_h, fields, pair_a, pair_b, inner, part_solid, settled, pair_settled, clear,
-            part_todo, pair_todo):  # fmt: skip
+            box_h, field_meta, field_values, pair_a,
+            pair_b, inner, part_solid, settled, pair_settled, clear, part_todo, pair_todo):  # fmt: skip
     """What the exact state check must still ask FCL at ``parts (P, 4, 4)``.
 
     ``part_todo (P,)``: 0 nothing, 1 whether an obstacle piece lies inside the part (its surface
@@ -203,8 +214,8 @@ def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_ce
         if not near or settled[p]:
             continue
         stop = pads[p] + clear
-        bound = _part_bound(p, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h, fields,
-                            stop)  # fmt: skip
+        bound = _part_bound(p, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h, field_meta,
+                            field_values, stop)  # fmt: skip
         if bound <= stop:
             part_todo[p] = 2
         elif part_solid[p]:
@@ -213,10 +224,12 @@ def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_ce
                 if math.sqrt(dx * dx + dy * dy + dz * dz) <= radii[p]:
                     part_todo[p] = 1
                     break
-            for k in range(len(fields[0])):  # a cloud's piece inside the part is within its radius
-                if part_todo[p] == 0 and fields[0][k] >= 0:
-                    d = _obstacle_bound(x, y, z, k, box_R, box_c, box_h, fields)
-                    if d <= radii[p]:
+            plain = len(box_c) - len(field_meta)
+            for f in range(len(field_meta)):  # an unlisted cloud's piece inside the part is within its radius
+                if part_todo[p] == 0 and field_meta[f, 20] > 0.0:
+                    d = _cloud_bound(x, y, z, radii[p], math.inf, f, plain + f, box_R, box_c, box_h, field_meta,
+                                     field_values)  # fmt: skip
+                    if d <= 0.0:
                         part_todo[p] = 1
     for k in range(len(pair_a)):
         a, b = pair_a[k], pair_b[k]
@@ -234,8 +247,9 @@ def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_ce
 @numba.njit(cache=True)
 def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, progress, horizon, need,
                     base, kind, parent, child, source, multiplier, offset, origin, d1, d2, part_link, part_origin,
-                    radii, pads, cover_part, cover_start, cover_centres, cover_radii, box_R, box_c, box_h, fields,
-                    pair_a, pair_b):  # fmt: skip
+                    radii, pads, cover_part, cover_start, cover_centres, cover_radii, box_R, box_c, box_h, field_meta,
+                    field_values, pair_a,
+                    pair_b):  # fmt: skip
     """Conservative advancement of every moving part and self pair along ``a -> a + delta`` on
     the sphere bounds, for as long as they carry it.
 
@@ -281,7 +295,7 @@ def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, p
                     speed = speeds[i]
                     reach = rest * speed + pads[i]
                     d = _part_bound(i, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h,
-                                    fields, reach)  # fmt: skip
+                                    field_meta, field_values, reach)  # fmt: skip
                     d -= pads[i]
                 else:
                     k = i - P
@@ -307,27 +321,20 @@ def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, p
     return 2
 
 
-def _field_arrays(n: int, fields) -> tuple[np.ndarray, ...]:
-    """The distance fields as the kernels read them: ``field_of (n,)`` (each obstacle's field,
-    -1 without one), then per field its frame's rotation ``(f, 3, 3)`` and origin ``(f, 3)``, the
-    grid's origin in that frame ``(f, 3)``, spacing ``(f,)``, shape ``(f, 3)`` and first value in
-    the flat values of all fields ``(f,)``, and those values.
+def _field_arrays(fields) -> tuple[np.ndarray, np.ndarray]:
+    """The distance fields as the kernels read them (few arrays: numba types each argument at
+    each call): ``field_meta (f, 21)``, each field's frame's rotation (row by row) and origin,
+    its grid's origin in that frame, spacing, shape, first value in ``field_values`` (the flat
+    values of all fields), and 1 where the field stands for its cloud's pieces in the inside test.
     """
-    field_of = np.full(n, -1, dtype=np.int64)
-    for f, (k, *_rest) in enumerate(fields):
-        field_of[k] = f
-    grids = [field for _, field, _, _ in fields]
-    sizes = [g.values.size for g in grids]
-    return (
-        field_of,
-        np.array([R for _, _, R, _ in fields], dtype=float).reshape(-1, 3, 3),
-        np.array([t for _, _, _, t in fields], dtype=float).reshape(-1, 3),
-        np.array([g.origin for g in grids], dtype=float).reshape(-1, 3),
-        np.array([g.spacing for g in grids], dtype=float),
-        np.array([g.values.shape for g in grids], dtype=np.int64).reshape(-1, 3),
-        np.cumsum([0] + sizes[:-1]).astype(np.int64) if grids else np.zeros(0, dtype=np.int64),
-        np.concatenate([g.values.ravel() for g in grids]) if grids else np.zeros(1),
-    )
+    meta = np.zeros((len(fields), 21))
+    start = 0
+    for f, (_, field, R, t, unlisted) in enumerate(fields):
+        meta[f, :9], meta[f, 9:12], meta[f, 12:15] = np.ravel(R), t, field.origin
+        meta[f, 15], meta[f, 16:19], meta[f, 19], meta[f, 20] = field.spacing, field.values.shape, start, unlisted
+        start += field.values.size
+    values = np.concatenate([f[1].values.ravel() for f in fields]) if fields else np.zeros(1, dtype=np.float32)
+    return meta, values
 
 
 class ArmKernels:
@@ -344,8 +351,10 @@ class ArmKernels:
     covers : list of Cover
         One per part.
     boxes : ObstacleBoxes
-    fields : list of (int, DistanceField, (3, 3) float, (3,) float)
-        Each cloud of cells' obstacle index, distance field, and frame (rotation, origin).
+    fields : list of (int, DistanceField, (3, 3) float, (3,) float, bool)
+        Each cloud of cells' obstacle index, distance field, frame (rotation, origin), and whether
+        the field stands for its pieces in the inside test (:attr:`ArmWorld.fields
+        <oirrt3d.collision.arm.ArmWorld.fields>`).
     pairs : (p, 2) int
     """
 
@@ -367,6 +376,9 @@ class ArmKernels:
             np.asarray(part_origins, dtype=float),
         )  # fmt: skip
         counts = [len(c.radii) for c in covers]
+        # the clouds' boxes last, in the order of their fields: the kernels read them with their fields
+        clouds = [k for k, *_ in fields]
+        order = np.array([k for k in range(len(boxes.centres)) if k not in set(clouds)] + clouds, dtype=np.int64)
         self.geometry = (
             np.asarray(radii, dtype=float),
             np.asarray(pads, dtype=float),
@@ -374,10 +386,10 @@ class ArmKernels:
             np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
             np.vstack([c.centres for c in covers]).reshape(-1, 3),
             np.concatenate([c.radii for c in covers]) if covers else np.zeros(0),
-            boxes.rotations,
-            boxes.centres,
-            boxes.halves,
-            _field_arrays(len(boxes.centres), fields),
+            boxes.rotations[order],
+            boxes.centres[order],
+            boxes.halves[order],
+            *_field_arrays(fields),
             np.asarray(pairs, dtype=np.int64).reshape(-1, 2)[:, 0].copy(),
             np.asarray(pairs, dtype=np.int64).reshape(-1, 2)[:, 1].copy(),
         )
@@ -394,11 +406,11 @@ class ArmKernels:
     def todo(self, parts: np.ndarray, margin: float, boxes: np.ndarray, inner: np.ndarray, part_solid: np.ndarray,
              settled: np.ndarray, pair_settled: np.ndarray, clear: float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
         """:func:`todo_at`: ``part_todo (P,) int8``, ``pair_todo (p,) bool``."""
-        r, pads, cover_part, cover_start, centres, cover_radii, R, c, h, fields, pa, pb = self.geometry
+        r, pads, *shapes = self.geometry
         part_todo = np.empty(self.n_parts, dtype=np.int8)
         pair_todo = np.empty(self.n_pairs, dtype=np.bool_)
-        todo_at(parts, r, pads, margin, boxes, cover_part, cover_start, centres, cover_radii, R, c, h, fields, pa, pb,
-                inner, part_solid, settled, pair_settled, clear, part_todo, pair_todo)  # fmt: skip
+        todo_at(parts, r, pads, margin, boxes, *shapes, inner, part_solid, settled, pair_settled, clear,  # type: ignore[call-arg]
+                part_todo, pair_todo)  # fmt: skip
         return part_todo, pair_todo
 
     def advance(
