@@ -29,11 +29,11 @@ import numpy as np
 import trimesh
 
 from oirrt3d.files import InputTooLarge, note_read, read_text_limited, write_atomic
-from oirrt3d.obstacles import Obstacle, cells_as_boxes, make_mesh, make_primitive
+from oirrt3d.moveit_messages import PRIMITIVES, attached_object, collision_object, objects_of, shape_in
+from oirrt3d.obstacles import Obstacle, make_mesh, make_primitive
 from oirrt3d.rotations import matrix_xyzw, quaternion_matrix
 from oirrt3d.scene import Scene, SceneError
 
-PRIMITIVES = {1: "box", 2: "sphere", 3: "cylinder", 4: "cone"}
 """``shape_msgs/SolidPrimitive`` type codes this reader takes (5, the prism, it refuses)."""
 OPERATIONS = {0: "add", 1: "remove", 2: "append", 3: "move"}
 
@@ -202,26 +202,6 @@ def read_scene_text(path: str | Path) -> MoveItScene:
     return MoveItScene(name, tuple(obstacles))
 
 
-def _objects(obstacles: Sequence[Obstacle]) -> dict[str, list[Obstacle]]:
-    """The obstacles by object, in order; a point cloud's cells as their merged boxes (MoveIt's
-    files have no cells).
-    """
-    out: dict[str, list[Obstacle]] = {}
-    for o in obstacles:
-        out.setdefault(o.key, []).extend(cells_as_boxes(o))
-    return out
-
-
-def _shape(o: Obstacle, frame: np.ndarray) -> tuple[str, Any, np.ndarray]:
-    """``(kind, size or mesh, pose in the object's frame)`` of one shape of an object at ``frame``."""
-    if o.kind == "mesh":
-        local = o.local if o.local is not None else o.mesh
-        return "mesh", local, np.linalg.inv(frame) @ o.pose
-    T = np.eye(4)
-    T[:3, :3], T[:3, 3] = o.rotation, o.position
-    return o.kind, o.size, np.linalg.inv(frame) @ T
-
-
 def _numbers(values) -> str:
     return " ".join(repr(float(v)) for v in values)
 
@@ -232,11 +212,11 @@ def scene_text(name: str, obstacles: Sequence[Obstacle]) -> str:
     frame; a cylinder as radius and length, a mesh as its triangles in its frame.
     """
     out = [name]
-    for oid, shapes in _objects(obstacles).items():
+    for oid, shapes in objects_of(obstacles).items():
         frame = shapes[0].pose
         out += [f"* {oid}", _numbers(frame[:3, 3]), _numbers(matrix_xyzw(frame[:3, :3])), str(len(shapes))]
         for o in shapes:
-            kind, value, T = _shape(o, frame)
+            kind, value, T = shape_in(o, frame)
             if kind == "mesh":
                 out += ["mesh", f"{len(value.vertices)} {len(value.faces)}"]
                 out += [_numbers(row) for row in value.vertices]
@@ -249,34 +229,6 @@ def scene_text(name: str, obstacles: Sequence[Obstacle]) -> str:
     return "\n".join(out) + "\n"
 
 
-def _yaml_pose_of(T: np.ndarray) -> dict:
-    x, y, z = (float(v) for v in T[:3, 3])
-    qx, qy, qz, qw = (float(v) for v in matrix_xyzw(T[:3, :3]))
-    return {"position": {"x": x, "y": y, "z": z}, "orientation": {"x": qx, "y": qy, "z": qz, "w": qw}}
-
-
-def _message(oid: str, shapes: Sequence[Obstacle], frame_id: str) -> dict:
-    """A ``moveit_msgs/CollisionObject`` (ROS message form) of one object."""
-    frame = shapes[0].pose
-    obj: dict[str, Any] = {"id": oid, "header": {"frame_id": frame_id}, "pose": _yaml_pose_of(frame)}
-    codes = {v: k for k, v in PRIMITIVES.items()}
-    for o in shapes:
-        kind, value, T = _shape(o, frame)
-        if kind == "mesh":
-            mesh = {"vertices": [dict(zip("xyz", map(float, v), strict=True)) for v in value.vertices],
-                    "triangles": [{"vertex_indices": [int(i) for i in f]} for f in value.faces]}  # fmt: skip
-            obj.setdefault("meshes", []).append(mesh)
-            obj.setdefault("mesh_poses", []).append(_yaml_pose_of(T))
-        else:
-            dims = [float(v) for v in value]
-            if kind == "cylinder":
-                dims = [dims[1], dims[0]]  # messages give height, radius
-            obj.setdefault("primitives", []).append({"type": codes[kind], "dimensions": dims})
-            obj.setdefault("primitive_poses", []).append(_yaml_pose_of(T))
-    obj["operation"] = 0
-    return obj
-
-
 def planning_scene_yaml(scene: Scene) -> str:
     """A ``moveit_msgs/PlanningScene`` (ROS message form, YAML) of the scene as it is now: its
     world's objects, the robot's start (a URDF robot's joints) and the objects it holds (each in
@@ -284,16 +236,13 @@ def planning_scene_yaml(scene: Scene) -> str:
     """
     import yaml
 
-    world = [_message(oid, shapes, "world") for oid, shapes in _objects(scene.obstacles).items()]
+    world = [collision_object(oid, shapes, "world") for oid, shapes in objects_of(scene.obstacles).items()]
     state: dict[str, Any] = {}
     if hasattr(scene.robot, "joint_names"):
         names = list(scene.coordinate_names)
         state["joint_state"] = {"name": names, "position": [float(v) for v in scene.start]}
     if scene.attached:
-        state["attached_collision_objects"] = [
-            {"link_name": a.link, "object": _message(a.name, a.shapes, a.link), "touch_links": list(a.touch_links)}
-            for a in scene.attached
-        ]
+        state["attached_collision_objects"] = [attached_object(a) for a in scene.attached]
     doc = {"name": scene.name, "world": {"collision_objects": world}, "robot_state": state, "is_diff": False}
     return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=120)
 

@@ -18,6 +18,7 @@ from oirrt3d.collision import Contact
 from oirrt3d.files import hash_files
 from oirrt3d.goals import PoseGoal
 from oirrt3d.kinds import RobotKind, WorldChecker, kind_of
+from oirrt3d.moveit_messages import attached_object
 from oirrt3d.obstacles import Attached, Obstacle, placed
 from oirrt3d.problem import Problem
 from oirrt3d.space import StateSpace
@@ -342,8 +343,11 @@ class Scene:
         )
 
     def layout(self, states: np.ndarray) -> Layout:
-        """What a trajectory's numbers are, for its files (the frame's poses for a rigid body)."""
-        return self.kind.layout(states)
+        """What a trajectory's numbers are, for its files (the frame's poses for a rigid body, the
+        objects the robot holds).
+        """
+        layout = self.kind.layout(states)
+        return dataclasses.replace(layout, attached=tuple(attached_object(a) for a in self.attached))
 
     @property
     def triangles(self) -> int:

@@ -9,7 +9,9 @@ suffix    what is written
 ``.path`` the same matrix, as OMPL.app writes and reads rigid-body paths (any rigid-body space)
 ``.mcap`` ROS 2 messages (the ``ros`` extra, ``mcap-ros2-support``): an arm's
           ``trajectory_msgs/msg/JointTrajectory`` on ``/trajectory``, a rigid body's
-          ``nav_msgs/msg/Path`` (each pose stamped with its time) on ``/path``
+          ``nav_msgs/msg/Path`` (each pose stamped with its time) on ``/path``; each object
+          the robot holds, a ``moveit_msgs/msg/AttachedCollisionObject`` on
+          ``/attached_collision_object``
 ========  ===============================================================================
 
 Every file is written whole or not at all (:func:`oirrt3d.files.write_atomic`). In the CSV, JSON
@@ -49,6 +51,9 @@ class Layout:
         The frame's pose at each sample (rigid bodies, for MCAP).
     wraps : tuple of int
         The coordinates that wrap, written unwrapped (see the module docstring).
+    attached : tuple of dict
+        The objects the robot holds, as ``moveit_msgs/AttachedCollisionObject`` messages
+        (:func:`oirrt3d.moveit_messages.attached_object`), for MCAP.
     """
 
     coordinates: tuple[str, ...]
@@ -57,6 +62,7 @@ class Layout:
     positions: np.ndarray | None = None
     quaternions: np.ndarray | None = None
     wraps: tuple[int, ...] = ()
+    attached: tuple[dict, ...] = ()
 
 
 def unwrapped(positions: np.ndarray, wraps: tuple[int, ...]) -> np.ndarray:
@@ -163,6 +169,39 @@ _DEFINITIONS = {
             "builtin_interfaces/Duration": _TIME,
         },
     ),
+    "moveit_msgs/msg/AttachedCollisionObject": (
+        "string link_name\nmoveit_msgs/CollisionObject object\nstring[] touch_links\n"
+        "trajectory_msgs/JointTrajectory detach_posture\nfloat64 weight\n",
+        {
+            "moveit_msgs/CollisionObject": (
+                "std_msgs/Header header\ngeometry_msgs/Pose pose\nstring id\nobject_recognition_msgs/ObjectType type\n"
+                "shape_msgs/SolidPrimitive[] primitives\ngeometry_msgs/Pose[] primitive_poses\n"
+                "shape_msgs/Mesh[] meshes\ngeometry_msgs/Pose[] mesh_poses\nshape_msgs/Plane[] planes\n"
+                "geometry_msgs/Pose[] plane_poses\nstring[] subframe_names\ngeometry_msgs/Pose[] subframe_poses\n"
+                "byte ADD=0\nbyte REMOVE=1\nbyte APPEND=2\nbyte MOVE=3\nbyte operation\n"
+            ),
+            "std_msgs/Header": _HEADER,
+            "builtin_interfaces/Time": _TIME,
+            "geometry_msgs/Pose": "Point position\nQuaternion orientation\n",
+            "geometry_msgs/Point": "float64 x\nfloat64 y\nfloat64 z\n",
+            "geometry_msgs/Quaternion": "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
+            "object_recognition_msgs/ObjectType": "string key\nstring db\n",
+            "shape_msgs/SolidPrimitive": (
+                "uint8 BOX=1\nuint8 SPHERE=2\nuint8 CYLINDER=3\nuint8 CONE=4\nuint8 type\nfloat64[<=3] dimensions\n"
+            ),
+            "shape_msgs/Mesh": "MeshTriangle[] triangles\ngeometry_msgs/Point[] vertices\n",
+            "shape_msgs/MeshTriangle": "uint32[3] vertex_indices\n",
+            "shape_msgs/Plane": "float64[4] coef\n",
+            "trajectory_msgs/JointTrajectory": (
+                "std_msgs/Header header\nstring[] joint_names\nJointTrajectoryPoint[] points\n"
+            ),
+            "trajectory_msgs/JointTrajectoryPoint": (
+                "float64[] positions\nfloat64[] velocities\nfloat64[] accelerations\nfloat64[] effort\n"
+                "builtin_interfaces/Duration time_from_start\n"
+            ),
+            "builtin_interfaces/Duration": _TIME,
+        },
+    ),
     "nav_msgs/msg/Path": (
         "std_msgs/Header header\ngeometry_msgs/PoseStamped[] poses\n",
         {
@@ -188,7 +227,9 @@ def _stamp(seconds: float) -> dict:
 
 
 def mcap_bytes(traj: Trajectory, layout: Layout, frame_id: str = "world") -> bytes:
-    """An MCAP file (ROS 2 CDR messages) holding the trajectory as one message."""
+    """An MCAP file (ROS 2 CDR messages) holding the trajectory as one message, and then one
+    message per object the robot holds.
+    """
     try:
         from mcap_ros2.writer import Writer
     except ImportError:
@@ -228,5 +269,13 @@ def mcap_bytes(traj: Trajectory, layout: Layout, frame_id: str = "world") -> byt
         message = {"header": header, "joint_names": list(layout.coordinates), "points": points}
     schema = writer.register_msgdef(name, _definition(name))
     writer.write_message(topic=topic, schema=schema, message=message, log_time=0, publish_time=0)
+    if layout.attached:
+        held = "moveit_msgs/msg/AttachedCollisionObject"
+        schema = writer.register_msgdef(held, _definition(held))
+        for obj in layout.attached:
+            whole = {**obj, "object": {**obj["object"], "header": {**header, "frame_id": obj["link_name"]}},
+                     "detach_posture": {"header": header, "joint_names": [], "points": []}, "weight": 0.0}  # fmt: skip
+            writer.write_message(topic="/attached_collision_object", schema=schema, message=whole, log_time=0,
+                                 publish_time=0)  # fmt: skip
     writer.finish()
     return buffer.getvalue()

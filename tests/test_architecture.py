@@ -58,6 +58,7 @@ MODULES = {
     "oirrt3d.scene_toml": "scenes",
     "oirrt3d.omplapp": "scenes",
     "oirrt3d.moveit": "scenes",
+    "oirrt3d.moveit_messages": "scenes",
     "oirrt3d.loader": "scenes",
     "oirrt3d.world": "scenes",
     "oirrt3d.pointcloud": "scenes",

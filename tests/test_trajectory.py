@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+import trimesh
 
 from oirrt3d import Problem, load_scene, plan
 from oirrt3d.cli import main
@@ -281,6 +282,28 @@ def test_an_arm_trajectory_reads_back_from_mcap_as_a_joint_trajectory(tmp_path):
     assert np.allclose(times, traj.times, atol=1e-9)
     assert np.array_equal([list(p.positions) for p in msg.points], traj.positions)
     assert np.array_equal([list(p.velocities) for p in msg.points], traj.velocities)
+
+
+def test_the_objects_an_arm_holds_go_into_mcap_beside_its_trajectory(tmp_path):
+    scene = load_scene("panda_shelf")
+    scene.attach(("box", (0.03, 0.03, 0.2)), pose=[0, 0, 0.05], name="rod", touch_links=["panda_leftfinger"])
+    scene.attach(trimesh.creation.icosphere(subdivisions=1, radius=0.02), pose=[0, 0.05, 0.02], name="ball")
+    path = np.array([scene.start, scene.start + 0.01])
+    traj = time_parameterise(scene.space, scene.checker, path, scene.limits())
+    write_trajectory(tmp_path / "t.mcap", traj, scene.layout(traj.positions))
+    messages = read_mcap(tmp_path / "t.mcap")
+    assert [topic for topic, _ in messages] == ["/trajectory"] + ["/attached_collision_object"] * 2
+    rod, ball = (m for _, m in messages[1:])
+    link = scene.attached[0].link
+    assert rod.link_name == ball.link_name == link == rod.object.header.frame_id
+    assert rod.object.id == "rod" and list(rod.touch_links) == ["panda_leftfinger"]
+    assert [p.type for p in rod.object.primitives] == [1] and np.allclose(
+        rod.object.primitives[0].dimensions, [0.03, 0.03, 0.2]
+    )
+    assert rod.object.pose.position.z == pytest.approx(0.05)
+    (mesh,) = ball.object.meshes
+    assert len(mesh.vertices) == 42 and len(mesh.triangles) == 80 and not ball.object.primitives
+    assert ball.object.pose.position.y == pytest.approx(0.05)
 
 
 def test_a_rigid_body_trajectory_reads_back_from_mcap_and_path_files(tmp_path):
