@@ -73,15 +73,12 @@ def _box_distance(x, y, z, R, c, h):
 @numba.njit(cache=True)
 def _field_bound(x, y, z, f, field_meta, field_values):
     """Distance field ``f``'s lower bound at a point (0 outside its grid: the box bounds it there).
-    ``field_meta (f, 21)``: each field's frame (rotation row by row, origin), its grid's origin in
-    that frame, spacing, shape and first value in ``field_values`` (:func:`_field_arrays`).
+    ``field_meta (f, 22)``, ``field_values``: :func:`_field_arrays`.
     """
     m = field_meta[f]
-    dx, dy, dz = x - m[9], y - m[10], z - m[11]
     index = 0
-    for i in range(3):
-        local = dx * m[i] + dy * m[3 + i] + dz * m[6 + i]
-        k = math.floor((local - m[12 + i]) / m[15])
+    for i in range(3):  # the point's grid coordinate along axis i, and the cell it falls in
+        k = math.floor(m[4 * i] * x + m[4 * i + 1] * y + m[4 * i + 2] * z + m[4 * i + 3])
         n = int(m[16 + i])
         if k < 0 or k >= n:
             return 0.0
@@ -323,15 +320,19 @@ def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, p
 
 def _field_arrays(fields) -> tuple[np.ndarray, np.ndarray]:
     """The distance fields as the kernels read them (few arrays: numba types each argument at
-    each call): ``field_meta (f, 21)``, each field's frame's rotation (row by row) and origin,
-    its grid's origin in that frame, spacing, shape, first value in ``field_values`` (the flat
-    values of all fields), and 1 where the field stands for its cloud's pieces in the inside test.
+    each call): ``field_meta (f, 22)``, for each field the affine map from a world point to its
+    grid's coordinates (three rows of four, columns 0-11), the grid's shape (16-18), its first
+    value in ``field_values`` (19; the flat values of all fields), and 1 where the field stands
+    for its cloud's pieces in the inside test (20).
     """
-    meta = np.zeros((len(fields), 21))
+    meta = np.zeros((len(fields), 22))
     start = 0
     for f, (_, field, R, t, unlisted) in enumerate(fields):
-        meta[f, :9], meta[f, 9:12], meta[f, 12:15] = np.ravel(R), t, field.origin
-        meta[f, 15], meta[f, 16:19], meta[f, 19], meta[f, 20] = field.spacing, field.values.shape, start, unlisted
+        # grid coordinates of a world point x: (R^T (x - t) - origin) / spacing, one row per axis
+        A = np.asarray(R, dtype=float).T / field.spacing
+        b = -(A @ np.asarray(t, dtype=float)) - field.origin / field.spacing
+        meta[f, :12] = np.column_stack([A, b]).ravel()
+        meta[f, 16:19], meta[f, 19], meta[f, 20] = field.values.shape, start, unlisted
         start += field.values.size
     values = np.concatenate([f[1].values.ravel() for f in fields]) if fields else np.zeros(1, dtype=np.float32)
     return meta, values
