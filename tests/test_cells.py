@@ -142,6 +142,22 @@ position = [3.0, 7.0, 2.0]
     assert cloud.checker.clearance(cloud.start) == pytest.approx(boxes.checker.clearance(cloud.start), abs=1e-6)
 
 
+def test_a_sparse_clouds_pieces_inside_a_part_are_found_by_its_field():
+    scene = oirrt3d.load_scene("panda_shelf")
+    scene.replace_obstacles([])
+    rng = np.random.default_rng(12)
+    specks = rng.uniform([-0.6, -0.6, 0.05], [0.6, 0.6, 1.0], (300, 3))  # lone cells, some inside links
+    scene.world.add("specks", PointCloud(specks, 0.01, self_filter=False))
+    assert scene.checker.world.unlisted_clouds == {0}  # more pieces than are listed one by one
+    boxes = oirrt3d.load_scene("panda_shelf")
+    boxes.replace_obstacles(cells_as_boxes(scene.obstacles[0]))
+    states = scene.space.sample_uniform(rng, 300)
+    valid = [scene.is_valid(q) for q in states]
+    assert valid == [boxes.is_valid(q) for q in states] and 0 < sum(valid) < 300
+    # some speck lies wholly inside a link, touching none of its surface
+    assert any(what == -1 for q in states for _, what in scene.checker.contacts(q))
+
+
 def test_a_moved_cloud_keeps_its_octree_and_changes_the_verdicts():
     cloud, _ = _shelf_scan(4000, 0.03)
     before = fcl_geometry(cloud.obstacles[0])

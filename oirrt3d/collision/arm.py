@@ -43,7 +43,7 @@ from oirrt3d.collision.spheres import Cover, ObstacleBoxes, mesh_cover, shape_co
 from oirrt3d.collision.world import ObstacleWorld, built, fcl_distance, obstacle_points, shape_geometry, small_pieces
 from oirrt3d.meshes import Solid, component_points
 from oirrt3d.obstacles import Obstacle
-from oirrt3d.robots.arm import ArmRobot, Part, PoseBound
+from oirrt3d.robots.arm import ArmRobot, PoseBound
 from oirrt3d.robots.model import Geometry
 
 ADVANCEMENTS = ("pose", "joint-sums")
@@ -53,12 +53,12 @@ ADVANCEMENTS = ("pose", "joint-sums")
 _CLEAR = 1e-9  # a sphere bound above this (metres) proves no contact, whatever the rounding
 
 
-def hull_geometry(part: Part) -> fcl.CollisionGeometry:
-    """The part's convex hull in FCL (a primitive is its own): it holds the part, so its
-    distance to anything is a lower bound of the part's, and FCL's GJK answers it in
+def hull_geometry(g: Geometry) -> fcl.CollisionGeometry:
+    """A part's convex hull in FCL, of its geometry ``g`` (a primitive is its own): it holds the
+    part, so its distance to anything is a lower bound of the part's, and FCL's GJK answers it in
     microseconds where a triangle mesh far from an obstacle takes milliseconds.
     """
-    return _convex(part.geometry.mesh) if part.geometry.kind == "mesh" else part_geometry(part)
+    return _convex(g.mesh) if g.kind == "mesh" else part_geometry(g)
 
 
 LISTED_PIECES = 64
@@ -105,19 +105,17 @@ def _convex(mesh) -> fcl.Convex:
     return fcl.Convex(np.asarray(hull.vertices, dtype=float), len(hull.faces), faces)
 
 
-def _cover(part: Part) -> Cover:
-    """Spheres that hold the part's FCL geometry (:func:`part_geometry`)."""
-    g = part.geometry
+def _cover(g: Geometry) -> Cover:
+    """Spheres that hold a part's FCL geometry (:func:`part_geometry`) of geometry ``g``."""
     if g.kind == "mesh" or g.convex:
         return mesh_cover(g.mesh.convex_hull if g.convex else g.mesh)
     return shape_cover(g.kind, g.size, g.mesh)
 
 
-def part_geometry(part: Part) -> fcl.CollisionGeometry:
-    """The part's exact FCL geometry (primitives as FCL's primitives; URDF cylinders lie along
-    local z, as FCL's do).
+def part_geometry(g: Geometry) -> fcl.CollisionGeometry:
+    """A part's exact FCL geometry, of its geometry ``g`` (primitives as FCL's primitives; URDF
+    cylinders lie along local z, as FCL's do).
     """
-    g = part.geometry
     return _convex(g.mesh) if g.convex else shape_geometry(g.kind, g.size, g.mesh)
 
 
@@ -127,27 +125,22 @@ def _robot_shapes(robot: ArmRobot) -> tuple[list, list, list[np.ndarray], list[S
     folder of MoveIt problems builds one world per problem around the same robot. FCL geometry is
     only read once built, so worlds may share it.
     """
-    shapes = [built(p.geometry, "shapes", partial(_part_shapes, p)) for p in robot.parts]
+    shapes = [built(p.geometry, "shapes", _part_shapes) for p in robot.parts]
     return [s[0] for s in shapes], [s[1] for s in shapes], [s[2] for s in shapes], [s[3] for s in shapes]
 
 
-def _part_shapes(p: Part, _geometry: object = None) -> tuple:
-    """A part's exact geometry, hull, inside-test points and solid (of its shape alone, so that a
-    robot rebuilt around the same shapes, holding an object, shares them).
+def _part_shapes(g: Geometry) -> tuple:
+    """A part's exact geometry, hull, inside-test points and solid, of its geometry ``g`` alone
+    (so that a robot rebuilt around the same shapes, holding an object, shares them).
     """
-    g = p.geometry
     points = component_points(g.mesh) if g.kind == "mesh" else np.zeros((1, 3))
     solid = Solid(g.mesh) if g.kind == "mesh" and g.mesh.is_watertight else None
-    return part_geometry(p), hull_geometry(p), points, solid
+    return part_geometry(g), hull_geometry(g), points, solid
 
 
 @lru_cache(maxsize=8)
 def _covers(robot: ArmRobot) -> list[Cover]:
-    return [built(p.geometry, "cover", partial(_part_cover, p)) for p in robot.parts]
-
-
-def _part_cover(p: Part, _geometry: object = None) -> Cover:
-    return _cover(p)
+    return [built(p.geometry, "cover", _cover) for p in robot.parts]
 
 
 @dataclass(frozen=True, eq=False)
