@@ -58,10 +58,12 @@ class Cells:
     resolution: float
 
     def __post_init__(self) -> None:
-        keys = np.unique(np.asarray(self.keys, dtype=np.int64).reshape(-1, 3), axis=0)
+        keys = np.asarray(self.keys, dtype=np.int64).reshape(-1, 3)
         if not len(keys):
             raise ValueError("points: a cloud needs at least one occupied cell")
-        keys = keys[np.lexsort((keys[:, 0], keys[:, 1], keys[:, 2]))]
+        order = np.lexsort((keys[:, 0], keys[:, 1], keys[:, 2]))
+        keys = keys[order]
+        keys = keys[np.concatenate([[True], np.any(keys[1:] != keys[:-1], axis=1)])]  # each once
         keys.setflags(write=False)
         object.__setattr__(self, "keys", keys)
         object.__setattr__(self, "resolution", float(self.resolution))

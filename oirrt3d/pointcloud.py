@@ -83,15 +83,33 @@ class PointCloud:
         """The occupied cells, ``(c, 3) int`` (cell ``k`` spans ``k * resolution`` to ``(k + 1) *
         resolution``), sorted by z, y, x.
         """
-        keys = np.floor(self.points / self.resolution).astype(np.int64)
-        cells = np.unique(keys, axis=0)
+        cells, _ = binned(self.points, self.resolution)
         if len(cells) > MAX_CELLS:
             raise ValueError(
                 f"resolution: {self.resolution:g} makes {len(cells)} occupied cells (at most {MAX_CELLS}); "
                 "use a coarser one"
             )
+        return cells
+
+
+def binned(points: np.ndarray, resolution: float) -> tuple[np.ndarray, np.ndarray]:
+    """The cells of side ``resolution`` that hold ``points (n, 3)``: ``(cells (c, 3) int``, sorted
+    by z, y, x, and ``which (n,) int``, each point's row in ``cells``).
+    """
+    keys = np.floor(points / resolution).astype(np.int64)
+    lo = keys.min(axis=0)
+    span = keys.max(axis=0) - lo + 1
+    if float(np.prod(span.astype(float))) >= 2.0**62:  # too wide to number the cells in one integer
+        cells, which = np.unique(keys, axis=0, return_inverse=True)
         order = np.lexsort((cells[:, 0], cells[:, 1], cells[:, 2]))
-        return cells[order]
+        rank = np.empty(len(order), dtype=np.int64)
+        rank[order] = np.arange(len(order))
+        return cells[order], rank[which.reshape(-1)]
+    local = keys - lo
+    codes, which = np.unique((local[:, 2] * span[1] + local[:, 1]) * span[0] + local[:, 0], return_inverse=True)
+    x, rest = codes % span[0], codes // span[0]
+    cells = np.column_stack([x, rest % span[1], rest // span[1]]) + lo
+    return cells, which.reshape(-1)
 
 
 def cloud_obstacle(cloud: PointCloud, pose: np.ndarray, name: str, label: str) -> Obstacle:
@@ -105,8 +123,7 @@ def self_filtered(cloud: PointCloud, pose: np.ndarray, body: trimesh.Trimesh) ->
     """
     padding = cloud.padding
     r = cloud.resolution
-    keys = np.floor(cloud.points / r).astype(np.int64)
-    cells, which = np.unique(keys, axis=0, return_inverse=True)
+    cells, which = binned(cloud.points, r)
     centres = (cells + 0.5) * r @ pose[:3, :3].T + pose[:3, 3]
     reach = 0.5 * np.sqrt(3.0) * r + padding  # a sphere about the cell that holds it, grown
     lo, hi = body.bounds
@@ -116,7 +133,7 @@ def self_filtered(cloud: PointCloud, pose: np.ndarray, body: trimesh.Trimesh) ->
         drop[near] = spheres_touching(body, centres[near], reach)
         if body.is_watertight:
             drop[near] |= body.contains(centres[near])
-    kept = cloud.points[~drop[which.reshape(-1)]]
+    kept = cloud.points[~drop[which]]
     if not len(kept):
         raise ValueError("points: every point is on the robot (the self filter left none)")
     return dataclasses.replace(cloud, points=kept, self_filter=False)

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 import oirrt3d
 from oirrt3d.obstacles import merge_cells
-from oirrt3d.pointcloud import PointCloud, read_points
+from oirrt3d.pointcloud import PointCloud, binned, read_points
 from oirrt3d.problem import verify_path
 from oirrt3d.scene import SceneError
 
@@ -135,3 +135,16 @@ def test_an_arm_filters_itself_out_of_a_scan_of_the_cell():
     )
     assert scene.is_valid(scene.start), scene.why_invalid(scene.start)
     assert len(scene.world["scan"][0].cells) > 10
+
+
+@given(
+    st.lists(st.tuples(*[st.floats(-3, 3, allow_nan=False)] * 3), min_size=1, max_size=200),
+    st.sampled_from([0.1, 0.37, 1.0]),
+)
+def test_points_bin_into_the_cells_that_hold_them(points, resolution):
+    points = np.array(points)
+    cells, which = binned(points, resolution)
+    expected = np.unique(np.floor(points / resolution).astype(np.int64), axis=0)
+    assert sorted(map(tuple, cells.tolist())) == sorted(map(tuple, expected.tolist())) and len(cells) == len(expected)
+    assert np.array_equal(cells[which], np.floor(points / resolution).astype(np.int64))
+    assert np.array_equal(np.lexsort((cells[:, 0], cells[:, 1], cells[:, 2])), np.arange(len(cells)))  # z, y, x
