@@ -14,6 +14,10 @@ from scipy import ndimage
 
 KINDS = ("mesh", "box", "sphere", "cylinder", "cells")
 
+CELLS_SPAN = 1 << 15
+"""A cloud's cells lie within this many cells of its frame's origin along each axis (an octree
+of 2^16 cells a side, as octomap's)."""
+
 
 def merge_cells(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Boxes whose union is the cells ``(c, 3) int``: ``(lower (b, 3) int, upper (b, 3) int)``,
@@ -64,6 +68,11 @@ class Cells:
         order = np.lexsort((keys[:, 0], keys[:, 1], keys[:, 2]))
         keys = keys[order]
         keys = keys[np.concatenate([[True], np.any(keys[1:] != keys[:-1], axis=1)])]  # each once
+        if keys.min() < -CELLS_SPAN or keys.max() >= CELLS_SPAN:
+            raise ValueError(
+                f"points: a cloud reaches at most {CELLS_SPAN} cells ({CELLS_SPAN * float(self.resolution):g} m) "
+                "from its frame's origin along each axis; use a coarser resolution or a frame nearer the points"
+            )
         keys.setflags(write=False)
         object.__setattr__(self, "keys", keys)
         object.__setattr__(self, "resolution", float(self.resolution))

@@ -150,7 +150,10 @@ def _points(path: Path, index: int, r: TableReader, rotation: np.ndarray, positi
             cloud = self_filtered(cloud, pose, body())
         return [cloud_obstacle(cloud, pose, name, f"obstacles[{index}] ({file})")]
     except ValueError as exc:
-        raise r.error("points", str(exc)) from None
+        key, _, rest = str(exc).partition(": ")  # the cloud's messages name their argument first
+        raise (
+            r.error(key, rest) if key in ("points", "resolution", "padding") else r.error("points", str(exc))
+        ) from None
 
 
 def toml_scene_header(path: Path) -> tuple[str, str, str]:

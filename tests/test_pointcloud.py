@@ -107,6 +107,12 @@ def test_a_scene_file_takes_points_with_a_resolution(write_scene, tmp_path):
         oirrt3d.load_scene(write_scene(text.replace("resolution = 0.05\n", "")))
     with pytest.raises(SceneError, match=r"obstacles\[0\]\.resolution: only used with points obstacles"):
         oirrt3d.load_scene(write_scene(OPEN + "[[obstacles]]\nbox = [1, 1, 1]\nresolution = 0.1\n"))
+    far = local.copy()
+    far[0] = [400.0, 0.0, 0.0]  # 8 000 cells of 5 cm out: fine; at 1 cm, 40 000: too far for the octree
+    write_pcd(tmp_path / "far.pcd", far, binary=True)
+    assert oirrt3d.load_scene(write_scene(text.replace("wall.pcd", "far.pcd"))).world.names() == ["scan"]
+    with pytest.raises(SceneError, match=r"obstacles\[0\]\.points: a cloud reaches at most 32768 cells \(327.68 m\)"):
+        oirrt3d.load_scene(write_scene(text.replace("wall.pcd", "far.pcd").replace("0.05", "0.01")))
     with pytest.raises(SceneError, match=r"obstacles\[0\]\.points: .*missing.pcd"):
         oirrt3d.load_scene(write_scene(text.replace("wall.pcd", "missing.pcd")))
 
