@@ -4,6 +4,9 @@ obstacle gives the verdicts of the same cells given as boxes."""
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import fcl
 import numpy as np
 import pytest
@@ -156,6 +159,33 @@ def test_a_sparse_clouds_pieces_inside_a_part_are_found_by_its_field():
     assert valid == [boxes.is_valid(q) for q in states] and 0 < sum(valid) < 300
     # some speck lies wholly inside a link, touching none of its surface
     assert any(what == -1 for q in states for _, what in scene.checker.contacts(q))
+
+
+def test_a_padded_arm_among_a_cloud_gets_the_verdicts_of_its_cells_as_boxes(tmp_path):
+    """Links decimated with ``collision = "simplified"`` count their padding as contact: the
+    distances to a cloud's nearby boxes reach past it."""
+    sys.path.insert(0, str(Path(__file__).parent / "robots"))
+    from generate import heavy_arm, heavy_scene
+
+    path = tmp_path / "heavy.toml"
+    path.write_text(heavy_scene(heavy_arm(tmp_path / "heavy", subdivisions=4), "simplified"))
+    cloud = oirrt3d.load_scene(path)
+    assert max(p.geometry.padding for p in cloud.robot.parts) > 0
+    surfaces = trimesh.util.concatenate([o.mesh for o in cloud.obstacles])
+    points, _ = trimesh.sample.sample_surface(surfaces, 3000, seed=13)
+    cloud.replace_obstacles([])
+    cloud.world.add("scan", PointCloud(points, 0.01, self_filter=False))
+    boxes = oirrt3d.load_scene(path)
+    boxes.replace_obstacles(cells_as_boxes(cloud.obstacles[0]))
+    rng = np.random.default_rng(14)
+    states = cloud.space.sample_uniform(rng, 400)
+    valid = [cloud.is_valid(q) for q in states]
+    assert valid == [boxes.is_valid(q) for q in states]
+    free = states[valid]
+    span = cloud.space.upper - cloud.space.lower
+    segments = [(a, cloud.space.clip(a + rng.uniform(-1, 1, len(a)) * span * 0.1)) for a in free[:80]]
+    verdicts = [cloud.check_motion(a, b) for a, b in segments]
+    assert verdicts == [boxes.check_motion(a, b) for a, b in segments] and 0 < sum(verdicts) < len(verdicts)
 
 
 def test_a_moved_cloud_keeps_its_octree_and_changes_the_verdicts():

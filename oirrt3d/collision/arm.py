@@ -741,11 +741,13 @@ class ArmChecker(BodyChecker):
 
     def _distance_to_cells(self, obj: fcl.CollisionObject, i: int, k: int) -> float:
         """FCL's distance from ``obj`` (part ``i``'s hull or shape, placed) to cloud ``k``'s
-        merged boxes within the least of :data:`CLEARANCES` of its bounding sphere, or that
-        clearance when none is nearer: exact up to it, a lower bound beyond (every other box is
-        farther). FCL's own distance to the octree takes milliseconds, to a mesh tens of them.
+        merged boxes within ``w`` of its bounding sphere, or ``w`` when none is nearer: exact up to
+        it, a lower bound beyond (every other box is farther). ``w`` is the least of
+        :data:`CLEARANCES`, or four contact tolerances if more, plus the part's padding: beyond
+        every distance the checks compare against. FCL's own distance to the octree takes
+        milliseconds, to a mesh tens of them.
         """
-        within = CLEARANCES[-1]
+        within = max(CLEARANCES[-1], 4.0 * self.contact_tolerance) + self._pads[i]
         bounds, objects = self.world.boxes_of(k)
         centre, reach = self._placed[i][:3, 3], self._radii[i] + within
         near = np.flatnonzero(np.all((bounds[:, :3] <= centre + reach) & (bounds[:, 3:] >= centre - reach), axis=1))
