@@ -10,7 +10,8 @@ from functools import cached_property
 
 import numpy as np
 import trimesh
-from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 KINDS = ("mesh", "box", "sphere", "cylinder", "cells")
 
@@ -108,15 +109,32 @@ class Cells:
         """One point in each connected piece of the cells (cubes that share a corner are
         connected) and each piece's extent: ``(points (m, 3), sides (m, 3))``, cloud frame.
         """
-        lo = self.keys.min(axis=0)
-        grid = np.zeros(tuple(self.keys.max(axis=0) - lo + 1), dtype=bool)
-        grid[tuple((self.keys - lo).T)] = True
-        labels, count = ndimage.label(grid, structure=np.ones((3, 3, 3), dtype=bool))
-        first = np.unique(labels[tuple((self.keys - lo).T)], return_index=True)[1]
-        points = (self.keys[first] + 0.5) * self.resolution
-        slices = ndimage.find_objects(labels)
-        sides = np.array([[s.stop - s.start for s in sl] for sl in slices], dtype=float) * self.resolution
-        return points, sides.reshape(count, 3)
+        keys = self.keys
+        lo = keys.min(axis=0)
+        span = keys.max(axis=0) - lo + 3  # room for a neighbour on every side
+        local = keys - lo + 1
+
+        def code(k: np.ndarray) -> np.ndarray:
+            return (k[:, 2] * span[1] + k[:, 1]) * span[0] + k[:, 0]
+
+        codes = code(local)  # increasing: the keys are sorted by z, y, x
+        rows, cols = [], []
+        steps = [(dx, dy, dz) for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)]
+        for step in steps[: len(steps) // 2]:  # half the 26 neighbours: each pair once
+            near = code(local + step)
+            at = np.minimum(np.searchsorted(codes, near), len(codes) - 1)
+            hit = codes[at] == near
+            rows.append(np.flatnonzero(hit))
+            cols.append(at[hit])
+        edges = np.concatenate(rows), np.concatenate(cols)
+        graph = coo_matrix((np.ones(len(edges[0]), dtype=np.int8), edges), shape=(len(keys), len(keys)))
+        count, labels = connected_components(graph, directed=False)
+        first = np.unique(labels, return_index=True)[1]
+        low = np.full((count, 3), np.iinfo(np.int64).max)
+        high = np.full((count, 3), np.iinfo(np.int64).min)
+        np.minimum.at(low, labels, keys)
+        np.maximum.at(high, labels, keys)
+        return (keys[first] + 0.5) * self.resolution, (high - low + 1).astype(float) * self.resolution
 
 
 @dataclass(frozen=True, eq=False)

@@ -13,6 +13,7 @@ import pytest
 import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy import ndimage
 
 import oirrt3d
 from oirrt3d.collision.arm import grown_corners
@@ -66,6 +67,22 @@ def test_the_distance_field_never_overstates_a_distance(keys, seed):
     lo, hi = cells.bounds
     in_grid = np.all((points > lo - 0.25) & (points < hi + 0.25), axis=1)  # the field reaches 0.3 m out
     assert np.all(bound[in_grid] >= exact[in_grid] - np.sqrt(3) * cells.resolution - 1e-12)  # and is not idle
+
+
+@settings(max_examples=40, deadline=None)
+@given(cell_sets)
+def test_the_pieces_of_cells_are_their_connected_parts(keys):
+    cells = Cells(np.array(keys), 0.1)
+    points, sides = cells.pieces()
+    lo = cells.keys.min(axis=0)
+    grid = np.zeros(tuple(cells.keys.max(axis=0) - lo + 1), dtype=bool)
+    grid[tuple((cells.keys - lo).T)] = True
+    labels, count = ndimage.label(grid, structure=np.ones((3, 3, 3), dtype=bool))  # corners connect
+    assert len(points) == count
+    found = labels[tuple((np.floor(points / 0.1).astype(int) - lo).T)]
+    assert sorted(found.tolist()) == list(range(1, count + 1))  # one point in each piece
+    extents = [[s.stop - s.start for s in piece] for piece in ndimage.find_objects(labels)]
+    assert np.allclose(sides, 0.1 * np.array(extents)[found - 1])
 
 
 def test_a_grown_hull_holds_every_point_that_near_the_hull():
