@@ -73,17 +73,17 @@ def _box_distance(x, y, z, R, c, h):
 @numba.njit(cache=True)
 def _field_bound(x, y, z, f, field_meta, field_values):
     """Distance field ``f``'s lower bound at a point (0 outside its grid: the box bounds it there).
-    ``field_meta (f, 22)``, ``field_values``: :func:`_field_arrays`.
+    ``field_meta (f, 17)``, ``field_values``: :func:`_field_arrays`.
     """
     m = field_meta[f]
     index = 0
     for i in range(3):  # the point's grid coordinate along axis i, and the cell it falls in
         k = math.floor(m[4 * i] * x + m[4 * i + 1] * y + m[4 * i + 2] * z + m[4 * i + 3])
-        n = int(m[16 + i])
+        n = int(m[12 + i])
         if k < 0 or k >= n:
             return 0.0
         index = index * n + k
-    return field_values[int(m[19]) + index]
+    return field_values[int(m[15]) + index]
 
 
 @numba.njit(cache=True)
@@ -223,7 +223,7 @@ def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_ce
                     break
             plain = len(box_c) - len(field_meta)
             for f in range(len(field_meta)):  # an unlisted cloud's piece inside the part is within its radius
-                if part_todo[p] == 0 and field_meta[f, 20] > 0.0:
+                if part_todo[p] == 0 and field_meta[f, 16] > 0.0:
                     d = _cloud_bound(x, y, z, radii[p], math.inf, f, plain + f, box_R, box_c, box_h, field_meta,
                                      field_values)  # fmt: skip
                     if d <= 0.0:
@@ -320,19 +320,19 @@ def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, p
 
 def _field_arrays(fields) -> tuple[np.ndarray, np.ndarray]:
     """The distance fields as the kernels read them (few arrays: numba types each argument at
-    each call): ``field_meta (f, 22)``, for each field the affine map from a world point to its
-    grid's coordinates (three rows of four, columns 0-11), the grid's shape (16-18), its first
-    value in ``field_values`` (19; the flat values of all fields), and 1 where the field stands
-    for its cloud's pieces in the inside test (20).
+    each call): ``field_meta (f, 17)``, for each field the affine map from a world point to its
+    grid's coordinates (three rows of four, columns 0-11), the grid's shape (12-14), its first
+    value in ``field_values`` (15; the flat values of all fields), and 1 where the field stands
+    for its cloud's pieces in the inside test (16).
     """
-    meta = np.zeros((len(fields), 22))
+    meta = np.zeros((len(fields), 17))
     start = 0
     for f, (_, field, R, t, unlisted) in enumerate(fields):
         # grid coordinates of a world point x: (R^T (x - t) - origin) / spacing, one row per axis
         A = np.asarray(R, dtype=float).T / field.spacing
         b = -(A @ np.asarray(t, dtype=float)) - field.origin / field.spacing
         meta[f, :12] = np.column_stack([A, b]).ravel()
-        meta[f, 16:19], meta[f, 19], meta[f, 20] = field.values.shape, start, unlisted
+        meta[f, 12:15], meta[f, 15], meta[f, 16] = field.values.shape, start, unlisted
         start += field.values.size
     values = np.concatenate([f[1].values.ravel() for f in fields]) if fields else np.zeros(1, dtype=np.float32)
     return meta, values
