@@ -767,8 +767,12 @@ def test_an_obstacle_removed_and_added_from_the_page_goes_and_comes(browser, app
     assert session.current.world.names() == names[1:]
     page.get_by_role("button", name="Add a box", exact=True).click()
     assert wait_for(lambda: "box 1" in session.current.world), session.controls.status.content
-    added = session.world_drawing.node(session.current.world["box 1"][0])
-    assert wait_for(lambda: added in tree_nodes(page))
+
+    def added() -> str | None:  # the new box's node, once the session has drawn it
+        return session.world_drawing.node(session.current.world["box 1"][0])
+
+    assert wait_for(lambda: added() is not None)
+    assert wait_for(lambda: added() in tree_nodes(page))
     assert wait_for(
         lambda: "box 1: added" in page.inner_text("body") or "added **box 1**" in session.controls.status.content
     )

@@ -92,9 +92,11 @@ class WorldDrawing:
             self.handles[key] = (group, handle)
             self._count += 1
 
-    def node(self, ob) -> str:
-        """The node name of the object an obstacle drawn belongs to."""
-        return next(handle.name for group, handle in self.handles.values() if any(o is ob for o in group))
+    def node(self, ob) -> str | None:
+        """The node name of the object an obstacle drawn belongs to (None until it is drawn: a
+        change to the world is drawn after it is made).
+        """
+        return next((handle.name for group, handle in self.handles.values() if any(o is ob for o in group)), None)
 
 
 class RobotDrawing:
