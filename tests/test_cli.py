@@ -47,7 +47,7 @@ def test_plan_writes_json_and_picture(tmp_path):
 
 def test_plan_unsolved_exits_1_and_still_writes(tmp_path):
     out = tmp_path / "r.json"
-    r = cli("plan", "windows", "--max-iterations", "20", "--out", str(out))
+    r = cli("plan", "windows", "--max-iterations", "20", "--seed", "0", "--out", str(out))
     assert r.returncode == 1
     assert "no path found" in r.stderr
     data = json.loads(out.read_text())

@@ -338,7 +338,8 @@ def test_layouts_name_every_coordinate():
 # ----------------------------------------------------------------------------- the command line
 def test_plan_writes_a_trajectory_and_its_picture(tmp_path, capsys):
     out, png = tmp_path / "t.csv", tmp_path / "p.png"
-    code = main(["plan", "default", "--max-iterations", "300", "--trajectory", str(out), "--png", str(png)])
+    args = ["plan", "default", "--max-iterations", "300", "--seed", "0", "--trajectory", str(out), "--png", str(png)]
+    code = main(args)  # a fixed seed: a drawn one may find no path in 300 iterations
     assert code == 0
     printed = capsys.readouterr().out
     assert "trajectory  " in printed and f"wrote       {out}" in printed
