@@ -11,9 +11,10 @@ Prints three tables (run it with nothing else on the cores):
 3. **Point clouds**: the shelf of panda_shelf scanned (points on its surfaces) at 10^4 to 10^6
    points in 1 cm cells, one obstacle each: the cells, the time to build them and the checker
    (octree and distance field), the median state check and the median and mean segment checks,
-   beside the same shelf given as meshes.
+   beside the same shelf given as meshes; then the 10^5-point cloud against its own cells given
+   as one mesh, on the first ``--same-shape`` segments.
 
-Run: ``python benchmarks/world_changes.py [--segments 2000] [--iterations 300]``.
+Run: ``python benchmarks/world_changes.py [--segments 2000] [--iterations 300] [--same-shape 20]``.
 """
 
 from __future__ import annotations
@@ -154,7 +155,7 @@ def holding(count: int) -> None:
     print(f"| added | {(held - bare) * 1e6:+.0f} µs; bare cost per part {bare / parts * 1e6:.0f} µs | |")
 
 
-def clouds(count: int) -> None:
+def clouds(count: int, same: int) -> None:
     base = oirrt3d.load_scene("panda_shelf")
     surfaces = trimesh.util.concatenate([o.mesh for o in base.obstacles])
     rng = np.random.default_rng(2)
@@ -171,6 +172,7 @@ def clouds(count: int) -> None:
     print("| obstacles | cells | build (cells + checker) | median state check | median segment check "
           "| mean segment check | segments free |")  # fmt: skip
     print("| --- | --- | --- | --- | --- | --- | --- |")
+    scanned = None
     for label, obstacles, cloud in rows:
         scene = oirrt3d.load_scene("panda_shelf")
         t0 = time.perf_counter()
@@ -188,18 +190,44 @@ def clouds(count: int) -> None:
         cells = len(scene.obstacles[0].cells) if cloud is not None else "-"
         print(f"| {label} | {cells} | {build:.2f} s | {state * 1e6:.0f} µs | {segment * 1e6:.0f} µs "
               f"| {mean * 1e6:.0f} µs | {free} of {len(segments)} |")  # fmt: skip
+        if cloud is not None and len(cloud.points) == 100_000:
+            scanned = scene
+    assert scanned is not None
+    same_shape(scanned, segments[:same])
+
+
+def same_shape(cloud, segments: list[tuple[np.ndarray, np.ndarray]]) -> None:
+    """The 10^5-point cloud against the same cells given as one mesh (their merged boxes'
+    surfaces, as a user who meshed the scan would load it), on the first few segments: a mesh
+    of that many triangles checks in seconds.
+    """
+    o = cloud.obstacles[0]
+    mesh = oirrt3d.load_scene("panda_shelf")
+    t0 = time.perf_counter()
+    mesh.replace_obstacles([make_mesh(o.cells.mesh(), o.rotation, o.position, 1.0, True, "scan", "scan")])
+    build = time.perf_counter() - t0
+    print()
+    print(f"| the 10^5-point cloud's cells, first {len(segments)} segments | build | median segment check "
+          "| mean segment check | segments free |")  # fmt: skip
+    print("| --- | --- | --- | --- | --- |")
+    for label, scene, built_in in (("as the cloud", cloud, "(above)"), ("as one mesh", mesh, f"{build:.2f} s")):
+        times = _times(scene.checker.check_motion, segments)
+        free = sum(scene.checker.check_motion(a, b) for a, b in segments)
+        print(f"| {label} | {built_in} | {np.median(times) * 1e3:.2f} ms | {times.mean() * 1e3:.2f} ms "
+              f"| {free} of {len(segments)} |")  # fmt: skip
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--segments", type=int, default=2000, help="random segments per figure")
     parser.add_argument("--iterations", type=int, default=300, help="iterations of each plan")
+    parser.add_argument("--same-shape", type=int, default=20, help="segments of the cloud against its cells as a mesh")
     args = parser.parse_args()
     moving(args.iterations)
     print()
     holding(args.segments)
     print()
-    clouds(args.segments)
+    clouds(args.segments, args.same_shape)
 
 
 if __name__ == "__main__":

@@ -105,9 +105,11 @@ class Cells:
         faces = rank[box.faces][None] + 8 * np.arange(len(lower))[:, None, None]
         return trimesh.Trimesh(vertices.reshape(-1, 3), faces.reshape(-1, 3), process=False)
 
+    @cached_property
     def pieces(self) -> tuple[np.ndarray, np.ndarray]:
         """One point in each connected piece of the cells (cubes that share a corner are
-        connected) and each piece's extent: ``(points (m, 3), sides (m, 3))``, cloud frame.
+        connected) and each piece's extent: ``(points (m, 3), sides (m, 3))``, cloud frame (found
+        when first asked for).
         """
         keys = self.keys
         lo = keys.min(axis=0)
@@ -213,7 +215,7 @@ class Obstacle:
         """
         if self.kind == "cells":
             assert self.cells is not None
-            return self.cells.pieces()[0] @ self.rotation.T + self.position
+            return self.cells.pieces[0] @ self.rotation.T + self.position
         if self.kind != "mesh":
             return self.position[None, :].copy()
         from oirrt3d.meshes import component_points

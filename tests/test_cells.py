@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from scipy import ndimage
 
 import oirrt3d
-from oirrt3d.collision.arm import grown_corners
+from oirrt3d.collision.arm import CLEARANCES, grown_corners
 from oirrt3d.collision.cells import DistanceField, octree
 from oirrt3d.collision.world import fcl_geometry
 from oirrt3d.moveit import with_moveit, write_moveit
@@ -73,7 +73,7 @@ def test_the_distance_field_never_overstates_a_distance(keys, seed):
 @given(cell_sets)
 def test_the_pieces_of_cells_are_their_connected_parts(keys):
     cells = Cells(np.array(keys), 0.1)
-    points, sides = cells.pieces()
+    points, sides = cells.pieces
     lo = cells.keys.min(axis=0)
     grid = np.zeros(tuple(cells.keys.max(axis=0) - lo + 1), dtype=bool)
     grid[tuple((cells.keys - lo).T)] = True
@@ -128,6 +128,34 @@ def test_an_arm_among_a_cloud_gets_the_verdicts_of_its_cells_as_boxes():
     reference = type(reference)(cloud.robot, cloud.obstacles, broad_phase="bounding")
     assert verdicts == [reference.check_motion(a, b) for a, b in segments]
     assert 0 < sum(verdicts) < len(verdicts)
+
+
+def test_distances_to_a_clouds_nearby_boxes_are_fcls_to_every_box():
+    """The nearby boxes are taken nearest first by a bound and most are never asked: what is left
+    is FCL's least distance over all of them, for the hull and for the shape, up to the window."""
+    cloud, _ = _shelf_scan(20000, 0.01)
+    checker = cloud.checker
+    merged = checker.world.boxes_of(0)
+    boxes = [merged.object(b) for b in range(len(merged.objects))]
+    window = max(CLEARANCES[-1], 4.0 * checker.contact_tolerance)
+    rng = np.random.default_rng(15)
+    request, result, compared, touching = fcl.DistanceRequest(), fcl.DistanceResult(), 0, 0
+    for q in cloud.space.sample_uniform(rng, 60):
+        poses = checker._place(q)
+        for i in checker._moving:
+            if np.linalg.norm(poses[i][:3, 3] - [0.7, 0.0, 0.5]) > 0.6:  # far from the shelf
+                continue
+            for hull in (True, False):
+                obj = checker._hull(i) if hull else checker._obj(i)
+                exact = min(fcl.distance(obj, b, request, result) for b in boxes)
+                got = checker._distance_to_cells(i, 0, hull)
+                if exact <= 0.0:
+                    assert got <= 0.0
+                    touching += 1
+                else:
+                    assert got == pytest.approx(min(exact, window + checker._pads[i]), abs=1e-9)
+                    compared += exact < window
+    assert compared > 5 and touching > 5
 
 
 def test_a_mesh_robot_among_a_cloud_and_boxes_gets_the_verdicts_of_all_boxes(write_scene):

@@ -38,7 +38,7 @@ from oirrt3d.collision.body import BROAD_PHASES, BodyChecker
 from oirrt3d.collision.cells import DistanceField
 from oirrt3d.collision.distance import Contact
 from oirrt3d.collision.motion import CertifiedMotion, DiscreteMotion
-from oirrt3d.collision.sphere_kernels import ArmKernels
+from oirrt3d.collision.sphere_kernels import ArmKernels, boxes_near_part
 from oirrt3d.collision.spheres import Cover, ObstacleBoxes, mesh_cover, shape_cover
 from oirrt3d.collision.world import ObstacleWorld, built, fcl_distance, obstacle_points, shape_geometry, small_pieces
 from oirrt3d.meshes import Solid, component_points
@@ -59,6 +59,21 @@ def hull_geometry(g: Geometry) -> fcl.CollisionGeometry:
     microseconds where a triangle mesh far from an obstacle takes milliseconds.
     """
     return _convex(g.mesh) if g.kind == "mesh" else part_geometry(g)
+
+
+def part_box(g: Geometry) -> tuple[np.ndarray, np.ndarray]:
+    """The centre ``(3,)`` and half sides ``(3,)`` of a box in a part's frame that holds its FCL
+    geometry and hull, of its geometry ``g``.
+    """
+    if g.kind == "box":
+        return np.zeros(3), 0.5 * np.asarray(g.size, dtype=float)
+    if g.kind == "cylinder":
+        r, length = (float(v) for v in g.size)
+        return np.zeros(3), np.array([r, r, 0.5 * length])
+    if g.kind == "sphere":
+        return np.zeros(3), np.full(3, float(g.size[0]))
+    lower, upper = np.asarray(g.mesh.bounds, dtype=float)
+    return 0.5 * (lower + upper), 0.5 * (upper - lower)
 
 
 LISTED_PIECES = 64
@@ -144,6 +159,44 @@ def _covers(robot: ArmRobot) -> list[Cover]:
 
 
 @dataclass(frozen=True, eq=False)
+class CloudBoxes:
+    """A cloud of cells' merged boxes in the world, for distances near it.
+
+    Attributes
+    ----------
+    bounds : (6, b) float
+        Each box's world bounds (lower corner, upper corner).
+    centres : (3, b) float
+        World centres.
+    halves : (3, b) float
+        Half sides, along the cloud's axes.
+    rotation : (3, 3) float
+        The cloud's frame.
+    objects : list of fcl.CollisionObject or None
+        The boxes in FCL, placed, each made when first asked for (:meth:`object`).
+
+    Coordinates run along rows, as :func:`~oirrt3d.collision.sphere_kernels.boxes_near_part`
+    reads them.
+    """
+
+    bounds: np.ndarray
+    centres: np.ndarray
+    halves: np.ndarray
+    rotation: np.ndarray
+    objects: list
+
+    def object(self, b: int) -> fcl.CollisionObject:
+        """Box ``b`` in FCL (threads that race make equal objects; the list keeps one)."""
+        obj = self.objects[b]
+        if obj is None:
+            side = (2.0 * self.halves[:, b]).tolist()
+            obj = self.objects[b] = fcl.CollisionObject(
+                fcl.Box(*side), fcl.Transform(self.rotation, self.centres[:, b])
+            )
+        return obj
+
+
+@dataclass(frozen=True, eq=False)
 class ArmWorld(ObstacleWorld):
     """An arm among obstacles, in FCL (:class:`~oirrt3d.collision.world.ObstacleWorld` and the
     arm's parts).
@@ -210,26 +263,23 @@ class ArmWorld(ObstacleWorld):
                    listed_inner=np.vstack(listed), unlisted_clouds=frozenset(unlisted))  # fmt: skip
 
     @cached_property
-    def cloud_boxes(self) -> dict[int, tuple[np.ndarray, list]]:
+    def cloud_boxes(self) -> dict[int, CloudBoxes]:
         """Each cloud of cells' merged boxes by obstacle index, made when first asked for
         (:meth:`boxes_of`).
         """
         return {}
 
-    def boxes_of(self, k: int) -> tuple[np.ndarray, list]:
-        """Cloud ``k``'s merged boxes: their world bounds ``(b, 6)`` and FCL objects, placed (a
-        pure result: threads that race build the same).
-        """
+    def boxes_of(self, k: int) -> CloudBoxes:
+        """Cloud ``k``'s merged boxes, placed (a pure result: threads that race build the same)."""
         if k not in self.cloud_boxes:
             o = self.obstacle_list[k]
             assert o.cells is not None
             lower, upper = o.cells.boxes
-            R, t = np.asarray(o.rotation, dtype=float), np.asarray(o.position, dtype=float)
-            centres = (0.5 * (lower + upper)) @ R.T + t
-            halves = (0.5 * (upper - lower)) @ np.abs(R).T
-            objects = [fcl.CollisionObject(fcl.Box(*side), fcl.Transform(R, c))
-                       for side, c in zip((upper - lower).tolist(), centres, strict=True)]  # fmt: skip
-            self.cloud_boxes[k] = (np.hstack([centres - halves, centres + halves]), objects)
+            R, t = np.ascontiguousarray(o.rotation, dtype=float), np.asarray(o.position, dtype=float)
+            centres, halves = R @ (0.5 * (lower + upper)).T + t[:, None], np.ascontiguousarray(0.5 * (upper - lower).T)
+            spans = np.abs(R) @ halves
+            bounds = np.vstack([centres - spans, centres + spans])
+            self.cloud_boxes[k] = CloudBoxes(bounds, centres, halves, R, [None] * len(lower))
         return self.cloud_boxes[k]
 
     @cached_property
@@ -426,9 +476,15 @@ class ArmChecker(BodyChecker):
         self._pair_radii = self._radii[self._pair_index[0]] + self._radii[self._pair_index[1]]
         self._boxes = self.world.obstacles.boxes
         self._cells = [o.cells is not None for o in self.obstacles]
+        # each part's box in its own frame (centre, half sides), and at the last placement each
+        # cloud's nearby boxes with what bounds their distance (:meth:`_distance_to_cells`)
+        self._part_boxes = [part_box(p.geometry) for p in robot.parts]
+        self._near_cells: dict[tuple[int, int], tuple] = {}
         # parts that no state moves (a fixed base) keep one clearance: left out of clearance
         # queries, whose gradient they could only zero
         self._moving = [i for i in range(len(robot.parts)) if robot.motion[i].any()]
+        if any(self._cells):
+            self._prepare_cells()
         self._lower, self._upper = self.space.lower.tolist(), self.space.upper.tolist()
         self._margin = self.world.obstacles.margin
         self._part_solid = np.array([s is not None for s in self.world.part_solids], dtype=np.bool_)
@@ -448,6 +504,17 @@ class ArmChecker(BodyChecker):
             ).check
         self._free_many = self._free_rows
         self._declare(batched=False)
+
+    def _prepare_cells(self) -> None:
+        """What the distances to a cloud of cells need, made at set-up rather than inside the
+        first plan: the moving parts' grown hulls, and the nearby-box kernel (compiled, or loaded
+        from numba's cache).
+        """
+        for i in self._moving:
+            for by in CLEARANCES:
+                self._grown(i, by)
+        boxes_near_part(np.zeros((6, 0)), np.zeros((3, 0)), np.zeros((3, 0)), np.eye(3), np.eye(4), np.zeros(3),
+                        np.zeros(3), 0.0, np.zeros(0, dtype=np.int64), np.zeros(0))  # fmt: skip
 
     def with_obstacles(self, obstacles: list[Obstacle], robot: ArmRobot | None = None) -> ArmChecker:
         """A checker of the same options over ``obstacles`` (a changed world), and ``robot`` if
@@ -733,31 +800,62 @@ class ArmChecker(BodyChecker):
             else:
                 d = self._clearance_of_cells(i, others[k]) if hull else math.nan
                 if math.isnan(d):
-                    d = self._distance_to_cells(obj, i, k)
+                    d = self._distance_to_cells(i, k, hull)
             backend += time.perf_counter() - t0
             best = min(best, float(d))
         self.stats.backend_time += backend
         return best
 
-    def _distance_to_cells(self, obj: fcl.CollisionObject, i: int, k: int) -> float:
-        """FCL's distance from ``obj`` (part ``i``'s hull or shape, placed) to cloud ``k``'s
-        merged boxes within ``w`` of its bounding sphere, or ``w`` when none is nearer: exact up to
-        it, a lower bound beyond (every other box is farther). ``w`` is the least of
-        :data:`CLEARANCES`, or four contact tolerances if more, plus the part's padding: beyond
-        every distance the checks compare against. FCL's own distance to the octree takes
-        milliseconds, to a mesh tens of them.
+    def _distance_to_cells(self, i: int, k: int, hull: bool) -> float:
+        """FCL's distance from part ``i`` (or its hull), placed, to cloud ``k``'s merged boxes
+        within ``w`` of its bounding sphere, or ``w`` when none is nearer: exact up to it, a lower
+        bound beyond (every other box is farther). ``w`` is the least of :data:`CLEARANCES`, or
+        four contact tolerances if more, plus the part's padding: beyond every distance the checks
+        compare against. FCL's own distance to the octree takes milliseconds, to a mesh tens of
+        them.
+
+        The boxes are taken nearest first by the gap between each and the part's box (both in the
+        part's frame: a lower bound of the hull's distance); the shape's distance is asked only
+        of a box whose hull distance (measured at this placement, if the hull's was asked first)
+        is below the best so far.
         """
         within = max(CLEARANCES[-1], 4.0 * self.contact_tolerance) + self._pads[i]
-        bounds, objects = self.world.boxes_of(k)
-        centre, reach = self._placed[i][:3, 3], self._radii[i] + within
-        near = np.flatnonzero(np.all((bounds[:, :3] <= centre + reach) & (bounds[:, 3:] >= centre - reach), axis=1))
+        boxes = self.world.boxes_of(k)
+        known = self._near_cells.get((i, k))
+        if known is not None and known[0] == self._version:
+            _, near, lower, measured = known
+        else:
+            near, lower = np.empty(len(boxes.objects), dtype=np.int64), np.empty(len(boxes.objects))
+            middle, half = self._part_boxes[i]
+            n = boxes_near_part(boxes.bounds, boxes.centres, boxes.halves, boxes.rotation, self._placed[i], middle,
+                                half, within, near, lower)  # fmt: skip
+            near, lower, measured = near[:n], lower[:n], np.zeros(n, dtype=bool)
+            self._near_cells[(i, k)] = (self._version, near, lower, measured)
         q, best = self._q, within
-        for b in near.tolist():
-            best = min(best, float(fcl.distance(obj, objects[b], q.distance_request, q.distance_result)))
-            self.stats.backend_distances += 1
+        shape = self._hull(i) if hull else self._obj(i)
+        for b in np.argsort(lower).tolist():
+            if lower[b] >= best:
+                break
+            if not measured[b]:  # the hull's distance, a lower bound of the shape's
+                lower[b] = fcl.distance(self._hull(i), boxes.object(near[b]), q.distance_request, q.distance_result)
+                measured[b] = True
+                self.stats.backend_distances += 1
+                if lower[b] >= best:
+                    continue
+            d = lower[b] if hull else fcl.distance(shape, boxes.object(near[b]), q.distance_request, q.distance_result)
+            self.stats.backend_distances += not hull
+            best = min(best, float(d))
             if best <= 0.0:
                 break
         return best
+
+    def _grown(self, i: int, by: float) -> fcl.CollisionObject | None:
+        """Part ``i``'s hull grown by ``by`` (:func:`grown_hull`) in FCL, made when first asked for."""
+        q, key = self._q, (i, by)
+        if key not in q.grown:
+            geometry = built(self.robot.parts[i].geometry, f"grown {by}", partial(grown_hull, by=by))
+            q.grown[key] = None if geometry is None else fcl.CollisionObject(geometry, fcl.Transform())
+        return q.grown[key]
 
     def _clearance_of_cells(self, i: int, cells: fcl.CollisionObject) -> float:
         """A lower bound on part ``i``'s hull's distance to a cloud of cells: the largest of
@@ -766,11 +864,7 @@ class ArmChecker(BodyChecker):
         """
         q, pose = self._q, self._placed[i]
         for by in CLEARANCES:
-            key = (i, by)
-            if key not in q.grown:
-                geometry = built(self.robot.parts[i].geometry, f"grown {by}", partial(grown_hull, by=by))
-                q.grown[key] = None if geometry is None else fcl.CollisionObject(geometry, fcl.Transform())
-            grown = q.grown[key]
+            grown = self._grown(i, by)
             if grown is None:
                 return math.nan
             grown.setRotation(pose[:3, :3])

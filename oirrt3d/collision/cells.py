@@ -20,7 +20,9 @@ import fcl
 import numpy as np
 from scipy import ndimage
 
-DEPTH = 16
+from oirrt3d.obstacles import CELLS_SPAN
+
+DEPTH = CELLS_SPAN.bit_length()
 """Octomap's tree depth: keys run over 2^16 cells a side, centred on the cloud's origin."""
 
 FIELD_MAX = 8_000_000
@@ -44,13 +46,12 @@ def _morton(keys: np.ndarray) -> np.ndarray:
 
 def octomap_data(keys: np.ndarray) -> bytes:
     """Octomap's binary tree data of the occupied cells ``keys (c, 3) int`` (cell ``k`` spans
-    ``k * resolution`` to ``(k + 1) * resolution``): each inner node, in depth-first order, as
-    two bytes of two bits a child (occupied leaf 2, inner node 3, nothing 0); eight occupied
-    children are pruned into one occupied node, as octomap keeps its trees.
+    ``k * resolution`` to ``(k + 1) * resolution``; within :data:`~oirrt3d.obstacles.CELLS_SPAN`
+    of 0, as :class:`~oirrt3d.obstacles.Cells` holds them): each inner node, in depth-first
+    order, as two bytes of two bits a child (occupied leaf 2, inner node 3, nothing 0); eight
+    occupied children are pruned into one occupied node, as octomap keeps its trees.
     """
-    shifted = np.asarray(keys, dtype=np.int64) + (1 << (DEPTH - 1))
-    if len(shifted) and (shifted.min() < 0 or shifted.max() >= 1 << DEPTH):
-        raise ValueError(f"points: a cloud may span at most {1 << DEPTH} cells a side about its frame's origin")
+    shifted = np.asarray(keys, dtype=np.int64) + CELLS_SPAN
     full = [np.unique(_morton(shifted))]  # occupied nodes of each level that have no children
     for _ in range(DEPTH):
         parents, counts = np.unique(full[-1] >> 3, return_counts=True)

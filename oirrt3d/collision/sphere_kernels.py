@@ -318,6 +318,44 @@ def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, p
     return 2
 
 
+@numba.njit(cache=True)
+def boxes_near_part(bounds, centres, halves, rotation, pose, middle, half, below, index, gaps):  # fmt: skip
+    """The boxes whose gap to a part's box is below ``below``: their indices into ``index`` and
+    the gaps (a lower bound of their distance from anything in the part's box) into ``gaps``;
+    returns how many.
+
+    The part's box is ``middle``, ``half`` (centre and half sides, part frame) at ``pose (4,
+    4)``; the boxes are ``centres (3, b)`` and ``halves (3, b)`` along the axes of ``rotation
+    (3, 3)``, with world bounds ``bounds (6, b)``, which first leave out every box beyond the
+    part box's reach about its origin.
+    """
+    x, y, z = pose[0, 3], pose[1, 3], pose[2, 3]
+    reach = below + math.sqrt((abs(middle[0]) + half[0]) ** 2 + (abs(middle[1]) + half[1]) ** 2
+                              + (abs(middle[2]) + half[2]) ** 2)  # fmt: skip
+    M = np.empty((3, 3))  # the boxes' axes in the part's frame
+    for i in range(3):
+        for j in range(3):
+            M[i, j] = pose[0, i] * rotation[0, j] + pose[1, i] * rotation[1, j] + pose[2, i] * rotation[2, j]
+    n = 0
+    for b in range(bounds.shape[1]):
+        if (bounds[0, b] > x + reach or bounds[3, b] < x - reach or bounds[1, b] > y + reach or bounds[4, b] < y - reach
+                or bounds[2, b] > z + reach or bounds[5, b] < z - reach):  # fmt: skip
+            continue
+        dx, dy, dz = centres[0, b] - x, centres[1, b] - y, centres[2, b] - z
+        acc = 0.0
+        for i in range(3):
+            local = pose[0, i] * dx + pose[1, i] * dy + pose[2, i] * dz - middle[i]
+            span = abs(M[i, 0]) * halves[0, b] + abs(M[i, 1]) * halves[1, b] + abs(M[i, 2]) * halves[2, b]
+            e = abs(local) - span - half[i]
+            if e > 0.0:
+                acc += e * e
+        gap = math.sqrt(acc)
+        if gap < below:
+            index[n], gaps[n] = b, gap
+            n += 1
+    return n
+
+
 def _field_arrays(fields) -> tuple[np.ndarray, np.ndarray]:
     """The distance fields as the kernels read them (few arrays: numba types each argument at
     each call): ``field_meta (f, 17)``, for each field the affine map from a world point to its

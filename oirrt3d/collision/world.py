@@ -102,7 +102,7 @@ def small_pieces(ob: Obstacle, box: np.ndarray, widest: np.ndarray | float) -> n
     cloud, each piece with all sides at most the least width.
     """
     if ob.cells is not None:
-        points, sides = built(ob.cells, "pieces", lambda c: c.pieces())
+        points, sides = ob.cells.pieces
         small = np.all(sides <= np.min(widest), axis=1)
         return points[small] @ ob.rotation.T + ob.position
     points = obstacle_points(ob)
