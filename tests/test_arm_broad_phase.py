@@ -202,3 +202,27 @@ def test_paths_planned_with_the_sphere_broad_phase_pass_a_fine_recheck(tmp_path)
     assert ArmChecker(scene.robot, list(scene.obstacles)).broad_phase == "spheres"
     with pytest.raises(ValueError, match="broad_phase: expected one of"):
         ArmChecker(scene.robot, list(scene.obstacles), broad_phase="octree")
+
+
+@pytest.mark.parametrize("broad_phase", ["spheres", "bounding"])
+def test_a_small_piece_of_a_wide_mesh_inside_a_link_is_caught(broad_phase):
+    """A mesh obstacle of two pieces, a wide plate and a small cube, has its cube in the arm's
+    inside test however wide the plate makes the whole: a cube wholly inside a closed link,
+    touching none of its surface, is a collision (as it is for a rigid body)."""
+    scene = load_scene("panda_shelf")
+    checker = scene.checker
+    poses = checker._place(scene.start)
+    solid = next(i for i in checker._moving if checker.world.part_solids[i] is not None)
+    mesh = scene.robot.parts[solid].geometry.mesh
+    rng = np.random.default_rng(16)
+    candidates = rng.uniform(*mesh.bounds, (2000, 3))
+    deep = candidates[np.argmax(trimesh.proximity.signed_distance(mesh, candidates))]  # inside: positive
+    assert trimesh.proximity.signed_distance(mesh, deep[None])[0] > 0.01
+    inside = poses[solid][:3, :3] @ deep + poses[solid][:3, 3]
+    cube = trimesh.creation.box(extents=[0.005] * 3).apply_translation(inside)
+    plate = trimesh.creation.box(extents=[1.0, 1.0, 0.01]).apply_translation([3.0, 0.0, 0.0])
+    both = trimesh.util.concatenate([plate, cube])
+    obstacle = make_mesh(both, np.eye(3), np.zeros(3), 1.0, True, "two pieces", "two pieces")
+    checker = ArmChecker(scene.robot, [obstacle], broad_phase=broad_phase)
+    assert not checker.is_valid(scene.start)
+    assert checker.contacts(scene.start) and all(what == -1 for _, what in checker.contacts(scene.start))

@@ -40,7 +40,7 @@ from oirrt3d.collision.distance import Contact
 from oirrt3d.collision.motion import CertifiedMotion, DiscreteMotion
 from oirrt3d.collision.sphere_kernels import ArmKernels, boxes_near_part
 from oirrt3d.collision.spheres import Cover, ObstacleBoxes, mesh_cover, shape_cover
-from oirrt3d.collision.world import ObstacleWorld, built, fcl_distance, obstacle_points, shape_geometry, small_pieces
+from oirrt3d.collision.world import ObstacleWorld, built, fcl_distance, shape_geometry, small_pieces
 from oirrt3d.meshes import Solid, component_points
 from oirrt3d.obstacles import Obstacle
 from oirrt3d.robots.arm import ArmRobot, PoseBound
@@ -249,15 +249,12 @@ class ArmWorld(ObstacleWorld):
         widest = 2.0 * max((p.radius for p, s in zip(robot.parts, solids, strict=True) if s is not None), default=0.0)
         listed, clouds, unlisted = [np.zeros((0, 3))], [np.zeros((0, 3))], []
         for k, (o, box) in enumerate(zip(obstacles, fcl_obstacles.boxes, strict=True)):
-            if o.cells is not None:
-                pieces = small_pieces(o, box, widest)
-                if len(pieces) <= LISTED_PIECES:
-                    listed.append(pieces)
-                else:
-                    clouds.append(pieces)
-                    unlisted.append(k)
-            elif np.all(box[3:] - box[:3] <= widest):
-                listed.append(obstacle_points(o))
+            pieces = small_pieces(o, box, widest)
+            if o.cells is not None and len(pieces) > LISTED_PIECES:
+                clouds.append(pieces)
+                unlisted.append(k)
+            else:
+                listed.append(pieces)
         return cls(**shared, robot=robot, geometries=geometries, hulls=hulls, obstacle_hulls=obstacle_hulls,
                    part_points=points, part_solids=solids, inner_points=np.vstack(listed + clouds),
                    listed_inner=np.vstack(listed), unlisted_clouds=frozenset(unlisted))  # fmt: skip
