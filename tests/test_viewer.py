@@ -738,8 +738,12 @@ def test_an_arm_goal_as_a_pose_from_the_page(browser):
         assert "/goal_pose" in nodes(page) and not ends.pose_gizmo.visible
         page.get_by_text("Goal state").click()  # the folder opens (it starts closed)
         page.get_by_role("checkbox", name="Goal as a pose").check()
-        assert wait_for(lambda: ends.goal_set is not None), session.controls.status.content
-        assert ends.pose_gizmo.visible and "inverse kinematics solutions" in session.controls.status.content
+        # the goal set is taken before the status says so: wait for both
+        solved = "inverse kinematics solutions"
+        assert wait_for(lambda: ends.goal_set is not None and solved in session.controls.status.content), (
+            session.controls.status.content
+        )
+        assert ends.pose_gizmo.visible
         goal = ends.goal_pose()
         ask(session, iterations="200", seed="1", time_limit="3600")
         page.get_by_role("button", name="Plan", exact=True).click()

@@ -805,8 +805,8 @@ class ArmChecker(BodyChecker):
 
     def _distance_to_cells(self, i: int, k: int, hull: bool) -> float:
         """FCL's distance from part ``i`` (or its hull), placed, to cloud ``k``'s merged boxes
-        within ``w`` of its bounding sphere, or ``w`` when none is nearer: exact up to it, a lower
-        bound beyond (every other box is farther). ``w`` is the least of :data:`CLEARANCES`, or
+        within ``w`` of the part's box (:func:`part_box`), or ``w`` when none is nearer: exact up
+        to it, a lower bound beyond (every other box is farther). ``w`` is the least of :data:`CLEARANCES`, or
         four contact tolerances if more, plus the part's padding: beyond every distance the checks
         compare against. FCL's own distance to the octree takes milliseconds, to a mesh tens of
         them.

@@ -319,7 +319,7 @@ def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, p
 
 
 @numba.njit(cache=True)
-def boxes_near_part(bounds, centres, halves, rotation, pose, middle, half, below, index, gaps):  # fmt: skip
+def boxes_near_part(bounds, centres, halves, rotation, pose, middle, half, below, index, gaps):
     """The boxes whose gap to a part's box is below ``below``: their indices into ``index`` and
     the gaps (a lower bound of their distance from anything in the part's box) into ``gaps``;
     returns how many.
