@@ -1,6 +1,6 @@
 """What a world that changes costs: moving an obstacle, holding an object, checking a point cloud.
 
-Prints three tables (run it with nothing else on the cores):
+Prints four tables (run it with nothing else on the cores):
 
 1. **Moving one obstacle in a 50-obstacle world**: the scene's set-up (reading the file and
    building its checker) against ``scene.world.move`` (the new checker, every other obstacle's
@@ -11,8 +11,9 @@ Prints three tables (run it with nothing else on the cores):
 3. **Point clouds**: the shelf of panda_shelf scanned (points on its surfaces) at 10^4 to 10^6
    points in 1 cm cells, one obstacle each: the cells, the time to build them and the checker
    (octree and distance field), the median state check and the median and mean segment checks,
-   beside the same shelf given as meshes; then the 10^5-point cloud against its own cells given
-   as one mesh, on the first ``--same-shape`` segments.
+   beside the same shelf given as meshes.
+4. **The same shape as a mesh**: the 10^5-point cloud against its own cells given as one mesh, on
+   the first ``--same-shape`` segments.
 
 Run: ``python benchmarks/world_changes.py [--segments 2000] [--iterations 300] [--same-shape 20]``.
 """
