@@ -156,69 +156,74 @@ def read_matrix(path: str | Path, dimension: int) -> np.ndarray:
 _SEPARATOR = "=" * 80 + "\n"
 _TIME = "int32 sec\nuint32 nanosec\n"
 _HEADER = "builtin_interfaces/Time stamp\nstring frame_id\n"
-_DEFINITIONS = {
-    "trajectory_msgs/msg/JointTrajectory": (
-        "std_msgs/Header header\nstring[] joint_names\nJointTrajectoryPoint[] points\n",
-        {
-            "std_msgs/Header": _HEADER,
-            "builtin_interfaces/Time": _TIME,
-            "trajectory_msgs/JointTrajectoryPoint": (
-                "float64[] positions\nfloat64[] velocities\nfloat64[] accelerations\nfloat64[] effort\n"
-                "builtin_interfaces/Duration time_from_start\n"
-            ),
-            "builtin_interfaces/Duration": _TIME,
-        },
+_TYPES = {
+    "std_msgs/Header": _HEADER,
+    "builtin_interfaces/Time": _TIME,
+    "builtin_interfaces/Duration": _TIME,
+    "trajectory_msgs/JointTrajectory": "std_msgs/Header header\nstring[] joint_names\nJointTrajectoryPoint[] points\n",
+    "trajectory_msgs/JointTrajectoryPoint": (
+        "float64[] positions\nfloat64[] velocities\nfloat64[] accelerations\nfloat64[] effort\n"
+        "builtin_interfaces/Duration time_from_start\n"
     ),
-    "moveit_msgs/msg/AttachedCollisionObject": (
+    "geometry_msgs/PoseStamped": "std_msgs/Header header\nPose pose\n",
+    "geometry_msgs/Pose": "Point position\nQuaternion orientation\n",
+    "geometry_msgs/Point": "float64 x\nfloat64 y\nfloat64 z\n",
+    "geometry_msgs/Quaternion": "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
+    "nav_msgs/Path": "std_msgs/Header header\ngeometry_msgs/PoseStamped[] poses\n",
+    "moveit_msgs/AttachedCollisionObject": (
         "string link_name\nmoveit_msgs/CollisionObject object\nstring[] touch_links\n"
-        "trajectory_msgs/JointTrajectory detach_posture\nfloat64 weight\n",
-        {
-            "moveit_msgs/CollisionObject": (
-                "std_msgs/Header header\ngeometry_msgs/Pose pose\nstring id\nobject_recognition_msgs/ObjectType type\n"
-                "shape_msgs/SolidPrimitive[] primitives\ngeometry_msgs/Pose[] primitive_poses\n"
-                "shape_msgs/Mesh[] meshes\ngeometry_msgs/Pose[] mesh_poses\nshape_msgs/Plane[] planes\n"
-                "geometry_msgs/Pose[] plane_poses\nstring[] subframe_names\ngeometry_msgs/Pose[] subframe_poses\n"
-                "byte ADD=0\nbyte REMOVE=1\nbyte APPEND=2\nbyte MOVE=3\nbyte operation\n"
-            ),
-            "std_msgs/Header": _HEADER,
-            "builtin_interfaces/Time": _TIME,
-            "geometry_msgs/Pose": "Point position\nQuaternion orientation\n",
-            "geometry_msgs/Point": "float64 x\nfloat64 y\nfloat64 z\n",
-            "geometry_msgs/Quaternion": "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
-            "object_recognition_msgs/ObjectType": "string key\nstring db\n",
-            "shape_msgs/SolidPrimitive": (
-                "uint8 BOX=1\nuint8 SPHERE=2\nuint8 CYLINDER=3\nuint8 CONE=4\nuint8 type\nfloat64[<=3] dimensions\n"
-            ),
-            "shape_msgs/Mesh": "MeshTriangle[] triangles\ngeometry_msgs/Point[] vertices\n",
-            "shape_msgs/MeshTriangle": "uint32[3] vertex_indices\n",
-            "shape_msgs/Plane": "float64[4] coef\n",
-            "trajectory_msgs/JointTrajectory": (
-                "std_msgs/Header header\nstring[] joint_names\nJointTrajectoryPoint[] points\n"
-            ),
-            "trajectory_msgs/JointTrajectoryPoint": (
-                "float64[] positions\nfloat64[] velocities\nfloat64[] accelerations\nfloat64[] effort\n"
-                "builtin_interfaces/Duration time_from_start\n"
-            ),
-            "builtin_interfaces/Duration": _TIME,
-        },
+        "trajectory_msgs/JointTrajectory detach_posture\nfloat64 weight\n"
+    ),
+    "moveit_msgs/CollisionObject": (
+        "std_msgs/Header header\ngeometry_msgs/Pose pose\nstring id\nobject_recognition_msgs/ObjectType type\n"
+        "shape_msgs/SolidPrimitive[] primitives\ngeometry_msgs/Pose[] primitive_poses\n"
+        "shape_msgs/Mesh[] meshes\ngeometry_msgs/Pose[] mesh_poses\nshape_msgs/Plane[] planes\n"
+        "geometry_msgs/Pose[] plane_poses\nstring[] subframe_names\ngeometry_msgs/Pose[] subframe_poses\n"
+        "byte ADD=0\nbyte REMOVE=1\nbyte APPEND=2\nbyte MOVE=3\nbyte operation\n"
+    ),
+    "object_recognition_msgs/ObjectType": "string key\nstring db\n",
+    "shape_msgs/SolidPrimitive": (
+        "uint8 BOX=1\nuint8 SPHERE=2\nuint8 CYLINDER=3\nuint8 CONE=4\nuint8 type\nfloat64[<=3] dimensions\n"
+    ),
+    "shape_msgs/Mesh": "MeshTriangle[] triangles\ngeometry_msgs/Point[] vertices\n",
+    "shape_msgs/MeshTriangle": "uint32[3] vertex_indices\n",
+    "shape_msgs/Plane": "float64[4] coef\n",
+}
+"""Each message type's text, by name."""
+
+_POSE = ("geometry_msgs/Pose", "geometry_msgs/Point", "geometry_msgs/Quaternion")
+_TRAJECTORY = ("std_msgs/Header", "builtin_interfaces/Time", "trajectory_msgs/JointTrajectoryPoint",
+               "builtin_interfaces/Duration")  # fmt: skip
+_DEFINITIONS = {
+    "trajectory_msgs/msg/JointTrajectory": ("trajectory_msgs/JointTrajectory", _TRAJECTORY),
+    "moveit_msgs/msg/AttachedCollisionObject": (
+        "moveit_msgs/AttachedCollisionObject",
+        (
+            "moveit_msgs/CollisionObject",
+            "std_msgs/Header",
+            "builtin_interfaces/Time",
+            *_POSE,
+            "object_recognition_msgs/ObjectType",
+            "shape_msgs/SolidPrimitive",
+            "shape_msgs/Mesh",
+            "shape_msgs/MeshTriangle",
+            "shape_msgs/Plane",
+            "trajectory_msgs/JointTrajectory",
+            "trajectory_msgs/JointTrajectoryPoint",
+            "builtin_interfaces/Duration",
+        ),
     ),
     "nav_msgs/msg/Path": (
-        "std_msgs/Header header\ngeometry_msgs/PoseStamped[] poses\n",
-        {
-            "std_msgs/Header": _HEADER,
-            "builtin_interfaces/Time": _TIME,
-            "geometry_msgs/PoseStamped": "std_msgs/Header header\nPose pose\n",
-            "geometry_msgs/Pose": "Point position\nQuaternion orientation\n",
-            "geometry_msgs/Point": "float64 x\nfloat64 y\nfloat64 z\n",
-            "geometry_msgs/Quaternion": "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
-        },
+        "nav_msgs/Path",
+        ("std_msgs/Header", "builtin_interfaces/Time", "geometry_msgs/PoseStamped", *_POSE),
     ),
 }
+"""Each topic's message type, and every type it names, in the order its definition lists them."""
 
 
 def _definition(name: str) -> str:
     main, deps = _DEFINITIONS[name]
-    return main + "".join(f"{_SEPARATOR}MSG: {dep}\n{text}" for dep, text in deps.items())
+    return _TYPES[main] + "".join(f"{_SEPARATOR}MSG: {dep}\n{_TYPES[dep]}" for dep in deps)
 
 
 def _stamp(seconds: float) -> dict:
