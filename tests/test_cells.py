@@ -1,6 +1,7 @@
 """A point cloud's cells in the collision layer: the octree holds exactly the cells, the distance
-field never overstates a distance, a grown hull holds the hull grown, and a checker over one cloud
-obstacle gives the verdicts of the same cells given as boxes."""
+field never overstates a distance, a part's slabs hold it, the nearby boxes are every box near a
+part with a gap that never overstates its distance, and a checker over one cloud obstacle gives
+the verdicts of the same cells given as boxes."""
 
 from __future__ import annotations
 
@@ -16,12 +17,13 @@ from hypothesis import strategies as st
 from scipy import ndimage
 
 import oirrt3d
-from oirrt3d.collision.arm import CLEARANCES, grown_corners
-from oirrt3d.collision.cells import DistanceField, octree
+from oirrt3d.collision.arm import CELLS_REACH, SLAB_DIRECTIONS, part_support
+from oirrt3d.collision.cells import BoxGrid, DistanceField, octree
 from oirrt3d.collision.world import fcl_geometry
 from oirrt3d.moveit import with_moveit, write_moveit
 from oirrt3d.obstacles import Cells, cells_as_boxes
 from oirrt3d.pointcloud import PointCloud
+from oirrt3d.robots.model import Geometry
 
 cell_sets = st.lists(st.tuples(*[st.integers(-6, 5)] * 3), min_size=1, max_size=80, unique=True)
 
@@ -85,17 +87,48 @@ def test_the_pieces_of_cells_are_their_connected_parts(keys):
     assert np.allclose(sides, 0.1 * np.array(extents)[found - 1])
 
 
-def test_a_grown_hull_holds_every_point_that_near_the_hull():
-    mesh = trimesh.creation.icosphere(subdivisions=1, radius=0.05)
-    mesh.vertices *= [1.0, 2.0, 0.5]  # a squashed hull, with sharp and flat faces
-    by = 0.01
-    grown = trimesh.Trimesh(grown_corners(mesh, by)).convex_hull
-    rng = np.random.default_rng(0)
-    u = rng.normal(size=(2000, 3))
-    u /= np.linalg.norm(u, axis=1, keepdims=True)
-    points = mesh.vertices[rng.integers(0, len(mesh.vertices), 2000)] + by * u
-    offsets = np.einsum("ij,ij->i", grown.face_normals, grown.triangles[:, 0])
-    assert np.all(points @ grown.face_normals.T <= offsets + 1e-9)
+def test_the_distance_field_reads_one_point_as_it_reads_many():
+    cells = Cells(np.array([[0, 0, 0], [3, 1, -2], [4, 1, -2], [-5, 2, 0]]), 0.05)
+    field = DistanceField.of(cells.keys, cells.resolution)
+    points = np.random.default_rng(3).uniform(-1.0, 1.0, (400, 3))
+    assert [field.at(*p) for p in points.tolist()] == field.bound(points).tolist()
+
+
+@pytest.mark.parametrize(
+    "geometry",
+    [
+        Geometry("box", np.array([0.1, 0.3, 0.05]), np.eye(4), trimesh.creation.box((0.1, 0.3, 0.05))),
+        Geometry("cylinder", np.array([0.04, 0.2]), np.eye(4), trimesh.creation.cylinder(0.04, 0.2)),
+        Geometry("sphere", np.array([0.07]), np.eye(4), trimesh.creation.icosphere(2, 0.07)),
+        Geometry("mesh", np.zeros(0), np.eye(4), trimesh.creation.capsule(0.1, 0.03)),
+    ],
+    ids=["box", "cylinder", "sphere", "mesh"],
+)
+def test_a_parts_slabs_hold_its_shape_and_touch_it(geometry):
+    shape = {
+        "box": lambda: trimesh.creation.box(geometry.size),
+        "cylinder": lambda: trimesh.creation.cylinder(*geometry.size, sections=720),
+        "sphere": lambda: trimesh.creation.icosphere(5, geometry.size[0]),
+        "mesh": lambda: geometry.mesh,
+    }[geometry.kind]()
+    support = part_support(geometry, SLAB_DIRECTIONS)
+    reached = (shape.vertices @ SLAB_DIRECTIONS.T).max(axis=0)
+    assert np.all(reached <= support + 1e-12)
+    assert np.allclose(reached, support, atol=1e-4 * np.abs(shape.extents).max())
+
+
+def test_a_box_grid_lists_each_box_in_every_bucket_it_overlaps():
+    rng = np.random.default_rng(4)
+    lower = rng.uniform(-1.0, 1.0, (300, 3))
+    bounds = np.vstack([lower.T, (lower + rng.uniform(0.0, 0.3, (300, 3))).T])
+    grid = BoxGrid.of(bounds, 0.1)
+    for u in rng.integers(0, np.prod(grid.shape), 200).tolist():
+        cell = np.array(np.unravel_index(u, tuple(grid.shape)))
+        lo, hi = grid.origin + cell * grid.side, grid.origin + (cell + 1) * grid.side
+        overlapping = np.flatnonzero(np.all((bounds[:3].T <= hi) & (bounds[3:].T >= lo), axis=1))
+        listed = grid.boxes[grid.start[u] : grid.start[u + 1]]
+        assert set(overlapping.tolist()) <= set(listed.tolist())
+        assert np.all(np.all((bounds[:3, listed].T <= hi + 1e-12) & (bounds[3:, listed].T >= lo - 1e-12), axis=1))
 
 
 def _shelf_scan(points: int, resolution: float):
@@ -132,14 +165,15 @@ def test_an_arm_among_a_cloud_gets_the_verdicts_of_its_cells_as_boxes():
 
 def test_distances_to_a_clouds_nearby_boxes_are_fcls_to_every_box():
     """The nearby boxes are taken nearest first by a bound and most are never asked: what is left
-    is FCL's least distance over all of them, for the hull and for the shape, up to the window."""
+    is FCL's least distance over all of them, for the hull and for the shape, up to the window,
+    and beyond it a bound between the window and that distance (or the reach)."""
     cloud, _ = _shelf_scan(20000, 0.01)
     checker = cloud.checker
     merged = checker.world.boxes_of(0)
     boxes = [merged.object(b) for b in range(len(merged.objects))]
-    window = max(CLEARANCES[-1], 4.0 * checker.contact_tolerance)
+    window = max(0.002, 4.0 * checker.contact_tolerance)
     rng = np.random.default_rng(15)
-    request, result, compared, touching = fcl.DistanceRequest(), fcl.DistanceResult(), 0, 0
+    request, result, compared, touching, bounded = fcl.DistanceRequest(), fcl.DistanceResult(), 0, 0, 0
     for q in cloud.space.sample_uniform(rng, 60):
         poses = checker._place(q)
         for i in checker._moving:
@@ -152,10 +186,36 @@ def test_distances_to_a_clouds_nearby_boxes_are_fcls_to_every_box():
                 if exact <= 0.0:
                     assert got <= 0.0
                     touching += 1
+                elif exact < window + checker._pads[i]:
+                    assert got == pytest.approx(exact, abs=1e-9)
+                    compared += 1
                 else:
-                    assert got == pytest.approx(min(exact, window + checker._pads[i]), abs=1e-9)
-                    compared += exact < window
-    assert compared > 5 and touching > 5
+                    assert window + checker._pads[i] - 1e-12 <= got <= min(exact, CELLS_REACH + checker._pads[i]) + 1e-9
+                    bounded += got > 0.5 * min(exact, CELLS_REACH)  # and the bound is not idle
+    assert compared > 5 and touching > 5 and bounded > 20
+
+
+def test_the_boxes_near_a_part_are_every_box_near_its_hull_with_lower_bounds():
+    cloud, _ = _shelf_scan(20000, 0.01)
+    checker = cloud.checker
+    merged = checker.world.boxes_of(0)
+    boxes = [merged.object(b) for b in range(len(merged.objects))]
+    index, gaps = np.empty(len(boxes), dtype=np.int64), np.empty(len(boxes))
+    request, result, listed, tight = fcl.DistanceRequest(), fcl.DistanceResult(), 0, 0
+    for q in cloud.space.sample_uniform(np.random.default_rng(16), 20):
+        poses = checker._place(q)
+        for i in checker._moving:
+            below = 0.03
+            n = checker._boxes_near(i, 0, poses[i], below, index, gaps)
+            hull = checker._hull(i)
+            exact = np.array([fcl.distance(hull, b, request, result) for b in boxes])
+            near = dict(zip(index[:n].tolist(), gaps[:n].tolist(), strict=True))
+            assert set(np.flatnonzero(exact < below).tolist()) <= set(near)
+            for b, gap in near.items():
+                assert gap <= max(exact[b], 0.0) + 1e-9 and gap < below
+                tight += exact[b] > 0.005 and gap > 0.8 * exact[b]
+            listed += n
+    assert listed > 200 and tight > 0.3 * listed
 
 
 def test_a_mesh_robot_among_a_cloud_and_boxes_gets_the_verdicts_of_all_boxes(write_scene):

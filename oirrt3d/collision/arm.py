@@ -27,15 +27,14 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from functools import cached_property, lru_cache, partial
+from functools import cached_property, lru_cache
 
 import fcl
 import numpy as np
 import trimesh
-from scipy.spatial import HalfspaceIntersection
 
 from oirrt3d.collision.body import BROAD_PHASES, BodyChecker
-from oirrt3d.collision.cells import DistanceField
+from oirrt3d.collision.cells import BoxGrid, DistanceField
 from oirrt3d.collision.distance import Contact
 from oirrt3d.collision.motion import CertifiedMotion, DiscreteMotion
 from oirrt3d.collision.sphere_kernels import ArmKernels, boxes_near_part
@@ -81,37 +80,28 @@ LISTED_PIECES = 64
 one in the sphere broad phase's inside test, as other obstacles' are; one with more, by its
 distance field."""
 
-CLEARANCES = (0.032, 0.008, 0.002)
-"""Clearances (metres) at which a part's grown hull is tested against a cloud of cells, largest
-first: where it touches none, the hull is farther than that from every cell. FCL's octree answers
-a collision in microseconds where its distance takes a millisecond."""
+SLAB_DIRECTIONS = np.array(trimesh.creation.icosphere(subdivisions=2).vertices)
+"""The 162 directions (unit, part frame, in opposite pairs: an icosphere's vertices) of the slabs
+that bound a part's hull in distances to a cloud of cells (:func:`part_support`): a box beyond a
+slab is at least that far from the hull. A third as many left bounds a quarter looser."""
+
+CELLS_REACH = 0.03
+"""How far (metres) from a part the distance to a cloud of cells is bounded by its boxes' gaps
+(:meth:`ArmChecker._distance_to_cells`): beyond it, only that it is farther."""
 
 
-def grown_hull(g: Geometry, by: float) -> fcl.CollisionGeometry | None:
-    """A convex shape that holds every point within ``by`` of a part's hull
-    (:func:`hull_geometry`) of geometry ``g``: a primitive grown by ``by`` on every side, a mesh's
-    hull with each face moved out by ``by``; None for a flat hull.
+def part_support(g: Geometry, directions: np.ndarray) -> np.ndarray:
+    """How far a part's FCL geometry and hull (of geometry ``g``) reach along each of
+    ``directions (K, 3)`` (unit, part frame): ``(K,) float``, the slabs that hold it.
     """
     if g.kind == "box":
-        return fcl.Box(*(np.asarray(g.size, dtype=float) + 2.0 * by))
-    if g.kind == "sphere":
-        return fcl.Sphere(float(g.size[0]) + by)
+        return np.abs(directions) @ (0.5 * np.asarray(g.size, dtype=float))
     if g.kind == "cylinder":
-        return fcl.Cylinder(float(g.size[0]) + by, float(g.size[1]) + 2.0 * by)
-    hull = g.mesh.convex_hull
-    if hull.volume <= 0.0:
-        return None
-    return _convex(trimesh.Trimesh(grown_corners(hull, by)).convex_hull)
-
-
-def grown_corners(mesh: trimesh.Trimesh, by: float) -> np.ndarray:
-    """The corners ``(c, 3)`` of ``mesh``'s convex hull with each face moved out by ``by``: their
-    hull holds every point within ``by`` of the mesh.
-    """
-    hull = mesh.convex_hull
-    normals = np.asarray(hull.face_normals, dtype=float)
-    offsets = np.einsum("ij,ij->i", normals, hull.triangles[:, 0]) + by
-    return HalfspaceIntersection(np.column_stack([normals, -offsets]), np.asarray(hull.centroid)).intersections
+        r, length = (float(v) for v in g.size)
+        return r * np.hypot(directions[:, 0], directions[:, 1]) + 0.5 * length * np.abs(directions[:, 2])
+    if g.kind == "sphere":
+        return np.full(len(directions), float(g.size[0]))
+    return (np.asarray(g.mesh.convex_hull.vertices, dtype=float) @ directions.T).max(axis=0)
 
 
 def _convex(mesh) -> fcl.Convex:
@@ -174,6 +164,8 @@ class CloudBoxes:
         The cloud's frame.
     objects : list of fcl.CollisionObject or None
         The boxes in FCL, placed, each made when first asked for (:meth:`object`).
+    grid : BoxGrid
+        The boxes by the buckets their world bounds overlap.
 
     Coordinates run along rows, as :func:`~oirrt3d.collision.sphere_kernels.boxes_near_part`
     reads them.
@@ -184,6 +176,7 @@ class CloudBoxes:
     halves: np.ndarray
     rotation: np.ndarray
     objects: list
+    grid: BoxGrid
 
     def object(self, b: int) -> fcl.CollisionObject:
         """Box ``b`` in FCL (threads that race make equal objects; the list keeps one)."""
@@ -276,7 +269,8 @@ class ArmWorld(ObstacleWorld):
             centres, halves = R @ (0.5 * (lower + upper)).T + t[:, None], np.ascontiguousarray(0.5 * (upper - lower).T)
             spans = np.abs(R) @ halves
             bounds = np.vstack([centres - spans, centres + spans])
-            self.cloud_boxes[k] = CloudBoxes(bounds, centres, halves, R, [None] * len(lower))
+            grid = BoxGrid.of(bounds, max(CELLS_REACH, 2.0 * o.cells.resolution))
+            self.cloud_boxes[k] = CloudBoxes(bounds, centres, halves, R, [None] * len(lower), grid)
         return self.cloud_boxes[k]
 
     @cached_property
@@ -324,7 +318,8 @@ class _Queries:
         self.distance_request = fcl.DistanceRequest()
         # at -inf python-fcl leaves the result alone instead of copying nearest points into it
         self.distance_result = fcl.DistanceResult(-math.inf)
-        self.grown: dict[tuple[int, float], fcl.CollisionObject | None] = {}  # made when first asked for
+        # each cloud's scratch for the nearby-box kernel: (index, gaps), one slot per box
+        self.near: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
 
 class _ArmAdvancing:
@@ -473,9 +468,11 @@ class ArmChecker(BodyChecker):
         self._pair_radii = self._radii[self._pair_index[0]] + self._radii[self._pair_index[1]]
         self._boxes = self.world.obstacles.boxes
         self._cells = [o.cells is not None for o in self.obstacles]
-        # each part's box in its own frame (centre, half sides), and at the last placement each
-        # cloud's nearby boxes with what bounds their distance (:meth:`_distance_to_cells`)
+        # each part's box and slabs in its own frame (centre, half sides; supports along
+        # SLAB_DIRECTIONS), and at the last placement each cloud's nearby boxes with what bounds
+        # their distance (:meth:`_distance_to_cells`)
         self._part_boxes = [part_box(p.geometry) for p in robot.parts]
+        self._part_slabs = [part_support(p.geometry, SLAB_DIRECTIONS) for p in robot.parts]
         self._near_cells: dict[tuple[int, int], tuple] = {}
         # parts that no state moves (a fixed base) keep one clearance: left out of clearance
         # queries, whose gradient they could only zero
@@ -504,14 +501,12 @@ class ArmChecker(BodyChecker):
 
     def _prepare_cells(self) -> None:
         """What the distances to a cloud of cells need, made at set-up rather than inside the
-        first plan: the moving parts' grown hulls, and the nearby-box kernel (compiled, or loaded
-        from numba's cache).
+        first plan: the distance fields (which bound every part's distance, whichever the broad
+        phase), each cloud's boxes and the nearby-box kernel (compiled, or loaded from numba's
+        cache).
         """
-        for i in self._moving:
-            for by in CLEARANCES:
-                self._grown(i, by)
-        boxes_near_part(np.zeros((6, 0)), np.zeros((3, 0)), np.zeros((3, 0)), np.eye(3), np.eye(4), np.zeros(3),
-                        np.zeros(3), 0.0, np.zeros(0, dtype=np.int64), np.zeros(0))  # fmt: skip
+        for k, *_ in self.world.fields:
+            self._boxes_near(0, k, np.eye(4), 0.0, np.zeros(0, dtype=np.int64), np.zeros(0))
 
     def with_obstacles(self, obstacles: list[Obstacle], robot: ArmRobot | None = None) -> ArmChecker:
         """A checker of the same options over ``obstacles`` (a changed world), and ``robot`` if
@@ -774,9 +769,15 @@ class ArmChecker(BodyChecker):
         return (self._pair_distance(self._obj(i), self._obj(j)) if d - pad < self._exact_below else d) - pad
 
     def _box_gaps(self, p: np.ndarray) -> np.ndarray:
-        """Distance from the point ``p`` to each obstacle's world box ``(k,)``."""
+        """A lower bound on the distance from the point ``p`` to each obstacle ``(k,)``: to its
+        world box, or for a cloud of cells, to its cells by its distance field where larger.
+        """
         outside = np.maximum(np.maximum(self._boxes[:, :3] - p, p - self._boxes[:, 3:]), 0.0)
-        return np.sqrt((outside * outside).sum(axis=1))
+        gaps = np.sqrt((outside * outside).sum(axis=1))
+        for k, field, R, t, _ in self.world.fields:
+            x, y, z = ((p - t) @ R).tolist()
+            gaps[k] = max(gaps[k], field.at(x, y, z))
+        return gaps
 
     def _obstacle_distance(self, i: int, gaps: np.ndarray, hull: bool) -> float:
         """FCL's distance from part ``i`` (or its hull: a lower bound) to the nearest obstacle;
@@ -794,40 +795,43 @@ class ArmChecker(BodyChecker):
             if not self._cells[k]:
                 d = fcl.distance(obj, others[k], q.distance_request, q.distance_result)
                 self.stats.backend_distances += 1
+            elif gaps[k] >= CELLS_REACH + self._pads[i]:
+                d = gaps[k]  # the field's bound is as much as the nearby boxes could give
             else:
-                d = self._clearance_of_cells(i, others[k]) if hull else math.nan
-                if math.isnan(d):
-                    d = self._distance_to_cells(i, k, hull)
+                d = max(self._distance_to_cells(i, k, hull), gaps[k])
             backend += time.perf_counter() - t0
             best = min(best, float(d))
         self.stats.backend_time += backend
         return best
 
     def _distance_to_cells(self, i: int, k: int, hull: bool) -> float:
-        """FCL's distance from part ``i`` (or its hull), placed, to cloud ``k``'s merged boxes
-        within ``w`` of the part's box (:func:`part_box`), or ``w`` when none is nearer: exact up
-        to it, a lower bound beyond (every other box is farther). ``w`` is the least of :data:`CLEARANCES`, or
-        four contact tolerances if more, plus the part's padding: beyond every distance the checks
-        compare against. FCL's own distance to the octree takes milliseconds, to a mesh tens of
+        """A lower bound on part ``i``'s distance (or its hull's), placed, to cloud ``k``'s merged
+        boxes: FCL's own up to ``w``, and beyond it the least gap of the boxes within
+        :data:`CELLS_REACH` (or that reach, when none is so near). ``w`` is 2 mm, or four contact
+        tolerances if more, plus the part's padding: beyond every distance the checks compare
+        against exactly. FCL's own distance to the octree takes milliseconds, to a mesh tens of
         them.
 
-        The boxes are taken nearest first by the gap between each and the part's box (both in the
-        part's frame: a lower bound of the hull's distance); the shape's distance is asked only
-        of a box whose hull distance (measured at this placement, if the hull's was asked first)
-        is below the best so far.
+        Each nearby box's gap (to the part's box and slabs, :func:`boxes_near_part`, both in the
+        part's frame) bounds the hull's distance from below. Within ``w`` the boxes are measured
+        nearest first by it; the shape's distance is asked only of a box whose hull distance
+        (measured at this placement, if the hull's was asked first) is below the best so far.
         """
-        within = max(CLEARANCES[-1], 4.0 * self.contact_tolerance) + self._pads[i]
+        within = max(0.002, 4.0 * self.contact_tolerance) + self._pads[i]
         boxes = self.world.boxes_of(k)
         known = self._near_cells.get((i, k))
         if known is not None and known[0] == self._version:
             _, near, lower, measured = known
         else:
-            near, lower = np.empty(len(boxes.objects), dtype=np.int64), np.empty(len(boxes.objects))
-            middle, half = self._part_boxes[i]
-            n = boxes_near_part(boxes.bounds, boxes.centres, boxes.halves, boxes.rotation, self._placed[i], middle,
-                                half, within, near, lower)  # fmt: skip
-            near, lower, measured = near[:n], lower[:n], np.zeros(n, dtype=bool)
+            if k not in self._q.near:
+                self._q.near[k] = (np.empty(len(boxes.objects), dtype=np.int64), np.empty(len(boxes.objects)))
+            near, lower = self._q.near[k]
+            n = self._boxes_near(i, k, self._placed[i], CELLS_REACH + self._pads[i], near, lower)
+            near, lower, measured = near[:n].copy(), lower[:n].copy(), np.zeros(n, dtype=bool)
             self._near_cells[(i, k)] = (self._version, near, lower, measured)
+        least = float(lower.min()) if len(lower) else CELLS_REACH + self._pads[i]
+        if least >= within:
+            return least
         q, best = self._q, within
         shape = self._hull(i) if hull else self._obj(i)
         for b in np.argsort(lower).tolist():
@@ -846,31 +850,14 @@ class ArmChecker(BodyChecker):
                 break
         return best
 
-    def _grown(self, i: int, by: float) -> fcl.CollisionObject | None:
-        """Part ``i``'s hull grown by ``by`` (:func:`grown_hull`) in FCL, made when first asked for."""
-        q, key = self._q, (i, by)
-        if key not in q.grown:
-            geometry = built(self.robot.parts[i].geometry, f"grown {by}", partial(grown_hull, by=by))
-            q.grown[key] = None if geometry is None else fcl.CollisionObject(geometry, fcl.Transform())
-        return q.grown[key]
-
-    def _clearance_of_cells(self, i: int, cells: fcl.CollisionObject) -> float:
-        """A lower bound on part ``i``'s hull's distance to a cloud of cells: the largest of
-        :data:`CLEARANCES` at which its grown hull (:func:`grown_hull`) touches no cell; NaN when
-        even the least touches (then :meth:`_distance_to_cells` measures it).
-        """
-        q, pose = self._q, self._placed[i]
-        for by in CLEARANCES:
-            grown = self._grown(i, by)
-            if grown is None:
-                return math.nan
-            grown.setRotation(pose[:3, :3])
-            grown.setTranslation(pose[:3, 3])
-            hit = fcl.collide(grown, cells, q.request, q.result) > 0
-            if not hit:
-                return by
-            q.result.contacts.clear()
-        return math.nan
+    def _boxes_near(self, i: int, k: int, pose: np.ndarray, below: float, index: np.ndarray, gaps: np.ndarray) -> int:
+        """:func:`boxes_near_part` of part ``i`` at ``pose (4, 4)`` among cloud ``k``'s boxes."""
+        boxes, (middle, half) = self.world.boxes_of(k), self._part_boxes[i]
+        g = boxes.grid
+        slabs = self._part_slabs[i]
+        return boxes_near_part(boxes.bounds, boxes.centres, boxes.halves, boxes.rotation, g.origin, g.side, g.shape,
+                               g.start, g.boxes, g.first, pose, middle, half, SLAB_DIRECTIONS, slabs, below, index,
+                               gaps)  # fmt: skip
 
     def _pair_distance(self, o1, o2) -> float:
         return fcl_distance(o1, o2, self._q, self.stats)

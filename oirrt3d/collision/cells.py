@@ -14,7 +14,9 @@ distance to the cells' box instead.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import fcl
 import numpy as np
@@ -126,6 +128,27 @@ class DistanceField:
         values.setflags(write=False)
         return cls(values, lo * resolution, spacing, keys.min(axis=0) * resolution, (keys.max(axis=0) + 1) * resolution)
 
+    def at(self, x: float, y: float, z: float) -> float:
+        """:meth:`bound` of one point (cloud frame), in Python floats: for one point, numpy's
+        cost per call is most of the query's.
+        """
+        (lx, ly, lz), (ux, uy, uz) = self._box
+        ex, ey, ez = max(lx - x, x - ux, 0.0), max(ly - y, y - uy, 0.0), max(lz - z, z - uz, 0.0)
+        box = math.sqrt(ex * ex + ey * ey + ez * ez)
+        (ox, oy, oz), (nx, ny, nz), h = self._grid
+        i, j, k = math.floor((x - ox) / h), math.floor((y - oy) / h), math.floor((z - oz) / h)
+        if 0 <= i < nx and 0 <= j < ny and 0 <= k < nz:
+            return max(box, float(self.values[i, j, k]))
+        return box
+
+    @cached_property
+    def _box(self) -> tuple[list[float], list[float]]:
+        return self.lower.tolist(), self.upper.tolist()
+
+    @cached_property
+    def _grid(self) -> tuple[list[float], tuple[int, ...], float]:
+        return self.origin.tolist(), self.values.shape, self.spacing
+
     def bound(self, points: np.ndarray) -> np.ndarray:
         """A lower bound on each point's distance to the occupied cells, ``points (m, 3)`` in the
         cloud's frame: ``(m,) float`` (0 in and about them).
@@ -138,3 +161,61 @@ class DistanceField:
         out = box.copy()
         out[inside] = np.maximum(box[inside], self.values[tuple(index[inside].T)])
         return out
+
+
+GRID_CELLS = 1_000_000
+"""Most buckets in a :class:`BoxGrid`; a wider spread of boxes gets larger buckets."""
+
+
+@dataclass(frozen=True, eq=False)
+class BoxGrid:
+    """Boxes listed by the buckets of a uniform grid that their bounds overlap, so that those
+    near a point are found without reading the rest.
+
+    Attributes
+    ----------
+    origin : (3,) float
+        The grid's lower corner.
+    side : float
+        A bucket's side.
+    shape : (3,) int
+    start : (n + 1,) int64
+        Bucket ``u``'s boxes are ``boxes[start[u]:start[u + 1]]``, buckets numbered last axis
+        fastest.
+    boxes : (m,) int64
+    first : (3, b) int64
+        Each box's first bucket along each axis: a box listed in several buckets of a query is
+        taken in the first of them only.
+    """
+
+    origin: np.ndarray
+    side: float
+    shape: np.ndarray
+    start: np.ndarray
+    boxes: np.ndarray
+    first: np.ndarray
+
+    @classmethod
+    def of(cls, bounds: np.ndarray, side: float) -> BoxGrid:
+        """The grid of the boxes of bounds ``(6, b)`` (lower then upper corner, rows), in
+        buckets of ``side`` (or larger, to keep within :data:`GRID_CELLS`).
+        """
+        lower, upper = bounds[:3], bounds[3:]
+        origin = lower.min(axis=1) if bounds.shape[1] else np.zeros(3)
+        span = (upper.max(axis=1) - origin) if bounds.shape[1] else np.zeros(3)
+        while np.prod(np.floor(span / side) + 1) > GRID_CELLS:
+            side *= 2.0
+        shape = (np.floor(span / side) + 1).astype(np.int64)
+        first = np.clip(np.floor((lower - origin[:, None]) / side).astype(np.int64), 0, shape[:, None] - 1)
+        last = np.clip(np.floor((upper - origin[:, None]) / side).astype(np.int64), 0, shape[:, None] - 1)
+        sides = last - first + 1
+        counts = sides.prod(axis=0)
+        owner = np.repeat(np.arange(bounds.shape[1]), counts)
+        # each box's buckets in turn: an entry's offset within its box's block, as (i, j, k)
+        offset = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+        ny, nz = sides[1, owner], sides[2, owner]
+        i, j, k = offset // (ny * nz), offset // nz % ny, offset % nz
+        bucket = ((first[0, owner] + i) * shape[1] + first[1, owner] + j) * shape[2] + first[2, owner] + k
+        order = np.argsort(bucket, kind="stable")
+        start = np.searchsorted(bucket[order], np.arange(int(np.prod(shape)) + 1)).astype(np.int64)
+        return cls(origin, float(side), shape, start, owner[order].astype(np.int64), first)

@@ -319,41 +319,87 @@ def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, p
 
 
 @numba.njit(cache=True)
-def boxes_near_part(bounds, centres, halves, rotation, pose, middle, half, below, index, gaps):
-    """The boxes whose gap to a part's box is below ``below``: their indices into ``index`` and
-    the gaps (a lower bound of their distance from anything in the part's box) into ``gaps``;
-    returns how many.
+def boxes_near_part(bounds, centres, halves, rotation, grid_origin, grid_side, grid_shape, grid_start, grid_boxes,
+                    grid_first, pose, middle, half, directions, support, below, index, gaps):  # fmt: skip
+    """The boxes whose gap to a part's box and hull slabs is below ``below``: their indices into
+    ``index`` and the gaps (a lower bound of their distance from anything in the part's hull)
+    into ``gaps``; returns how many.
 
     The part's box is ``middle``, ``half`` (centre and half sides, part frame) at ``pose (4,
-    4)``; the boxes are ``centres (3, b)`` and ``halves (3, b)`` along the axes of ``rotation
-    (3, 3)``, with world bounds ``bounds (6, b)``, which first leave out every box beyond the
-    part box's reach about its origin.
+    4)``; its slabs are ``directions (K, 3)`` (unit, part frame) with ``support (K,)``, the
+    furthest its hull reaches along each. A box's gap is the larger of its distance from the
+    part's box (their gaps along the part's axes, taken together) and how far it lies beyond the
+    furthest slab (a separating plane). The boxes are ``centres (3, b)`` and ``halves (3, b)``
+    along the axes of ``rotation (3, 3)``, with world bounds ``bounds (6, b)``, which first leave
+    out every box clear of the world box of the part's box grown by ``below``; only the boxes
+    listed in the buckets of that world box are read (``grid_*``:
+    :class:`~oirrt3d.collision.cells.BoxGrid`).
     """
     x, y, z = pose[0, 3], pose[1, 3], pose[2, 3]
-    reach = below + math.sqrt((abs(middle[0]) + half[0]) ** 2 + (abs(middle[1]) + half[1]) ** 2
-                              + (abs(middle[2]) + half[2]) ** 2)  # fmt: skip
+    near_lo = np.empty(3)  # the world box of the part's box grown by below
+    near_hi = np.empty(3)
+    for i in range(3):
+        c = pose[i, 0] * middle[0] + pose[i, 1] * middle[1] + pose[i, 2] * middle[2] + pose[i, 3]
+        r = abs(pose[i, 0]) * half[0] + abs(pose[i, 1]) * half[1] + abs(pose[i, 2]) * half[2] + below
+        near_lo[i], near_hi[i] = c - r, c + r
     M = np.empty((3, 3))  # the boxes' axes in the part's frame
     for i in range(3):
         for j in range(3):
             M[i, j] = pose[0, i] * rotation[0, j] + pose[1, i] * rotation[1, j] + pose[2, i] * rotation[2, j]
+    K = len(support)
+    W = np.empty((K, 3))  # how far a box reaches along each slab's direction, per unit half side
+    for k in range(K):
+        for j in range(3):
+            W[k, j] = abs(directions[k, 0] * M[0, j] + directions[k, 1] * M[1, j] + directions[k, 2] * M[2, j])
+    local = np.empty(3)
+    lo = np.empty(3, dtype=np.int64)
+    hi = np.empty(3, dtype=np.int64)
+    for i in range(3):
+        lo[i] = max(int(math.floor((near_lo[i] - grid_origin[i]) / grid_side)), 0)
+        hi[i] = min(int(math.floor((near_hi[i] - grid_origin[i]) / grid_side)), grid_shape[i] - 1)
     n = 0
-    for b in range(bounds.shape[1]):
-        if (bounds[0, b] > x + reach or bounds[3, b] < x - reach or bounds[1, b] > y + reach or bounds[4, b] < y - reach
-                or bounds[2, b] > z + reach or bounds[5, b] < z - reach):  # fmt: skip
-            continue
-        dx, dy, dz = centres[0, b] - x, centres[1, b] - y, centres[2, b] - z
-        acc = 0.0
-        for i in range(3):
-            local = pose[0, i] * dx + pose[1, i] * dy + pose[2, i] * dz - middle[i]
-            span = abs(M[i, 0]) * halves[0, b] + abs(M[i, 1]) * halves[1, b] + abs(M[i, 2]) * halves[2, b]
-            e = abs(local) - span - half[i]
-            if e > 0.0:
-                acc += e * e
-        gap = math.sqrt(acc)
-        if gap < below:
-            index[n], gaps[n] = b, gap
-            n += 1
+    for u in range(lo[0], hi[0] + 1):
+        for v in range(lo[1], hi[1] + 1):
+            for w in range(lo[2], hi[2] + 1):
+                bucket = (u * grid_shape[1] + v) * grid_shape[2] + w
+                for e in range(grid_start[bucket], grid_start[bucket + 1]):
+                    b = grid_boxes[e]
+                    if (max(grid_first[0, b], lo[0]) != u or max(grid_first[1, b], lo[1]) != v
+                            or max(grid_first[2, b], lo[2]) != w):  # fmt: skip
+                        continue  # taken in an earlier bucket
+                    if (bounds[0, b] > near_hi[0] or bounds[3, b] < near_lo[0] or bounds[1, b] > near_hi[1]
+                            or bounds[4, b] < near_lo[1] or bounds[2, b] > near_hi[2]
+                            or bounds[5, b] < near_lo[2]):  # fmt: skip
+                        continue
+                    n = _near_box(b, centres, halves, M, W, x, y, z, pose, middle, half, directions, support, below,
+                                  local, index, gaps, n)  # fmt: skip
     return n
+
+
+@numba.njit(cache=True)
+def _near_box(b, centres, halves, M, W, x, y, z, pose, middle, half, directions, support, below, local, index, gaps,
+              n):  # fmt: skip
+    """:func:`boxes_near_part` of box ``b`` (within reach): lists it at ``n`` if near; returns the count."""
+    dx, dy, dz = centres[0, b] - x, centres[1, b] - y, centres[2, b] - z
+    acc = 0.0
+    for i in range(3):
+        local[i] = pose[0, i] * dx + pose[1, i] * dy + pose[2, i] * dz
+        span = abs(M[i, 0]) * halves[0, b] + abs(M[i, 1]) * halves[1, b] + abs(M[i, 2]) * halves[2, b]
+        e = abs(local[i] - middle[i]) - span - half[i]
+        if e > 0.0:
+            acc += e * e
+    gap = math.sqrt(acc)
+    if gap >= below:
+        return n
+    for k in range(len(support)):
+        e = (directions[k, 0] * local[0] + directions[k, 1] * local[1] + directions[k, 2] * local[2]
+             - W[k, 0] * halves[0, b] - W[k, 1] * halves[1, b] - W[k, 2] * halves[2, b] - support[k])  # fmt: skip
+        if e > gap:
+            gap = e
+            if gap >= below:
+                return n
+    index[n], gaps[n] = b, gap
+    return n + 1
 
 
 def _field_arrays(fields) -> tuple[np.ndarray, np.ndarray]:
