@@ -11,7 +11,8 @@ Prints four tables (run it with nothing else on the cores):
 3. **Point clouds**: the shelf of panda_shelf scanned (points on its surfaces) at 10^4 to 10^6
    points in 1 cm cells, one obstacle each: the cells, the time to build them and the checker
    (octree and distance field), the median state check and the median and mean segment checks,
-   beside the same shelf given as meshes.
+   beside the same shelf given as meshes (each check's time the least of three runs, the rows
+   taken in turn segment by segment).
 4. **The same shape as a mesh**: the 10^5-point cloud against its own cells given as one mesh, on
    the first ``--same-shape`` segments.
 
@@ -156,12 +157,27 @@ def holding(count: int) -> None:
     print(f"| added | {(held - bare) * 1e6:+.0f} µs; bare cost per part {bare / parts * 1e6:.0f} µs | |")
 
 
+def _interleaved(checks: list, items: list, rounds: int = 3) -> list[np.ndarray]:
+    """Each check's time on each item, the least of ``rounds``, taking the checks in turn item by
+    item: on a shared machine the rows then see the same moments, and the least of a few runs
+    drops most of the noise.
+    """
+    best = [np.full(len(items), np.inf) for _ in checks]
+    for _ in range(rounds):
+        for j, item in enumerate(items):
+            for times, check in zip(best, checks, strict=True):
+                t0 = time.perf_counter()
+                check(*item)
+                times[j] = min(times[j], time.perf_counter() - t0)
+    return best
+
+
 def clouds(count: int, same: int) -> None:
     base = oirrt3d.load_scene("panda_shelf")
     surfaces = trimesh.util.concatenate([o.mesh for o in base.obstacles])
     rng = np.random.default_rng(2)
     segments = _segments(base, count, rng)
-    states = [s[0] for s in segments]
+    states = [s[:1] for s in segments]
     meshes = [make_mesh(o.mesh, np.eye(3), np.zeros(3), 1.0, bool(o.mesh.is_watertight), o.label, o.key)
               for o in base.obstacles]  # fmt: skip
     rows = [("the shelf as meshes", meshes, None)]
@@ -169,12 +185,8 @@ def clouds(count: int, same: int) -> None:
         points, _ = trimesh.sample.sample_surface(surfaces, n, seed=n)
         # the self filter takes out the floor's cells under the robot's base, which stands on it
         rows.append((f"{n:.0e} points, 1 cm cells", None, PointCloud(points, 0.01)))
-
-    print("| obstacles | cells | build (cells + checker) | median state check | median segment check "
-          "| mean segment check | segments free |")  # fmt: skip
-    print("| --- | --- | --- | --- | --- | --- | --- |")
-    scanned = None
-    for label, obstacles, cloud in rows:
+    scenes, builds = [], []
+    for _, obstacles, cloud in rows:
         scene = oirrt3d.load_scene("panda_shelf")
         t0 = time.perf_counter()
         for name in scene.world.names():
@@ -183,18 +195,24 @@ def clouds(count: int, same: int) -> None:
             scene.world.add("scan", cloud)
         else:
             scene.replace_obstacles(obstacles)
-        build = time.perf_counter() - t0
-        state = _median_seconds(scene.checker.is_valid, [(q,) for q in states])
-        times = _times(scene.checker.check_motion, segments)
-        segment, mean = float(np.median(times)), float(times.mean())
+        builds.append(time.perf_counter() - t0)
+        scene.checker.check_motion(*segments[0])  # compiled kernels loaded before the clock runs
+        scenes.append(scene)
+    state_times = _interleaved([s.checker.is_valid for s in scenes], states)
+    segment_times = _interleaved([s.checker.check_motion for s in scenes], segments)
+    print("| obstacles | cells | build (cells + checker) | median state check | median segment check "
+          "| mean segment check | median, mean / the meshes' | segments free |")  # fmt: skip
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    meshes_median, meshes_mean = np.median(segment_times[0]), segment_times[0].mean()
+    for (label, _, cloud), scene, build, state, times in zip(rows, scenes, builds, state_times, segment_times,
+                                                             strict=True):  # fmt: skip
         free = sum(scene.checker.check_motion(a, b) for a, b in segments)
         cells = len(scene.obstacles[0].cells) if cloud is not None else "-"
-        print(f"| {label} | {cells} | {build:.2f} s | {state * 1e6:.0f} µs | {segment * 1e6:.0f} µs "
-              f"| {mean * 1e6:.0f} µs | {free} of {len(segments)} |")  # fmt: skip
-        if cloud is not None and len(cloud.points) == 100_000:
-            scanned = scene
-    assert scanned is not None
-    same_shape(scanned, segments[:same])
+        median, mean = np.median(times), times.mean()
+        print(f"| {label} | {cells} | {build:.2f} s | {np.median(state) * 1e6:.0f} µs | {median * 1e6:.0f} µs "
+              f"| {mean * 1e6:.0f} µs | {median / meshes_median:.2f}, {mean / meshes_mean:.2f} "
+              f"| {free} of {len(segments)} |")  # fmt: skip
+    same_shape(scenes[2], segments[:same])
 
 
 def same_shape(cloud, segments: list[tuple[np.ndarray, np.ndarray]]) -> None:

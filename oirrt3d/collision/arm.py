@@ -37,7 +37,7 @@ from oirrt3d.collision.body import BROAD_PHASES, BodyChecker
 from oirrt3d.collision.cells import BoxGrid, DistanceField
 from oirrt3d.collision.distance import Contact
 from oirrt3d.collision.motion import CertifiedMotion, DiscreteMotion
-from oirrt3d.collision.sphere_kernels import ArmKernels, boxes_near_part
+from oirrt3d.collision.sphere_kernels import ArmKernels, box_gaps, boxes_near_part
 from oirrt3d.collision.spheres import Cover, ObstacleBoxes, mesh_cover, shape_cover
 from oirrt3d.collision.world import ObstacleWorld, built, fcl_distance, shape_geometry, small_pieces
 from oirrt3d.meshes import Solid, component_points
@@ -772,8 +772,7 @@ class ArmChecker(BodyChecker):
         """A lower bound on the distance from the point ``p`` to each obstacle ``(k,)``: to its
         world box, or for a cloud of cells, to its cells by its distance field where larger.
         """
-        outside = np.maximum(np.maximum(self._boxes[:, :3] - p, p - self._boxes[:, 3:]), 0.0)
-        gaps = np.sqrt((outside * outside).sum(axis=1))
+        gaps = box_gaps(self._boxes, p)
         for k, field, R, t, _ in self.world.fields:
             x, y, z = ((p - t) @ R).tolist()
             gaps[k] = max(gaps[k], field.at(x, y, z))

@@ -99,6 +99,21 @@ def _cloud_bound(x, y, z, r, best, f, k, box_R, box_c, box_h, field_meta, field_
 
 
 @numba.njit(cache=True)
+def box_gaps(boxes, p):
+    """The distance from the point ``p (3,)`` to each of the boxes ``boxes (k, 6)`` (lower then
+    upper corner): ``(k,) float``.
+    """
+    out = np.empty(len(boxes))
+    for k in range(len(boxes)):
+        acc = 0.0
+        for i in range(3):
+            e = max(max(boxes[k, i] - p[i], p[i] - boxes[k, 3 + i]), 0.0)
+            acc += e * e
+        out[k] = math.sqrt(acc)
+    return out
+
+
+@numba.njit(cache=True)
 def rigid_bounds(quats, origins, centres, radii, box_R, box_c, box_h, out):
     """A lower bound on a rigid body's distance to each obstacle at each of ``m`` placements:
     ``out (m, k)``, the least over the cover (``centres (s, 3)``, ``radii (s,)``, body frame)
