@@ -163,6 +163,32 @@ def test_an_arm_among_a_cloud_gets_the_verdicts_of_its_cells_as_boxes():
     assert 0 < sum(verdicts) < len(verdicts)
 
 
+def test_an_arm_among_two_clouds_and_meshes_gets_the_verdicts_of_their_cells_as_boxes():
+    """Clouds among other obstacles: each cloud's field, boxes and distances are its own."""
+    cloud = oirrt3d.load_scene("panda_shelf")
+    names = cloud.world.names()
+    for name, seed in ((names[1], 1), (names[4], 2)):  # two boards become scans of themselves
+        board = cloud.world[name][0]
+        samples, _ = trimesh.sample.sample_surface(board.mesh, 3000, seed=seed)
+        cloud.world.remove(name)
+        cloud.world.add(f"scan of {name}", PointCloud(samples, 0.02))
+    assert sorted(o.kind for o in cloud.obstacles).count("cells") == 2 and len(cloud.obstacles) == 7
+    boxes = oirrt3d.load_scene("panda_shelf")
+    boxes.replace_obstacles([b for o in cloud.obstacles for b in cells_as_boxes(o)])
+    rng = np.random.default_rng(9)
+    states = cloud.space.sample_uniform(rng, 200)
+    valid = [cloud.is_valid(q) for q in states]
+    assert valid == [boxes.is_valid(q) for q in states]
+    free = [q for q, v in zip(states, valid, strict=True) if v]
+    segments = [(a, cloud.space.interpolate(a, b, 0.6)) for a, b in zip(free[:-1], free[1:], strict=True)][:40]
+    segments = [(a, b) for a, b in segments if cloud.is_valid(b)]
+    verdicts = [cloud.check_motion(a, b) for a, b in segments]
+    assert verdicts == [boxes.check_motion(a, b) for a, b in segments]
+    reference = type(cloud.checker)(cloud.robot, cloud.obstacles, broad_phase="bounding")
+    assert verdicts == [reference.check_motion(a, b) for a, b in segments]
+    assert 0 < sum(verdicts) < len(verdicts)
+
+
 def test_distances_to_a_clouds_nearby_boxes_are_fcls_to_every_box():
     """The nearby boxes are taken nearest first by a bound and most are never asked: what is left
     is FCL's least distance over all of them, for the hull and for the shape, up to the window,
