@@ -231,8 +231,8 @@ def test_the_boxes_near_a_part_are_every_box_near_its_hull_with_lower_bounds():
     for q in cloud.space.sample_uniform(np.random.default_rng(16), 20):
         poses = checker._place(q)
         for i in checker._moving:
-            below = 0.03
-            n = checker._boxes_near(i, 0, poses[i], below, index, gaps)
+            below, beyond = 0.03, 0.002
+            n = checker._boxes_near(i, 0, poses[i], below, below, index, gaps)
             hull = checker._hull(i)
             exact = np.array([fcl.distance(hull, b, request, result) for b in boxes])
             near = dict(zip(index[:n].tolist(), gaps[:n].tolist(), strict=True))
@@ -241,6 +241,13 @@ def test_the_boxes_near_a_part_are_every_box_near_its_hull_with_lower_bounds():
                 assert gap <= max(exact[b], 0.0) + 1e-9 and gap < below
                 tight += exact[b] > 0.005 and gap > 0.8 * exact[b]
             listed += n
+            # measured only as far as matters: the least gap, and every gap below beyond, the same
+            m = checker._boxes_near(i, 0, poses[i], below, beyond, index, gaps)
+            early = dict(zip(index[:m].tolist(), gaps[:m].tolist(), strict=True))
+            assert early.keys() >= near.keys()  # a box may be left before its gap reaches below
+            assert all(early[b] == gap or (gap >= beyond and early[b] <= gap) for b, gap in near.items())
+            assert all(gap >= beyond for b, gap in early.items() if b not in near)
+            assert min(early.values(), default=1.0) == min(near.values(), default=1.0)
     assert listed > 200 and tight > 0.3 * listed
 
 

@@ -506,7 +506,7 @@ class ArmChecker(BodyChecker):
         cache).
         """
         for k, *_ in self.world.fields:
-            self._boxes_near(0, k, np.eye(4), 0.0, np.zeros(0, dtype=np.int64), np.zeros(0))
+            self._boxes_near(0, k, np.eye(4), 0.0, 0.0, np.zeros(0, dtype=np.int64), np.zeros(0))
 
     def with_obstacles(self, obstacles: list[Obstacle], robot: ArmRobot | None = None) -> ArmChecker:
         """A checker of the same options over ``obstacles`` (a changed world), and ``robot`` if
@@ -825,7 +825,7 @@ class ArmChecker(BodyChecker):
             if k not in self._q.near:
                 self._q.near[k] = (np.empty(len(boxes.objects), dtype=np.int64), np.empty(len(boxes.objects)))
             near, lower = self._q.near[k]
-            n = self._boxes_near(i, k, self._placed[i], CELLS_REACH + self._pads[i], near, lower)
+            n = self._boxes_near(i, k, self._placed[i], CELLS_REACH + self._pads[i], within, near, lower)
             near, lower, measured = near[:n].copy(), lower[:n].copy(), np.zeros(n, dtype=bool)
             self._near_cells[(i, k)] = (self._version, near, lower, measured)
         least = float(lower.min()) if len(lower) else CELLS_REACH + self._pads[i]
@@ -849,14 +849,15 @@ class ArmChecker(BodyChecker):
                 break
         return best
 
-    def _boxes_near(self, i: int, k: int, pose: np.ndarray, below: float, index: np.ndarray, gaps: np.ndarray) -> int:
+    def _boxes_near(self, i: int, k: int, pose: np.ndarray, below: float, beyond: float, index: np.ndarray,
+                    gaps: np.ndarray) -> int:  # fmt: skip
         """:func:`boxes_near_part` of part ``i`` at ``pose (4, 4)`` among cloud ``k``'s boxes."""
         boxes, (middle, half) = self.world.boxes_of(k), self._part_boxes[i]
         g = boxes.grid
         slabs = self._part_slabs[i]
         return boxes_near_part(boxes.bounds, boxes.centres, boxes.halves, boxes.rotation, g.origin, g.side, g.shape,
-                               g.start, g.boxes, g.first, pose, middle, half, SLAB_DIRECTIONS, slabs, below, index,
-                               gaps)  # fmt: skip
+                               g.start, g.boxes, g.first, pose, middle, half, SLAB_DIRECTIONS, slabs, below, beyond,
+                               index, gaps)  # fmt: skip
 
     def _pair_distance(self, o1, o2) -> float:
         return fcl_distance(o1, o2, self._q, self.stats)

@@ -334,11 +334,14 @@ def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, p
 
 
 @numba.njit(cache=True)
-def boxes_near_part(bounds, centres, halves, rotation, grid_origin, grid_side, grid_shape, grid_start, grid_boxes,
-                    grid_first, pose, middle, half, directions, support, below, index, gaps):  # fmt: skip
+def boxes_near_part(bounds, centres, halves, rotation, grid_origin, grid_side, grid_shape, grid_start, grid_boxes,  # noqa: C901 (one loop: numba calls out of it slowly)
+                    grid_first, pose, middle, half, directions, support, below, beyond, index, gaps):  # fmt: skip
     """The boxes whose gap to a part's box and hull slabs is below ``below``: their indices into
     ``index`` and the gaps (a lower bound of their distance from anything in the part's hull)
-    into ``gaps``; returns how many.
+    into ``gaps``; returns how many. A box's gap is measured only until it reaches both
+    ``beyond`` and the least gap so far, where it can be neither: such a box may be listed with
+    less than its gap (still a lower bound), but the least gap is exact, and so is every gap below
+    ``beyond``.
 
     The part's box is ``middle``, ``half`` (centre and half sides, part frame) at ``pose (4,
     4)``; its slabs are ``directions (K, 3)`` (unit, part frame) with ``support (K,)``, the
@@ -372,7 +375,7 @@ def boxes_near_part(bounds, centres, halves, rotation, grid_origin, grid_side, g
     for i in range(3):
         lo[i] = max(int(math.floor((near_lo[i] - grid_origin[i]) / grid_side)), 0)
         hi[i] = min(int(math.floor((near_hi[i] - grid_origin[i]) / grid_side)), grid_shape[i] - 1)
-    n = 0
+    n, least = 0, math.inf
     for u in range(lo[0], hi[0] + 1):
         for v in range(lo[1], hi[1] + 1):
             for w in range(lo[2], hi[2] + 1):
@@ -386,35 +389,24 @@ def boxes_near_part(bounds, centres, halves, rotation, grid_origin, grid_side, g
                             or bounds[4, b] < near_lo[1] or bounds[2, b] > near_hi[2]
                             or bounds[5, b] < near_lo[2]):  # fmt: skip
                         continue
-                    n = _near_box(b, centres, halves, M, W, x, y, z, pose, middle, half, directions, support, below,
-                                  local, index, gaps, n)  # fmt: skip
+                    dx, dy, dz = centres[0, b] - x, centres[1, b] - y, centres[2, b] - z
+                    acc = 0.0
+                    for i in range(3):
+                        local[i] = pose[0, i] * dx + pose[1, i] * dy + pose[2, i] * dz
+                        span = abs(M[i, 0]) * halves[0, b] + abs(M[i, 1]) * halves[1, b] + abs(M[i, 2]) * halves[2, b]
+                        acc += max(abs(local[i] - middle[i]) - span - half[i], 0.0) ** 2
+                    gap, enough = math.sqrt(acc), min(below, max(beyond, least))
+                    for k in range(K):  # until the gap is enough
+                        if gap >= enough:
+                            break
+                        gap = max(gap, directions[k, 0] * local[0] + directions[k, 1] * local[1]
+                                  + directions[k, 2] * local[2] - W[k, 0] * halves[0, b] - W[k, 1] * halves[1, b]
+                                  - W[k, 2] * halves[2, b] - support[k])  # fmt: skip
+                    if gap < below:
+                        index[n], gaps[n] = b, gap
+                        n += 1
+                        least = min(least, gap)
     return n
-
-
-@numba.njit(cache=True)
-def _near_box(b, centres, halves, M, W, x, y, z, pose, middle, half, directions, support, below, local, index, gaps,
-              n):  # fmt: skip
-    """:func:`boxes_near_part` of box ``b`` (within reach): lists it at ``n`` if near; returns the count."""
-    dx, dy, dz = centres[0, b] - x, centres[1, b] - y, centres[2, b] - z
-    acc = 0.0
-    for i in range(3):
-        local[i] = pose[0, i] * dx + pose[1, i] * dy + pose[2, i] * dz
-        span = abs(M[i, 0]) * halves[0, b] + abs(M[i, 1]) * halves[1, b] + abs(M[i, 2]) * halves[2, b]
-        e = abs(local[i] - middle[i]) - span - half[i]
-        if e > 0.0:
-            acc += e * e
-    gap = math.sqrt(acc)
-    if gap >= below:
-        return n
-    for k in range(len(support)):
-        e = (directions[k, 0] * local[0] + directions[k, 1] * local[1] + directions[k, 2] * local[2]
-             - W[k, 0] * halves[0, b] - W[k, 1] * halves[1, b] - W[k, 2] * halves[2, b] - support[k])  # fmt: skip
-        if e > gap:
-            gap = e
-            if gap >= below:
-                return n
-    index[n], gaps[n] = b, gap
-    return n + 1
 
 
 def _field_arrays(fields) -> tuple[np.ndarray, np.ndarray]:
