@@ -19,6 +19,7 @@ from scipy import ndimage
 import oirrt3d
 from oirrt3d.collision.arm import CELLS_REACH, SLAB_DIRECTIONS, part_support
 from oirrt3d.collision.cells import BoxGrid, DistanceField, octree
+from oirrt3d.collision.sphere_kernels import _cells_bound
 from oirrt3d.collision.world import fcl_geometry
 from oirrt3d.moveit import with_moveit, write_moveit
 from oirrt3d.obstacles import Cells, cells_as_boxes
@@ -189,6 +190,25 @@ def test_an_arm_among_two_clouds_and_meshes_gets_the_verdicts_of_their_cells_as_
     assert 0 < sum(verdicts) < len(verdicts)
 
 
+def test_an_arm_sweeping_through_a_thin_scanned_wall_is_stopped_by_it():
+    """A wall one cell thick, which a step too long would pass over: the verdicts of its cells as
+    boxes, the sphere kernels clearing links by the nearby boxes as they advance."""
+    cloud = oirrt3d.load_scene("panda_shelf")
+    for name in cloud.world.names():
+        cloud.world.remove(name)
+    rng = np.random.default_rng(21)
+    wall = np.column_stack([np.full(6000, 0.45), rng.uniform(-0.6, 0.6, 6000), rng.uniform(0.2, 1.0, 6000)])
+    cloud.world.add("wall", PointCloud(wall, 0.01))
+    boxes = oirrt3d.load_scene("panda_shelf")
+    boxes.replace_obstacles(cells_as_boxes(cloud.obstacles[0]))
+    states = [q for q in cloud.space.sample_uniform(rng, 300) if cloud.is_valid(q)]
+    segments = list(zip(states[:-1], states[1:], strict=True))
+    segments = segments[:60]
+    verdicts = [cloud.check_motion(a, b) for a, b in segments]
+    assert verdicts == [boxes.check_motion(a, b) for a, b in segments]
+    assert 10 < sum(verdicts) < len(verdicts) - 10
+
+
 def test_distances_to_a_clouds_nearby_boxes_are_fcls_to_every_box():
     """The nearby boxes are taken nearest first by a bound and most are never asked: what is left
     is FCL's least distance over all of them, for the hull and for the shape, up to the window,
@@ -249,6 +269,32 @@ def test_the_boxes_near_a_part_are_every_box_near_its_hull_with_lower_bounds():
             assert all(gap >= beyond for b, gap in early.items() if b not in near)
             assert min(early.values(), default=1.0) == min(near.values(), default=1.0)
     assert listed > 200 and tight > 0.3 * listed
+
+
+def test_the_kernels_bound_on_a_links_distance_to_a_cloud_is_below_fcls():
+    """What the sphere kernels clear a link with near a cloud, never above FCL's distance."""
+    cloud, _ = _shelf_scan(20000, 0.01)
+    checker = cloud.checker
+    merged = checker.world.boxes_of(0)
+    boxes = [merged.object(b) for b in range(len(merged.objects))]
+    kernels = checker._kernels
+    radii, pads, *_, box_R, box_c, box_h, field_meta, field_values, _, _ = kernels.geometry
+    index, gaps = np.empty(len(boxes), dtype=np.int64), np.empty(len(boxes))
+    request, result, cleared, handed = fcl.DistanceRequest(), fcl.DistanceResult(), 0, 0
+    for q in cloud.space.sample_uniform(np.random.default_rng(17), 40):
+        _, parts = kernels.place(q)
+        checker._place(q)
+        for i in checker._moving:
+            within, reach = checker._cells_within + pads[i], CELLS_REACH + pads[i]
+            bound = _cells_bound(i, parts, radii, box_R, box_c, box_h, field_meta, field_values, *kernels.cells,
+                                 within, reach, index, gaps)  # fmt: skip
+            if bound == -np.inf:
+                handed += 1
+                continue
+            exact = min(fcl.distance(checker._hull(i), b, request, result) for b in boxes)
+            assert within <= bound <= max(exact, 0.0) + 1e-9
+            cleared += bound < reach
+    assert cleared > 20 and handed > 5
 
 
 def test_a_mesh_robot_among_a_cloud_and_boxes_gets_the_verdicts_of_all_boxes(write_scene):

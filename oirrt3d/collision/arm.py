@@ -474,6 +474,8 @@ class ArmChecker(BodyChecker):
         self._part_boxes = [part_box(p.geometry) for p in robot.parts]
         self._part_slabs = [part_support(p.geometry, SLAB_DIRECTIONS) for p in robot.parts]
         self._near_cells: dict[tuple[int, int], tuple] = {}
+        # below this a distance to a cloud of cells is FCL's (beyond every distance compared)
+        self._cells_within = max(0.002, 4.0 * self.contact_tolerance)
         # parts that no state moves (a fixed base) keep one clearance: left out of clearance
         # queries, whose gradient they could only zero
         self._moving = [i for i in range(len(robot.parts)) if robot.motion[i].any()]
@@ -524,7 +526,9 @@ class ArmChecker(BodyChecker):
         robot, world = self.robot, self.world
         kernels = ArmKernels(robot.kinematics, robot.kinematics.base, robot.part_links, robot.part_origins,
                              self._radii, self._pads, world.covers, world.obstacle_boxes, world.fields,
-                             robot.self_pairs)  # fmt: skip
+                             robot.self_pairs, [world.boxes_of(k) for k, *_ in world.fields],
+                             [np.concatenate(b) for b in self._part_boxes], SLAB_DIRECTIONS,
+                             self._part_slabs)  # fmt: skip
         q = 0.5 * (self.space.lower + self.space.upper)
         # Parts that no state moves, and pairs of them, meet the same things at every state: what
         # the reference finds for them once stands for every state check.
@@ -559,7 +563,8 @@ class ArmChecker(BodyChecker):
         need = np.zeros(len(horizon), dtype=np.bool_)
         resume = False
         while True:
-            status = kernels.advance(a, delta, bound, pair_bound, margin, resume, progress, horizon, need)
+            status = kernels.advance(a, delta, bound, pair_bound, margin, resume, progress, horizon, need,
+                                     cells_within=self._cells_within, cells_reach=CELLS_REACH)  # fmt: skip
             if status != 0:
                 return status == 1
             s = float(progress[0])
@@ -808,15 +813,16 @@ class ArmChecker(BodyChecker):
         boxes: FCL's own up to ``w``, and beyond it the least gap of the boxes within
         :data:`CELLS_REACH` (or that reach, when none is so near). ``w`` is 2 mm, or four contact
         tolerances if more, plus the part's padding: beyond every distance the checks compare
-        against exactly. FCL's own distance to the octree takes milliseconds, to a mesh tens of
-        them.
+        against exactly. The sphere kernels take the same first steps themselves
+        (:func:`~oirrt3d.collision.sphere_kernels.advance_among_cells`). FCL's own distance to
+        the octree takes milliseconds, to a mesh tens of them.
 
         Each nearby box's gap (to the part's box and slabs, :func:`boxes_near_part`, both in the
         part's frame) bounds the hull's distance from below. Within ``w`` the boxes are measured
         nearest first by it; the shape's distance is asked only of a box whose hull distance
         (measured at this placement, if the hull's was asked first) is below the best so far.
         """
-        within = max(0.002, 4.0 * self.contact_tolerance) + self._pads[i]
+        within = self._cells_within + self._pads[i]
         boxes = self.world.boxes_of(k)
         known = self._near_cells.get((i, k))
         if known is not None and known[0] == self._version:

@@ -149,19 +149,20 @@ def _centres(parts, cover_part, cover_centres, out):
 
 @numba.njit(cache=True)
 def _part_bound(
-    p, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h, field_meta, field_values, stop
+    p, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h, field_meta, field_values, stop, clouds=True
 ):
-    """A lower bound on part ``p``'s distance to the obstacles: its bounding sphere's, then (if
-    that is below ``stop``) its cover's, whichever is larger. A cloud of cells is bounded by its
-    box and its distance field (``field_meta``, ``field_values``: :func:`_field_arrays`), whichever
-    is larger.
+    """A lower bound on part ``p``'s distance to the obstacles (without ``clouds``, to those not
+    clouds of cells): its bounding sphere's, then (if that is below ``stop``) its cover's,
+    whichever is larger. A cloud of cells is bounded by its box and its distance field
+    (``field_meta``, ``field_values``: :func:`_field_arrays`), whichever is larger.
     """
     x, y, z = parts[p, 0, 3], parts[p, 1, 3], parts[p, 2, 3]
     plain = len(box_c) - len(field_meta)  # the clouds' boxes come last, one per field
+    fields = len(field_meta) if clouds else 0
     coarse = math.inf
     for k in range(plain):
         coarse = min(coarse, _box_distance(x, y, z, box_R[k], box_c[k], box_h[k]) - radii[p])
-    for f in range(len(field_meta)):
+    for f in range(fields):
         coarse = _cloud_bound(x, y, z, radii[p], coarse, f, plain + f, box_R, box_c, box_h, field_meta, field_values)
     if coarse >= stop:
         return coarse
@@ -170,7 +171,7 @@ def _part_bound(
         cx, cy, cz, r = centres[s, 0], centres[s, 1], centres[s, 2], cover_radii[s]
         for k in range(plain):
             fine = min(fine, _box_distance(cx, cy, cz, box_R[k], box_c[k], box_h[k]) - r)
-        for f in range(len(field_meta)):
+        for f in range(fields):
             fine = _cloud_bound(cx, cy, cz, r, fine, f, plain + f, box_R, box_c, box_h, field_meta, field_values)
     return max(coarse, fine)
 
@@ -262,8 +263,28 @@ def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, p
                     radii, pads, cover_part, cover_start, cover_centres, cover_radii, box_R, box_c, box_h, field_meta,
                     field_values, pair_a,
                     pair_b):  # fmt: skip
+    """:func:`advance_among_cells` with no clouds' boxes to clear a part with."""
+    no_boxes, no_index = np.zeros((3, 0)), np.zeros(0, dtype=np.int64)
+    return advance_among_cells(a, delta, speeds, pair_speeds, margin, resume, max_places, progress, horizon, need,
+                               base, kind, parent, child, source, multiplier, offset, origin, d1, d2, part_link,
+                               part_origin, radii, pads, cover_part, cover_start, cover_centres, cover_radii, box_R,
+                               box_c, box_h, field_meta, field_values, pair_a, pair_b, np.zeros((0, 14)),
+                               np.zeros((6, 0)), no_boxes, no_boxes, np.zeros((0, 3, 3)), no_index, no_index,
+                               np.zeros((3, 0), dtype=np.int64), np.zeros((0, 6)), np.zeros((0, 3)), np.zeros((0, 0)),
+                               0.0, 0.0)  # fmt: skip
+
+
+@numba.njit(cache=True)
+def advance_among_cells(a, delta, speeds, pair_speeds, margin, resume, max_places, progress, horizon, need,
+                        base, kind, parent, child, source, multiplier, offset, origin, d1, d2, part_link, part_origin,
+                        radii, pads, cover_part, cover_start, cover_centres, cover_radii, box_R, box_c, box_h,
+                        field_meta, field_values, pair_a, pair_b, cell_meta, cell_bounds, cell_centres, cell_halves,
+                        cell_rotations, grid_start, grid_boxes, grid_first, part_boxes, directions, part_slabs,
+                        cells_within, cells_reach):  # fmt: skip
     """Conservative advancement of every moving part and self pair along ``a -> a + delta`` on
-    the sphere bounds, for as long as they carry it.
+    the sphere bounds, for as long as they carry it; a part whose bound falls to ``margin``
+    near a cloud of cells is first bounded by the cloud's nearby boxes (:func:`_cells_bound`;
+    the clouds' arrays: :class:`ArmKernels`), as the exact distance would begin.
 
     Items are the parts (against the obstacles) then the self pairs; ``speeds (P,)`` and
     ``pair_speeds (p,)`` bound how far each moves along the whole segment (0: not at all).
@@ -282,6 +303,7 @@ def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, p
     parts = np.empty((P, 4, 4))
     centres = np.empty((len(cover_part), 3))
     q = np.empty(len(a))
+    index, gaps = np.empty(cell_centres.shape[1], dtype=np.int64), np.empty(cell_centres.shape[1])
     if not resume:
         progress[0] = progress[1] = 0.0
         for i in range(P + p):
@@ -309,6 +331,16 @@ def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, p
                     d = _part_bound(i, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h,
                                     field_meta, field_values, reach)  # fmt: skip
                     d -= pads[i]
+                    if d <= margin and len(cell_meta) > 0:
+                        plain = _part_bound(i, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h,
+                                            field_meta, field_values, reach, False) - pads[i]  # fmt: skip
+                        if plain > margin:
+                            cells = _cells_bound(i, parts, radii, box_R, box_c, box_h, field_meta, field_values,
+                                                 cell_meta, cell_bounds, cell_centres, cell_halves, cell_rotations,
+                                                 grid_start, grid_boxes, grid_first, part_boxes, directions,
+                                                 part_slabs, cells_within + pads[i], cells_reach + pads[i], index,
+                                                 gaps)  # fmt: skip
+                            d = max(d, min(plain, cells - pads[i]))
                 else:
                     k = i - P
                     speed = pair_speeds[k]
@@ -331,6 +363,46 @@ def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, p
         if s >= 1.0:
             return 1
     return 2
+
+
+@numba.njit(cache=True)
+def _cells_bound(i, parts, radii, box_R, box_c, box_h, field_meta, field_values, cell_meta, cell_bounds, cell_centres,
+                 cell_halves, cell_rotations, grid_start, grid_boxes, grid_first, part_boxes, directions, part_slabs,
+                 within, reach, index, gaps):  # fmt: skip
+    """A lower bound on part ``i``'s hull's distance to the clouds of cells, as the exact
+    distance begins (:meth:`~oirrt3d.collision.arm.ArmChecker._distance_to_cells`): for each
+    cloud, its field at the part's origin less the part's radius, and where that is below
+    ``reach``, the least gap of its nearby boxes (:func:`boxes_near_part`) if larger; ``-inf``
+    where a cloud's least gap is below ``within`` (there FCL must measure).
+
+    ``cell_meta (f, 14)``: each cloud's first and end box, bucket and bucket entry in the arrays
+    that follow, its buckets' corner (3), side and shape (3); ``cell_bounds (6, b)``,
+    ``cell_centres``, ``cell_halves (3, b)``, ``grid_first (3, b)``: the clouds' boxes end to end;
+    ``cell_rotations (f, 3, 3)``; ``grid_start``, ``grid_boxes``: the buckets' lists (each
+    cloud's own box numbers). ``part_boxes (P, 6)``: each part's box (centre, half sides);
+    ``part_slabs (P, K)``: its supports along ``directions (K, 3)``.
+    """
+    x, y, z = parts[i, 0, 3], parts[i, 1, 3], parts[i, 2, 3]
+    plain = len(box_c) - len(field_meta)
+    bound = math.inf
+    for f in range(len(cell_meta)):
+        m = cell_meta[f]
+        c = _cloud_bound(x, y, z, radii[i], math.inf, f, plain + f, box_R, box_c, box_h, field_meta, field_values)
+        if c < reach:
+            b0, b1, u0, u1, e0, e1 = int(m[0]), int(m[1]), int(m[2]), int(m[3]), int(m[4]), int(m[5])
+            shape = np.array([int(m[10]), int(m[11]), int(m[12])], dtype=np.int64)
+            n = boxes_near_part(cell_bounds[:, b0:b1], cell_centres[:, b0:b1], cell_halves[:, b0:b1],
+                                cell_rotations[f], m[6:9], m[9], shape, grid_start[u0:u1], grid_boxes[e0:e1],
+                                grid_first[:, b0:b1], parts[i], part_boxes[i, :3], part_boxes[i, 3:], directions,
+                                part_slabs[i], reach, within, index, gaps)  # fmt: skip
+            least = reach
+            for j in range(n):
+                least = min(least, gaps[j])
+            if least < within:
+                return -math.inf
+            c = max(c, least)
+        bound = min(bound, c)
+    return bound
 
 
 @numba.njit(cache=True)
@@ -429,6 +501,33 @@ def _field_arrays(fields) -> tuple[np.ndarray, np.ndarray]:
     return meta, values
 
 
+def _cell_arrays(cells, part_boxes, directions, part_slabs) -> tuple[np.ndarray, ...]:
+    """The clouds' boxes as :func:`_cells_bound` reads them, from each cloud's
+    :class:`~oirrt3d.collision.arm.CloudBoxes` (in the order of their fields), and each part's
+    box ``(P, 6)`` and slabs ``(P, K)`` along ``directions (K, 3)``.
+    """
+    meta = np.zeros((len(cells), 14))
+    box = bucket = entry = 0
+    for f, c in enumerate(cells):
+        g, n = c.grid, c.bounds.shape[1]
+        meta[f, :6] = box, box + n, bucket, bucket + len(g.start), entry, entry + len(g.boxes)
+        meta[f, 6:9], meta[f, 9], meta[f, 10:13] = g.origin, g.side, g.shape
+        box, bucket, entry = box + n, bucket + len(g.start), entry + len(g.boxes)
+    return (
+        meta,
+        np.hstack([c.bounds for c in cells]),
+        np.hstack([c.centres for c in cells]),
+        np.hstack([c.halves for c in cells]),
+        np.array([c.rotation for c in cells], dtype=float).reshape(-1, 3, 3),
+        np.concatenate([c.grid.start for c in cells]),
+        np.concatenate([c.grid.boxes for c in cells]),
+        np.hstack([c.grid.first for c in cells]),
+        np.asarray(part_boxes, dtype=float).reshape(-1, 6),
+        np.asarray(directions, dtype=float),
+        np.asarray(part_slabs, dtype=float),
+    )
+
+
 class ArmKernels:
     """The arrays the kernels read, for one arm among obstacles.
 
@@ -450,7 +549,8 @@ class ArmKernels:
     pairs : (p, 2) int
     """
 
-    def __init__(self, kinematics, base, part_links, part_origins, radii, pads, covers, boxes, fields, pairs) -> None:
+    def __init__(self, kinematics, base, part_links, part_origins, radii, pads, covers, boxes, fields, pairs,
+                 cells=(), part_boxes=None, directions=None, part_slabs=None) -> None:  # fmt: skip
         steps = kinematics.steps
         self.kinematics = (
             np.asarray(base, dtype=float),
@@ -487,6 +587,7 @@ class ArmKernels:
         )
         self.n_links = len(steps) + 1
         self.n_parts, self.n_pairs = len(radii), len(self.geometry[-1])
+        self.cells = _cell_arrays(cells, part_boxes, directions, part_slabs) if len(cells) else None
 
     def place(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Fresh arrays of the link poses ``(L, 4, 4)`` and part poses ``(P, 4, 4)`` at ``q``."""
@@ -507,9 +608,17 @@ class ArmKernels:
 
     def advance(
         self, a, delta, speeds, pair_speeds, margin: float, resume: bool, progress: np.ndarray,
-        horizon: np.ndarray, need: np.ndarray, max_places: int = 1000,
+        horizon: np.ndarray, need: np.ndarray, max_places: int = 1000, cells_within: float = 0.0,
+        cells_reach: float = 0.0,
     ) -> int:  # fmt: skip
-        """:func:`advance_spheres` of the segment ``a -> a + delta``."""
-        status = advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, progress, horizon, need,
-                                 *self.kinematics, *self.geometry)  # fmt: skip
+        """:func:`advance_spheres` of the segment ``a -> a + delta`` (:func:`advance_among_cells`
+        among clouds of cells, ``cells_within`` and ``cells_reach`` as it takes them).
+        """
+        if self.cells is None:
+            status = advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, progress, horizon,
+                                     need, *self.kinematics, *self.geometry)  # fmt: skip
+        else:
+            status = advance_among_cells(a, delta, speeds, pair_speeds, margin, resume, max_places, progress,  # type: ignore[call-arg]
+                                         horizon, need, *self.kinematics, *self.geometry, *self.cells, cells_within,
+                                         cells_reach)  # fmt: skip
         return int(status)
