@@ -10,10 +10,12 @@ have, and they are joined: the same vertices and faces as ``trimesh.load(path, f
 
 from __future__ import annotations
 
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 import trimesh
+from scipy.spatial import ConvexHull
 
 from oirrt3d.files import check_size, note_read
 
@@ -33,7 +35,9 @@ class Solid:
     """Exact inside test for a closed (watertight) triangle mesh.
 
     Convex meshes use their face planes; others the generalised winding number (solid angles),
-    which is exact for closed meshes and needs no ray casting.
+    which is exact for closed meshes and needs no ray casting, of the points inside their convex
+    hull's planes (a point beyond one is outside: most near a thin mesh are, and the winding
+    number costs a pass over every triangle a point).
     """
 
     def __init__(self, mesh: trimesh.Trimesh) -> None:
@@ -63,8 +67,19 @@ class Solid:
         if self.convex:
             inside[idx] = np.all(p @ self._normals.T <= self._offsets + self._eps, axis=1)
         else:
-            inside[idx] = np.abs(winding_numbers(self._triangles, p)) > 0.5
+            normals, offsets = self._hull
+            in_hull = idx[np.all(p @ normals.T <= offsets + self._eps, axis=1)]
+            inside[idx] = False
+            inside[in_hull] = np.abs(winding_numbers(self._triangles, points[in_hull])) > 0.5
         return inside
+
+    @cached_property
+    def _hull(self) -> tuple[np.ndarray, np.ndarray]:
+        """The convex hull's face planes, outward normals ``(h, 3)`` and offsets ``(h,)``, found
+        when first asked for (a pure result: threads that race find the same).
+        """
+        equations = ConvexHull(self._triangles.reshape(-1, 3)).equations
+        return equations[:, :3], -equations[:, 3]
 
 
 def winding_numbers(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -230,6 +230,9 @@ def test_winding_numbers_and_solid_agree_with_ray_parity():
     assert 20 < oracle.sum() < 380
     assert np.array_equal(solid.contains(pts), oracle)
     assert np.array_equal(np.abs(winding_numbers(mesh.triangles, pts)) > 0.5, oracle)
+    normals, offsets = solid._hull  # the hull's planes leave out the bounds' corners before the winding number
+    beyond = np.any(pts @ normals.T > offsets, axis=1)
+    assert beyond.sum() > 40 and not oracle[beyond].any()
     with pytest.raises(ValueError, match="watertight"):
         Solid(trimesh.load(SCENES / "meshes" / "sheet.stl", force="mesh"))
 

@@ -32,6 +32,7 @@ from functools import cached_property, lru_cache
 import fcl
 import numpy as np
 import trimesh
+from scipy.spatial import cKDTree
 
 from oirrt3d.collision.body import BROAD_PHASES, BodyChecker
 from oirrt3d.collision.cells import BoxGrid, DistanceField
@@ -274,6 +275,13 @@ class ArmWorld(ObstacleWorld):
         return self.cloud_boxes[k]
 
     @cached_property
+    def inner_tree(self) -> cKDTree:
+        """:attr:`inner_points` in a k-d tree (scipy's), for the parts' inside tests: a sparse
+        cloud has thousands (a pure result: threads that race build the same).
+        """
+        return cKDTree(self.inner_points)
+
+    @cached_property
     def covers(self) -> list[Cover]:
         """Spheres holding each part's FCL geometry (part frame), for the ``"spheres"`` broad
         phase; built when first asked for (a pure result: threads that race build the same).
@@ -484,6 +492,8 @@ class ArmChecker(BodyChecker):
         self._lower, self._upper = self.space.lower.tolist(), self.space.upper.tolist()
         self._margin = self.world.obstacles.margin
         self._part_solid = np.array([s is not None for s in self.world.part_solids], dtype=np.bool_)
+        if self._part_solid.any() and len(self.world.inner_points):
+            self.world.inner_tree  # noqa: B018 (built now, not in the first plan)
         # the sphere broad phase runs compiled, for a fixed base (a planar base keeps the reference)
         self._kernels: ArmKernels | None = None
         if broad_phase == "spheres" and robot.base == "fixed":
@@ -722,8 +732,11 @@ class ArmChecker(BodyChecker):
             return True
         solid = world.part_solids[i]
         if solid is not None and len(world.inner_points):
-            near = np.linalg.norm(world.inner_points - t, axis=1) <= self.robot.parts[i].radius
-            if near.any() and solid.contains((world.inner_points[near] - t) @ R).any():
+            r = self.robot.parts[i].radius
+            # the tree's candidates a hair wider, the radius itself then as it always was
+            points = world.inner_points[world.inner_tree.query_ball_point(t, r * (1.0 + 1e-9) + 1e-12)]
+            near = points[np.linalg.norm(points - t, axis=1) <= r]
+            if len(near) and solid.contains((near - t) @ R).any():
                 return True
         return False
 
