@@ -1,6 +1,8 @@
 """Compiled kernels (numba) for the sphere broad phases: an arm's forward kinematics, which
-shapes and self pairs a state check must still ask FCL about, and conservative advancement of a
-segment on the sphere bounds; a rigid body's bounds at the cuts of a segment (:func:`rigid_bounds`).
+shapes and self pairs a state check must still ask FCL about, conservative advancement of a
+segment on the sphere bounds (among clouds of cells also on the nearby boxes' bounds,
+:func:`boxes_near_part`), and the gaps to the obstacles' boxes; a rigid body's bounds at the cuts
+of a segment (:func:`rigid_bounds`).
 
 The arrays are built once per checker (:class:`ArmKernels`). The kernels only ever *clear*: a
 shape, a pair or a segment item they cannot clear goes to the exact checks
@@ -257,6 +259,13 @@ def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_ce
             pair_todo[k] = _pair_bound(a, b, parts, radii, cover_start, centres, cover_radii, stop) <= stop
 
 
+_NO_CELLS = (np.zeros((0, 14)), np.zeros((6, 0)), np.zeros((3, 0)), np.zeros((3, 0)), np.zeros((0, 3, 3)),
+             np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros((3, 0), dtype=np.int64),
+             np.zeros((0, 6)), np.zeros((0, 3)), np.zeros((0, 0)))  # fmt: skip
+"""The clouds' arrays of :func:`advance_among_cells` in a world without clouds (read-only
+constants of the compiled code)."""
+
+
 @numba.njit(cache=True)
 def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, progress, horizon, need,
                     base, kind, parent, child, source, multiplier, offset, origin, d1, d2, part_link, part_origin,
@@ -264,14 +273,11 @@ def advance_spheres(a, delta, speeds, pair_speeds, margin, resume, max_places, p
                     field_values, pair_a,
                     pair_b):  # fmt: skip
     """:func:`advance_among_cells` with no clouds' boxes to clear a part with."""
-    no_boxes, no_index = np.zeros((3, 0)), np.zeros(0, dtype=np.int64)
     return advance_among_cells(a, delta, speeds, pair_speeds, margin, resume, max_places, progress, horizon, need,
                                base, kind, parent, child, source, multiplier, offset, origin, d1, d2, part_link,
                                part_origin, radii, pads, cover_part, cover_start, cover_centres, cover_radii, box_R,
-                               box_c, box_h, field_meta, field_values, pair_a, pair_b, np.zeros((0, 14)),
-                               np.zeros((6, 0)), no_boxes, no_boxes, np.zeros((0, 3, 3)), no_index, no_index,
-                               np.zeros((3, 0), dtype=np.int64), np.zeros((0, 6)), np.zeros((0, 3)), np.zeros((0, 0)),
-                               0.0, 0.0)  # fmt: skip
+                               box_c, box_h, field_meta, field_values, pair_a, pair_b, *_NO_CELLS, 0.0,
+                               0.0)  # fmt: skip
 
 
 @numba.njit(cache=True)
