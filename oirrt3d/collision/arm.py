@@ -797,10 +797,10 @@ class ArmChecker(BodyChecker):
         return gaps
 
     def _obstacle_distance(self, i: int, gaps: np.ndarray, hull: bool) -> float:
-        """FCL's distance from part ``i`` (or its hull: a lower bound) to the nearest obstacle;
-        ``gaps (k,)`` bound each obstacle's distance from below, so the obstacles are taken
-        nearest first and those that cannot beat the best so far are never asked (<= 0 in
-        contact).
+        """FCL's distance from part ``i`` (or its hull: a lower bound) to the nearest obstacle,
+        a cloud of cells' bounded as :meth:`_distance_to_cells` bounds it; ``gaps (k,)`` bound
+        each obstacle's distance from below, so the obstacles are taken nearest first and those
+        that cannot beat the best so far are never asked (<= 0 in contact).
         """
         world, q = self.world, self._q
         obj, others = (self._hull(i), world.obstacle_hulls) if hull else (self._obj(i), world.obstacles.objects)
