@@ -1,5 +1,6 @@
 """A point cloud's occupied cells (:class:`~oirrt3d.obstacles.Cells`) in the collision layer:
-one FCL octree for the exact queries, and a distance field for the sphere broad phase.
+one FCL octree for the exact queries, a distance field for the sphere broad phase, and the
+cells' merged boxes listed by buckets (:class:`BoxGrid`) for the distances near them.
 
 The octree is FCL's own (python-fcl's ``OcTree``, built from octomap's binary tree format
 written here), so a state check asks FCL once per shape however many cells there are, and its
@@ -10,6 +11,8 @@ point of that cell to every occupied cell: the distance between the two cubes, f
 the Euclidean distance transform (scipy) of the occupied cells grown by one cell each way. It
 only ever clears, as the obstacles' boxes do; a point outside the grid is bounded by its
 distance to the cells' box instead.
+
+Threads: a field and a grid are read-only once built (the field's cached lists are pure).
 """
 
 from __future__ import annotations
