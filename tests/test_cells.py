@@ -145,6 +145,15 @@ def _shelf_scan(points: int, resolution: float):
     return scene, boxes
 
 
+@pytest.fixture(scope="module")
+def shelf_scan():
+    """A 20 000-point scan of panda_shelf's shelf in 1 cm cells, and its merged boxes in FCL (the
+    tests only read it: each places the arm itself)."""
+    cloud, _ = _shelf_scan(20000, 0.01)
+    merged = cloud.checker.world.boxes_of(0)
+    return cloud, [merged.object(b) for b in range(len(merged.objects))]
+
+
 def test_an_arm_among_a_cloud_gets_the_verdicts_of_its_cells_as_boxes():
     cloud, boxes = _shelf_scan(4000, 0.03)
     assert [o.kind for o in cloud.obstacles] == ["cells"] and len(boxes.obstacles) > 50
@@ -209,14 +218,12 @@ def test_an_arm_sweeping_through_a_thin_scanned_wall_is_stopped_by_it():
     assert 10 < sum(verdicts) < len(verdicts) - 10
 
 
-def test_distances_to_a_clouds_nearby_boxes_are_fcls_to_every_box():
+def test_distances_to_a_clouds_nearby_boxes_are_fcls_to_every_box(shelf_scan):
     """The nearby boxes are taken nearest first by a bound and most are never asked: what is left
     is FCL's least distance over all of them, for the hull and for the shape, up to the window,
     and beyond it a bound between the window and that distance (or the reach)."""
-    cloud, _ = _shelf_scan(20000, 0.01)
+    cloud, boxes = shelf_scan
     checker = cloud.checker
-    merged = checker.world.boxes_of(0)
-    boxes = [merged.object(b) for b in range(len(merged.objects))]
     window = max(0.002, 4.0 * checker.contact_tolerance)
     rng = np.random.default_rng(15)
     request, result, compared, touching, bounded = fcl.DistanceRequest(), fcl.DistanceResult(), 0, 0, 0
@@ -241,11 +248,9 @@ def test_distances_to_a_clouds_nearby_boxes_are_fcls_to_every_box():
     assert compared > 5 and touching > 5 and bounded > 20
 
 
-def test_the_boxes_near_a_part_are_every_box_near_its_hull_with_lower_bounds():
-    cloud, _ = _shelf_scan(20000, 0.01)
+def test_the_boxes_near_a_part_are_every_box_near_its_hull_with_lower_bounds(shelf_scan):
+    cloud, boxes = shelf_scan
     checker = cloud.checker
-    merged = checker.world.boxes_of(0)
-    boxes = [merged.object(b) for b in range(len(merged.objects))]
     index, gaps = np.empty(len(boxes), dtype=np.int64), np.empty(len(boxes))
     request, result, listed, tight = fcl.DistanceRequest(), fcl.DistanceResult(), 0, 0
     for q in cloud.space.sample_uniform(np.random.default_rng(16), 20):
@@ -271,12 +276,10 @@ def test_the_boxes_near_a_part_are_every_box_near_its_hull_with_lower_bounds():
     assert listed > 200 and tight > 0.3 * listed
 
 
-def test_the_kernels_bound_on_a_links_distance_to_a_cloud_is_below_fcls():
+def test_the_kernels_bound_on_a_links_distance_to_a_cloud_is_below_fcls(shelf_scan):
     """What the sphere kernels clear a link with near a cloud, never above FCL's distance."""
-    cloud, _ = _shelf_scan(20000, 0.01)
+    cloud, boxes = shelf_scan
     checker = cloud.checker
-    merged = checker.world.boxes_of(0)
-    boxes = [merged.object(b) for b in range(len(merged.objects))]
     kernels = checker._kernels
     radii, pads, *_, box_R, box_c, box_h, field_meta, field_values, _, _ = kernels.geometry
     index, gaps = np.empty(len(boxes), dtype=np.int64), np.empty(len(boxes))
