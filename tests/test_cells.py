@@ -18,8 +18,8 @@ from scipy import ndimage
 
 import oirrt3d
 from oirrt3d.collision.arm import CELLS_REACH, SLAB_DIRECTIONS, part_support
-from oirrt3d.collision.cells import BoxGrid, DistanceField, octree
-from oirrt3d.collision.sphere_kernels import _cells_bound
+from oirrt3d.collision.cells import BoxGrid, DistanceField, cell_boxes, octree
+from oirrt3d.collision.sphere_kernels import _cells_bound, cloud_gaps, field_arrays
 from oirrt3d.collision.world import fcl_geometry
 from oirrt3d.moveit import with_moveit, write_moveit
 from oirrt3d.obstacles import Cells, cells_as_boxes
@@ -88,11 +88,55 @@ def test_the_pieces_of_cells_are_their_connected_parts(keys):
     assert np.allclose(sides, 0.1 * np.array(extents)[found - 1])
 
 
-def test_the_distance_field_reads_one_point_as_it_reads_many():
-    cells = Cells(np.array([[0, 0, 0], [3, 1, -2], [4, 1, -2], [-5, 2, 0]]), 0.05)
+@settings(max_examples=40, deadline=None)
+@given(cell_sets, st.integers(1, 12))
+def test_a_clouds_few_boxes_hold_its_cells_and_each_is_the_box_of_the_cells_in_it(keys, most):
+    keys = np.array(keys)
+    lower, upper = cell_boxes(keys, most)
+    assert 1 <= len(lower) <= most
+    inside = np.all((keys[:, None] >= lower[None]) & (keys[:, None] < upper[None]), axis=2)  # (cells, boxes)
+    assert inside.any(axis=1).all()
+    for b in range(len(lower)):  # no face of a box stands off its cells
+        assert keys[inside[:, b]].min(axis=0).tolist() == lower[b].tolist()
+        assert (keys[inside[:, b]].max(axis=0) + 1).tolist() == upper[b].tolist()
+
+
+def _cabinet(n: int = 40, wall: int = 2) -> np.ndarray:
+    """The cells of an open cabinet ``n`` cells a side: a floor, a back, two sides and a shelf
+    half way up, each ``wall`` cells thick."""
+    i, j, k = np.meshgrid(*[np.arange(n)] * 3, indexing="ij")
+    board = (k < wall) | (i >= n - wall) | (j < wall) | (j >= n - wall) | ((k >= n // 2) & (k < n // 2 + wall))
+    return np.argwhere(board)
+
+
+def test_a_scanned_cabinets_few_boxes_are_its_boards_and_leave_its_inside_free():
+    keys = _cabinet()
+    lower, upper = cell_boxes(keys)
+    assert len(lower) <= 6 and np.prod(upper - lower, axis=1).sum() <= 1.2 * len(keys)
+    field = DistanceField.of(keys, 0.01)
+    inside = np.array([[0.15, 0.2, 0.1], [0.2, 0.2, 0.3]])  # between the floor, the shelf and the walls
+    assert np.all(field.bound(inside) >= 0.07)
+    sparse = keys[np.random.default_rng(5).random(len(keys)) < 0.3]  # a thin scan misses most cells
+    lower, upper = cell_boxes(sparse)
+    assert len(lower) <= 6 and np.all(np.min(upper - lower, axis=1) <= 2)
+
+
+def test_the_kernels_bound_a_moved_cloud_as_its_field_does():
+    rod = np.array([[25 + i, 25 + i, i] for i in range(30)])  # its few boxes hold it loosely
+    cells = Cells(np.vstack([_cabinet(20), rod, [[-6, 3, 2]]]), 0.05)
     field = DistanceField.of(cells.keys, cells.resolution)
-    points = np.random.default_rng(3).uniform(-1.0, 1.0, (400, 3))
-    assert [field.at(*p) for p in points.tolist()] == field.bound(points).tolist()
+    R = trimesh.transformations.rotation_matrix(0.7, [1.0, 2.0, -0.5])[:3, :3]
+    t = np.array([0.3, -1.2, 0.8])
+    meta, values, obstacles = field_arrays([(2, field, R, t, True)])
+    points = np.random.default_rng(3).uniform(-0.5, 2.8, (2000, 3))  # cloud frame
+    bound = field.bound(points)
+    outside = np.maximum(np.maximum(field.lower[None] - points[:, None], points[:, None] - field.upper[None]), 0.0)
+    by_boxes = np.sqrt((outside**2).sum(axis=2).min(axis=1))
+    assert (bound > by_boxes).sum() > 100 and (bound == by_boxes).sum() > 100  # both bounds tell
+    for p, expected in zip(points @ R.T + t, bound.tolist(), strict=True):
+        gaps = np.zeros(3)
+        cloud_gaps(p, meta, values, obstacles, gaps)
+        assert gaps[:2].tolist() == [0.0, 0.0] and gaps[2] == pytest.approx(expected, abs=1e-12)
 
 
 @pytest.mark.parametrize(
@@ -152,6 +196,27 @@ def shelf_scan():
     cloud, _ = _shelf_scan(20000, 0.01)
     merged = cloud.checker.world.boxes_of(0)
     return cloud, [merged.object(b) for b in range(len(merged.objects))]
+
+
+def test_the_boxes_that_say_a_link_is_near_a_moved_cloud_hold_every_cell():
+    scene = oirrt3d.load_scene("panda_shelf")
+    for name in scene.world.names()[1:]:  # the floor stays: a mesh among the cloud's boxes
+        scene.world.remove(name)
+    keys = np.vstack([_cabinet(20), [[30, 30, 30]]])
+    pose = trimesh.transformations.rotation_matrix(0.4, [0.0, 1.0, 2.0])
+    pose[:3, 3] = [0.5, -0.4, 0.05]
+    scene.world.add("scan", PointCloud((keys + 0.5) * 0.02, 0.02, self_filter=False), pose)
+    world = scene.checker.world
+    near = world.near_boxes
+    assert len(near) == 1 + len(world.fields[0][1].lower) < 10
+    o = scene.obstacles[1]
+    corners = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)])
+    points = ((o.cells.keys[:, None] + corners[None]) * o.cells.resolution).reshape(-1, 3) @ o.rotation.T + o.position
+    held = np.all(
+        (points[:, None] >= near[None, :, :3] - 1e-12) & (points[:, None] <= near[None, :, 3:] + 1e-12), axis=2
+    )
+    assert held[:, 1:].any(axis=1).all()
+    assert np.array_equal(near[0], world.obstacles.boxes[0])
 
 
 def test_an_arm_among_a_cloud_gets_the_verdicts_of_its_cells_as_boxes():
@@ -281,7 +346,7 @@ def test_the_kernels_bound_on_a_links_distance_to_a_cloud_is_below_fcls(shelf_sc
     cloud, boxes = shelf_scan
     checker = cloud.checker
     kernels = checker._kernels
-    radii, pads, *_, box_R, box_c, box_h, field_meta, field_values, _, _ = kernels.geometry
+    radii, pads, *_, field_meta, field_values, _, _ = kernels.geometry
     index, gaps = np.empty(len(boxes), dtype=np.int64), np.empty(len(boxes))
     request, result, cleared, handed = fcl.DistanceRequest(), fcl.DistanceResult(), 0, 0
     for q in cloud.space.sample_uniform(np.random.default_rng(17), 40):
@@ -289,8 +354,8 @@ def test_the_kernels_bound_on_a_links_distance_to_a_cloud_is_below_fcls(shelf_sc
         checker._place(q)
         for i in checker._moving:
             within, reach = checker._cells_within + pads[i], CELLS_REACH + pads[i]
-            bound = _cells_bound(i, parts, radii, box_R, box_c, box_h, field_meta, field_values, *kernels.cells,
-                                 within, reach, index, gaps)  # fmt: skip
+            bound = _cells_bound(i, parts, radii, field_meta, field_values, *kernels.cells, within, reach, index,
+                                 gaps)  # fmt: skip
             if bound == -np.inf:
                 handed += 1
                 continue

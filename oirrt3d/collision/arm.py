@@ -38,7 +38,7 @@ from oirrt3d.collision.body import BROAD_PHASES, BodyChecker
 from oirrt3d.collision.cells import BoxGrid, DistanceField
 from oirrt3d.collision.distance import Contact
 from oirrt3d.collision.motion import CertifiedMotion, DiscreteMotion
-from oirrt3d.collision.sphere_kernels import ArmKernels, box_gaps, boxes_near_part
+from oirrt3d.collision.sphere_kernels import ArmKernels, box_gaps, boxes_near_part, cloud_gaps, field_arrays
 from oirrt3d.collision.spheres import Cover, ObstacleBoxes, mesh_cover, shape_cover
 from oirrt3d.collision.world import ObstacleWorld, built, fcl_distance, shape_geometry, small_pieces
 from oirrt3d.meshes import Solid, component_points
@@ -302,6 +302,28 @@ class ArmWorld(ObstacleWorld):
         ]  # fmt: skip
 
     @cached_property
+    def near_boxes(self) -> np.ndarray:
+        """World boxes ``(k', 6)`` (lower, upper corner) that hold every obstacle, for the sphere
+        broad phase's first test of a part: each obstacle's world box, a cloud of cells' as the
+        world boxes of its cells' few boxes (:func:`~oirrt3d.collision.cells.cell_boxes`), which
+        leave out the empty inside of a scanned shelf (a pure result).
+        """
+        clouds = {k for k, *_ in self.fields}
+        boxes = [self.obstacles.boxes[[k for k in range(len(self.obstacle_list)) if k not in clouds]]]
+        for _, field, R, t, _ in self.fields:
+            centres = (0.5 * (field.lower + field.upper)) @ np.asarray(R).T + t
+            spans = (0.5 * (field.upper - field.lower)) @ np.abs(np.asarray(R)).T
+            boxes.append(np.hstack([centres - spans, centres + spans]))
+        return np.vstack(boxes)
+
+    @cached_property
+    def field_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:attr:`fields` as the compiled kernels read them
+        (:func:`~oirrt3d.collision.sphere_kernels.field_arrays`; a pure result).
+        """
+        return field_arrays(self.fields)
+
+    @cached_property
     def obstacle_boxes(self) -> ObstacleBoxes:
         """A box in each obstacle's frame that holds it."""
         return ObstacleBoxes.of(self.obstacle_list)
@@ -476,6 +498,8 @@ class ArmChecker(BodyChecker):
         self._pair_radii = self._radii[self._pair_index[0]] + self._radii[self._pair_index[1]]
         self._boxes = self.world.obstacles.boxes
         self._cells = [o.cells is not None for o in self.obstacles]
+        # the clouds' distance fields, as :meth:`_box_gaps` reads them
+        self._fields = self.world.field_arrays if any(self._cells) else None
         # each part's box and slabs in its own frame (centre, half sides; supports along
         # SLAB_DIRECTIONS), and at the last placement each cloud's nearby boxes with what bounds
         # their distance (:meth:`_distance_to_cells`)
@@ -514,9 +538,10 @@ class ArmChecker(BodyChecker):
     def _prepare_cells(self) -> None:
         """What the distances to a cloud of cells need, made at set-up rather than inside the
         first plan: the distance fields (which bound every part's distance, whichever the broad
-        phase), each cloud's boxes and the nearby-box kernel (compiled, or loaded from numba's
+        phase), each cloud's boxes and the kernels of both (compiled, or loaded from numba's
         cache).
         """
+        self._box_gaps(np.zeros(3))
         for k, *_ in self.world.fields:
             self._boxes_near(0, k, np.eye(4), 0.0, 0.0, np.zeros(0, dtype=np.int64), np.zeros(0))
 
@@ -535,7 +560,7 @@ class ArmChecker(BodyChecker):
         """
         robot, world = self.robot, self.world
         kernels = ArmKernels(robot.kinematics, robot.kinematics.base, robot.part_links, robot.part_origins,
-                             self._radii, self._pads, world.covers, world.obstacle_boxes, world.fields,
+                             self._radii, self._pads, world.covers, world.obstacle_boxes, world.field_arrays,
                              robot.self_pairs, [world.boxes_of(k) for k, *_ in world.fields],
                              [np.concatenate(b) for b in self._part_boxes], SLAB_DIRECTIONS,
                              self._part_slabs)  # fmt: skip
@@ -548,7 +573,7 @@ class ArmChecker(BodyChecker):
         self._pair_settled = np.array([a not in moving and b not in moving and (a, f"self:{b}") not in found
                                        for a, b in self._pairs], dtype=np.bool_)  # fmt: skip
         _, parts = kernels.place(q)
-        kernels.todo(parts, self._margin, self._boxes, self.world.listed_inner, self._part_solid, self._settled,
+        kernels.todo(parts, self._margin, world.near_boxes, world.listed_inner, self._part_solid, self._settled,
                      self._pair_settled, _CLEAR)  # fmt: skip
         items = len(parts) + len(robot.self_pairs)
         kernels.advance(q, np.zeros_like(q), np.zeros(len(parts)), np.zeros(len(robot.self_pairs)), 1.0, False,
@@ -684,7 +709,7 @@ class ArmChecker(BodyChecker):
         """
         if self._kernels is not None:
             part_todo, pair_todo = self._kernels.todo(
-                poses, self._margin, self._boxes, self.world.listed_inner, self._part_solid, self._settled,
+                poses, self._margin, self.world.near_boxes, self.world.listed_inner, self._part_solid, self._settled,
                 self._pair_settled, _CLEAR,
             )  # fmt: skip
             parts = [(i, part_todo[i] == 2) for i in np.flatnonzero(part_todo).tolist()]
@@ -791,9 +816,9 @@ class ArmChecker(BodyChecker):
         world box, or for a cloud of cells, to its cells by its distance field where larger.
         """
         gaps = box_gaps(self._boxes, p)
-        for k, field, R, t, _ in self.world.fields:
-            x, y, z = ((p - t) @ R).tolist()
-            gaps[k] = max(gaps[k], field.at(x, y, z))
+        if self._fields is not None:
+            meta, values, obstacles = self._fields
+            cloud_gaps(p, meta, values, obstacles, gaps)
         return gaps
 
     def _obstacle_distance(self, i: int, gaps: np.ndarray, hull: bool) -> float:

@@ -9,17 +9,19 @@ cells are solid boxes: a shape inside one touches it.
 The field holds, for each cell of a grid about the cloud, a lower bound on the distance from any
 point of that cell to every occupied cell: the distance between the two cubes, found exactly as
 the Euclidean distance transform (scipy) of the occupied cells grown by one cell each way. It
-only ever clears, as the obstacles' boxes do; a point outside the grid is bounded by its
-distance to the cells' box instead.
+only ever clears, as the obstacles' boxes do. With it come a few boxes that hold the cells
+(:func:`cell_boxes`: a scanned shelf's boards, a box each): the distance to them bounds a point's
+beyond the grid, and within it too where larger, as it is along a board's face; they also tell
+the sphere broad phase which links are near the cloud at all, where the cloud's one box would
+hold the whole arm.
 
-Threads: a field and a grid are read-only once built (the field's cached lists are pure).
+Threads: a field and a grid are read-only once built.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
 
 import fcl
 import numpy as np
@@ -35,7 +37,67 @@ FIELD_MAX = 8_000_000
 
 FIELD_PAD = 0.3
 """How far (metres) the field reaches beyond the occupied cells' box: farther out, the distance
-to that box is the bound."""
+to the cells' boxes (:func:`cell_boxes`) is the bound."""
+
+CELL_BOXES = 12
+"""Most boxes :func:`cell_boxes` splits a cloud's cells into."""
+
+FULL = 0.5
+""":func:`cell_boxes` cuts no box its cells fill this share of."""
+
+THIN = 5
+""":func:`cell_boxes` cuts no box this many cells thin or thinner: a scan's sparse surface can
+fill little of the box it spans, but no cell is far from the box's faces."""
+
+FREED = 0.1
+"""A cut by least volume frees at least this share of the box (:func:`_cut`)."""
+
+
+def _cut(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``keys (c, 3)`` (more than one cell along some axis) in two by a plane across one axis:
+    the cut whose two sides' boxes hold the least volume, or where none frees :data:`FREED` of
+    the box (every cut of a hollow box frees about nothing), the one that leaves the fullest
+    boxes, the most ``n^2 / v`` summed over the two sides (``n`` cells in a box of volume
+    ``v``): that peels off a wall.
+    """
+    whole = float(np.prod(keys.max(axis=0) - keys.min(axis=0) + 1.0))
+    n = np.arange(1, len(keys), dtype=float)  # cells below each cut
+    cuts = []  # (volume, fullness, sorted keys, row) of each axis's best cuts by either
+    for axis in range(3):
+        s = keys[np.argsort(keys[:, axis], kind="stable")]
+        cut = np.flatnonzero(s[1:, axis] != s[:-1, axis])  # after row i: whole cells each side
+        if not len(cut):
+            continue
+        below = np.prod(np.maximum.accumulate(s, axis=0) - np.minimum.accumulate(s, axis=0) + 1.0, axis=1)[cut]
+        r = s[::-1]
+        ahead = np.prod(np.maximum.accumulate(r, axis=0) - np.minimum.accumulate(r, axis=0) + 1.0, axis=1)[::-1]
+        ahead = ahead[cut + 1]
+        full = n[cut] ** 2 / below + (len(keys) - n[cut]) ** 2 / ahead
+        i, j = int(np.argmin(below + ahead)), int(np.argmax(full))
+        cuts.append((float(below[i] + ahead[i]), -math.inf, s, cut[i]))
+        cuts.append((math.inf, float(full[j]), s, cut[j]))
+    least = min(cuts, key=lambda c: c[0])
+    _, _, s, row = least if least[0] <= (1.0 - FREED) * whole else max(cuts, key=lambda c: c[1])
+    return s[: row + 1], s[row + 1 :]
+
+
+def cell_boxes(keys: np.ndarray, most: int = CELL_BOXES) -> tuple[np.ndarray, np.ndarray]:
+    """A few boxes that together hold the cells ``keys (c, 3) int``, each the box of its own
+    cells: ``(lower (m, 3), upper (m, 3))`` int, upper exclusive, ``m <= most``. The box with the
+    most empty volume is cut in two (:func:`_cut`) until there are ``most`` or every box is
+    :data:`FULL`: the boards of a scanned shelf come out a box each.
+    """
+    groups = [np.asarray(keys, dtype=np.int64).reshape(-1, 3)]
+    while len(groups) < most:
+        sides = [g.max(axis=0) - g.min(axis=0) + 1.0 for g in groups]
+        empty = [float(np.prod(d)) - len(g) if len(g) < FULL * np.prod(d) and d.min() > THIN else -1.0
+                 for g, d in zip(groups, sides, strict=True)]  # fmt: skip
+        j = int(np.argmax(empty))
+        if empty[j] < 0.0:
+            break
+        one, other = _cut(groups.pop(j))
+        groups += [one, other]
+    return np.array([g.min(axis=0) for g in groups]), np.array([g.max(axis=0) + 1 for g in groups])
 
 
 def _morton(keys: np.ndarray) -> np.ndarray:
@@ -100,8 +162,9 @@ class DistanceField:
     origin : (3,) float
     spacing : float
         A multiple of the cloud's resolution (itself, unless the grid would be too large).
-    lower, upper : (3,) float
-        The occupied cells' box, cloud frame.
+    lower, upper : (m, 3) float
+        A few boxes that hold the occupied cells (:func:`cell_boxes`), cloud frame: beyond the
+        grid the distance to them is the bound, and within it, where larger than the field's.
     """
 
     values: np.ndarray
@@ -129,36 +192,16 @@ class DistanceField:
         values = exact.astype(np.float32)
         values = np.where(values > exact, np.nextafter(values, np.float32(0.0)), values)
         values.setflags(write=False)
-        return cls(values, lo * resolution, spacing, keys.min(axis=0) * resolution, (keys.max(axis=0) + 1) * resolution)
-
-    def at(self, x: float, y: float, z: float) -> float:
-        """:meth:`bound` of one point (cloud frame), in Python floats: for one point, numpy's
-        cost per call is most of the query's.
-        """
-        (lx, ly, lz), (ux, uy, uz) = self._box
-        ex, ey, ez = max(lx - x, x - ux, 0.0), max(ly - y, y - uy, 0.0), max(lz - z, z - uz, 0.0)
-        box = math.sqrt(ex * ex + ey * ey + ez * ez)
-        (ox, oy, oz), (nx, ny, nz), h = self._grid
-        i, j, k = math.floor((x - ox) / h), math.floor((y - oy) / h), math.floor((z - oz) / h)
-        if 0 <= i < nx and 0 <= j < ny and 0 <= k < nz:
-            return max(box, float(self.values[i, j, k]))
-        return box
-
-    @cached_property
-    def _box(self) -> tuple[list[float], list[float]]:
-        return self.lower.tolist(), self.upper.tolist()
-
-    @cached_property
-    def _grid(self) -> tuple[list[float], tuple[int, ...], float]:
-        return self.origin.tolist(), self.values.shape, self.spacing
+        lower, upper = cell_boxes(keys)
+        return cls(values, lo * resolution, spacing, lower * resolution, upper * resolution)
 
     def bound(self, points: np.ndarray) -> np.ndarray:
         """A lower bound on each point's distance to the occupied cells, ``points (m, 3)`` in the
         cloud's frame: ``(m,) float`` (0 in and about them).
         """
         points = np.asarray(points, dtype=float).reshape(-1, 3)
-        outside = np.maximum(np.maximum(self.lower - points, points - self.upper), 0.0)
-        box = np.sqrt((outside * outside).sum(axis=1))
+        outside = np.maximum(np.maximum(self.lower[None] - points[:, None], points[:, None] - self.upper[None]), 0.0)
+        box = np.sqrt((outside * outside).sum(axis=2).min(axis=1))
         index = np.floor((points - self.origin) / self.spacing).astype(np.int64)
         inside = np.all((index >= 0) & (index < self.values.shape), axis=1)
         out = box.copy()

@@ -73,31 +73,31 @@ def _box_distance(x, y, z, R, c, h):
 
 
 @numba.njit(cache=True)
-def _field_bound(x, y, z, f, field_meta, field_values):
-    """Distance field ``f``'s lower bound at a point (0 outside its grid: the box bounds it there).
-    ``field_meta (f, 17)``, ``field_values``: :func:`_field_arrays`.
+def _cloud_bound(x, y, z, r, best, enough, f, field_meta, field_values):
+    """``best`` or, if lower, the gap between a sphere (centre, radius ``r``) and the cloud of
+    field ``f``: the larger of its gap to the cloud's boxes and its field's value there (0
+    outside its grid), the field read only where the boxes' gap is below both ``best`` and
+    ``enough``. ``field_meta (f, 20 + 6 m)``, ``field_values``: :func:`field_arrays`.
     """
     m = field_meta[f]
-    index = 0
-    for i in range(3):  # the point's grid coordinate along axis i, and the cell it falls in
-        k = math.floor(m[4 * i] * x + m[4 * i + 1] * y + m[4 * i + 2] * z + m[4 * i + 3])
-        n = int(m[12 + i])
-        if k < 0 or k >= n:
-            return 0.0
-        index = index * n + k
-    return field_values[int(m[15]) + index]
-
-
-@numba.njit(cache=True)
-def _cloud_bound(x, y, z, r, best, f, k, box_R, box_c, box_h, field_meta, field_values):
-    """``best`` or, if lower, the gap between a sphere (centre, radius ``r``) and the cloud of
-    field ``f`` and box ``k``, by its box and its field, whichever is larger (the field is read
-    only where the box leaves it something to lower).
-    """
-    d = _box_distance(x, y, z, box_R[k], box_c[k], box_h[k]) - r
-    if d >= best:
-        return best
-    return min(best, max(d, _field_bound(x, y, z, f, field_meta, field_values) - r))
+    g0 = m[0] * x + m[1] * y + m[2] * z + m[3]  # the point's grid coordinates
+    g1 = m[4] * x + m[5] * y + m[6] * z + m[7]
+    g2 = m[8] * x + m[9] * y + m[10] * z + m[11]
+    least = math.inf
+    for b in range(int(m[19])):
+        o = 20 + 6 * b
+        e0 = max(max(m[o] - g0, g0 - m[o + 3]), 0.0)
+        e1 = max(max(m[o + 1] - g1, g1 - m[o + 4]), 0.0)
+        e2 = max(max(m[o + 2] - g2, g2 - m[o + 5]), 0.0)
+        least = min(least, e0 * e0 + e1 * e1 + e2 * e2)
+    d = m[17] * math.sqrt(least) - r
+    if d >= min(best, enough):
+        return min(best, d)
+    k0, k1, k2 = math.floor(g0), math.floor(g1), math.floor(g2)
+    n0, n1, n2 = int(m[12]), int(m[13]), int(m[14])
+    if k0 < 0 or k0 >= n0 or k1 < 0 or k1 >= n1 or k2 < 0 or k2 >= n2:
+        return d
+    return min(best, max(d, field_values[int(m[15]) + (k0 * n1 + k1) * n2 + k2] - r))
 
 
 @numba.njit(cache=True)
@@ -113,6 +113,16 @@ def box_gaps(boxes, p):
             acc += e * e
         out[k] = math.sqrt(acc)
     return out
+
+
+@numba.njit(cache=True)
+def cloud_gaps(p, field_meta, field_values, obstacles, gaps):
+    """Raise ``gaps[obstacles[f]]`` to cloud ``f``'s bound at the point ``p (3,)`` (world),
+    where larger (``field_*``, ``obstacles``: :func:`field_arrays`).
+    """
+    for f in range(len(obstacles)):
+        k = obstacles[f]
+        gaps[k] = max(gaps[k], _cloud_bound(p[0], p[1], p[2], 0.0, math.inf, math.inf, f, field_meta, field_values))
 
 
 @numba.njit(cache=True)
@@ -156,7 +166,7 @@ def _part_bound(
     """A lower bound on part ``p``'s distance to the obstacles (without ``clouds``, to those not
     clouds of cells): its bounding sphere's, then (if that is below ``stop``) its cover's,
     whichever is larger. A cloud of cells is bounded by its box and its distance field
-    (``field_meta``, ``field_values``: :func:`_field_arrays`), whichever is larger.
+    (``field_meta``, ``field_values``: :func:`field_arrays`), whichever is larger.
     """
     x, y, z = parts[p, 0, 3], parts[p, 1, 3], parts[p, 2, 3]
     plain = len(box_c) - len(field_meta)  # the clouds' boxes come last, one per field
@@ -165,7 +175,7 @@ def _part_bound(
     for k in range(plain):
         coarse = min(coarse, _box_distance(x, y, z, box_R[k], box_c[k], box_h[k]) - radii[p])
     for f in range(fields):
-        coarse = _cloud_bound(x, y, z, radii[p], coarse, f, plain + f, box_R, box_c, box_h, field_meta, field_values)
+        coarse = _cloud_bound(x, y, z, radii[p], coarse, 0.0, f, field_meta, field_values)
     if coarse >= stop:
         return coarse
     fine = math.inf
@@ -174,7 +184,7 @@ def _part_bound(
         for k in range(plain):
             fine = min(fine, _box_distance(cx, cy, cz, box_R[k], box_c[k], box_h[k]) - r)
         for f in range(fields):
-            fine = _cloud_bound(cx, cy, cz, r, fine, f, plain + f, box_R, box_c, box_h, field_meta, field_values)
+            fine = _cloud_bound(cx, cy, cz, r, fine, 0.0, f, field_meta, field_values)
     return max(coarse, fine)
 
 
@@ -205,8 +215,9 @@ def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_ce
 
     ``part_todo (P,)``: 0 nothing, 1 whether an obstacle piece lies inside the part (its surface
     is clear), 2 the surface and the inside tests: for each part whose box (its bounding sphere
-    grown by ``margin``) meets an obstacle's world box ``boxes (k, 6)``, as the exact check
-    selects them. A part clear of every obstacle by more than its padding plus ``clear`` touches
+    grown by ``margin``) meets one of the world boxes ``boxes (k, 6)`` that hold the obstacles
+    (:attr:`~oirrt3d.collision.arm.ArmWorld.near_boxes`, within those the exact check selects
+    by). A part clear of every obstacle by more than its padding plus ``clear`` touches
     none; and then none of its pieces can lie inside one either (each sphere holds a vertex of it,
     so a sphere about a vertex inside an obstacle's box reaches that box). ``pair_todo (p,)``:
     the self pairs whose bounding spheres come within ``margin`` and whose covers are not clear.
@@ -239,11 +250,9 @@ def todo_at(parts, radii, pads, margin, boxes, cover_part, cover_start, cover_ce
                 if math.sqrt(dx * dx + dy * dy + dz * dz) <= radii[p]:
                     part_todo[p] = 1
                     break
-            plain = len(box_c) - len(field_meta)
             for f in range(len(field_meta)):  # an unlisted cloud's piece inside the part is within its radius
                 if part_todo[p] == 0 and field_meta[f, 16] > 0.0:
-                    d = _cloud_bound(x, y, z, radii[p], math.inf, f, plain + f, box_R, box_c, box_h, field_meta,
-                                     field_values)  # fmt: skip
+                    d = _cloud_bound(x, y, z, radii[p], math.inf, 0.0, f, field_meta, field_values)
                     if d <= 0.0:
                         part_todo[p] = 1
     for k in range(len(pair_a)):
@@ -341,7 +350,7 @@ def advance_among_cells(a, delta, speeds, pair_speeds, margin, resume, max_place
                         plain = _part_bound(i, parts, radii, cover_start, centres, cover_radii, box_R, box_c, box_h,
                                             field_meta, field_values, reach, False) - pads[i]  # fmt: skip
                         if plain > margin:
-                            cells = _cells_bound(i, parts, radii, box_R, box_c, box_h, field_meta, field_values,
+                            cells = _cells_bound(i, parts, radii, field_meta, field_values,
                                                  cell_meta, cell_bounds, cell_centres, cell_halves, cell_rotations,
                                                  grid_start, grid_boxes, grid_first, part_boxes, directions,
                                                  part_slabs, cells_within + pads[i], cells_reach + pads[i], index,
@@ -372,7 +381,7 @@ def advance_among_cells(a, delta, speeds, pair_speeds, margin, resume, max_place
 
 
 @numba.njit(cache=True)
-def _cells_bound(i, parts, radii, box_R, box_c, box_h, field_meta, field_values, cell_meta, cell_bounds, cell_centres,
+def _cells_bound(i, parts, radii, field_meta, field_values, cell_meta, cell_bounds, cell_centres,
                  cell_halves, cell_rotations, grid_start, grid_boxes, grid_first, part_boxes, directions, part_slabs,
                  within, reach, index, gaps):  # fmt: skip
     """A lower bound on part ``i``'s hull's distance to the clouds of cells, as the exact
@@ -389,12 +398,11 @@ def _cells_bound(i, parts, radii, box_R, box_c, box_h, field_meta, field_values,
     ``part_slabs (P, K)``: its supports along ``directions (K, 3)``.
     """
     x, y, z = parts[i, 0, 3], parts[i, 1, 3], parts[i, 2, 3]
-    plain = len(box_c) - len(field_meta)
     bound = math.inf
     for f in range(len(cell_meta)):
-        m = cell_meta[f]
-        c = _cloud_bound(x, y, z, radii[i], math.inf, f, plain + f, box_R, box_c, box_h, field_meta, field_values)
+        c = _cloud_bound(x, y, z, radii[i], math.inf, reach, f, field_meta, field_values)
         if c < reach:
+            m = cell_meta[f]
             b0, b1, u0, u1, e0, e1 = int(m[0]), int(m[1]), int(m[2]), int(m[3]), int(m[4]), int(m[5])
             shape = np.array([int(m[10]), int(m[11]), int(m[12])], dtype=np.int64)
             n = boxes_near_part(cell_bounds[:, b0:b1], cell_centres[:, b0:b1], cell_halves[:, b0:b1],
@@ -487,14 +495,18 @@ def boxes_near_part(bounds, centres, halves, rotation, grid_origin, grid_side, g
     return n
 
 
-def _field_arrays(fields) -> tuple[np.ndarray, np.ndarray]:
-    """The distance fields as the kernels read them (few arrays: numba types each argument at
-    each call): ``field_meta (f, 17)``, for each field the affine map from a world point to its
-    grid's coordinates (three rows of four, columns 0-11), the grid's shape (12-14), its first
-    value in ``field_values`` (15; the flat values of all fields), and 1 where the field stands
-    for its cloud's pieces in the inside test (16).
+def field_arrays(fields) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The distance fields of :attr:`ArmWorld.fields <oirrt3d.collision.arm.ArmWorld.fields>`
+    as the kernels read them (few arrays: numba types each argument at each call), and each
+    field's obstacle index ``(f,) int``. ``field_meta (f, 20 + 6 m)``: for each field the affine
+    map from a world point to its grid's coordinates (three rows of four, columns 0-11), the
+    grid's shape (12-14), its first value in ``field_values`` (15; the flat values of all
+    fields), 1 where the field stands for its cloud's pieces in the inside test (16), its
+    spacing (17), how many boxes hold its cells (19), and those boxes in grid coordinates (from
+    20, six each: lower then upper corner).
     """
-    meta = np.zeros((len(fields), 17))
+    most = max((len(f[1].lower) for f in fields), default=0)
+    meta = np.zeros((len(fields), 20 + 6 * most))
     start = 0
     for f, (_, field, R, t, unlisted) in enumerate(fields):
         # grid coordinates of a world point x: (R^T (x - t) - origin) / spacing, one row per axis
@@ -502,9 +514,12 @@ def _field_arrays(fields) -> tuple[np.ndarray, np.ndarray]:
         b = -(A @ np.asarray(t, dtype=float)) - field.origin / field.spacing
         meta[f, :12] = np.column_stack([A, b]).ravel()
         meta[f, 12:15], meta[f, 15], meta[f, 16] = field.values.shape, start, unlisted
+        meta[f, 17], meta[f, 19] = field.spacing, len(field.lower)
+        boxes = np.hstack([field.lower - field.origin, field.upper - field.origin]) / field.spacing
+        meta[f, 20 : 20 + boxes.size] = boxes.ravel()
         start += field.values.size
     values = np.concatenate([f[1].values.ravel() for f in fields]) if fields else np.zeros(1, dtype=np.float32)
-    return meta, values
+    return meta, values, np.array([k for k, *_ in fields], dtype=np.int64)
 
 
 def _cell_arrays(cells, part_boxes, directions, part_slabs) -> tuple[np.ndarray, ...]:
@@ -548,10 +563,8 @@ class ArmKernels:
     covers : list of Cover
         One per part.
     boxes : ObstacleBoxes
-    fields : list of (int, DistanceField, (3, 3) float, (3,) float, bool)
-        Each cloud of cells' obstacle index, distance field, frame (rotation, origin), and whether
-        the field stands for its pieces in the inside test (:attr:`ArmWorld.fields
-        <oirrt3d.collision.arm.ArmWorld.fields>`).
+    fields : tuple of arrays
+        The clouds' distance fields (:func:`field_arrays`).
     pairs : (p, 2) int
     """
 
@@ -575,7 +588,7 @@ class ArmKernels:
         )  # fmt: skip
         counts = [len(c.radii) for c in covers]
         # the clouds' boxes last, in the order of their fields: the kernels read them with their fields
-        clouds = [k for k, *_ in fields]
+        clouds = fields[2].tolist()
         order = np.array([k for k in range(len(boxes.centres)) if k not in set(clouds)] + clouds, dtype=np.int64)
         self.geometry = (
             np.asarray(radii, dtype=float),
@@ -587,7 +600,7 @@ class ArmKernels:
             boxes.rotations[order],
             boxes.centres[order],
             boxes.halves[order],
-            *_field_arrays(fields),
+            *fields[:2],
             np.asarray(pairs, dtype=np.int64).reshape(-1, 2)[:, 0].copy(),
             np.asarray(pairs, dtype=np.int64).reshape(-1, 2)[:, 1].copy(),
         )
