@@ -13,8 +13,9 @@ Prints four tables (run it with nothing else on the cores):
    (octree and distance field), the median state check and the median and mean segment checks,
    beside the same shelf given as meshes (each check's time the least of three runs, the rows
    taken in turn segment by segment).
-4. **The same shape as a mesh**: the 10^5-point cloud against its own cells given as one mesh, on
-   the first ``--same-shape`` segments.
+4. **The same shape as meshes**: the 10^5-point cloud against its own cells given as a few meshes
+   (each board its cells' box, the floor less the self filter's hole, the cone its cells' boxes),
+   in turn on every segment, and as one mesh on the first ``--same-shape`` segments.
 
 Run: ``python benchmarks/world_changes.py [--segments 2000] [--iterations 300] [--same-shape 20]``.
 """
@@ -31,7 +32,7 @@ import numpy as np
 import trimesh
 
 import oirrt3d
-from oirrt3d.obstacles import make_mesh
+from oirrt3d.obstacles import Cells, make_mesh
 from oirrt3d.pointcloud import PointCloud
 from oirrt3d.world import as_pose
 
@@ -181,10 +182,11 @@ def clouds(count: int, same: int) -> None:
     meshes = [make_mesh(o.mesh, np.eye(3), np.zeros(3), 1.0, bool(o.mesh.is_watertight), o.label, o.key)
               for o in base.obstacles]  # fmt: skip
     rows = [("the shelf as meshes", meshes, None)]
+    scans = {}
     for n in (10_000, 100_000, 1_000_000):
-        points, _ = trimesh.sample.sample_surface(surfaces, n, seed=n)
+        scans[n], _ = trimesh.sample.sample_surface(surfaces, n, seed=n)
         # the self filter takes out the floor's cells under the robot's base, which stands on it
-        rows.append((f"{n:.0e} points, 1 cm cells", None, PointCloud(points, 0.01)))
+        rows.append((f"{n:.0e} points, 1 cm cells", None, PointCloud(scans[n], 0.01)))
     scenes, builds = [], []
     for _, obstacles, cloud in rows:
         scene = oirrt3d.load_scene("panda_shelf")
@@ -212,28 +214,86 @@ def clouds(count: int, same: int) -> None:
         print(f"| {label} | {cells} | {build:.2f} s | {np.median(state) * 1e6:.0f} µs | {median * 1e6:.0f} µs "
               f"| {mean * 1e6:.0f} µs | {median / meshes_median:.2f}, {mean / meshes_mean:.2f} "
               f"| {free} of {len(segments)} |")  # fmt: skip
-    same_shape(scenes[2], segments[:same])
+    same_shape(scenes[2], scans[100_000], segments, same)
 
 
-def same_shape(cloud, segments: list[tuple[np.ndarray, np.ndarray]]) -> None:
-    """The 10^5-point cloud against the same cells given as one mesh (their merged boxes'
-    surfaces, as a user who meshed the scan would load it), on the first few segments: a mesh
-    of that many triangles checks in seconds.
+def _box(lower: np.ndarray, upper: np.ndarray) -> trimesh.Trimesh:
+    box = trimesh.creation.box(extents=upper - lower)
+    box.apply_translation(0.5 * (lower + upper))
+    return box
+
+
+def _cells_as_meshes(scene, points: np.ndarray) -> list:
+    """The cloud's own cells as a few meshes, the shelf's obstacles where they were: each board
+    its cells' box, the floor its cells' box less the hole the self filter left under the base
+    (four boxes), the cone its cells' merged boxes. Each cell goes to the first obstacle its cube
+    touches; a board's hollow between its two faces' cells is filled, which no distance from
+    outside sees.
+    """
+    cells = scene.obstacles[0].cells
+    unfiltered = oirrt3d.load_scene("panda_shelf")
+    for name in unfiltered.world.names():
+        unfiltered.world.remove(name)
+    unfiltered.world.add("scan", PointCloud(points, cells.resolution, self_filter=False))
+    kept = {tuple(k) for k in cells.keys.tolist()}
+    hole = np.array([k for k in unfiltered.obstacles[0].cells.keys.tolist() if tuple(k) not in kept])
+    lower = cells.keys * cells.resolution
+    upper = lower + cells.resolution
+    left = np.ones(len(lower), dtype=bool)
+    meshes = []
+    for i, o in enumerate(oirrt3d.load_scene("panda_shelf").obstacles):
+        lo, hi = o.mesh.bounds
+        mine = left & np.all((upper > lo - 1e-9) & (lower < hi + 1e-9), axis=1)
+        left &= ~mine
+        a, b = lower[mine].min(axis=0), upper[mine].max(axis=0)
+        if i == 0:
+            h0, h1 = hole.min(axis=0) * cells.resolution, (hole.max(axis=0) + 1) * cells.resolution
+            pieces = [_box(a, np.r_[h0[0], b[1:]]), _box(np.r_[h1[0], a[1:]], b),
+                      _box(np.r_[h0[0], a[1:]], np.r_[h1[0], h0[1], b[2]]),
+                      _box(np.r_[h0[0], h1[1], a[2]], np.r_[h1[0], b[1:]])]  # fmt: skip
+        elif o.mesh.is_watertight and len(o.mesh.faces) > 12:
+            pieces = [Cells(cells.keys[mine], cells.resolution).mesh()]
+        else:
+            pieces = [_box(a, b)]
+        for j, piece in enumerate(pieces):
+            meshes.append(make_mesh(piece, np.eye(3), np.zeros(3), 1.0, True, f"{o.label} cells {j}", f"{o.key}/{j}"))
+    assert not left.any(), "every cell belongs to one of the shelf's obstacles"
+    return meshes
+
+
+def same_shape(cloud, points: np.ndarray, segments: list[tuple[np.ndarray, np.ndarray]], same: int) -> None:
+    """The 10^5-point cloud against the same cells given as meshes: as a few (:func:`_cells_as_meshes`),
+    timed in turn with the cloud on every segment, and as one (their merged boxes' surfaces, as a
+    user who meshed the scan would load it) on the first ``same`` segments: a mesh of that many
+    triangles checks in seconds.
     """
     o = cloud.obstacles[0]
-    mesh = oirrt3d.load_scene("panda_shelf")
+    few, meshes = oirrt3d.load_scene("panda_shelf"), _cells_as_meshes(cloud, points)
     t0 = time.perf_counter()
-    mesh.replace_obstacles([make_mesh(o.cells.mesh(), o.rotation, o.position, 1.0, True, "scan", "scan")])
-    build = time.perf_counter() - t0
+    few.replace_obstacles(meshes)
+    few_build = time.perf_counter() - t0
+    one = oirrt3d.load_scene("panda_shelf")
+    t0 = time.perf_counter()
+    one.replace_obstacles([make_mesh(o.cells.mesh(), o.rotation, o.position, 1.0, True, "scan", "scan")])
+    one_build = time.perf_counter() - t0
+    few.checker.check_motion(*segments[0])
+    times = _interleaved([cloud.checker.check_motion, few.checker.check_motion], segments)
     print()
-    print(f"| the 10^5-point cloud's cells, first {len(segments)} segments | build | median segment check "
-          "| mean segment check | segments free |")  # fmt: skip
-    print("| --- | --- | --- | --- | --- |")
-    for label, scene, built_in in (("as the cloud", cloud, "(above)"), ("as one mesh", mesh, f"{build:.2f} s")):
-        times = _times(scene.checker.check_motion, segments)
-        free = sum(scene.checker.check_motion(a, b) for a, b in segments)
-        print(f"| {label} | {built_in} | {np.median(times) * 1e3:.2f} ms | {times.mean() * 1e3:.2f} ms "
-              f"| {free} of {len(segments)} |")  # fmt: skip
+    print("| the 10^5-point cloud's cells | triangles | build | segments | median segment check "
+          "| mean segment check | median, mean / the cloud's | segments free |")  # fmt: skip
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    rows = [("as the cloud", cloud, "-", "(above)", segments, times[0]),
+            ("as a few meshes", few, sum(len(m.mesh.faces) for m in few.obstacles), f"{few_build:.2f} s", segments,
+             times[1]),
+            ("as one mesh", one, len(one.obstacles[0].mesh.faces), f"{one_build:.2f} s", segments[:same],
+             _times(one.checker.check_motion, segments[:same]))]  # fmt: skip
+    ref = {len(segments): times[0], same: times[0][:same]}
+    for label, scene, triangles, built_in, items, t in rows:
+        free = sum(scene.checker.check_motion(a, b) for a, b in items)
+        base = ref[len(items)]
+        print(f"| {label} | {triangles} | {built_in} | {len(items)} | {np.median(t) * 1e6:.0f} µs "
+              f"| {t.mean() * 1e6:.0f} µs | {np.median(t) / np.median(base):.2f}, {t.mean() / base.mean():.2f} "
+              f"| {free} of {len(items)} |")  # fmt: skip
 
 
 def main() -> None:
