@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from scipy import ndimage
 
 import oirrt3d
-from oirrt3d.collision.arm import CELLS_REACH, SLAB_DIRECTIONS, part_support
+from oirrt3d.collision.arm import CELLS_REACH, SLAB_DIRECTIONS, CloudField, part_support
 from oirrt3d.collision.cells import BoxGrid, DistanceField, cell_boxes, octree
 from oirrt3d.collision.sphere_kernels import _cells_bound, cloud_gaps, field_arrays
 from oirrt3d.collision.world import fcl_geometry
@@ -127,7 +127,7 @@ def test_the_kernels_bound_a_moved_cloud_as_its_field_does():
     field = DistanceField.of(cells.keys, cells.resolution)
     R = trimesh.transformations.rotation_matrix(0.7, [1.0, 2.0, -0.5])[:3, :3]
     t = np.array([0.3, -1.2, 0.8])
-    meta, values, obstacles = field_arrays([(2, field, R, t, True)])
+    meta, values, obstacles = field_arrays([CloudField(2, field, R, t, True)])
     points = np.random.default_rng(3).uniform(-0.5, 2.8, (2000, 3))  # cloud frame
     bound = field.bound(points)
     outside = np.maximum(np.maximum(field.lower[None] - points[:, None], points[:, None] - field.upper[None]), 0.0)
@@ -208,7 +208,7 @@ def test_the_boxes_that_say_a_link_is_near_a_moved_cloud_hold_every_cell():
     scene.world.add("scan", PointCloud((keys + 0.5) * 0.02, 0.02, self_filter=False), pose)
     world = scene.checker.world
     near = world.near_boxes
-    assert len(near) == 1 + len(world.fields[0][1].lower) < 10
+    assert len(near) == 1 + len(world.fields[0].field.lower) < 10
     o = scene.obstacles[1]
     corners = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)])
     points = ((o.cells.keys[:, None] + corners[None]) * o.cells.resolution).reshape(-1, 3) @ o.rotation.T + o.position

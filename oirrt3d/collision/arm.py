@@ -191,6 +191,30 @@ class CloudBoxes:
 
 
 @dataclass(frozen=True, eq=False)
+class CloudField:
+    """A cloud of cells' distance field where the cloud stands, for the ``"spheres"`` broad phase.
+
+    Attributes
+    ----------
+    obstacle : int
+        The cloud's index among the world's obstacles.
+    field : DistanceField
+        Built once per cloud, wherever it is moved.
+    rotation : (3, 3) float
+    position : (3,) float
+        The cloud's frame.
+    unlisted : bool
+        Whether the field stands for the cloud's pieces in the inside test (too many to list).
+    """
+
+    obstacle: int
+    field: DistanceField
+    rotation: np.ndarray
+    position: np.ndarray
+    unlisted: bool
+
+
+@dataclass(frozen=True, eq=False)
 class ArmWorld(ObstacleWorld):
     """An arm among obstacles, in FCL (:class:`~oirrt3d.collision.world.ObstacleWorld` and the
     arm's parts).
@@ -289,14 +313,11 @@ class ArmWorld(ObstacleWorld):
         return _covers(self.robot)
 
     @cached_property
-    def fields(self) -> list[tuple[int, DistanceField, np.ndarray, np.ndarray, bool]]:
-        """``(obstacle index, its distance field, its frame's rotation (3, 3) and origin (3,),
-        whether its pieces are unlisted)`` of each cloud of cells, for the ``"spheres"`` broad
-        phase (a field is built once per cloud, wherever it is moved).
-        """
+    def fields(self) -> list[CloudField]:
+        """Each cloud of cells' distance field, in the order of the obstacles (a pure result)."""
         return [
-            (k, built(o.cells, "field", lambda c: DistanceField.of(c.keys, c.resolution)), o.rotation, o.position,
-             k in self.unlisted_clouds)
+            CloudField(k, built(o.cells, "field", lambda c: DistanceField.of(c.keys, c.resolution)), o.rotation,
+                       o.position, k in self.unlisted_clouds)
             for k, o in enumerate(self.obstacle_list)
             if o.cells is not None
         ]  # fmt: skip
@@ -308,11 +329,12 @@ class ArmWorld(ObstacleWorld):
         world boxes of its cells' few boxes (:func:`~oirrt3d.collision.cells.cell_boxes`), which
         leave out the empty inside of a scanned shelf (a pure result).
         """
-        clouds = {k for k, *_ in self.fields}
+        clouds = {f.obstacle for f in self.fields}
         boxes = [self.obstacles.boxes[[k for k in range(len(self.obstacle_list)) if k not in clouds]]]
-        for _, field, R, t, _ in self.fields:
-            centres = (0.5 * (field.lower + field.upper)) @ np.asarray(R).T + t
-            spans = (0.5 * (field.upper - field.lower)) @ np.abs(np.asarray(R)).T
+        for f in self.fields:
+            R, field = np.asarray(f.rotation, dtype=float), f.field
+            centres = (0.5 * (field.lower + field.upper)) @ R.T + f.position
+            spans = (0.5 * (field.upper - field.lower)) @ np.abs(R).T
             boxes.append(np.hstack([centres - spans, centres + spans]))
         return np.vstack(boxes)
 
@@ -542,8 +564,8 @@ class ArmChecker(BodyChecker):
         cache).
         """
         self._box_gaps(np.zeros(3))
-        for k, *_ in self.world.fields:
-            self._boxes_near(0, k, np.eye(4), 0.0, 0.0, np.zeros(0, dtype=np.int64), np.zeros(0))
+        for f in self.world.fields:
+            self._boxes_near(0, f.obstacle, np.eye(4), 0.0, 0.0, np.zeros(0, dtype=np.int64), np.zeros(0))
 
     def with_obstacles(self, obstacles: list[Obstacle], robot: ArmRobot | None = None) -> ArmChecker:
         """A checker of the same options over ``obstacles`` (a changed world), and ``robot`` if
@@ -561,7 +583,7 @@ class ArmChecker(BodyChecker):
         robot, world = self.robot, self.world
         kernels = ArmKernels(robot.kinematics, robot.kinematics.base, robot.part_links, robot.part_origins,
                              self._radii, self._pads, world.covers, world.obstacle_boxes, world.field_arrays,
-                             robot.self_pairs, [world.boxes_of(k) for k, *_ in world.fields],
+                             robot.self_pairs, [world.boxes_of(f.obstacle) for f in world.fields],
                              [np.concatenate(b) for b in self._part_boxes], SLAB_DIRECTIONS,
                              self._part_slabs)  # fmt: skip
         q = 0.5 * (self.space.lower + self.space.upper)

@@ -505,21 +505,22 @@ def field_arrays(fields) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     spacing (17), how many boxes hold its cells (19), and those boxes in grid coordinates (from
     20, six each: lower then upper corner).
     """
-    most = max((len(f[1].lower) for f in fields), default=0)
+    most = max((len(f.field.lower) for f in fields), default=0)
     meta = np.zeros((len(fields), 20 + 6 * most))
     start = 0
-    for f, (_, field, R, t, unlisted) in enumerate(fields):
+    for f, cloud in enumerate(fields):
+        field, R, t = cloud.field, cloud.rotation, cloud.position
         # grid coordinates of a world point x: (R^T (x - t) - origin) / spacing, one row per axis
         A = np.asarray(R, dtype=float).T / field.spacing
         b = -(A @ np.asarray(t, dtype=float)) - field.origin / field.spacing
         meta[f, :12] = np.column_stack([A, b]).ravel()
-        meta[f, 12:15], meta[f, 15], meta[f, 16] = field.values.shape, start, unlisted
+        meta[f, 12:15], meta[f, 15], meta[f, 16] = field.values.shape, start, cloud.unlisted
         meta[f, 17], meta[f, 19] = field.spacing, len(field.lower)
         boxes = np.hstack([field.lower - field.origin, field.upper - field.origin]) / field.spacing
         meta[f, 20 : 20 + boxes.size] = boxes.ravel()
         start += field.values.size
-    values = np.concatenate([f[1].values.ravel() for f in fields]) if fields else np.zeros(1, dtype=np.float32)
-    return meta, values, np.array([k for k, *_ in fields], dtype=np.int64)
+    values = np.concatenate([f.field.values.ravel() for f in fields]) if fields else np.zeros(1, dtype=np.float32)
+    return meta, values, np.array([f.obstacle for f in fields], dtype=np.int64)
 
 
 def _cell_arrays(cells, part_boxes, directions, part_slabs) -> tuple[np.ndarray, ...]:
