@@ -285,18 +285,23 @@ def test_an_arm_sweeping_through_a_thin_scanned_wall_is_stopped_by_it():
 
 def test_distances_to_a_clouds_nearby_boxes_are_fcls_to_every_box(shelf_scan):
     """The nearby boxes are taken nearest first by a bound and most are never asked: what is left
-    is FCL's least distance over all of them, for the hull and for the shape, up to the window,
-    and beyond it a bound between the window and that distance (or the reach)."""
+    is FCL's least distance over all of them, for the hull and for the shape, up to the reach
+    where the boxes' least gap is inside the window, and else that gap, a bound between the
+    window and the distance (or the reach)."""
     cloud, boxes = shelf_scan
     checker = cloud.checker
-    window = max(0.002, 4.0 * checker.contact_tolerance)
+    window = checker._cells_within
     rng = np.random.default_rng(15)
+    index, gaps = np.empty(len(boxes), dtype=np.int64), np.empty(len(boxes))
     request, result, compared, touching, bounded = fcl.DistanceRequest(), fcl.DistanceResult(), 0, 0, 0
     for q in cloud.space.sample_uniform(rng, 60):
         poses = checker._place(q)
         for i in checker._moving:
             if np.linalg.norm(poses[i][:3, 3] - [0.7, 0.0, 0.5]) > 0.6:  # far from the shelf
                 continue
+            within, reach = window + checker._pads[i], CELLS_REACH + checker._pads[i]
+            n = checker._boxes_near(i, 0, poses[i], reach, within, index, gaps)
+            least = gaps[:n].min() if n else reach
             for hull in (True, False):
                 obj = checker._hull(i) if hull else checker._obj(i)
                 exact = min(fcl.distance(obj, b, request, result) for b in boxes)
@@ -304,13 +309,41 @@ def test_distances_to_a_clouds_nearby_boxes_are_fcls_to_every_box(shelf_scan):
                 if exact <= 0.0:
                     assert got <= 0.0
                     touching += 1
-                elif exact < window + checker._pads[i]:
-                    assert got == pytest.approx(exact, abs=1e-9)
+                elif least < within:
+                    assert got == pytest.approx(min(exact, reach), abs=1e-9)
                     compared += 1
                 else:
-                    assert window + checker._pads[i] - 1e-12 <= got <= min(exact, CELLS_REACH + checker._pads[i]) + 1e-9
+                    assert least == got and within - 1e-12 <= got <= min(exact, reach) + 1e-9
                     bounded += got > 0.5 * min(exact, CELLS_REACH)  # and the bound is not idle
     assert compared > 5 and touching > 5 and bounded > 20
+
+
+def test_a_distance_to_a_cloud_that_fcl_measures_is_not_cut_at_the_window(shelf_scan):
+    """Where the boxes' least gap falls inside the window but the part is farther, FCL's distance
+    is the answer, not the window: a link that grazes the cloud steps as far as it is free."""
+    cloud, boxes = shelf_scan
+    checker = cloud.checker
+    default = checker._cells_within
+    index, gaps = np.empty(len(boxes), dtype=np.int64), np.empty(len(boxes))
+    request, result, found = fcl.DistanceRequest(), fcl.DistanceResult(), 0
+    try:
+        for q in cloud.space.sample_uniform(np.random.default_rng(18), 60):
+            poses = checker._place(q)
+            for i in checker._moving:
+                reach = CELLS_REACH + checker._pads[i]
+                n = checker._boxes_near(i, 0, poses[i], reach, reach, index, gaps)
+                exact = min(fcl.distance(checker._hull(i), b, request, result) for b in boxes)
+                least = gaps[:n].min() if n else reach
+                if not 0.0 < least < exact - 1e-4 or exact > reach - 1e-3:
+                    continue
+                checker._cells_within = 0.5 * (least + exact) - checker._pads[i]  # the gap inside, the hull beyond
+                checker._place(q)  # a new placement: nothing kept from the last window
+                assert checker._distance_to_cells(i, 0, True) == pytest.approx(exact, abs=1e-9)
+                found += 1
+                checker._cells_within = default
+    finally:
+        checker._cells_within = default
+    assert found > 10
 
 
 def test_the_boxes_near_a_part_are_every_box_near_its_hull_with_lower_bounds(shelf_scan):

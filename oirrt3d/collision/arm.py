@@ -870,15 +870,16 @@ class ArmChecker(BodyChecker):
 
     def _distance_to_cells(self, i: int, k: int, hull: bool) -> float:
         """A lower bound on part ``i``'s distance (or its hull's), placed, to cloud ``k``'s merged
-        boxes: FCL's own up to ``w``, and beyond it the least gap of the boxes within
-        :data:`CELLS_REACH` (or that reach, when none is so near). ``w`` is 2 mm, or four contact
-        tolerances if more, plus the part's padding: beyond every distance the checks compare
-        against exactly. The sphere kernels take the same first steps themselves
+        boxes: the least gap of the boxes within :data:`CELLS_REACH` (or that reach, when none
+        is so near) where that gap is at least ``w``, and else FCL's own up to that reach (a
+        link that grazes the cloud then takes steps as long as its true distance allows). ``w``
+        is 2 mm, or four contact tolerances if more, plus the part's padding: beyond every
+        distance the checks compare against exactly. The sphere kernels take the same first steps themselves
         (:func:`~oirrt3d.collision.sphere_kernels.advance_among_cells`). FCL's own distance to
         the octree takes milliseconds, to a mesh tens of them.
 
         Each nearby box's gap (to the part's box and slabs, :func:`boxes_near_part`, both in the
-        part's frame) bounds the hull's distance from below. Within ``w`` the boxes are measured
+        part's frame) bounds the hull's distance from below. Below ``w`` the boxes are measured
         nearest first by it; the shape's distance is asked only of a box whose hull distance
         (measured at this placement, if the hull's was asked first) is below the best so far.
         """
@@ -897,7 +898,7 @@ class ArmChecker(BodyChecker):
         least = float(lower.min()) if len(lower) else CELLS_REACH + self._pads[i]
         if least >= within:
             return least
-        q, best = self._q, within
+        q, best = self._q, CELLS_REACH + self._pads[i]
         shape = self._hull(i) if hull else self._obj(i)
         for b in np.argsort(lower).tolist():
             if lower[b] >= best:
