@@ -13,9 +13,10 @@ Prints four tables (run it with nothing else on the cores):
    (octree and distance field), the median state check and the median and mean segment checks,
    beside the same shelf given as meshes (each check's time the least of three runs, the rows
    taken in turn segment by segment).
-4. **The same shape as meshes**: the 10^5-point cloud against its own cells given as a few meshes
-   (each board its cells' box, the floor less the self filter's hole, the cone its cells' boxes),
-   in turn on every segment, and as one mesh on the first ``--same-shape`` segments.
+4. **The same shape as meshes**: the 10^5- and 10^6-point clouds against their own cells given as
+   a few meshes (each board its cells' box, the floor less the self filter's hole, the cone its
+   cells' boxes), in turn on every segment, and the 10^5 cells as one mesh on the first
+   ``--same-shape`` segments.
 
 Run: ``python benchmarks/world_changes.py [--segments 2000] [--iterations 300] [--same-shape 20]``.
 """
@@ -214,7 +215,7 @@ def clouds(count: int, same: int) -> None:
         print(f"| {label} | {cells} | {build:.2f} s | {np.median(state) * 1e6:.0f} µs | {median * 1e6:.0f} µs "
               f"| {mean * 1e6:.0f} µs | {median / meshes_median:.2f}, {mean / meshes_mean:.2f} "
               f"| {free} of {len(segments)} |")  # fmt: skip
-    same_shape(scenes[2], scans[100_000], segments, same)
+    same_shape({n: (scenes[i], scans[n]) for i, n in ((2, 100_000), (3, 1_000_000))}, segments, same)
 
 
 def _box(lower: np.ndarray, upper: np.ndarray) -> trimesh.Trimesh:
@@ -261,39 +262,40 @@ def _cells_as_meshes(scene, points: np.ndarray) -> list:
     return meshes
 
 
-def same_shape(cloud, points: np.ndarray, segments: list[tuple[np.ndarray, np.ndarray]], same: int) -> None:
-    """The 10^5-point cloud against the same cells given as meshes: as a few (:func:`_cells_as_meshes`),
-    timed in turn with the cloud on every segment, and as one (their merged boxes' surfaces, as a
-    user who meshed the scan would load it) on the first ``same`` segments: a mesh of that many
-    triangles checks in seconds.
+def same_shape(clouds: dict, segments: list[tuple[np.ndarray, np.ndarray]], same: int) -> None:
+    """Each cloud (``{points: (scene, (n, 3) points)}``) against the same cells given as meshes:
+    as a few (:func:`_cells_as_meshes`), timed in turn with the cloud on every segment; and the
+    10^5-point cloud's as one (their merged boxes' surfaces, as a user who meshed the scan would
+    load it) on the first ``same`` segments: a mesh of that many triangles checks in seconds.
     """
-    o = cloud.obstacles[0]
-    few, meshes = oirrt3d.load_scene("panda_shelf"), _cells_as_meshes(cloud, points)
-    t0 = time.perf_counter()
-    few.replace_obstacles(meshes)
-    few_build = time.perf_counter() - t0
-    one = oirrt3d.load_scene("panda_shelf")
-    t0 = time.perf_counter()
-    one.replace_obstacles([make_mesh(o.cells.mesh(), o.rotation, o.position, 1.0, True, "scan", "scan")])
-    one_build = time.perf_counter() - t0
-    few.checker.check_motion(*segments[0])
-    times = _interleaved([cloud.checker.check_motion, few.checker.check_motion], segments)
     print()
-    print("| the 10^5-point cloud's cells | triangles | build | segments | median segment check "
-          "| mean segment check | median, mean / the cloud's | segments free |")  # fmt: skip
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
-    rows = [("as the cloud", cloud, "-", "(above)", segments, times[0]),
-            ("as a few meshes", few, sum(len(m.mesh.faces) for m in few.obstacles), f"{few_build:.2f} s", segments,
-             times[1]),
-            ("as one mesh", one, len(one.obstacles[0].mesh.faces), f"{one_build:.2f} s", segments[:same],
-             _times(one.checker.check_motion, segments[:same]))]  # fmt: skip
-    ref = {len(segments): times[0], same: times[0][:same]}
-    for label, scene, triangles, built_in, items, t in rows:
-        free = sum(scene.checker.check_motion(a, b) for a, b in items)
-        base = ref[len(items)]
-        print(f"| {label} | {triangles} | {built_in} | {len(items)} | {np.median(t) * 1e6:.0f} µs "
-              f"| {t.mean() * 1e6:.0f} µs | {np.median(t) / np.median(base):.2f}, {t.mean() / base.mean():.2f} "
-              f"| {free} of {len(items)} |")  # fmt: skip
+    print("| cells | as | triangles | build | segments | median segment check | mean segment check "
+          "| median, mean / the cloud's | segments free |")  # fmt: skip
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for n, (cloud, points) in clouds.items():
+        few, meshes = oirrt3d.load_scene("panda_shelf"), _cells_as_meshes(cloud, points)
+        t0 = time.perf_counter()
+        few.replace_obstacles(meshes)
+        few_build = time.perf_counter() - t0
+        few.checker.check_motion(*segments[0])
+        times = _interleaved([cloud.checker.check_motion, few.checker.check_motion], segments)
+        rows = [("the cloud", cloud, "-", "(above)", segments, times[0]),
+                ("a few meshes", few, sum(len(m.mesh.faces) for m in few.obstacles), f"{few_build:.2f} s", segments,
+                 times[1])]  # fmt: skip
+        if n == 100_000:
+            o, one = cloud.obstacles[0], oirrt3d.load_scene("panda_shelf")
+            t0 = time.perf_counter()
+            one.replace_obstacles([make_mesh(o.cells.mesh(), o.rotation, o.position, 1.0, True, "scan", "scan")])
+            one_build = time.perf_counter() - t0
+            rows.append(("one mesh", one, len(one.obstacles[0].mesh.faces), f"{one_build:.2f} s", segments[:same],
+                         _times(one.checker.check_motion, segments[:same])))  # fmt: skip
+        for label, scene, triangles, built_in, items, t in rows:
+            free = sum(scene.checker.check_motion(a, b) for a, b in items)
+            base = times[0][: len(items)]
+            print(f"| {n:.0e} points | {label} | {triangles} | {built_in} | {len(items)} "
+                  f"| {np.median(t) * 1e6:.0f} µs | {t.mean() * 1e6:.0f} µs "
+                  f"| {np.median(t) / np.median(base):.2f}, {t.mean() / base.mean():.2f} "
+                  f"| {free} of {len(items)} |")  # fmt: skip
 
 
 def main() -> None:
