@@ -165,11 +165,12 @@ def _part_bound(
 ):
     """A lower bound on part ``p``'s distance to the obstacles (without ``clouds``, to those not
     clouds of cells): its bounding sphere's, then (if that is below ``stop``) its cover's,
-    whichever is larger. A cloud of cells is bounded by its box and its distance field
-    (``field_meta``, ``field_values``: :func:`field_arrays`), whichever is larger.
+    whichever is larger. A cloud of cells is bounded by its few boxes and its distance field
+    (:func:`_cloud_bound`; ``field_meta``, ``field_values``: :func:`field_arrays`).
     """
     x, y, z = parts[p, 0, 3], parts[p, 1, 3], parts[p, 2, 3]
-    plain = len(box_c) - len(field_meta)  # the clouds' boxes come last, one per field
+    # the clouds' own boxes come last, one per field, and are left to their fields' few boxes
+    plain = len(box_c) - len(field_meta)
     fields = len(field_meta) if clouds else 0
     coarse = math.inf
     for k in range(plain):
@@ -386,9 +387,9 @@ def _cells_bound(i, parts, radii, field_meta, field_values, cell_meta, cell_boun
                  within, reach, index, gaps):  # fmt: skip
     """A lower bound on part ``i``'s hull's distance to the clouds of cells, as the exact
     distance begins (:meth:`~oirrt3d.collision.arm.ArmChecker._distance_to_cells`): for each
-    cloud, its field at the part's origin less the part's radius, and where that is below
-    ``reach``, the least gap of its nearby boxes (:func:`boxes_near_part`) if larger; ``-inf``
-    where a cloud's least gap is below ``within`` (there FCL must measure).
+    cloud, its bound at the part's origin (:func:`_cloud_bound`) less the part's radius, and
+    where that is below ``reach``, the least gap of its nearby boxes (:func:`boxes_near_part`)
+    if larger; ``-inf`` where a cloud's least gap is below ``within`` (there FCL must measure).
 
     ``cell_meta (f, 14)``: each cloud's first and end box, bucket and bucket entry in the arrays
     that follow, its buckets' corner (3), side and shape (3); ``cell_bounds (6, b)``,
