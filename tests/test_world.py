@@ -140,7 +140,7 @@ def test_poses_are_read_or_refused_in_one_line():
         as_pose(np.diag([2.0, 1.0, 1.0, 1.0]))
 
 
-@pytest.mark.parametrize("name", ["panda_shelf", "default"])
+@pytest.mark.parametrize("name", ["panda_shelf", "default", "piano"])
 def test_a_changed_world_checks_as_a_world_built_afresh(name):
     """The rebuilt checker (unchanged obstacles' geometry reused) gives the verdicts of a checker
     built from scratch over the same obstacles, on random states and segments."""
@@ -161,6 +161,19 @@ def test_a_changed_world_checks_as_a_world_built_afresh(name):
     assert [scene.checker.check_motion(x, y) for x, y in zip(a, b, strict=True)] == [
         fresh.check_motion(x, y) for x, y in zip(a, b, strict=True)
     ]
+
+
+def test_a_move_keeps_a_mesh_robots_own_geometry():
+    """The robot does not change when the world does: the rebuilt checker takes its FCL model,
+    pieces, inside test and sphere cover as the first checker made them."""
+    scene = oirrt3d.load_scene("piano")
+    body, spheres = scene.checker.world.body, scene.checker._motion.certify
+    first = scene.world.names()[0]
+    scene.world.move(first, scene.world.pose(first) @ as_pose([0.05, -0.04, 0.03]))
+    moved = scene.checker.world.body
+    assert moved is not body and scene.checker._motion.certify is not spheres
+    assert moved.geometry is body.geometry and moved.parts is body.parts and moved.solid is body.solid
+    assert scene.checker._motion.certify._centres is spheres._centres
 
 
 def test_a_pose_goal_is_solved_again_in_the_changed_world():

@@ -29,7 +29,7 @@ from oirrt3d.collision.distance import Clearance
 from oirrt3d.collision.sphere_kernels import rigid_bounds
 from oirrt3d.collision.spheres import ObstacleBoxes, mesh_cover
 from oirrt3d.collision.state import StateValidity
-from oirrt3d.collision.world import fcl_distance
+from oirrt3d.collision.world import built, fcl_distance
 from oirrt3d.space import StateSpace
 
 PROBES = (0.5, 0.25, 0.75)
@@ -287,8 +287,10 @@ class RigidSpheres:
 
     def __init__(self, state: StateValidity, contact_tolerance: float) -> None:
         self.state, self.robot = state, state.robot
-        assert self.robot.mesh is not None
-        cover = mesh_cover(self.robot.mesh)
+        mesh = self.robot.mesh
+        assert mesh is not None
+        # one cover per robot, however often its world changes
+        cover = built(self.robot, "cover", lambda _: mesh_cover(mesh))
         self._centres, self._radii = cover.centres, cover.radii
         # A piece's bound gives up half its step: a quarter of a sphere's radius certifies most
         # free segments, and more cuts cost little (they are one numpy pass).

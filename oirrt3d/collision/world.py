@@ -313,6 +313,15 @@ class SolidObstacles:
         return inside
 
 
+def _mesh_body(robot: Robot) -> tuple[fcl.BVHModel, np.ndarray, Solid | None]:
+    """A mesh robot's FCL model, a point in each of its pieces and its inside test (None when the
+    mesh is used as a surface).
+    """
+    mesh = robot.mesh
+    assert mesh is not None
+    return bvh(mesh.vertices, mesh.faces), component_points(mesh), Solid(mesh) if robot.solid else None
+
+
 class RobotBody:
     """The robot's FCL geometry and what its inside tests need.
 
@@ -333,9 +342,8 @@ class RobotBody:
 
     def __init__(self, robot: Robot, obstacles: list[Obstacle], boxes: np.ndarray, margin: float) -> None:
         if robot.mesh is not None:
-            self.geometry = bvh(robot.mesh.vertices, robot.mesh.faces)
-            self.parts = component_points(robot.mesh)
-            self.solid = Solid(robot.mesh) if robot.solid else None
+            # made once per robot and shared (read-only) by every world it moves in
+            self.geometry, self.parts, self.solid = built(robot, "body", _mesh_body)
         else:
             # Radius 0 is fine for FCL spheres and capsules: a point, or a line segment.
             self.geometry = fcl.Sphere(robot.radius)
