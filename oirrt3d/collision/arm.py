@@ -835,7 +835,8 @@ class ArmChecker(BodyChecker):
 
     def _box_gaps(self, p: np.ndarray) -> np.ndarray:
         """A lower bound on the distance from the point ``p`` to each obstacle ``(k,)``: to its
-        world box, or for a cloud of cells, to its cells by its distance field where larger.
+        world box, or for a cloud of cells, where larger, its bound by its few boxes and its
+        distance field (:func:`~oirrt3d.collision.sphere_kernels.cloud_gaps`).
         """
         gaps = box_gaps(self._boxes, p)
         if self._fields is not None:

@@ -44,7 +44,7 @@ _BUILT_LOCK = threading.Lock()
 
 
 def built(ob: K, what: str, make: Callable[[K], T]) -> T:
-    """``make(ob)``, made once per shape ``ob`` (an obstacle, a robot part's geometry) and
+    """``make(ob)``, made once per shape ``ob`` (an obstacle, a robot part's geometry, a robot) and
     ``what``: shapes never change, so every world built around one (a changed world, a robot
     holding an object, a folder of problems) shares its FCL geometry, hull and inside test, which
     are only read once made. Kept as long as the shape is.
