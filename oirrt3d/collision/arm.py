@@ -875,9 +875,9 @@ class ArmChecker(BodyChecker):
         is so near) where that gap is at least ``w``, and else FCL's own up to that reach (a
         link that grazes the cloud then takes steps as long as its true distance allows). ``w``
         is 2 mm, or four contact tolerances if more, plus the part's padding: beyond every
-        distance the checks compare against exactly. The sphere kernels take the same first steps themselves
-        (:func:`~oirrt3d.collision.sphere_kernels.advance_among_cells`). FCL's own distance to
-        the octree takes milliseconds, to a mesh tens of them.
+        distance the checks compare against exactly. The sphere kernels take the same first
+        steps themselves (:func:`~oirrt3d.collision.sphere_kernels.advance_among_cells`). FCL's
+        own distance to the octree takes milliseconds, to a mesh tens of them.
 
         Each nearby box's gap (to the part's box and slabs, :func:`boxes_near_part`, both in the
         part's frame) bounds the hull's distance from below. Below ``w`` the boxes are measured

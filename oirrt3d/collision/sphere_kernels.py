@@ -169,8 +169,7 @@ def _part_bound(
     (:func:`_cloud_bound`; ``field_meta``, ``field_values``: :func:`field_arrays`).
     """
     x, y, z = parts[p, 0, 3], parts[p, 1, 3], parts[p, 2, 3]
-    # the clouds' own boxes come last, one per field, and are left to their fields' few boxes
-    plain = len(box_c) - len(field_meta)
+    plain = len(box_c)  # the obstacles not clouds of cells (those have their fields' few boxes)
     fields = len(field_meta) if clouds else 0
     coarse = math.inf
     for k in range(plain):
@@ -323,7 +322,7 @@ def advance_among_cells(a, delta, speeds, pair_speeds, margin, resume, max_place
     if not resume:
         progress[0] = progress[1] = 0.0
         for i in range(P + p):
-            still = speeds[i] <= 0.0 or len(box_c) == 0 if i < P else pair_speeds[i - P] <= 0.0
+            still = speeds[i] <= 0.0 or len(box_c) + len(field_meta) == 0 if i < P else pair_speeds[i - P] <= 0.0
             horizon[i] = math.inf if still else 0.0
     s, last = progress[0], progress[1]
     for _ in range(max_places):
@@ -589,9 +588,9 @@ class ArmKernels:
             np.asarray(part_origins, dtype=float),
         )  # fmt: skip
         counts = [len(c.radii) for c in covers]
-        # the clouds' boxes last, in the order of their fields: the kernels read them with their fields
-        clouds = fields[2].tolist()
-        order = np.array([k for k in range(len(boxes.centres)) if k not in set(clouds)] + clouds, dtype=np.int64)
+        # the clouds of cells are bounded by their fields' few boxes, not by their one box each
+        clouds = set(fields[2].tolist())
+        order = np.array([k for k in range(len(boxes.centres)) if k not in clouds], dtype=np.int64)
         self.geometry = (
             np.asarray(radii, dtype=float),
             np.asarray(pads, dtype=float),
